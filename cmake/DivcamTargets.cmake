@@ -1,0 +1,34 @@
+# divcam_subsystem(NAME [DEPS target...])
+# Builds src/NAME/*.cpp into the static library divcam_NAME with the public headers in
+# include/divcam/NAME/.
+function(divcam_subsystem name)
+  cmake_parse_arguments(ARG "" "" "DEPS;PRIVATE_DEPS" ${ARGN})
+  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+  if(sources)
+    add_library(divcam_${name} STATIC ${sources})
+    set(scope PUBLIC)
+  else()  # a header-only subsystem
+    add_library(divcam_${name} INTERFACE)
+    set(scope INTERFACE)
+  endif()
+  target_include_directories(divcam_${name} ${scope} ${PROJECT_SOURCE_DIR}/include)
+  target_link_libraries(divcam_${name} ${scope} ${ARG_DEPS})
+  if(ARG_PRIVATE_DEPS)
+    target_link_libraries(divcam_${name} PRIVATE ${ARG_PRIVATE_DEPS})
+  endif()
+  target_compile_definitions(divcam_${name} ${scope} DIVCAM_VERSION="${PROJECT_VERSION}")
+endfunction()
+
+# divcam_tests(NAME [DEPS target...])
+# Builds tests/NAME/*.cpp into test_NAME and registers every GoogleTest case with ctest.
+function(divcam_tests name)
+  cmake_parse_arguments(ARG "" "" "DEPS" ${ARGN})
+  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+  add_executable(test_${name} ${sources})
+  set_target_properties(test_${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+  target_link_libraries(test_${name} PRIVATE divcam_${name} ${ARG_DEPS} GTest::gtest GTest::gtest_main)
+  target_compile_definitions(test_${name} PRIVATE
+    DIVCAM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    DIVCAM_BINARY_DIR="${CMAKE_BINARY_DIR}")
+  gtest_discover_tests(test_${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ${name})
+endfunction()

@@ -1,0 +1,38 @@
+// The pixel formats divcam handles, named and laid out as V4L2 defines them.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <string_view>
+
+namespace divcam::image {
+
+enum class PixelFormat : std::uint8_t {
+  GREY,    // 8-bit luma
+  YUYV,    // packed 4:2:2, Y0 U Y1 V
+  UYVY,    // packed 4:2:2, U Y0 V Y1
+  NV12,    // planar Y, then interleaved UV at half resolution
+  YUV420,  // planar Y, U, V (I420)
+  BGR24,   // packed B G R (OpenCV's native order)
+  MJPEG,   // compressed: one JPEG per frame, variable size
+};
+
+// The V4L2 four-character code (v4l2_fourcc) of a format.
+std::uint32_t fourcc(PixelFormat format);
+std::optional<PixelFormat> from_fourcc(std::uint32_t code);
+
+// "GREY", "YUYV", ... and back (case-insensitive).
+std::string_view name(PixelFormat format);
+std::optional<PixelFormat> parse_pixel_format(std::string_view text);
+
+bool is_compressed(PixelFormat format);
+
+// Minimal bytes per row of plane 0 for a width (no padding).
+std::size_t min_stride(PixelFormat format, int width);
+// Bytes of a whole frame with `stride` bytes per row of plane 0 (chroma planes of NV12
+// and YUV420 follow with the same, resp. half, stride). Not defined for MJPEG.
+std::size_t frame_bytes(PixelFormat format, int width, int height, std::size_t stride);
+
+}  // namespace divcam::image

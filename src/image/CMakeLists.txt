@@ -1,0 +1,1 @@
+divcam_subsystem(image DEPS divcam_core opencv_core opencv_imgproc opencv_imgcodecs)

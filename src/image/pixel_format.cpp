@@ -1,0 +1,90 @@
+#include "divcam/image/pixel_format.hpp"
+
+#include <algorithm>
+#include <array>
+#include <cctype>
+
+#include "divcam/core/error.hpp"
+
+namespace divcam::image {
+namespace {
+
+constexpr std::uint32_t code(char a, char b, char c, char d) {
+  return static_cast<std::uint32_t>(a) | (static_cast<std::uint32_t>(b) << 8) |
+         (static_cast<std::uint32_t>(c) << 16) | (static_cast<std::uint32_t>(d) << 24);
+}
+
+struct FormatInfo {
+  PixelFormat format;
+  std::string_view name;
+  std::uint32_t fourcc;  // as linux/videodev2.h: V4L2_PIX_FMT_*
+};
+
+constexpr std::array<FormatInfo, 7> kFormats{{
+    {PixelFormat::GREY, "GREY", code('G', 'R', 'E', 'Y')},
+    {PixelFormat::YUYV, "YUYV", code('Y', 'U', 'Y', 'V')},
+    {PixelFormat::UYVY, "UYVY", code('U', 'Y', 'V', 'Y')},
+    {PixelFormat::NV12, "NV12", code('N', 'V', '1', '2')},
+    {PixelFormat::YUV420, "YUV420", code('Y', 'U', '1', '2')},
+    {PixelFormat::BGR24, "BGR24", code('B', 'G', 'R', '3')},
+    {PixelFormat::MJPEG, "MJPEG", code('M', 'J', 'P', 'G')},
+}};
+
+const FormatInfo& info(PixelFormat format) {
+  return kFormats[static_cast<std::size_t>(format)];
+}
+
+}  // namespace
+
+std::uint32_t fourcc(PixelFormat format) { return info(format).fourcc; }
+
+std::optional<PixelFormat> from_fourcc(std::uint32_t value) {
+  for (const auto& f : kFormats)
+    if (f.fourcc == value) return f.format;
+  return std::nullopt;
+}
+
+std::string_view name(PixelFormat format) { return info(format).name; }
+
+std::optional<PixelFormat> parse_pixel_format(std::string_view text) {
+  std::string upper(text);
+  std::transform(upper.begin(), upper.end(), upper.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::toupper(c)); });
+  for (const auto& f : kFormats)
+    if (f.name == upper) return f.format;
+  return std::nullopt;
+}
+
+bool is_compressed(PixelFormat format) { return format == PixelFormat::MJPEG; }
+
+std::size_t min_stride(PixelFormat format, int width) {
+  const auto w = static_cast<std::size_t>(width);
+  switch (format) {
+    case PixelFormat::GREY:
+    case PixelFormat::NV12:
+    case PixelFormat::YUV420:
+      return w;
+    case PixelFormat::YUYV:
+    case PixelFormat::UYVY:
+      return 2 * w;
+    case PixelFormat::BGR24:
+      return 3 * w;
+    case PixelFormat::MJPEG:
+      return 0;
+  }
+  return 0;
+}
+
+std::size_t frame_bytes(PixelFormat format, int /*width*/, int height, std::size_t stride) {
+  if (is_compressed(format)) throw Error("frame_bytes is undefined for MJPEG");
+  const auto h = static_cast<std::size_t>(height);
+  switch (format) {
+    case PixelFormat::NV12:    // Y plane, then h/2 rows of interleaved UV
+    case PixelFormat::YUV420:  // Y plane, then U and V planes of h/2 rows, stride/2 each
+      return stride * h + stride * ((h + 1) / 2);
+    default:
+      return stride * h;
+  }
+}
+
+}  // namespace divcam::image

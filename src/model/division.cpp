@@ -1,0 +1,76 @@
+#include "divcam/model/division.hpp"
+
+#include <cmath>
+
+#include "divcam/core/error.hpp"
+
+namespace divcam::model {
+namespace {
+
+// Relative distance to the singularity below which Eq. 3 is treated as undefined: the
+// result would exceed any representable scene coordinate meaningfully.
+constexpr double kSingularEps = 1e-12;
+
+void check_sizes(std::size_t a, std::size_t b, std::size_t c) {
+  if (a != b || a != c) throw Error("batch spans differ in size");
+}
+
+}  // namespace
+
+std::optional<double> DivisionModel::undistort_factor(double x_squared) const {
+  const double denominator = 1.0 + alpha_ * x_squared;  // Eq. 3
+  if (!(std::abs(denominator) > kSingularEps)) return std::nullopt;  // on C_alpha (Sec. 4.7)
+  return 1.0 / denominator;
+}
+
+std::optional<double> DivisionModel::distort_factor(double xi_squared) const {
+  const double radicand = 0.25 - alpha_ * xi_squared;  // Eq. 6
+  if (!(radicand >= 0.0) || !std::isfinite(radicand)) return std::nullopt;
+  return 1.0 / (0.5 + std::sqrt(radicand));
+}
+
+std::optional<Vec2> DivisionModel::undistort(const Vec2& x) const {
+  if (!x.allFinite()) return std::nullopt;
+  const auto factor = undistort_factor(x.squaredNorm());
+  if (!factor) return std::nullopt;
+  return x * *factor;
+}
+
+std::optional<Vec2> DivisionModel::distort(const Vec2& xi) const {
+  if (!xi.allFinite()) return std::nullopt;
+  const auto factor = distort_factor(xi.squaredNorm());
+  if (!factor) return std::nullopt;
+  return xi * *factor;
+}
+
+std::size_t DivisionModel::undistort(std::span<const Vec2> x, std::span<Vec2> xi,
+                                     std::span<std::uint8_t> valid) const {
+  check_sizes(x.size(), xi.size(), valid.size());
+  std::size_t count = 0;
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    const auto r = undistort(x[i]);
+    valid[i] = r.has_value();
+    if (r) {
+      xi[i] = *r;
+      ++count;
+    }
+  }
+  return count;
+}
+
+std::size_t DivisionModel::distort(std::span<const Vec2> xi, std::span<Vec2> x,
+                                   std::span<std::uint8_t> valid) const {
+  check_sizes(xi.size(), x.size(), valid.size());
+  std::size_t count = 0;
+  for (std::size_t i = 0; i < xi.size(); ++i) {
+    const auto r = distort(xi[i]);
+    valid[i] = r.has_value();
+    if (r) {
+      x[i] = *r;
+      ++count;
+    }
+  }
+  return count;
+}
+
+}  // namespace divcam::model
