@@ -50,7 +50,7 @@ include(GoogleTest)
 # One folder per subsystem; each declares its library (divcam_<name>) and its link
 # dependencies in its own CMakeLists.txt, so a subsystem cannot silently use a library it
 # did not declare (the model, for one, sees Eigen and nothing else).
-set(DIVCAM_SUBSYSTEMS core model image remap synth record capture calib rails shm daemon)
+set(DIVCAM_SUBSYSTEMS core model image board remap synth record capture calib rails shm daemon)
 foreach(sub IN LISTS DIVCAM_SUBSYSTEMS)
   if(EXISTS ${CMAKE_SOURCE_DIR}/src/${sub}/CMakeLists.txt)
     add_subdirectory(src/${sub})
