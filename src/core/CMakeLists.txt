@@ -1,1 +1,1 @@
-divcam_subsystem(core)
+divcam_subsystem(core DEPS PkgConfig::TOMLPLUSPLUS)
