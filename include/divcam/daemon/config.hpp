@@ -1,0 +1,68 @@
+// divcamd's configuration (/etc/divcam/NAME.toml). Every field has a default that makes
+// the daemon run on the synthetic demo camera; every value read is validated.
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <string>
+
+namespace divcam::daemon {
+
+struct SourceConfig {
+  std::string uri = "synth:demo";  // any source URI (see capture::open_source)
+  bool loop = false;               // replay sources: start again at the end
+  bool real_time = true;           // replay sources: pace by timestamps
+  std::uint64_t max_frames = 0;    // stop after this many frames (0: run until stopped)
+};
+
+struct CalibrationConfig {
+  std::string file;            // a calibration TOML from `divcam calibrate`; or
+  std::string board;           // calibrate at start from this board in view
+  int frames = 8;              // frames that must see the board
+  std::optional<double> alpha; // or a fixed alpha
+};
+
+struct UndistortConfig {
+  bool enabled = true;
+  std::string policy = "center";  // center | fit | crop | scale:S
+  std::string format = "GREY";    // output pixel format in shared memory
+  int threads = 1;
+};
+
+struct RailsConfig {
+  bool enabled = true;
+  double gauge_m = 1.5;           // between the detected rail features (Eq. 28)
+};
+
+struct PublishConfig {
+  std::string shm_name = "divcam-demo";
+  int slots = 4;
+  std::string group;              // owner group of the segment ("" = the daemon's)
+  std::uint32_t mode = 0640;
+};
+
+struct HttpConfig {
+  bool enabled = true;
+  std::string bind = "127.0.0.1";
+  int port = 8081;
+};
+
+struct LoggingConfig {
+  std::string level = "info";     // trace | debug | info | warn | error
+};
+
+struct Config {
+  SourceConfig source;
+  CalibrationConfig calibration;
+  UndistortConfig undistort;
+  RailsConfig rails;
+  PublishConfig publish;
+  HttpConfig http;
+  LoggingConfig logging;
+};
+
+// Reads and validates a config file; errors name the file, line, key, value and what is
+// allowed; unknown keys and sections are errors.
+Config load_config(const std::string& path);
+
+}  // namespace divcam::daemon

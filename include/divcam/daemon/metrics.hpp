@@ -1,0 +1,49 @@
+// The daemon's counters and latency histograms, written by the pipeline threads without
+// locks and rendered as Prometheus text for /metrics.
+#pragma once
+
+#include <array>
+#include <atomic>
+#include <cstdint>
+#include <string>
+
+namespace divcam::daemon {
+
+// A fixed-bucket latency histogram (seconds), Prometheus style (cumulative on output).
+class LatencyHistogram {
+ public:
+  static constexpr std::array<double, 10> kBounds{0.0005, 0.001, 0.002, 0.005, 0.01,
+                                                  0.02,   0.05,  0.1,   0.2,   0.5};
+  void observe(double seconds);
+  void render(std::string& out, const std::string& name, const std::string& help) const;
+
+ private:
+  std::array<std::atomic<std::uint64_t>, kBounds.size() + 1> buckets_{};
+  std::atomic<std::uint64_t> count_{0};
+  std::atomic<std::uint64_t> sum_ns_{0};
+};
+
+enum class DropReason { queue_full, source_corrupt, source_gap, processing_error, kCount };
+
+struct Metrics {
+  std::atomic<std::uint64_t> frames_captured{0};
+  std::atomic<std::uint64_t> frames_published{0};
+  std::atomic<std::uint64_t> measurements_ok{0};
+  std::array<std::atomic<std::uint64_t>, static_cast<std::size_t>(DropReason::kCount)> drops{};
+  std::atomic<double> alpha{0.0};
+  std::atomic<double> track_distance_m{0.0};
+  std::atomic<double> track_distance_sigma_m{0.0};
+  LatencyHistogram capture_to_publish;  // seconds from capture timestamp to publish
+  LatencyHistogram undistort;
+  LatencyHistogram measure;
+
+  void drop(DropReason reason) { drops[static_cast<std::size_t>(reason)]++; }
+  std::uint64_t dropped(DropReason reason) const {
+    return drops[static_cast<std::size_t>(reason)].load();
+  }
+  std::string prometheus_text() const;
+};
+
+const char* name(DropReason reason);
+
+}  // namespace divcam::daemon

@@ -1,0 +1,1 @@
+divcam_subsystem(daemon DEPS divcam_core PkgConfig::SYSTEMD Threads::Threads)

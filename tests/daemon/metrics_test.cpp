@@ -1,0 +1,39 @@
+// /metrics text: counters by reason and cumulative histogram buckets.
+#include <gtest/gtest.h>
+
+#include "divcam/daemon/metrics.hpp"
+
+namespace divcam::daemon {
+namespace {
+
+TEST(Metrics, RendersCountersDropsByReasonAndGauges) {
+  Metrics m;
+  m.frames_captured = 12;
+  m.frames_published = 10;
+  m.drop(DropReason::queue_full);
+  m.drop(DropReason::queue_full);
+  m.alpha = -0.25;
+  const std::string text = m.prometheus_text();
+  EXPECT_NE(text.find("divcam_frames_captured_total 12\n"), std::string::npos);
+  EXPECT_NE(text.find("divcam_frames_published_total 10\n"), std::string::npos);
+  EXPECT_NE(text.find("divcam_frames_dropped_total{reason=\"queue_full\"} 2\n"), std::string::npos);
+  EXPECT_NE(text.find("divcam_frames_dropped_total{reason=\"source_corrupt\"} 0\n"), std::string::npos);
+  EXPECT_NE(text.find("divcam_alpha -0.25\n"), std::string::npos);
+}
+
+TEST(Metrics, HistogramBucketsAreCumulative) {
+  Metrics m;
+  m.undistort.observe(0.0003);  // <= 0.0005
+  m.undistort.observe(0.003);   // <= 0.005
+  m.undistort.observe(7.0);     // +Inf only
+  const std::string text = m.prometheus_text();
+  EXPECT_NE(text.find("divcam_undistort_seconds_bucket{le=\"0.0005\"} 1\n"), std::string::npos);
+  EXPECT_NE(text.find("divcam_undistort_seconds_bucket{le=\"0.002\"} 1\n"), std::string::npos);
+  EXPECT_NE(text.find("divcam_undistort_seconds_bucket{le=\"0.005\"} 2\n"), std::string::npos);
+  EXPECT_NE(text.find("divcam_undistort_seconds_bucket{le=\"0.5\"} 2\n"), std::string::npos);
+  EXPECT_NE(text.find("divcam_undistort_seconds_bucket{le=\"+Inf\"} 3\n"), std::string::npos);
+  EXPECT_NE(text.find("divcam_undistort_seconds_count 3\n"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace divcam::daemon
