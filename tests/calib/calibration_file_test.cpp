@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <fstream>
 #include <random>
 #include <regex>
 
@@ -38,6 +39,18 @@ Calibration random_calibration(std::mt19937& rng) {
   return c;
 }
 
+std::filesystem::path scratch(const std::string& name) {
+  const auto dir = std::filesystem::path(DIVCAM_BINARY_DIR) / "calibration_file_test";
+  std::filesystem::create_directories(dir);
+  return dir / name;
+}
+
+Calibration parse(const std::string& text) {
+  const auto path = scratch("cam0.toml");
+  std::ofstream(path) << text;
+  return read_calibration(path);
+}
+
 std::string valid_text() {
   std::mt19937 rng(7);
   Calibration c = random_calibration(rng);
@@ -56,7 +69,7 @@ std::string with_line(const std::string& key, const std::string& replacement) {
 
 void expect_error(const std::string& text, const std::vector<std::string>& fragments) {
   try {
-    parse_calibration(text, "cam0.toml");
+    parse(text);
     ADD_FAILURE() << "accepted:\n" << text;
   } catch (const Error& e) {
     const std::string message = e.what();
@@ -70,12 +83,14 @@ TEST(CalibrationFile, RoundTripKeepsEveryFieldExactly) {
   std::mt19937 rng(1);
   for (int trial = 0; trial < 50; ++trial) {
     const Calibration c = random_calibration(rng);
-    const Calibration r = parse_calibration(format_calibration(c), "roundtrip");
+    const Calibration r = parse(format_calibration(c));
     EXPECT_EQ(r.model, c.model);
     EXPECT_EQ(r.alpha, c.alpha);
     EXPECT_EQ(r.alpha_sigma, c.alpha_sigma);
-    EXPECT_EQ(r.alpha1, c.alpha1);
-    EXPECT_EQ(r.alpha2, c.alpha2);
+    if (c.model == LensModel::iterated2) {
+      EXPECT_EQ(r.alpha1, c.alpha1);
+      EXPECT_EQ(r.alpha2, c.alpha2);
+    }
     EXPECT_EQ(r.c, c.c);
     EXPECT_EQ(r.alpha_hat, c.alpha_hat);
     EXPECT_EQ(r.center_px, c.center_px);
@@ -96,10 +111,9 @@ TEST(CalibrationFile, RoundTripKeepsEveryFieldExactly) {
 TEST(CalibrationFile, WritesAndReadsAFile) {
   std::mt19937 rng(2);
   const Calibration c = random_calibration(rng);
-  const auto path = std::filesystem::path(DIVCAM_BINARY_DIR) / "calibration_file_test.toml";
+  const auto path = scratch("written.toml");
   write_calibration(c, path);
   EXPECT_EQ(read_calibration(path).alpha, c.alpha);
-  std::filesystem::remove(path);
 }
 
 TEST(CalibrationFile, MissingFileNamesThePath) {
@@ -116,34 +130,37 @@ TEST(CalibrationFile, MissingFileNamesThePath) {
 }
 
 TEST(CalibrationFile, SyntaxErrorNamesFileAndLine) {
-  expect_error("format = \"divcam-calibration\"\nversion = = 1\n", {"cam0.toml:2:", "not valid TOML"});
+  expect_error("format = \"divcam-calibration\"\nversion = = 1\n", {"cam0.toml:2:"});
 }
 
 TEST(CalibrationFile, WrongTypeNamesKeyAndValue) {
-  expect_error(with_line("alpha", "alpha = \"strong\""), {"cam0.toml", "lens.alpha", "\"strong\""});
+  expect_error(with_line("alpha", "alpha = \"strong\""), {"cam0.toml", "lens.alpha", "strong"});
   expect_error(with_line("width", "width = 12.5"), {"image.width", "12.5"});
   expect_error(with_line("center_px", "center_px = [1.0]"), {"lens.center_px", "two numbers"});
+  expect_error(with_line("center_px", "center_px = [1e6, 0]"), {"lens.center_px", "within"});
   expect_error(with_line("lines", "lines = true"), {"fit.lines", "true"});
 }
 
 TEST(CalibrationFile, OutOfRangeValuesAreRefused) {
-  expect_error(with_line("alpha_sigma", "alpha_sigma = -0.1"), {"lens.alpha_sigma", ">= 0"});
+  expect_error(with_line("alpha_sigma", "alpha_sigma = -0.1"), {"lens.alpha_sigma", "-0.1", "allowed"});
   expect_error(with_line("height", "height = 0"), {"image.height", "0"});
   expect_error(with_line("coverage", "coverage = 1.5"), {"fit.coverage", "1.5"});
-  expect_error(with_line("model", "model = \"brown\""), {"lens.model", "\"brown\""});
-  expect_error(with_line("alpha", "alpha = nan"), {"lens.alpha", "finite"});
+  expect_error(with_line("model", "model = \"brown\""), {"lens.model", "brown", "allowed: division, iterated2"});
+  expect_error(with_line("alpha", "alpha = nan"), {"lens.alpha", "nan", "allowed"});
 }
 
 TEST(CalibrationFile, MissingKeyIsNamed) {
   expect_error(with_line("alpha", "# no alpha"), {"lens.alpha", "missing"});
-  expect_error(with_line("format", "format = \"opencv\""), {"format", "\"opencv\""});
+  expect_error(with_line("format", "format = \"opencv\""), {"format", "opencv"});
   expect_error(with_line("version", "version = 2"), {"version", "2"});
 }
 
 TEST(CalibrationFile, IteratedModelNeedsBothParameters) {
-  std::string text = with_line("model", "model = \"iterated2\"");
-  text = std::regex_replace(text, std::regex("\nalpha2 = [^\n]*"), "\n");
-  expect_error(text, {"lens.alpha2", "missing"});
+  expect_error(with_line("model", "model = \"iterated2\""), {"lens.alpha1", "missing"});
+}
+
+TEST(CalibrationFile, UnknownKeyIsRefused) {
+  expect_error(with_line("alpha", "alpha = 0.1\nalpah = 0.1"), {"cam0.toml", "unknown key", "lens.alpah"});
 }
 
 }  // namespace

@@ -9,8 +9,9 @@
 //   [fit]    lines, points, frames, rms_px, p95_px, coverage
 //   [source] board, date, tool_version
 //
-// Every value a reader needs is checked on load; a wrong type or an out-of-range value
-// throws divcam::Error naming the file, the key and the value found.
+// Every value is checked on load; a wrong type, an out-of-range value or an unknown key
+// throws divcam::Error naming the file, the line, the key and the value found
+// (divcam::TomlTable). alpha1 and alpha2 are present only for model = "iterated2".
 #pragma once
 
 #include <filesystem>
@@ -68,11 +69,9 @@ struct Calibration {
 };
 
 // Reads and checks a calibration file. Throws divcam::Error naming the file (and, for a
-// bad value, the key and the value) when it cannot be read, is not TOML, lacks a
-// required key or holds an invalid value.
+// bad value, the line, the key and the value) when it cannot be read, is not TOML,
+// lacks a required key, holds an invalid value or an unknown key.
 Calibration read_calibration(const std::filesystem::path& path);
-// The same from TOML text; `source_name` stands for the file in error messages.
-Calibration parse_calibration(std::string_view toml_text, std::string_view source_name);
 
 // Writes the file (replacing it). Throws divcam::Error naming the file on I/O failure.
 void write_calibration(const Calibration& calibration, const std::filesystem::path& path);
