@@ -1,6 +1,7 @@
 #include "divcam/model/division.hpp"
 
 #include <cmath>
+#include <string>
 
 #include "divcam/core/error.hpp"
 
@@ -11,11 +12,26 @@ namespace {
 // result would exceed any representable scene coordinate meaningfully.
 constexpr double kSingularEps = 1e-12;
 
-void check_sizes(std::size_t a, std::size_t b, std::size_t c) {
-  if (a != b || a != c) throw Error("batch spans differ in size");
+void check_sizes(std::size_t in, std::size_t out, std::size_t valid) {
+  if (in != out || in != valid) {
+    throw Error("division model batch: spans must have equal sizes, got input " +
+                std::to_string(in) + ", output " + std::to_string(out) + ", valid " +
+                std::to_string(valid));
+  }
 }
 
 }  // namespace
+
+DivisionModel::DivisionModel(double alpha) : alpha_(alpha) {
+  if (!std::isfinite(alpha)) {
+    throw Error("division model: alpha must be a finite number, got " + std::to_string(alpha));
+  }
+}
+
+bool DivisionModel::undistort_is_invertible_at(const Vec2& x) const {
+  const double s = alpha_ * x.squaredNorm();
+  return x.allFinite() && 1.0 + s > 0.0 && s <= 1.0;
+}
 
 std::optional<double> DivisionModel::undistort_factor(double x_squared) const {
   const double denominator = 1.0 + alpha_ * x_squared;  // Eq. 3

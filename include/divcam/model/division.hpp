@@ -9,8 +9,8 @@
 // NaN, never a silently clamped value.
 #pragma once
 
-#include <optional>
 #include <cstdint>
+#include <optional>
 #include <span>
 
 #include "divcam/model/types.hpp"
@@ -19,7 +19,8 @@ namespace divcam::model {
 
 class DivisionModel {
  public:
-  explicit DivisionModel(double alpha = 0.0) : alpha_(alpha) {}
+  // Throws divcam::Error for a non-finite alpha.
+  explicit DivisionModel(double alpha = 0.0);
 
   double alpha() const { return alpha_; }
 
@@ -32,6 +33,11 @@ class DivisionModel {
   // xi = x * undistort_factor(|x|^2), x = xi * distort_factor(|xi|^2).
   std::optional<double> undistort_factor(double x_squared) const;
   std::optional<double> distort_factor(double xi_squared) const;
+
+  // True where Eq. 3 is one-to-one, so that distort(undistort(x)) == x: inside C_alpha
+  // for alpha < 0 (1 + alpha |x|^2 > 0), and up to the fold |x|^2 = 1/alpha of
+  // |x| / (1 + alpha |x|^2) for alpha > 0. Outside, Eq. 6 returns the other preimage.
+  bool undistort_is_invertible_at(const Vec2& x) const;
 
   // Batches: out[i] is written where valid[i] is 1, and left untouched otherwise.
   // Returns the number of valid points. All spans must have the same size.
