@@ -1,0 +1,40 @@
+// Row kernels of the remap (internal). Each fills one output row from the positions
+// UndistortMap::row() gives for it.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+
+#include "divcam/remap/undistort_map.hpp"
+
+namespace divcam::remap::detail {
+
+// One source plane: `width` x `height` samples of `step` bytes, `stride` bytes per row.
+struct Plane {
+  const std::uint8_t* data;
+  std::size_t stride;
+  int width;
+  int height;
+};
+
+struct RowArgs {
+  const SourcePosition* positions;
+  int count;  // output pixels
+  std::uint8_t* dst;
+  std::uint8_t fill;
+};
+
+// GREY -> GREY (Channels 1, Step 1), YUYV -> GREY (1, 2), BGR24 -> BGR24 (3, 3).
+template <int Channels, int Step, bool Nearest>
+void remap_row_packed(const Plane& src, const RowArgs& row);
+// YUYV -> YUYV; count is even.
+template <bool Nearest>
+void remap_row_yuyv(const Plane& src, const RowArgs& row);
+// YUYV -> BGR24 fused.
+template <bool Nearest>
+void remap_row_yuyv_to_bgr(const Plane& src, const RowArgs& row);
+// One NV12 UV row (count/2 samples) from the positions of its two luma rows.
+template <bool Nearest>
+void remap_row_nv12_chroma(const Plane& uv, const RowArgs& top, const SourcePosition* bottom);
+
+}  // namespace divcam::remap::detail

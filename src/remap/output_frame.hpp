@@ -1,0 +1,43 @@
+// Output pixel <-> undistorted point for a solved scale (the formula of
+// output_geometry.hpp).
+#pragma once
+
+#include "divcam/core/error.hpp"
+#include "divcam/model/normalization.hpp"
+#include "divcam/remap/output_geometry.hpp"
+
+namespace divcam::remap {
+
+class OutputFrame {
+ public:
+  OutputFrame(const model::Normalization& source, const OutputGeometry& geometry, double scale)
+      : width_(geometry.width > 0 ? geometry.width : source.width()),
+        height_(geometry.height > 0 ? geometry.height : source.height()),
+        offset_(source.center_offset_px()),
+        factor_(scale / source.pixels_per_unit()) {
+    if (geometry.width < 0 || geometry.height < 0 || width_ > 16384 || height_ > 16384)
+      throw Error("output size must be between 1x1 and 16384x16384, got " +
+                  std::to_string(geometry.width) + "x" + std::to_string(geometry.height));
+  }
+
+  int width() const { return width_; }
+  int height() const { return height_; }
+
+  model::Vec2 to_undistorted(const model::Vec2& pixel) const {
+    return factor_ * (pixel - offset_ - 0.5 * model::Vec2(width_ - 1, height_ - 1));
+  }
+  // True when xi shows inside the pixel-centre rectangle [0, W-1] x [0, H-1].
+  bool contains(const model::Vec2& xi) const {
+    const model::Vec2 p = xi / factor_ + offset_ + 0.5 * model::Vec2(width_ - 1, height_ - 1);
+    constexpr double eps = 1e-9;
+    return p.x() >= -eps && p.y() >= -eps && p.x() <= width_ - 1 + eps && p.y() <= height_ - 1 + eps;
+  }
+
+ private:
+  int width_;
+  int height_;
+  model::Vec2 offset_;
+  double factor_;  // normalised units per output pixel
+};
+
+}  // namespace divcam::remap

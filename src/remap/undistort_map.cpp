@@ -1,0 +1,87 @@
+#include "divcam/remap/undistort_map.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "divcam/core/error.hpp"
+#include "output_frame.hpp"
+
+namespace divcam::remap {
+namespace {
+
+// Far outside every source, and still outside after mirroring (max - kInvalid).
+constexpr SourcePosition kInvalid{-(1 << 28), -(1 << 28)};
+
+std::int32_t to_fixed(double pixel) {
+  return static_cast<std::int32_t>(std::lround(pixel * UndistortMap::kOne));
+}
+
+}  // namespace
+
+UndistortMap::UndistortMap(const model::Normalization& source, const RadialMap& lens,
+                           const OutputGeometry& geometry)
+    : source_width_(source.width()), source_height_(source.height()) {
+  if (source_width_ < 2 || source_height_ < 2)
+    throw Error("the remap needs a source of at least 2x2 pixels, got " +
+                std::to_string(source_width_) + "x" + std::to_string(source_height_));
+  if (source_width_ > 16384 || source_height_ > 16384)
+    throw Error("the remap handles sources up to 16384x16384, got " +
+                std::to_string(source_width_) + "x" + std::to_string(source_height_));
+  if (!lens.distort_factor || !lens.undistort_factor)
+    throw Error("the remap needs a lens with both radial factors");
+  scale_ = solve_scale(source, lens, geometry);
+  const OutputFrame out(source, geometry, scale_);
+  width_ = out.width();
+  height_ = out.height();
+  symmetric_ = source.center_offset_px().isZero(0.0);
+  lut_width_ = symmetric_ ? (width_ + 1) / 2 : width_;
+  const int lut_height = symmetric_ ? (height_ + 1) / 2 : height_;
+  lut_.resize(static_cast<std::size_t>(lut_width_) * lut_height);
+
+  const double max_px = 2.0 * 16384;  // beyond this a position is invalid anyway
+  for (int v = 0; v < lut_height; ++v) {
+    SourcePosition* row = lut_.data() + static_cast<std::size_t>(v) * lut_width_;
+    for (int u = 0; u < lut_width_; ++u) {
+      const model::Vec2 xi = out.to_undistorted({u, v});
+      const auto f = lens.distort_factor(xi.squaredNorm());  // Eq. 6 / Eq. 35
+      SourcePosition p = kInvalid;
+      if (f) {
+        const model::Vec2 pixel = source.to_pixel(xi * *f);  // Eq. 1 solved for the pixel
+        if (std::abs(pixel.x()) < max_px && std::abs(pixel.y()) < max_px)
+          p = {to_fixed(pixel.x()), to_fixed(pixel.y())};
+        if (!valid(p)) p = kInvalid;
+      }
+      row[u] = p;
+    }
+  }
+}
+
+const SourcePosition* UndistortMap::row(int v, SourcePosition* scratch) const {
+  if (!symmetric_) return lut_.data() + static_cast<std::size_t>(v) * width_;
+  // Eq. 1 is symmetric about the sensor centre: row H-1-v mirrors row v, column W-1-u
+  // mirrors column u, and a source position mirrors as x -> max - x.
+  const bool mirror_y = v >= (height_ + 1) / 2;
+  const SourcePosition* q = lut_.data() + static_cast<std::size_t>(mirror_y ? height_ - 1 - v : v) * lut_width_;
+  const std::int32_t ky = mirror_y ? max_y() : 0;
+  const std::int32_t sy = mirror_y ? -1 : 1;
+  const std::int32_t kx = max_x();
+  for (int u = 0; u < lut_width_; ++u) scratch[u] = {q[u].x, ky + sy * q[u].y};
+  for (int u = lut_width_; u < width_; ++u) {
+    const SourcePosition m = q[width_ - 1 - u];
+    scratch[u] = {kx - m.x, ky + sy * m.y};
+  }
+  return scratch;
+}
+
+cv::Mat UndistortMap::validity_mask() const {
+  cv::Mat mask(height_, width_, CV_8UC1);
+  std::vector<SourcePosition> scratch(static_cast<std::size_t>(width_));
+  for (int v = 0; v < height_; ++v) {
+    const SourcePosition* p = row(v, scratch.data());
+    auto* m = mask.ptr<std::uint8_t>(v);
+    for (int u = 0; u < width_; ++u) m[u] = valid(p[u]) ? 255 : 0;
+  }
+  return mask;
+}
+
+}  // namespace divcam::remap
