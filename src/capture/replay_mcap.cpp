@@ -1,0 +1,52 @@
+// Replay of divcam's MCAP recordings.
+#include <spdlog/spdlog.h>
+
+#include "divcam/capture/replay_source.hpp"
+#include "divcam/record/frame_message.hpp"
+#include "divcam/record/recording.hpp"
+
+namespace divcam::capture {
+namespace {
+
+class McapReplay final : public ReplaySource {
+ public:
+  McapReplay(const std::string& path, const SourceOptions& options)
+      : ReplaySource({path, "replay", image::PixelFormat::GREY, 0, 0, 0.0}, options),
+        reader_(path, [this, path](const record::ReadProblem& problem) {
+          spdlog::warn("{}: {}", path, problem.message);
+          if (problem.kind != record::ReadProblem::Kind::truncated) count_corrupt();
+        }) {
+    set_fps(nominal_fps());
+    prime();  // in the body of a final class, so the virtual calls reach this one
+  }
+
+ protected:
+  bool next_frame(image::Frame& out) override { return reader_.next_frame(out); }
+  void rewind() override { reader_.rewind(); }
+
+ private:
+  // Frames per second over the recording, from the summary's statistics (0: unknown).
+  double nominal_fps() const {
+    const auto& summary = reader_.mcap().summary();
+    if (!summary || !summary->statistics) return 0.0;
+    const auto& statistics = *summary->statistics;
+    std::uint64_t frames = 0;
+    for (const auto& [id, count] : statistics.channel_message_counts) {
+      const auto channel = summary->channels.find(id);
+      if (channel != summary->channels.end() && channel->second.message_encoding == record::kFrameEncoding)
+        frames += count;
+    }
+    const double span = static_cast<double>(statistics.message_end_time - statistics.message_start_time) * 1e-9;
+    return frames > 1 && span > 0 ? static_cast<double>(frames - 1) / span : 0.0;
+  }
+
+  record::RecordingReader reader_;
+};
+
+}  // namespace
+
+std::unique_ptr<FrameSource> open_mcap_replay(const std::string& path, const SourceOptions& options) {
+  return std::make_unique<McapReplay>(path, options);
+}
+
+}  // namespace divcam::capture
