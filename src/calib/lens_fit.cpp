@@ -6,6 +6,7 @@
 #include <limits>
 
 #include "divcam/core/error.hpp"
+#include "divcam/model/arc_fit.hpp"
 
 namespace divcam::calib {
 namespace {
@@ -71,25 +72,24 @@ double median_abs(std::vector<double> values) {
   return *mid;
 }
 
-// The line through the undistorted points minimising the algebraic residual
-// sum f^2 with |u| = 1 (the constrained fit of Eq. 29 for the current lens): the e that
-// minimises for a given u is eliminated, and u is the eigenvector of the smallest
-// eigenvalue of the reduced 2x2 scatter matrix.
+// The start for one line with the lens held: the constrained arc fit (Eq. 29) of the
+// model library on the points after the first Eq. 34 step, with the second step's alpha.
+// Where it finds no arc (degenerate points), the chord through the end points.
 void fit_line_for_lens(const Sensor& sensor, const EdgeLine& line, const Globals& g,
                        LineFit& out) {
-  Eigen::Matrix3d scatter = Eigen::Matrix3d::Zero();
-  for (const Vec2& p : line.points) {
-    const Vec2 x1 = first_step(sensor.normalized(p, {g.cu, g.cv}), g.alpha);
-    const Eigen::Vector3d phi(x1.x(), x1.y(), 1.0 + g.alpha2 * x1.squaredNorm());
-    scatter += phi * phi.transpose();
+  std::vector<Vec2> x1;
+  x1.reserve(line.points.size());
+  for (const Vec2& p : line.points) x1.push_back(first_step(sensor.normalized(p, {g.cu, g.cv}), g.alpha));
+  model::Vec3 l;
+  if (const auto arc = model::fit_arc(x1, g.alpha2)) {
+    l = arc->line;
+  } else {
+    const Vec2 chord = x1.back() - x1.front();
+    l << -chord.y(), chord.x(), chord.y() * x1.front().x() - chord.x() * x1.front().y();
   }
-  const Eigen::Matrix2d reduced = scatter.topLeftCorner<2, 2>() -
-                                  scatter.topRightCorner<2, 1>() *
-                                      scatter.bottomLeftCorner<1, 2>() / scatter(2, 2);
-  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eigen(reduced);
-  const Vec2 u = eigen.eigenvectors().col(0);
-  out.theta = std::atan2(u.y(), u.x());
-  out.e = -scatter.bottomLeftCorner<1, 2>().dot(u) / scatter(2, 2);
+  const double norm = l.head<2>().norm();
+  out.theta = std::atan2(l.y(), l.x());
+  out.e = l.z() / norm;
 }
 
 class JointFit {
