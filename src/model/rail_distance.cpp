@@ -1,5 +1,6 @@
 #include "divcam/model/rail_distance.hpp"
 
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
 #include <optional>
@@ -18,10 +19,22 @@ void check_gauge(double gauge) {
   }
 }
 
+// Below this sine of their projective angle two rail circles count as one.
+constexpr double kSameCircle = 1e-12;
+
+bool any_two_coincide(const std::array<Vec3, 4>& m) {
+  for (int i = 0; i < 4; ++i)
+    for (int j = i + 1; j < 4; ++j)
+      if (!(m[i].normalized().cross(m[j].normalized()).norm() > kSameCircle)) return true;
+  return false;
+}
+
 // Eq. 27-28, and the cross-ratio behind them for the propagation.
 RailDistance evaluate(const std::array<Vec3, 4>& m, double gauge, std::optional<CrossRatio>& ratio) {
   RailDistance result;
   ratio = cross_ratio(m[0], m[3], m[2], m[1]);  // q = (m1, m4; m3, m2), Eq. 27
+  // Four distinct rails: a shared circle would give q = 0, 1 or infinity by coincidence.
+  if (ratio && any_two_coincide(m)) ratio.reset();
   if (!ratio) return result;
   result.q = ratio->value;
   result.collinearity = ratio->collinearity;

@@ -9,8 +9,10 @@
 // The centres are homogeneous, (m, 1) ~ (n, s), as circle_centre_of_line() and
 // fit_arc() return them, so rails through the image centre (s -> 0) are no special case.
 // Because (n, s) = diag(1, 1, -2 alpha) l, the cross-ratio of the centres equals that of
-// the undistorted scene lines l (Eq. 23), so the lines may be passed instead: that also
-// works for alpha == 0, where all centres are at infinity.
+// the undistorted scene lines l (Eq. 23), so the lines may be passed instead. For
+// alpha == 0 the centres (n, 0) are the lines projected onto the line at infinity, which
+// keeps the cross-ratio unless the rails' images are parallel (a camera looking straight
+// down): the lines always work.
 //
 // Uncertainty: with a 3x3 covariance per homogeneous centre (in the same scale as the
 // centre, e.g. ArcFit::centre_covariance), sigma is the first-order standard deviation of
