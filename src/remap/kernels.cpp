@@ -7,7 +7,6 @@ namespace {
 
 constexpr int kBits = UndistortMap::kFractionBits;
 constexpr std::int32_t kOne = UndistortMap::kOne;
-constexpr std::int32_t kHalf = kOne / 2;
 constexpr std::uint8_t kNeutralChroma = 128;
 
 bool inside(SourcePosition p, const Plane& s) {
@@ -15,53 +14,88 @@ bool inside(SourcePosition p, const Plane& s) {
          static_cast<std::uint32_t>(p.y) <= static_cast<std::uint32_t>((s.height - 1) * kOne);
 }
 
-// The four taps of a bilinear sample at a valid position. x0 stops at width-2 so that
-// x0+1 stays inside the plane (at the last column fx is then kOne).
+// The four taps of a bilinear sample at a valid position with `Bits` fractional bits.
+// x0 stops at width-2 so that x0+1 stays inside the plane (at the last column fx is then
+// one whole pixel).
 struct Taps {
   std::size_t offset;  // of the top-left tap
   int fx;
   int fy;
 };
 
+template <int Bits>
 Taps bilinear_taps(SourcePosition p, const Plane& s, int step) {
-  const int x0 = std::min(p.x >> kBits, s.width - 2);
-  const int y0 = std::min(p.y >> kBits, s.height - 2);
+  const int x0 = std::min(p.x >> Bits, s.width - 2);
+  const int y0 = std::min(p.y >> Bits, s.height - 2);
   return {static_cast<std::size_t>(y0) * s.stride + static_cast<std::size_t>(x0) * step,
-          p.x - x0 * kOne, p.y - y0 * kOne};
+          p.x - (x0 << Bits), p.y - (y0 << Bits)};
 }
 
+template <int Bits>
 std::size_t nearest_offset(SourcePosition p, const Plane& s, int step) {
-  return static_cast<std::size_t>((p.y + kHalf) >> kBits) * s.stride +
-         static_cast<std::size_t>((p.x + kHalf) >> kBits) * step;
+  constexpr int half = 1 << (Bits - 1);
+  return static_cast<std::size_t>((p.y + half) >> Bits) * s.stride +
+         static_cast<std::size_t>((p.x + half) >> Bits) * step;
 }
 
-// Exact fixed-point bilinear interpolation of the taps, rounded: a*(1-fx) + b*fx per row,
-// then the rows (every intermediate is exact in 32 bits: 255 * 2^14 < 2^31).
-std::uint8_t lerp(const std::uint8_t* p, std::size_t stride, int step, int fx, int fy) {
+// Exact fixed-point bilinear interpolation of the taps, a*(1-fx) + b*fx per row, then
+// the rows, in units of 2^-(2 Bits) levels (exact in 32 bits for Bits <= 11).
+static_assert(UndistortMap::kFractionBits + 1 <= 11);
+template <int Bits>
+int lerp_exact(const std::uint8_t* p, std::size_t stride, int step, int fx, int fy) {
   const int a = p[0], b = p[step], c = p[stride], d = p[stride + step];
-  const int top = a * kOne + (b - a) * fx;
-  const int bottom = c * kOne + (d - c) * fx;
-  return static_cast<std::uint8_t>((top * kOne + (bottom - top) * fy + (1 << (2 * kBits - 1))) >>
-                                   (2 * kBits));
+  const int top = (a << Bits) + (b - a) * fx;
+  const int bottom = (c << Bits) + (d - c) * fx;
+  return (top << Bits) + (bottom - top) * fy;
 }
 
-template <bool Nearest>
+template <int Bits>
+std::uint8_t lerp(const std::uint8_t* p, std::size_t stride, int step, int fx, int fy) {
+  return static_cast<std::uint8_t>((lerp_exact<Bits>(p, stride, step, fx, fy) + (1 << (2 * Bits - 1))) >>
+                                   (2 * Bits));
+}
+
+// A sample at p (Bits fractional bits), rounded to 8 bits.
+template <int Bits, bool Nearest>
 std::uint8_t sample(const Plane& s, int step, int channel, SourcePosition p) {
   if constexpr (Nearest) {
-    return s.data[nearest_offset(p, s, step) + channel];
+    return s.data[nearest_offset<Bits>(p, s, step) + channel];
   } else {
-    const Taps t = bilinear_taps(p, s, step);
-    return lerp(s.data + t.offset + channel, s.stride, step, t.fx, t.fy);
+    const Taps t = bilinear_taps<Bits>(p, s, step);
+    return lerp<Bits>(s.data + t.offset + channel, s.stride, step, t.fx, t.fy);
   }
 }
 
+// The same with kPreciseBits fractional bits of a level kept (for the fused conversion).
+constexpr int kPreciseBits = 6;
+template <int Bits, bool Nearest>
+int sample_precise(const Plane& s, int step, int channel, SourcePosition p) {
+  if constexpr (Nearest) {
+    return s.data[nearest_offset<Bits>(p, s, step) + channel] << kPreciseBits;
+  } else {
+    const Taps t = bilinear_taps<Bits>(p, s, step);
+    constexpr int shift = 2 * Bits - kPreciseBits;
+    return (lerp_exact<Bits>(s.data + t.offset + channel, s.stride, step, t.fx, t.fy) + (1 << (shift - 1))) >>
+           shift;
+  }
+}
+
+// Chroma positions carry one bit more than luma positions: a chroma plane at half the
+// luma resolution keeps the LUT's full precision (1/512 chroma px = 1/256 luma px).
+constexpr int kChromaBits = kBits + 1;
+
 // The YUYV chroma plane: sample m of a row holds U at byte 4m+1 and V at 4m+3, co-sited
-// with luma pixel 2m, so a luma position x is chroma position x/2 (clamped: the last
-// luma column lies half a chroma sample past the last chroma sample).
+// with luma pixel 2m, so luma position x is chroma position x/2: the luma fixed-point x
+// is the chroma x with kChromaBits. Clamped: the last luma column lies half a chroma
+// sample past the last chroma sample.
 Plane yuyv_chroma(const Plane& yuyv) { return {yuyv.data, yuyv.stride, yuyv.width / 2, yuyv.height}; }
 
-SourcePosition clamp_to(const Plane& s, std::int32_t x, std::int32_t y) {
-  return {std::clamp(x, 0, (s.width - 1) * kOne), std::clamp(y, 0, (s.height - 1) * kOne)};
+SourcePosition clamp_chroma(const Plane& s, std::int32_t x, std::int32_t y) {
+  return {std::clamp(x, 0, (s.width - 1) << kChromaBits), std::clamp(y, 0, (s.height - 1) << kChromaBits)};
+}
+
+SourcePosition yuyv_chroma_position(const Plane& chroma, SourcePosition luma) {
+  return clamp_chroma(chroma, luma.x, luma.y * 2);
 }
 
 // OpenCV's BT.601 limited-range YUV -> RGB in 20-bit fixed point (modules/imgproc,
@@ -71,14 +105,16 @@ constexpr int kCY = 1220542, kCUB = 2116026, kCUG = -409993, kCVG = -852492, kCV
 
 std::uint8_t saturate(int v) { return static_cast<std::uint8_t>(std::clamp(v, 0, 255)); }
 
+// From Y, U, V with kPreciseBits fractional bits; for whole levels this is exactly
+// OpenCV's formula (every term scaled by 2^kPreciseBits).
 void yuv_to_bgr(int y, int u, int v, std::uint8_t* bgr) {
-  const int luma = std::max(0, y - 16) * kCY;
-  const int round = 1 << (kShift - 1);
-  u -= 128;
-  v -= 128;
-  bgr[0] = saturate((luma + round + kCUB * u) >> kShift);
-  bgr[1] = saturate((luma + round + kCVG * v + kCUG * u) >> kShift);
-  bgr[2] = saturate((luma + round + kCVR * v) >> kShift);
+  constexpr int shift = kShift + kPreciseBits;
+  const std::int64_t luma = std::int64_t{std::max(0, y - (16 << kPreciseBits))} * kCY + (std::int64_t{1} << (shift - 1));
+  u -= 128 << kPreciseBits;
+  v -= 128 << kPreciseBits;
+  bgr[0] = saturate(static_cast<int>((luma + std::int64_t{kCUB} * u) >> shift));
+  bgr[1] = saturate(static_cast<int>((luma + std::int64_t{kCVG} * v + std::int64_t{kCUG} * u) >> shift));
+  bgr[2] = saturate(static_cast<int>((luma + std::int64_t{kCVR} * v) >> shift));
 }
 
 }  // namespace
@@ -93,12 +129,12 @@ void remap_row_packed(const Plane& src, const RowArgs& row) {
       continue;
     }
     if constexpr (Nearest) {
-      const std::uint8_t* s = src.data + nearest_offset(p, src, Step);
+      const std::uint8_t* s = src.data + nearest_offset<kBits>(p, src, Step);
       for (int c = 0; c < Channels; ++c) out[c] = s[c];
     } else {
-      const Taps t = bilinear_taps(p, src, Step);
+      const Taps t = bilinear_taps<kBits>(p, src, Step);
       for (int c = 0; c < Channels; ++c)
-        out[c] = lerp(src.data + t.offset + c, src.stride, Step, t.fx, t.fy);
+        out[c] = lerp<kBits>(src.data + t.offset + c, src.stride, Step, t.fx, t.fy);
     }
   }
 }
@@ -109,8 +145,8 @@ void remap_row_yuyv(const Plane& src, const RowArgs& row) {
   std::uint8_t* out = row.dst;
   for (int i = 0; i < row.count; i += 2, out += 4) {
     const SourcePosition even = row.positions[i], odd = row.positions[i + 1];
-    out[0] = inside(even, src) ? sample<Nearest>(src, 2, 0, even) : row.fill;
-    out[2] = inside(odd, src) ? sample<Nearest>(src, 2, 0, odd) : row.fill;
+    out[0] = inside(even, src) ? sample<kBits, Nearest>(src, 2, 0, even) : row.fill;
+    out[2] = inside(odd, src) ? sample<kBits, Nearest>(src, 2, 0, odd) : row.fill;
     // The pair's chroma is sited at its even pixel; fall back to the odd one at the edge
     // of the valid region.
     const SourcePosition* siting = inside(even, src) ? &even : inside(odd, src) ? &odd : nullptr;
@@ -118,9 +154,9 @@ void remap_row_yuyv(const Plane& src, const RowArgs& row) {
       out[1] = out[3] = kNeutralChroma;
       continue;
     }
-    const SourcePosition c = clamp_to(chroma, siting->x >> 1, siting->y);
-    out[1] = sample<Nearest>(chroma, 4, 1, c);
-    out[3] = sample<Nearest>(chroma, 4, 3, c);
+    const SourcePosition c = yuyv_chroma_position(chroma, *siting);
+    out[1] = sample<kChromaBits, Nearest>(chroma, 4, 1, c);
+    out[3] = sample<kChromaBits, Nearest>(chroma, 4, 3, c);
   }
 }
 
@@ -134,9 +170,9 @@ void remap_row_yuyv_to_bgr(const Plane& src, const RowArgs& row) {
       out[0] = out[1] = out[2] = row.fill;
       continue;
     }
-    const SourcePosition c = clamp_to(chroma, p.x >> 1, p.y);
-    yuv_to_bgr(sample<Nearest>(src, 2, 0, p), sample<Nearest>(chroma, 4, 1, c),
-               sample<Nearest>(chroma, 4, 3, c), out);
+    const SourcePosition c = yuyv_chroma_position(chroma, p);
+    yuv_to_bgr(sample_precise<kBits, Nearest>(src, 2, 0, p), sample_precise<kChromaBits, Nearest>(chroma, 4, 1, c),
+               sample_precise<kChromaBits, Nearest>(chroma, 4, 3, c), out);
   }
 }
 
@@ -153,10 +189,11 @@ void remap_row_nv12_chroma(const Plane& uv, const RowArgs& top, const SourcePosi
       out[0] = out[1] = kNeutralChroma;
       continue;
     }
-    const std::int32_t x = (a.x + b.x) >> 1, y = (a.y + b.y) >> 1;
-    const SourcePosition c = clamp_to(uv, x >> 1, (y - kHalf) >> 1);
-    out[0] = sample<Nearest>(uv, 2, 0, c);
-    out[1] = sample<Nearest>(uv, 2, 1, c);
+    // In chroma units with kChromaBits: x/2 is the mean luma x, (y - 1/2)/2 the mean luma y
+    // less half a luma pixel.
+    const SourcePosition c = clamp_chroma(uv, (a.x + b.x) >> 1, (a.y + b.y - kOne) >> 1);
+    out[0] = sample<kChromaBits, Nearest>(uv, 2, 0, c);
+    out[1] = sample<kChromaBits, Nearest>(uv, 2, 1, c);
   }
 }
 

@@ -15,9 +15,9 @@ namespace {
 
 using test::ExactMapping;
 
-constexpr double kStep = 1.0 / UndistortMap::kOne;  // one LUT quantum in pixels
+constexpr double kStep = 1.0 / UndistortMap::kOne;  // one LUT quantum in pixels (1/256)
 
-// Every valid LUT position is the exact one rounded to the 1/128 px grid, and the LUT
+// Every valid LUT position is the exact one rounded to the LUT's grid, and the LUT
 // marks a pixel invalid only where the exact position is out of the domain, out of the
 // source, or within half a quantum of the source border.
 long expect_map_matches(const UndistortMap& map, const ExactMapping& exact) {
@@ -48,7 +48,7 @@ long expect_map_matches(const UndistortMap& map, const ExactMapping& exact) {
   return checked;
 }
 
-TEST(UndistortMap, PositionsAreEq6RoundedTo1Over128PxForRandomLenses) {
+TEST(UndistortMap, PositionsAreEq6RoundedToTheLutQuantumForRandomLenses) {
   std::mt19937 rng(41);
   std::uniform_real_distribution<double> alpha(-0.5, 0.3), scale(0.6, 1.6);
   std::uniform_int_distribution<int> size(31, 260);

@@ -4,8 +4,9 @@
 // (output_geometry.hpp) -> distorted x by the model's closed-form inverse (Eq. 6, or
 // Eq. 35 for the iterated model) -> source pixel (Eq. 1 solved for the pixel).
 //
-// Positions are fixed point with kFractionBits = 7 fractional bits (1/128 px; OpenCV's
-// CV_16SC2 maps have 1/32). With the distortion centre at the sensor centre (the paper's
+// Positions are fixed point with kFractionBits = 8 fractional bits (1/256 px; OpenCV's
+// CV_16SC2 maps have 1/32): the position error of 1/512 px keeps bilinear results within
+// 1.2 levels of the exact value even on noise, where gradients reach 255 levels/px. With the distortion centre at the sensor centre (the paper's
 // Eq. 1) the map is symmetric under u -> W-1-u and v -> H-1-v, and source positions
 // mirror as x -> (W_src-1) - x: only the top-left quadrant is stored, 8 bytes per four
 // output pixels = 2 bytes per pixel. A decentred model keeps the full map (8 bytes/px).
@@ -33,7 +34,7 @@ struct SourcePosition {
 
 class UndistortMap {
  public:
-  static constexpr int kFractionBits = 7;
+  static constexpr int kFractionBits = 8;
   static constexpr std::int32_t kOne = 1 << kFractionBits;
 
   // Throws divcam::Error for a source smaller than 2x2, a bad output size or a policy

@@ -1,0 +1,434 @@
+// The remap kernels against the exact double-precision bilinear reference of
+// reference.hpp (the analytic mapping of Eq. 1 and Eq. 6, independent of the LUT), and
+// against cv::remap.
+#include <gtest/gtest.h>
+
+#include <opencv2/imgproc.hpp>
+#include <random>
+
+#include "divcam/core/error.hpp"
+#include "divcam/image/convert.hpp"
+#include "divcam/model/division.hpp"
+#include "divcam/remap/remap.hpp"
+#include "reference.hpp"
+
+namespace divcam::remap {
+namespace {
+
+using image::PixelFormat;
+using test::ErrorStats;
+using test::Point;
+
+// The images of the tests, as cv::Mats: GREY 8UC1, BGR24 8UC3, YUYV 8UC2 (Y, then U or
+// V), NV12 8UC1 with 3H/2 rows.
+image::FrameView view_of(const cv::Mat& m, PixelFormat format) {
+  const int height = format == PixelFormat::NV12 ? m.rows * 2 / 3 : m.rows;
+  return {format, m.cols, height, m.step, {m.data, m.step * m.rows}};
+}
+
+cv::Mat run(const UndistortMap& map, const cv::Mat& src, PixelFormat in, PixelFormat out,
+            RemapOptions options = {}) {
+  image::Frame frame;
+  remap(map, view_of(src, in), out, frame, options);
+  return image::wrap(frame.view()).clone();
+}
+
+struct Case {
+  int width;
+  int height;
+  double alpha;
+  OutputGeometry geometry;
+};
+
+// Random lens in [-0.5, 0.3], size (even, for the 4:2:x formats) and policy.
+Case random_case(std::mt19937& rng) {
+  std::uniform_real_distribution<double> alpha(-0.5, 0.3);
+  std::uniform_int_distribution<int> half(30, 110), policy(0, 3);
+  Case c{2 * half(rng), 2 * half(rng), alpha(rng), {}};
+  c.geometry.policy = static_cast<Policy>(policy(rng));
+  c.geometry.scale = 0.9;
+  return c;
+}
+
+test::ExactMapping exact_for(const Case& c, const UndistortMap& map) {
+  const double a = c.alpha;
+  return {c.width, c.height, map.width(), map.height(), map.scale(), {0, 0},
+          [a](double r2) { return test::eq6_factor(a, r2); }};
+}
+
+std::string describe(const Case& c) {
+  return "alpha " + std::to_string(c.alpha) + " " + std::to_string(c.width) + "x" +
+         std::to_string(c.height) + " " + to_string(c.geometry);
+}
+
+// Issue 4: at most 1 level off the ideal 8-bit result on 99.9 % of the valid pixels and
+// never more than 2.
+void expect_accurate(const ErrorStats& s, const std::string& what) {
+  EXPECT_GT(s.compared, 1000) << what;
+  EXPECT_LE(s.over_one_fraction(), 0.001) << what << ": " << s.over_one << " of " << s.compared;
+  EXPECT_LE(s.max_error, 2) << what;
+}
+
+enum class Scene { random, rendered };
+
+cv::Mat scene(Scene kind, int width, int height, int channels, std::uint32_t seed) {
+  return kind == Scene::random ? test::random_image(width, height, channels, seed)
+                               : test::rendered_image(width, height, channels, seed);
+}
+
+// Packed formats whose every output channel is a bilinear sample of one source channel at
+// the pixel's own position: GREY, BGR24, YUYV -> GREY (the Y channel).
+void check_packed(PixelFormat in, PixelFormat out, int channels, Scene kind, std::uint32_t seed) {
+  std::mt19937 rng(seed);
+  for (int trial = 0; trial < 6; ++trial) {
+    const Case c = random_case(rng);
+    const UndistortMap map(model::Normalization(c.width, c.height), model::DivisionModel(c.alpha), c.geometry);
+    const cv::Mat src = scene(kind, c.width, c.height, in == PixelFormat::YUYV ? 2 : channels, seed + trial);
+    const cv::Mat result = run(map, src, in, out);
+    const cv::Mat mask = map.validity_mask();
+    const auto exact = exact_for(c, map);
+    ErrorStats stats;
+    for (int v = 0; v < map.height(); ++v)
+      for (int u = 0; u < map.width(); ++u) {
+        const auto* o = result.ptr<std::uint8_t>(v) + u * channels;
+        const auto e = exact(u, v);
+        if (!mask.at<std::uint8_t>(v, u)) {
+          for (int k = 0; k < channels; ++k) ASSERT_EQ(o[k], 0) << "fill at " << u << "," << v;
+          continue;
+        }
+        if (!e || !test::inside(*e, c.width, c.height)) continue;  // within 1/256 px of the border
+        for (int k = 0; k < channels; ++k) stats.add(o[k], test::bilinear(src, k, *e));
+      }
+    expect_accurate(stats, describe(c));
+  }
+}
+
+TEST(Remap, Grey8MatchesExactBilinearOnRandomImages) { check_packed(PixelFormat::GREY, PixelFormat::GREY, 1, Scene::random, 100); }
+TEST(Remap, Grey8MatchesExactBilinearOnRenderedImages) { check_packed(PixelFormat::GREY, PixelFormat::GREY, 1, Scene::rendered, 200); }
+TEST(Remap, Bgr24MatchesExactBilinearOnRandomImages) { check_packed(PixelFormat::BGR24, PixelFormat::BGR24, 3, Scene::random, 300); }
+TEST(Remap, Bgr24MatchesExactBilinearOnRenderedImages) { check_packed(PixelFormat::BGR24, PixelFormat::BGR24, 3, Scene::rendered, 400); }
+TEST(Remap, YuyvToGreyMatchesExactBilinearOfLumaOnRandomImages) { check_packed(PixelFormat::YUYV, PixelFormat::GREY, 1, Scene::random, 500); }
+TEST(Remap, YuyvToGreyMatchesExactBilinearOfLumaOnRenderedImages) { check_packed(PixelFormat::YUYV, PixelFormat::GREY, 1, Scene::rendered, 600); }
+
+// The planes of a YUYV image (8UC2): Y (W x H), U and V (W/2 x H, co-sited with the even
+// pixels).
+struct YuyvPlanes {
+  cv::Mat y, u, v;
+};
+YuyvPlanes planes_of(const cv::Mat& yuyv) {
+  YuyvPlanes p{cv::Mat(yuyv.rows, yuyv.cols, CV_8UC1), cv::Mat(yuyv.rows, yuyv.cols / 2, CV_8UC1),
+               cv::Mat(yuyv.rows, yuyv.cols / 2, CV_8UC1)};
+  for (int r = 0; r < yuyv.rows; ++r)
+    for (int x = 0; x < yuyv.cols; ++x) {
+      const auto* px = yuyv.ptr<std::uint8_t>(r) + 2 * x;
+      p.y.at<std::uint8_t>(r, x) = px[0];
+      (x % 2 ? p.v : p.u).at<std::uint8_t>(r, x / 2) = px[1];
+    }
+  return p;
+}
+
+// A luma position in chroma coordinates of a plane co-sited with the even pixels,
+// clamped to the plane (the last luma column is half a chroma sample past the last).
+Point chroma_point(Point luma, const cv::Mat& plane, double y_offset, double y_scale) {
+  return {std::clamp(luma.x / 2, 0.0, plane.cols - 1.0),
+          std::clamp((luma.y - y_offset) * y_scale, 0.0, plane.rows - 1.0)};
+}
+
+TEST(Remap, YuyvToYuyvMatchesExactBilinearOfEachPlane) {
+  for (Scene kind : {Scene::random, Scene::rendered}) {
+    std::mt19937 rng(700 + static_cast<int>(kind));
+    for (int trial = 0; trial < 6; ++trial) {
+      const Case c = random_case(rng);
+      const UndistortMap map(model::Normalization(c.width, c.height), model::DivisionModel(c.alpha), c.geometry);
+      const cv::Mat src = scene(kind, c.width, c.height, 2, 70 + trial);
+      const YuyvPlanes planes = planes_of(src);
+      const cv::Mat result = run(map, src, PixelFormat::YUYV, PixelFormat::YUYV);
+      const cv::Mat mask = map.validity_mask();
+      const auto exact = exact_for(c, map);
+      ErrorStats luma, chroma;
+      for (int v = 0; v < map.height(); ++v)
+        for (int u = 0; u < map.width(); ++u) {
+          const auto e = exact(u, v);
+          const auto* o = result.ptr<std::uint8_t>(v) + 2 * u;
+          if (!e || !test::inside(*e, c.width, c.height) || !mask.at<std::uint8_t>(v, u)) continue;
+          luma.add(o[0], test::bilinear(planes.y, 0, *e));
+          if (u % 2 == 0) {  // the pair's chroma, sited at its even pixel
+            const Point cp = chroma_point(*e, planes.u, 0, 1);
+            chroma.add(o[1], test::bilinear(planes.u, 0, cp));
+            chroma.add(o[3], test::bilinear(planes.v, 0, cp));
+          }
+        }
+      expect_accurate(luma, "Y " + describe(c));
+      expect_accurate(chroma, "UV " + describe(c));
+    }
+  }
+}
+
+// OpenCV's BT.601 limited-range conversion (COLOR_YUV2BGR_YUYV) in double.
+void bt601_to_bgr(double y, double u, double v, double bgr[3]) {
+  const double luma = std::max(0.0, y - 16) * 1220542 / 1048576.0;
+  bgr[0] = std::clamp(luma + 2116026 / 1048576.0 * (u - 128), 0.0, 255.0);
+  bgr[1] = std::clamp(luma - 852492 / 1048576.0 * (v - 128) - 409993 / 1048576.0 * (u - 128), 0.0, 255.0);
+  bgr[2] = std::clamp(luma + 1673527 / 1048576.0 * (v - 128), 0.0, 255.0);
+}
+
+TEST(Remap, YuyvToBgrFusedMatchesExactInterpolationThenBt601) {
+  for (Scene kind : {Scene::random, Scene::rendered}) {
+    std::mt19937 rng(800 + static_cast<int>(kind));
+    for (int trial = 0; trial < 4; ++trial) {
+      const Case c = random_case(rng);
+      const UndistortMap map(model::Normalization(c.width, c.height), model::DivisionModel(c.alpha), c.geometry);
+      const cv::Mat src = scene(kind, c.width, c.height, 2, 80 + trial);
+      const YuyvPlanes planes = planes_of(src);
+      const cv::Mat result = run(map, src, PixelFormat::YUYV, PixelFormat::BGR24);
+      const cv::Mat mask = map.validity_mask();
+      const auto exact = exact_for(c, map);
+      ErrorStats stats;
+      for (int v = 0; v < map.height(); ++v)
+        for (int u = 0; u < map.width(); ++u) {
+          const auto e = exact(u, v);
+          if (!e || !test::inside(*e, c.width, c.height) || !mask.at<std::uint8_t>(v, u)) continue;
+          const Point cp = chroma_point(*e, planes.u, 0, 1);
+          double bgr[3];
+          bt601_to_bgr(test::bilinear(planes.y, 0, *e), test::bilinear(planes.u, 0, cp),
+                       test::bilinear(planes.v, 0, cp), bgr);
+          for (int k = 0; k < 3; ++k) stats.add(result.ptr<std::uint8_t>(v)[3 * u + k], bgr[k]);
+        }
+      if (kind == Scene::rendered) {
+        expect_accurate(stats, describe(c));
+      } else {
+        // On noise the conversion's gains multiply the interpolation error of Y (up to
+        // 2 * 255/512 levels from the 1/512 px position error) and of U, V (half that,
+        // chroma positions being twice as fine in chroma pixels): for B,
+        // 1.164 * 1 + 2.018 * 0.5 + 0.5 (rounding) < 3.
+        EXPECT_LE(stats.max_error, 3) << describe(c);
+        EXPECT_LE(stats.over_one_fraction(), 0.01) << describe(c);
+      }
+    }
+  }
+}
+
+TEST(Remap, Nv12MatchesExactBilinearOfEachPlane) {
+  for (Scene kind : {Scene::random, Scene::rendered}) {
+    std::mt19937 rng(900 + static_cast<int>(kind));
+    for (int trial = 0; trial < 6; ++trial) {
+      const Case c = random_case(rng);
+      const UndistortMap map(model::Normalization(c.width, c.height), model::DivisionModel(c.alpha), c.geometry);
+      const cv::Mat src = scene(kind, c.width, c.height * 3 / 2, 1, 90 + trial);
+      const cv::Mat y = src.rowRange(0, c.height);
+      // The UV plane as two W/2 x H/2 planes.
+      cv::Mat uv = src.rowRange(c.height, c.height * 3 / 2).clone().reshape(2);
+      std::vector<cv::Mat> u_v;
+      cv::split(uv, u_v);
+      const cv::Mat result = run(map, src, PixelFormat::NV12, PixelFormat::NV12);
+      const cv::Mat mask = map.validity_mask();
+      const auto exact = exact_for(c, map);
+      ErrorStats luma, chroma;
+      for (int v = 0; v < map.height(); ++v)
+        for (int u = 0; u < map.width(); ++u) {
+          const auto e = exact(u, v);
+          if (!e || !test::inside(*e, c.width, c.height) || !mask.at<std::uint8_t>(v, u)) continue;
+          luma.add(result.ptr<std::uint8_t>(v)[u], test::bilinear(y, 0, *e));
+        }
+      // Chroma (i, j) is sited at luma (2i, 2j + 1/2) (MPEG-2), in chroma coordinates
+      // (x/2, (y - 1/2)/2).
+      for (int j = 0; j < map.height() / 2; ++j)
+        for (int i = 0; i < map.width() / 2; ++i) {
+          const auto e = exact(2 * i, 2 * j + 0.5);
+          if (!e || !test::inside(*e, c.width, c.height) || !mask.at<std::uint8_t>(2 * j, 2 * i) ||
+              !mask.at<std::uint8_t>(2 * j + 1, 2 * i))
+            continue;
+          const Point cp = chroma_point(*e, u_v[0], 0.5, 0.5);
+          const auto* o = result.ptr<std::uint8_t>(map.height() + j) + 2 * i;
+          chroma.add(o[0], test::bilinear(u_v[0], 0, cp));
+          chroma.add(o[1], test::bilinear(u_v[1], 0, cp));
+        }
+      expect_accurate(luma, "Y " + describe(c));
+      expect_accurate(chroma, "UV " + describe(c));
+    }
+  }
+}
+
+// Nearest: the source pixel at the exact position rounded, except where the exact
+// position is within the LUT's quantum of a rounding boundary.
+TEST(Remap, NearestPicksTheSourcePixelAtTheRoundedExactPosition) {
+  std::mt19937 rng(1000);
+  for (int trial = 0; trial < 6; ++trial) {
+    const Case c = random_case(rng);
+    const UndistortMap map(model::Normalization(c.width, c.height), model::DivisionModel(c.alpha), c.geometry);
+    const cv::Mat src = test::random_image(c.width, c.height, 3, 10 + trial);
+    const cv::Mat result = run(map, src, PixelFormat::BGR24, PixelFormat::BGR24, {Interpolation::nearest, 0, 0});
+    const cv::Mat mask = map.validity_mask();
+    const auto exact = exact_for(c, map);
+    long compared = 0;
+    for (int v = 0; v < map.height(); ++v)
+      for (int u = 0; u < map.width(); ++u) {
+        const auto e = exact(u, v);
+        if (!e || !test::inside(*e, c.width, c.height) || !mask.at<std::uint8_t>(v, u)) continue;
+        const auto near_half = [](double t) { return std::abs(t - std::floor(t) - 0.5) <= 1.0 / UndistortMap::kOne; };
+        if (near_half(e->x) || near_half(e->y)) continue;
+        ++compared;
+        for (int k = 0; k < 3; ++k)
+          ASSERT_EQ(result.ptr<std::uint8_t>(v)[3 * u + k], test::nearest(src, k, *e)) << u << "," << v;
+      }
+    EXPECT_GT(compared, 1000);
+  }
+}
+
+// alpha = 0 with policy center is the identity (Eq. 3 and Eq. 6 are), for every format,
+// odd sizes included.
+TEST(Remap, AlphaZeroCenterReproducesTheInputExactly) {
+  for (Interpolation interpolation : {Interpolation::bilinear, Interpolation::nearest}) {
+    const RemapOptions options{interpolation, 0, 0};
+    for (auto [w, h] : {std::pair{33, 17}, {64, 48}}) {
+      const UndistortMap map(model::Normalization(w, h), model::DivisionModel(0.0));
+      const cv::Mat grey = test::random_image(w, h, 1, 1), bgr = test::random_image(w, h, 3, 2);
+      EXPECT_EQ(cv::norm(run(map, grey, PixelFormat::GREY, PixelFormat::GREY, options), grey, cv::NORM_INF), 0);
+      EXPECT_EQ(cv::norm(run(map, bgr, PixelFormat::BGR24, PixelFormat::BGR24, options), bgr, cv::NORM_INF), 0);
+    }
+    const UndistortMap map(model::Normalization(64, 48), model::DivisionModel(0.0));
+    const cv::Mat yuyv = test::random_image(64, 48, 2, 3), nv12 = test::random_image(64, 72, 1, 4);
+    EXPECT_EQ(cv::norm(run(map, yuyv, PixelFormat::YUYV, PixelFormat::YUYV, options), yuyv, cv::NORM_INF), 0);
+    EXPECT_EQ(cv::norm(run(map, nv12, PixelFormat::NV12, PixelFormat::NV12, options), nv12, cv::NORM_INF), 0);
+    cv::Mat luma;
+    cv::extractChannel(yuyv, luma, 0);
+    EXPECT_EQ(cv::norm(run(map, yuyv, PixelFormat::YUYV, PixelFormat::GREY, options), luma, cv::NORM_INF), 0);
+    // YUYV -> BGR24: the even pixels, where the chroma is sited, are cv::cvtColor's.
+    cv::Mat bgr;
+    cv::cvtColor(yuyv, bgr, cv::COLOR_YUV2BGR_YUYV);
+    const cv::Mat fused = run(map, yuyv, PixelFormat::YUYV, PixelFormat::BGR24, options);
+    for (int v = 0; v < 48; ++v)
+      for (int u = 0; u < 64; u += 2)
+        ASSERT_EQ(fused.at<cv::Vec3b>(v, u), bgr.at<cv::Vec3b>(v, u)) << u << "," << v;
+  }
+}
+
+TEST(Remap, OutputIsTheSameForEveryThreadCount) {
+  const UndistortMap map(model::Normalization(320, 240), model::DivisionModel(-0.35), {Policy::fit});
+  const cv::Mat bgr = test::random_image(320, 240, 3, 5), yuyv = test::random_image(320, 240, 2, 6),
+                nv12 = test::random_image(320, 360, 1, 7);
+  for (auto [src, in, out] : {std::tuple{bgr, PixelFormat::BGR24, PixelFormat::BGR24},
+                              {yuyv, PixelFormat::YUYV, PixelFormat::YUYV},
+                              {yuyv, PixelFormat::YUYV, PixelFormat::BGR24},
+                              {nv12, PixelFormat::NV12, PixelFormat::NV12}}) {
+    const cv::Mat one = run(map, src, in, out, {Interpolation::bilinear, 1, 0});
+    for (int threads : {0, 2, 3, 7})
+      EXPECT_EQ(cv::norm(run(map, src, in, out, {Interpolation::bilinear, threads, 0}), one, cv::NORM_INF), 0)
+          << threads << " threads, " << image::name(out);
+  }
+}
+
+// A caller's buffer with a padded stride (a shared-memory slot): the pixels are those of
+// a compact output and the padding is untouched; the source may be padded too.
+TEST(Remap, WritesIntoAnyStrideAndLeavesPaddingAlone) {
+  const UndistortMap map(model::Normalization(100, 60), model::DivisionModel(-0.2));
+  const cv::Mat grey = test::random_image(100, 60, 1, 8);
+  cv::Mat padded_source(60, 131, CV_8UC1, cv::Scalar(7));
+  grey.copyTo(padded_source.colRange(0, 100));
+  const cv::Mat expected = run(map, grey, PixelFormat::GREY, PixelFormat::GREY);
+  for (auto format : {PixelFormat::GREY, PixelFormat::BGR24}) {
+    const cv::Mat src = format == PixelFormat::GREY ? padded_source.colRange(0, 100) : test::random_image(100, 60, 3, 9);
+    const std::size_t row_bytes = image::min_stride(format, 100), stride = row_bytes + 37;
+    std::vector<std::uint8_t> buffer(stride * 59 + row_bytes, 0xAB);
+    remap(map, view_of(src, format), {format, buffer, stride});
+    const cv::Mat compact = run(map, src, format, format);
+    for (int v = 0; v < 60; ++v) {
+      ASSERT_EQ(std::memcmp(buffer.data() + v * stride, compact.ptr(v), row_bytes), 0) << v;
+      if (v + 1 < 60) {
+        for (std::size_t i = row_bytes; i < stride; ++i) ASSERT_EQ(buffer[v * stride + i], 0xAB);
+      }
+    }
+    if (format == PixelFormat::GREY) {
+      EXPECT_EQ(cv::norm(compact, expected, cv::NORM_INF), 0);
+    }
+  }
+}
+
+TEST(Remap, FillsInvalidPixelsWithTheFillValue) {
+  const UndistortMap map(model::Normalization(80, 60), model::DivisionModel(-0.4), {Policy::fit});
+  const cv::Mat mask = map.validity_mask();
+  ASSERT_GT(cv::countNonZero(mask == 0), 0);
+  const cv::Mat yuyv = test::random_image(80, 60, 2, 10);
+  const cv::Mat grey = run(map, yuyv, PixelFormat::YUYV, PixelFormat::GREY, {Interpolation::bilinear, 0, 40});
+  const cv::Mat out = run(map, yuyv, PixelFormat::YUYV, PixelFormat::YUYV, {Interpolation::bilinear, 0, 40});
+  for (int v = 0; v < 60; ++v)
+    for (int u = 0; u < 80; ++u) {
+      if (mask.at<std::uint8_t>(v, u)) continue;
+      EXPECT_EQ(grey.at<std::uint8_t>(v, u), 40);
+      EXPECT_EQ(out.at<cv::Vec2b>(v, u)[0], 40);
+      if (!mask.at<std::uint8_t>(v, u ^ 1)) {
+        EXPECT_EQ(out.at<cv::Vec2b>(v, u)[1], 128);  // neutral chroma of a wholly invalid pair
+      }
+    }
+}
+
+// cv::remap with float maps of the exact positions and INTER_LINEAR. OpenCV rounds every
+// position to 1/32 px (INTER_TAB_SIZE) even for float maps and uses 15-bit weights, so
+// its error against the exact reference reaches 0.5 + 255 * 2/64 < 9 levels on noise; the
+// LUT's 1/256 px keeps ours below 2, so the two differ by at most 11.
+TEST(Remap, AgreesWithCvRemapFloatMapsUpToOpenCvsQuantisation) {
+  std::mt19937 rng(1100);
+  for (Scene kind : {Scene::random, Scene::rendered}) {
+    for (int trial = 0; trial < 3; ++trial) {
+      Case c = random_case(rng);
+      c.geometry = {};
+      const UndistortMap map(model::Normalization(c.width, c.height), model::DivisionModel(c.alpha));
+      const cv::Mat src = scene(kind, c.width, c.height, 1, 20 + trial);
+      const auto exact = exact_for(c, map);
+      cv::Mat map_x(c.height, c.width, CV_32FC1), map_y(c.height, c.width, CV_32FC1);
+      for (int v = 0; v < c.height; ++v)
+        for (int u = 0; u < c.width; ++u) {
+          const auto e = exact(u, v);
+          map_x.at<float>(v, u) = e ? static_cast<float>(e->x) : -10.f;
+          map_y.at<float>(v, u) = e ? static_cast<float>(e->y) : -10.f;
+        }
+      cv::Mat theirs;
+      cv::remap(src, theirs, map_x, map_y, cv::INTER_LINEAR, cv::BORDER_CONSTANT, 0);
+      const cv::Mat ours = run(map, src, PixelFormat::GREY, PixelFormat::GREY);
+      const cv::Mat mask = map.validity_mask();
+      ErrorStats our_error, their_error;
+      double largest_difference = 0;
+      for (int v = 0; v < c.height; ++v)
+        for (int u = 0; u < c.width; ++u) {
+          const auto e = exact(u, v);
+          if (!mask.at<std::uint8_t>(v, u) || !e || test::border_distance(*e, c.width, c.height) < 1) continue;
+          const double ref = test::bilinear(src, 0, *e);
+          our_error.add(ours.at<std::uint8_t>(v, u), ref);
+          their_error.add(theirs.at<std::uint8_t>(v, u), ref);
+          largest_difference = std::max(largest_difference, std::abs(double(ours.at<std::uint8_t>(v, u)) - theirs.at<std::uint8_t>(v, u)));
+        }
+      EXPECT_LE(our_error.max_error, 2);
+      EXPECT_LE(their_error.max_error, 9);
+      EXPECT_LE(largest_difference, 11);
+      EXPECT_LE(our_error.over_one, their_error.over_one) << describe(c);
+    }
+  }
+}
+
+TEST(Remap, RejectsMismatchedOrUnsupportedInput) {
+  const UndistortMap map(model::Normalization(64, 48), model::DivisionModel(-0.2));
+  const cv::Mat grey = test::random_image(64, 48, 1, 11), small = test::random_image(32, 48, 1, 12);
+  image::Frame out;
+  EXPECT_THROW(remap(map, view_of(small, PixelFormat::GREY), PixelFormat::GREY, out), Error);
+  EXPECT_THROW(remap(map, view_of(grey, PixelFormat::GREY), PixelFormat::BGR24, out), Error);
+  EXPECT_THROW(remap(map, view_of(grey, PixelFormat::GREY), PixelFormat::YUYV, out), Error);
+  image::FrameView truncated = view_of(grey, PixelFormat::GREY);
+  truncated.data = truncated.data.first(100);
+  EXPECT_THROW(remap(map, truncated, PixelFormat::GREY, out), Error);
+  std::vector<std::uint8_t> buffer(64 * 48 - 1);
+  EXPECT_THROW(remap(map, view_of(grey, PixelFormat::GREY), {PixelFormat::GREY, buffer, 64}), Error);
+  buffer.resize(64 * 48 * 2);
+  EXPECT_THROW(remap(map, view_of(grey, PixelFormat::GREY), {PixelFormat::GREY, buffer, 63}), Error);
+  EXPECT_THROW(remap(map, view_of(grey, PixelFormat::GREY), PixelFormat::GREY, out, {Interpolation::bilinear, -1, 0}), Error);
+  const UndistortMap odd(model::Normalization(63, 48), model::DivisionModel(-0.2));
+  const cv::Mat yuyv = test::random_image(63, 48, 2, 13);
+  EXPECT_THROW(remap(odd, view_of(yuyv, PixelFormat::YUYV), PixelFormat::YUYV, out), Error);
+  try {
+    remap(map, view_of(small, PixelFormat::GREY), PixelFormat::GREY, out);
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("32x48"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace divcam::remap
