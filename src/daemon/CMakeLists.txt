@@ -1,1 +1,1 @@
-divcam_subsystem(daemon DEPS divcam_core PkgConfig::SYSTEMD Threads::Threads)
+divcam_subsystem(daemon DEPS divcam_core PkgConfig::SYSTEMD Threads::Threads PRIVATE_DEPS PkgConfig::HTTPLIB)

@@ -1,1 +1,1 @@
-divcam_tests(daemon)
+divcam_tests(daemon DEPS PkgConfig::HTTPLIB)
