@@ -5,6 +5,7 @@
 
 #include <chrono>
 #include <cstdint>
+#include <map>
 #include <memory>
 #include <string>
 
@@ -19,6 +20,9 @@ struct SourceInfo {
   int width = 0;
   int height = 0;
   double fps = 0.0;       // nominal rate; 0 when unknown
+  // What the source knows beyond pixels, e.g. a synthetic scene's ground truth
+  // ("truth.alpha", "truth.track_distance_m") or a recording's calibration.
+  std::map<std::string, std::string> metadata;
 };
 
 // Counters every source keeps; drops are counted by reason.
