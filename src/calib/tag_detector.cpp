@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <map>
+#include <opencv2/imgproc.hpp>
 
 #include "divcam/board/family.hpp"
 #include "divcam/core/error.hpp"
@@ -26,7 +27,17 @@ std::vector<TagDetection> TagDetector::detect(const cv::Mat& grey) const {
   if (grey.type() != CV_8UC1 || grey.empty()) {
     throw Error("tag detection needs a non-empty 8-bit grey image");
   }
-  image_u8_t image{grey.cols, grey.rows, static_cast<int32_t>(grey.step[0]), grey.data};
+  // Kalibr's corner squares touch the tags' corners, so the white gaps around a tag are
+  // four separate regions and apriltag's segmentation never sees the tag's border as one
+  // quad. Growing white by one pixel (a 3x3 maximum) separates them; the corners move
+  // inwards by about a pixel, which does not matter for seeds.
+  cv::Mat separated;
+  if (spec_.style == board::BoardStyle::kalibr) {
+    cv::dilate(grey, separated, cv::Mat::ones(3, 3, CV_8U));
+  } else {
+    separated = grey;
+  }
+  image_u8_t image{separated.cols, separated.rows, static_cast<int32_t>(separated.step[0]), separated.data};
   zarray_t* found = apriltag_detector_detect(detector_, &image);
   const int first = spec_.first_id;
   const int last = first + spec_.rows * spec_.cols - 1;
