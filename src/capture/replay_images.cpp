@@ -16,8 +16,9 @@ namespace {
 class ImageReplay final : public ReplaySource {
  public:
   ImageReplay(const std::string& uri, std::vector<std::string> paths, const SourceOptions& options)
-      : ReplaySource({uri, "replay", image::PixelFormat::BGR24, 0, 0, kImageSequenceFps}, options),
+      : ReplaySource(uri, options),
         paths_(std::move(paths)) {
+    set_fps(kImageSequenceFps);
     prime();
   }
 

@@ -11,12 +11,13 @@ namespace {
 class McapReplay final : public ReplaySource {
  public:
   McapReplay(const std::string& path, const SourceOptions& options)
-      : ReplaySource({path, "replay", image::PixelFormat::GREY, 0, 0, 0.0}, options),
+      : ReplaySource(path, options),
         reader_(path, [this, path](const record::ReadProblem& problem) {
           spdlog::warn("{}: {}", path, problem.message);
           if (problem.kind != record::ReadProblem::Kind::truncated) count_corrupt();
         }) {
     set_fps(nominal_fps());
+    set_metadata(recorded_metadata());
     prime();  // in the body of a final class, so the virtual calls reach this one
   }
 
@@ -38,6 +39,22 @@ class McapReplay final : public ReplaySource {
     }
     const double span = static_cast<double>(statistics.message_end_time - statistics.message_start_time) * 1e-9;
     return frames > 1 && span > 0 ? static_cast<double>(frames - 1) / span : 0.0;
+  }
+
+  // What the recorded source knew (its SourceInfo metadata) and the calibration, as
+  // "calibration.KEY", from the Metadata records the summary indexes.
+  std::map<std::string, std::string> recorded_metadata() {
+    std::map<std::string, std::string> out;
+    auto& mcap = reader_.mcap();
+    if (!mcap.summary()) return out;
+    for (const auto& index : mcap.summary()->metadata_indexes) {
+      const bool source = index.name == record::kSourceMetadata;
+      if (!source && index.name != record::kCalibrationMetadata) continue;
+      const auto metadata = mcap.read_metadata(index);
+      if (!metadata) continue;
+      for (const auto& [key, value] : metadata->entries) out[source ? key : "calibration." + key] = value;
+    }
+    return out;
   }
 
   record::RecordingReader reader_;

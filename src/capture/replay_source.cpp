@@ -8,8 +8,8 @@
 
 namespace divcam::capture {
 
-ReplaySource::ReplaySource(SourceInfo info, const SourceOptions& options)
-    : info_(std::move(info)), options_(options) {
+ReplaySource::ReplaySource(std::string uri, const SourceOptions& options) : options_(options) {
+  info_.uri = std::move(uri);
   info_.backend = "replay";
 }
 

@@ -11,7 +11,7 @@ namespace {
 class VideoReplay final : public ReplaySource {
  public:
   VideoReplay(const std::string& path, const SourceOptions& options)
-      : ReplaySource({path, "replay", image::PixelFormat::BGR24, 0, 0, 0.0}, options), path_(path) {
+      : ReplaySource(path, options), path_(path) {
     open();
     const double fps = capture_.get(cv::CAP_PROP_FPS);
     // Containers without a rate (or with a nonsense one) play like an image sequence.

@@ -24,7 +24,7 @@ class ReplaySource : public FrameSource {
   SourceStats stats() const override { return stats_; }
 
  protected:
-  ReplaySource(SourceInfo info, const SourceOptions& options);
+  ReplaySource(std::string uri, const SourceOptions& options);
   // Reads the first frame, so that info() knows format and size before the first
   // read(); throws divcam::Error when the input holds no frame at all.
   void prime();
@@ -37,6 +37,7 @@ class ReplaySource : public FrameSource {
   // The caller's count of frames it dropped as corrupt (a damaged recording).
   void count_corrupt() { ++stats_.corrupt; }
   void set_fps(double fps) { info_.fps = fps; }
+  void set_metadata(std::map<std::string, std::string> metadata) { info_.metadata = std::move(metadata); }
 
  private:
   bool fetch();  // next frame of the stream (looping) into pending_

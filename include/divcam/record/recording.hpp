@@ -17,6 +17,9 @@ namespace divcam::record {
 
 inline constexpr std::string_view kDefaultFrameTopic = "/divcam/frames";
 inline constexpr std::string_view kCalibrationMetadata = "divcam.calibration";
+// What the recorded source reported about itself (capture::SourceInfo::metadata, e.g. a
+// synthetic scene's ground truth); a replay reports it again.
+inline constexpr std::string_view kSourceMetadata = "divcam.source";
 // Written at close: the formats the frames had ("YUYV 1920x1080", comma-separated) and
 // the sequence gaps seen, so that `divcam info` need not read a single frame.
 inline constexpr std::string_view kFramesMetadata = "divcam.frames";

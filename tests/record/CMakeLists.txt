@@ -1,0 +1,1 @@
+divcam_tests(record DEPS divcam_capture opencv_imgcodecs opencv_videoio nlohmann_json::nlohmann_json)
