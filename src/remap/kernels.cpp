@@ -1,6 +1,8 @@
 #include "kernels.hpp"
 
 #include <algorithm>
+#include <cstring>
+#include <opencv2/core/hal/intrin.hpp>
 
 namespace divcam::remap::detail {
 namespace {
@@ -49,10 +51,15 @@ int lerp_exact(const std::uint8_t* p, std::size_t stride, int step, int fx, int 
   return (top << Bits) + (bottom - top) * fy;
 }
 
+// Rounded to 8 bits the way the SIMD kernels compute it: the row results are halved
+// to fit 16 bits (an error below 1/500 level) before the vertical step.
 template <int Bits>
 std::uint8_t lerp(const std::uint8_t* p, std::size_t stride, int step, int fx, int fy) {
-  return static_cast<std::uint8_t>((lerp_exact<Bits>(p, stride, step, fx, fy) + (1 << (2 * Bits - 1))) >>
-                                   (2 * Bits));
+  const int a = p[0], b = p[step], c = p[stride], d = p[stride + step];
+  const int top = ((a << Bits) + (b - a) * fx + 1) >> 1;
+  const int bottom = ((c << Bits) + (d - c) * fx + 1) >> 1;
+  return static_cast<std::uint8_t>(((top << Bits) + (bottom - top) * fy + (1 << (2 * Bits - 2))) >>
+                                   (2 * Bits - 1));
 }
 
 // A sample at p (Bits fractional bits), rounded to 8 bits.
@@ -117,12 +124,108 @@ void yuv_to_bgr(int y, int u, int v, std::uint8_t* bgr) {
   bgr[2] = saturate(static_cast<int>((luma + std::int64_t{kCVR} * v) >> shift));
 }
 
+#if CV_SIMD128
+// Bilinear single-channel rows (GREY, the Y of YUYV), eight pixels per step with
+// OpenCV's universal intrinsics (SSE2 on any x86-64, NEON on aarch64), with the same
+// rounding as lerp(). Positions stay interleaved (x, y): every step up to the taps is
+// lane-wise, the offset y0 * stride + x0 * Step and the weights come from 16-bit packs
+// (v_dotprod), and the byte pairs are gathered through 64-bit scalars. Returns the
+// number of pixels done (0 when the stride does not fit 16 bits); the caller finishes.
+template <int Step>
+std::uint64_t load_pair(const std::uint8_t* p) {
+  if constexpr (Step == 1) {
+    std::uint16_t pair;
+    std::memcpy(&pair, p, sizeof pair);
+    return pair;
+  } else {
+    std::uint32_t quad;  // Y0 U Y1 V: the luma of two neighbours
+    std::memcpy(&quad, p, sizeof quad);
+    return (quad & 0xFF) | ((quad >> 8) & 0xFF00);
+  }
+}
+
+template <int Step>
+std::uint64_t gather_pairs(const std::uint8_t* s, const int* offsets) {
+  return load_pair<Step>(s + offsets[0]) | (load_pair<Step>(s + offsets[1]) << 16) |
+         (load_pair<Step>(s + offsets[2]) << 32) | (load_pair<Step>(s + offsets[3]) << 48);
+}
+
+struct Lanes {
+  cv::v_int32x4 offset;
+  cv::v_int16x8 wx;  // (1 - fx, fx) pairs
+  cv::v_int16x8 wy;  // (1 - fy, fy) pairs
+  cv::v_int32x4 valid;
+};
+
+// Four pixels: positions p[0..3].
+template <int Step>
+[[gnu::always_inline]] inline Lanes lanes(const SourcePosition* p, const Plane& s) {
+  using namespace cv;
+  const unsigned mx = static_cast<unsigned>((s.width - 1) * kOne), my = static_cast<unsigned>((s.height - 1) * kOne);
+  const v_uint32x4 max_xy(mx, my, mx, my);
+  v_int32x4 xy[2], taps[2], fraction[2], valid[2];
+  for (int k = 0; k < 2; ++k) {
+    xy[k] = v_load(reinterpret_cast<const int*>(p + 2 * k));
+    valid[k] = v_reinterpret_as_s32(v_reinterpret_as_u32(xy[k]) <= max_xy);
+    xy[k] &= valid[k];  // an invalid coordinate reads row or column 0; the fill replaces it
+    // At the last column (row) the taps move one pixel left (up) with weight 1 on the
+    // right (bottom) one, as in bilinear_taps().
+    taps[k] = (xy[k] + (xy[k] == v_reinterpret_as_s32(max_xy))) >> kBits;
+    fraction[k] = xy[k] - (taps[k] << kBits);
+  }
+  const v_int32x4 per_lane = v_setall_s32(Step | static_cast<int>(s.stride) << 16);
+  const v_int32x4 f = v_reinterpret_as_s32(v_pack(fraction[0], fraction[1]));  // fx | fy << 16
+  const v_int32x4 one = v_setall_s32(kOne), low = v_setall_s32(0xFFFF);
+  const v_int32x4 fy = v_reinterpret_as_s32(v_reinterpret_as_u32(f) >> 16);
+  return {v_dotprod(v_pack(taps[0], taps[1]), v_reinterpret_as_s16(per_lane)),
+          v_reinterpret_as_s16((f << 16) | ((one - f) & low)),
+          v_reinterpret_as_s16((f & ~low) | (one - fy)),
+          v_reinterpret_as_s32(v_pack(valid[0], valid[1])) == v_setall_s32(-1)};
+}
+
+template <int Step>
+int remap_row_single_simd(const Plane& src, const RowArgs& row) {
+  using namespace cv;
+  if (src.stride > 32767) return 0;
+  const std::uint8_t* s0 = src.data;
+  const std::uint8_t* s1 = src.data + src.stride;
+  const v_int32x4 round = v_setall_s32(1 << (2 * kBits - 2)), halve = v_setall_s32(1);
+  alignas(16) int offsets[8];
+  int i = 0;
+  for (; i + 8 <= row.count; i += 8) {
+    const Lanes a = lanes<Step>(row.positions + i, src), b = lanes<Step>(row.positions + i + 4, src);
+    v_store_aligned(offsets, a.offset);
+    v_store_aligned(offsets + 4, b.offset);
+    const v_uint64x2 top(gather_pairs<Step>(s0, offsets), gather_pairs<Step>(s0, offsets + 4));
+    const v_uint64x2 bottom(gather_pairs<Step>(s1, offsets), gather_pairs<Step>(s1, offsets + 4));
+    v_uint16x8 top_lo, top_hi, bottom_lo, bottom_hi;  // (a, b) pairs as 16-bit lanes
+    v_expand(v_reinterpret_as_u8(top), top_lo, top_hi);
+    v_expand(v_reinterpret_as_u8(bottom), bottom_lo, bottom_hi);
+    const auto vertical = [&](const v_uint16x8& t, const v_uint16x8& u, const Lanes& l) {
+      const v_int32x4 rt = (v_dotprod(v_reinterpret_as_s16(t), l.wx) + halve) >> 1;
+      const v_int32x4 ru = (v_dotprod(v_reinterpret_as_s16(u), l.wx) + halve) >> 1;
+      return (v_dotprod(v_reinterpret_as_s16(rt | (ru << 16)), l.wy) + round) >> (2 * kBits - 1);
+    };
+    const v_int16x8 value = v_pack(vertical(top_lo, bottom_lo, a), vertical(top_hi, bottom_hi, b));
+    const v_int16x8 valid = v_pack(a.valid, b.valid);
+    const v_uint8x16 out = v_select(v_reinterpret_as_u8(v_pack(valid, valid)), v_pack_u(value, value),
+                                    v_setall_u8(row.fill));
+    v_store_low(row.dst + i, out);
+  }
+  return i;
+}
+#endif
+
 }  // namespace
 
 template <int Channels, int Step, bool Nearest>
 void remap_row_packed(const Plane& src, const RowArgs& row) {
-  std::uint8_t* out = row.dst;
-  for (int i = 0; i < row.count; ++i, out += Channels) {
+  int start = 0;
+#if CV_SIMD128
+  if constexpr (Channels == 1 && !Nearest) start = remap_row_single_simd<Step>(src, row);
+#endif
+  std::uint8_t* out = row.dst + start * Channels;
+  for (int i = start; i < row.count; ++i, out += Channels) {
     const SourcePosition p = row.positions[i];
     if (!inside(p, src)) {
       for (int c = 0; c < Channels; ++c) out[c] = row.fill;

@@ -12,9 +12,9 @@ namespace {
 // Far outside every source, and still outside after mirroring (max - kInvalid).
 constexpr SourcePosition kInvalid{-(1 << 28), -(1 << 28)};
 
-std::int32_t to_fixed(double pixel) {
-  return static_cast<std::int32_t>(std::lround(pixel * UndistortMap::kOne));
-}
+// Round half up of a value in (-0.5, 2^30): truncation of a positive number is its floor,
+// and truncation is one instruction where std::lround is a library call.
+std::int32_t round_positive(double value) { return static_cast<std::int32_t>(value + 0.5); }
 
 }  // namespace
 
@@ -38,20 +38,24 @@ UndistortMap::UndistortMap(const model::Normalization& source, const RadialMap& 
   const int lut_height = symmetric_ ? (height_ + 1) / 2 : height_;
   lut_.resize(static_cast<std::size_t>(lut_width_) * lut_height);
 
-  const double max_px = 2.0 * 16384;  // beyond this a position is invalid anyway
+  // Per column and per row the undistorted coordinate and its source-pixel factor; the
+  // inner loop is then one radial factor (Eq. 6 / Eq. 35) and two multiply-adds.
+  const double ppu = source.pixels_per_unit();
+  const model::Vec2 centre = source.to_pixel(model::Vec2::Zero());
+  std::vector<double> xi_u(static_cast<std::size_t>(lut_width_));
+  for (int u = 0; u < lut_width_; ++u) xi_u[u] = out.to_undistorted({u, 0}).x();
+  const double max_x_fixed = max_x(), max_y_fixed = max_y();
   for (int v = 0; v < lut_height; ++v) {
+    const double xi_v = out.to_undistorted({0, v}).y();
     SourcePosition* row = lut_.data() + static_cast<std::size_t>(v) * lut_width_;
     for (int u = 0; u < lut_width_; ++u) {
-      const model::Vec2 xi = out.to_undistorted({u, v});
-      const auto f = lens.distort_factor(xi.squaredNorm());  // Eq. 6 / Eq. 35
-      SourcePosition p = kInvalid;
-      if (f) {
-        const model::Vec2 pixel = source.to_pixel(xi * *f);  // Eq. 1 solved for the pixel
-        if (std::abs(pixel.x()) < max_px && std::abs(pixel.y()) < max_px)
-          p = {to_fixed(pixel.x()), to_fixed(pixel.y())};
-        if (!valid(p)) p = kInvalid;
-      }
-      row[u] = p;
+      const auto f = lens.distort_factor(xi_u[u] * xi_u[u] + xi_v * xi_v);
+      row[u] = kInvalid;
+      if (!f) continue;
+      // Eq. 1 solved for the pixel, in fixed point.
+      const double x = (centre.x() + xi_u[u] * *f * ppu) * kOne, y = (centre.y() + xi_v * *f * ppu) * kOne;
+      if (x > -0.5 && y > -0.5 && x < max_x_fixed + 0.5 && y < max_y_fixed + 0.5)
+        row[u] = {round_positive(x), round_positive(y)};
     }
   }
 }
@@ -61,14 +65,16 @@ const SourcePosition* UndistortMap::row(int v, SourcePosition* scratch) const {
   // Eq. 1 is symmetric about the sensor centre: row H-1-v mirrors row v, column W-1-u
   // mirrors column u, and a source position mirrors as x -> max - x.
   const bool mirror_y = v >= (height_ + 1) / 2;
-  const SourcePosition* q = lut_.data() + static_cast<std::size_t>(mirror_y ? height_ - 1 - v : v) * lut_width_;
+  const SourcePosition* __restrict q =
+      lut_.data() + static_cast<std::size_t>(mirror_y ? height_ - 1 - v : v) * lut_width_;
+  SourcePosition* __restrict out = scratch;
   const std::int32_t ky = mirror_y ? max_y() : 0;
   const std::int32_t sy = mirror_y ? -1 : 1;
   const std::int32_t kx = max_x();
-  for (int u = 0; u < lut_width_; ++u) scratch[u] = {q[u].x, ky + sy * q[u].y};
+  for (int u = 0; u < lut_width_; ++u) out[u] = {q[u].x, ky + sy * q[u].y};
   for (int u = lut_width_; u < width_; ++u) {
     const SourcePosition m = q[width_ - 1 - u];
-    scratch[u] = {kx - m.x, ky + sy * m.y};
+    out[u] = {kx - m.x, ky + sy * m.y};
   }
   return scratch;
 }

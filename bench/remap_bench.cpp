@@ -1,0 +1,169 @@
+// The undistortion remap (issue 4): divcam's LUT kernels against cv::remap with
+// fixed-point (CV_16SC2 + CV_16UC1) and float maps of the same lens, and memcpy of the
+// same frame (the floor), on the same random frame in the same run. Names:
+//   Remap/<impl>/<format>/<W>x<H>/threads:<n>   (scripts/bench-ratios reads them)
+//   RemapLut/<build>/<W>x<H>                    (LUT build time)
+// The counter lut_bytes_per_px is the map memory per output pixel. threads:1 cases report
+// the thread's CPU time, the others wall time (UseRealTime).
+#include <benchmark/benchmark.h>
+
+#include <algorithm>
+#include <cstring>
+#include <functional>
+#include <opencv2/core.hpp>
+#include <opencv2/core/utility.hpp>
+#include <opencv2/imgproc.hpp>
+#include <random>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "divcam/image/frame.hpp"
+#include "divcam/model/division.hpp"
+#include "divcam/model/normalization.hpp"
+#include "divcam/remap/remap.hpp"
+
+namespace {
+
+using divcam::image::PixelFormat;
+namespace remap = divcam::remap;
+
+constexpr double kAlpha = -0.25;
+
+struct Format {
+  const char* name;
+  PixelFormat source;
+  PixelFormat output;
+  int source_type;  // cv::Mat type of the source as OpenCV sees it
+};
+
+// YUYV: OpenCV has no YUYV remap; cv_* remap the frame as a 2-channel image, which costs
+// what a correct one would (its chroma is wrong). YUYV_GREY8 and YUYV_BGR24: cv_* run
+// cv::cvtColor, then cv::remap.
+const Format kFormats[] = {
+    {"GREY8", PixelFormat::GREY, PixelFormat::GREY, CV_8UC1},
+    {"BGR24", PixelFormat::BGR24, PixelFormat::BGR24, CV_8UC3},
+    {"YUYV", PixelFormat::YUYV, PixelFormat::YUYV, CV_8UC2},
+    {"YUYV_GREY8", PixelFormat::YUYV, PixelFormat::GREY, CV_8UC2},
+    {"YUYV_BGR24", PixelFormat::YUYV, PixelFormat::BGR24, CV_8UC2},
+};
+
+cv::Mat random_frame(int width, int height, int type) {
+  cv::Mat m(height, width, type);
+  cv::randu(m, 0, 256);
+  return m;
+}
+
+// Float maps of the division model's inverse (Eq. 1, Eq. 6) for policy center.
+void float_maps(int width, int height, cv::Mat& map_x, cv::Mat& map_y) {
+  const divcam::model::Normalization norm(width, height);
+  const divcam::model::DivisionModel lens(kAlpha);
+  map_x.create(height, width, CV_32FC1);
+  map_y.create(height, width, CV_32FC1);
+  for (int v = 0; v < height; ++v)
+    for (int u = 0; u < width; ++u) {
+      const auto x = lens.distort(norm.to_normalized({u, v}));
+      const auto p = x ? norm.to_pixel(*x) : divcam::model::Vec2(-10, -10);
+      map_x.at<float>(v, u) = static_cast<float>(p.x());
+      map_y.at<float>(v, u) = static_cast<float>(p.y());
+    }
+}
+
+divcam::image::FrameView view_of(const cv::Mat& m, PixelFormat format) {
+  return {format, m.cols, m.rows, m.step, {m.data, m.step * m.rows}};
+}
+
+int cv_conversion(const Format& f) {
+  if (f.output == PixelFormat::GREY) return cv::COLOR_YUV2GRAY_YUYV;
+  return cv::COLOR_YUV2BGR_YUYV;
+}
+
+void run_case(benchmark::State& state, const std::string& impl, const Format& f, int width, int height,
+              int threads) {
+  cv::setNumThreads(threads);
+  const cv::Mat src = random_frame(width, height, f.source_type);
+  const std::size_t frame_bytes = src.step * src.rows;
+  state.SetItemsProcessed(0);
+  if (impl == "memcpy") {
+    std::vector<std::uint8_t> dst(frame_bytes);
+    for (auto _ : state) {
+      std::memcpy(dst.data(), src.data, frame_bytes);
+      benchmark::DoNotOptimize(dst.data());
+      benchmark::ClobberMemory();
+    }
+  } else if (impl == "divcam") {
+    const remap::UndistortMap map(divcam::model::Normalization(width, height), divcam::model::DivisionModel(kAlpha));
+    divcam::image::Frame out;
+    out.reset(f.output, width, height);
+    const remap::RemapOptions options{remap::Interpolation::bilinear, threads, 0};
+    const remap::OutputImage target{f.output, out.bytes(), out.stride()};
+    for (auto _ : state) {
+      remap::remap(map, view_of(src, f.source), target, options);
+      benchmark::ClobberMemory();
+    }
+    state.counters["lut_bytes_per_px"] = map.bytes_per_pixel();
+  } else {
+    cv::Mat map_x, map_y, map1, map2;
+    float_maps(width, height, map_x, map_y);
+    const bool fixed = impl == "cv_fixed";
+    if (fixed) cv::convertMaps(map_x, map_y, map1, map2, CV_16SC2);
+    const cv::Mat& m1 = fixed ? map1 : map_x;
+    const cv::Mat& m2 = fixed ? map2 : map_y;
+    const bool convert = f.source == PixelFormat::YUYV && f.output != PixelFormat::YUYV;
+    cv::Mat converted, dst;
+    for (auto _ : state) {
+      if (convert) {
+        cv::cvtColor(src, converted, cv_conversion(f));
+        cv::remap(converted, dst, m1, m2, cv::INTER_LINEAR, cv::BORDER_CONSTANT);
+      } else {
+        cv::remap(src, dst, m1, m2, cv::INTER_LINEAR, cv::BORDER_CONSTANT);
+      }
+      benchmark::ClobberMemory();
+    }
+    state.counters["lut_bytes_per_px"] = fixed ? 6.0 : 8.0;  // (2 int16 + 1 uint16) or 2 floats
+  }
+  state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(width) * height);
+  cv::setNumThreads(-1);
+}
+
+void lut_build(benchmark::State& state, int width, int height, divcam::model::Vec2 centre) {
+  const divcam::model::Normalization norm(width, height, centre);
+  const divcam::model::DivisionModel lens(kAlpha);
+  double bytes = 0;
+  for (auto _ : state) {
+    const remap::UndistortMap map(norm, lens);
+    bytes = map.bytes_per_pixel();
+    benchmark::DoNotOptimize(&map);
+  }
+  state.counters["lut_bytes_per_px"] = bytes;
+}
+
+const bool registered = [] {
+  const int all = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  const std::pair<int, int> sizes[] = {{1280, 720}, {1920, 1080}};
+  for (auto [w, h] : sizes) {
+    const std::string size = std::to_string(w) + "x" + std::to_string(h);
+    for (const Format& f : kFormats)
+      for (int threads : {1, all}) {
+        for (const std::string impl : {"divcam", "cv_fixed", "cv_float", "memcpy"}) {
+          const std::string name =
+              "Remap/" + impl + "/" + f.name + "/" + size + "/threads:" + std::to_string(threads);
+          auto* b = benchmark::RegisterBenchmark(name.c_str(),
+                                                 [=](benchmark::State& s) { run_case(s, impl, f, w, h, threads); });
+          b->Unit(benchmark::kMicrosecond);
+          // One thread: its CPU time (the machine may be shared); more: wall time.
+          if (threads > 1) b->UseRealTime();
+        }
+        if (all == 1) break;
+      }
+    benchmark::RegisterBenchmark(("RemapLut/quadrant/" + size).c_str(),
+                                 [=](benchmark::State& s) { lut_build(s, w, h, {0, 0}); })
+        ->Unit(benchmark::kMillisecond);
+    benchmark::RegisterBenchmark(("RemapLut/full_decentred/" + size).c_str(),
+                                 [=](benchmark::State& s) { lut_build(s, w, h, {3.5, -2.0}); })
+        ->Unit(benchmark::kMillisecond);
+  }
+  return true;
+}();
+
+}  // namespace
