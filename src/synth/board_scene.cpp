@@ -52,27 +52,10 @@ BoardTruth board_truth(const Camera& camera, const board::Board& board, const Po
     }
     truth.tags.push_back(t);
   }
-  const auto* division = std::get_if<DivisionLens>(&camera.lens);
   for (const board::BoardLine& line : board.lines()) {
-    LineTruth l;
-    l.axis = line.axis;
-    l.index = line.index;
-    l.far_edge = line.far_edge;
-    // The plane through the projection centre and the 3D line, n . X = 0, meets the scene
-    // plane Z = c in n_x xi + n_y eta + c n_z = 0 (Eq. 2).
-    const Vec3 a = truth.board_to_camera.apply(on_board(line.point));
-    const Vec3 b = truth.board_to_camera.apply(on_board(line.point + line.direction));
-    const Vec3 n = a.cross(b);
-    l.scene_line = Vec3(n.x(), n.y(), camera.c * n.z()).normalized();
-    if (division && division->alpha != 0.0 && l.scene_line.z() != 0.0) {
-      // Eq. 7: <p, xi> = 1 with p = -(a, b)/d; Eq. 9: m = p / (2 alpha) ~ (a, b, -2 alpha d).
-      const double alpha = division->alpha;
-      const Vec3 centre(l.scene_line.x(), l.scene_line.y(), -2.0 * alpha * l.scene_line.z());
-      l.circle_centre = centre;
-      const Vec2 m = centre.head<2>() / centre.z();
-      l.circle_radius_squared = m.squaredNorm() - 1.0 / alpha;
-    }
-    truth.lines.push_back(l);
+    const Vec3 a = board_pose.apply(on_board(line.point));
+    const Vec3 b = board_pose.apply(on_board(line.point + line.direction));
+    truth.lines.push_back({line.axis, line.index, line.far_edge, image_line(camera, a, b)});
   }
   return truth;
 }

@@ -11,6 +11,7 @@
 
 #include "divcam/board/board.hpp"
 #include "divcam/synth/camera.hpp"
+#include "divcam/synth/image_line.hpp"
 #include "divcam/synth/render.hpp"
 
 namespace divcam::synth {
@@ -41,18 +42,12 @@ struct TagTruth {
   bool in_image = false;                           // all four corners inside the image
 };
 
-// A board line in the scene plane and, for the division lens, its circle (Sec. 4.2).
+// A board line and its image (image_line.hpp).
 struct LineTruth {
   board::BoardLine::Axis axis = board::BoardLine::Axis::row;
   int index = 0;
   bool far_edge = false;
-  // (a, b, d), unit norm: a xi + b eta + d = 0 on the scene plane (normalised units).
-  Vec3 scene_line;
-  // Division lens only: the circle centre, homogeneous (n, s) ~ (m, 1) with m = p / (2
-  // alpha) (Eq. 9, p from Eq. 7), and r^2 = m^2 - 1/alpha; absent for alpha = 0 (a line)
-  // and for lines through the distortion centre (s = 0: the circle degenerates to a line).
-  std::optional<Vec3> circle_centre;
-  std::optional<double> circle_radius_squared;
+  ImageLine image;
 };
 
 struct BoardTruth {
