@@ -8,6 +8,7 @@
 #include <random>
 
 #include "divcam/board/board.hpp"
+#include "divcam/model/normalization.hpp"
 #include "divcam/synth/board_scene.hpp"
 #include "edge_probe.hpp"
 
@@ -68,6 +69,49 @@ TEST(RenderBoard, CornersMatchTruthOverRandomLensesPosesAndLayouts) {
     const double worst = worst_corner_error(s, 800, 600, &measured);
     EXPECT_GE(measured, 20) << s.board << " alpha " << s.alpha;
     EXPECT_LT(worst, 0.05) << s.board << " alpha " << s.alpha << " yaw " << s.yaw << " pitch " << s.pitch << " roll " << s.roll;
+  }
+}
+
+// Eq. 8-10: the image of each board line is the circle with centre m = p / (2 alpha) and
+// r^2 = m^2 - 1/alpha. Edge points measured along every black/white segment must lie on it.
+TEST(RenderBoard, BoardLinesLieOnTheCirclesOfEq8To10) {
+  for (const char* text : {"tags:4x6:0.08:0.3", "kalibr:4x5:0.08:0.3"}) {
+    const board::Board board(board::parse_board_spec(text));
+    Camera camera;
+    camera.lens = DivisionLens{-0.3};
+    const Pose pose = frame_board(camera, board, 0.8, 0.25, 0.2, 0.05);
+    RenderOptions options;
+    options.supersampling = 16;
+    const BoardRendering r = render_board(camera, board, pose, {}, options);
+    const model::Normalization norm = camera.normalization();
+    double sum_squares = 0.0, worst = 0.0;
+    int points = 0;
+    for (std::size_t i = 0; i < board.lines().size(); ++i) {
+      const board::BoardLine& line = board.lines()[i];
+      const ImageLine& image = r.truth.lines[i].image;
+      ASSERT_TRUE(image.circle_centre && image.circle_radius_squared);
+      const Vec2 m = image.circle_centre->head<2>() / image.circle_centre->z();
+      const double radius = std::sqrt(*image.circle_radius_squared);
+      for (const board::EdgeSegment& segment : line.segments) {
+        auto pixel = [&](double s) {
+          const board::Vec2 p = line.point + s * line.direction;
+          return *camera.project(pose.apply(Vec3(p.x(), p.y(), 0)));
+        };
+        const Vec2 a = pixel(segment.from), b = pixel(segment.to);
+        if ((b - a).norm() < 20) continue;  // too short to sample clear of its ends
+        for (const Vec2& p : testing::edge_points(r.image, a, b, 6.0, (b - a).norm() - 6.0, 3,
+                                                  r.truth.black_level, r.truth.white_level)) {
+          // Distance to the circle, in pixels (Eq. 1 scales by pixels_per_unit).
+          const double d = ((norm.to_normalized(p) - m).norm() - radius) * norm.pixels_per_unit();
+          sum_squares += d * d;
+          worst = std::max(worst, std::abs(d));
+          ++points;
+        }
+      }
+    }
+    EXPECT_GT(points, 2000) << text;
+    EXPECT_LT(std::sqrt(sum_squares / points), 0.02) << text;
+    EXPECT_LT(worst, 0.08) << text;
   }
 }
 
