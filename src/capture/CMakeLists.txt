@@ -2,5 +2,5 @@
 # backends need libcamera and libv4l2.
 divcam_subsystem(capture
   DEPS divcam_core divcam_image divcam_record opencv_imgcodecs opencv_videoio
-       PkgConfig::LIBCAMERA PkgConfig::LIBV4L2
+       PkgConfig::LIBCAMERA PkgConfig::LIBV4L2 Threads::Threads
   PRIVATE_DEPS spdlog::spdlog)

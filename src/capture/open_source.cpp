@@ -9,7 +9,9 @@
 #include <string_view>
 
 #include "divcam/capture/frame_source.hpp"
+#include "divcam/capture/libcamera_source.hpp"
 #include "divcam/capture/replay_source.hpp"
+#include "divcam/capture/v4l2_source.hpp"
 #include "divcam/core/error.hpp"
 #include "divcam/record/mcap_records.hpp"
 
@@ -49,6 +51,8 @@ struct Scheme {
 
 constexpr std::array kSchemes{
     Scheme{"file:", open_file},
+    Scheme{"v4l2:", open_v4l2_source},
+    Scheme{"libcamera:", open_libcamera_source},
 };
 
 std::string known_schemes() {

@@ -18,7 +18,6 @@
 #include "divcam/capture/v4l2_formats.hpp"
 #include "divcam/capture/v4l2_mjpeg.hpp"
 #include "divcam/core/error.hpp"
-#include "divcam/image/convert.hpp"
 
 namespace divcam::capture {
 namespace {
@@ -113,8 +112,18 @@ V4l2Source::~V4l2Source() { close_device(); }
 
 SourceInfo V4l2Source::info() const {
   const bool decoded = granted_.format == image::PixelFormat::MJPEG && options_.decode_mjpeg;
-  return {"v4l2:" + options_.path, "v4l2", decoded ? image::PixelFormat::BGR24 : granted_.format,
-          granted_.width, granted_.height, granted_.fps};
+  SourceInfo info;
+  info.uri = "v4l2:" + options_.path;
+  info.backend = "v4l2";
+  info.format = decoded ? image::PixelFormat::BGR24 : granted_.format;
+  info.width = granted_.width;
+  info.height = granted_.height;
+  info.fps = granted_.fps;
+  info.metadata = {{"v4l2.driver", granted_.driver},
+                   {"v4l2.card", granted_.card},
+                   {"v4l2.bus_info", granted_.bus_info},
+                   {"v4l2.pixel_format", std::string(image::name(granted_.format))}};
+  return info;
 }
 
 void V4l2Source::open_and_stream() {
@@ -130,6 +139,14 @@ void V4l2Source::open_and_stream() {
 }
 
 void V4l2Source::negotiate() {
+  check_capabilities();
+  negotiate_format();
+  negotiate_rate();
+  apply_controls(*device_, fd_, options_.controls, options_.path);
+  derive_stall_timeout();
+}
+
+void V4l2Source::check_capabilities() {
   const std::string& path = options_.path;
   v4l2_capability cap{};
   if (xioctl(*device_, fd_, VIDIOC_QUERYCAP, &cap) != 0)
@@ -142,7 +159,10 @@ void V4l2Source::negotiate() {
     throw Error(path + " (" + granted_.card + ") is not a single-planar video capture node "
                 "(metadata, output and multi-planar nodes are not supported)");
   if (!(caps & V4L2_CAP_STREAMING)) throw Error(path + " (" + granted_.card + ") has no streaming I/O");
+}
 
+void V4l2Source::negotiate_format() {
+  const std::string& path = options_.path;
   const auto formats = enumerate_formats(*device_, fd_);
   v4l2_format fmt{};
   fmt.type = kCapture;
@@ -185,7 +205,10 @@ void V4l2Source::negotiate() {
       throw Error(path + ": the driver's sizeimage " + std::to_string(granted_.image_size) +
                   " is below the " + std::to_string(need) + " bytes of a frame");
   }
+}
 
+void V4l2Source::negotiate_rate() {
+  const std::string& path = options_.path;
   v4l2_streamparm parm{};
   parm.type = kCapture;
   const bool has_parm = xioctl(*device_, fd_, VIDIOC_G_PARM, &parm) == 0;
@@ -204,10 +227,10 @@ void V4l2Source::negotiate() {
                      : 0.0;
   if (options_.fps > 0.0 && std::abs(granted_.fps - options_.fps) > 0.01)
     spdlog::info("{}: asked {} fps, the driver granted {} fps", path, options_.fps, granted_.fps);
+}
 
-  apply_controls(*device_, fd_, options_.controls, path);
-
-  // The stall threshold: a frame takes the longer of its interval and its exposure.
+// The stall threshold: a frame takes the longer of its interval and its exposure.
+void V4l2Source::derive_stall_timeout() {
   granted_.exposure = std::chrono::microseconds{0};
   for (const auto& control : query_controls(*device_, fd_))
     if (control.key == "exposure_time_absolute")  // in units of 100 us
@@ -423,27 +446,13 @@ bool V4l2Source::deliver(const std::uint8_t* data, std::size_t size, image::Fram
     out.assign(format, width, height, granted_.stride, bytes.first(need));
     return true;
   }
-  if (const auto problem = mjpeg_marker_problem(bytes)) {
+  const auto problem = options_.decode_mjpeg ? decode_mjpeg_frame(bytes, width, height, decoded_, out)
+                                             : mjpeg_marker_problem(bytes);
+  if (problem) {
     spdlog::debug("{}: dropped a corrupt frame: {}", options_.path, *problem);
     return false;
   }
-  if (!options_.decode_mjpeg) {
-    out.assign(format, width, height, 0, bytes);
-    return true;
-  }
-  try {
-    image::to_bgr({format, width, height, 0, bytes}, decoded_);
-  } catch (const Error& e) {
-    spdlog::debug("{}: dropped a corrupt frame: {}", options_.path, e.what());
-    return false;
-  }
-  if (decoded_.cols != width || decoded_.rows != height) {
-    spdlog::debug("{}: dropped an MJPEG frame of {}x{} in a {}x{} stream", options_.path, decoded_.cols,
-                  decoded_.rows, width, height);
-    return false;
-  }
-  out.assign(image::PixelFormat::BGR24, width, height, decoded_.step,
-             {decoded_.data, decoded_.step * static_cast<std::size_t>(height)});
+  if (!options_.decode_mjpeg) out.assign(format, width, height, 0, bytes);
   return true;
 }
 

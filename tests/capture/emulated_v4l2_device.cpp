@@ -242,18 +242,14 @@ void EmulatedV4l2Device::render(Instance& d) {
     if (format == image::PixelFormat::MJPEG) {
       laid_out.assign(frame.bytes().begin(), frame.bytes().end());
     } else {
-      // The driver's rows are bytesperline apart; the padding holds garbage.
+      // The driver's rows are bytesperline apart, the padding holds garbage. (NV12's UV
+      // rows have the Y stride; YUV420 is never padded, see S_FMT.)
       laid_out.assign(d.pix.sizeimage, 0xEE);
       const bool planar = format == image::PixelFormat::NV12 || format == image::PixelFormat::YUV420;
       const int rows = planar ? size.height * 3 / 2 : size.height;
-      const std::size_t row_bytes = format == image::PixelFormat::YUV420 ? frame.stride() : image::min_stride(format, size.width);
-      if (format == image::PixelFormat::YUV420) {
-        std::copy(frame.bytes().begin(), frame.bytes().end(), laid_out.begin());
-      } else {
-        for (int y = 0; y < rows; ++y)
-          std::memcpy(laid_out.data() + static_cast<std::size_t>(y) * d.pix.bytesperline,
-                      frame.bytes().data() + static_cast<std::size_t>(y) * frame.stride(), row_bytes);
-      }
+      for (int y = 0; y < rows; ++y)
+        std::memcpy(laid_out.data() + static_cast<std::size_t>(y) * d.pix.bytesperline,
+                    frame.bytes().data() + static_cast<std::size_t>(y) * frame.stride(), frame.stride());
       laid_out.resize(image::frame_bytes(format, size.width, size.height, d.pix.bytesperline));
     }
     d.rendered.push_back(std::move(laid_out));

@@ -38,8 +38,12 @@ struct V4l2Options {
 
 // Parses `v4l2:/dev/video0`, `v4l2:by-id:NAME` (/dev/v4l/by-id/NAME), each optionally
 // followed by `?key=value&...` with keys format, size (WxH), fps, buffers, raw (1: keep
-// MJPEG undecoded) and ctrl.NAME for a control. Throws divcam::Error naming the problem.
+// MJPEG undecoded) and ctrl.NAME (an integer) for a control. Throws divcam::Error
+// naming the problem.
 V4l2Options parse_v4l2_uri(const std::string& uri);
+
+// open_source's entry for `v4l2:REST` (REST as parse_v4l2_uri takes it after "v4l2:").
+std::unique_ptr<FrameSource> open_v4l2_source(const std::string& rest, const SourceOptions& options);
 
 // What the driver granted (VIDIOC_G_FMT, G_PARM, REQBUFS after negotiation).
 struct V4l2Granted {
@@ -101,6 +105,10 @@ class V4l2Source final : public FrameSource {
 
   void open_and_stream();
   void negotiate();
+  void check_capabilities();
+  void negotiate_format();
+  void negotiate_rate();
+  void derive_stall_timeout();
   void start_buffers();
   void close_device();
   bool restart_stream();
