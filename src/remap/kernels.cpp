@@ -196,6 +196,7 @@ int remap_row_single_simd(const Plane& src, const RowArgs& row) {
     const Lanes a = lanes<Step>(row.positions + i, src), b = lanes<Step>(row.positions + i + 4, src);
     v_store_aligned(offsets, a.offset);
     v_store_aligned(offsets + 4, b.offset);
+    prefetch(s0 + offsets[0], row.prefetch);
     const v_uint64x2 top(gather_pairs<Step>(s0, offsets), gather_pairs<Step>(s0, offsets + 4));
     const v_uint64x2 bottom(gather_pairs<Step>(s1, offsets), gather_pairs<Step>(s1, offsets + 4));
     v_uint16x8 top_lo, top_hi, bottom_lo, bottom_hi;  // (a, b) pairs as 16-bit lanes
@@ -214,6 +215,60 @@ int remap_row_single_simd(const Plane& src, const RowArgs& row) {
   }
   return i;
 }
+
+// Bilinear BGR24 rows: per pixel the six bytes of the top and the bottom tap pair are
+// gathered, zipped into (left, right) 16-bit pairs per channel and interpolated with
+// the same multiply-adds (and rounding) as the single-channel kernel. Results are stored
+// four bytes at a time, so the row's last pixel is left to the caller.
+std::uint64_t load_bgr_pair(const std::uint8_t* p) {
+  std::uint32_t low;  // two loads: a 6-byte memcpy would go through the stack
+  std::uint16_t high;
+  std::memcpy(&low, p, 4);
+  std::memcpy(&high, p + 4, 2);
+  return low | std::uint64_t{high} << 32;
+}
+
+template <int Pixel>
+[[gnu::always_inline]] inline void bgr_pixel(const std::uint8_t* s0, const std::uint8_t* s1, const int* offsets,
+                                             const Lanes& l, std::uint8_t fill, std::uint8_t* out) {
+  using namespace cv;
+  const v_int32x4 round = v_setall_s32(1 << (2 * kBits - 2)), halve = v_setall_s32(1);
+  const v_uint64x2 both(load_bgr_pair(s0 + offsets[Pixel]), load_bgr_pair(s1 + offsets[Pixel]));
+  v_uint16x8 top, bottom;  // b0 g0 r0 b1 g1 r1 0 0
+  v_expand(v_reinterpret_as_u8(both), top, bottom);
+  v_uint16x8 top_pairs, bottom_pairs, unused;  // b0 b1 g0 g1 r0 r1 ..
+  v_zip(top, v_rotate_right<3>(top), top_pairs, unused);
+  v_zip(bottom, v_rotate_right<3>(bottom), bottom_pairs, unused);
+  const v_int16x8 wx = v_reinterpret_as_s16(v_broadcast_element<Pixel>(v_reinterpret_as_s32(l.wx)));
+  const v_int16x8 wy = v_reinterpret_as_s16(v_broadcast_element<Pixel>(v_reinterpret_as_s32(l.wy)));
+  const v_int32x4 rt = (v_dotprod(v_reinterpret_as_s16(top_pairs), wx) + halve) >> 1;
+  const v_int32x4 rb = (v_dotprod(v_reinterpret_as_s16(bottom_pairs), wx) + halve) >> 1;
+  const v_int32x4 bgr = (v_dotprod(v_reinterpret_as_s16(rt | (rb << 16)), wy) + round) >> (2 * kBits - 1);
+  const v_int16x8 packed = v_pack(bgr, bgr);
+  const std::uint32_t value = v_extract_n<0>(v_reinterpret_as_u32(v_pack_u(packed, packed)));
+  const std::uint32_t filled = fill * 0x01010101u;
+  const std::uint32_t result = v_extract_n<Pixel>(l.valid) ? value : filled;
+  std::memcpy(out, &result, 4);
+}
+
+int remap_row_bgr_simd(const Plane& src, const RowArgs& row) {
+  if (src.stride > 32767) return 0;
+  const std::uint8_t* s0 = src.data;
+  const std::uint8_t* s1 = src.data + src.stride;
+  alignas(16) int offsets[4];
+  int i = 0;
+  for (; i + 5 <= row.count; i += 4) {  // + 1: the 4-byte store of pixel i+3 spills into i+4
+    const Lanes l = lanes<3>(row.positions + i, src);
+    cv::v_store_aligned(offsets, l.offset);
+    prefetch(s0 + offsets[0], row.prefetch);
+    std::uint8_t* out = row.dst + 3 * i;
+    bgr_pixel<0>(s0, s1, offsets, l, row.fill, out);
+    bgr_pixel<1>(s0, s1, offsets, l, row.fill, out + 3);
+    bgr_pixel<2>(s0, s1, offsets, l, row.fill, out + 6);
+    bgr_pixel<3>(s0, s1, offsets, l, row.fill, out + 9);
+  }
+  return i;
+}
 #endif
 
 }  // namespace
@@ -223,6 +278,7 @@ void remap_row_packed(const Plane& src, const RowArgs& row) {
   int start = 0;
 #if CV_SIMD128
   if constexpr (Channels == 1 && !Nearest) start = remap_row_single_simd<Step>(src, row);
+  if constexpr (Channels == 3 && !Nearest) start = remap_row_bgr_simd(src, row);
 #endif
   std::uint8_t* out = row.dst + start * Channels;
   for (int i = start; i < row.count; ++i, out += Channels) {

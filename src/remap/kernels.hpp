@@ -22,7 +22,17 @@ struct RowArgs {
   int count;  // output pixels
   std::uint8_t* dst;
   std::uint8_t fill;
+  // Bytes from a tap to the source data the next row in the same half of the image will
+  // read (its taps lie about one source row further out): prefetched ahead, as the
+  // curved path of a row through the source defeats the hardware prefetcher.
+  std::ptrdiff_t prefetch = 0;
 };
+
+// A hint only: prefetches never fault, and the address is formed without pointer
+// arithmetic outside the source.
+inline void prefetch(const std::uint8_t* p, std::ptrdiff_t delta) {
+  __builtin_prefetch(reinterpret_cast<const void*>(reinterpret_cast<std::uintptr_t>(p) + delta));
+}
 
 // GREY -> GREY (Channels 1, Step 1), YUYV -> GREY (1, 2), BGR24 -> BGR24 (3, 3).
 template <int Channels, int Step, bool Nearest>

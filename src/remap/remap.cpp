@@ -157,9 +157,13 @@ void remap(const UndistortMap& map, const image::FrameView& source, const Output
   }
 
   const RowKernel kernel = nearest ? conversion.nearest : conversion.bilinear;
+  const auto stride = static_cast<std::ptrdiff_t>(source.stride);
   for_each_unit(map.height(), options.threads, [&](int v) {
     const SourcePosition* positions = map.row(v, scratch(0, width).data());
-    kernel(src, {positions, width, output.data.data() + output.stride * v, options.fill});
+    // Mirror-pair order: the next top-half row is v+1 (one source row down), the next
+    // bottom-half row H-2-v (one up); prefetch beyond the lower tap row.
+    const std::ptrdiff_t ahead = 2 * v < map.height() ? 2 * stride : -stride;
+    kernel(src, {positions, width, output.data.data() + output.stride * v, options.fill, ahead});
   });
 }
 
