@@ -13,6 +13,7 @@ void read_source(TomlTable& t, SourceConfig& c) {
   }
   if (auto v = t.boolean("loop")) c.loop = *v;
   if (auto v = t.boolean("real_time")) c.real_time = *v;
+  if (auto v = t.boolean("lossless")) c.lossless = *v;
   if (auto v = t.integer_in("max_frames", 0, INT64_MAX)) c.max_frames = static_cast<std::uint64_t>(*v);
 }
 

@@ -36,8 +36,7 @@ void single(std::string& out, const char* name, const char* type, const char* he
 const char* name(DropReason reason) {
   switch (reason) {
     case DropReason::queue_full: return "queue_full";
-    case DropReason::source_corrupt: return "source_corrupt";
-    case DropReason::source_gap: return "source_gap";
+    case DropReason::not_calibrated: return "not_calibrated";
     case DropReason::processing_error: return "processing_error";
     case DropReason::kCount: break;
   }
@@ -85,6 +84,14 @@ std::string Metrics::prometheus_text() const {
     out += name(static_cast<DropReason>(i));
     out += "\"} " + std::to_string(drops[i].load()) + '\n';
   }
+  out += "divcam_frames_dropped_total{reason=\"source_gap\"} " +
+         std::to_string(source_sequence_gaps.load()) + '\n';
+  out += "divcam_frames_dropped_total{reason=\"source_corrupt\"} " +
+         std::to_string(source_corrupt.load()) + '\n';
+  single(out, "divcam_source_timeouts_total", "counter", "Reads that timed out.",
+         static_cast<double>(source_timeouts.load()));
+  single(out, "divcam_source_reconnects_total", "counter", "Times the camera was reopened.",
+         static_cast<double>(source_reconnects.load()));
   single(out, "divcam_alpha", "gauge", "The division model's alpha in use (Eq. 3).", alpha.load());
   single(out, "divcam_track_distance_meters", "gauge", "Latest track distance (Eq. 28).",
          track_distance_m.load());

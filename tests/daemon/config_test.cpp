@@ -39,6 +39,7 @@ TEST(DaemonConfig, ReadsEverySection) {
 [source]
 uri = "v4l2:/dev/video0"
 max_frames = 100
+lossless = true
 [calibration]
 file = "/etc/divcam/cam0-calib.toml"
 [undistort]
@@ -59,6 +60,7 @@ level = "debug"
 )"));
   EXPECT_EQ(c.source.uri, "v4l2:/dev/video0");
   EXPECT_EQ(c.source.max_frames, 100u);
+  EXPECT_TRUE(c.source.lossless);
   EXPECT_EQ(c.calibration.file, "/etc/divcam/cam0-calib.toml");
   EXPECT_EQ(c.undistort.policy, "scale:0.8");
   EXPECT_EQ(c.undistort.format, "BGR24");

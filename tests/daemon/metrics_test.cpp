@@ -17,7 +17,7 @@ TEST(Metrics, RendersCountersDropsByReasonAndGauges) {
   EXPECT_NE(text.find("divcam_frames_captured_total 12\n"), std::string::npos);
   EXPECT_NE(text.find("divcam_frames_published_total 10\n"), std::string::npos);
   EXPECT_NE(text.find("divcam_frames_dropped_total{reason=\"queue_full\"} 2\n"), std::string::npos);
-  EXPECT_NE(text.find("divcam_frames_dropped_total{reason=\"source_corrupt\"} 0\n"), std::string::npos);
+  EXPECT_NE(text.find("divcam_frames_dropped_total{reason=\"not_calibrated\"} 0\n"), std::string::npos);
   EXPECT_NE(text.find("divcam_alpha -0.25\n"), std::string::npos);
 }
 

@@ -12,6 +12,9 @@ struct SourceConfig {
   std::string uri = "synth:demo";  // any source URI (see capture::open_source)
   bool loop = false;               // replay sources: start again at the end
   bool real_time = true;           // replay sources: pace by timestamps
+  // Process every frame, making the source wait for a slow stage (replays), instead of
+  // always taking the freshest frame and counting the rest as dropped (live cameras).
+  bool lossless = false;
   std::uint64_t max_frames = 0;    // stop after this many frames (0: run until stopped)
 };
 

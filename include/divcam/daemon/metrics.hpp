@@ -23,13 +23,23 @@ class LatencyHistogram {
   std::atomic<std::uint64_t> sum_ns_{0};
 };
 
-enum class DropReason { queue_full, source_corrupt, source_gap, processing_error, kCount };
+enum class DropReason {
+  queue_full,        // a newer frame arrived before processing took this one
+  not_calibrated,    // no lens yet (calibrating from the board)
+  processing_error,  // undistortion or measurement threw
+  kCount
+};
 
 struct Metrics {
   std::atomic<std::uint64_t> frames_captured{0};
   std::atomic<std::uint64_t> frames_published{0};
   std::atomic<std::uint64_t> measurements_ok{0};
   std::array<std::atomic<std::uint64_t>, static_cast<std::size_t>(DropReason::kCount)> drops{};
+  // Copied from the source's own counters (capture::SourceStats) after every read.
+  std::atomic<std::uint64_t> source_sequence_gaps{0};
+  std::atomic<std::uint64_t> source_corrupt{0};
+  std::atomic<std::uint64_t> source_timeouts{0};
+  std::atomic<std::uint64_t> source_reconnects{0};
   std::atomic<double> alpha{0.0};
   std::atomic<double> track_distance_m{0.0};
   std::atomic<double> track_distance_sigma_m{0.0};

@@ -1,0 +1,70 @@
+// The camera node: the pipeline divcamd runs.
+//
+//   capture thread:    FrameSource::read -> FrameMailbox (freshest frame wins, drops counted)
+//   processing thread: [calibrate from the board while no lens is known]
+//                      -> undistort with the current LUT straight into a shared-memory slot
+//                      -> measure the rails on the *distorted* frame (Eq. 28)
+//                      -> commit the slot with the measurement
+//   caller's thread:   signals (SIGTERM/SIGINT stop, SIGHUP reload), sd_notify READY /
+//                      WATCHDOG / STATUS, the HTTP endpoints
+//
+// A new lens (reload, calibration) builds its LUT off the hot path and is swapped in as
+// one immutable LensState between two frames, so no frame is undistorted with half of
+// each.
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "divcam/daemon/config.hpp"
+#include "divcam/daemon/metrics.hpp"
+
+namespace divcam::daemon {
+
+struct NodeSummary {
+  std::uint64_t frames_captured = 0;
+  std::uint64_t frames_published = 0;
+  std::uint64_t measurements_ok = 0;
+  std::vector<std::pair<std::string, std::uint64_t>> drops;  // by reason
+  std::optional<double> alpha;
+  std::optional<double> alpha_sigma;
+  std::optional<double> track_distance_m;  // the filtered distance at the end
+  std::optional<double> sigma_m;
+  std::optional<double> truth_alpha;  // from a synthetic source's metadata
+  std::optional<double> truth_track_distance_m;
+  std::string stop_reason;
+  // One line per item, for people.
+  std::string text() const;
+};
+
+class Node {
+ public:
+  explicit Node(Config config, std::string config_path = "");
+  ~Node();
+  Node(const Node&) = delete;
+  Node& operator=(const Node&) = delete;
+
+  // Runs until SIGTERM/SIGINT, the end of a finite source, or source.max_frames. The
+  // calling thread must have SIGTERM, SIGINT and SIGHUP blocked (block_signals()) before
+  // any thread is started, so that they arrive here. Throws divcam::Error when the node
+  // cannot start (source, calibration file, shared memory, HTTP port).
+  NodeSummary run();
+
+  const Metrics& metrics() const { return metrics_; }
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+  Metrics metrics_;
+};
+
+// Blocks the signals Node::run() waits for, in the calling thread and every thread it
+// starts later.
+void block_signals();
+
+}  // namespace divcam::daemon

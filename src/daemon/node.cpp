@@ -1,0 +1,532 @@
+#include "divcam/daemon/node.hpp"
+
+#include <pthread.h>
+#include <signal.h>
+#include <spdlog/spdlog.h>
+
+#include <chrono>
+#include <condition_variable>
+#include <cstdio>
+#include <ctime>
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <thread>
+
+#include "divcam/board/board.hpp"
+#include "divcam/calib/board_calibrator.hpp"
+#include "divcam/calib/calibration_file.hpp"
+#include "divcam/capture/frame_source.hpp"
+#include "divcam/core/error.hpp"
+#include "divcam/daemon/frame_mailbox.hpp"
+#include "divcam/daemon/http_endpoint.hpp"
+#include "divcam/daemon/service_notifier.hpp"
+#include "divcam/image/convert.hpp"
+#include "divcam/model/division.hpp"
+#include "divcam/rails/rail_meter.hpp"
+#include "divcam/remap/remap.hpp"
+#include "divcam/shm/producer.hpp"
+
+namespace divcam::daemon {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+using namespace std::chrono_literals;
+
+constexpr auto kReadTimeout = 100ms;  // bounds how long a stop waits for the capture thread
+
+std::int64_t monotonic_ns() {
+  timespec ts{};
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
+}
+
+std::optional<double> metadata_number(const capture::SourceInfo& info, const std::string& key) {
+  const auto it = info.metadata.find(key);
+  if (it == info.metadata.end()) return std::nullopt;
+  try {
+    return std::stod(it->second);
+  } catch (const std::exception&) {
+    return std::nullopt;
+  }
+}
+
+// The lens the processing thread uses for one frame: immutable once published.
+struct LensState {
+  double alpha = 0.0;
+  double alpha_sigma = 0.0;
+  model::Vec2 center_px = model::Vec2::Zero();
+  std::shared_ptr<const remap::UndistortMap> map;
+};
+
+std::shared_ptr<const LensState> make_lens(int width, int height, double alpha, double alpha_sigma,
+                                           const model::Vec2& center_px, const UndistortConfig& u) {
+  auto lens = std::make_shared<LensState>();
+  lens->alpha = alpha;
+  lens->alpha_sigma = alpha_sigma;
+  lens->center_px = center_px;
+  lens->map = std::make_shared<const remap::UndistortMap>(
+      model::Normalization(width, height, center_px), model::DivisionModel(alpha),
+      remap::parse_output_geometry(u.policy));
+  return lens;
+}
+
+divcam_shm_measurement to_shm(const rails::Measurement& m) {
+  divcam_shm_measurement out{};
+  if (m.ok) {
+    out.flags |= DIVCAM_SHM_MEAS_DISTANCE_VALID;
+    out.distance_m = m.distance_m;
+    out.sigma_m = m.sigma_m;
+  }
+  const std::size_t n = std::min<std::size_t>(m.rails.size(), DIVCAM_SHM_RAIL_COUNT);
+  out.rails_valid = static_cast<std::uint32_t>(n);
+  for (std::size_t i = 0; i < n; ++i)
+    for (int k = 0; k < 3; ++k) out.rails[i][k] = m.rails[i].centre[k];
+  return out;
+}
+
+}  // namespace
+
+struct Node::Impl {
+  Impl(Config c, std::string path, Metrics& m)
+      : config(std::move(c)), config_path(std::move(path)), metrics(m) {}
+
+  Config config;
+  std::string config_path;
+  Metrics& metrics;
+  ServiceNotifier notifier;
+
+  std::unique_ptr<capture::FrameSource> source;
+  capture::SourceInfo info;
+  FrameMailbox mailbox;
+  std::atomic<bool> stop{false};
+  std::atomic<bool> processing_done{false};
+  std::atomic<std::uint64_t> frames_processed{0};
+
+  std::mutex state_mutex;  // guards stop_reason, last_measurement, calibration_status
+  std::string stop_reason;
+  rails::Measurement last_measurement;
+  std::string calibration_status;
+
+  std::atomic<std::shared_ptr<const LensState>> lens;
+
+  // Processing-thread state.
+  std::optional<calib::BoardCalibrator> calibrator;
+  std::optional<shm::Producer> producer;
+  std::unique_ptr<rails::RailMeter> meter;
+  const LensState* meter_lens = nullptr;
+  cv::Mat grey, converted;
+  image::Frame decoded;
+
+  // /snapshot.jpg: the HTTP thread asks, the processing thread copies the next output.
+  std::mutex snapshot_mutex;
+  std::condition_variable snapshot_ready;
+  bool snapshot_wanted = false;
+  std::vector<std::uint8_t> snapshot_jpeg;
+
+  void set_stop_reason(const std::string& reason) {
+    std::lock_guard lock(state_mutex);
+    if (stop_reason.empty()) stop_reason = reason;
+  }
+
+  // -- lens ---------------------------------------------------------------------------
+
+  // The lens from the configuration (fixed alpha or file); empty when it has to be
+  // calibrated from the board in view.
+  std::shared_ptr<const LensState> configured_lens(const Config& c) const {
+    const auto& cal = c.calibration;
+    if (cal.alpha) return make_lens(info.width, info.height, *cal.alpha, 0.0, model::Vec2::Zero(), c.undistort);
+    if (!cal.file.empty()) {
+      const calib::Calibration file = calib::read_calibration(cal.file);
+      if (file.width != info.width || file.height != info.height)
+        throw Error("calibration " + cal.file + " is for " + std::to_string(file.width) + "x" +
+                    std::to_string(file.height) + " frames, the source " + info.uri + " delivers " +
+                    std::to_string(info.width) + "x" + std::to_string(info.height));
+      return make_lens(info.width, info.height, file.alpha, file.alpha_sigma, file.center_px, c.undistort);
+    }
+    if (!cal.board.empty()) return nullptr;
+    throw Error("no lens: set [calibration] alpha, file or board in " +
+                (config_path.empty() ? std::string("the config") : config_path));
+  }
+
+  void install_lens(std::shared_ptr<const LensState> next) {
+    metrics.alpha = next->alpha;
+    spdlog::info("lens: alpha = {:.5f} (sigma {:.5f}), LUT {}x{}, {:.2f} bytes/px", next->alpha,
+                 next->alpha_sigma, next->map->width(), next->map->height(),
+                 next->map->bytes_per_pixel());
+    lens.store(std::move(next));
+  }
+
+  void calibrate_with(const cv::Mat& frame_grey) {
+    if (!calibrator) {
+      calibrator.emplace(board::parse_board_spec(config.calibration.board));
+      spdlog::info("calibrating alpha from the board {} ({} frames)", config.calibration.board,
+                   config.calibration.frames);
+    }
+    const calib::FrameObservation& seen = calibrator->add_frame(frame_grey);
+    int kept = 0;
+    for (const auto& f : calibrator->frames()) kept += f.kept ? 1 : 0;
+    {
+      std::lock_guard lock(state_mutex);
+      calibration_status = "calibrating from the board: " + std::to_string(kept) + "/" +
+                           std::to_string(config.calibration.frames) + " frames";
+    }
+    const bool board_left = kept > 0 && seen.tags.empty();
+    if (kept < config.calibration.frames && !board_left) return;
+    try {
+      const calib::BoardCalibration result = calibrator->solve();
+      const auto& c = result.calibration;
+      spdlog::info("calibrated: alpha = {:.5f} +- {:.5f} from {} lines in {} frames, rms {:.3f} px",
+                   c.alpha, c.alpha_sigma, c.lines, c.frames, c.rms_px);
+      install_lens(make_lens(info.width, info.height, c.alpha, c.alpha_sigma, c.center_px, config.undistort));
+    } catch (const Error& e) {
+      spdlog::warn("calibration failed, trying again on the next frames: {}", e.what());
+      std::lock_guard lock(state_mutex);
+      calibration_status = std::string("calibration failed: ") + e.what();
+    }
+    calibrator.reset();
+  }
+
+  // -- the threads ----------------------------------------------------------------------
+
+  void capture_loop() {
+    std::uint64_t captured = 0;
+    try {
+      while (!stop) {
+        image::Frame& frame = mailbox.back();
+        const capture::ReadStatus status = source->read(frame, kReadTimeout);
+        const capture::SourceStats s = source->stats();
+        metrics.source_sequence_gaps = s.sequence_gaps;
+        metrics.source_corrupt = s.corrupt;
+        metrics.source_timeouts = s.timeouts;
+        metrics.source_reconnects = s.reconnects;
+        if (status == capture::ReadStatus::timeout) continue;
+        if (status == capture::ReadStatus::end_of_stream) {
+          set_stop_reason("the source ended");
+          break;
+        }
+        metrics.frames_captured++;
+        if (config.source.lossless) {
+          mailbox.post_when_free();
+        } else if (mailbox.post()) {
+          metrics.drop(DropReason::queue_full);
+        }
+        if (config.source.max_frames != 0 && ++captured >= config.source.max_frames) {
+          set_stop_reason("source.max_frames reached");
+          break;
+        }
+      }
+    } catch (const std::exception& e) {
+      spdlog::error("capture: {}", e.what());
+      set_stop_reason(std::string("capture failed: ") + e.what());
+    }
+    mailbox.close();
+  }
+
+  void processing_loop() {
+    try {
+      while (!stop) {
+        if (!mailbox.take(kReadTimeout)) {
+          if (mailbox.closed()) break;
+          continue;
+        }
+        process(mailbox.front());
+        frames_processed++;
+      }
+    } catch (const std::exception& e) {
+      spdlog::error("processing: {}", e.what());
+      set_stop_reason(std::string("processing failed: ") + e.what());
+    }
+    processing_done = true;
+  }
+
+  // The source frame in a format remap() takes to the configured output format.
+  image::FrameView remappable(const image::Frame& frame, image::PixelFormat out) {
+    if (remap::supported(frame.format(), out)) return frame.view();
+    if (out == image::PixelFormat::GREY) {
+      image::from_mat(grey, image::PixelFormat::GREY, decoded);
+    } else {
+      image::to_bgr(frame.view(), converted);
+      image::from_mat(converted, image::PixelFormat::BGR24, decoded);
+    }
+    if (!remap::supported(decoded.format(), out))
+      throw Error("cannot produce " + std::string(image::name(out)) + " frames from a " +
+                  std::string(image::name(frame.format())) + " source; set [undistort] format to GREY or BGR24");
+    return decoded.view();
+  }
+
+  void process(const image::Frame& frame) {
+    if (frame.format() == image::PixelFormat::GREY) {
+      grey = image::wrap(frame.view());
+    } else {
+      image::to_grey(frame.view(), grey);
+    }
+    const std::shared_ptr<const LensState> current = lens.load();
+    if (!current) {
+      metrics.drop(DropReason::not_calibrated);
+      calibrate_with(grey);
+      return;
+    }
+    const auto out_format = *image::parse_pixel_format(config.undistort.format);
+    if (!producer) {
+      shm::ProducerConfig pc;
+      pc.slots = static_cast<std::uint32_t>(config.publish.slots);
+      pc.width = current->map->width();
+      pc.height = current->map->height();
+      pc.format = out_format;
+      pc.mode = static_cast<mode_t>(config.publish.mode);
+      pc.group = config.publish.group;
+      producer.emplace(shm::Producer::create(config.publish.shm_name, pc));
+      spdlog::info("publishing {} {}x{} frames to /dev/shm/{} ({} slots)", config.undistort.format,
+                   pc.width, pc.height, config.publish.shm_name, pc.slots);
+    }
+    if (current->map->width() != static_cast<int>(producer->header().width) ||
+        current->map->height() != static_cast<int>(producer->header().height))
+      throw Error("the new lens changes the output size; restart divcamd to apply it");
+
+    const auto t0 = Clock::now();
+    const shm::SlotWriter slot = producer->begin_frame();
+    remap::RemapOptions options;
+    options.threads = config.undistort.threads;
+    remap::remap(*current->map, remappable(frame, out_format),
+                 {out_format, {slot.pixels, slot.capacity}, slot.stride}, options);
+    const auto t1 = Clock::now();
+    metrics.undistort.observe(std::chrono::duration<double>(t1 - t0).count());
+    offer_snapshot(slot, out_format);
+
+    divcam_shm_measurement measurement{};
+    if (config.rails.enabled) {
+      if (meter_lens != current.get()) {
+        rails::RailMeterOptions ro;
+        ro.gauge_m = config.rails.gauge_m;
+        meter = std::make_unique<rails::RailMeter>(
+            model::Normalization(info.width, info.height, current->center_px), current->alpha, ro);
+        meter_lens = current.get();
+      }
+      const rails::Measurement m = meter->measure(grey);
+      metrics.measure.observe(std::chrono::duration<double>(Clock::now() - t1).count());
+      measurement = to_shm(m);
+      if (m.ok) {
+        metrics.measurements_ok++;
+        metrics.track_distance_m = m.filtered_distance_m.value_or(m.distance_m);
+        metrics.track_distance_sigma_m = m.sigma_m;
+      }
+      std::lock_guard lock(state_mutex);
+      last_measurement = m;
+    } else {
+      measurement.flags |= DIVCAM_SHM_MEAS_RAILS_DISABLED;
+    }
+    producer->commit_frame({frame.info.timestamp_ns, frame.info.sequence, current->alpha, 0}, measurement);
+    metrics.frames_published++;
+    metrics.capture_to_publish.observe(static_cast<double>(monotonic_ns() - frame.info.timestamp_ns) * 1e-9);
+  }
+
+  void offer_snapshot(const shm::SlotWriter& slot, image::PixelFormat format) {
+    std::lock_guard lock(snapshot_mutex);
+    if (!snapshot_wanted) return;
+    const auto& h = producer->header();
+    const image::FrameView view{format, static_cast<int>(h.width), static_cast<int>(h.height), slot.stride,
+                                {slot.pixels, slot.capacity}};
+    cv::Mat bgr;
+    image::to_bgr(view, bgr);
+    cv::imencode(".jpg", bgr, snapshot_jpeg);
+    snapshot_wanted = false;
+    snapshot_ready.notify_all();
+  }
+
+  std::vector<std::uint8_t> snapshot() {
+    std::unique_lock lock(snapshot_mutex);
+    snapshot_wanted = true;
+    snapshot_ready.wait_for(lock, 2s, [&] { return !snapshot_wanted; });
+    return snapshot_wanted ? std::vector<std::uint8_t>{} : snapshot_jpeg;
+  }
+
+  std::string status_json(double fps) {
+    nlohmann::json j{{"source", info.uri},
+                     {"backend", info.backend},
+                     {"width", info.width},
+                     {"height", info.height},
+                     {"fps", fps},
+                     {"frames_captured", metrics.frames_captured.load()},
+                     {"frames_published", metrics.frames_published.load()},
+                     {"shm", config.publish.shm_name}};
+    if (const auto l = lens.load()) {
+      j["alpha"] = l->alpha;
+      j["alpha_sigma"] = l->alpha_sigma;
+    }
+    std::lock_guard lock(state_mutex);
+    if (!calibration_status.empty() && !lens.load()) j["calibration"] = calibration_status;
+    j["measurement"] = {{"ok", last_measurement.ok},
+                        {"track_distance_m", last_measurement.distance_m},
+                        {"sigma_m", last_measurement.sigma_m},
+                        {"flags", rails::flag_names(last_measurement.flags)}};
+    return j.dump();
+  }
+
+  std::string status_line(double fps) {
+    char text[256];
+    if (const auto l = lens.load()) {
+      std::lock_guard lock(state_mutex);
+      if (last_measurement.ok) {
+        std::snprintf(text, sizeof text, "%.1f fps, alpha %.4f, track distance %.3f +- %.3f m", fps, l->alpha,
+                      last_measurement.filtered_distance_m.value_or(last_measurement.distance_m),
+                      last_measurement.sigma_m);
+      } else {
+        std::snprintf(text, sizeof text, "%.1f fps, alpha %.4f, no trusted track distance", fps, l->alpha);
+      }
+      return text;
+    }
+    std::lock_guard lock(state_mutex);
+    return calibration_status.empty() ? std::string("waiting for frames") : calibration_status;
+  }
+
+  void reload() {
+    notifier.reloading();
+    try {
+      Config next = load_config(config_path);
+      if (next.source.uri != config.source.uri)
+        spdlog::warn("reload: source.uri changed; restart divcamd to switch sources");
+      if (auto l = configured_lens(next)) install_lens(std::move(l));
+      spdlog::info("reloaded {}", config_path);
+    } catch (const std::exception& e) {
+      spdlog::error("reload failed, keeping the running configuration: {}", e.what());
+    }
+    notifier.ready();
+  }
+};
+
+std::string NodeSummary::text() const {
+  auto number = [](const std::optional<double>& v, const char* format) {
+    if (!v) return std::string("none");
+    char buffer[64];
+    std::snprintf(buffer, sizeof buffer, format, *v);
+    return std::string(buffer);
+  };
+  std::string out;
+  out += "stopped: " + stop_reason + "\n";
+  out += "frames: " + std::to_string(frames_captured) + " captured, " + std::to_string(frames_published) +
+         " published, " + std::to_string(measurements_ok) + " with a trusted distance\n";
+  out += "drops:";
+  for (const auto& [reason, count] : drops) out += " " + reason + "=" + std::to_string(count);
+  out += "\nalpha: " + number(alpha, "%.5f");
+  if (alpha_sigma) out += " +- " + number(alpha_sigma, "%.5f");
+  if (truth_alpha) out += " (truth " + number(truth_alpha, "%.5f") + ")";
+  out += "\ntrack distance: " + number(track_distance_m, "%.4f m");
+  if (sigma_m) out += " +- " + number(sigma_m, "%.4f m");
+  if (truth_track_distance_m) out += " (truth " + number(truth_track_distance_m, "%.4f m") + ")";
+  return out + "\n";
+}
+
+Node::Node(Config config, std::string config_path)
+    : impl_(std::make_unique<Impl>(std::move(config), std::move(config_path), metrics_)) {}
+
+Node::~Node() = default;
+
+void block_signals() {
+  sigset_t set;
+  sigemptyset(&set);
+  sigaddset(&set, SIGTERM);
+  sigaddset(&set, SIGINT);
+  sigaddset(&set, SIGHUP);
+  pthread_sigmask(SIG_BLOCK, &set, nullptr);
+}
+
+NodeSummary Node::run() {
+  Impl& s = *impl_;
+  capture::SourceOptions so;
+  so.loop = s.config.source.loop;
+  so.real_time = s.config.source.real_time;
+  s.source = capture::open_source(s.config.source.uri, so);
+  s.info = s.source->info();
+  spdlog::info("source {} ({}): {} {}x{} at {:.1f} fps", s.info.uri, s.info.backend,
+               image::name(s.info.format), s.info.width, s.info.height, s.info.fps);
+  if (auto l = s.configured_lens(s.config)) s.install_lens(std::move(l));
+
+  std::unique_ptr<HttpEndpoint> http;
+  double fps = 0.0;
+  if (s.config.http.enabled) {
+    http = std::make_unique<HttpEndpoint>(
+        s.config.http.bind, s.config.http.port,
+        HttpHandlers{[this] { return metrics_.prometheus_text(); }, [&] { return s.status_json(fps); },
+                     [&] { return s.snapshot(); }});
+    spdlog::info("HTTP on {}:{} (/metrics, /status, /snapshot.jpg)", s.config.http.bind, http->port());
+  }
+
+  std::thread capture([&] { s.capture_loop(); });
+  std::thread processing([&] { s.processing_loop(); });
+
+  sigset_t set;
+  sigemptyset(&set);
+  sigaddset(&set, SIGTERM);
+  sigaddset(&set, SIGINT);
+  sigaddset(&set, SIGHUP);
+  const timespec tick{0, 100'000'000};
+  bool ready = false;
+  const auto watchdog_every = s.notifier.watchdog_interval() / 2;
+  auto last_watchdog = Clock::now();
+  std::uint64_t watchdog_progress = 0;
+  auto last_status = Clock::now();
+  std::uint64_t status_published = 0;
+
+  while (!s.processing_done) {
+    const int signal = sigtimedwait(&set, nullptr, &tick);
+    if (signal == SIGTERM || signal == SIGINT) {
+      s.notifier.stopping();
+      s.set_stop_reason(signal == SIGTERM ? "SIGTERM" : "SIGINT");
+      break;
+    }
+    if (signal == SIGHUP) s.reload();
+
+    const auto now = Clock::now();
+    if (!ready && metrics_.frames_published > 0) {
+      s.notifier.ready();  // only once the first frame is out
+      ready = true;
+    }
+    // WATCHDOG=1 only while frames move through the pipeline: a stalled camera or a hung
+    // stage stops the pings and systemd restarts the service.
+    if (watchdog_every.count() > 0 && now - last_watchdog >= watchdog_every) {
+      if (s.frames_processed > watchdog_progress) s.notifier.watchdog();
+      watchdog_progress = s.frames_processed;
+      last_watchdog = now;
+    }
+    if (now - last_status >= 1s) {
+      const double seconds = std::chrono::duration<double>(now - last_status).count();
+      fps = static_cast<double>(metrics_.frames_published - status_published) / seconds;
+      status_published = metrics_.frames_published;
+      last_status = now;
+      s.notifier.status(s.status_line(fps));
+    }
+  }
+
+  s.stop = true;
+  s.mailbox.close();
+  capture.join();
+  processing.join();
+  http.reset();
+  if (s.producer) s.producer->heartbeat();
+
+  NodeSummary summary;
+  summary.frames_captured = metrics_.frames_captured;
+  summary.frames_published = metrics_.frames_published;
+  summary.measurements_ok = metrics_.measurements_ok;
+  for (std::size_t i = 0; i < metrics_.drops.size(); ++i)
+    summary.drops.emplace_back(name(static_cast<DropReason>(i)), metrics_.drops[i].load());
+  summary.drops.emplace_back("source_gap", metrics_.source_sequence_gaps.load());
+  summary.drops.emplace_back("source_corrupt", metrics_.source_corrupt.load());
+  if (const auto l = s.lens.load()) {
+    summary.alpha = l->alpha;
+    summary.alpha_sigma = l->alpha_sigma;
+  }
+  {
+    std::lock_guard lock(s.state_mutex);
+    summary.stop_reason = s.stop_reason;
+    if (s.last_measurement.ok || s.last_measurement.filtered_distance_m) {
+      summary.track_distance_m = s.last_measurement.filtered_distance_m.value_or(s.last_measurement.distance_m);
+      summary.sigma_m = s.last_measurement.sigma_m;
+    }
+  }
+  summary.truth_alpha = metadata_number(s.info, "truth.alpha");
+  summary.truth_track_distance_m = metadata_number(s.info, "truth.track_distance_m");
+  return summary;
+}
+
+}  // namespace divcam::daemon

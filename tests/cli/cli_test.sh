@@ -1,0 +1,63 @@
+#!/usr/bin/env bash
+# cli_test.sh CASE DIVCAM DIVCAMD SOURCE_DIR: one check of the command-line contract.
+set -euo pipefail
+case_name=$1 divcam=$2 divcamd=$3 src=$4
+out=$(mktemp) err=$(mktemp)
+trap 'rm -f "$out" "$err"' EXIT
+fail() { echo "FAIL: $*" >&2; echo "--- stdout"; cat "$out"; echo "--- stderr"; cat "$err"; exit 1; }
+
+case $case_name in
+  help_lists_commands)
+    "$divcam" --help >"$out" 2>"$err" || fail "--help exited non-zero"
+    for c in point; do grep -q "^  $c " "$out" || fail "--help does not list '$c'"; done
+    ;;
+  every_command_has_help)
+    commands=$("$divcam" --help | awk '/^Subcommands:/{s=1;next} s && /^  [a-z]/{print $1}')
+    [ -n "$commands" ] || fail "no commands listed"
+    for c in $commands; do
+      "$divcam" "$c" --help >"$out" 2>"$err" || fail "$c --help exited non-zero"
+      grep -q "Usage:" "$out" || fail "$c --help printed no usage"
+    done
+    ;;
+  version)
+    "$divcam" --version >"$out" 2>"$err" || fail "--version"
+    grep -qE '^divcam [0-9]+\.[0-9]+\.[0-9]+$' "$out" || fail "version format"
+    "$divcamd" --version >"$out" 2>"$err" || fail "divcamd --version"
+    grep -qE '^divcamd [0-9]+\.[0-9]+\.[0-9]+$' "$out" || fail "divcamd version format"
+    ;;
+  bad_usage_fails)
+    if "$divcam" no-such-command >"$out" 2>"$err"; then fail "an unknown command succeeded"; fi
+    [ -s "$err" ] || fail "no message on stderr for an unknown command"
+    if "$divcam" point --alpha -0.2 --size 12x 1 2 >"$out" 2>"$err"; then fail "a bad --size succeeded"; fi
+    grep -q "size must be WxH" "$err" || fail "the bad --size message does not say what is allowed"
+    [ ! -s "$out" ] || fail "errors must not go to stdout"
+    ;;
+  point_maps_through_the_model)
+    # Eq. 1 + 3: the pixel at the sensor centre stays; a corner moves outwards for alpha < 0.
+    "$divcam" point --alpha -0.25 --size 1280x720 --json 639.5 359.5 0 0 >"$out" 2>"$err" || fail "point"
+    [ "$(wc -l <"$out")" -eq 2 ] || fail "one JSON line per point expected"
+    python3 - "$out" <<'PY' || fail "point results"
+import json, sys
+a, b = [json.loads(l) for l in open(sys.argv[1])]
+assert abs(a["u_out"] - 639.5) < 1e-9 and abs(a["v_out"] - 359.5) < 1e-9, a
+# x = (2u + 1 - W)/D at u = 0; xi = x / (1 + alpha |x|^2); back to pixels.
+D = (1280**2 + 720**2) ** 0.5
+x, y = (1 - 1280) / D, (1 - 720) / D
+f = 1 / (1 - 0.25 * (x * x + y * y))
+assert abs(b["u_out"] - (x * f * D + 1280 - 1) / 2) < 1e-9, b
+assert abs(b["v_out"] - (y * f * D + 720 - 1) / 2) < 1e-9, b
+PY
+    ;;
+  daemon_check_config)
+    for f in "$src"/config/*.toml; do
+      "$divcamd" --check-config "$f" >"$out" 2>"$err" || fail "example config $f does not validate"
+    done
+    bad=$(mktemp --suffix=.toml)
+    printf '[rails]\ngauge = 1.5\n' >"$bad"
+    if "$divcamd" --check-config "$bad" >"$out" 2>"$err"; then fail "a bad config validated"; fi
+    grep -q "$bad:2: unknown key 'rails.gauge'" "$err" || fail "the error does not name file, line and key"
+    rm -f "$bad"
+    ;;
+  *) fail "unknown case $case_name" ;;
+esac
+echo "ok: $case_name"

@@ -1,0 +1,7 @@
+# divcamd as a process, with the stand-ins of its peers: systemd's notify socket and
+# shared-memory consumers in other processes.
+find_program(SYSTEM_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH REQUIRED)
+add_test(NAME e2e.NotifyProtocol
+         COMMAND ${SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/notify_test.py $<TARGET_FILE:divcamd>
+                 ${CMAKE_CURRENT_BINARY_DIR}/notify)
+set_tests_properties(e2e.NotifyProtocol PROPERTIES LABELS e2e TIMEOUT 120)
