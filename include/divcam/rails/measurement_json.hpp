@@ -1,0 +1,20 @@
+// The JSON form of a measurement, as `divcam measure --json` prints it and the daemon
+// publishes it: one object per frame.
+#pragma once
+
+#include <cstdint>
+#include <nlohmann/json.hpp>
+
+#include "divcam/rails/rail_meter.hpp"
+
+namespace divcam::rails {
+
+// {frame, t_ns, ok, flags: [names], track_distance_m, sigma_m, filtered_distance_m, q,
+//  concurrency_deg, tracked, rails: [{centre: [n_x, n_y, s], centre_covariance: [9],
+//  line: [a, b, c], rms_px, extent_px, width_px, points: [[u, v], ...]}]}.
+// track_distance_m and sigma_m are null unless ok. `max_points` caps the points listed
+// per rail (evenly subsampled); 0 lists all.
+nlohmann::json to_json(const Measurement& measurement, std::uint64_t frame, std::int64_t t_ns,
+                       std::size_t max_points = 0);
+
+}  // namespace divcam::rails

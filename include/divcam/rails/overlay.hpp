@@ -1,0 +1,18 @@
+// A picture of a measurement on the distorted frame: the fitted arcs of the rails with
+// the points they used, the line through the four circle centres (by Sec. 4.9 the centres
+// of concurrent scene lines are collinear; when that line passes outside the picture an
+// arrow at the border shows its direction), and d +- sigma.
+#pragma once
+
+#include <opencv2/core.hpp>
+
+#include "divcam/model/normalization.hpp"
+#include "divcam/rails/rail_meter.hpp"
+
+namespace divcam::rails {
+
+// `frame` is the measured frame (grey or BGR); the result is BGR.
+cv::Mat draw_overlay(const cv::Mat& frame, const Measurement& measurement, const model::Normalization& normalization,
+                     double alpha);
+
+}  // namespace divcam::rails

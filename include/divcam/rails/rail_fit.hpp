@@ -1,0 +1,61 @@
+// One rail from the ridge points: gather the points along a candidate distorted line and
+// refine the line with the constrained arc fit of Eq. 29 (linear in the homogeneous
+// centre, never a free circle fit), rejecting outliers as the fit tightens.
+#pragma once
+
+#include <optional>
+#include <span>
+#include <vector>
+
+#include "divcam/model/normalization.hpp"
+#include "divcam/model/types.hpp"
+#include "divcam/rails/ridge_detector.hpp"
+
+namespace divcam::rails {
+
+struct Rail {
+  // The undistorted scene-plane line l = (a, b, c), |(a, b)| = 1, and the homogeneous
+  // centre (n, s) = (a, b, -2 alpha c) of its circle (Eq. 9), both with 3x3 covariances
+  // in normalised sensor units (Eq. 1).
+  model::Vec3 line;
+  model::Mat3 line_covariance;
+  model::Vec3 centre;
+  model::Mat3 centre_covariance;
+  std::vector<model::Vec2> points_px;  // the ridge points the fit used
+  double rms_px = 0.0;                 // their distance to the fitted arc
+  double extent_px = 0.0;              // length of the arc they cover
+  double width_px = 0.0;               // median width of the rail head
+};
+
+struct RailFitOptions {
+  double gate_px = 4.0;          // first gathering band around a candidate arc
+  double final_gate_px = 2.0;    // the band the gate shrinks to over the iterations
+  double max_angle_deg = 15.0;   // ridge normal vs arc normal
+  int min_points = 30;
+  double min_extent_px = 60.0;
+  int iterations = 4;
+};
+
+class RailFitter {
+ public:
+  RailFitter(const model::Normalization& normalization, double alpha, const RailFitOptions& options = {});
+
+  // Normalised positions of the ridge points (Eq. 1), computed once per frame and passed
+  // to refine() along with the points.
+  std::vector<model::Vec2> normalize(std::span<const RidgePoint> points) const;
+
+  // The rail near the scene-plane line `seed`, or std::nullopt when too few points
+  // support it or they cover too short an arc.
+  std::optional<Rail> refine(const model::Vec3& seed, std::span<const RidgePoint> points,
+                             std::span<const model::Vec2> normalized) const;
+
+  const model::Normalization& normalization() const { return normalization_; }
+  double alpha() const { return alpha_; }
+
+ private:
+  model::Normalization normalization_;
+  double alpha_;
+  RailFitOptions options_;
+};
+
+}  // namespace divcam::rails

@@ -1,0 +1,121 @@
+// RailMeter: the distance between two parallel tracks, measured per frame on the
+// *distorted* image (paper, Sec. 4.9-4.11), without undistorting it and without a focal
+// length.
+//
+//   ridges (rail heads) -> Hough over homogeneous circle centres (Eq. 32) -> constrained
+//   arc fits (Eq. 29) -> the four concurrent rails of two tracks -> d = sqrt(q) g (Eq. 28)
+//
+// In a stream, the rails found in one frame seed the next: only bands around the previous
+// arcs are searched, and the full search runs again when tracking loses a rail. A median
+// over the last frames filters the distance.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "divcam/model/normalization.hpp"
+#include "divcam/rails/centre_hough.hpp"
+#include "divcam/rails/rail_fit.hpp"
+#include "divcam/rails/ridge_detector.hpp"
+#include "divcam/rails/temporal_filter.hpp"
+#include "divcam/rails/track_selection.hpp"
+
+namespace divcam::rails {
+
+// Why a measurement is not trustworthy (bit flags; 0 for a good measurement).
+enum MeasurementFlag : std::uint32_t {
+  kFewerThanFourRails = 1u << 0,  // not four rails of two tracks found
+  kNotConcurrent = 1u << 1,       // the rails miss a common vanishing point
+  kNonPositiveQ = 1u << 2,        // q <= 0 or degenerate: no real distance
+  kSigmaTooLarge = 1u << 3,       // sigma above RailMeterOptions::max_sigma_m
+  kOutOfRange = 1u << 4,          // distance outside [min_distance_m, max_distance_m]
+};
+
+// The names of the set flags, e.g. {"fewer_than_four_rails"}.
+std::vector<std::string> flag_names(std::uint32_t flags);
+
+struct RailHint {
+  // Pixel positions (u, v) that one rail passes near, in the distorted frame.
+  std::vector<cv::Point2d> points;
+};
+
+struct RailMeterOptions {
+  double gauge_m = 1.5;  // between the detected features: rail-head centre lines
+  RidgeOptions ridges;
+  HoughOptions hough;
+  RailFitOptions fit;
+  double min_distance_m = 2.0;
+  double max_distance_m = 12.0;
+  double max_concurrency_deg = 1.0;
+  bool ground_below_vanishing_point = true;  // see SelectionOptions
+  double max_sigma_m = 0.05;
+  // Hints: search only inside these regions (pixels), and/or take the four rails that
+  // pass nearest these positions (exactly four hints, in any order).
+  std::vector<cv::Rect> regions;
+  std::vector<RailHint> rails;
+  double hint_tolerance_px = 15.0;
+  // Streams.
+  bool track = true;
+  double track_band_px = 10.0;  // half-width of the band searched around a tracked arc
+  std::size_t filter_window = 9;
+};
+
+struct Measurement {
+  bool ok = false;
+  std::uint32_t flags = kFewerThanFourRails;
+  double distance_m = 0.0;  // d of Eq. 28 (meaningful when ok)
+  double sigma_m = 0.0;
+  double q = 0.0;
+  double concurrency_deg = 0.0;
+  std::optional<double> filtered_distance_m;  // median of recent ok distances
+  std::vector<Rail> rails;                    // up to four, in order across the tracks
+  bool tracked = false;                       // found by tracking rather than a full search
+};
+
+class RailMeter {
+ public:
+  // `normalization` fixes the frame size and the distortion centre (Eq. 1). Throws
+  // divcam::Error for a size below 8x8, an alpha that puts the image corners on C_alpha,
+  // or options out of range.
+  RailMeter(const model::Normalization& normalization, double alpha, const RailMeterOptions& options = {});
+
+  // One frame: 8-bit grey, distorted, of the size given at construction.
+  Measurement measure(const cv::Mat& grey_distorted_frame);
+
+  // Forgets the tracked rails and the filter (e.g. after a cut in the stream).
+  void reset();
+
+  const model::Normalization& normalization() const { return normalization_; }
+  double alpha() const { return alpha_; }
+  const RailMeterOptions& options() const { return options_; }
+
+ private:
+  std::vector<Rail> search(const cv::Mat& grey);
+  std::optional<std::vector<Rail>> follow(const cv::Mat& grey);
+  Measurement assess(std::vector<Rail> rails, std::optional<TrackSelection> selection);
+  std::optional<TrackSelection> pick(const std::vector<Rail>& candidates) const;
+
+  model::Normalization normalization_;
+  double alpha_;
+  RailMeterOptions options_;
+  RidgeDetector ridges_;
+  CentreHough hough_;
+  RailFitter fitter_;
+  RailFitter tracker_;  // the same fit with the gate widened to the tracking band
+  MedianFilter filter_;
+  cv::Mat region_mask_, band_mask_;
+  std::vector<RidgePoint> points_;
+  std::vector<Rail> tracked_;  // the four rails of the last good frame, in order
+};
+
+// Samples the distorted image of a rail's line over the stretch its points cover,
+// extended by `extend` (a fraction of that stretch) at each end, in pixels.
+std::vector<cv::Point> arc_polyline(const Rail& rail, const model::Normalization& normalization, double alpha,
+                                    double extend = 0.0, int samples = 64);
+
+}  // namespace divcam::rails

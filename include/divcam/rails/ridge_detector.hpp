@@ -1,0 +1,58 @@
+// Rail heads as ridges: a rail head is a bright (or, for grooved tram rails seen from
+// some angles, dark) strip a few pixels wide. Its two edges have opposite gradients, so
+// an edgel is kept only when another edgel facing it is found across the strip; their
+// midpoint lies on the head's centre line (the feature the 1.5 m gauge refers to,
+// paper Sec. 4.10) and the two gradients give its normal.
+#pragma once
+
+#include <opencv2/core.hpp>
+#include <vector>
+
+#include "divcam/model/types.hpp"
+
+namespace divcam::rails {
+
+enum class Polarity { bright, dark };
+
+struct RidgeOptions {
+  double blur_sigma_px = 1.0;     // Gaussian pre-smoothing
+  float min_gradient = 6.0f;      // grey levels per pixel after smoothing
+  double max_width_px = 40.0;     // widest rail head the detector pairs edges across
+  double min_opposition = 0.85;   // -cos of the angle between the two edge gradients
+  Polarity polarity = Polarity::bright;
+};
+
+struct RidgePoint {
+  model::Vec2 pixel;   // the centre of the strip, sub-pixel, (u, v) = (column, row)
+  model::Vec2 normal;  // unit normal across the strip (orientation arbitrary)
+  float width_px = 0;  // distance between the two edges
+  float strength = 0;  // the weaker of the two edge gradients
+};
+
+class RidgeDetector {
+ public:
+  explicit RidgeDetector(const RidgeOptions& options = {});
+
+  // Ridge points of an 8-bit grey image; with a non-empty `mask` (CV_8UC1, same size)
+  // only edges where mask != 0 are used. Throws divcam::Error for other image types.
+  void detect(const cv::Mat& grey, const cv::Mat& mask, std::vector<RidgePoint>& out);
+
+  const RidgeOptions& options() const { return options_; }
+
+ private:
+  struct Edgel {
+    model::Vec2 pixel;
+    model::Vec2 gradient;  // unit, towards the brighter side
+    float magnitude;
+  };
+  void find_edgels(const cv::Mat& mask);
+  void pair_edgels(std::vector<RidgePoint>& out);
+
+  RidgeOptions options_;
+  cv::Mat smoothed_, gx_, gy_, magnitude_;
+  cv::Mat edgel_index_;  // CV_32S: index into edgels_ or -1
+  std::vector<Edgel> edgels_;
+  std::vector<unsigned char> paired_;
+};
+
+}  // namespace divcam::rails

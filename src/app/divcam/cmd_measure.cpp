@@ -1,0 +1,143 @@
+// `divcam measure`: the distance between two parallel tracks, measured on the distorted
+// frames of INPUT (paper, Sec. 4.9-4.11, Eq. 28).
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <memory>
+#include <opencv2/imgcodecs.hpp>
+#include <sstream>
+
+#include "command.hpp"
+#include "divcam/calib/calibration_file.hpp"
+#include "divcam/core/error.hpp"
+#include "divcam/rails/measurement_json.hpp"
+#include "divcam/rails/overlay.hpp"
+#include "divcam/rails/rail_meter.hpp"
+#include "output.hpp"
+
+namespace divcam::cli {
+namespace {
+
+struct MeasureOptions {
+  std::string input;
+  std::optional<double> alpha;
+  std::string calib;
+  double gauge = 1.5;
+  bool json = false;
+  std::string overlay;
+  std::string polarity = "bright";
+  std::vector<std::string> regions;
+  std::vector<std::string> rails;
+  double min_distance = 2.0;
+  double max_distance = 12.0;
+  std::size_t json_points = 200;
+};
+
+std::vector<double> parse_numbers(const std::string& text, char separator, const std::string& what) {
+  std::vector<double> numbers;
+  std::stringstream stream(text);
+  std::string item;
+  while (std::getline(stream, item, separator)) {
+    try {
+      std::size_t used = 0;
+      numbers.push_back(std::stod(item, &used));
+      if (used != item.size()) throw std::invalid_argument(item);
+    } catch (const std::exception&) {
+      throw Error(what + ": '" + item + "' in '" + text + "' is not a number");
+    }
+  }
+  return numbers;
+}
+
+// "X,Y,W,H" in pixels.
+cv::Rect parse_region(const std::string& text) {
+  const auto v = parse_numbers(text, ',', "--region");
+  if (v.size() != 4 || v[2] <= 0 || v[3] <= 0)
+    throw Error("--region takes X,Y,W,H in pixels with W, H > 0, got '" + text + "'");
+  return {cvRound(v[0]), cvRound(v[1]), cvRound(v[2]), cvRound(v[3])};
+}
+
+// "U,V[;U,V...]": pixel positions one rail passes near.
+rails::RailHint parse_rail_hint(const std::string& text) {
+  rails::RailHint hint;
+  std::stringstream stream(text);
+  std::string pair;
+  while (std::getline(stream, pair, ';')) {
+    const auto v = parse_numbers(pair, ',', "--rail");
+    if (v.size() != 2) throw Error("--rail takes U,V[;U,V...] pixel positions, got '" + text + "'");
+    hint.points.emplace_back(v[0], v[1]);
+  }
+  if (hint.points.empty()) throw Error("--rail needs at least one U,V position");
+  return hint;
+}
+
+double alpha_of(const MeasureOptions& o, int width, int height, model::Vec2& centre_px) {
+  if (o.alpha) return *o.alpha;
+  const calib::Calibration c = calib::read_calibration(o.calib);
+  if (c.width != width || c.height != height)
+    throw Error(o.calib + " holds for " + std::to_string(c.width) + "x" + std::to_string(c.height) + " frames, " +
+                o.input + " is " + std::to_string(width) + "x" + std::to_string(height));
+  centre_px = c.center_px;
+  return c.alpha;
+}
+
+int run_measure(const MeasureOptions& o) {
+  if (o.alpha.has_value() == !o.calib.empty()) throw Error("give exactly one of --alpha A and --calib FILE");
+  const cv::Mat grey = cv::imread(o.input, cv::IMREAD_GRAYSCALE);
+  if (grey.empty())
+    throw Error("cannot read '" + o.input + "' as an image (" +
+                (std::filesystem::exists(o.input) ? "not a format OpenCV decodes" : "no such file") + ")");
+
+  rails::RailMeterOptions options;
+  options.gauge_m = o.gauge;
+  if (o.polarity == "dark")
+    options.ridges.polarity = rails::Polarity::dark;
+  else if (o.polarity != "bright")
+    throw Error("--polarity is 'bright' or 'dark', got '" + o.polarity + "'");
+  for (const std::string& region : o.regions) options.regions.push_back(parse_region(region));
+  for (const std::string& rail : o.rails) options.rails.push_back(parse_rail_hint(rail));
+  options.min_distance_m = o.min_distance;
+  options.max_distance_m = o.max_distance;
+
+  model::Vec2 centre_px = model::Vec2::Zero();
+  const double alpha = alpha_of(o, grey.cols, grey.rows, centre_px);
+  const model::Normalization normalization(grey.cols, grey.rows, centre_px);
+  rails::RailMeter meter(normalization, alpha, options);
+  const rails::Measurement m = meter.measure(grey);
+
+  if (o.json) {
+    print_json_line(rails::to_json(m, 0, 0, o.json_points));
+  } else if (m.ok) {
+    std::printf("track distance %.4f m +- %.4f m (q = %.5f, %zu rails)\n", m.distance_m, m.sigma_m, m.q, m.rails.size());
+  } else {
+    std::string flags;
+    for (const std::string& name : rails::flag_names(m.flags)) flags += (flags.empty() ? "" : ", ") + name;
+    std::printf("no distance: %s\n", flags.c_str());
+  }
+  if (!o.overlay.empty() && !cv::imwrite(o.overlay, rails::draw_overlay(grey, m, normalization, alpha)))
+    throw Error("cannot write the overlay to '" + o.overlay + "'");
+  return 0;
+}
+
+const CommandRegistration registration{
+    "measure", "Measure the distance between two parallel tracks on distorted frames (Eq. 28)",
+    [](CLI::App& app) {
+      auto o = std::make_shared<MeasureOptions>();
+      app.add_option("INPUT", o->input, "image with two parallel tracks (distorted, as captured)")->required();
+      app.add_option("--alpha", o->alpha, "distortion parameter alpha (Eq. 3)");
+      app.add_option("--calib", o->calib, "calibration file (TOML) that holds alpha");
+      app.add_option("--gauge", o->gauge, "distance between the detected rail features in metres "
+                                          "(rail-head centre lines: 1.5 for standard gauge)");
+      app.add_flag("--json", o->json, "one JSON object per frame on stdout");
+      app.add_option("--overlay", o->overlay, "write a PNG with the fitted arcs, the centre line and d +- sigma");
+      app.add_option("--polarity", o->polarity, "rail heads brighter ('bright') or darker ('dark') than their surround");
+      app.add_option("--region", o->regions, "search only in X,Y,W,H (pixels; repeatable)");
+      app.add_option("--rail", o->rails, "approximate rail position U,V[;U,V...] (pixels; give all four)");
+      app.add_option("--min-distance", o->min_distance, "smallest plausible track distance in metres");
+      app.add_option("--max-distance", o->max_distance, "largest plausible track distance in metres");
+      app.add_option("--json-points", o->json_points, "at most this many points per rail in --json (0: all)");
+      return [o] { return run_measure(*o); };
+    }};
+
+}  // namespace
+}  // namespace divcam::cli

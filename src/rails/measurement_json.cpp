@@ -1,0 +1,50 @@
+#include "divcam/rails/measurement_json.hpp"
+
+namespace divcam::rails {
+namespace {
+
+nlohmann::json vector_json(const model::Vec3& v) { return {v.x(), v.y(), v.z()}; }
+
+nlohmann::json rail_json(const Rail& rail, std::size_t max_points) {
+  nlohmann::json covariance = nlohmann::json::array();
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) covariance.push_back(rail.centre_covariance(r, c));
+  nlohmann::json points = nlohmann::json::array();
+  const std::size_t n = rail.points_px.size();
+  const std::size_t step = max_points == 0 || n <= max_points ? 1 : (n + max_points - 1) / max_points;
+  for (std::size_t i = 0; i < n; i += step) points.push_back({rail.points_px[i].x(), rail.points_px[i].y()});
+  return {{"centre", vector_json(rail.centre)},
+          {"centre_covariance", covariance},
+          {"line", vector_json(rail.line)},
+          {"rms_px", rail.rms_px},
+          {"extent_px", rail.extent_px},
+          {"width_px", rail.width_px},
+          {"point_count", n},
+          {"points", points}};
+}
+
+}  // namespace
+
+nlohmann::json to_json(const Measurement& m, std::uint64_t frame, std::int64_t t_ns, std::size_t max_points) {
+  nlohmann::json rails = nlohmann::json::array();
+  for (const Rail& rail : m.rails) rails.push_back(rail_json(rail, max_points));
+  nlohmann::json out{{"frame", frame},
+                     {"t_ns", t_ns},
+                     {"ok", m.ok},
+                     {"flags", flag_names(m.flags)},
+                     {"track_distance_m", nullptr},
+                     {"sigma_m", nullptr},
+                     {"filtered_distance_m", nullptr},
+                     {"q", m.q},
+                     {"concurrency_deg", m.concurrency_deg},
+                     {"tracked", m.tracked},
+                     {"rails", rails}};
+  if (m.ok) {
+    out["track_distance_m"] = m.distance_m;
+    out["sigma_m"] = m.sigma_m;
+  }
+  if (m.filtered_distance_m) out["filtered_distance_m"] = *m.filtered_distance_m;
+  return out;
+}
+
+}  // namespace divcam::rails

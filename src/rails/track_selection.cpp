@@ -1,0 +1,125 @@
+#include "divcam/rails/track_selection.hpp"
+
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+#include "divcam/model/cross_ratio.hpp"
+#include "divcam/model/homogeneous.hpp"
+
+namespace divcam::rails {
+namespace {
+
+// The mean of a rail's points on the scene plane (Eq. 3), homogeneous.
+model::Vec3 scene_centroid(const Rail& rail, const model::Normalization& normalization, double alpha) {
+  model::Vec2 sum = model::Vec2::Zero();
+  for (const model::Vec2& p : rail.points_px) {
+    const model::Vec3 xi = model::undistort_homogeneous(normalization.to_normalized(p), alpha);
+    sum += xi.head<2>() / xi.z();
+  }
+  return {sum.x() / rail.points_px.size(), sum.y() / rail.points_px.size(), 1.0};
+}
+
+struct Prepared {
+  std::span<const Rail> rails;
+  std::vector<model::Vec3> centroids;
+};
+
+double angle_deg(const model::Vec3& line, const model::Vec3& other) {
+  const double cosine = std::abs(line.head<2>().normalized().dot(other.head<2>().normalized()));
+  return std::acos(std::min(cosine, 1.0)) * 180.0 / std::numbers::pi;
+}
+
+TrackSelection measure(const Prepared& prepared, const std::array<int, 4>& chosen, double gauge_m,
+                       bool* below_vanishing_point = nullptr) {
+  std::array<model::Vec3, 4> lines;
+  for (int k = 0; k < 4; ++k) lines[k] = prepared.rails[static_cast<std::size_t>(chosen[k])].line;
+  TrackSelection result{chosen, {}, 180.0};
+  const auto common = model::cross_ratio_of_concurrent_lines(lines[0], lines[1], lines[2], lines[3]);
+  if (!common) {
+    result.distance = model::rail_distance(lines, gauge_m);
+    return result;
+  }
+  const model::Vec3& vanishing = common->line;
+  if (below_vanishing_point) {
+    // A vanishing point beyond ten sensor radii says nothing about up and down.
+    const bool near = std::abs(vanishing.z()) * 10.0 > vanishing.head<2>().norm();
+    *below_vanishing_point = true;
+    for (int k = 0; k < 4 && near; ++k)
+      if (prepared.centroids[static_cast<std::size_t>(chosen[k])].y() < vanishing.y() / vanishing.z())
+        *below_vanishing_point = false;
+  }
+
+  // Concurrency: each rail against the line from its centroid to the vanishing point.
+  model::Vec3 centroid = model::Vec3::Zero();
+  result.concurrency_deg = 0.0;
+  for (int k = 0; k < 4; ++k) {
+    const model::Vec3& c = prepared.centroids[static_cast<std::size_t>(chosen[k])];
+    result.concurrency_deg = std::max(result.concurrency_deg, angle_deg(lines[k], c.cross(vanishing)));
+    centroid += c / 4.0;
+  }
+  // Order across the tracks along the transversal through the centroid whose normal
+  // points at the vanishing point.
+  const model::Vec2 towards = vanishing.head<2>() - vanishing.z() * centroid.head<2>();
+  const model::Vec3 transversal(towards.x(), towards.y(), -towards.dot(centroid.head<2>()));
+  const model::Vec2 across(-towards.y(), towards.x());
+  std::array<double, 4> position;
+  for (int k = 0; k < 4; ++k) {
+    const model::Vec3 crossing = transversal.cross(lines[k]);
+    position[k] = across.dot(crossing.head<2>() / crossing.z() - centroid.head<2>());
+  }
+  std::array<int, 4> order{0, 1, 2, 3};
+  std::sort(order.begin(), order.end(), [&](int a, int b) { return position[a] < position[b]; });
+  std::array<model::Vec3, 4> centres;
+  std::array<model::Mat3, 4> covariances;
+  for (int k = 0; k < 4; ++k) {
+    const Rail& rail = prepared.rails[static_cast<std::size_t>(chosen[order[k]])];
+    result.rails[k] = chosen[order[k]];
+    // The scene lines carry the cross-ratio of the centres (Eq. 23) and stay finite at alpha = 0.
+    centres[k] = rail.line;
+    covariances[k] = rail.line_covariance;
+  }
+  result.distance = model::rail_distance(centres, covariances, gauge_m);
+  return result;
+}
+
+Prepared prepare(std::span<const Rail> rails, const model::Normalization& normalization, double alpha) {
+  Prepared prepared{rails, {}};
+  for (const Rail& rail : rails) prepared.centroids.push_back(scene_centroid(rail, normalization, alpha));
+  return prepared;
+}
+
+}  // namespace
+
+TrackSelection measure_tracks(std::span<const Rail> rails, const std::array<int, 4>& chosen,
+                              const model::Normalization& normalization, double alpha, double gauge_m) {
+  return measure(prepare(rails, normalization, alpha), chosen, gauge_m);
+}
+
+std::optional<TrackSelection> select_tracks(std::span<const Rail> candidates, const model::Normalization& normalization,
+                                            double alpha, const SelectionOptions& options) {
+  const Prepared prepared = prepare(candidates, normalization, alpha);
+  const int n = static_cast<int>(candidates.size());
+  std::optional<TrackSelection> best;
+  std::size_t best_support = 0;
+  for (int a = 0; a < n; ++a)
+    for (int b = a + 1; b < n; ++b)
+      for (int c = b + 1; c < n; ++c)
+        for (int d = c + 1; d < n; ++d) {
+          std::size_t support = 0;
+          for (const int k : {a, b, c, d}) support += candidates[static_cast<std::size_t>(k)].points_px.size();
+          if (support <= best_support) continue;
+          bool below = true;
+          TrackSelection selection = measure(prepared, {a, b, c, d}, options.gauge_m, &below);
+          if (!selection.distance.ok() || selection.concurrency_deg > options.max_concurrency_deg) continue;
+          if (options.ground_below_vanishing_point && !below) continue;
+          if (selection.distance.distance < options.min_distance_m || selection.distance.distance > options.max_distance_m)
+            continue;
+          best = selection;
+          best_support = support;
+        }
+  return best;
+}
+
+}  // namespace divcam::rails
