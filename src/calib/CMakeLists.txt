@@ -1,4 +1,5 @@
 # Calibration of alpha from an AprilTag board: the calibration file, tag detection,
-# sub-pixel edge sampling and the robust joint fit.
+# sub-pixel edge sampling, the robust joint fit, the report, and OpenCV's k1 calibration
+# as the reference it is compared against.
 divcam_subsystem(calib DEPS divcam_core divcam_model divcam_board opencv_core opencv_imgproc
-                 PkgConfig::APRILTAG)
+                 opencv_calib3d PkgConfig::APRILTAG)

@@ -32,7 +32,7 @@ std::optional<Mat3> dlt(std::span<const Vec3> p, std::span<const Vec3> q) {
   }
   const Eigen::JacobiSVD<Eigen::MatrixXd> svd(a, Eigen::ComputeFullV);
   const auto& sv = svd.singularValues();
-  if (sv.size() < 9 || !(sv(7) > 1e-9 * sv(0))) return std::nullopt;
+  if (sv.size() < 8 || !(sv(7) > 1e-9 * sv(0))) return std::nullopt;  // 4 pairs: 8 rows
   const Eigen::VectorXd h = svd.matrixV().col(8);
   Mat3 m;
   m << h(0), h(1), h(2), h(3), h(4), h(5), h(6), h(7), h(8);

@@ -1,1 +1,1 @@
-divcam_tests(calib)
+divcam_tests(calib DEPS divcam_synth opencv_imgcodecs)

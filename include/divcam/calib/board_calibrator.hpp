@@ -33,7 +33,7 @@ struct CalibratorOptions {
   int min_points_per_line = 12;
   // Refuse when the fit's sigma of alpha exceeds this (the lines are too straight).
   double max_alpha_sigma = 0.005;
-  TagDetectorOptions detector;
+  TagDetectorOptions detector{};
 };
 
 struct FrameObservation {
