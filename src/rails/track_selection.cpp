@@ -63,7 +63,9 @@ TrackSelection measure(const Prepared& prepared, const std::array<int, 4>& chose
   // points at the vanishing point.
   const model::Vec2 towards = vanishing.head<2>() - vanishing.z() * centroid.head<2>();
   const model::Vec3 transversal(towards.x(), towards.y(), -towards.dot(centroid.head<2>()));
-  const model::Vec2 across(-towards.y(), towards.x());
+  // Left to right in the image (the transversal's direction with a positive column part).
+  model::Vec2 across(-towards.y(), towards.x());
+  if (across.x() < 0.0) across = -across;
   std::array<double, 4> position;
   for (int k = 0; k < 4; ++k) {
     const model::Vec3 crossing = transversal.cross(lines[k]);

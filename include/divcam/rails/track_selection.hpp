@@ -30,7 +30,8 @@ struct SelectionOptions {
 };
 
 struct TrackSelection {
-  std::array<int, 4> rails;  // indices into the candidates, in order across the tracks
+  // Indices into the candidates, in order across the tracks, left to right in the image.
+  std::array<int, 4> rails;
   model::RailDistance distance;
   // The largest angle (degrees) by which a rail misses the common vanishing point: between
   // its scene-plane line and the line from its point centroid to that point.

@@ -1,0 +1,1 @@
+divcam_tests(rails DEPS divcam_synth)

@@ -1,0 +1,199 @@
+// The rail pipeline on the model's exact geometry (no rendering): points sampled on the
+// distorted images (Eq. 6) of known scene lines, with noise and clutter.
+#include <gtest/gtest.h>
+
+#include <Eigen/SVD>
+#include <cmath>
+#include <random>
+
+#include "divcam/model/circle.hpp"
+#include "divcam/model/division.hpp"
+#include "divcam/rails/centre_hough.hpp"
+#include "divcam/rails/rail_fit.hpp"
+#include "divcam/rails/track_selection.hpp"
+#include "divcam/synth/rails_scene.hpp"
+
+namespace divcam::rails {
+namespace {
+
+using model::Vec2;
+using model::Vec3;
+
+const model::Normalization kNorm(1280, 720);
+
+// Ridge points on the distorted image of the scene line l (Eq. 6), inside the image,
+// with their normals from the gradient of P(x) = l . (x, 1 + alpha x^2), Gaussian
+// position noise along the normal.
+std::vector<RidgePoint> points_on(const Vec3& line, double alpha, double noise_px, std::mt19937_64& rng,
+                                  double t_low = -3.0, double t_high = 3.0) {
+  const model::DivisionModel lens(alpha);
+  std::normal_distribution<double> noise(0.0, noise_px);
+  const Vec2 normal = line.head<2>().normalized();
+  const Vec2 foot = -line.z() / line.head<2>().norm() * normal;
+  const Vec2 along(-normal.y(), normal.x());
+  std::vector<RidgePoint> points;
+  for (double t = t_low; t <= t_high; t += 0.002) {
+    const auto x = lens.distort(foot + t * along);
+    if (!x) continue;
+    const Vec2 pixel = kNorm.to_pixel(*x);
+    if (pixel.x() < 0 || pixel.y() < 0 || pixel.x() > 1279 || pixel.y() > 719) continue;
+    const Vec2 gradient = (line.head<2>() + 2.0 * alpha * line.z() * *x).normalized();
+    points.push_back({pixel + noise(rng) * gradient, gradient, 4.0f, 50.0f});
+  }
+  return points;
+}
+
+double gap_to(const Vec3& fitted, const Vec3& truth) {
+  // Lines compared as unit vectors up to sign.
+  const Vec3 a = fitted.normalized(), b = truth.normalized();
+  return std::min((a - b).norm(), (a + b).norm());
+}
+
+// A segment of a scene-plane line: the line and the range of t (foot + t along).
+struct Segment {
+  Vec3 line;
+  double t_low, t_high;
+};
+
+// Scene-plane lines of the four rails and the sleeper edges (segments of the sleeper
+// length) for a random cab or pole view.
+struct Scene {
+  double alpha, distance;
+  std::array<Vec3, 4> rails;
+  std::vector<Segment> clutter;
+};
+
+Scene random_scene(std::mt19937_64& rng, bool pole) {
+  std::uniform_real_distribution<double> alpha(-0.35, 0.0), distance(3.5, 6.0), jitter(-1.0, 1.0);
+  Scene scene{alpha(rng), distance(rng), {}, {}};
+  synth::Camera camera;
+  camera.lens = synth::DivisionLens{scene.alpha};
+  synth::RailsSpec spec;
+  spec.track_distance = scene.distance;
+  synth::RailsView view = pole ? synth::RailsView::pole() : synth::RailsView::cab();
+  view.yaw += 0.03 * jitter(rng);
+  view.pitch += 0.03 * jitter(rng);
+  view.height += 0.3 * jitter(rng);
+  const synth::RailsTruth truth = synth::rails_truth(camera, spec, view);
+  for (int k = 0; k < 4; ++k) scene.rails[k] = truth.rails[k].centre.scene_line;
+  camera.pose = view.pose();
+  for (double y = 4.0; y < 30.0; y += 2.3) {
+    for (const double centre : {0.0, scene.distance}) {  // a sleeper of each track
+      const Vec3 a(centre - 1.3, y, 0.0), b(centre + 1.3, y, 0.0);
+      const Vec3 l = synth::image_line(camera, a, b).scene_line;
+      const Vec2 along = Vec2(-l.y(), l.x()) / l.head<2>().norm();
+      const auto xa = camera.scene_plane(camera.pose.apply(a)), xb = camera.scene_plane(camera.pose.apply(b));
+      if (!xa || !xb) continue;
+      const double ta = along.dot(*xa), tb = along.dot(*xb);
+      scene.clutter.push_back({l, std::min(ta, tb), std::max(ta, tb)});
+    }
+  }
+  return scene;
+}
+
+TEST(RailFit, Eq29RefinesASeedToTheExactSceneLineAndSigmaMatchesTheError) {
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> angle(-0.6, 0.6), offset(-0.5, 0.5), alpha_dist(-0.35, 0.0);
+  double chi2 = 0.0;
+  int n = 0;
+  for (int trial = 0; trial < 60; ++trial) {
+    const double alpha = alpha_dist(rng);
+    const double theta = angle(rng);
+    const Vec3 truth(std::cos(theta), std::sin(theta), offset(rng));
+    const auto points = points_on(truth, alpha, 0.3, rng);
+    ASSERT_GT(points.size(), 100u);
+    const RailFitter fitter(kNorm, alpha);
+    const Vec3 seed = truth + Vec3(0.0, 0.002, 0.003);  // a Hough bin away
+    const auto rail = fitter.refine(seed, points, fitter.normalize(points));
+    ASSERT_TRUE(rail) << "trial " << trial;
+    EXPECT_EQ(rail->points_px.size(), points.size()) << "a 2 px gate keeps every point of 0.3 px noise";
+    EXPECT_LT(gap_to(rail->line, truth), 2e-4);
+    EXPECT_NEAR(rail->rms_px, 0.3, 0.06);
+    // The centre is (a, b, -2 alpha c) of the line (circle.hpp, Eq. 9).
+    EXPECT_LT(gap_to(rail->centre, model::circle_centre_of_line(rail->line, alpha)), 1e-12);
+    // Error against the covariance in the two directions the line can move (rank 2).
+    Vec3 expected = truth / truth.head<2>().norm();
+    if ((rail->line + expected).norm() < (rail->line - expected).norm()) expected = -expected;
+    const Vec3 error = rail->line - expected;
+    Eigen::JacobiSVD<model::Mat3> svd(rail->line_covariance, Eigen::ComputeFullU);
+    for (int k = 0; k < 2; ++k) {
+      const double along = svd.matrixU().col(k).dot(error);
+      chi2 += along * along / svd.singularValues()(k);
+      ++n;
+    }
+  }
+  // Mean chi^2 per degree of freedom near 1: the covariance is the error's, not a guess.
+  EXPECT_GT(chi2 / n, 0.4);
+  EXPECT_LT(chi2 / n, 2.5);
+}
+
+TEST(RailFit, RejectsASeedWithTooFewPointsOrTooShortAnArc) {
+  std::mt19937_64 rng(12);
+  const Vec3 truth(1.0, 0.1, 0.2);
+  auto points = points_on(truth, -0.2, 0.2, rng);
+  const RailFitter fitter(kNorm, -0.2);
+  // A seed 20 px away sees none of them.
+  const Vec3 far = truth + Vec3(0, 0, 20.0 / kNorm.pixels_per_unit());
+  EXPECT_FALSE(fitter.refine(far, points, fitter.normalize(points)));
+  // 40 points over 30 px: enough points, too short.
+  points.resize(40);
+  EXPECT_FALSE(fitter.refine(truth, points, fitter.normalize(points)));
+}
+
+TEST(CentreHough, Eq32VotesPeakAtEveryRailAmongSleepersAndNoise) {
+  std::mt19937_64 rng(13);
+  for (int trial = 0; trial < 6; ++trial) {
+    const Scene scene = random_scene(rng, trial % 2 == 1);
+    std::vector<RidgePoint> points;
+    for (const Vec3& l : scene.rails) {
+      const auto on = points_on(l, scene.alpha, 0.3, rng);
+      for (std::size_t i = 0; i < on.size(); i += 4) points.push_back(on[i]);
+    }
+    for (const Segment& sleeper : scene.clutter) {
+      const auto on = points_on(sleeper.line, scene.alpha, 0.3, rng, sleeper.t_low, sleeper.t_high);
+      for (std::size_t i = 0; i < on.size(); i += 8) points.push_back(on[i]);
+    }
+    std::uniform_real_distribution<double> u(0, 1279), v(0, 719), a(-M_PI, M_PI);
+    for (int i = 0; i < 3000; ++i) {
+      const double t = a(rng);
+      points.push_back({{u(rng), v(rng)}, {std::cos(t), std::sin(t)}, 3.0f, 20.0f});
+    }
+    CentreHough hough(kNorm, scene.alpha);
+    const auto peaks = hough.peaks(points);
+    for (int k = 0; k < 4; ++k) {
+      double best = 1e9;
+      for (const HoughPeak& peak : peaks) best = std::min(best, gap_to(peak.line, scene.rails[k]));
+      // Within two bins: 0.5 degrees in theta, 2 px in rho.
+      EXPECT_LT(best, 0.02) << "trial " << trial << " rail " << k;
+    }
+  }
+}
+
+TEST(TrackSelection, Eq28PicksTheFourRailsAndGivesTheTrueDistance) {
+  std::mt19937_64 rng(14);
+  for (int trial = 0; trial < 12; ++trial) {
+    const bool pole = trial % 2 == 1;
+    const Scene scene = random_scene(rng, pole);
+    const RailFitter fitter(kNorm, scene.alpha);
+    std::vector<Rail> candidates;
+    std::vector<Segment> seeds(scene.clutter.begin(), scene.clutter.begin() + 8);
+    for (int k = 3; k >= 0; --k) seeds.push_back({scene.rails[k], -3.0, 3.0});  // any order
+    for (const Segment& seed : seeds) {
+      const auto points = points_on(seed.line, scene.alpha, 0.2, rng, seed.t_low, seed.t_high);
+      if (auto rail = fitter.refine(seed.line, points, fitter.normalize(points))) candidates.push_back(*rail);
+    }
+    ASSERT_GE(candidates.size(), 4u);
+    const auto selection = select_tracks(candidates, kNorm, scene.alpha, {});
+    ASSERT_TRUE(selection) << "trial " << trial;
+    ASSERT_TRUE(selection->distance.ok());
+    for (int k = 0; k < 4; ++k)
+      EXPECT_LT(gap_to(candidates[static_cast<std::size_t>(selection->rails[k])].line, scene.rails[k]), 1e-3)
+          << "rail " << k << " in order across the tracks";
+    EXPECT_NEAR(selection->distance.distance, scene.distance, 0.005) << "trial " << trial;
+    EXPECT_LT(std::abs(selection->distance.distance - scene.distance), 4.0 * selection->distance.sigma + 1e-4);
+    EXPECT_LT(selection->concurrency_deg, 0.05);
+  }
+}
+
+}  // namespace
+}  // namespace divcam::rails

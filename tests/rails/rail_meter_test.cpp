@@ -1,0 +1,188 @@
+// RailMeter on rendered scenes (synth's rails renderer with exact truth): the distance
+// of Eq. 28 against the true track distance, tracking, the filter, flags and bad input.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+#include "divcam/core/error.hpp"
+#include "divcam/rails/measurement_json.hpp"
+#include "divcam/rails/rail_meter.hpp"
+#include "divcam/synth/rails_scene.hpp"
+
+namespace divcam::rails {
+namespace {
+
+struct Rendered {
+  synth::Camera camera;
+  synth::RailsRendering rendering;
+};
+
+Rendered render(double alpha, double distance, bool pole, std::uint64_t seed) {
+  Rendered r;
+  r.camera.lens = synth::DivisionLens{alpha};
+  synth::RailsSpec spec;
+  spec.track_distance = distance;
+  synth::Effects effects;
+  effects.noise_sigma = 2.0;
+  effects.seed = seed;
+  r.rendering = synth::render_rails(r.camera, spec, pole ? synth::RailsView::pole() : synth::RailsView::cab(), effects);
+  return r;
+}
+
+// Two scenes rendered once for the whole suite (rendering dominates the run time).
+const Rendered& cab_scene() {
+  static const Rendered r = render(-0.27, 3.9, false, 5);
+  return r;
+}
+const Rendered& pole_scene() {
+  static const Rendered r = render(-0.08, 5.4, true, 6);
+  return r;
+}
+
+double line_gap(const model::Vec3& a, const model::Vec3& b) {
+  const model::Vec3 u = a.normalized(), v = b.normalized();
+  return std::min((u - v).norm(), (u + v).norm());
+}
+
+void expect_true_rails(const Measurement& m, const Rendered& r) {
+  ASSERT_EQ(m.rails.size(), 4u);
+  for (int k = 0; k < 4; ++k)
+    EXPECT_LT(line_gap(m.rails[k].line, r.rendering.truth.rails[k].centre.scene_line), 2e-3) << "rail " << k;
+}
+
+TEST(RailMeter, CabViewEq28WithinOneCentimetre) {
+  const Rendered& r = cab_scene();
+  RailMeter meter(r.camera.normalization(), -0.27);
+  const Measurement m = meter.measure(r.rendering.image);
+  ASSERT_TRUE(m.ok) << "flags " << m.flags;
+  EXPECT_NEAR(m.distance_m, 3.9, 0.01);
+  EXPECT_GT(m.sigma_m, 0.0);
+  EXPECT_LT(std::abs(m.distance_m - 3.9), 5.0 * m.sigma_m + 0.005) << "sigma describes the error";
+  expect_true_rails(m, r);
+  EXPECT_FALSE(m.tracked);
+}
+
+TEST(RailMeter, PoleViewEq28WithinOneCentimetre) {
+  const Rendered& r = pole_scene();
+  RailMeter meter(r.camera.normalization(), -0.08);
+  const Measurement m = meter.measure(r.rendering.image);
+  ASSERT_TRUE(m.ok) << "flags " << m.flags;
+  EXPECT_NEAR(m.distance_m, 5.4, 0.01);
+  expect_true_rails(m, r);
+}
+
+TEST(RailMeter, TracksTheRailsOfTheLastFrameAndFiltersTheDistance) {
+  const Rendered& r = cab_scene();
+  RailMeter meter(r.camera.normalization(), -0.27);
+  const Measurement first = meter.measure(r.rendering.image);
+  ASSERT_TRUE(first.ok);
+  const Measurement second = meter.measure(r.rendering.image);
+  ASSERT_TRUE(second.ok);
+  EXPECT_TRUE(second.tracked);
+  EXPECT_NEAR(second.distance_m, first.distance_m, 1e-3) << "tracking measures the same rails";
+  ASSERT_TRUE(second.filtered_distance_m);
+  EXPECT_NEAR(*second.filtered_distance_m, 0.5 * (first.distance_m + second.distance_m), 1e-12);
+  // A frame without tracks: the filter keeps its value, tracking is dropped.
+  const cv::Mat empty(r.rendering.image.size(), CV_8UC1, cv::Scalar(90));
+  const Measurement lost = meter.measure(empty);
+  EXPECT_FALSE(lost.ok);
+  EXPECT_TRUE(lost.flags & kFewerThanFourRails);
+  EXPECT_EQ(lost.filtered_distance_m, second.filtered_distance_m);
+  EXPECT_FALSE(meter.measure(r.rendering.image).tracked) << "after a loss the full search runs";
+}
+
+TEST(RailMeter, HintsSelectTheHintedRails) {
+  const Rendered& r = pole_scene();
+  RailMeterOptions options;
+  const auto& truth = r.rendering.truth;
+  for (int k = 0; k < 4; ++k) {
+    // A point 3 px off each true rail at 0.6 of the image height, the crossing of the
+    // row with the true arc found by bisection.
+    RailHint hint;
+    const model::Vec3& l = truth.rails[k].centre.scene_line;
+    const model::Normalization norm = r.camera.normalization();
+    const double alpha = -0.08;
+    const double row = 0.6 * 720;
+    double lo = 0, hi = 1279;
+    auto value = [&](double u) {
+      const model::Vec2 x = norm.to_normalized({u, row});
+      return l.dot(model::Vec3(x.x(), x.y(), 1.0 + alpha * x.squaredNorm()));
+    };
+    for (int i = 0; i < 60; ++i) {
+      const double mid = 0.5 * (lo + hi);
+      (value(lo) * value(mid) <= 0 ? hi : lo) = mid;
+    }
+    hint.points.emplace_back(lo + 3.0, row);
+    options.rails.push_back(hint);
+  }
+  std::swap(options.rails[0], options.rails[2]);  // any order
+  RailMeter meter(r.camera.normalization(), -0.08, options);
+  const Measurement m = meter.measure(r.rendering.image);
+  ASSERT_TRUE(m.ok);
+  expect_true_rails(m, r);
+  EXPECT_NEAR(m.distance_m, 5.4, 0.01);
+}
+
+TEST(RailMeter, NoiseOnlyFramesGiveFlagsNotNumbers) {
+  std::mt19937_64 rng(7);
+  RailMeter meter(model::Normalization(640, 360), -0.2);
+  for (int trial = 0; trial < 4; ++trial) {
+    cv::Mat noise(360, 640, CV_8UC1);
+    cv::randn(noise, 100, 30 + 20 * trial);
+    const Measurement m = meter.measure(noise);
+    if (!m.ok) {
+      EXPECT_NE(m.flags, 0u);
+    }
+    EXPECT_TRUE(std::isfinite(m.distance_m));
+    EXPECT_TRUE(std::isfinite(m.sigma_m));
+    const auto json = to_json(m, trial, 0);
+    EXPECT_EQ(json["ok"].get<bool>(), m.ok);
+    if (!m.ok) {
+      EXPECT_TRUE(json["track_distance_m"].is_null());
+    }
+  }
+}
+
+TEST(RailMeter, RejectsBadFramesAndOptionsWithAClearError) {
+  RailMeter meter(model::Normalization(640, 360), -0.2);
+  EXPECT_THROW(meter.measure(cv::Mat(360, 640, CV_8UC3)), Error);
+  EXPECT_THROW(meter.measure(cv::Mat(100, 100, CV_8UC1)), Error);
+  EXPECT_THROW(RailMeter(model::Normalization(640, 360), -1.5), Error) << "corners beyond C_alpha";
+  RailMeterOptions three_hints;
+  three_hints.rails.resize(3, RailHint{{{1.0, 2.0}}});
+  EXPECT_THROW(RailMeter(model::Normalization(640, 360), -0.2, three_hints), Error);
+  RailMeterOptions bad_gauge;
+  bad_gauge.gauge_m = 0.0;
+  EXPECT_THROW(RailMeter(model::Normalization(640, 360), -0.2, bad_gauge), Error);
+  try {
+    meter.measure(cv::Mat(100, 100, CV_8UC1));
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("640x360"), std::string::npos) << e.what();
+  }
+}
+
+TEST(MedianFilter, IsTheMedianOfTheWindowAndIgnoresOneOutlier) {
+  std::mt19937_64 rng(8);
+  std::normal_distribution<double> value(4.5, 0.01);
+  MedianFilter filter(5);
+  std::vector<double> window;
+  for (int i = 0; i < 50; ++i) {
+    const double v = i == 20 ? 100.0 : value(rng);
+    window.push_back(v);
+    if (window.size() > 5) window.erase(window.begin());
+    std::vector<double> sorted = window;
+    std::sort(sorted.begin(), sorted.end());
+    const double expected = sorted.size() % 2 ? sorted[sorted.size() / 2]
+                                              : 0.5 * (sorted[sorted.size() / 2 - 1] + sorted[sorted.size() / 2]);
+    EXPECT_DOUBLE_EQ(filter.add(v), expected);
+    if (i >= 4) {
+      EXPECT_NEAR(*filter.value(), 4.5, 0.05) << "one outlier in five does not move the median";
+    }
+  }
+  EXPECT_THROW(filter.add(std::nan("")), Error);
+  EXPECT_THROW(MedianFilter(0), Error);
+}
+
+}  // namespace
+}  // namespace divcam::rails
