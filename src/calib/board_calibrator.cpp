@@ -8,6 +8,7 @@
 #include <map>
 #include <opencv2/imgproc.hpp>
 #include <sstream>
+#include <tuple>
 
 #include "divcam/calib/edge_locator.hpp"
 #include "divcam/calib/homography.hpp"
@@ -95,11 +96,11 @@ struct UndistortedView {
   double scale = 1.0;
 };
 
-Vec2 view_to_frame(const Vec2& q, double scale, const model::IteratedDivisionModel& lens,
-                   const model::Normalization& norm, bool& ok) {
+std::optional<Vec2> view_to_frame(const Vec2& q, double scale, const model::IteratedDivisionModel& lens,
+                                  const model::Normalization& norm) {
   const auto x = lens.distort(scale * norm.to_normalized(q));
-  ok = x.has_value();
-  return x ? norm.to_pixel(*x) : Vec2(-1.0, -1.0);
+  if (!x) return std::nullopt;
+  return norm.to_pixel(*x);
 }
 
 UndistortedView undistorted_view(const cv::Mat& grey, const LensParams& lens,
@@ -115,8 +116,7 @@ UndistortedView undistorted_view(const cv::Mat& grey, const LensParams& lens,
   for (int v = 0; v < grey.rows; ++v) {
     auto* row = map.ptr<cv::Vec2f>(v);
     for (int u = 0; u < grey.cols; ++u) {
-      bool ok = false;
-      const Vec2 p = view_to_frame(Vec2(u, v), view.scale, model, norm, ok);
+      const Vec2 p = view_to_frame(Vec2(u, v), view.scale, model, norm).value_or(Vec2(-1.0, -1.0));
       row[u] = cv::Vec2f(static_cast<float>(p.x()), static_cast<float>(p.y()));
     }
   }
@@ -232,9 +232,9 @@ const FrameObservation& BoardCalibrator::add_frame(const cv::Mat& grey) {
         if (known) continue;
         bool ok = true;
         for (Vec2& c : detection.corners) {
-          bool corner_ok = false;
-          c = view_to_frame(c, view.scale, model, norm, corner_ok);
-          ok = ok && corner_ok;
+          const auto in_frame = view_to_frame(c, view.scale, model, norm);
+          ok = ok && in_frame.has_value();
+          if (in_frame) c = *in_frame;
         }
         if (!ok) continue;
         frame.tags.push_back(detection);
