@@ -190,12 +190,16 @@ TEST(V4l2Source, WaitsOutAnAbsentDeviceWithTimeoutsThenRecovers) {
   read_frame(source);
   device->unplug(300ms);
   image::Frame frame;
-  int timeouts = 0;
+  EXPECT_EQ(source.read(frame, 20ms), ReadStatus::timeout);
+  EXPECT_FALSE(source.streaming());
+  EXPECT_EQ(device->open_handles(), 0u) << "the dead node's fd is closed";
+  EXPECT_EQ(device->live_mappings(), 0u) << "its buffers are unmapped";
+  int timeouts = 1;
   ReadStatus status = ReadStatus::timeout;
   while ((status = source.read(frame, 20ms)) == ReadStatus::timeout) ++timeouts;
   EXPECT_EQ(status, ReadStatus::frame);
   EXPECT_GE(timeouts, 5) << "read() returns within its timeout while the device is away";
-  EXPECT_FALSE(source.streaming() && source.stats().reconnects == 0);
+  EXPECT_TRUE(source.streaming());
   EXPECT_EQ(source.stats().reconnects, 1u);
 }
 
@@ -310,10 +314,11 @@ TEST(V4l2Source, TenThousandFramesWithFaultsLoseNoBuffer) {
     {
       V4l2Source source(fast_options(format), device);
       image::Frame frame;
-      while (device->frames_produced() < kFrames) {
+      while (source.stats().frames < kFrames) {
         const auto status = source.read(frame, 100ms);
-        ASSERT_NE(status, ReadStatus::end_of_stream);
         ASSERT_TRUE(status == ReadStatus::frame || status == ReadStatus::timeout);
+        if (status == ReadStatus::frame && source.stats().frames % 97 == 0)
+          expect_matches_device(frame, *device, format);
       }
       const auto& s = source.v4l2_stats();
       EXPECT_EQ(s.disconnects, unplugs);
@@ -322,8 +327,8 @@ TEST(V4l2Source, TenThousandFramesWithFaultsLoseNoBuffer) {
       EXPECT_EQ(s.timeouts, stalls);
       EXPECT_EQ(s.corrupt, bad);
       EXPECT_GE(s.sequence_gaps, drops);
-      // Every frame the device made is delivered, dropped as corrupt, or lost to a fault
-      // (the EIO'd buffer, frames left in the queue at a restart or unplug).
+      // Every frame the device made is delivered, dropped as corrupt, or lost to a fault:
+      // each restart or unplug loses at most the 4 buffers' worth still in the queue.
       EXPECT_LE(s.frames + s.corrupt, device->frames_produced());
       EXPECT_GE(s.frames + s.corrupt + (eios + queue_errors + stalls + unplugs + 1) * 4, device->frames_produced());
       EXPECT_EQ(device->buffers_in_driver(), device->buffers_allocated()) << "a buffer leaked";
