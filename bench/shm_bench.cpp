@@ -1,0 +1,252 @@
+// Shared memory (docs/shm-protocol.md): wake-up latency from commit to a waiting
+// consumer, 1080p at 60 fps with 4 consumers (the daemon's budget: p99 < 1 ms, < 1 core),
+// unpaced throughput, and the commit cost with a stopped consumer (it must not matter).
+#include <benchmark/benchmark.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cstring>
+#include <ctime>
+#include <memory>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "divcam/shm/consumer.hpp"
+#include "divcam/shm/producer.hpp"
+
+namespace {
+
+using namespace std::chrono_literals;
+using divcam::shm::Consumer;
+using divcam::shm::Producer;
+
+std::int64_t clock_ns(clockid_t clock) {
+  timespec ts{};
+  clock_gettime(clock, &ts);
+  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
+}
+
+std::string bench_name(const char* what) {
+  return "divcam-bench-" + std::to_string(getpid()) + "-" + what;
+}
+
+divcam::shm::ProducerConfig config_1080p(std::uint32_t slots) {
+  divcam::shm::ProducerConfig c;
+  c.slots = slots;
+  c.width = 1920;
+  c.height = 1080;
+  c.format = divcam::image::PixelFormat::BGR24;
+  return c;
+}
+
+double percentile(std::vector<std::int64_t> v, double p) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  return static_cast<double>(v[static_cast<std::size_t>(p * static_cast<double>(v.size() - 1))]);
+}
+
+// Consumer threads, each with its own read-only mapping, reading every frame (with or
+// without the pixels) until stopped; they record commit->wake-up latencies.
+class ConsumerThreads {
+ public:
+  ConsumerThreads(const std::string& name, int count, bool pixels) {
+    for (int i = 0; i < count; ++i) consumers_.push_back(std::make_unique<Worker>(name));
+    for (auto& w : consumers_)
+      w->thread = std::thread([this, &w = *w, pixels] { run(w, pixels); });
+    for (auto& w : consumers_)
+      while (!w->ready.load()) std::this_thread::yield();
+  }
+  ~ConsumerThreads() { stop(); }
+  void stop() {
+    stop_.store(true);
+    for (auto& w : consumers_)
+      if (w->thread.joinable()) w->thread.join();
+  }
+  std::vector<std::int64_t> latencies() const {
+    std::vector<std::int64_t> all;
+    for (const auto& w : consumers_) all.insert(all.end(), w->latency.begin(), w->latency.end());
+    return all;
+  }
+  std::uint64_t frames() const {
+    std::uint64_t n = 0;
+    for (const auto& w : consumers_) n += w->consumer.stats().frames;
+    return n;
+  }
+  std::uint64_t missed() const {
+    std::uint64_t n = 0;
+    for (const auto& w : consumers_) n += w->consumer.stats().missed;
+    return n;
+  }
+  double cpu_seconds() const {
+    double s = 0;
+    for (const auto& w : consumers_) s += w->cpu_s;
+    return s;
+  }
+
+ private:
+  struct Worker {
+    explicit Worker(const std::string& name) : consumer(Consumer::attach(name)) {}
+    Consumer consumer;
+    std::thread thread;
+    std::atomic<bool> ready{false};
+    std::vector<std::int64_t> latency;
+    double cpu_s = 0;
+  };
+  void run(Worker& w, bool pixels) {
+    w.latency.reserve(1 << 16);
+    divcam::shm::ReceivedFrame frame;
+    divcam::shm::FrameRecord record;
+    w.ready.store(true);
+    const std::int64_t cpu0 = clock_ns(CLOCK_THREAD_CPUTIME_ID);
+    while (!stop_.load(std::memory_order_relaxed)) {
+      bool got = false;
+      std::int64_t published = 0;
+      if (pixels) {
+        got = w.consumer.next(frame, 20ms);
+        published = frame.frame.publish_ns;
+      } else {
+        got = w.consumer.read(divcam::shm::ReadMode::Next, 20ms, record, {});
+        published = record.frame.publish_ns;
+      }
+      if (got) w.latency.push_back(clock_ns(CLOCK_MONOTONIC) - published);
+    }
+    w.cpu_s = 1e-9 * static_cast<double>(clock_ns(CLOCK_THREAD_CPUTIME_ID) - cpu0);
+  }
+  std::vector<std::unique_ptr<Worker>> consumers_;
+  std::atomic<bool> stop_{false};
+};
+
+// Commit -> consumer wake-up latency, frames every 1 ms, consumers sleeping in FUTEX_WAIT.
+void BM_ShmWakeLatency(benchmark::State& state) {
+  const std::string name = bench_name("latency");
+  const int consumers = static_cast<int>(state.range(0));
+  {
+    Producer p = Producer::create(name, config_1080p(4));
+    ConsumerThreads threads(name, consumers, false);
+    for (auto _ : state) {
+      p.begin_frame();
+      p.commit_frame({clock_ns(CLOCK_MONOTONIC), 0, 0.0, 0});
+      std::this_thread::sleep_for(1ms);
+    }
+    threads.stop();
+    const auto latency = threads.latencies();
+    state.counters["p50_us"] = 1e-3 * percentile(latency, 0.50);
+    state.counters["p99_us"] = 1e-3 * percentile(latency, 0.99);
+    state.counters["max_us"] = 1e-3 * percentile(latency, 1.0);
+    state.counters["wakeups"] = static_cast<double>(latency.size());
+  }
+  Producer::remove(name);
+}
+BENCHMARK(BM_ShmWakeLatency)->Arg(1)->Arg(4)->Iterations(2000)->UseRealTime();
+
+// 1080p BGR at 60 fps with 4 consumers copying every frame: the producer's CPU per frame
+// for writing the pixels into the slot (standing in for the remap's stores) and
+// committing, in cores, and what the consumers got.
+void BM_Shm1080p60fps4Consumers(benchmark::State& state) {
+  const std::string name = bench_name("1080p60");
+  {
+    Producer p = Producer::create(name, config_1080p(4));
+    std::vector<std::uint8_t> image(p.header().pixel_capacity, 0x5A);
+    ConsumerThreads threads(name, 4, true);
+    double commit_cpu_ns = 0, frame_cpu_ns = 0;
+    const std::int64_t wall0 = clock_ns(CLOCK_MONOTONIC);
+    auto next = std::chrono::steady_clock::now();
+    for (auto _ : state) {
+      const std::int64_t cpu0 = clock_ns(CLOCK_THREAD_CPUTIME_ID);
+      const auto slot = p.begin_frame();
+      std::memcpy(slot.pixels, image.data(), image.size());
+      const std::int64_t cpu1 = clock_ns(CLOCK_THREAD_CPUTIME_ID);
+      p.commit_frame({clock_ns(CLOCK_MONOTONIC), 0, 0.0, 0});
+      const std::int64_t cpu2 = clock_ns(CLOCK_THREAD_CPUTIME_ID);
+      commit_cpu_ns += static_cast<double>(cpu2 - cpu1);
+      frame_cpu_ns += static_cast<double>(cpu2 - cpu0);
+      next += std::chrono::microseconds(16667);
+      std::this_thread::sleep_until(next);
+    }
+    const double wall_s = 1e-9 * static_cast<double>(clock_ns(CLOCK_MONOTONIC) - wall0);
+    std::this_thread::sleep_for(50ms);  // let the consumers finish the last frame
+    threads.stop();
+    const auto frames = static_cast<double>(state.iterations());
+    const auto latency = threads.latencies();
+    state.counters["fps"] = frames / wall_s;
+    state.counters["commit_cpu_us"] = 1e-3 * commit_cpu_ns / frames;
+    state.counters["producer_cpu_us_per_frame"] = 1e-3 * frame_cpu_ns / frames;
+    state.counters["producer_cores"] = 1e-9 * frame_cpu_ns / wall_s;
+    state.counters["consumer_cores"] = threads.cpu_seconds() / wall_s;
+    state.counters["frames_received"] = static_cast<double>(threads.frames());
+    state.counters["frames_missed"] = static_cast<double>(threads.missed());
+    state.counters["copy_done_p99_us"] = 1e-3 * percentile(latency, 0.99);
+  }
+  Producer::remove(name);
+}
+BENCHMARK(BM_Shm1080p60fps4Consumers)->Iterations(180)->UseRealTime()->Unit(benchmark::kMillisecond);
+
+// Unpaced: how many 1080p frames per second the producer commits (pixels written) while 4
+// consumers copy; a consumer that falls behind only counts missed frames.
+void BM_Shm1080pThroughput4Consumers(benchmark::State& state) {
+  const std::string name = bench_name("1080p-max");
+  {
+    Producer p = Producer::create(name, config_1080p(8));
+    std::vector<std::uint8_t> image(p.header().pixel_capacity, 0xA5);
+    ConsumerThreads threads(name, 4, true);
+    for (auto _ : state) {
+      const auto slot = p.begin_frame();
+      std::memcpy(slot.pixels, image.data(), image.size());
+      p.commit_frame({clock_ns(CLOCK_MONOTONIC), 0, 0.0, 0});
+    }
+    threads.stop();
+    state.counters["fps"] = benchmark::Counter(static_cast<double>(state.iterations()),
+                                               benchmark::Counter::kIsRate);
+    state.counters["received_per_consumer"] = static_cast<double>(threads.frames()) / 4;
+    state.counters["missed_per_consumer"] = static_cast<double>(threads.missed()) / 4;
+  }
+  Producer::remove(name);
+}
+BENCHMARK(BM_Shm1080pThroughput4Consumers)->UseRealTime()->Unit(benchmark::kMillisecond);
+
+// begin_frame + commit_frame (no pixels) with no consumer, and with a consumer process
+// that is stopped with SIGSTOP: the producer's rate must be the same.
+void BM_ShmCommit(benchmark::State& state) {
+  const std::string name = bench_name("commit");
+  const bool stopped_consumer = state.range(0) != 0;
+  {
+    Producer p = Producer::create(name, config_1080p(4));
+    pid_t child = -1;
+    if (stopped_consumer) {
+      int ready[2];
+      if (pipe(ready) != 0) return state.SkipWithError("pipe failed");
+      child = fork();
+      if (child == 0) {
+        Consumer c = Consumer::attach(name);
+        divcam::shm::FrameRecord r;
+        c.read(divcam::shm::ReadMode::Next, 0ns, r, {});
+        if (write(ready[1], "x", 1) != 1) _exit(1);
+        for (;;) c.read(divcam::shm::ReadMode::Next, -1ns, r, {});
+      }
+      char x;
+      if (read(ready[0], &x, 1) != 1) return state.SkipWithError("consumer did not start");
+      kill(child, SIGSTOP);
+      close(ready[0]);
+      close(ready[1]);
+    }
+    for (auto _ : state) {
+      p.begin_frame();
+      benchmark::DoNotOptimize(p.commit_frame({}));
+    }
+    state.counters["commits_per_s"] =
+        benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+    if (child > 0) {
+      kill(child, SIGKILL);
+      waitpid(child, nullptr, 0);
+    }
+  }
+  Producer::remove(name);
+}
+BENCHMARK(BM_ShmCommit)->ArgName("stopped_consumer")->Arg(0)->Arg(1);
+
+}  // namespace

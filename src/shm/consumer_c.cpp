@@ -1,0 +1,90 @@
+// The C API over divcam::shm::Consumer: exceptions become return codes and messages.
+#include "divcam/shm/consumer.h"
+
+#include <chrono>
+#include <cstdio>
+#include <exception>
+#include <span>
+#include <stdexcept>
+#include <string>
+
+#include "divcam/shm/consumer.hpp"
+
+struct divcam_shm_consumer {
+  divcam::shm::Consumer consumer;
+  std::string error;
+};
+
+namespace {
+
+using std::chrono::nanoseconds;
+
+int read(divcam_shm_consumer* c, divcam::shm::ReadMode mode, std::int64_t timeout_ns,
+         divcam_shm_read* out, void* pixels, std::size_t pixels_size) {
+  if (c == nullptr || out == nullptr) return DIVCAM_SHM_ERROR;
+  if (pixels == nullptr && pixels_size != 0) {
+    c->error = "pixels is NULL but pixels_size is " + std::to_string(pixels_size);
+    return DIVCAM_SHM_ERROR;
+  }
+  try {
+    divcam::shm::FrameRecord record;
+    const std::span<std::uint8_t> destination(static_cast<std::uint8_t*>(pixels), pixels_size);
+    if (!c->consumer.read(mode, nanoseconds(timeout_ns), record, destination))
+      return DIVCAM_SHM_TIMEOUT;
+    out->frame = record.frame;
+    out->missed = record.missed;
+    out->epoch = record.epoch;
+    out->reattached = record.reattached ? 1 : 0;
+    return DIVCAM_SHM_OK;
+  } catch (const std::exception& e) {
+    c->error = e.what();
+    return DIVCAM_SHM_ERROR;
+  }
+}
+
+}  // namespace
+
+extern "C" {
+
+divcam_shm_consumer* divcam_shm_attach(const char* name, std::int64_t timeout_ns, char* error,
+                                       std::size_t error_size) {
+  try {
+    if (name == nullptr) throw std::invalid_argument("the shared-memory name is NULL");
+    return new divcam_shm_consumer{
+        divcam::shm::Consumer::attach(name, nanoseconds(timeout_ns)), {}};
+  } catch (const std::exception& e) {
+    if (error != nullptr && error_size > 0) std::snprintf(error, error_size, "%s", e.what());
+    return nullptr;
+  }
+}
+
+void divcam_shm_detach(divcam_shm_consumer* consumer) { delete consumer; }
+
+int divcam_shm_next(divcam_shm_consumer* consumer, std::int64_t timeout_ns, divcam_shm_read* out,
+                    void* pixels, std::size_t pixels_size) {
+  return read(consumer, divcam::shm::ReadMode::Next, timeout_ns, out, pixels, pixels_size);
+}
+
+int divcam_shm_latest(divcam_shm_consumer* consumer, std::int64_t timeout_ns,
+                      divcam_shm_read* out, void* pixels, std::size_t pixels_size) {
+  return read(consumer, divcam::shm::ReadMode::Latest, timeout_ns, out, pixels, pixels_size);
+}
+
+const divcam_shm_header* divcam_shm_header_of(const divcam_shm_consumer* consumer) {
+  return consumer ? &consumer->consumer.header() : nullptr;
+}
+
+int divcam_shm_producer_alive(const divcam_shm_consumer* consumer) {
+  if (consumer == nullptr) return -1;
+  try {
+    return consumer->consumer.producer_alive() ? 1 : 0;
+  } catch (const std::exception&) {
+    return -1;
+  }
+}
+
+const char* divcam_shm_error(const divcam_shm_consumer* consumer) {
+  return consumer ? consumer->error.c_str() : "";
+}
+
+}  // extern "C"

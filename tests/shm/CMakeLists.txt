@@ -1,0 +1,40 @@
+divcam_tests(shm DEPS divcam_shm)
+
+# The C consumer, compiled as C99: proves shm_abi.h and shm/consumer.h are plain C.
+add_executable(shm_c_consumer helper/c_consumer.c)
+set_target_properties(shm_c_consumer PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF
+  RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+target_compile_options(shm_c_consumer PRIVATE -pedantic)
+target_link_libraries(shm_c_consumer PRIVATE divcam_shm)
+set_target_properties(shm_c_consumer PROPERTIES LINKER_LANGUAGE CXX)
+
+# A producer process for the consumers in other languages (Python) and the CLI test.
+add_executable(shm_test_producer helper/test_producer.cpp)
+set_target_properties(shm_test_producer PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+target_link_libraries(shm_test_producer PRIVATE divcam_shm)
+
+add_dependencies(test_shm shm_c_consumer shm_test_producer)
+target_compile_definitions(test_shm PRIVATE SHM_C_CONSUMER="$<TARGET_FILE:shm_c_consumer>")
+
+# `divcam shm-dump` as a consumer: a binary of its own, as it needs the whole tool built.
+add_executable(test_shm_dump dump/shm_dump_test.cpp)
+set_target_properties(test_shm_dump PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+target_link_libraries(test_shm_dump PRIVATE divcam_shm nlohmann_json::nlohmann_json
+  opencv_imgcodecs GTest::gtest GTest::gtest_main)
+target_compile_definitions(test_shm_dump PRIVATE DIVCAM_TOOL="$<TARGET_FILE:divcam-tool>")
+add_dependencies(test_shm_dump divcam-tool)
+gtest_discover_tests(test_shm_dump DISCOVERY_TIMEOUT 60 PROPERTIES LABELS shm)
+
+find_package(Python3 COMPONENTS Interpreter)
+if(Python3_Interpreter_FOUND)
+  set(python_env "PYTHONPATH=${PROJECT_SOURCE_DIR}/python"
+                 "SHM_TEST_PRODUCER=$<TARGET_FILE:shm_test_producer>")
+  add_test(NAME shm_python_consumer
+           COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/python/tests/test_shm.py -v)
+  # The numpy part: reported as skipped (exit 77) where python3-numpy is missing.
+  add_test(NAME shm_python_numpy
+           COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/python/tests/test_shm_numpy.py -v)
+  set_tests_properties(shm_python_consumer shm_python_numpy PROPERTIES
+    LABELS shm ENVIRONMENT "${python_env}" TIMEOUT 60)
+  set_tests_properties(shm_python_numpy PROPERTIES SKIP_RETURN_CODE 77)
+endif()

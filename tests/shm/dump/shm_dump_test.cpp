@@ -1,0 +1,69 @@
+// `divcam shm-dump` as a consumer process: one JSON object per frame with the frame's
+// sequence, gap, timestamps and measurement, PNGs with --save, errors on a timeout.
+#include <opencv2/imgcodecs.hpp>
+
+#include <filesystem>
+#include <nlohmann/json.hpp>
+
+#include "../support.hpp"
+
+namespace divcam::shm::test {
+namespace {
+
+TEST(ShmDump, PrintsEveryFrameAsJsonAndSavesItsPixels) {
+  TestSegment segment("dump");
+  const std::filesystem::path dir =
+      std::filesystem::temp_directory_path() / ("divcam-shm-dump-" + std::to_string(getpid()));
+  std::filesystem::remove_all(dir);
+  Producer p = Producer::create(segment.name(), grey_config(8, 64, 16));
+  publish_pattern(p);
+  Command dump({DIVCAM_TOOL, "shm-dump", segment.name(), "--frames", "4", "--json", "--save",
+                dir.string(), "--timeout", "10"});
+  for (std::uint64_t s = 1; s <= 4; ++s) {
+    if (s > 1) publish_pattern(p);
+    const nlohmann::json line = nlohmann::json::parse(dump.line());  // lock-step
+    EXPECT_EQ(line["sequence"], s);
+    EXPECT_EQ(line["missed"], 0);
+    EXPECT_EQ(line["epoch"], p.epoch());
+    EXPECT_EQ(line["format"], "GREY");
+    EXPECT_EQ(line["width"], 64);
+    EXPECT_EQ(line["distance_m"].get<double>(), pattern_measurement(s).distance_m);
+    EXPECT_EQ(line["sigma_m"].get<double>(), pattern_measurement(s).sigma_m);
+    EXPECT_EQ(line["alpha"].get<double>(), pattern_alpha(s));
+    EXPECT_EQ(line["capture_ns"], pattern_capture_ns(s));
+    EXPECT_EQ(line["rails"].size(), s % 5);
+    EXPECT_GE(line["read_ns"].get<std::int64_t>(), line["publish_ns"].get<std::int64_t>());
+    EXPECT_GE(line["latency_ms"].get<double>(), 0.0);
+  }
+  EXPECT_EQ(dump.wait(), 0);
+  for (std::uint64_t s = 1; s <= 4; ++s) {
+    const auto png = dir / ("frame-" + std::to_string(p.epoch()) + "-" + std::to_string(s) + ".png");
+    const cv::Mat image = cv::imread(png.string(), cv::IMREAD_UNCHANGED);
+    ASSERT_FALSE(image.empty()) << png;
+    ASSERT_EQ(image.type(), CV_8UC1);
+    ASSERT_EQ(image.cols, 64);
+    ASSERT_EQ(image.rows, 16);
+    ASSERT_TRUE(image.isContinuous());
+    EXPECT_EQ(pattern_errors(image.data, image.total(), s), 0u) << png;
+  }
+  std::filesystem::remove_all(dir);
+}
+
+TEST(ShmDump, ATimeoutIsAnErrorThatSaysWhy) {
+  TestSegment segment("dump-timeout");
+  {
+    Command absent({DIVCAM_TOOL, "shm-dump", segment.name(), "--timeout", "0.05"}, true);
+    const std::string message = absent.line();
+    EXPECT_NE(message.find("does not exist"), std::string::npos) << message;
+    EXPECT_EQ(absent.wait(), 1);
+  }
+  Producer p = Producer::create(segment.name(), grey_config(2, 16, 4));
+  Command idle({DIVCAM_TOOL, "shm-dump", segment.name(), "--timeout", "0.05"}, true);
+  const std::string message = idle.line();
+  EXPECT_NE(message.find("no frame from /" + segment.name()), std::string::npos) << message;
+  EXPECT_NE(message.find("producer alive"), std::string::npos) << message;
+  EXPECT_EQ(idle.wait(), 1);
+}
+
+}  // namespace
+}  // namespace divcam::shm::test
