@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cstring>
+#include <vector>
 #include <opencv2/core/hal/intrin.hpp>
 
 namespace divcam::remap::detail {
@@ -301,11 +302,15 @@ void remap_row_packed(const Plane& src, const RowArgs& row) {
 template <bool Nearest>
 void remap_row_yuyv(const Plane& src, const RowArgs& row) {
   const Plane chroma = yuyv_chroma(src);
+  // The luma row through the (vectorised) YUYV -> GREY kernel, then interleaved.
+  thread_local std::vector<std::uint8_t> luma;
+  if (luma.size() < static_cast<std::size_t>(row.count)) luma.resize(static_cast<std::size_t>(row.count));
+  remap_row_packed<1, 2, Nearest>(src, {row.positions, row.count, luma.data(), row.fill, row.prefetch});
   std::uint8_t* out = row.dst;
   for (int i = 0; i < row.count; i += 2, out += 4) {
     const SourcePosition even = row.positions[i], odd = row.positions[i + 1];
-    out[0] = inside(even, src) ? sample<kBits, Nearest>(src, 2, 0, even) : row.fill;
-    out[2] = inside(odd, src) ? sample<kBits, Nearest>(src, 2, 0, odd) : row.fill;
+    out[0] = luma[i];
+    out[2] = luma[i + 1];
     // The pair's chroma is sited at its even pixel; fall back to the odd one at the edge
     // of the valid region.
     const SourcePosition* siting = inside(even, src) ? &even : inside(odd, src) ? &odd : nullptr;
