@@ -20,6 +20,24 @@ void check_sizes(std::size_t in, std::size_t out, std::size_t valid) {
   }
 }
 
+// Applies a point map to a batch: out[i] written where valid[i] is 1, left untouched
+// otherwise; returns the number of valid points.
+template <typename PointMap>
+std::size_t map_batch(std::span<const Vec2> in, std::span<Vec2> out, std::span<std::uint8_t> valid,
+                      PointMap map) {
+  check_sizes(in.size(), out.size(), valid.size());
+  std::size_t count = 0;
+  for (std::size_t i = 0; i < in.size(); ++i) {
+    const std::optional<Vec2> mapped = map(in[i]);
+    valid[i] = mapped.has_value();
+    if (mapped) {
+      out[i] = *mapped;
+      ++count;
+    }
+  }
+  return count;
+}
+
 }  // namespace
 
 DivisionModel::DivisionModel(double alpha) : alpha_(alpha) {
@@ -61,32 +79,12 @@ std::optional<Vec2> DivisionModel::distort(const Vec2& xi) const {
 
 std::size_t DivisionModel::undistort(std::span<const Vec2> x, std::span<Vec2> xi,
                                      std::span<std::uint8_t> valid) const {
-  check_sizes(x.size(), xi.size(), valid.size());
-  std::size_t count = 0;
-  for (std::size_t i = 0; i < x.size(); ++i) {
-    const auto r = undistort(x[i]);
-    valid[i] = r.has_value();
-    if (r) {
-      xi[i] = *r;
-      ++count;
-    }
-  }
-  return count;
+  return map_batch(x, xi, valid, [this](const Vec2& p) { return undistort(p); });
 }
 
 std::size_t DivisionModel::distort(std::span<const Vec2> xi, std::span<Vec2> x,
                                    std::span<std::uint8_t> valid) const {
-  check_sizes(xi.size(), x.size(), valid.size());
-  std::size_t count = 0;
-  for (std::size_t i = 0; i < xi.size(); ++i) {
-    const auto r = distort(xi[i]);
-    valid[i] = r.has_value();
-    if (r) {
-      x[i] = *r;
-      ++count;
-    }
-  }
-  return count;
+  return map_batch(xi, x, valid, [this](const Vec2& p) { return distort(p); });
 }
 
 }  // namespace divcam::model

@@ -13,6 +13,10 @@ Normalization::Normalization(int width, int height, Vec2 center_offset_px)
     throw Error("image size must be positive, got " + std::to_string(width) + "x" +
                 std::to_string(height));
   }
+  if (!center_offset_px.allFinite()) {
+    throw Error("distortion centre offset must be finite, got (" + std::to_string(center_offset_px.x()) + ", " +
+                std::to_string(center_offset_px.y()) + ") px");
+  }
   diagonal_ = std::hypot(static_cast<double>(width), static_cast<double>(height));
   inv_diagonal_ = 1.0 / diagonal_;
 }

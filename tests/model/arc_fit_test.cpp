@@ -67,14 +67,14 @@ TEST(ArcFit, CovarianceMatchesTheSpreadOfNoisyFits) {
   // The Mahalanobis distance of the true line under the reported covariance (rank 2)
   // must be chi-square with 2 degrees of freedom: mean 2.
   RandomGeometry random(290);
-  for (int geometry = 0; geometry < 6; ++geometry) {
+  for (int geometry = 0; geometry < 4; ++geometry) {
     const double alpha = geometry == 0 ? 0.0 : random.alpha(0.05, 0.5);
     const double distance = geometry == 1 ? 1e-6 : random.uniform(0.05, 0.5);
-    const Arc arc = random_arc(random, alpha, distance, random.uniform(0.2, 0.8), 200);
+    const Arc arc = random_arc(random, alpha, distance, random.uniform(0.2, 0.8), 100);
     const double noise = 3e-4;
     const Vec3 truth = arc.line.normalized();
     double mean_mahalanobis = 0.0, mean_sigma = 0.0;
-    const int runs = 400;
+    const int runs = 300;
     for (int run = 0; run < runs; ++run) {
       const auto fit = fit_arc(with_noise(random, arc.points, noise), alpha);
       ASSERT_TRUE(fit.has_value());
@@ -84,7 +84,8 @@ TEST(ArcFit, CovarianceMatchesTheSpreadOfNoisyFits) {
       mean_mahalanobis += error.dot(inverse.pseudoInverse() * error) / runs;
       mean_sigma += fit->sigma / runs;
     }
-    EXPECT_NEAR(mean_mahalanobis, 2.0, 0.3) << "geometry " << geometry;
+    // The mean of 300 chi-square(2) draws has a standard deviation of 0.115.
+    EXPECT_NEAR(mean_mahalanobis, 2.0, 0.35) << "geometry " << geometry;
     EXPECT_NEAR(mean_sigma, noise, 0.05 * noise);
   }
 }

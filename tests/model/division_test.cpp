@@ -37,6 +37,13 @@ TEST(Normalization, Eq1RoundTripsForRandomSizesAndOffsets) {
   }
 }
 
+TEST(Normalization, Eq1RejectsEmptySizesAndNonFiniteOffsets) {
+  EXPECT_THROW(Normalization(0, 720), Error);
+  EXPECT_THROW(Normalization(1280, -1), Error);
+  EXPECT_THROW(Normalization(1280, 720, {NAN, 0.0}), Error);
+  EXPECT_NO_THROW(Normalization(1280, 720, {3.5, -2.0}));
+}
+
 TEST(DivisionModel, Eq3AndEq6RoundTripTo1e12Relative) {
   std::mt19937_64 rng(2);
   std::uniform_real_distribution<double> alpha_dist(-0.9, 0.9), coord(-1.0, 1.0);

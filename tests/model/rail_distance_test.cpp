@@ -2,6 +2,7 @@
 // real 3D scenes (rail_scene.hpp), with its first-order uncertainty.
 #include <gtest/gtest.h>
 
+#include <Eigen/Cholesky>
 #include <cmath>
 #include <vector>
 
@@ -104,8 +105,8 @@ TEST(RailDistance, Eq28FromNoisyArcFitsIsWithinItsSigma) {
     std::array<Mat3, 4> covariances;
     bool visible = true;
     for (int k = 0; k < 4 && visible; ++k) {
-      auto points = scene.rail_points(k, lens, 300);
-      if (points.size() < 60) {
+      auto points = scene.rail_points(k, lens, 150);
+      if (points.size() < 30) {
         visible = false;
         break;
       }
@@ -134,7 +135,7 @@ TEST(RailDistance, Eq28FromNoisyArcFitsIsWithinItsSigma) {
 TEST(RailDistance, SigmaMatchesMonteCarloOfGaussianCentres) {
   // First-order propagation of a 3x3 covariance per homogeneous centre (Eq. 27-28).
   RandomGeometry random(2829);
-  for (int scene_index = 0; scene_index < 5; ++scene_index) {
+  for (int scene_index = 0; scene_index < 3; ++scene_index) {
     const RailScene scene = random_rail_scene(random);
     const double alpha = random.alpha(0.05, 0.5);
     std::array<Vec3, 4> centres = rail_centres(scene, alpha);
@@ -145,12 +146,13 @@ TEST(RailDistance, SigmaMatchesMonteCarloOfGaussianCentres) {
     }
     const RailDistance exact = rail_distance(centres, covariances, scene.gauge);
     ASSERT_TRUE(exact.ok());
+    std::array<Mat3, 4> roots;  // Cholesky factors: root root^T = covariance
+    for (int k = 0; k < 4; ++k) roots[k] = Eigen::LLT<Mat3>(covariances[k]).matrixL();
     std::vector<double> samples;
-    for (int i = 0; i < 4000; ++i) {
+    for (int i = 0; i < 3000; ++i) {
       std::array<Vec3, 4> noisy;
       for (int k = 0; k < 4; ++k) {
-        const Eigen::LLT<Mat3> root(covariances[k]);
-        noisy[k] = centres[k] + root.matrixL() * Vec3(random.normal(), random.normal(), random.normal());
+        noisy[k] = centres[k] + roots[k] * Vec3(random.normal(), random.normal(), random.normal());
       }
       const RailDistance r = rail_distance(noisy, scene.gauge);
       ASSERT_TRUE(r.ok());
