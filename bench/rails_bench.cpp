@@ -1,0 +1,51 @@
+// RailMeter per 1280x720 frame: the full search, and a tracked frame (the stream case the
+// daemon runs at 30 fps, budget 20 ms on one thread).
+#include <benchmark/benchmark.h>
+
+#include <opencv2/core.hpp>
+
+#include "divcam/rails/rail_meter.hpp"
+#include "divcam/synth/rails_scene.hpp"
+
+namespace {
+
+constexpr double kAlpha = -0.2;
+
+const cv::Mat& rails_frame() {
+  static const cv::Mat frame = [] {
+    divcam::synth::Camera camera;
+    camera.lens = divcam::synth::DivisionLens{kAlpha};
+    divcam::synth::Effects effects;
+    effects.noise_sigma = 2.0;
+    return divcam::synth::render_rails(camera, {}, divcam::synth::RailsView::cab(), effects).image;
+  }();
+  return frame;
+}
+
+void BM_RailsFullSearch(benchmark::State& state) {
+  cv::setNumThreads(1);
+  const cv::Mat& frame = rails_frame();
+  divcam::rails::RailMeterOptions options;
+  options.track = false;
+  divcam::rails::RailMeter meter(divcam::model::Normalization(frame.cols, frame.rows), kAlpha, options);
+  for (auto _ : state) benchmark::DoNotOptimize(meter.measure(frame));
+}
+BENCHMARK(BM_RailsFullSearch)->Unit(benchmark::kMillisecond);
+
+void BM_RailsTracked(benchmark::State& state) {
+  cv::setNumThreads(1);
+  const cv::Mat& frame = rails_frame();
+  divcam::rails::RailMeter meter(divcam::model::Normalization(frame.cols, frame.rows), kAlpha);
+  if (!meter.measure(frame).ok) {
+    state.SkipWithError("no measurement on the rendered frame");
+    return;
+  }
+  for (auto _ : state) {
+    const auto m = meter.measure(frame);
+    if (!m.tracked) state.SkipWithError("lost the rails");
+    benchmark::DoNotOptimize(m);
+  }
+}
+BENCHMARK(BM_RailsTracked)->Unit(benchmark::kMillisecond);
+
+}  // namespace
