@@ -1,6 +1,6 @@
-# Replay (MCAP, video, images) needs the recordings and OpenCV's codecs; the live
-# backends need libcamera and libv4l2.
+# Replay (MCAP, video, images) needs the recordings and OpenCV's codecs, synth: the
+# renderer; the live backends need libcamera and libv4l2.
 divcam_subsystem(capture
-  DEPS divcam_core divcam_image divcam_record opencv_imgcodecs opencv_videoio
+  DEPS divcam_core divcam_image divcam_record divcam_synth opencv_imgcodecs opencv_videoio
        PkgConfig::LIBCAMERA PkgConfig::LIBV4L2 Threads::Threads
   PRIVATE_DEPS spdlog::spdlog)

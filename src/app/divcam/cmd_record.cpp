@@ -1,0 +1,139 @@
+// `divcam record`: records any source (camera, synthetic camera, video, images, another
+// recording) into an MCAP file, frames exactly as the source delivers them.
+#include <atomic>
+#include <chrono>
+#include <csignal>
+#include <cstdio>
+#include <memory>
+
+#include "command.hpp"
+#include "divcam/calib/calibration_file.hpp"
+#include "divcam/capture/frame_source.hpp"
+#include "divcam/core/error.hpp"
+#include "divcam/record/recording.hpp"
+#include "output.hpp"
+
+namespace divcam::cli {
+namespace {
+
+struct RecordOptions {
+  std::string source;
+  std::string output;
+  std::uint64_t frames = 0;
+  double seconds = 0.0;
+  std::string calibration;
+  bool real_time = false;
+  bool loop = false;
+  bool json = false;
+};
+
+// A live source without frames for this long has failed.
+constexpr auto kStallLimit = std::chrono::seconds(10);
+
+std::atomic<bool> g_interrupted{false};
+
+// The calibration as Metadata entries: the values a consumer needs, plus the file itself.
+record::StringMap calibration_entries(const std::string& path) {
+  const auto c = calib::read_calibration(path);
+  return {{"model", std::string(calib::name(c.model))},
+          {"alpha", std::to_string(c.alpha)},
+          {"alpha_sigma", std::to_string(c.alpha_sigma)},
+          {"width", std::to_string(c.width)},
+          {"height", std::to_string(c.height)},
+          {"center_du", std::to_string(c.center_px.x())},
+          {"center_dv", std::to_string(c.center_px.y())},
+          {"file", path},
+          {"toml", calib::format_calibration(c)}};
+}
+
+void print_progress(std::uint64_t frames, double span_s, std::uint64_t bytes, bool final_line) {
+  std::fprintf(stderr, "\rrecord: %llu frames, %.2f s, %.1f MB%s", static_cast<unsigned long long>(frames), span_s,
+               static_cast<double>(bytes) / 1e6, final_line ? "\n" : "");
+  std::fflush(stderr);
+}
+
+int run_record(const RecordOptions& o) {
+  if (o.frames == 0 && o.seconds <= 0.0 && o.loop)
+    throw Error("--loop records forever: give --frames N or --seconds S");
+  capture::SourceOptions source_options;
+  source_options.loop = o.loop;
+  source_options.real_time = o.real_time;
+  source_options.max_frames = o.frames;
+  auto source = capture::open_source(o.source, source_options);
+  const auto info = source->info();
+
+  record::RecordingWriter writer(o.output);
+  auto source_metadata = info.metadata;
+  source_metadata["source.uri"] = info.uri;
+  source_metadata["source.backend"] = info.backend;
+  writer.write_metadata({std::string(record::kSourceMetadata), source_metadata});
+  if (!o.calibration.empty()) writer.write_calibration(calibration_entries(o.calibration));
+
+  g_interrupted = false;
+  const auto previous = std::signal(SIGINT, [](int) { g_interrupted = true; });
+  image::Frame frame;
+  std::int64_t first_ns = 0;
+  double span_s = 0.0;
+  auto last_frame_time = std::chrono::steady_clock::now();
+  auto last_progress = last_frame_time;
+  while (!g_interrupted && (o.frames == 0 || writer.frames() < o.frames)) {
+    const auto status = source->read(frame, std::chrono::milliseconds(500));
+    const auto now = std::chrono::steady_clock::now();
+    if (status == capture::ReadStatus::end_of_stream) break;
+    if (status == capture::ReadStatus::timeout) {
+      if (now - last_frame_time > kStallLimit)
+        throw Error(o.source + " delivered no frame for " + std::to_string(kStallLimit.count()) + " s");
+      continue;
+    }
+    last_frame_time = now;
+    if (writer.frames() == 0) first_ns = frame.info.timestamp_ns;
+    const double t = static_cast<double>(frame.info.timestamp_ns - first_ns) * 1e-9;
+    if (o.seconds > 0.0 && t >= o.seconds) break;  // --seconds counts capture time
+    writer.write_frame(frame.view(), frame.info);
+    span_s = t;
+    if (now - last_progress > std::chrono::milliseconds(250)) {
+      print_progress(writer.frames(), span_s, writer.bytes_written(), false);
+      last_progress = now;
+    }
+  }
+  std::signal(SIGINT, previous);
+  writer.close();
+  print_progress(writer.frames(), span_s, writer.bytes_written(), true);
+
+  const auto stats = source->stats();
+  if (o.json) {
+    print_json_line({{"output", o.output},
+                     {"source", info.uri},
+                     {"frames", writer.frames()},
+                     {"seconds", span_s},
+                     {"bytes", writer.bytes_written()},
+                     {"sequence_gaps", stats.sequence_gaps},
+                     {"corrupt", stats.corrupt},
+                     {"interrupted", g_interrupted.load()}});
+  } else {
+    std::printf("%s: %llu frames of %s over %.3f s\n", o.output.c_str(),
+                static_cast<unsigned long long>(writer.frames()), info.uri.c_str(), span_s);
+  }
+  return 0;
+}
+
+const CommandRegistration registration{
+    "record", "Record a source (camera, synth:, video, images, recording) into an MCAP file",
+    [](CLI::App& app) {
+      auto o = std::make_shared<RecordOptions>();
+      app.add_option("SOURCE", o->source,
+                     "synth:rails, v4l2:/dev/video0, libcamera:0, rec.mcap, video.mp4, image.png, 'frames/*.png'")
+          ->required();
+      app.add_option("-o,--output", o->output, "the MCAP file to write")->required();
+      auto* frames = app.add_option("--frames", o->frames, "stop after N frames");
+      app.add_option("--seconds", o->seconds, "stop after S seconds of capture time")->excludes(frames);
+      app.add_option("--calibration", o->calibration, "a calibration file to store as metadata")
+          ->check(CLI::ExistingFile);
+      app.add_flag("--real-time", o->real_time, "replay file sources at their recorded rate");
+      app.add_flag("--loop", o->loop, "replay file sources in a loop (needs --frames or --seconds)");
+      app.add_flag("--json", o->json, "print the result as one JSON object");
+      return [o] { return run_record(*o); };
+    }};
+
+}  // namespace
+}  // namespace divcam::cli
