@@ -247,6 +247,6 @@ void BM_ShmCommit(benchmark::State& state) {
   }
   Producer::remove(name);
 }
-BENCHMARK(BM_ShmCommit)->ArgName("stopped_consumer")->Arg(0)->Arg(1);
+BENCHMARK(BM_ShmCommit)->ArgName("stopped_consumer")->Arg(0)->Arg(1)->UseRealTime();
 
 }  // namespace
