@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <opencv2/imgproc.hpp>
+#include <optional>
 #include <random>
 
 #include "divcam/core/error.hpp"
@@ -61,6 +62,29 @@ std::string describe(const Case& c) {
          std::to_string(c.height) + " " + to_string(c.geometry);
 }
 
+// One random case: its map, the exact mapping (reference.hpp) and the map's validity.
+struct Trial {
+  Case c;
+  UndistortMap map;
+  test::ExactMapping exact;
+  cv::Mat mask;
+
+  explicit Trial(const Case& k)
+      : c(k),
+        map(model::Normalization(k.width, k.height), model::DivisionModel(k.alpha), k.geometry),
+        exact(exact_for(k, map)),
+        mask(map.validity_mask()) {}
+
+  // The exact source position of output (u, v) where the map is valid at pixel (pu, pv)
+  // and the position lies in the source (not within the LUT's quantum outside it).
+  std::optional<Point> sampled(double u, double v, int pu, int pv) const {
+    const auto e = exact(u, v);
+    if (!e || !test::inside(*e, c.width, c.height) || !mask.at<std::uint8_t>(pv, pu)) return std::nullopt;
+    return e;
+  }
+  std::optional<Point> sampled(int u, int v) const { return sampled(u, v, u, v); }
+};
+
 // Issue 4: at most 1 level off the ideal 8-bit result on 99.9 % of the valid pixels and
 // never more than 2.
 void expect_accurate(const ErrorStats& s, const std::string& what) {
@@ -81,25 +105,21 @@ cv::Mat scene(Scene kind, int width, int height, int channels, std::uint32_t see
 void check_packed(PixelFormat in, PixelFormat out, int channels, Scene kind, std::uint32_t seed) {
   std::mt19937 rng(seed);
   for (int trial = 0; trial < 6; ++trial) {
-    const Case c = random_case(rng);
-    const UndistortMap map(model::Normalization(c.width, c.height), model::DivisionModel(c.alpha), c.geometry);
-    const cv::Mat src = scene(kind, c.width, c.height, in == PixelFormat::YUYV ? 2 : channels, seed + trial);
-    const cv::Mat result = run(map, src, in, out);
-    const cv::Mat mask = map.validity_mask();
-    const auto exact = exact_for(c, map);
+    const Trial t(random_case(rng));
+    const cv::Mat src = scene(kind, t.c.width, t.c.height, in == PixelFormat::YUYV ? 2 : channels, seed + trial);
+    const cv::Mat result = run(t.map, src, in, out);
     ErrorStats stats;
-    for (int v = 0; v < map.height(); ++v)
-      for (int u = 0; u < map.width(); ++u) {
+    for (int v = 0; v < t.map.height(); ++v)
+      for (int u = 0; u < t.map.width(); ++u) {
         const auto* o = result.ptr<std::uint8_t>(v) + u * channels;
-        const auto e = exact(u, v);
-        if (!mask.at<std::uint8_t>(v, u)) {
+        if (!t.mask.at<std::uint8_t>(v, u)) {
           for (int k = 0; k < channels; ++k) ASSERT_EQ(o[k], 0) << "fill at " << u << "," << v;
           continue;
         }
-        if (!e || !test::inside(*e, c.width, c.height)) continue;  // within 1/256 px of the border
-        for (int k = 0; k < channels; ++k) stats.add(o[k], test::bilinear(src, k, *e));
+        if (const auto e = t.sampled(u, v))
+          for (int k = 0; k < channels; ++k) stats.add(o[k], test::bilinear(src, k, *e));
       }
-    expect_accurate(stats, describe(c));
+    expect_accurate(stats, describe(t.c));
   }
 }
 
@@ -138,19 +158,16 @@ TEST(Remap, YuyvToYuyvMatchesExactBilinearOfEachPlane) {
   for (Scene kind : {Scene::random, Scene::rendered}) {
     std::mt19937 rng(700 + static_cast<int>(kind));
     for (int trial = 0; trial < 6; ++trial) {
-      const Case c = random_case(rng);
-      const UndistortMap map(model::Normalization(c.width, c.height), model::DivisionModel(c.alpha), c.geometry);
-      const cv::Mat src = scene(kind, c.width, c.height, 2, 70 + trial);
+      const Trial t(random_case(rng));
+      const cv::Mat src = scene(kind, t.c.width, t.c.height, 2, 70 + trial);
       const YuyvPlanes planes = planes_of(src);
-      const cv::Mat result = run(map, src, PixelFormat::YUYV, PixelFormat::YUYV);
-      const cv::Mat mask = map.validity_mask();
-      const auto exact = exact_for(c, map);
+      const cv::Mat result = run(t.map, src, PixelFormat::YUYV, PixelFormat::YUYV);
       ErrorStats luma, chroma;
-      for (int v = 0; v < map.height(); ++v)
-        for (int u = 0; u < map.width(); ++u) {
-          const auto e = exact(u, v);
+      for (int v = 0; v < t.map.height(); ++v)
+        for (int u = 0; u < t.map.width(); ++u) {
+          const auto e = t.sampled(u, v);
           const auto* o = result.ptr<std::uint8_t>(v) + 2 * u;
-          if (!e || !test::inside(*e, c.width, c.height) || !mask.at<std::uint8_t>(v, u)) continue;
+          if (!e) continue;
           luma.add(o[0], test::bilinear(planes.y, 0, *e));
           if (u % 2 == 0) {  // the pair's chroma, sited at its even pixel
             const Point cp = chroma_point(*e, planes.u, 0, 1);
@@ -158,8 +175,8 @@ TEST(Remap, YuyvToYuyvMatchesExactBilinearOfEachPlane) {
             chroma.add(o[3], test::bilinear(planes.v, 0, cp));
           }
         }
-      expect_accurate(luma, "Y " + describe(c));
-      expect_accurate(chroma, "UV " + describe(c));
+      expect_accurate(luma, "Y " + describe(t.c));
+      expect_accurate(chroma, "UV " + describe(t.c));
     }
   }
 }
@@ -176,18 +193,15 @@ TEST(Remap, YuyvToBgrFusedMatchesExactInterpolationThenBt601) {
   for (Scene kind : {Scene::random, Scene::rendered}) {
     std::mt19937 rng(800 + static_cast<int>(kind));
     for (int trial = 0; trial < 4; ++trial) {
-      const Case c = random_case(rng);
-      const UndistortMap map(model::Normalization(c.width, c.height), model::DivisionModel(c.alpha), c.geometry);
-      const cv::Mat src = scene(kind, c.width, c.height, 2, 80 + trial);
+      const Trial t(random_case(rng));
+      const cv::Mat src = scene(kind, t.c.width, t.c.height, 2, 80 + trial);
       const YuyvPlanes planes = planes_of(src);
-      const cv::Mat result = run(map, src, PixelFormat::YUYV, PixelFormat::BGR24);
-      const cv::Mat mask = map.validity_mask();
-      const auto exact = exact_for(c, map);
+      const cv::Mat result = run(t.map, src, PixelFormat::YUYV, PixelFormat::BGR24);
       ErrorStats stats;
-      for (int v = 0; v < map.height(); ++v)
-        for (int u = 0; u < map.width(); ++u) {
-          const auto e = exact(u, v);
-          if (!e || !test::inside(*e, c.width, c.height) || !mask.at<std::uint8_t>(v, u)) continue;
+      for (int v = 0; v < t.map.height(); ++v)
+        for (int u = 0; u < t.map.width(); ++u) {
+          const auto e = t.sampled(u, v);
+          if (!e) continue;
           const Point cp = chroma_point(*e, planes.u, 0, 1);
           double bgr[3];
           bt601_to_bgr(test::bilinear(planes.y, 0, *e), test::bilinear(planes.u, 0, cp),
@@ -195,14 +209,14 @@ TEST(Remap, YuyvToBgrFusedMatchesExactInterpolationThenBt601) {
           for (int k = 0; k < 3; ++k) stats.add(result.ptr<std::uint8_t>(v)[3 * u + k], bgr[k]);
         }
       if (kind == Scene::rendered) {
-        expect_accurate(stats, describe(c));
+        expect_accurate(stats, describe(t.c));
       } else {
         // On noise the conversion's gains multiply the interpolation error of Y (up to
         // 2 * 255/512 levels from the 1/512 px position error) and of U, V (half that,
         // chroma positions being twice as fine in chroma pixels): for B,
         // 1.164 * 1 + 2.018 * 0.5 + 0.5 (rounding) < 3.
-        EXPECT_LE(stats.max_error, 3) << describe(c);
-        EXPECT_LE(stats.over_one_fraction(), 0.01) << describe(c);
+        EXPECT_LE(stats.max_error, 3) << describe(t.c);
+        EXPECT_LE(stats.over_one_fraction(), 0.01) << describe(t.c);
       }
     }
   }
@@ -212,39 +226,32 @@ TEST(Remap, Nv12MatchesExactBilinearOfEachPlane) {
   for (Scene kind : {Scene::random, Scene::rendered}) {
     std::mt19937 rng(900 + static_cast<int>(kind));
     for (int trial = 0; trial < 6; ++trial) {
-      const Case c = random_case(rng);
-      const UndistortMap map(model::Normalization(c.width, c.height), model::DivisionModel(c.alpha), c.geometry);
-      const cv::Mat src = scene(kind, c.width, c.height * 3 / 2, 1, 90 + trial);
-      const cv::Mat y = src.rowRange(0, c.height);
+      const Trial t(random_case(rng));
+      const int height = t.c.height;
+      const cv::Mat src = scene(kind, t.c.width, height * 3 / 2, 1, 90 + trial);
+      const cv::Mat y = src.rowRange(0, height);
       // The UV plane as two W/2 x H/2 planes.
-      cv::Mat uv = src.rowRange(c.height, c.height * 3 / 2).clone().reshape(2);
+      cv::Mat uv = src.rowRange(height, height * 3 / 2).clone().reshape(2);
       std::vector<cv::Mat> u_v;
       cv::split(uv, u_v);
-      const cv::Mat result = run(map, src, PixelFormat::NV12, PixelFormat::NV12);
-      const cv::Mat mask = map.validity_mask();
-      const auto exact = exact_for(c, map);
+      const cv::Mat result = run(t.map, src, PixelFormat::NV12, PixelFormat::NV12);
       ErrorStats luma, chroma;
-      for (int v = 0; v < map.height(); ++v)
-        for (int u = 0; u < map.width(); ++u) {
-          const auto e = exact(u, v);
-          if (!e || !test::inside(*e, c.width, c.height) || !mask.at<std::uint8_t>(v, u)) continue;
-          luma.add(result.ptr<std::uint8_t>(v)[u], test::bilinear(y, 0, *e));
-        }
+      for (int v = 0; v < t.map.height(); ++v)
+        for (int u = 0; u < t.map.width(); ++u)
+          if (const auto e = t.sampled(u, v)) luma.add(result.ptr<std::uint8_t>(v)[u], test::bilinear(y, 0, *e));
       // Chroma (i, j) is sited at luma (2i, 2j + 1/2) (MPEG-2), in chroma coordinates
       // (x/2, (y - 1/2)/2).
-      for (int j = 0; j < map.height() / 2; ++j)
-        for (int i = 0; i < map.width() / 2; ++i) {
-          const auto e = exact(2 * i, 2 * j + 0.5);
-          if (!e || !test::inside(*e, c.width, c.height) || !mask.at<std::uint8_t>(2 * j, 2 * i) ||
-              !mask.at<std::uint8_t>(2 * j + 1, 2 * i))
-            continue;
+      for (int j = 0; j < t.map.height() / 2; ++j)
+        for (int i = 0; i < t.map.width() / 2; ++i) {
+          const auto e = t.sampled(2 * i, 2 * j + 0.5, 2 * i, 2 * j);
+          if (!e || !t.mask.at<std::uint8_t>(2 * j + 1, 2 * i)) continue;
           const Point cp = chroma_point(*e, u_v[0], 0.5, 0.5);
-          const auto* o = result.ptr<std::uint8_t>(map.height() + j) + 2 * i;
+          const auto* o = result.ptr<std::uint8_t>(t.map.height() + j) + 2 * i;
           chroma.add(o[0], test::bilinear(u_v[0], 0, cp));
           chroma.add(o[1], test::bilinear(u_v[1], 0, cp));
         }
-      expect_accurate(luma, "Y " + describe(c));
-      expect_accurate(chroma, "UV " + describe(c));
+      expect_accurate(luma, "Y " + describe(t.c));
+      expect_accurate(chroma, "UV " + describe(t.c));
     }
   }
 }
@@ -254,17 +261,14 @@ TEST(Remap, Nv12MatchesExactBilinearOfEachPlane) {
 TEST(Remap, NearestPicksTheSourcePixelAtTheRoundedExactPosition) {
   std::mt19937 rng(1000);
   for (int trial = 0; trial < 6; ++trial) {
-    const Case c = random_case(rng);
-    const UndistortMap map(model::Normalization(c.width, c.height), model::DivisionModel(c.alpha), c.geometry);
-    const cv::Mat src = test::random_image(c.width, c.height, 3, 10 + trial);
-    const cv::Mat result = run(map, src, PixelFormat::BGR24, PixelFormat::BGR24, {Interpolation::nearest, 0, 0});
-    const cv::Mat mask = map.validity_mask();
-    const auto exact = exact_for(c, map);
+    const Trial t(random_case(rng));
+    const cv::Mat src = test::random_image(t.c.width, t.c.height, 3, 10 + trial);
+    const cv::Mat result = run(t.map, src, PixelFormat::BGR24, PixelFormat::BGR24, {Interpolation::nearest, 0, 0});
     long compared = 0;
-    for (int v = 0; v < map.height(); ++v)
-      for (int u = 0; u < map.width(); ++u) {
-        const auto e = exact(u, v);
-        if (!e || !test::inside(*e, c.width, c.height) || !mask.at<std::uint8_t>(v, u)) continue;
+    for (int v = 0; v < t.map.height(); ++v)
+      for (int u = 0; u < t.map.width(); ++u) {
+        const auto e = t.sampled(u, v);
+        if (!e) continue;
         const auto near_half = [](double t) { return std::abs(t - std::floor(t) - 0.5) <= 1.0 / UndistortMap::kOne; };
         if (near_half(e->x) || near_half(e->y)) continue;
         ++compared;
