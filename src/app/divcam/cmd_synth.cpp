@@ -1,0 +1,203 @@
+// `divcam synth board|rails`: renders synthetic camera images with exact ground truth
+// (a JSON file beside every output).
+#include <cmath>
+#include <iostream>
+#include <memory>
+#include <numbers>
+
+#include "command.hpp"
+#include "divcam/board/board.hpp"
+#include "divcam/core/error.hpp"
+#include "divcam/image/pixel_format.hpp"
+#include "divcam/synth/output.hpp"
+#include "divcam/synth/sequence.hpp"
+#include "output.hpp"
+#include "size_option.hpp"
+
+namespace divcam::cli {
+namespace {
+
+constexpr double kDegree = std::numbers::pi / 180.0;
+
+struct SynthOptions {
+  std::string scene;
+  std::string output;
+  std::string size = "1280x720";
+  double c = 1.2;
+  std::optional<double> alpha;
+  std::vector<double> brown, iterated, offset;
+  // board
+  std::string board;
+  std::string style;
+  std::optional<int> rows, cols, first_id;
+  std::optional<double> tag_size, spacing;
+  std::string family;
+  double coverage = 0.7;
+  std::optional<double> yaw, pitch, roll;  // degrees
+  // rails
+  double distance = 4.5, gauge = 1.5;
+  std::string view = "cab";
+  std::optional<double> height, lateral;
+  // effects and output
+  synth::Effects effects;
+  int supersampling = 4;
+  bool colour = false, motion = false, json = false;
+  int frames = 1;
+  double fps = 30.0, speed = 8.0;
+  std::string format;
+};
+
+template <typename T>
+std::vector<T> exactly_two(const std::vector<T>& values, const char* what) {
+  if (values.size() != 2) throw Error(std::string(what) + " takes two numbers");
+  return values;
+}
+
+synth::SynthSettings settings_from(const SynthOptions& o) {
+  synth::SynthSettings s;
+  if (o.scene == "board") {
+    s.scene = synth::SceneKind::board;
+  } else if (o.scene == "rails") {
+    s.scene = synth::SceneKind::rails;
+  } else {
+    throw Error("scene '" + o.scene + "': expected board or rails");
+  }
+  const auto [width, height] = parse_size(o.size);
+  s.camera.width = width;
+  s.camera.height = height;
+  s.camera.c = o.c;
+  const int lenses = (o.alpha ? 1 : 0) + (o.brown.empty() ? 0 : 1) + (o.iterated.empty() ? 0 : 1);
+  if (lenses > 1) throw Error("give one lens: --alpha, --brown or --iterated");
+  if (o.alpha) s.camera.lens = synth::DivisionLens{*o.alpha};
+  if (!o.brown.empty()) {
+    const auto k = exactly_two(o.brown, "--brown");
+    s.camera.lens = synth::BrownLens{k[0], k[1]};
+  }
+  if (!o.iterated.empty()) {
+    const auto a = exactly_two(o.iterated, "--iterated");
+    s.camera.lens = synth::IteratedLens{a[0], a[1]};
+  }
+  if (!o.offset.empty()) {
+    const auto d = exactly_two(o.offset, "--center-offset");
+    s.camera.center_offset_px = synth::Vec2(d[0], d[1]);
+  }
+  // The board: a spec string, then single fields on top.
+  if (!o.board.empty()) s.board = board::parse_board_spec(o.board);
+  if (!o.style.empty()) {
+    const auto style = board::parse_board_style(o.style);
+    if (!style) throw Error("--style '" + o.style + "': expected standard or kalibr");
+    s.board.style = *style;
+  }
+  if (!o.family.empty()) {
+    const auto family = board::parse_tag_family(o.family);
+    if (!family) throw Error("--family '" + o.family + "': expected tag36h11 or tagStandard41h12");
+    s.board.family = *family;
+  }
+  if (o.rows) s.board.rows = *o.rows;
+  if (o.cols) s.board.cols = *o.cols;
+  if (o.first_id) s.board.first_id = *o.first_id;
+  if (o.tag_size) s.board.tag_size = *o.tag_size;
+  if (o.spacing) s.board.spacing = *o.spacing;
+  s.coverage = o.coverage;
+  if (o.yaw) s.board_yaw = *o.yaw * kDegree;
+  if (o.pitch) s.board_pitch = *o.pitch * kDegree;
+  if (o.roll) s.board_roll = *o.roll * kDegree;
+  // The rails.
+  s.rails.track_distance = o.distance;
+  s.rails.gauge = o.gauge;
+  if (o.view == "cab") {
+    s.view = synth::RailsView::cab();
+  } else if (o.view == "pole") {
+    s.view = synth::RailsView::pole();
+  } else {
+    throw Error("--view '" + o.view + "': expected cab or pole");
+  }
+  if (s.scene == synth::SceneKind::rails) {
+    if (o.yaw) s.view.yaw = *o.yaw * kDegree;
+    if (o.pitch) s.view.pitch = *o.pitch * kDegree;
+    if (o.roll) s.view.roll = *o.roll * kDegree;
+  }
+  if (o.height) s.view.height = *o.height;
+  if (o.lateral) s.view.lateral = *o.lateral;
+  s.effects = o.effects;
+  s.render.supersampling = o.supersampling;
+  s.render.colour = o.colour;
+  s.motion = o.motion || o.frames > 1;
+  s.fps = o.fps;
+  s.speed = o.speed;
+  s.validate();
+  return s;
+}
+
+int run_synth(const SynthOptions& o) {
+  const synth::SynthSettings settings = settings_from(o);
+  std::optional<image::PixelFormat> format;
+  if (!o.format.empty()) {
+    format = image::parse_pixel_format(o.format);
+    if (!format) throw Error("--format '" + o.format + "': expected GREY, BGR24, YUYV, UYVY, NV12, YUV420 or MJPEG");
+  }
+  synth::FrameWriter writer(o.output, o.frames, settings.camera.width, settings.camera.height, settings.render.colour,
+                            settings.fps, format);
+  for (int i = 0; i < o.frames; ++i) {
+    writer.write(synth::render_frame(settings, i));
+    if (o.frames > 1) std::cerr << "\rframe " << i + 1 << "/" << o.frames << std::flush;
+  }
+  if (o.frames > 1) std::cerr << '\n';
+  writer.close();
+  if (o.json) {
+    print_json_line({{"scene", o.scene}, {"frames", o.frames}, {"files", writer.files()}});
+  } else {
+    for (const auto& file : writer.files()) std::cout << "wrote " << file << '\n';
+  }
+  return 0;
+}
+
+const CommandRegistration registration{
+    "synth", "Render synthetic board or rails images with exact ground truth (JSON beside each output)",
+    [](CLI::App& app) {
+      auto o = std::make_shared<SynthOptions>();
+      app.add_option("scene", o->scene, "board or rails")->required()->check(CLI::IsMember({"board", "rails"}));
+      app.add_option("-o,--output", o->output, "output: image (.png, .jpg), video (.avi, .mp4, .mkv) or raw frames (.raw)")
+          ->required();
+      app.add_option("--size", o->size, "image size WxH")->capture_default_str();
+      app.add_option("--c", o->c, "adjusted focal length c in half sensor diagonals (Sec. 3.2)")->capture_default_str();
+      app.add_option("--alpha", o->alpha, "division lens: distortion parameter alpha (Eq. 3)");
+      app.add_option("--brown", o->brown, "Brown lens K1 K2 (model-mismatch tests)")->expected(2)->delimiter(',');
+      app.add_option("--iterated", o->iterated, "iterated division lens A1 A2 (Eq. 34)")->expected(2)->delimiter(',');
+      app.add_option("--center-offset", o->offset, "distortion centre offset DX DY in pixels")->expected(2)->delimiter(',');
+      app.add_option("--board", o->board, "board spec tags|kalibr:ROWSxCOLS:TAGSIZE:SPACING[:FAMILY[:FIRSTID]]");
+      app.add_option("--style", o->style, "board style: standard or kalibr");
+      app.add_option("--rows", o->rows, "board rows");
+      app.add_option("--cols", o->cols, "board columns");
+      app.add_option("--tag-size", o->tag_size, "tag size in metres");
+      app.add_option("--spacing", o->spacing, "gap between tags / tag size");
+      app.add_option("--family", o->family, "tag family: tag36h11 or tagStandard41h12");
+      app.add_option("--first-id", o->first_id, "id of the bottom-left tag");
+      app.add_option("--coverage", o->coverage, "board: share of the image height the sheet fills")->capture_default_str();
+      app.add_option("--yaw", o->yaw, "degrees: the board's turn, or the rails camera's");
+      app.add_option("--pitch", o->pitch, "degrees: the board's tilt, or the rails camera's (down)");
+      app.add_option("--roll", o->roll, "degrees");
+      app.add_option("--distance", o->distance, "rails: track distance d in metres")->capture_default_str();
+      app.add_option("--gauge", o->gauge, "rails: gauge g between rail-head centre lines")->capture_default_str();
+      app.add_option("--view", o->view, "rails: cab or pole")->capture_default_str();
+      app.add_option("--height", o->height, "rails: camera height in metres");
+      app.add_option("--lateral", o->lateral, "rails: camera x across the tracks in metres");
+      app.add_option("--noise", o->effects.noise_sigma, "Gaussian noise sigma in grey levels");
+      app.add_option("--blur", o->effects.blur_sigma, "Gaussian blur sigma in pixels");
+      app.add_option("--vignetting", o->effects.vignetting, "fall-off at the image corners (0..1)");
+      app.add_option("--jpeg-quality", o->effects.jpeg_quality, "JPEG round trip at this quality (0: none)");
+      app.add_option("--exposure", o->effects.exposure, "gain")->capture_default_str();
+      app.add_option("--seed", o->effects.seed, "noise seed")->capture_default_str();
+      app.add_option("--supersampling", o->supersampling, "N: N x N samples per pixel")->capture_default_str();
+      app.add_flag("--colour,--color", o->colour, "BGR output instead of grey");
+      app.add_option("--format", o->format, "pixel format the frames pass through: GREY, BGR24, YUYV, NV12, MJPEG (raw output: required)");
+      app.add_option("--frames", o->frames, "number of frames (a motion sequence when > 1)")->capture_default_str();
+      app.add_option("--fps", o->fps, "frames per second of the sequence")->capture_default_str();
+      app.add_option("--speed", o->speed, "rails: driving speed in m/s")->capture_default_str();
+      app.add_flag("--motion", o->motion, "apply the motion even for one frame");
+      app.add_flag("--json", o->json, "print a JSON summary line");
+      return [o] { return run_synth(*o); };
+    }};
+
+}  // namespace
+}  // namespace divcam::cli

@@ -1,0 +1,113 @@
+#include "divcam/synth/truth_json.hpp"
+
+namespace divcam::synth {
+namespace {
+
+using nlohmann::json;
+
+json vec(const Eigen::Ref<const Eigen::VectorXd>& v) { return std::vector<double>(v.data(), v.data() + v.size()); }
+
+json optional_vec(const std::optional<Vec2>& v) { return v ? vec(*v) : json(nullptr); }
+
+}  // namespace
+
+json to_json(const Lens& lens) {
+  json j{{"model", lens_name(lens)}};
+  if (const auto* l = std::get_if<DivisionLens>(&lens)) j["alpha"] = l->alpha;
+  if (const auto* l = std::get_if<BrownLens>(&lens)) j.update({{"k1", l->k1}, {"k2", l->k2}});
+  if (const auto* l = std::get_if<IteratedLens>(&lens)) j.update({{"alpha1", l->alpha1}, {"alpha2", l->alpha2}});
+  return j;
+}
+
+json to_json(const Pose& pose) {
+  json rows = json::array();
+  for (int r = 0; r < 3; ++r) rows.push_back(vec(pose.R.row(r).transpose()));
+  return {{"R", rows}, {"t", vec(pose.t)}};
+}
+
+json to_json(const Camera& camera) {
+  return {{"width", camera.width},
+          {"height", camera.height},
+          {"c", camera.c},
+          {"focal_px", camera.focal_px()},
+          {"lens", to_json(camera.lens)},
+          {"center_offset_px", vec(camera.center_offset_px)},
+          {"world_to_camera", to_json(camera.pose)}};
+}
+
+json to_json(const Effects& e) {
+  return {{"exposure", e.exposure},     {"vignetting", e.vignetting},     {"blur_sigma", e.blur_sigma},
+          {"noise_sigma", e.noise_sigma}, {"jpeg_quality", e.jpeg_quality}, {"seed", e.seed}};
+}
+
+json to_json(const ImageLine& line) {
+  json j{{"scene_line", vec(line.scene_line)}};
+  j["circle_centre"] = line.circle_centre ? vec(*line.circle_centre) : json(nullptr);
+  j["circle_radius_squared"] = line.circle_radius_squared ? json(*line.circle_radius_squared) : json(nullptr);
+  return j;
+}
+
+json to_json(const BoardTruth& truth) {
+  json tags = json::array();
+  for (const TagTruth& tag : truth.tags) {
+    json corners = json::array(), camera_corners = json::array();
+    for (int k = 0; k < 4; ++k) {
+      corners.push_back(optional_vec(tag.corners_px[k]));
+      camera_corners.push_back(vec(tag.corners_camera[k]));
+    }
+    tags.push_back({{"id", tag.id}, {"corners_px", corners}, {"corners_camera", camera_corners}, {"in_image", tag.in_image}});
+  }
+  json lines = json::array();
+  for (const LineTruth& line : truth.lines) {
+    json j = to_json(line.image);
+    j["axis"] = line.axis == board::BoardLine::Axis::row ? "row" : "column";
+    j["index"] = line.index;
+    j["far_edge"] = line.far_edge;
+    lines.push_back(j);
+  }
+  return {{"scene", "board"},
+          {"camera", to_json(truth.camera)},
+          {"board",
+           {{"spec", board::format_board_spec(truth.spec)},
+            {"style", board::name(truth.spec.style)},
+            {"family", board::name(truth.spec.family)},
+            {"rows", truth.spec.rows},
+            {"cols", truth.spec.cols},
+            {"tag_size", truth.spec.tag_size},
+            {"spacing", truth.spec.spacing},
+            {"first_id", truth.spec.first_id}}},
+          {"board_to_world", to_json(truth.board_pose)},
+          {"board_to_camera", to_json(truth.board_to_camera)},
+          {"black_level", truth.black_level},
+          {"white_level", truth.white_level},
+          {"corner_order", "bottom-left, bottom-right, top-right, top-left (board.hpp)"},
+          {"tags", tags},
+          {"lines", lines}};
+}
+
+json to_json(const RailsTruth& truth) {
+  json rails = json::array();
+  for (const RailTruth& rail : truth.rails)
+    rails.push_back({{"x", rail.x},
+                     {"point", vec(rail.point)},
+                     {"direction", vec(rail.direction)},
+                     {"centre", to_json(rail.centre)},
+                     {"left_edge", to_json(rail.left)},
+                     {"right_edge", to_json(rail.right)}});
+  const RailsSpec& s = truth.spec;
+  const RailsView& v = truth.view;
+  return {{"scene", "rails"},
+          {"camera", to_json(truth.camera)},
+          {"track_distance", s.track_distance},
+          {"gauge", s.gauge},
+          {"rails_spec",
+           {{"head_width", s.head_width}, {"head_height", s.head_height}, {"sleeper_spacing", s.sleeper_spacing},
+            {"sleeper_width", s.sleeper_width}, {"sleeper_length", s.sleeper_length}}},
+          {"view",
+           {{"lateral", v.lateral}, {"along", v.along}, {"height", v.height}, {"yaw_rad", v.yaw},
+            {"pitch_rad", v.pitch}, {"roll_rad", v.roll}}},
+          {"vanishing_point_px", optional_vec(truth.vanishing_point_px)},
+          {"rails", rails}};
+}
+
+}  // namespace divcam::synth
