@@ -1,5 +1,5 @@
 """Frame.image() of the Python consumer: numpy arrays in the layout of each pixel format.
-Exits 77 (ctest: skipped) where numpy is not installed (Debian: python3-numpy)."""
+Fails where numpy is not installed (Debian: python3-numpy, from scripts/install-deps)."""
 
 import os
 import sys
@@ -10,8 +10,8 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 try:
     import numpy as np
 except ImportError:
-    print("numpy is not installed (Debian package python3-numpy): skipped")
-    sys.exit(77)
+    print("numpy is not installed: run scripts/install-deps (Debian package python3-numpy)")
+    sys.exit(1)
 
 import divcam_shm  # noqa: E402
 from shm_test_support import PatternProducer, remove, unique_name  # noqa: E402

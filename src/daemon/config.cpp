@@ -58,8 +58,8 @@ void read_publish(TomlTable& t, PublishConfig& c) {
     } catch (const std::exception&) {
       used = 0;
     }
-    if (used != v->size() || mode > 0777 || (mode & 0400) == 0)
-      t.fail("mode", "allowed: an octal mode string such as \"0640\" that the owner can read");
+    if (used != v->size() || mode > 0777 || (mode & 0600) != 0600)
+      t.fail("mode", "allowed: an octal mode string such as \"0640\" that the owner can read and write");
     if (mode & 0002) t.fail("mode", "a world-writable segment would let any user corrupt frames");
     c.mode = static_cast<std::uint32_t>(mode);
   }

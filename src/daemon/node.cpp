@@ -227,6 +227,7 @@ struct Node::Impl {
       while (!stop) {
         if (!mailbox.take(kReadTimeout)) {
           if (mailbox.closed()) break;
+          if (producer) producer->heartbeat();  // consumers can tell a stalled camera from a dead node
           continue;
         }
         process(mailbox.front());

@@ -92,6 +92,8 @@ TEST(DaemonConfig, WorldWritableSegmentIsRefused) {
   const auto e = load_error("[publish]\nmode = \"0666\"\n");
   EXPECT_NE(e.find("world-writable"), std::string::npos) << e;
   EXPECT_NE(load_error("[publish]\nmode = \"rw\"\n").find("octal"), std::string::npos);
+  // The producer writes the segment: the owner needs read and write.
+  EXPECT_NE(load_error("[publish]\nmode = \"0440\"\n").find("read and write"), std::string::npos);
 }
 
 TEST(DaemonConfig, ConflictingCalibrationSourcesAreRefused) {

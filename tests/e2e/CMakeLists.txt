@@ -1,11 +1,10 @@
 # divcamd as a process, with the stand-ins of its peers: systemd's notify socket and
 # shared-memory consumers in other processes.
-find_program(SYSTEM_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH REQUIRED)
 add_test(NAME e2e.NotifyProtocol
-         COMMAND ${SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/notify_test.py $<TARGET_FILE:divcamd>
+         COMMAND ${DIVCAM_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/notify_test.py $<TARGET_FILE:divcamd>
                  ${CMAKE_CURRENT_BINARY_DIR}/notify)
 set_tests_properties(e2e.NotifyProtocol PROPERTIES LABELS e2e TIMEOUT 120)
 add_test(NAME e2e.DaemonOnReplayedRecording
-         COMMAND ${SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/daemon_e2e_test.py
+         COMMAND ${DIVCAM_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/daemon_e2e_test.py
                  $<TARGET_FILE:divcam-tool> $<TARGET_FILE:divcamd> ${CMAKE_CURRENT_BINARY_DIR}/daemon)
 set_tests_properties(e2e.DaemonOnReplayedRecording PROPERTIES LABELS e2e TIMEOUT 900)

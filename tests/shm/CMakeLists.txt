@@ -25,16 +25,12 @@ target_compile_definitions(test_shm_dump PRIVATE DIVCAM_TOOL="$<TARGET_FILE:divc
 add_dependencies(test_shm_dump divcam-tool)
 gtest_discover_tests(test_shm_dump DISCOVERY_TIMEOUT 60 PROPERTIES LABELS shm)
 
-find_package(Python3 COMPONENTS Interpreter)
-if(Python3_Interpreter_FOUND)
-  set(python_env "PYTHONPATH=${PROJECT_SOURCE_DIR}/python"
+set(python_env "PYTHONPATH=${PROJECT_SOURCE_DIR}/python"
                  "SHM_TEST_PRODUCER=$<TARGET_FILE:shm_test_producer>")
-  add_test(NAME shm_python_consumer
-           COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/python/tests/test_shm.py -v)
-  # The numpy part: reported as skipped (exit 77) where python3-numpy is missing.
-  add_test(NAME shm_python_numpy
-           COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/python/tests/test_shm_numpy.py -v)
-  set_tests_properties(shm_python_consumer shm_python_numpy PROPERTIES
-    LABELS shm ENVIRONMENT "${python_env}" TIMEOUT 60)
-  set_tests_properties(shm_python_numpy PROPERTIES SKIP_RETURN_CODE 77)
-endif()
+add_test(NAME shm_python_consumer
+         COMMAND ${DIVCAM_SYSTEM_PYTHON} ${PROJECT_SOURCE_DIR}/python/tests/test_shm.py -v)
+# python3-numpy comes with scripts/install-deps: a missing numpy is a failure, not a skip.
+add_test(NAME shm_python_numpy
+         COMMAND ${DIVCAM_SYSTEM_PYTHON} ${PROJECT_SOURCE_DIR}/python/tests/test_shm_numpy.py -v)
+set_tests_properties(shm_python_consumer shm_python_numpy PROPERTIES
+  LABELS shm ENVIRONMENT "${python_env}" TIMEOUT 60)
