@@ -7,6 +7,8 @@
 namespace divcam::calib {
 namespace {
 
+constexpr double kMaxFocal = 20.0;  // half sensor diagonals
+
 // Hartley's conditioning: centroid to the origin, mean distance sqrt(2).
 Mat3 conditioning(std::span<const Vec2> points) {
   Vec2 mean = Vec2::Zero();
@@ -98,6 +100,10 @@ std::optional<double> focal_length_from_homographies(std::span<const Mat3> homog
   // Tiny b (a board facing the camera) makes w itself tiny against its noise.
   if (rows.size() > 1 && sigma_w > 0.1 * w) return std::nullopt;
   if (std::sqrt(bb) < 1e-9 * std::sqrt(aa)) return std::nullopt;
+  // A board facing the camera leaves w at the level of its noise, which the residual of
+  // two constraints cannot always tell: c above kMaxFocal (a diagonal field of view
+  // below about 6 degrees) is taken for that, not for a lens.
+  if (w < 1.0 / (kMaxFocal * kMaxFocal)) return std::nullopt;
   return 1.0 / std::sqrt(w);
 }
 

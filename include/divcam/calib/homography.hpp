@@ -27,7 +27,7 @@ std::optional<Mat3> homography_from_lines(std::span<const Vec3> from, std::span<
 // ~ diag(c, c, 1) [r1 r2 t] gives Zhang's two constraints, linear in w = 1 / c^2,
 // solved in least squares. std::nullopt when the planes face the camera too squarely for
 // c to show (w not positive, or its relative uncertainty from the spread of the
-// constraints above 10%).
+// constraints above 10%, or c above 20, a field of view no real lens calibrated here has).
 std::optional<double> focal_length_from_homographies(std::span<const Mat3> homographies);
 
 }  // namespace divcam::calib
