@@ -92,17 +92,6 @@ void McapWriter::write_message(std::uint16_t channel_id, std::uint32_t sequence,
   }
   chunk_start_time_ = std::min(chunk_start_time_, log_time);
   chunk_end_time_ = std::max(chunk_end_time_, log_time);
-  chunk_index_[channel_id].emplace_back(log_time, chunk_.size());
-
-  chunk_.reserve(chunk_.size() + codec::kRecordPrefixBytes + codec::kMessageHeaderBytes + data_size);
-  wire::Encoder e(chunk_);
-  e.u8(static_cast<std::uint8_t>(Opcode::message));
-  e.u64(codec::kMessageHeaderBytes + data_size);
-  e.u16(channel_id);
-  e.u32(sequence);
-  e.u64(log_time);
-  e.u64(publish_time);
-  for (const auto& part : parts) e.raw(part);
 
   if (statistics_.message_count == 0) {
     statistics_.message_start_time = log_time;
@@ -112,6 +101,31 @@ void McapWriter::write_message(std::uint16_t channel_id, std::uint32_t sequence,
   statistics_.message_end_time = std::max(statistics_.message_end_time, log_time);
   ++statistics_.message_count;
   ++statistics_.channel_message_counts[channel_id];
+
+  std::vector<std::uint8_t> prefix;
+  wire::Encoder e(prefix);
+  e.u8(static_cast<std::uint8_t>(Opcode::message));
+  e.u64(codec::kMessageHeaderBytes + data_size);
+  e.u16(channel_id);
+  e.u32(sequence);
+  e.u64(log_time);
+  e.u64(publish_time);
+
+  if (chunk_index_.empty() && prefix.size() + data_size >= options_.chunk_size) {
+    // A message that fills a chunk on its own (a large frame) is written straight from
+    // the caller's buffers: no copy of the pixels into the chunk buffer.
+    chunk_index_[channel_id].emplace_back(log_time, 0);
+    std::vector<std::span<const std::uint8_t>> pieces{prefix};
+    pieces.insert(pieces.end(), parts.begin(), parts.end());
+    Crc32 crc;
+    for (const auto& piece : pieces) crc.update(piece);
+    emit_chunk(pieces, crc.value());
+    return;
+  }
+  chunk_index_[channel_id].emplace_back(log_time, chunk_.size());
+  chunk_.reserve(chunk_.size() + prefix.size() + data_size);
+  chunk_.insert(chunk_.end(), prefix.begin(), prefix.end());
+  for (const auto& part : parts) chunk_.insert(chunk_.end(), part.begin(), part.end());
   if (chunk_.size() >= options_.chunk_size) flush_chunk();
 }
 
@@ -125,25 +139,32 @@ void McapWriter::write_metadata(const Metadata& metadata) {
 
 void McapWriter::flush_chunk() {
   if (chunk_index_.empty()) return;
+  const std::span<const std::uint8_t> records[] = {chunk_};
+  emit_chunk(records, crc32(chunk_));
+  chunk_.clear();
+}
+
+void McapWriter::emit_chunk(std::span<const std::span<const std::uint8_t>> records, std::uint32_t records_crc) {
+  std::uint64_t records_size = 0;
+  for (const auto& piece : records) records_size += piece.size();
   ChunkIndex index;
   index.message_start_time = chunk_start_time_;
   index.message_end_time = chunk_end_time_;
   index.chunk_start_offset = offset_;
-  index.compressed_size = chunk_.size();
-  index.uncompressed_size = chunk_.size();
+  index.compressed_size = records_size;
+  index.uncompressed_size = records_size;
 
-  const codec::ChunkHeader header{chunk_start_time_, chunk_end_time_, chunk_.size(), crc32(chunk_), "",
-                                  chunk_.size()};
+  const codec::ChunkHeader header{chunk_start_time_, chunk_end_time_, records_size, records_crc, "", records_size};
   scratch_.clear();
   wire::Encoder e(scratch_);
   e.u8(static_cast<std::uint8_t>(Opcode::chunk));
   e.u64(0);
   const std::size_t content_start = scratch_.size();
   codec::encode(e, header);
-  const std::uint64_t content_size = scratch_.size() - content_start + chunk_.size();
+  const std::uint64_t content_size = scratch_.size() - content_start + records_size;
   for (int i = 0; i < 8; ++i) scratch_[1 + i] = static_cast<std::uint8_t>(content_size >> (8 * i));
   emit(scratch_);
-  emit(chunk_);
+  for (const auto& piece : records) emit(piece);
   index.chunk_length = offset_ - index.chunk_start_offset;
 
   // One Message Index per channel, right after the chunk (spec: Message Index).
@@ -166,7 +187,6 @@ void McapWriter::flush_chunk() {
   index.message_index_length = offset_ - indexes_start;
   chunk_indexes_.push_back(std::move(index));
   ++statistics_.chunk_count;
-  chunk_.clear();
   chunk_index_.clear();
 }
 

@@ -49,6 +49,7 @@ class Encoder {
 
 class Decoder {
  public:
+  // `what` names the record in error messages (kept by value: callers pass temporaries).
   Decoder(std::span<const std::uint8_t> bytes, std::string_view what) : bytes_(bytes), what_(what) {}
 
   std::uint8_t u8() { return static_cast<std::uint8_t>(le(1)); }
@@ -69,7 +70,7 @@ class Decoder {
  private:
   std::uint64_t le(int bytes);
   std::span<const std::uint8_t> bytes_;
-  std::string_view what_;
+  std::string what_;
   std::size_t pos_ = 0;
 };
 

@@ -56,6 +56,9 @@ class McapWriter {
 
  private:
   void flush_chunk();
+  // Writes a Chunk of `records` (their concatenation), its Message Indexes (chunk_index_)
+  // and its Chunk Index entry.
+  void emit_chunk(std::span<const std::span<const std::uint8_t>> records, std::uint32_t records_crc);
   void finish();
   void emit(std::span<const std::uint8_t> bytes);
   void emit_record(const std::vector<std::uint8_t>& record) { emit(record); }
