@@ -1,6 +1,7 @@
 // `divcam measure`: the distance between two parallel tracks, measured on the distorted
 // frames of INPUT (paper, Sec. 4.9-4.11, Eq. 28).
 #include <cstdio>
+#include <chrono>
 #include <filesystem>
 #include <iostream>
 #include <memory>
@@ -9,7 +10,9 @@
 
 #include "command.hpp"
 #include "divcam/calib/calibration_file.hpp"
+#include "divcam/capture/frame_source.hpp"
 #include "divcam/core/error.hpp"
+#include "divcam/image/convert.hpp"
 #include "divcam/rails/measurement_json.hpp"
 #include "divcam/rails/overlay.hpp"
 #include "divcam/rails/rail_meter.hpp"
@@ -31,6 +34,42 @@ struct MeasureOptions {
   double min_distance = 2.0;
   double max_distance = 12.0;
   std::size_t json_points = 200;
+  std::uint64_t max_frames = 0;
+};
+
+// INPUT as frames: an image file directly, anything else (video, recording, device,
+// synth:) through capture::open_source.
+class Frames {
+ public:
+  Frames(const std::string& input, std::uint64_t max_frames) {
+    if (std::filesystem::is_regular_file(input) && cv::haveImageReader(input))
+      image_ = cv::imread(input, cv::IMREAD_GRAYSCALE);
+    if (image_.empty()) source_ = capture::open_source(input, {.max_frames = max_frames});
+  }
+  // The next grey frame with its capture time; false at the end of the input.
+  bool next(cv::Mat& grey, std::int64_t& t_ns) {
+    if (!source_) {
+      if (done_) return false;
+      done_ = true;
+      grey = image_;
+      t_ns = 0;
+      return true;
+    }
+    for (;;) {
+      const auto status = source_->read(frame_, std::chrono::milliseconds(2000));
+      if (status == capture::ReadStatus::end_of_stream) return false;
+      if (status == capture::ReadStatus::frame) break;
+    }
+    image::to_grey(frame_.view(), grey);
+    t_ns = frame_.info.timestamp_ns;
+    return true;
+  }
+
+ private:
+  cv::Mat image_;
+  std::unique_ptr<capture::FrameSource> source_;
+  image::Frame frame_;
+  bool done_ = false;
 };
 
 std::vector<double> parse_numbers(const std::string& text, char separator, const std::string& what) {
@@ -83,10 +122,10 @@ double alpha_of(const MeasureOptions& o, int width, int height, model::Vec2& cen
 
 int run_measure(const MeasureOptions& o) {
   if (o.alpha.has_value() == !o.calib.empty()) throw Error("give exactly one of --alpha A and --calib FILE");
-  const cv::Mat grey = cv::imread(o.input, cv::IMREAD_GRAYSCALE);
-  if (grey.empty())
-    throw Error("cannot read '" + o.input + "' as an image (" +
-                (std::filesystem::exists(o.input) ? "not a format OpenCV decodes" : "no such file") + ")");
+  Frames frames(o.input, o.max_frames);
+  cv::Mat grey;
+  std::int64_t t_ns = 0;
+  if (!frames.next(grey, t_ns)) throw Error("'" + o.input + "' holds no frame");
 
   rails::RailMeterOptions options;
   options.gauge_m = o.gauge;
@@ -103,18 +142,25 @@ int run_measure(const MeasureOptions& o) {
   const double alpha = alpha_of(o, grey.cols, grey.rows, centre_px);
   const model::Normalization normalization(grey.cols, grey.rows, centre_px);
   rails::RailMeter meter(normalization, alpha, options);
-  const rails::Measurement m = meter.measure(grey);
-
-  if (o.json) {
-    print_json_line(rails::to_json(m, 0, 0, o.json_points));
-  } else if (m.ok) {
-    std::printf("track distance %.4f m +- %.4f m (q = %.5f, %zu rails)\n", m.distance_m, m.sigma_m, m.q, m.rails.size());
-  } else {
-    std::string flags;
-    for (const std::string& name : rails::flag_names(m.flags)) flags += (flags.empty() ? "" : ", ") + name;
-    std::printf("no distance: %s\n", flags.c_str());
-  }
-  if (!o.overlay.empty() && !cv::imwrite(o.overlay, rails::draw_overlay(grey, m, normalization, alpha)))
+  rails::Measurement m;
+  cv::Mat last;
+  std::uint64_t frame = 0;
+  do {
+    m = meter.measure(grey);
+    if (o.json) {
+      print_json_line(rails::to_json(m, frame, t_ns, o.json_points));
+    } else if (m.ok) {
+      std::printf("frame %llu: track distance %.4f m +- %.4f m (q = %.5f, filtered %.4f m)\n",
+                  static_cast<unsigned long long>(frame), m.distance_m, m.sigma_m, m.q, m.filtered_distance_m.value_or(0.0));
+    } else {
+      std::string flags;
+      for (const std::string& name : rails::flag_names(m.flags)) flags += (flags.empty() ? "" : ", ") + name;
+      std::printf("frame %llu: no distance: %s\n", static_cast<unsigned long long>(frame), flags.c_str());
+    }
+    last = grey.clone();
+    ++frame;
+  } while ((o.max_frames == 0 || frame < o.max_frames) && frames.next(grey, t_ns));
+  if (!o.overlay.empty() && !cv::imwrite(o.overlay, rails::draw_overlay(last, m, normalization, alpha)))
     throw Error("cannot write the overlay to '" + o.overlay + "'");
   return 0;
 }
@@ -123,7 +169,9 @@ const CommandRegistration registration{
     "measure", "Measure the distance between two parallel tracks on distorted frames (Eq. 28)",
     [](CLI::App& app) {
       auto o = std::make_shared<MeasureOptions>();
-      app.add_option("INPUT", o->input, "image with two parallel tracks (distorted, as captured)")->required();
+      app.add_option("INPUT", o->input,
+                     "distorted frames with two parallel tracks: an image, video, recording, "
+                     "v4l2:/dev/videoN, libcamera:ID or synth:rails")->required();
       app.add_option("--alpha", o->alpha, "distortion parameter alpha (Eq. 3)");
       app.add_option("--calib", o->calib, "calibration file (TOML) that holds alpha");
       app.add_option("--gauge", o->gauge, "distance between the detected rail features in metres "
@@ -136,6 +184,7 @@ const CommandRegistration registration{
       app.add_option("--min-distance", o->min_distance, "smallest plausible track distance in metres");
       app.add_option("--max-distance", o->max_distance, "largest plausible track distance in metres");
       app.add_option("--json-points", o->json_points, "at most this many points per rail in --json (0: all)");
+      app.add_option("--max-frames", o->max_frames, "stop after this many frames (0: all)");
       return [o] { return run_measure(*o); };
     }};
 
