@@ -41,6 +41,7 @@ STATE_INIT, STATE_LIVE, STATE_CLOSED, STATE_REPLACED = 0, 1, 2, 3
 MEAS_DISTANCE_VALID = 1 << 0
 MEAS_RAILS_DISABLED = 1 << 1
 MEAS_FROM_EARLIER_FRAME = 1 << 2
+MEAS_BOARD_IN_VIEW = 1 << 3
 
 # Offsets in divcam_shm_header and divcam_shm_slot (include/divcam/shm_abi.h).
 _HEADER = struct.Struct("<QIIIIQQQQIIIIQiIq")  # magic ... created_realtime_ns, 96 bytes

@@ -49,6 +49,7 @@ extern "C" {
 #define DIVCAM_SHM_MEAS_DISTANCE_VALID (1u << 0) /* distance_m and sigma_m hold a measurement */
 #define DIVCAM_SHM_MEAS_RAILS_DISABLED (1u << 1) /* the rails stage is switched off */
 #define DIVCAM_SHM_MEAS_FROM_EARLIER_FRAME (1u << 2) /* measured on an earlier frame */
+#define DIVCAM_SHM_MEAS_BOARD_IN_VIEW (1u << 3) /* not measured: the calibration board is in view */
 
 #define DIVCAM_SHM_RAIL_COUNT 4
 

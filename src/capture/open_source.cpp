@@ -14,6 +14,7 @@
 #include "divcam/capture/v4l2_source.hpp"
 #include "divcam/core/error.hpp"
 #include "divcam/record/mcap_records.hpp"
+#include "divcam/synth/synth_source.hpp"
 
 namespace divcam::capture {
 namespace {
@@ -44,6 +45,10 @@ std::unique_ptr<FrameSource> open_file(const std::string& path, const SourceOpti
   return open_video_replay(path, options);
 }
 
+std::unique_ptr<FrameSource> open_synth(const std::string& spec, const SourceOptions& options) {
+  return synth::open_synth_source(spec, options);
+}
+
 struct Scheme {
   std::string_view prefix;
   Opener open;
@@ -53,6 +58,7 @@ constexpr std::array kSchemes{
     Scheme{"file:", open_file},
     Scheme{"v4l2:", open_v4l2_source},
     Scheme{"libcamera:", open_libcamera_source},
+    Scheme{"synth:", open_synth},
 };
 
 std::string known_schemes() {

@@ -15,6 +15,7 @@
 #include "divcam/board/board.hpp"
 #include "divcam/calib/board_calibrator.hpp"
 #include "divcam/calib/calibration_file.hpp"
+#include "divcam/calib/tag_detector.hpp"
 #include "divcam/capture/frame_source.hpp"
 #include "divcam/core/error.hpp"
 #include "divcam/daemon/frame_mailbox.hpp"
@@ -111,6 +112,9 @@ struct Node::Impl {
 
   // Processing-thread state.
   std::optional<calib::BoardCalibrator> calibrator;
+  // After calibrating from a board: watches for it to leave the view. Until then the
+  // rails are not measured, since the board's evenly spaced edges pass for four rails.
+  std::optional<calib::TagDetector> board_watch;
   std::optional<shm::Producer> producer;
   std::unique_ptr<rails::RailMeter> meter;
   const LensState* meter_lens = nullptr;
@@ -178,6 +182,10 @@ struct Node::Impl {
       spdlog::info("calibrated: alpha = {:.5f} +- {:.5f} from {} lines in {} frames, rms {:.3f} px",
                    c.alpha, c.alpha_sigma, c.lines, c.frames, c.rms_px);
       install_lens(make_lens(info.width, info.height, c.alpha, c.alpha_sigma, c.center_px, config.undistort));
+      calib::TagDetectorOptions quick;
+      quick.threads = 1;
+      quick.quad_decimate = 2.0f;  // finding whether any tag is left needs no precision
+      board_watch.emplace(board::parse_board_spec(config.calibration.board), quick);
     } catch (const Error& e) {
       spdlog::warn("calibration failed, trying again on the next frames: {}", e.what());
       std::lock_guard lock(state_mutex);
@@ -295,7 +303,13 @@ struct Node::Impl {
     offer_snapshot(slot, out_format);
 
     divcam_shm_measurement measurement{};
-    if (config.rails.enabled) {
+    if (board_watch && board_watch->detect(grey).empty()) {
+      spdlog::info("the calibration board has left the view: measuring the rails");
+      board_watch.reset();
+    }
+    if (board_watch) {
+      measurement.flags |= DIVCAM_SHM_MEAS_BOARD_IN_VIEW;
+    } else if (config.rails.enabled) {
       if (meter_lens != current.get()) {
         rails::RailMeterOptions ro;
         ro.gauge_m = config.rails.gauge_m;
