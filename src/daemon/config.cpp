@@ -1,5 +1,6 @@
 #include "divcam/daemon/config.hpp"
 
+#include "divcam/board/board_files.hpp"
 #include "divcam/core/error.hpp"
 #include "divcam/core/toml_reader.hpp"
 
@@ -19,7 +20,14 @@ void read_source(TomlTable& t, SourceConfig& c) {
 
 void read_calibration(TomlTable& t, CalibrationConfig& c) {
   if (auto v = t.string("file")) c.file = *v;
-  if (auto v = t.string("board")) c.board = *v;
+  if (auto v = t.string("board")) {
+    try {
+      board::load_board(*v);  // a bad board must fail --check-config, not the first frame
+    } catch (const Error& e) {
+      t.fail("board", e.what());
+    }
+    c.board = *v;
+  }
   if (auto v = t.integer_in("frames", 1, 1000)) c.frames = static_cast<int>(*v);
   if (auto v = t.number_in("alpha", -2.0, 2.0)) c.alpha = *v;
   const int given = !c.file.empty() + !c.board.empty() + c.alpha.has_value();

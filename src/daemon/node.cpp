@@ -12,7 +12,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <thread>
 
-#include "divcam/board/board.hpp"
+#include "divcam/board/board_files.hpp"
 #include "divcam/calib/board_calibrator.hpp"
 #include "divcam/calib/calibration_file.hpp"
 #include "divcam/calib/tag_detector.hpp"
@@ -162,7 +162,7 @@ struct Node::Impl {
 
   void calibrate_with(const cv::Mat& frame_grey) {
     if (!calibrator) {
-      calibrator.emplace(board::parse_board_spec(config.calibration.board));
+      calibrator.emplace(board::load_board(config.calibration.board));
       spdlog::info("calibrating alpha from the board {} ({} frames)", config.calibration.board,
                    config.calibration.frames);
     }
@@ -185,7 +185,7 @@ struct Node::Impl {
       calib::TagDetectorOptions quick;
       quick.threads = 1;
       quick.quad_decimate = 2.0f;  // finding whether any tag is left needs no precision
-      board_watch.emplace(board::parse_board_spec(config.calibration.board), quick);
+      board_watch.emplace(board::load_board(config.calibration.board), quick);
     } catch (const Error& e) {
       spdlog::warn("calibration failed, trying again on the next frames: {}", e.what());
       std::lock_guard lock(state_mutex);

@@ -148,21 +148,28 @@ void from_mat(const cv::Mat& image, PixelFormat format, Frame& out, int jpeg_qua
     case PixelFormat::YUYV:
     case PixelFormat::UYVY: {
       out.reset(format, image.cols, image.rows);
-      // OpenCV has no BGR -> YUYV; average the chroma of each horizontal pixel pair.
-      cv::Mat yuv;
-      cv::cvtColor(need_bgr(), yuv, cv::COLOR_BGR2YUV);
+      // OpenCV has no BGR -> YUYV. BT.601 limited range (what V4L2 YUYV carries and what
+      // cv::COLOR_YUV2BGR_YUYV decodes), chroma averaged over each horizontal pair.
+      const cv::Mat& colour = need_bgr();
       const bool y_first = format == PixelFormat::YUYV;
       for (int y = 0; y < image.rows; ++y) {
-        const cv::Vec3b* s = yuv.ptr<cv::Vec3b>(y);
+        const cv::Vec3b* s = colour.ptr<cv::Vec3b>(y);
         std::uint8_t* d = out.row(y);
         for (int x = 0; x + 1 < image.cols; x += 2) {
-          const auto u = static_cast<std::uint8_t>((s[x][1] + s[x + 1][1] + 1) / 2);
-          const auto v = static_cast<std::uint8_t>((s[x][2] + s[x + 1][2] + 1) / 2);
+          int luma[2], u = 0, v = 0;
+          for (int k = 0; k < 2; ++k) {
+            const int b = s[x + k][0], g = s[x + k][1], r = s[x + k][2];
+            luma[k] = ((66 * r + 129 * g + 25 * b + 128) >> 8) + 16;
+            u += ((-38 * r - 74 * g + 112 * b + 128) >> 8) + 128;
+            v += ((112 * r - 94 * g - 18 * b + 128) >> 8) + 128;
+          }
+          const auto cu = static_cast<std::uint8_t>((u + 1) / 2);
+          const auto cv_ = static_cast<std::uint8_t>((v + 1) / 2);
           std::uint8_t* p = d + 2 * x;
           if (y_first) {
-            p[0] = s[x][0]; p[1] = u; p[2] = s[x + 1][0]; p[3] = v;
+            p[0] = static_cast<std::uint8_t>(luma[0]); p[1] = cu; p[2] = static_cast<std::uint8_t>(luma[1]); p[3] = cv_;
           } else {
-            p[0] = u; p[1] = s[x][0]; p[2] = v; p[3] = s[x + 1][0];
+            p[0] = cu; p[1] = static_cast<std::uint8_t>(luma[0]); p[2] = cv_; p[3] = static_cast<std::uint8_t>(luma[1]);
           }
         }
       }

@@ -101,6 +101,11 @@ TEST(DaemonConfig, ConflictingCalibrationSourcesAreRefused) {
   EXPECT_NE(e.find("only one of file, board or alpha"), std::string::npos) << e;
 }
 
+TEST(DaemonConfig, ABadBoardSpecFailsAtLoad) {
+  const auto e = load_error("[calibration]\nboard = \"kalibr:6x:0.088:0.3\"\n");
+  EXPECT_NE(e.find(":2: key 'calibration.board'"), std::string::npos) << e;
+}
+
 TEST(DaemonConfig, BadPolicyAndFormatListTheChoices) {
   EXPECT_NE(load_error("[undistort]\npolicy = \"wide\"\n").find("center, fit, crop, scale:S"),
             std::string::npos);

@@ -20,7 +20,8 @@ struct SourceConfig {
 
 struct CalibrationConfig {
   std::string file;            // a calibration TOML from `divcam calibrate`; or
-  std::string board;           // calibrate at start from this board in view
+  std::string board;           // calibrate at start from this board in view: a spec
+                               // (kalibr:6x6:0.088:0.3) or a Kalibr YAML / TOML file
   int frames = 8;              // frames that must see the board
   std::optional<double> alpha; // or a fixed alpha
 };

@@ -1,4 +1,7 @@
 // divcam: the command-line tool over libdivcam.
+#include <spdlog/sinks/stdout_sinks.h>
+#include <spdlog/spdlog.h>
+
 #include <algorithm>
 #include <exception>
 #include <iostream>
@@ -19,6 +22,8 @@ std::vector<Command>& command_registry() {
 
 int main(int argc, char** argv) {
   using divcam::cli::command_registry;
+  // Library warnings are diagnostics: stdout carries only results (--json lines).
+  spdlog::set_default_logger(spdlog::stderr_logger_mt("divcam"));
   CLI::App app{
       "divcam: undistort and measure with the one-parameter division model.\n"
       "Run `divcam COMMAND --help` for the options of a command."};

@@ -1,0 +1,1 @@
+divcam_tests(image)
