@@ -91,4 +91,16 @@ if(DIVCAM_FUZZ AND EXISTS ${CMAKE_SOURCE_DIR}/fuzz/CMakeLists.txt)
   add_subdirectory(fuzz)
 endif()
 
-install(TARGETS divcam-tool divcamd RUNTIME DESTINATION bin)
+# FHS places: binaries, the service unit (ExecStart pointing at the installed divcamd),
+# example configs, the consumers' C header and the Python consumer.
+include(GNUInstallDirs)
+install(TARGETS divcam-tool divcamd RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+file(READ ${CMAKE_SOURCE_DIR}/systemd/divcam@.service unit)
+string(REPLACE "/usr/bin/divcamd" "${CMAKE_INSTALL_FULL_BINDIR}/divcamd" unit "${unit}")
+file(WRITE ${CMAKE_BINARY_DIR}/systemd/divcam@.service "${unit}")
+install(FILES ${CMAKE_BINARY_DIR}/systemd/divcam@.service DESTINATION lib/systemd/system)
+file(GLOB example_configs ${CMAKE_SOURCE_DIR}/config/*.toml)
+install(FILES ${example_configs} DESTINATION ${CMAKE_INSTALL_DOCDIR}/examples)
+install(FILES include/divcam/shm_abi.h DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/divcam)
+install(FILES include/divcam/shm/consumer.h DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/divcam/shm)
+install(FILES python/divcam_shm.py DESTINATION ${CMAKE_INSTALL_DATADIR}/divcam/python)
