@@ -25,11 +25,6 @@ endif()
 if(DIVCAM_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined)
-  # GCC 12's flow analysis reports false -Wmaybe-uninitialized inside libstdc++ (std::regex,
-  # std::function) once the sanitizers instrument the code; the Release build keeps it.
-  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
-    add_compile_options(-Wno-maybe-uninitialized)
-  endif()
 endif()
 
 find_package(PkgConfig REQUIRED)
