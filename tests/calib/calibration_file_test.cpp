@@ -7,7 +7,6 @@
 #include <filesystem>
 #include <fstream>
 #include <random>
-#include <regex>
 
 #include "divcam/core/error.hpp"
 
@@ -60,11 +59,13 @@ std::string valid_text() {
 
 // Replaces the first `key = ...` line of the valid file with `replacement`.
 std::string with_line(const std::string& key, const std::string& replacement) {
-  const std::regex line("(^|\n)" + key + " = [^\n]*");
-  std::string text = std::regex_replace(valid_text(), line, "$1" + replacement,
-                                        std::regex_constants::format_first_only);
-  EXPECT_NE(text, valid_text()) << "key " << key << " not in the file";
-  return text;
+  std::string text = "\n" + valid_text();
+  const std::size_t start = text.find("\n" + key + " = ");
+  EXPECT_NE(start, std::string::npos) << "key " << key << " not in the file";
+  if (start == std::string::npos) return valid_text();
+  const std::size_t end = text.find('\n', start + 1);
+  text.replace(start + 1, (end == std::string::npos ? text.size() : end) - start - 1, replacement);
+  return text.substr(1);
 }
 
 void expect_error(const std::string& text, const std::vector<std::string>& fragments) {
