@@ -37,7 +37,9 @@ class VideoReplay final : public ReplaySource {
  private:
   void open() {
     index_ = 0;
-    if (!capture_.open(path_))
+    // FFmpeg reads video files; letting OpenCV probe every backend (GStreamer, camera
+    // libraries) for a file is slow and leaks inside those libraries.
+    if (!capture_.open(path_, cv::CAP_FFMPEG))
       throw Error("cannot open " + path_ + ": it is not an MCAP recording, an image OpenCV reads, "
                   "or a video cv::VideoCapture opens");
   }

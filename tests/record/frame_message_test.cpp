@@ -78,7 +78,8 @@ TEST(FrameMessage, MjpegCarriesTheJpegUnchanged) {
   image::Frame frame;
   image::from_mat(bgr, image::PixelFormat::MJPEG, frame);
   frame.info = {42, 7};
-  const auto decoded = decode_frame_message(message_of(frame));
+  const auto message = message_of(frame);  // the decoded view points into it
+  const auto decoded = decode_frame_message(message);
   EXPECT_EQ(decoded.view.format, image::PixelFormat::MJPEG);
   EXPECT_EQ(decoded.view.width, 64);
   ASSERT_TRUE(std::equal(decoded.view.data.begin(), decoded.view.data.end(), frame.view().data.begin(),

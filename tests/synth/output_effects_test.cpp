@@ -100,9 +100,11 @@ TEST(FrameWriter, RawFramesHoldThePixelFormatBytes) {
   in.read(reinterpret_cast<char*>(data.data()), static_cast<std::streamsize>(data.size()));
   for (int i = 0; i < 3; ++i) {
     const image::FrameView view{image::PixelFormat::YUYV, 320, 240, 640, {data.data() + i * bytes, bytes}};
-    cv::Mat grey;
-    image::to_grey(view, grey);
-    EXPECT_LE(cv::norm(grey, frames[i].image, cv::NORM_INF), 1.0) << "frame " << i;
+    cv::Mat luma, expected;
+    image::to_grey(view, luma);
+    // YUYV carries BT.601 limited-range luma: Y = 16 + 219 g / 255.
+    frames[i].image.convertTo(expected, CV_8U, 219.0 / 255.0, 16.0);
+    EXPECT_LE(cv::norm(luma, expected, cv::NORM_INF), 1.0) << "frame " << i;
   }
   const auto truth = read_json(scratch("rails.json"));
   ASSERT_EQ(truth["frames"].size(), 3u);
