@@ -5,6 +5,7 @@
 #include <cstddef>
 #include <cstdint>
 
+#include "divcam/image/pixel_format.hpp"
 #include "divcam/remap/undistort_map.hpp"
 
 namespace divcam::remap::detail {
@@ -34,6 +35,8 @@ inline void prefetch(const std::uint8_t* p, std::ptrdiff_t delta) {
   __builtin_prefetch(reinterpret_cast<const void*>(reinterpret_cast<std::uintptr_t>(p) + delta));
 }
 
+using RowKernel = void (*)(const Plane& src, const RowArgs& row);
+
 // GREY -> GREY (Channels 1, Step 1), YUYV -> GREY (1, 2), BGR24 -> BGR24 (3, 3).
 template <int Channels, int Step, bool Nearest>
 void remap_row_packed(const Plane& src, const RowArgs& row);
@@ -46,5 +49,9 @@ void remap_row_yuyv_to_bgr(const Plane& src, const RowArgs& row);
 // One NV12 UV row (count/2 samples) from the positions of its two luma rows.
 template <bool Nearest>
 void remap_row_nv12_chroma(const Plane& uv, const RowArgs& top, const SourcePosition* bottom);
+
+// A faster bilinear kernel for this CPU, bit-identical to the portable one
+// (kernels_x86.cpp); nullptr where there is none.
+RowKernel accelerated_bilinear(image::PixelFormat source, image::PixelFormat output);
 
 }  // namespace divcam::remap::detail

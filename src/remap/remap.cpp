@@ -14,8 +14,7 @@ namespace {
 using image::PixelFormat;
 using detail::Plane;
 using detail::RowArgs;
-
-using RowKernel = void (*)(const Plane&, const RowArgs&);
+using detail::RowKernel;
 
 struct Conversion {
   PixelFormat source;
@@ -138,9 +137,14 @@ void remap(const UndistortMap& map, const image::FrameView& source, const Output
   const bool nearest = options.interpolation == Interpolation::nearest;
   const Plane src{source.data.data(), source.stride, source.width, source.height};
   const int width = map.width();
+  const auto bilinear = [&](PixelFormat from, PixelFormat to, RowKernel portable) {
+    const RowKernel accelerated = options.portable_kernels ? nullptr : detail::accelerated_bilinear(from, to);
+    return accelerated ? accelerated : portable;
+  };
 
   if (output.format == PixelFormat::NV12) {
-    const RowKernel luma = nearest ? detail::remap_row_packed<1, 1, true> : detail::remap_row_packed<1, 1, false>;
+    const RowKernel luma = nearest ? detail::remap_row_packed<1, 1, true>
+                                   : bilinear(PixelFormat::GREY, PixelFormat::GREY, detail::remap_row_packed<1, 1, false>);
     const auto chroma = nearest ? detail::remap_row_nv12_chroma<true> : detail::remap_row_nv12_chroma<false>;
     const Plane uv{source.data.data() + source.stride * source.height, source.stride, source.width / 2,
                    source.height / 2};
@@ -156,7 +160,7 @@ void remap(const UndistortMap& map, const image::FrameView& source, const Output
     return;
   }
 
-  const RowKernel kernel = nearest ? conversion.nearest : conversion.bilinear;
+  const RowKernel kernel = nearest ? conversion.nearest : bilinear(source.format, output.format, conversion.bilinear);
   const auto stride = static_cast<std::ptrdiff_t>(source.stride);
   for_each_unit(map.height(), options.threads, [&](int v) {
     const SourcePosition* positions = map.row(v, scratch(0, width).data());

@@ -409,6 +409,38 @@ TEST(Remap, AgreesWithCvRemapFloatMapsUpToOpenCvsQuantisation) {
   }
 }
 
+// The kernels chosen for this CPU (kernels_x86.cpp) must give the portable kernels'
+// output bit for bit: random and rendered frames, sizes with ragged row ends, every
+// policy, strong barrel and pincushion lenses (rows that curve across many source rows,
+// invalid borders), and padded strides.
+TEST(Remap, AcceleratedKernelsAreBitIdenticalToThePortableOnes) {
+  std::mt19937 rng(1300);
+  std::uniform_real_distribution<double> alpha(-0.5, 0.3);
+  std::uniform_int_distribution<int> size(9, 260), policy(0, 3);
+  for (int trial = 0; trial < 40; ++trial) {
+    const int width = 2 * size(rng), height = 2 * size(rng);
+    OutputGeometry geometry;
+    geometry.policy = static_cast<Policy>(policy(rng));
+    geometry.scale = 0.9;
+    const double a = trial == 0 ? 0.0 : alpha(rng);
+    const UndistortMap map(model::Normalization(width, height), model::DivisionModel(a), geometry);
+    const Scene kind = trial % 2 ? Scene::random : Scene::rendered;
+    const cv::Mat grey = scene(kind, width, height, 1, 40 + trial), yuyv = scene(kind, width, height, 2, 80 + trial),
+                  nv12 = scene(kind, width, height * 3 / 2, 1, 120 + trial);
+    for (auto [src, in, out] : {std::tuple{grey, PixelFormat::GREY, PixelFormat::GREY},
+                                {yuyv, PixelFormat::YUYV, PixelFormat::GREY},
+                                {nv12, PixelFormat::NV12, PixelFormat::NV12}}) {
+      RemapOptions portable{Interpolation::bilinear, 1, 17};
+      portable.portable_kernels = true;
+      const cv::Mat expected = run(map, src, in, out, portable);
+      const cv::Mat actual = run(map, src, in, out, {Interpolation::bilinear, 1, 17});
+      ASSERT_EQ(cv::norm(actual, expected, cv::NORM_INF), 0)
+          << image::name(in) << "->" << image::name(out) << " alpha " << a << " " << width << "x" << height << " "
+          << to_string(geometry);
+    }
+  }
+}
+
 TEST(Remap, RejectsMismatchedOrUnsupportedInput) {
   const UndistortMap map(model::Normalization(64, 48), model::DivisionModel(-0.2));
   const cv::Mat grey = test::random_image(64, 48, 1, 11), small = test::random_image(32, 48, 1, 12);

@@ -31,6 +31,9 @@ struct RemapOptions {
   // Written where the map is invalid: the grey level (GREY, and B = G = R for BGR24);
   // for YUV outputs the luma, with neutral chroma 128.
   std::uint8_t fill = 0;
+  // The portable (universal-intrinsics) kernels even where this CPU has faster,
+  // bit-identical ones: for tests and benchmarks that compare the two.
+  bool portable_kernels = false;
 };
 
 // A writable image: plane 0 at `data` with `stride` bytes per row; for NV12 the UV plane
