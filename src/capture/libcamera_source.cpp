@@ -22,7 +22,7 @@
 
 #include "divcam/capture/libcamera_manager.hpp"
 #include "divcam/capture/v4l2_mjpeg.hpp"
-#include "divcam/capture/v4l2_uri.hpp"
+#include "divcam/capture/live_uri.hpp"
 #include "divcam/core/error.hpp"
 
 namespace divcam::capture {
@@ -334,27 +334,16 @@ ReadStatus LibcameraSource::read(image::Frame& out, std::chrono::milliseconds ti
 }
 
 LibcameraOptions parse_libcamera_uri(const std::string& uri) {
-  const auto parts = split_live_uri(uri, "libcamera:");
+  const LiveUri parts = parse_live_uri(uri, "libcamera:");
   LibcameraOptions options;
   options.camera = parts.target.empty() ? "0" : parts.target;
-  for (const auto& [key, value] : parts.options) {
-    if (key == "format") {
-      options.format = parse_uri_format(uri, value);
-    } else if (key == "size") {
-      std::tie(options.width, options.height) = parse_uri_size(uri, value);
-    } else if (key == "fps") {
-      options.fps = parse_uri_number(uri, key, value);
-      if (!(options.fps > 0.0)) throw Error("'" + uri + "': fps must be positive, got '" + value + "'");
-    } else if (key == "buffers") {
-      options.buffer_count = parse_uri_buffers(uri, value);
-    } else if (key == "raw") {
-      options.decode_mjpeg = parse_uri_number(uri, key, value) == 0.0;
-    } else if (key.starts_with("ctrl.") && key.size() > 5) {
-      options.controls[key.substr(5)] = parse_uri_number(uri, key, value);
-    } else {
-      throw Error("'" + uri + "': unknown option '" + key + "'; allowed are format, size, fps, buffers, raw and ctrl.NAME");
-    }
-  }
+  options.format = parts.format;
+  options.width = parts.width;
+  options.height = parts.height;
+  options.fps = parts.fps;
+  options.buffer_count = parts.buffers.value_or(options.buffer_count);
+  options.decode_mjpeg = !parts.raw;
+  for (const auto& [name, value] : parts.controls) options.controls[name] = value;
   return options;
 }
 

@@ -61,5 +61,44 @@ TEST(LiveUri, ErrorsNameTheProblem) {
   EXPECT_NE(message(lc, "libcamera:0?fps=abc").find("fps must be a number"), std::string::npos);
 }
 
+// Both backends take the shared keys through one parser: the same query gives the same
+// options and the same errors (after the URI each message starts with).
+TEST(LiveUri, BothBackendsParseTheSharedKeysAlike) {
+  const std::string query = "?format=YUYV&size=800x600&fps=25&buffers=3&raw=1&ctrl.Brightness=7";
+  const auto v = parse_v4l2_uri("v4l2:/dev/video1" + query);
+  const auto l = parse_libcamera_uri("libcamera:0" + query);
+  EXPECT_EQ(v.format, l.format);
+  EXPECT_EQ(v.width, l.width);
+  EXPECT_EQ(v.height, l.height);
+  EXPECT_DOUBLE_EQ(v.fps, l.fps);
+  EXPECT_EQ(v.buffer_count, l.buffer_count);
+  EXPECT_EQ(v.decode_mjpeg, l.decode_mjpeg);
+  EXPECT_DOUBLE_EQ(static_cast<double>(v.controls.at("Brightness")), l.controls.at("Brightness"));
+  // Defaults when a key is absent.
+  const auto plain = parse_libcamera_uri("libcamera:0?raw=0");
+  EXPECT_EQ(plain.buffer_count, LibcameraOptions{}.buffer_count);
+  EXPECT_TRUE(plain.decode_mjpeg);
+  EXPECT_FALSE(plain.format.has_value());
+
+  const auto error_after_uri = [](auto parse, const std::string& uri) {
+    try {
+      parse(uri);
+    } catch (const Error& e) {
+      const std::string message = e.what();
+      const std::string prefix = "'" + uri + "': ";
+      return message.starts_with(prefix) ? message.substr(prefix.size()) : "unexpected: " + message;
+    }
+    return std::string("no error");
+  };
+  for (const std::string bad : {"?buffers=33", "?size=640x", "?fps=0", "?format=RGB565", "?exposure=1", "?ctrl.x=y",
+                                "?raw=yes", "?=1"}) {
+    SCOPED_TRACE(bad);
+    const std::string v4l2 = error_after_uri([](const std::string& u) { return parse_v4l2_uri(u); }, "v4l2:/dev/video0" + bad);
+    EXPECT_EQ(v4l2, error_after_uri([](const std::string& u) { return parse_libcamera_uri(u); }, "libcamera:0" + bad));
+    EXPECT_NE(v4l2, "no error");
+    EXPECT_EQ(v4l2.find("unexpected"), std::string::npos) << v4l2;
+  }
+}
+
 }  // namespace
 }  // namespace divcam::capture
