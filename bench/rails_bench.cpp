@@ -40,8 +40,9 @@ void BM_RailsTracked(benchmark::State& state) {
     state.SkipWithError("no measurement on the rendered frame");
     return;
   }
+  divcam::rails::Measurement m;  // reused, as the daemon does: no allocation per frame
   for (auto _ : state) {
-    const auto m = meter.measure(frame);
+    meter.measure(frame, m);
     if (!m.tracked) state.SkipWithError("lost the rails");
     benchmark::DoNotOptimize(m);
   }

@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <opencv2/imgproc.hpp>
+#include <opencv2/core.hpp>
 
 #include "divcam/core/error.hpp"
 #include "divcam/model/circle.hpp"
@@ -42,6 +42,28 @@ double hint_gap_px(const RailHint& hint, const Rail& rail, const model::Normaliz
                                      : std::numeric_limits<double>::infinity());
   }
   return worst;
+}
+
+// Sets the pixels of `mask` within `half_width` of the polyline (cv::polylines with a
+// thickness allocates per call).
+void mark_band(cv::Mat& mask, const std::vector<cv::Point>& polyline, double half_width) {
+  for (std::size_t i = 0; i + 1 < polyline.size(); ++i) {
+    const model::Vec2 a(polyline[i].x, polyline[i].y), b(polyline[i + 1].x, polyline[i + 1].y);
+    const model::Vec2 ab = b - a;
+    const double length2 = ab.squaredNorm();
+    const int u0 = std::max(0, static_cast<int>(std::floor(std::min(a.x(), b.x()) - half_width)));
+    const int u1 = std::min(mask.cols - 1, static_cast<int>(std::ceil(std::max(a.x(), b.x()) + half_width)));
+    const int v0 = std::max(0, static_cast<int>(std::floor(std::min(a.y(), b.y()) - half_width)));
+    const int v1 = std::min(mask.rows - 1, static_cast<int>(std::ceil(std::max(a.y(), b.y()) + half_width)));
+    for (int v = v0; v <= v1; ++v) {
+      unsigned char* row = mask.ptr<unsigned char>(v);
+      for (int u = u0; u <= u1; ++u) {
+        const model::Vec2 ap = model::Vec2(u, v) - a;
+        const double t = length2 > 0.0 ? std::clamp(ap.dot(ab) / length2, 0.0, 1.0) : 0.0;
+        if ((ap - t * ab).squaredNorm() <= half_width * half_width) row[u] = 255;
+      }
+    }
+  }
 }
 
 }  // namespace
@@ -89,37 +111,44 @@ RailMeter::RailMeter(const model::Normalization& normalization, double alpha, co
 }
 
 void RailMeter::reset() {
-  tracked_.clear();
+  tracking_ = false;
   filter_.clear();
 }
 
 Measurement RailMeter::measure(const cv::Mat& grey) {
+  Measurement m;
+  measure(grey, m);
+  return m;
+}
+
+void RailMeter::measure(const cv::Mat& grey, Measurement& out) {
   if (grey.type() != CV_8UC1)
     throw Error("RailMeter::measure needs an 8-bit grey frame, got OpenCV type " + std::to_string(grey.type()));
   if (grey.cols != normalization_.width() || grey.rows != normalization_.height())
     throw Error("frame is " + std::to_string(grey.cols) + "x" + std::to_string(grey.rows) + ", the meter was set up for " +
                 std::to_string(normalization_.width()) + "x" + std::to_string(normalization_.height()));
-  if (options_.track && tracked_.size() == 4) {
-    if (auto rails = follow(grey)) {
-      TrackSelection selection = measure_tracks(*rails, {0, 1, 2, 3}, normalization_, alpha_, options_.gauge_m);
-      Measurement measurement = assess(std::move(*rails), selection);
-      if (measurement.ok) {
-        measurement.tracked = true;
-        return measurement;
-      }
-    }
+  if (options_.track && tracking_ && follow(grey, out.rails)) {
+    assess(measure_tracks(out.rails, {0, 1, 2, 3}, normalization_, alpha_, options_.gauge_m), out);
+    out.tracked = true;
+    if (out.ok) return;
   }
   std::vector<Rail> candidates = search(grey);
-  const auto selection = pick(candidates);
-  return assess(std::move(candidates), selection);
+  std::optional<TrackSelection> selection = pick(candidates);
+  out.rails.clear();
+  if (selection) {
+    for (const int index : selection->rails) out.rails.push_back(std::move(candidates[static_cast<std::size_t>(index)]));
+    selection->rails = {0, 1, 2, 3};  // now the order of out.rails
+  }
+  assess(selection, out);
+  out.tracked = false;
 }
 
 std::vector<Rail> RailMeter::search(const cv::Mat& grey) {
   ridges_.detect(grey, region_mask_, points_);
-  const std::vector<model::Vec2> normalized = fitter_.normalize(points_);
+  fitter_.normalize(points_, normalized_);
   std::vector<Rail> found;
   for (const HoughPeak& peak : hough_.peaks(points_)) {
-    auto rail = fitter_.refine(peak.line, points_, normalized);
+    auto rail = fitter_.refine(peak.line, points_, normalized_);
     if (rail) found.push_back(std::move(*rail));
   }
   // Several peaks may refine to the same rail, and a grooved tram rail shows two bright
@@ -136,21 +165,23 @@ std::vector<Rail> RailMeter::search(const cv::Mat& grey) {
   return distinct;
 }
 
-std::optional<std::vector<Rail>> RailMeter::follow(const cv::Mat& grey) {
-  band_mask_ = cv::Mat::zeros(grey.size(), CV_8UC1);
-  const int thickness = static_cast<int>(std::ceil(2.0 * options_.track_band_px)) + 1;
-  for (const Rail& rail : tracked_)
-    cv::polylines(band_mask_, arc_polyline(rail, normalization_, alpha_, 0.1), false, cv::Scalar(255), thickness);
-  if (!region_mask_.empty()) cv::bitwise_and(band_mask_, region_mask_, band_mask_);
-  ridges_.detect(grey, band_mask_, points_);
-  const std::vector<model::Vec2> normalized = tracker_.normalize(points_);
-  std::vector<Rail> rails;
-  for (const Rail& previous : tracked_) {
-    auto rail = tracker_.refine(previous.line, points_, normalized);
-    if (!rail) return std::nullopt;
-    rails.push_back(std::move(*rail));
+// Only bands around the tracked arcs are searched; a rail missing from its band ends the
+// tracking.
+bool RailMeter::follow(const cv::Mat& grey, std::vector<Rail>& rails) {
+  band_mask_.create(grey.size(), CV_8UC1);  // continuous; Mat::setTo would allocate
+  std::fill(band_mask_.data, band_mask_.data + band_mask_.total(), 0);
+  for (const Tracked& rail : tracked_) {
+    arc_polyline(rail.line, rail.low, rail.high, normalization_, alpha_, 0.1, 64, polyline_);
+    mark_band(band_mask_, polyline_, options_.track_band_px);
   }
-  return rails;
+  if (!region_mask_.empty())
+    for (std::size_t i = 0; i < band_mask_.total(); ++i) band_mask_.data[i] &= region_mask_.data[i];
+  ridges_.detect(grey, band_mask_, points_);
+  tracker_.normalize(points_, normalized_);
+  rails.resize(4);
+  for (std::size_t k = 0; k < 4; ++k)
+    if (!tracker_.refine(tracked_[k].line, points_, normalized_, rails[k])) return false;
+  return true;
 }
 
 std::optional<TrackSelection> RailMeter::pick(const std::vector<Rail>& candidates) const {
@@ -176,45 +207,48 @@ std::optional<TrackSelection> RailMeter::pick(const std::vector<Rail>& candidate
   return measure_tracks(candidates, chosen, normalization_, alpha_, options_.gauge_m);
 }
 
-Measurement RailMeter::assess(std::vector<Rail> rails, std::optional<TrackSelection> selection) {
-  Measurement m;
-  if (!selection) {
-    tracked_.clear();
-    m.filtered_distance_m = filter_.value();
-    return m;
+void RailMeter::assess(const std::optional<TrackSelection>& selection, Measurement& out) {
+  out.ok = false;
+  out.flags = kFewerThanFourRails;
+  out.distance_m = out.sigma_m = out.q = out.concurrency_deg = 0.0;
+  tracking_ = false;
+  if (selection) {
+    // Into the order across the tracks, by swaps (a Rail moves without allocating).
+    std::array<int, 4> at{0, 1, 2, 3};  // at[p]: the input rail now at position p
+    for (int k = 0; k < 4; ++k) {
+      const int p = static_cast<int>(std::find(at.begin() + k, at.end(), selection->rails[k]) - at.begin());
+      std::swap(out.rails[static_cast<std::size_t>(k)], out.rails[static_cast<std::size_t>(p)]);
+      std::swap(at[k], at[p]);
+    }
+    out.flags = 0;
+    const model::RailDistance& d = selection->distance;
+    out.q = d.q;
+    out.concurrency_deg = selection->concurrency_deg;
+    if (!d.ok()) {
+      out.flags |= kNonPositiveQ;
+    } else {
+      out.distance_m = d.distance;
+      out.sigma_m = d.sigma;
+      if (d.sigma > options_.max_sigma_m) out.flags |= kSigmaTooLarge;
+      if (d.distance < options_.min_distance_m || d.distance > options_.max_distance_m) out.flags |= kOutOfRange;
+    }
+    if (selection->concurrency_deg > options_.max_concurrency_deg) out.flags |= kNotConcurrent;
+    out.ok = out.flags == 0;
   }
-  m.flags = 0;
-  for (const int index : selection->rails) m.rails.push_back(std::move(rails[static_cast<std::size_t>(index)]));
-  const model::RailDistance& d = selection->distance;
-  m.q = d.q;
-  m.concurrency_deg = selection->concurrency_deg;
-  if (!d.ok()) {
-    m.flags |= kNonPositiveQ;
-  } else {
-    m.distance_m = d.distance;
-    m.sigma_m = d.sigma;
-    if (d.sigma > options_.max_sigma_m) m.flags |= kSigmaTooLarge;
-    if (d.distance < options_.min_distance_m || d.distance > options_.max_distance_m) m.flags |= kOutOfRange;
+  if (out.ok) {
+    filter_.add(out.distance_m);
+    for (std::size_t k = 0; k < 4; ++k) {
+      const auto [low, high] = arc_range(out.rails[k], normalization_, alpha_);
+      tracked_[k] = {out.rails[k].line, low, high};
+    }
+    tracking_ = true;
   }
-  if (selection->concurrency_deg > options_.max_concurrency_deg) m.flags |= kNotConcurrent;
-  m.ok = m.flags == 0;
-  if (m.ok) {
-    filter_.add(m.distance_m);
-    tracked_ = m.rails;
-  } else {
-    tracked_.clear();
-  }
-  m.filtered_distance_m = filter_.value();
-  return m;
+  out.filtered_distance_m = filter_.value();
 }
 
-std::vector<cv::Point> arc_polyline(const Rail& rail, const model::Normalization& normalization, double alpha,
-                                    double extend, int samples) {
+std::pair<double, double> arc_range(const Rail& rail, const model::Normalization& normalization, double alpha) {
   const model::Vec3& l = rail.line;
-  const double scale = l.head<2>().norm();
-  const model::Vec2 normal = l.head<2>() / scale;
-  const model::Vec2 foot = -l.z() / scale * normal;
-  const model::Vec2 along(-normal.y(), normal.x());
+  const model::Vec2 along = model::Vec2(-l.y(), l.x()) / l.head<2>().norm();
   double low = std::numeric_limits<double>::infinity(), high = -low;
   for (const model::Vec2& p : rail.points_px) {
     const model::Vec3 xi = model::undistort_homogeneous(normalization.to_normalized(p), alpha);
@@ -222,8 +256,17 @@ std::vector<cv::Point> arc_polyline(const Rail& rail, const model::Normalization
     low = std::min(low, t);
     high = std::max(high, t);
   }
-  std::vector<cv::Point> polyline;
-  if (!(high > low)) return polyline;
+  return {low, high};
+}
+
+void arc_polyline(const model::Vec3& l, double low, double high, const model::Normalization& normalization,
+                  double alpha, double extend, int samples, std::vector<cv::Point>& polyline) {
+  polyline.clear();
+  if (!(high > low)) return;
+  const double scale = l.head<2>().norm();
+  const model::Vec2 normal = l.head<2>() / scale;
+  const model::Vec2 foot = -l.z() / scale * normal;
+  const model::Vec2 along(-normal.y(), normal.x());
   const double margin = extend * (high - low);
   const model::DivisionModel lens(alpha);
   for (int i = 0; i < samples; ++i) {
@@ -233,6 +276,13 @@ std::vector<cv::Point> arc_polyline(const Rail& rail, const model::Normalization
     const model::Vec2 pixel = normalization.to_pixel(*x);
     polyline.emplace_back(static_cast<int>(std::lround(pixel.x())), static_cast<int>(std::lround(pixel.y())));
   }
+}
+
+std::vector<cv::Point> arc_polyline(const Rail& rail, const model::Normalization& normalization, double alpha,
+                                    double extend, int samples) {
+  const auto [low, high] = arc_range(rail, normalization, alpha);
+  std::vector<cv::Point> polyline;
+  arc_polyline(rail.line, low, high, normalization, alpha, extend, samples, polyline);
   return polyline;
 }
 

@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <opencv2/imgproc.hpp>
 #include <string>
 
 #include "divcam/core/error.hpp"
@@ -19,13 +18,29 @@ float bilinear(const cv::Mat& image, double u, double v) {
   return (1 - fv) * ((1 - fu) * r0[0] + fu * r0[1]) + fv * ((1 - fu) * r1[0] + fu * r1[1]);
 }
 
+// OpenCV's default border, BORDER_REFLECT_101: ... 2 1 | 0 1 2 ... n-1 | n-2 ...
+int reflect(int i, int n) {
+  while (i < 0 || i >= n) i = i < 0 ? -i : 2 * (n - 1) - i;
+  return i;
+}
+
 }  // namespace
 
 RidgeDetector::RidgeDetector(const RidgeOptions& options) : options_(options) {
-  if (!(options.blur_sigma_px >= 0.0) || !(options.max_width_px >= 1.0) ||
-      !(options.min_gradient > 0.0f) || !(options.min_opposition > 0.0 && options.min_opposition <= 1.0))
-    throw Error("ridge options out of range: blur_sigma_px >= 0, max_width_px >= 1, "
+  if (!(options.blur_sigma_px >= 0.0) || !(options.blur_sigma_px <= 20.0) || !(options.max_width_px >= 1.0) ||
+      !(options.max_width_px <= 1000.0) || !(options.min_gradient > 0.0f) ||
+      !(options.min_opposition > 0.0 && options.min_opposition <= 1.0))
+    throw Error("ridge options out of range: blur_sigma_px in [0, 20], max_width_px in [1, 1000], "
                 "min_gradient > 0 and min_opposition in (0, 1] are required");
+  // The Gaussian of cv::GaussianBlur for float images: 2 round(4 sigma) + 1 taps.
+  const int radius = options.blur_sigma_px > 0.0 ? (cvRound(options.blur_sigma_px * 8.0 + 1.0) | 1) / 2 : 0;
+  std::vector<double> taps(static_cast<std::size_t>(radius) + 1, 1.0);
+  double sum = 1.0;
+  for (int k = 1; k <= radius; ++k) {
+    taps[k] = std::exp(-0.5 * k * k / (options.blur_sigma_px * options.blur_sigma_px));
+    sum += 2.0 * taps[k];
+  }
+  for (const double tap : taps) kernel_.push_back(static_cast<float>(tap / sum));
 }
 
 void RidgeDetector::detect(const cv::Mat& grey, const cv::Mat& mask, std::vector<RidgePoint>& out) {
@@ -37,14 +52,87 @@ void RidgeDetector::detect(const cv::Mat& grey, const cv::Mat& mask, std::vector
                 std::to_string(grey.cols) + "x" + std::to_string(grey.rows));
   if (!mask.empty() && (mask.type() != CV_8UC1 || mask.size() != grey.size()))
     throw Error("rail detection mask must be CV_8UC1 of the image's size");
-  grey.convertTo(smoothed_, CV_32F);
-  if (options_.blur_sigma_px > 0.0)
-    cv::GaussianBlur(smoothed_, smoothed_, cv::Size(), options_.blur_sigma_px);
-  cv::Sobel(smoothed_, gx_, CV_32F, 1, 0, 3, 0.125);
-  cv::Sobel(smoothed_, gy_, CV_32F, 0, 1, 3, 0.125);
-  cv::magnitude(gx_, gy_, magnitude_);
+  // The rows to filter: those of the mask and, around them, the reach of the walk across
+  // a strip (pair_edgels) and of the sub-pixel interpolation.
+  first_row_ = 0;
+  end_row_ = grey.rows;
+  if (!mask.empty()) {
+    int first = grey.rows, last = -1;
+    for (int v = 0; v < mask.rows; ++v) {
+      const unsigned char* row = mask.ptr<unsigned char>(v);
+      if (std::find_if(row, row + mask.cols, [](unsigned char m) { return m != 0; }) != row + mask.cols) {
+        first = std::min(first, v);
+        last = v;
+      }
+    }
+    const int reach = static_cast<int>(std::ceil(options_.max_width_px)) + 4;
+    first_row_ = last < 0 ? 0 : std::max(0, first - reach);
+    end_row_ = last < 0 ? 0 : std::min(grey.rows, last + 1 + reach);
+  }
+  filter(grey);
   find_edgels(mask);
   pair_edgels(out);
+}
+
+// Gaussian smoothing and Sobel gradients scaled by 1/8 (cv::GaussianBlur and cv::Sobel
+// with ksize 3, scale 0.125, BORDER_REFLECT_101) of the rows [first_row_, end_row_).
+void RidgeDetector::filter(const cv::Mat& grey) {
+  const int cols = grey.cols, rows = grey.rows;
+  const int radius = static_cast<int>(kernel_.size()) - 1;
+  blurred_rows_.create(rows, cols, CV_32F);
+  smoothed_.create(rows, cols, CV_32F);
+  gx_.create(rows, cols, CV_32F);
+  gy_.create(rows, cols, CV_32F);
+  magnitude_.create(rows, cols, CV_32F);
+  if (end_row_ <= first_row_) return;
+  line_.resize(static_cast<std::size_t>(cols + 2 * radius));
+  column_sum_.resize(static_cast<std::size_t>(cols));
+  column_difference_.resize(static_cast<std::size_t>(cols));
+  // The gradients need the smoothed rows one beyond, those the blurred rows `radius` beyond.
+  const int smooth_first = std::max(0, first_row_ - 1), smooth_end = std::min(rows, end_row_ + 1);
+  const int blur_first = std::max(0, smooth_first - radius), blur_end = std::min(rows, smooth_end + radius);
+  const float* k = kernel_.data();
+  for (int v = blur_first; v < blur_end; ++v) {
+    const unsigned char* in = grey.ptr<unsigned char>(v);
+    for (int u = -radius; u < cols + radius; ++u) line_[static_cast<std::size_t>(u + radius)] = in[reflect(u, cols)];
+    const float* l = line_.data() + radius;
+    float* out = blurred_rows_.ptr<float>(v);
+    for (int u = 0; u < cols; ++u) out[u] = k[0] * l[u];
+    for (int j = 1; j <= radius; ++j)
+      for (int u = 0; u < cols; ++u) out[u] += k[j] * (l[u - j] + l[u + j]);
+  }
+  for (int v = smooth_first; v < smooth_end; ++v) {
+    const float* centre = blurred_rows_.ptr<float>(v);
+    float* out = smoothed_.ptr<float>(v);
+    for (int u = 0; u < cols; ++u) out[u] = k[0] * centre[u];
+    for (int j = 1; j <= radius; ++j) {
+      const float* above = blurred_rows_.ptr<float>(reflect(v - j, rows));
+      const float* below = blurred_rows_.ptr<float>(reflect(v + j, rows));
+      for (int u = 0; u < cols; ++u) out[u] += k[j] * (above[u] + below[u]);
+    }
+  }
+  float* sum = column_sum_.data();
+  float* difference = column_difference_.data();
+  for (int v = first_row_; v < end_row_; ++v) {
+    const float* above = smoothed_.ptr<float>(reflect(v - 1, rows));
+    const float* centre = smoothed_.ptr<float>(v);
+    const float* below = smoothed_.ptr<float>(reflect(v + 1, rows));
+    for (int u = 0; u < cols; ++u) {
+      sum[u] = above[u] + 2.0f * centre[u] + below[u];
+      difference[u] = below[u] - above[u];
+    }
+    float* gx = gx_.ptr<float>(v);
+    float* gy = gy_.ptr<float>(v);
+    float* m = magnitude_.ptr<float>(v);
+    for (int u = 1; u < cols - 1; ++u) {
+      gx[u] = 0.125f * (sum[u + 1] - sum[u - 1]);
+      gy[u] = 0.125f * (difference[u - 1] + 2.0f * difference[u] + difference[u + 1]);
+    }
+    gx[0] = gx[cols - 1] = 0.0f;  // the reflected neighbours are equal
+    gy[0] = 0.125f * (2.0f * difference[1] + 2.0f * difference[0]);
+    gy[cols - 1] = 0.125f * (2.0f * difference[cols - 2] + 2.0f * difference[cols - 1]);
+    for (int u = 0; u < cols; ++u) m[u] = std::sqrt(gx[u] * gx[u] + gy[u] * gy[u]);
+  }
 }
 
 // Canny-style non-maximum suppression along the gradient, with the sub-pixel position
@@ -52,9 +140,9 @@ void RidgeDetector::detect(const cv::Mat& grey, const cv::Mat& mask, std::vector
 void RidgeDetector::find_edgels(const cv::Mat& mask) {
   edgels_.clear();
   edgel_index_.create(magnitude_.size(), CV_32S);
-  edgel_index_.setTo(-1);
+  for (int v = first_row_; v < end_row_; ++v) std::fill_n(edgel_index_.ptr<int>(v), edgel_index_.cols, -1);
   const int border = 3;
-  for (int v = border; v < magnitude_.rows - border; ++v) {
+  for (int v = std::max(border, first_row_); v < std::min(magnitude_.rows - border, end_row_); ++v) {
     const float* m = magnitude_.ptr<float>(v);
     const float* gx = gx_.ptr<float>(v);
     const float* gy = gy_.ptr<float>(v);
@@ -90,7 +178,7 @@ void RidgeDetector::pair_edgels(std::vector<RidgePoint>& out) {
     for (double t = 1.0; t <= options_.max_width_px; t += step) {
       const model::Vec2 p = a.pixel + t * direction;
       const int u = static_cast<int>(std::lround(p.x())), v = static_cast<int>(std::lround(p.y()));
-      if (u < 0 || v < 0 || u >= edgel_index_.cols || v >= edgel_index_.rows) break;
+      if (u < 0 || v < first_row_ || u >= edgel_index_.cols || v >= end_row_) break;
       // Inside a strip the image stays brighter (darker) than at its edge; once it is
       // not, the walk has left the strip without meeting the other edge.
       if (sign * smoothed_.at<float>(v, u) < at_edge) break;

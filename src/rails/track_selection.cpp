@@ -21,20 +21,17 @@ model::Vec3 scene_centroid(const Rail& rail, const model::Normalization& normali
   return {sum.x() / rail.points_px.size(), sum.y() / rail.points_px.size(), 1.0};
 }
 
-struct Prepared {
-  std::span<const Rail> rails;
-  std::vector<model::Vec3> centroids;
-};
-
 double angle_deg(const model::Vec3& line, const model::Vec3& other) {
   const double cosine = std::abs(line.head<2>().normalized().dot(other.head<2>().normalized()));
   return std::acos(std::min(cosine, 1.0)) * 180.0 / std::numbers::pi;
 }
 
-TrackSelection measure(const Prepared& prepared, const std::array<int, 4>& chosen, double gauge_m,
+// The four rails `chosen` of `rails`, with their scene centroids in the same order.
+TrackSelection measure(std::span<const Rail> rails, const std::array<int, 4>& chosen,
+                       const std::array<model::Vec3, 4>& centroids, double gauge_m,
                        bool* below_vanishing_point = nullptr) {
   std::array<model::Vec3, 4> lines;
-  for (int k = 0; k < 4; ++k) lines[k] = prepared.rails[static_cast<std::size_t>(chosen[k])].line;
+  for (int k = 0; k < 4; ++k) lines[k] = rails[static_cast<std::size_t>(chosen[k])].line;
   TrackSelection result{chosen, {}, 180.0};
   const auto common = model::cross_ratio_of_concurrent_lines(lines[0], lines[1], lines[2], lines[3]);
   if (!common) {
@@ -47,7 +44,7 @@ TrackSelection measure(const Prepared& prepared, const std::array<int, 4>& chose
     const bool near = std::abs(vanishing.z()) * 10.0 > vanishing.head<2>().norm();
     *below_vanishing_point = true;
     for (int k = 0; k < 4 && near; ++k)
-      if (prepared.centroids[static_cast<std::size_t>(chosen[k])].y() < vanishing.y() / vanishing.z())
+      if (centroids[k].y() < vanishing.y() / vanishing.z())
         *below_vanishing_point = false;
   }
 
@@ -55,7 +52,7 @@ TrackSelection measure(const Prepared& prepared, const std::array<int, 4>& chose
   model::Vec3 centroid = model::Vec3::Zero();
   result.concurrency_deg = 0.0;
   for (int k = 0; k < 4; ++k) {
-    const model::Vec3& c = prepared.centroids[static_cast<std::size_t>(chosen[k])];
+    const model::Vec3& c = centroids[k];
     result.concurrency_deg = std::max(result.concurrency_deg, angle_deg(lines[k], c.cross(vanishing)));
     centroid += c / 4.0;
   }
@@ -76,7 +73,7 @@ TrackSelection measure(const Prepared& prepared, const std::array<int, 4>& chose
   std::array<model::Vec3, 4> centres;
   std::array<model::Mat3, 4> covariances;
   for (int k = 0; k < 4; ++k) {
-    const Rail& rail = prepared.rails[static_cast<std::size_t>(chosen[order[k]])];
+    const Rail& rail = rails[static_cast<std::size_t>(chosen[order[k]])];
     result.rails[k] = chosen[order[k]];
     // The scene lines carry the cross-ratio of the centres (Eq. 23) and stay finite at alpha = 0.
     centres[k] = rail.line;
@@ -86,22 +83,20 @@ TrackSelection measure(const Prepared& prepared, const std::array<int, 4>& chose
   return result;
 }
 
-Prepared prepare(std::span<const Rail> rails, const model::Normalization& normalization, double alpha) {
-  Prepared prepared{rails, {}};
-  for (const Rail& rail : rails) prepared.centroids.push_back(scene_centroid(rail, normalization, alpha));
-  return prepared;
-}
-
 }  // namespace
 
 TrackSelection measure_tracks(std::span<const Rail> rails, const std::array<int, 4>& chosen,
                               const model::Normalization& normalization, double alpha, double gauge_m) {
-  return measure(prepare(rails, normalization, alpha), chosen, gauge_m);
+  std::array<model::Vec3, 4> centroids;
+  for (int k = 0; k < 4; ++k)
+    centroids[k] = scene_centroid(rails[static_cast<std::size_t>(chosen[k])], normalization, alpha);
+  return measure(rails, chosen, centroids, gauge_m);
 }
 
 std::optional<TrackSelection> select_tracks(std::span<const Rail> candidates, const model::Normalization& normalization,
                                             double alpha, const SelectionOptions& options) {
-  const Prepared prepared = prepare(candidates, normalization, alpha);
+  std::vector<model::Vec3> centroids;
+  for (const Rail& rail : candidates) centroids.push_back(scene_centroid(rail, normalization, alpha));
   const int n = static_cast<int>(candidates.size());
   std::optional<TrackSelection> best;
   std::size_t best_support = 0;
@@ -113,7 +108,9 @@ std::optional<TrackSelection> select_tracks(std::span<const Rail> candidates, co
           for (const int k : {a, b, c, d}) support += candidates[static_cast<std::size_t>(k)].points_px.size();
           if (support <= best_support) continue;
           bool below = true;
-          TrackSelection selection = measure(prepared, {a, b, c, d}, options.gauge_m, &below);
+          TrackSelection selection =
+              measure(candidates, {a, b, c, d}, {centroids[a], centroids[b], centroids[c], centroids[d]},
+                      options.gauge_m, &below);
           if (!selection.distance.ok() || selection.concurrency_deg > options.max_concurrency_deg) continue;
           if (options.ground_below_vanishing_point && !below) continue;
           if (selection.distance.distance < options.min_distance_m || selection.distance.distance > options.max_distance_m)

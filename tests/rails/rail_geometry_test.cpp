@@ -102,7 +102,7 @@ TEST(RailFit, Eq29RefinesASeedToTheExactSceneLineAndSigmaMatchesTheError) {
     const Vec3 truth(std::cos(theta), std::sin(theta), offset(rng));
     const auto points = points_on(truth, alpha, 0.3, rng);
     ASSERT_GT(points.size(), 100u);
-    const RailFitter fitter(kNorm, alpha);
+    RailFitter fitter(kNorm, alpha);
     const Vec3 seed = truth + Vec3(0.0, 0.002, 0.003);  // a Hough bin away
     const auto rail = fitter.refine(seed, points, fitter.normalize(points));
     ASSERT_TRUE(rail) << "trial " << trial;
@@ -131,7 +131,7 @@ TEST(RailFit, RejectsASeedWithTooFewPointsOrTooShortAnArc) {
   std::mt19937_64 rng(12);
   const Vec3 truth(1.0, 0.1, 0.2);
   auto points = points_on(truth, -0.2, 0.2, rng);
-  const RailFitter fitter(kNorm, -0.2);
+  RailFitter fitter(kNorm, -0.2);
   // A seed 20 px away sees none of them.
   const Vec3 far = truth + Vec3(0, 0, 20.0 / kNorm.pixels_per_unit());
   EXPECT_FALSE(fitter.refine(far, points, fitter.normalize(points)));
@@ -174,7 +174,7 @@ TEST(TrackSelection, Eq28PicksTheFourRailsAndGivesTheTrueDistance) {
   for (int trial = 0; trial < 12; ++trial) {
     const bool pole = trial % 2 == 1;
     const Scene scene = random_scene(rng, pole);
-    const RailFitter fitter(kNorm, scene.alpha);
+    RailFitter fitter(kNorm, scene.alpha);
     std::vector<Rail> candidates;
     std::vector<Segment> seeds(scene.clutter.begin(), scene.clutter.begin() + 8);
     for (int k = 3; k >= 0; --k) seeds.push_back({scene.rails[k], -3.0, 3.0});  // any order

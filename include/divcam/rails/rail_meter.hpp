@@ -7,13 +7,15 @@
 //
 // In a stream, the rails found in one frame seed the next: only bands around the previous
 // arcs are searched, and the full search runs again when tracking loses a rail. A median
-// over the last frames filters the distance.
+// over the last frames filters the distance. Once the rails are tracked, measuring into a
+// reused Measurement allocates nothing (the daemon measures every frame).
 #pragma once
 
 #include <array>
 #include <cstdint>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <opencv2/core.hpp>
@@ -84,7 +86,9 @@ class RailMeter {
   // or options out of range.
   RailMeter(const model::Normalization& normalization, double alpha, const RailMeterOptions& options = {});
 
-  // One frame: 8-bit grey, distorted, of the size given at construction.
+  // One frame: 8-bit grey, distorted, of the size given at construction. `out`'s vectors
+  // are reused: on a tracked frame no heap memory is allocated.
+  void measure(const cv::Mat& grey_distorted_frame, Measurement& out);
   Measurement measure(const cv::Mat& grey_distorted_frame);
 
   // Forgets the tracked rails and the filter (e.g. after a cut in the stream).
@@ -95,9 +99,15 @@ class RailMeter {
   const RailMeterOptions& options() const { return options_; }
 
  private:
+  // A tracked rail: its line and the stretch of it the points covered (arc_range).
+  struct Tracked {
+    model::Vec3 line;
+    double low, high;
+  };
   std::vector<Rail> search(const cv::Mat& grey);
-  std::optional<std::vector<Rail>> follow(const cv::Mat& grey);
-  Measurement assess(std::vector<Rail> rails, std::optional<TrackSelection> selection);
+  bool follow(const cv::Mat& grey, std::vector<Rail>& rails);
+  // Flags, distance and filter for the rails in `out` ordered by `selection`.
+  void assess(const std::optional<TrackSelection>& selection, Measurement& out);
   std::optional<TrackSelection> pick(const std::vector<Rail>& candidates) const;
 
   model::Normalization normalization_;
@@ -110,11 +120,22 @@ class RailMeter {
   MedianFilter filter_;
   cv::Mat region_mask_, band_mask_;
   std::vector<RidgePoint> points_;
-  std::vector<Rail> tracked_;  // the four rails of the last good frame, in order
+  std::vector<model::Vec2> normalized_;
+  std::vector<cv::Point> polyline_;
+  std::array<Tracked, 4> tracked_;  // the four rails of the last good frame, in order
+  bool tracking_ = false;
 };
 
-// Samples the distorted image of a rail's line over the stretch its points cover,
-// extended by `extend` (a fraction of that stretch) at each end, in pixels.
+// The stretch [low, high] of a rail's scene-plane line that its points cover, as the
+// parameter t of foot + t along (foot the line's point nearest the origin, along its
+// direction (-b, a)).
+std::pair<double, double> arc_range(const Rail& rail, const model::Normalization& normalization, double alpha);
+
+// Samples the distorted image of the scene line `line` over [low, high] (arc_range),
+// extended by `extend` (a fraction of that stretch) at each end, in pixels, into `out`.
+void arc_polyline(const model::Vec3& line, double low, double high, const model::Normalization& normalization,
+                  double alpha, double extend, int samples, std::vector<cv::Point>& out);
+// The same over the stretch the rail's points cover.
 std::vector<cv::Point> arc_polyline(const Rail& rail, const model::Normalization& normalization, double alpha,
                                     double extend = 0.0, int samples = 64);
 

@@ -3,6 +3,10 @@
 // an edgel is kept only when another edgel facing it is found across the strip; their
 // midpoint lies on the head's centre line (the feature the 1.5 m gauge refers to,
 // paper Sec. 4.10) and the two gradients give its normal.
+//
+// The smoothing and the gradients are written out (OpenCV's filters build their engines
+// on the heap per call) and run only over the rows a mask touches, so a tracked frame
+// costs neither allocation nor work away from the rails.
 #pragma once
 
 #include <opencv2/core.hpp>
@@ -38,6 +42,13 @@ class RidgeDetector {
   void detect(const cv::Mat& grey, const cv::Mat& mask, std::vector<RidgePoint>& out);
 
   const RidgeOptions& options() const { return options_; }
+  // The last image smoothed and its gradients (CV_32F, grey levels and grey levels per
+  // pixel), valid in the rows [first_row(), end_row()): those within reach of the mask.
+  const cv::Mat& smoothed() const { return smoothed_; }
+  const cv::Mat& gradient_x() const { return gx_; }
+  const cv::Mat& gradient_y() const { return gy_; }
+  int first_row() const { return first_row_; }
+  int end_row() const { return end_row_; }
 
  private:
   struct Edgel {
@@ -45,11 +56,15 @@ class RidgeDetector {
     model::Vec2 gradient;  // unit, towards the brighter side
     float magnitude;
   };
+  void filter(const cv::Mat& grey);
   void find_edgels(const cv::Mat& mask);
   void pair_edgels(std::vector<RidgePoint>& out);
 
   RidgeOptions options_;
-  cv::Mat smoothed_, gx_, gy_, magnitude_;
+  std::vector<float> kernel_;  // the Gaussian's taps 0..radius
+  std::vector<float> line_, column_sum_, column_difference_;  // one row each
+  int first_row_ = 0, end_row_ = 0;  // the rows filtered for this image
+  cv::Mat blurred_rows_, smoothed_, gx_, gy_, magnitude_;
   cv::Mat edgel_index_;  // CV_32S: index into edgels_ or -1
   std::vector<Edgel> edgels_;
   std::vector<unsigned char> paired_;
