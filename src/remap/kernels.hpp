@@ -50,8 +50,18 @@ void remap_row_yuyv_to_bgr(const Plane& src, const RowArgs& row);
 template <bool Nearest>
 void remap_row_nv12_chroma(const Plane& uv, const RowArgs& top, const SourcePosition* bottom);
 
+// The accelerated kernels read the map's stored row and mirror it in registers (no
+// materialised row of positions).
+struct StoredRowArgs {
+  StoredRow row;
+  std::uint8_t* dst;
+  std::uint8_t fill;
+  std::ptrdiff_t prefetch = 0;  // as in RowArgs
+};
+using StoredRowKernel = void (*)(const Plane& src, const StoredRowArgs& row);
+
 // A faster bilinear kernel for this CPU, bit-identical to the portable one
 // (kernels_x86.cpp); nullptr where there is none.
-RowKernel accelerated_bilinear(image::PixelFormat source, image::PixelFormat output);
+StoredRowKernel accelerated_bilinear(image::PixelFormat source, image::PixelFormat output);
 
 }  // namespace divcam::remap::detail

@@ -137,37 +137,44 @@ void remap(const UndistortMap& map, const image::FrameView& source, const Output
   const bool nearest = options.interpolation == Interpolation::nearest;
   const Plane src{source.data.data(), source.stride, source.width, source.height};
   const int width = map.width();
-  const auto bilinear = [&](PixelFormat from, PixelFormat to, RowKernel portable) {
-    const RowKernel accelerated = options.portable_kernels ? nullptr : detail::accelerated_bilinear(from, to);
-    return accelerated ? accelerated : portable;
+  const detail::StoredRowKernel accelerated =
+      nearest || options.portable_kernels
+          ? nullptr
+          : detail::accelerated_bilinear(source.format == PixelFormat::NV12 ? PixelFormat::GREY : source.format,
+                                         source.format == PixelFormat::NV12 ? PixelFormat::GREY : output.format);
+  // One output row of a packed plane: an accelerated kernel reads the stored row, a
+  // portable one the row of positions.
+  const auto write_row = [&](RowKernel portable, int v, std::uint8_t* dst, std::ptrdiff_t ahead) {
+    if (accelerated)
+      accelerated(src, {map.stored_row(v), dst, options.fill, ahead});
+    else
+      portable(src, {map.row(v, scratch(0, width).data()), width, dst, options.fill, ahead});
   };
 
   if (output.format == PixelFormat::NV12) {
-    const RowKernel luma = nearest ? detail::remap_row_packed<1, 1, true>
-                                   : bilinear(PixelFormat::GREY, PixelFormat::GREY, detail::remap_row_packed<1, 1, false>);
+    const RowKernel luma = nearest ? detail::remap_row_packed<1, 1, true> : detail::remap_row_packed<1, 1, false>;
     const auto chroma = nearest ? detail::remap_row_nv12_chroma<true> : detail::remap_row_nv12_chroma<false>;
     const Plane uv{source.data.data() + source.stride * source.height, source.stride, source.width / 2,
                    source.height / 2};
     std::uint8_t* uv_out = output.data.data() + output.stride * map.height();
     for_each_unit(map.height() / 2, options.threads, [&](int j) {
+      std::uint8_t* y_out = output.data.data() + output.stride * (2 * j);
+      write_row(luma, 2 * j, y_out, 0);
+      write_row(luma, 2 * j + 1, y_out + output.stride, 0);
       const SourcePosition* top = map.row(2 * j, scratch(0, width).data());
       const SourcePosition* bottom = map.row(2 * j + 1, scratch(1, width).data());
-      std::uint8_t* y_out = output.data.data() + output.stride * (2 * j);
-      luma(src, {top, width, y_out, options.fill});
-      luma(src, {bottom, width, y_out + output.stride, options.fill});
       chroma(uv, {top, width, uv_out + output.stride * j, options.fill}, bottom);
     });
     return;
   }
 
-  const RowKernel kernel = nearest ? conversion.nearest : bilinear(source.format, output.format, conversion.bilinear);
+  const RowKernel kernel = nearest ? conversion.nearest : conversion.bilinear;
   const auto stride = static_cast<std::ptrdiff_t>(source.stride);
   for_each_unit(map.height(), options.threads, [&](int v) {
-    const SourcePosition* positions = map.row(v, scratch(0, width).data());
     // Mirror-pair order: the next top-half row is v+1 (one source row down), the next
     // bottom-half row H-2-v (one up); prefetch beyond the lower tap row.
     const std::ptrdiff_t ahead = 2 * v < map.height() ? 2 * stride : -stride;
-    kernel(src, {positions, width, output.data.data() + output.stride * v, options.fill, ahead});
+    write_row(kernel, v, output.data.data() + output.stride * v, ahead);
   });
 }
 

@@ -60,22 +60,19 @@ UndistortMap::UndistortMap(const model::Normalization& source, const RadialMap& 
   }
 }
 
-const SourcePosition* UndistortMap::row(int v, SourcePosition* scratch) const {
-  if (!symmetric_) return lut_.data() + static_cast<std::size_t>(v) * width_;
+StoredRow UndistortMap::stored_row(int v) const {
+  if (!symmetric_) return {lut_.data() + static_cast<std::size_t>(v) * width_, width_, width_, false, max_x(), max_y()};
   // Eq. 1 is symmetric about the sensor centre: row H-1-v mirrors row v, column W-1-u
   // mirrors column u, and a source position mirrors as x -> max - x.
-  const bool mirror_y = v >= (height_ + 1) / 2;
-  const SourcePosition* __restrict q =
-      lut_.data() + static_cast<std::size_t>(mirror_y ? height_ - 1 - v : v) * lut_width_;
-  SourcePosition* __restrict out = scratch;
-  const std::int32_t ky = mirror_y ? max_y() : 0;
-  const std::int32_t sy = mirror_y ? -1 : 1;
-  const std::int32_t kx = max_x();
-  for (int u = 0; u < lut_width_; ++u) out[u] = {q[u].x, ky + sy * q[u].y};
-  for (int u = lut_width_; u < width_; ++u) {
-    const SourcePosition m = q[width_ - 1 - u];
-    out[u] = {kx - m.x, ky + sy * m.y};
-  }
+  const bool flip_y = v >= (height_ + 1) / 2;
+  const SourcePosition* entries = lut_.data() + static_cast<std::size_t>(flip_y ? height_ - 1 - v : v) * lut_width_;
+  return {entries, width_, lut_width_, flip_y, max_x(), max_y()};
+}
+
+const SourcePosition* UndistortMap::row(int v, SourcePosition* scratch) const {
+  const StoredRow stored = stored_row(v);
+  if (stored.split == width_ && !stored.flip_y) return stored.entries;
+  for (int u = 0; u < width_; ++u) scratch[u] = stored.at(u);
   return scratch;
 }
 

@@ -426,8 +426,9 @@ TEST(Remap, AcceleratedKernelsAreBitIdenticalToThePortableOnes) {
     const UndistortMap map(model::Normalization(width, height), model::DivisionModel(a), geometry);
     const Scene kind = trial % 2 ? Scene::random : Scene::rendered;
     const cv::Mat grey = scene(kind, width, height, 1, 40 + trial), yuyv = scene(kind, width, height, 2, 80 + trial),
-                  nv12 = scene(kind, width, height * 3 / 2, 1, 120 + trial);
+                  nv12 = scene(kind, width, height * 3 / 2, 1, 120 + trial), bgr = scene(kind, width, height, 3, 160 + trial);
     for (auto [src, in, out] : {std::tuple{grey, PixelFormat::GREY, PixelFormat::GREY},
+                                {bgr, PixelFormat::BGR24, PixelFormat::BGR24},
                                 {yuyv, PixelFormat::YUYV, PixelFormat::GREY},
                                 {nv12, PixelFormat::NV12, PixelFormat::NV12}}) {
       RemapOptions portable{Interpolation::bilinear, 1, 17};

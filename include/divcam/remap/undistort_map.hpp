@@ -32,6 +32,25 @@ struct SourcePosition {
   std::int32_t y;
 };
 
+// One output row as the map stores it: output pixels [0, split) take entries[u], pixels
+// [split, width) take entries[width-1-u] mirrored in x; with flip_y every y mirrors too.
+// A full map has split = width and no flip.
+struct StoredRow {
+  const SourcePosition* entries;
+  int width;
+  int split;
+  bool flip_y;
+  std::int32_t max_x;  // the mirror maps x -> max_x - x and y -> max_y - y
+  std::int32_t max_y;
+
+  // The source position of output pixel u.
+  SourcePosition at(int u) const {
+    const bool flip_x = u >= split;
+    const SourcePosition e = entries[flip_x ? width - 1 - u : u];
+    return {flip_x ? max_x - e.x : e.x, flip_y ? max_y - e.y : e.y};
+  }
+};
+
 class UndistortMap {
  public:
   static constexpr int kFractionBits = 8;
@@ -62,6 +81,8 @@ class UndistortMap {
            static_cast<std::uint32_t>(p.y) <= static_cast<std::uint32_t>(max_y());
   }
 
+  // Output row v as stored (the quadrant row and its mirroring).
+  StoredRow stored_row(int v) const;
   // The positions of output row v (width() entries). Points into the LUT for the full
   // map, or into `scratch` (width() entries), which receives the mirrored quadrant row.
   const SourcePosition* row(int v, SourcePosition* scratch) const;
