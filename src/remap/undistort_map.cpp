@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "divcam/core/error.hpp"
+#include "factor_table.hpp"
 #include "output_frame.hpp"
 
 namespace divcam::remap {
@@ -38,22 +39,30 @@ UndistortMap::UndistortMap(const model::Normalization& source, const RadialMap& 
   const int lut_height = symmetric_ ? (height_ + 1) / 2 : height_;
   lut_.resize(static_cast<std::size_t>(lut_width_) * lut_height);
 
-  // Per column and per row the undistorted coordinate and its source-pixel factor; the
-  // inner loop is then one radial factor (Eq. 6 / Eq. 35) and two multiply-adds.
+  // Per column and per row the undistorted coordinate; the inner loop is then one
+  // radial factor (Eq. 6 / Eq. 35, from the table) and two multiply-adds.
   const double ppu = source.pixels_per_unit();
   const model::Vec2 centre = source.to_pixel(model::Vec2::Zero());
-  std::vector<double> xi_u(static_cast<std::size_t>(lut_width_));
+  std::vector<double> xi_u(static_cast<std::size_t>(lut_width_)), xi_v(static_cast<std::size_t>(lut_height));
   for (int u = 0; u < lut_width_; ++u) xi_u[u] = out.to_undistorted({u, 0}).x();
+  for (int v = 0; v < lut_height; ++v) xi_v[v] = out.to_undistorted({0, v}).y();
+  const auto largest_square = [](const std::vector<double>& xi) {
+    double m = 0;
+    for (double x : xi) m = std::max(m, x * x);
+    return m;
+  };
+  const double s_max = largest_square(xi_u) + largest_square(xi_v);
+  // 1e-10 px: the table changes no rounding of a position to the LUT's quantum in practice.
+  const FactorTable factor(lens, s_max, 1e-10 / (std::sqrt(s_max) * ppu + 1e-300));
   const double max_x_fixed = max_x(), max_y_fixed = max_y();
   for (int v = 0; v < lut_height; ++v) {
-    const double xi_v = out.to_undistorted({0, v}).y();
     SourcePosition* row = lut_.data() + static_cast<std::size_t>(v) * lut_width_;
     for (int u = 0; u < lut_width_; ++u) {
-      const auto f = lens.distort_factor(xi_u[u] * xi_u[u] + xi_v * xi_v);
+      const double f = factor(xi_u[u] * xi_u[u] + xi_v[v] * xi_v[v]);
       row[u] = kInvalid;
-      if (!f) continue;
+      if (std::isnan(f)) continue;
       // Eq. 1 solved for the pixel, in fixed point.
-      const double x = (centre.x() + xi_u[u] * *f * ppu) * kOne, y = (centre.y() + xi_v * *f * ppu) * kOne;
+      const double x = (centre.x() + xi_u[u] * f * ppu) * kOne, y = (centre.y() + xi_v[v] * f * ppu) * kOne;
       if (x > -0.5 && y > -0.5 && x < max_x_fixed + 0.5 && y < max_y_fixed + 0.5)
         row[u] = {round_positive(x), round_positive(y)};
     }
