@@ -52,15 +52,21 @@ int lerp_exact(const std::uint8_t* p, std::size_t stride, int step, int fx, int 
   return (top << Bits) + (bottom - top) * fy;
 }
 
-// Rounded to 8 bits the way the SIMD kernels compute it: the row results are halved
-// to fit 16 bits (an error below 1/500 level) before the vertical step.
+// Rounded to 8 bits the way the SIMD kernels compute it, in 16-bit steps (pmulhrsw in
+// kernels_x86.cpp): the row results are halved to 2^(Bits-1) units of a level (below
+// 2^15), the vertical correction (bottom - top) fy is rounded to those units, and the
+// sum to a level. Each rounding costs below 1/200 level.
+template <int Bits>
+int lerp_rows(int top, int bottom, int fy) {
+  return (top + (((bottom - top) * fy + (1 << (Bits - 1))) >> Bits) + (1 << (Bits - 2))) >> (Bits - 1);
+}
+
 template <int Bits>
 std::uint8_t lerp(const std::uint8_t* p, std::size_t stride, int step, int fx, int fy) {
   const int a = p[0], b = p[step], c = p[stride], d = p[stride + step];
   const int top = ((a << Bits) + (b - a) * fx + 1) >> 1;
   const int bottom = ((c << Bits) + (d - c) * fx + 1) >> 1;
-  return static_cast<std::uint8_t>(((top << Bits) + (bottom - top) * fy + (1 << (2 * Bits - 2))) >>
-                                   (2 * Bits - 1));
+  return static_cast<std::uint8_t>(lerp_rows<Bits>(top, bottom, fy));
 }
 
 // A sample at p (Bits fractional bits), rounded to 8 bits.
@@ -184,13 +190,21 @@ template <int Step>
           v_reinterpret_as_s32(v_pack(valid[0], valid[1])) == v_setall_s32(-1)};
 }
 
+// lerp_rows() on four lanes; fy from the (1 - fy, fy) pairs.
+inline cv::v_int32x4 lerp_rows(const cv::v_int32x4& top, const cv::v_int32x4& bottom, const cv::v_int16x8& wy) {
+  using namespace cv;
+  const v_int32x4 fy = v_reinterpret_as_s32(wy) >> 16;
+  return (top + (((bottom - top) * fy + v_setall_s32(1 << (kBits - 1))) >> kBits) + v_setall_s32(1 << (kBits - 2))) >>
+         (kBits - 1);
+}
+
 template <int Step>
 int remap_row_single_simd(const Plane& src, const RowArgs& row) {
   using namespace cv;
   if (src.stride > 32767) return 0;
   const std::uint8_t* s0 = src.data;
   const std::uint8_t* s1 = src.data + src.stride;
-  const v_int32x4 round = v_setall_s32(1 << (2 * kBits - 2)), halve = v_setall_s32(1);
+  const v_int32x4 halve = v_setall_s32(1);
   alignas(16) int offsets[8];
   int i = 0;
   for (; i + 8 <= row.count; i += 8) {
@@ -206,7 +220,7 @@ int remap_row_single_simd(const Plane& src, const RowArgs& row) {
     const auto vertical = [&](const v_uint16x8& t, const v_uint16x8& u, const Lanes& l) {
       const v_int32x4 rt = (v_dotprod(v_reinterpret_as_s16(t), l.wx) + halve) >> 1;
       const v_int32x4 ru = (v_dotprod(v_reinterpret_as_s16(u), l.wx) + halve) >> 1;
-      return (v_dotprod(v_reinterpret_as_s16(rt | (ru << 16)), l.wy) + round) >> (2 * kBits - 1);
+      return lerp_rows(rt, ru, l.wy);
     };
     const v_int16x8 value = v_pack(vertical(top_lo, bottom_lo, a), vertical(top_hi, bottom_hi, b));
     const v_int16x8 valid = v_pack(a.valid, b.valid);
@@ -233,7 +247,7 @@ template <int Pixel>
 [[gnu::always_inline]] inline void bgr_pixel(const std::uint8_t* s0, const std::uint8_t* s1, const int* offsets,
                                              const Lanes& l, std::uint8_t fill, std::uint8_t* out) {
   using namespace cv;
-  const v_int32x4 round = v_setall_s32(1 << (2 * kBits - 2)), halve = v_setall_s32(1);
+  const v_int32x4 halve = v_setall_s32(1);
   const v_uint64x2 both(load_bgr_pair(s0 + offsets[Pixel]), load_bgr_pair(s1 + offsets[Pixel]));
   v_uint16x8 top, bottom;  // b0 g0 r0 b1 g1 r1 0 0
   v_expand(v_reinterpret_as_u8(both), top, bottom);
@@ -244,7 +258,7 @@ template <int Pixel>
   const v_int16x8 wy = v_reinterpret_as_s16(v_broadcast_element<Pixel>(v_reinterpret_as_s32(l.wy)));
   const v_int32x4 rt = (v_dotprod(v_reinterpret_as_s16(top_pairs), wx) + halve) >> 1;
   const v_int32x4 rb = (v_dotprod(v_reinterpret_as_s16(bottom_pairs), wx) + halve) >> 1;
-  const v_int32x4 bgr = (v_dotprod(v_reinterpret_as_s16(rt | (rb << 16)), wy) + round) >> (2 * kBits - 1);
+  const v_int32x4 bgr = lerp_rows(rt, rb, wy);
   const v_int16x8 packed = v_pack(bgr, bgr);
   const std::uint32_t value = v_extract_n<0>(v_reinterpret_as_u32(v_pack_u(packed, packed)));
   const std::uint32_t filled = fill * 0x01010101u;

@@ -67,23 +67,36 @@ struct Windows {
   }
 };
 
-// Two blocks of eight output pixels, one per lane. Lane k reads the window at
-// (xmin[k], ymin[k]): D = x0 - xmin in [0, 14] and DY = y0 - ymin in {0, 1}; the weights
-// are (1 - f, f) 16-bit pairs.
+// Two blocks of eight output pixels, one per lane, in 16-bit lanes. Lane k reads the
+// window at (xmin[k], ymin[k]): D = x0 - xmin in [0, 14] and DY = y0 - ymin in {0, 1};
+// the fractions are scaled by 2^7 for pmulhrsw (f 2^7 * v 2^7 / 2^15 = f v / 2).
 struct Blocks {
   Windows w;
   bool two_rows;   // some DY == 1: three source rows are read
   __m256i dy_one;  // 0xFFFF in the 16-bit lanes whose DY == 1
   __m256i d;
-  __m256i wx[2];  // pixels 0-3 and 4-7 of each block
-  __m256i wy[2];
+  __m256i fx;
+  __m256i fy;
 };
+
+// The same 16 bytes in both 128-bit lanes.
+template <class... Bytes>
+DIVCAM_INLINE_AVX2 __m256i in_both_lanes(Bytes... bytes) {
+  static_assert(sizeof...(bytes) == 16);
+  return _mm256_broadcastsi128_si256(_mm_setr_epi8(static_cast<char>(bytes)...));
+}
 
 DIVCAM_INLINE_AVX2 int lane_minimum(__m128i v) { return _mm_cvtsi128_si32(_mm_minpos_epu16(v)) & 0xFFFF; }
 
 // v[0] in every 16-bit lane of the low 128-bit lane, v[1] in the high.
 DIVCAM_INLINE_AVX2 __m256i per_lane(const int* v) {
   return _mm256_setr_m128i(_mm_set1_epi16(static_cast<short>(v[0])), _mm_set1_epi16(static_cast<short>(v[1])));
+}
+
+// Bit k set when every 16-bit lane of `excess` in 128-bit lane k is zero.
+DIVCAM_INLINE_AVX2 unsigned zero_lanes(__m256i excess) {
+  const auto m = static_cast<unsigned>(_mm256_movemask_epi8(_mm256_cmpeq_epi16(excess, _mm256_setzero_si256())));
+  return ((m & 0xFFFFu) == 0xFFFFu ? 1u : 0u) | ((m >> 16) == 0xFFFFu ? 2u : 0u);
 }
 
 // Decodes the stored positions p0[0..8) (block 0) and p1[0..8) (block 1). A block fails
@@ -108,54 +121,42 @@ DIVCAM_INLINE_AVX2 void decode(const SourcePosition* p0, const SourcePosition* p
   w.xmin[1] = lane_minimum(_mm256_extracti128_si256(x0, 1));
   w.ymin[0] = lane_minimum(_mm256_castsi256_si128(y0));
   w.ymin[1] = lane_minimum(_mm256_extracti128_si256(y0, 1));
-  b.d = _mm256_sub_epi16(x0, per_lane(w.xmin));
+  const __m256i xmin = per_lane(w.xmin);
+  b.d = _mm256_sub_epi16(x0, xmin);
   const __m256i dy = _mm256_sub_epi16(y0, per_lane(w.ymin));
-  const __m256i excess = _mm256_or_si256(_mm256_subs_epu16(b.d, _mm256_set1_epi16(14)),
-                                         _mm256_subs_epu16(dy, _mm256_set1_epi16(1)));
-  const auto fits = static_cast<unsigned>(_mm256_movemask_epi8(_mm256_cmpeq_epi16(excess, _mm256_setzero_si256())));
-  const auto flat = static_cast<unsigned>(_mm256_movemask_epi8(_mm256_cmpeq_epi16(dy, _mm256_setzero_si256())));
-  for (int k = 0; k < 2; ++k) {
-    const unsigned lane = 0xFFFFu << (16 * k);
-    const bool two = (flat & lane) != lane;
-    w.ok[k] = (fits & lane) == lane && w.xmin[k] <= x_limit && w.ymin[k] + two <= y_limit;
-  }
+  // Unsigned saturating excesses over the limits; the rows read end at max y0 + 1.
+  const __m256i excess = _mm256_or_si256(
+      _mm256_or_si256(_mm256_subs_epu16(b.d, _mm256_set1_epi16(14)), _mm256_subs_epu16(dy, _mm256_set1_epi16(1))),
+      _mm256_or_si256(_mm256_subs_epu16(xmin, _mm256_set1_epi16(static_cast<short>(x_limit))),
+                      _mm256_subs_epu16(y0, _mm256_set1_epi16(static_cast<short>(y_limit)))));
+  const unsigned fits = zero_lanes(excess);
+  w.ok[0] = fits & 1;
+  w.ok[1] = fits & 2;
   b.dy_one = _mm256_cmpeq_epi16(dy, _mm256_set1_epi16(1));
   w.settle(b.d, b.dy_one);
   b.two_rows = !_mm256_testz_si256(b.dy_one, b.dy_one);
 
   const __m256i mask = _mm256_set1_epi32((1 << kBits) - 1);
-  const __m256i frac[2] = {_mm256_packs_epi32(_mm256_and_si256(q0, mask), _mm256_and_si256(q1, mask)),
-                           _mm256_packs_epi32(_mm256_and_si256(q2, mask), _mm256_and_si256(q3, mask))};
-  // (1 - f, f) = (1, 0) + (-f, f) in units of 2^-kBits.
-  const __m256i dup_x = _mm256_setr_epi8(0, 1, 0, 1, 4, 5, 4, 5, 8, 9, 8, 9, 12, 13, 12, 13, 0, 1, 0, 1, 4, 5, 4,
-                                         5, 8, 9, 8, 9, 12, 13, 12, 13);
-  const __m256i dup_y = _mm256_add_epi8(dup_x, _mm256_set1_epi8(2));
-  const __m256i sign = _mm256_set1_epi32(0x0001FFFF);  // (-1, 1)
-  const __m256i one = _mm256_set1_epi32(1 << kBits);   // (1, 0)
-  for (int k = 0; k < 2; ++k) {
-    b.wx[k] = _mm256_add_epi16(one, _mm256_sign_epi16(_mm256_shuffle_epi8(frac[k], dup_x), sign));
-    b.wy[k] = _mm256_add_epi16(one, _mm256_sign_epi16(_mm256_shuffle_epi8(frac[k], dup_y), sign));
-  }
+  const __m256i frac0 = _mm256_shuffle_epi8(_mm256_packs_epi32(_mm256_and_si256(q0, mask), _mm256_and_si256(q1, mask)), split);
+  const __m256i frac1 = _mm256_shuffle_epi8(_mm256_packs_epi32(_mm256_and_si256(q2, mask), _mm256_and_si256(q3, mask)), split);
+  b.fx = _mm256_slli_epi16(_mm256_unpacklo_epi64(frac0, frac1), 7);
+  b.fy = _mm256_slli_epi16(_mm256_unpackhi_epi64(frac0, frac1), 7);
 }
 
-// The tap pairs (left, right) of a block's pixels in one source row, as bytes l0 r0 l1
-// r1 ..: Step 1 (GREY) shuffles one 16-byte window per lane; Step 2 (the Y of YUYV, every
-// other byte) two, the indices >= 16 taken from the second (pshufb yields 0 for an index
-// with bit 7 set).
-template <int Step>
-struct PairShuffle {
+// The left and the right taps of a block's pixels in one source row, zero-extended to
+// 16-bit lanes by the shuffle itself (pshufb yields 0 for an index with bit 7 set):
+// Step 1 (GREY) shuffles one 16-byte window per lane; Step 2 (the Y of YUYV, every other
+// byte) two, the indices >= 16 taken from the second.
+struct TapShuffle {
   __m256i first;
   __m256i second;
 };
 
 template <int Step>
-DIVCAM_INLINE_AVX2 PairShuffle<Step> pair_shuffle(__m256i d) {
-  // 16-bit lanes (Step d, Step d + Step): the low byte indexes the left tap, the high the right.
-  const __m256i left = Step == 1 ? d : _mm256_slli_epi16(d, 1);
-  const __m256i index =
-      _mm256_add_epi16(_mm256_or_si256(left, _mm256_slli_epi16(left, 8)), _mm256_set1_epi16(Step << 8));
+DIVCAM_INLINE_AVX2 TapShuffle tap_shuffle(__m256i index) {
   if constexpr (Step == 1) return {index, index};
-  return {_mm256_adds_epu8(index, _mm256_set1_epi8(0x70)), _mm256_sub_epi8(index, _mm256_set1_epi8(16))};
+  return {_mm256_adds_epu8(index, _mm256_set1_epi8(0x70)),
+          _mm256_or_si256(_mm256_sub_epi16(index, _mm256_set1_epi16(16)), _mm256_set1_epi16(-0x8000))};
 }
 
 DIVCAM_INLINE_AVX2 __m256i load_windows(const std::uint8_t* w0, const std::uint8_t* w1) {
@@ -164,31 +165,23 @@ DIVCAM_INLINE_AVX2 __m256i load_windows(const std::uint8_t* w0, const std::uint8
 }
 
 template <int Step>
-DIVCAM_INLINE_AVX2 __m256i pairs(const PairShuffle<Step>& s, const std::uint8_t* w0, const std::uint8_t* w1) {
+DIVCAM_INLINE_AVX2 __m256i taps(const TapShuffle& s, const std::uint8_t* w0, const std::uint8_t* w1) {
   const __m256i a = _mm256_shuffle_epi8(load_windows(w0, w1), s.first);
   if constexpr (Step == 1) return a;
   return _mm256_or_si256(a, _mm256_shuffle_epi8(load_windows(w0 + 16, w1 + 16), s.second));
 }
 
-// (left, right) 16-bit tap pairs of the top and the bottom row -> a (1 - fx) + b fx per
-// row, halved to 15 bits, then the rows with fy, rounded to 8 bits: the arithmetic (and
-// rounding) of the portable lerp(). One value per 32-bit lane.
-DIVCAM_INLINE_AVX2 __m256i lerp_pairs(__m256i top, __m256i bottom, __m256i wx, __m256i wy) {
-  const __m256i halve = _mm256_set1_epi32(1), round = _mm256_set1_epi32(1 << (2 * kBits - 2));
-  const __m256i rt = _mm256_srli_epi32(_mm256_add_epi32(_mm256_madd_epi16(top, wx), halve), 1);
-  const __m256i rb = _mm256_srli_epi32(_mm256_add_epi32(_mm256_madd_epi16(bottom, wx), halve), 1);
-  const __m256i rows = _mm256_or_si256(rt, _mm256_slli_epi32(rb, 16));
-  return _mm256_srli_epi32(_mm256_add_epi32(_mm256_madd_epi16(rows, wy), round), 2 * kBits - 1);
+// The portable lerp() in 16-bit lanes: a row is 2^7 a + ((b - a) fx + 1) / 2 (pmulhrsw of
+// (b - a) 2^7 and fx 2^7), the rows combine as top + ((bottom - top) fy + 2^7) / 2^8,
+// then round to a level; every step is exact in 16 bits.
+DIVCAM_INLINE_AVX2 __m256i lerp_row(__m256i left, __m256i right, __m256i fx) {
+  return _mm256_add_epi16(_mm256_slli_epi16(left, 7),
+                          _mm256_mulhrs_epi16(_mm256_slli_epi16(_mm256_sub_epi16(right, left), 7), fx));
 }
 
-// The eight pixels of each lane from their tap-pair bytes; the low 8 bytes of each lane
-// hold its block's pixels.
-DIVCAM_INLINE_AVX2 __m256i interpolate(__m256i top, __m256i bottom, const Blocks& b) {
-  const __m256i zero = _mm256_setzero_si256();
-  const __m256i words =
-      _mm256_packs_epi32(lerp_pairs(_mm256_unpacklo_epi8(top, zero), _mm256_unpacklo_epi8(bottom, zero), b.wx[0], b.wy[0]),
-                         lerp_pairs(_mm256_unpackhi_epi8(top, zero), _mm256_unpackhi_epi8(bottom, zero), b.wx[1], b.wy[1]));
-  return _mm256_packus_epi16(words, words);
+DIVCAM_INLINE_AVX2 __m256i lerp_rows(__m256i top, __m256i bottom, __m256i fy) {
+  const __m256i sum = _mm256_add_epi16(top, _mm256_mulhrs_epi16(_mm256_sub_epi16(bottom, top), fy));
+  return _mm256_srli_epi16(_mm256_add_epi16(sum, _mm256_set1_epi16(1 << 6)), 7);
 }
 
 // Output pixels [u0, u1) (at most 16) through the portable kernel.
@@ -223,18 +216,25 @@ DIVCAM_AVX2 void remap_blocks_single(const Plane& src, const StoredRowArgs& row,
     portable_span<1, Step>(src, row, u, u + 16);
     return;
   }
-  const PairShuffle<Step> shuffle = pair_shuffle<Step>(b.d);
+  // Byte indices of the taps in 16-bit lanes: Step d | 0x8000 (left), + Step (right).
+  const __m256i left_index = _mm256_or_si256(Step == 1 ? b.d : _mm256_slli_epi16(b.d, 1), _mm256_set1_epi16(-0x8000));
+  const TapShuffle left = tap_shuffle<Step>(left_index),
+                   right = tap_shuffle<Step>(_mm256_add_epi16(left_index, _mm256_set1_epi16(Step)));
   const WindowRows rows(src, b.w, Step);
   prefetch(rows.r0[0], row.prefetch);
-  const auto at = [&](int r, int k) { return rows.r0[k] + r * rows.stride; };
-  const __m256i p0 = pairs(shuffle, at(0, 0), at(0, 1)), p1 = pairs(shuffle, at(1, 0), at(1, 1));
-  __m256i top = p0, bottom = p1;
-  if (b.two_rows) {
-    const __m256i p2 = pairs(shuffle, at(2, 0), at(2, 1));
-    top = _mm256_blendv_epi8(p0, p1, b.dy_one);
-    bottom = _mm256_blendv_epi8(p1, p2, b.dy_one);
+  __m256i value[3];
+  for (int r = 0; r < (b.two_rows ? 3 : 2); ++r) {
+    const std::uint8_t* w0 = rows.r0[0] + r * rows.stride;
+    const std::uint8_t* w1 = rows.r0[1] + r * rows.stride;
+    value[r] = lerp_row(taps<Step>(left, w0, w1), taps<Step>(right, w0, w1), b.fx);
   }
-  __m256i out = interpolate(top, bottom, b);
+  __m256i top = value[0], bottom = value[1];
+  if (b.two_rows) {
+    top = _mm256_blendv_epi8(value[0], value[1], b.dy_one);
+    bottom = _mm256_blendv_epi8(value[1], value[2], b.dy_one);
+  }
+  const __m256i words = lerp_rows(top, bottom, b.fy);
+  __m256i out = _mm256_packus_epi16(words, words);
   if constexpr (Reversed)
     out = _mm256_shuffle_epi8(out, _mm256_setr_epi8(7, 6, 5, 4, 3, 2, 1, 0, 8, 9, 10, 11, 12, 13, 14, 15, 7, 6, 5, 4,
                                                     3, 2, 1, 0, 8, 9, 10, 11, 12, 13, 14, 15));
@@ -273,21 +273,19 @@ DIVCAM_AVX2 void remap_blocks_bgr(const Plane& src, const StoredRowArgs& row, co
   w.xmin[1] = lane_minimum(_mm256_extracti128_si256(xs, 1));
   w.ymin[0] = lane_minimum(_mm256_castsi256_si128(ys));
   w.ymin[1] = lane_minimum(_mm256_extracti128_si256(ys, 1));
-  const __m256i d = _mm256_sub_epi16(xs, per_lane(w.xmin)), dy = _mm256_sub_epi16(ys, per_lane(w.ymin));
-  // D in lanes 0-3 and DY in lanes 4-7 of each half; the others are 0xFFFF - min, which
-  // the limit test below must ignore: compare after masking them to 0.
-  const __m256i limit = _mm256_setr_epi16(3, 3, 3, 3, 1, 1, 1, 1, 3, 3, 3, 3, 1, 1, 1, 1);
-  const __m256i dd = _mm256_blend_epi16(d, dy, 0xF0);  // D, DY
-  const auto fits = static_cast<unsigned>(_mm256_movemask_epi8(
-      _mm256_cmpeq_epi16(_mm256_subs_epu16(dd, limit), _mm256_setzero_si256())));
-  const auto flat = static_cast<unsigned>(
-      _mm256_movemask_epi8(_mm256_cmpeq_epi16(dd, _mm256_setzero_si256())));
-  // A window of 16 bytes from 3 xmin stays in the row: xmin <= width - 6.
-  for (int k = 0; k < 2; ++k) {
-    const unsigned lane = 0xFFFFu << (16 * k), rows = 0xFF00u << (16 * k);
-    const bool two = (flat & rows) != rows;
-    w.ok[k] = (fits & lane) == lane && w.xmin[k] <= src.width - 6 && w.ymin[k] + two <= src.height - 2;
-  }
+  const __m256i xmin = per_lane(w.xmin);
+  const __m256i d = _mm256_sub_epi16(xs, xmin), dy = _mm256_sub_epi16(ys, per_lane(w.ymin));
+  // D in lanes 0-3 and DY in lanes 4-7 of each half. Limits: D <= 3, DY <= 1, a window
+  // of 16 bytes from 3 xmin inside the row (xmin <= width - 6), rows read up to max y0 + 1.
+  const __m256i dd = _mm256_blend_epi16(d, dy, 0xF0);
+  const __m256i ends = _mm256_blend_epi16(xmin, whole, 0xF0);
+  const auto w6 = static_cast<short>(src.width - 6), h2 = static_cast<short>(src.height - 2);
+  const __m256i excess = _mm256_or_si256(
+      _mm256_subs_epu16(dd, _mm256_setr_epi16(3, 3, 3, 3, 1, 1, 1, 1, 3, 3, 3, 3, 1, 1, 1, 1)),
+      _mm256_subs_epu16(ends, _mm256_setr_epi16(w6, w6, w6, w6, h2, h2, h2, h2, w6, w6, w6, w6, h2, h2, h2, h2)));
+  const unsigned fits = zero_lanes(excess);
+  w.ok[0] = fits & 1;
+  w.ok[1] = fits & 2;
   if (!w.ok[0] && !w.ok[1]) {
     portable_span<3, 3>(src, row, u, u + 8);
     return;
@@ -297,63 +295,54 @@ DIVCAM_AVX2 void remap_blocks_bgr(const Plane& src, const StoredRowArgs& row, co
   __m256i dx = d;
   w.settle(dx, dy_one);
   const bool two_rows = !_mm256_testz_si256(dy_one, dy_one);
-  const __m256i dy_bg = _mm256_shuffle_epi8(dy_one, _mm256_setr_epi8(8, 9, 8, 9, 10, 11, 10, 11, 12, 13, 12, 13, 14,
-                                                                     15, 14, 15, 8, 9, 8, 9, 10, 11, 10, 11, 12, 13,
-                                                                     12, 13, 14, 15, 14, 15));
-  const __m256i dy_r = _mm256_shuffle_epi8(dy_one, _mm256_setr_epi8(8, 9, 10, 11, 12, 13, 14, 15, -1, -1, -1, -1, -1,
-                                                                    -1, -1, -1, 8, 9, 10, 11, 12, 13, 14, 15, -1, -1,
-                                                                    -1, -1, -1, -1, -1, -1));
-  // Byte indices into the window: pixel k's pairs (B, G) = (3d, 3d+3, 3d+1, 3d+4) and
-  // R = (3d+2, 3d+5).
+  // Per lane, the 12 channel values of its 4 pixels go in two vectors of 16-bit lanes:
+  // A = B0 G0 R0 B1 G1 R1 B2 G2 and B = R2 B3 G3 R3 (four unused lanes). The shuffles
+  // spread each pixel's D (16-bit lane p), fractions (lanes 2p, 2p+1) and DY (lane 4+p)
+  // to its values; -1 picks zero.
+  const __m256i d_a = in_both_lanes(0, -1, 0, -1, 0, -1, 2, -1, 2, -1, 2, -1, 4, -1, 4, -1);
+  const __m256i d_b = in_both_lanes(4, -1, 6, -1, 6, -1, 6, -1, -1, -1, -1, -1, -1, -1, -1, -1);
+  const __m256i fx_a = in_both_lanes(0, 1, 0, 1, 0, 1, 4, 5, 4, 5, 4, 5, 8, 9, 8, 9);
+  const __m256i fx_b = in_both_lanes(8, 9, 12, 13, 12, 13, 12, 13, -1, -1, -1, -1, -1, -1, -1, -1);
+  const __m256i fy_a = in_both_lanes(2, 3, 2, 3, 2, 3, 6, 7, 6, 7, 6, 7, 10, 11, 10, 11);
+  const __m256i fy_b = in_both_lanes(10, 11, 14, 15, 14, 15, 14, 15, -1, -1, -1, -1, -1, -1, -1, -1);
+  const __m256i dy_a = in_both_lanes(8, 9, 8, 9, 8, 9, 10, 11, 10, 11, 10, 11, 12, 13, 12, 13);
+  const __m256i dy_b = in_both_lanes(12, 13, 14, 15, 14, 15, 14, 15, -1, -1, -1, -1, -1, -1, -1, -1);
+  // Byte indices into the window, 3 d + channel (left tap) and + 3 (right tap), with the
+  // high byte 0x80 (zero extension); the unused lanes index nothing.
+  const __m256i channel_a = in_both_lanes(0, -128, 1, -128, 2, -128, 0, -128, 1, -128, 2, -128, 0, -128, 1, -128);
+  const __m256i channel_b = in_both_lanes(2, -128, 0, -128, 1, -128, 2, -128, -128, -128, -128, -128, -128, -128, -128, -128);
   const __m256i d3 = _mm256_add_epi16(dx, _mm256_add_epi16(dx, dx));
-  const __m256i bg_index = _mm256_add_epi8(
-      _mm256_shuffle_epi8(d3, _mm256_setr_epi8(0, 0, 0, 0, 2, 2, 2, 2, 4, 4, 4, 4, 6, 6, 6, 6, 0, 0, 0, 0, 2, 2, 2,
-                                               2, 4, 4, 4, 4, 6, 6, 6, 6)),
-      _mm256_setr_epi8(0, 3, 1, 4, 0, 3, 1, 4, 0, 3, 1, 4, 0, 3, 1, 4, 0, 3, 1, 4, 0, 3, 1, 4, 0, 3, 1, 4, 0, 3, 1, 4));
-  const __m256i r_index = _mm256_add_epi8(
-      _mm256_shuffle_epi8(d3, _mm256_setr_epi8(0, 0, 2, 2, 4, 4, 6, 6, -1, -1, -1, -1, -1, -1, -1, -1, 0, 0, 2, 2,
-                                               4, 4, 6, 6, -1, -1, -1, -1, -1, -1, -1, -1)),
-      _mm256_setr_epi8(2, 5, 2, 5, 2, 5, 2, 5, 0, 0, 0, 0, 0, 0, 0, 0, 2, 5, 2, 5, 2, 5, 2, 5, 0, 0, 0, 0, 0, 0, 0, 0));
+  const __m256i left_a = _mm256_add_epi8(_mm256_shuffle_epi8(d3, d_a), channel_a),
+                left_b = _mm256_add_epi8(_mm256_shuffle_epi8(d3, d_b), channel_b);
+  const __m256i right_a = _mm256_add_epi16(left_a, _mm256_set1_epi16(3)),
+                right_b = _mm256_add_epi16(left_b, _mm256_set1_epi16(3));
+  const __m256i mask = _mm256_set1_epi32((1 << kBits) - 1);
+  const __m256i frac =
+      _mm256_slli_epi16(_mm256_packs_epi32(_mm256_and_si256(q0, mask), _mm256_and_si256(q1, mask)), 7);
+  const __m256i wx_a = _mm256_shuffle_epi8(frac, fx_a), wx_b = _mm256_shuffle_epi8(frac, fx_b), wy_a = _mm256_shuffle_epi8(frac, fy_a),
+                wy_b = _mm256_shuffle_epi8(frac, fy_b);
+  const __m256i one_a = _mm256_shuffle_epi8(dy_one, dy_a), one_b = _mm256_shuffle_epi8(dy_one, dy_b);
 
   const WindowRows rows(src, w, 3);
   prefetch(rows.r0[0], row.prefetch);
-  __m256i bg[3], r[3];
-  const int rows_read = two_rows ? 3 : 2;
-  for (int k = 0; k < rows_read; ++k) {
-    const __m256i window = load_windows(rows.r0[0] + k * rows.stride, rows.r0[1] + k * rows.stride);
-    bg[k] = _mm256_shuffle_epi8(window, bg_index);
-    r[k] = _mm256_shuffle_epi8(window, r_index);
+  __m256i a[3], b[3];
+  for (int r = 0; r < (two_rows ? 3 : 2); ++r) {
+    const __m256i window = load_windows(rows.r0[0] + r * rows.stride, rows.r0[1] + r * rows.stride);
+    a[r] = lerp_row(_mm256_shuffle_epi8(window, left_a), _mm256_shuffle_epi8(window, right_a), wx_a);
+    b[r] = lerp_row(_mm256_shuffle_epi8(window, left_b), _mm256_shuffle_epi8(window, right_b), wx_b);
   }
-  __m256i bg_top = bg[0], bg_bottom = bg[1], r_top = r[0], r_bottom = r[1];
+  __m256i top_a = a[0], bottom_a = a[1], top_b = b[0], bottom_b = b[1];
   if (two_rows) {
-    bg_top = _mm256_blendv_epi8(bg[0], bg[1], dy_bg);
-    bg_bottom = _mm256_blendv_epi8(bg[1], bg[2], dy_bg);
-    r_top = _mm256_blendv_epi8(r[0], r[1], dy_r);
-    r_bottom = _mm256_blendv_epi8(r[1], r[2], dy_r);
+    top_a = _mm256_blendv_epi8(a[0], a[1], one_a);
+    bottom_a = _mm256_blendv_epi8(a[1], a[2], one_a);
+    top_b = _mm256_blendv_epi8(b[0], b[1], one_b);
+    bottom_b = _mm256_blendv_epi8(b[1], b[2], one_b);
   }
-
-  // Weights (1 - f, f) per pixel, as for the single-channel blocks.
-  const __m256i mask = _mm256_set1_epi32((1 << kBits) - 1);
-  const __m256i frac = _mm256_packs_epi32(_mm256_and_si256(q0, mask), _mm256_and_si256(q1, mask));
-  const __m256i dup_x = _mm256_setr_epi8(0, 1, 0, 1, 4, 5, 4, 5, 8, 9, 8, 9, 12, 13, 12, 13, 0, 1, 0, 1, 4, 5, 4,
-                                         5, 8, 9, 8, 9, 12, 13, 12, 13);
-  const __m256i sign = _mm256_set1_epi32(0x0001FFFF), one = _mm256_set1_epi32(1 << kBits);
-  const __m256i wx = _mm256_add_epi16(one, _mm256_sign_epi16(_mm256_shuffle_epi8(frac, dup_x), sign));
-  const __m256i wy = _mm256_add_epi16(
-      one, _mm256_sign_epi16(_mm256_shuffle_epi8(frac, _mm256_add_epi8(dup_x, _mm256_set1_epi8(2))), sign));
-  const __m256i zero = _mm256_setzero_si256();
-  const __m256i wx01 = _mm256_shuffle_epi32(wx, 0x50), wx23 = _mm256_shuffle_epi32(wx, 0xFA);  // (w0 w0 w1 w1), (w2 w2 w3 w3)
-  const __m256i wy01 = _mm256_shuffle_epi32(wy, 0x50), wy23 = _mm256_shuffle_epi32(wy, 0xFA);
-  const __m256i bg01 = lerp_pairs(_mm256_unpacklo_epi8(bg_top, zero), _mm256_unpacklo_epi8(bg_bottom, zero), wx01, wy01);
-  const __m256i bg23 = lerp_pairs(_mm256_unpackhi_epi8(bg_top, zero), _mm256_unpackhi_epi8(bg_bottom, zero), wx23, wy23);
-  const __m256i red = lerp_pairs(_mm256_unpacklo_epi8(r_top, zero), _mm256_unpacklo_epi8(r_bottom, zero), wx, wy);
-  // B0 G0 B1 G1 B2 G2 B3 G3 R0 R1 R2 R3 .. -> B0 G0 R0 B1 G1 R1 B2 G2 R2 B3 G3 R3 per lane.
-  const __m256i bytes = _mm256_packus_epi16(_mm256_packs_epi32(bg01, bg23), _mm256_packs_epi32(red, red));
-  const __m256i order = Reversed ? _mm256_setr_epi8(6, 7, 11, 4, 5, 10, 2, 3, 9, 0, 1, 8, -1, -1, -1, -1, 6, 7, 11,
-                                                    4, 5, 10, 2, 3, 9, 0, 1, 8, -1, -1, -1, -1)
-                                 : _mm256_setr_epi8(0, 1, 8, 2, 3, 9, 4, 5, 10, 6, 7, 11, -1, -1, -1, -1, 0, 1, 8,
-                                                    2, 3, 9, 4, 5, 10, 6, 7, 11, -1, -1, -1, -1);
-  const __m256i out = _mm256_shuffle_epi8(bytes, order);
+  // B0 G0 R0 B1 G1 R1 B2 G2 R2 B3 G3 R3 (and four unused bytes) per lane.
+  __m256i out = _mm256_packus_epi16(lerp_rows(top_a, bottom_a, wy_a), lerp_rows(top_b, bottom_b, wy_b));
+  if constexpr (Reversed)
+    out = _mm256_shuffle_epi8(out, _mm256_setr_epi8(9, 10, 11, 6, 7, 8, 3, 4, 5, 0, 1, 2, -1, -1, -1, -1, 9, 10, 11,
+                                                    6, 7, 8, 3, 4, 5, 0, 1, 2, -1, -1, -1, -1));
   // Lane k covers output pixels [first[k], first[k] + 4).
   const int first[2] = {Reversed ? u + 4 : u, Reversed ? u : u + 4};
   std::uint8_t* dst = row.dst + 3 * u;
