@@ -15,6 +15,7 @@
 
 #include <immintrin.h>
 
+#include <algorithm>
 #include <cstring>
 
 #define DIVCAM_AVX2 __attribute__((target("avx2")))
@@ -50,8 +51,7 @@ DIVCAM_INLINE_AVX2 __m256i load_positions(const SourcePosition* block0, const So
 // Where the blocks of the two lanes read: the top-left tap of the window of each, and
 // whether the block fits it.
 struct Windows {
-  int xmin[2];
-  int ymin[2];
+  std::size_t offset[2];  // of the window's first byte in the plane
   bool ok[2];
 
   // A failed lane takes the other lane's window, D and DY, so that every read stays
@@ -62,8 +62,7 @@ struct Windows {
     d = good == 0 ? _mm256_permute2x128_si256(d, d, 0x00) : _mm256_permute2x128_si256(d, d, 0x11);
     dy_one = good == 0 ? _mm256_permute2x128_si256(dy_one, dy_one, 0x00)
                        : _mm256_permute2x128_si256(dy_one, dy_one, 0x11);
-    xmin[1 - good] = xmin[good];
-    ymin[1 - good] = ymin[good];
+    offset[1 - good] = offset[good];
   }
 };
 
@@ -86,11 +85,19 @@ DIVCAM_INLINE_AVX2 __m256i in_both_lanes(Bytes... bytes) {
   return _mm256_broadcastsi128_si256(_mm_setr_epi8(static_cast<char>(bytes)...));
 }
 
-DIVCAM_INLINE_AVX2 int lane_minimum(__m128i v) { return _mm_cvtsi128_si32(_mm_minpos_epu16(v)) & 0xFFFF; }
+// The unsigned minimum of the eight 16-bit lanes of each 128-bit lane, in all of them.
+DIVCAM_INLINE_AVX2 __m256i lane_minimum(__m256i v) {
+  v = _mm256_min_epu16(v, _mm256_shuffle_epi32(v, 0x4E));
+  v = _mm256_min_epu16(v, _mm256_shuffle_epi32(v, 0xB1));
+  return _mm256_min_epu16(v, _mm256_shufflelo_epi16(_mm256_shufflehi_epi16(v, 0xB1), 0xB1));
+}
 
-// v[0] in every 16-bit lane of the low 128-bit lane, v[1] in the high.
-DIVCAM_INLINE_AVX2 __m256i per_lane(const int* v) {
-  return _mm256_setr_m128i(_mm_set1_epi16(static_cast<short>(v[0])), _mm_set1_epi16(static_cast<short>(v[1])));
+// The byte offsets ymin stride + xmin step of both lanes' windows (strides below 2^15).
+DIVCAM_INLINE_AVX2 void window_offsets(__m256i xmin, __m256i ymin, std::size_t stride, int step, Windows& w) {
+  const __m256i offset = _mm256_madd_epi16(_mm256_unpacklo_epi16(xmin, ymin),
+                                           _mm256_set1_epi32(step | static_cast<int>(stride) << 16));
+  w.offset[0] = static_cast<std::uint32_t>(_mm256_cvtsi256_si32(offset));
+  w.offset[1] = static_cast<std::uint32_t>(_mm256_extract_epi32(offset, 4));
 }
 
 // Bit k set when every 16-bit lane of `excess` in 128-bit lane k is zero.
@@ -104,8 +111,8 @@ DIVCAM_INLINE_AVX2 unsigned zero_lanes(__m256i excess) {
 // (`x_limit`: the largest xmin). Unsigned minima make every invalid position (far
 // outside the source, see UndistortMap) fail the same checks. A failed lane copies the
 // other lane, so that every read stays inside the plane; its result is not used.
-DIVCAM_INLINE_AVX2 void decode(const SourcePosition* p0, const SourcePosition* p1, const Mirror& m, int x_limit,
-                               int y_limit, Blocks& b) {
+DIVCAM_INLINE_AVX2 void decode(const SourcePosition* p0, const SourcePosition* p1, const Mirror& m, const Plane& src,
+                               int step, int x_limit, int y_limit, Blocks& b) {
   const __m256i q0 = load_positions(p0, p1, m), q1 = load_positions(p0 + 2, p1 + 2, m),
                 q2 = load_positions(p0 + 4, p1 + 4, m), q3 = load_positions(p0 + 6, p1 + 6, m);
   // (x, y) interleaved as 16-bit lanes, then x in the low half of each lane and y in the high.
@@ -117,13 +124,10 @@ DIVCAM_INLINE_AVX2 void decode(const SourcePosition* p0, const SourcePosition* p
       _mm256_packs_epi32(_mm256_srai_epi32(q2, kBits), _mm256_srai_epi32(q3, kBits)), split);
   const __m256i x0 = _mm256_unpacklo_epi64(whole0, whole1), y0 = _mm256_unpackhi_epi64(whole0, whole1);
   Windows& w = b.w;
-  w.xmin[0] = lane_minimum(_mm256_castsi256_si128(x0));
-  w.xmin[1] = lane_minimum(_mm256_extracti128_si256(x0, 1));
-  w.ymin[0] = lane_minimum(_mm256_castsi256_si128(y0));
-  w.ymin[1] = lane_minimum(_mm256_extracti128_si256(y0, 1));
-  const __m256i xmin = per_lane(w.xmin);
+  const __m256i xmin = lane_minimum(x0), ymin = lane_minimum(y0);
+  window_offsets(xmin, ymin, src.stride, step, w);
   b.d = _mm256_sub_epi16(x0, xmin);
-  const __m256i dy = _mm256_sub_epi16(y0, per_lane(w.ymin));
+  const __m256i dy = _mm256_sub_epi16(y0, ymin);
   // Unsigned saturating excesses over the limits; the rows read end at max y0 + 1.
   const __m256i excess = _mm256_or_si256(
       _mm256_or_si256(_mm256_subs_epu16(b.d, _mm256_set1_epi16(14)), _mm256_subs_epu16(dy, _mm256_set1_epi16(1))),
@@ -197,10 +201,7 @@ struct WindowRows {
   const std::uint8_t* r0[2];
   std::size_t stride;
 
-  WindowRows(const Plane& src, const Windows& w, int step) : stride(src.stride) {
-    for (int k = 0; k < 2; ++k)
-      r0[k] = src.data + static_cast<std::size_t>(w.ymin[k]) * stride + static_cast<std::size_t>(w.xmin[k]) * step;
-  }
+  WindowRows(const Plane& src, const Windows& w) : r0{src.data + w.offset[0], src.data + w.offset[1]}, stride(src.stride) {}
 };
 
 // Output pixels [u, u + 16) of a row part: stored entries [j, j + 16) in order, or
@@ -211,7 +212,7 @@ DIVCAM_AVX2 void remap_blocks_single(const Plane& src, const StoredRowArgs& row,
   // must exist too.
   Blocks b;
   const SourcePosition* entries = row.row.entries + j;
-  decode(entries, entries + 8, mirror, src.width - 16, src.height - 2, b);
+  decode(entries, entries + 8, mirror, src, Step, src.width - 16, src.height - 2, b);
   if (!b.w.ok[0] && !b.w.ok[1]) {
     portable_span<1, Step>(src, row, u, u + 16);
     return;
@@ -220,7 +221,7 @@ DIVCAM_AVX2 void remap_blocks_single(const Plane& src, const StoredRowArgs& row,
   const __m256i left_index = _mm256_or_si256(Step == 1 ? b.d : _mm256_slli_epi16(b.d, 1), _mm256_set1_epi16(-0x8000));
   const TapShuffle left = tap_shuffle<Step>(left_index),
                    right = tap_shuffle<Step>(_mm256_add_epi16(left_index, _mm256_set1_epi16(Step)));
-  const WindowRows rows(src, b.w, Step);
+  const WindowRows rows(src, b.w);
   prefetch(rows.r0[0], row.prefetch);
   __m256i value[3];
   for (int r = 0; r < (b.two_rows ? 3 : 2); ++r) {
@@ -269,12 +270,9 @@ DIVCAM_AVX2 void remap_blocks_bgr(const Plane& src, const StoredRowArgs& row, co
   const __m256i x_only = _mm256_setr_epi16(0, 0, 0, 0, -1, -1, -1, -1, 0, 0, 0, 0, -1, -1, -1, -1);
   const __m256i xs = _mm256_or_si256(whole, x_only), ys = _mm256_or_si256(whole, _mm256_xor_si256(x_only, _mm256_set1_epi8(-1)));
   Windows w;
-  w.xmin[0] = lane_minimum(_mm256_castsi256_si128(xs));
-  w.xmin[1] = lane_minimum(_mm256_extracti128_si256(xs, 1));
-  w.ymin[0] = lane_minimum(_mm256_castsi256_si128(ys));
-  w.ymin[1] = lane_minimum(_mm256_extracti128_si256(ys, 1));
-  const __m256i xmin = per_lane(w.xmin);
-  const __m256i d = _mm256_sub_epi16(xs, xmin), dy = _mm256_sub_epi16(ys, per_lane(w.ymin));
+  const __m256i xmin = lane_minimum(xs), ymin = lane_minimum(ys);
+  window_offsets(xmin, ymin, src.stride, 3, w);
+  const __m256i d = _mm256_sub_epi16(xs, xmin), dy = _mm256_sub_epi16(ys, ymin);
   // D in lanes 0-3 and DY in lanes 4-7 of each half. Limits: D <= 3, DY <= 1, a window
   // of 16 bytes from 3 xmin inside the row (xmin <= width - 6), rows read up to max y0 + 1.
   const __m256i dd = _mm256_blend_epi16(d, dy, 0xF0);
@@ -323,7 +321,7 @@ DIVCAM_AVX2 void remap_blocks_bgr(const Plane& src, const StoredRowArgs& row, co
                 wy_b = _mm256_shuffle_epi8(frac, fy_b);
   const __m256i one_a = _mm256_shuffle_epi8(dy_one, dy_a), one_b = _mm256_shuffle_epi8(dy_one, dy_b);
 
-  const WindowRows rows(src, w, 3);
+  const WindowRows rows(src, w);
   prefetch(rows.r0[0], row.prefetch);
   __m256i a[3], b[3];
   for (int r = 0; r < (two_rows ? 3 : 2); ++r) {
@@ -383,6 +381,10 @@ template <int Channels, int Step>
 DIVCAM_AVX2 void remap_row_avx2(const Plane& src, const StoredRowArgs& row) {
   using B = Blocked<Channels, Step>;
   const StoredRow& r = row.row;
+  if (src.stride > 32767) {  // window offsets are 16-bit products
+    for (int u = 0; u < r.width; u += 16) portable_span<Channels, Step>(src, row, u, std::min(u + 16, r.width));
+    return;
+  }
   const Mirror direct = mirror_of(r, false), mirrored = mirror_of(r, true);
   int u = 0;
   for (; u + B::pixels <= r.split; u += B::pixels) B::template run<false>(src, row, direct, u, u);

@@ -442,6 +442,23 @@ TEST(Remap, AcceleratedKernelsAreBitIdenticalToThePortableOnes) {
   }
 }
 
+// Source strides beyond 2^15 bytes take the portable path inside the accelerated kernels
+// (their window offsets are 16-bit products); the output must not change.
+TEST(Remap, AcceleratedKernelsHandleHugeSourceStrides) {
+  const UndistortMap map(model::Normalization(96, 40), model::DivisionModel(-0.3));
+  for (auto [channels, format] : {std::pair{1, PixelFormat::GREY}, {3, PixelFormat::BGR24}}) {
+    const cv::Mat compact = test::random_image(96, 40, channels, 77);
+    cv::Mat wide(40, 40000 / channels, CV_8UC(channels), cv::Scalar::all(5));
+    compact.copyTo(wide(cv::Rect(0, 0, 96, 40)));
+    const cv::Mat padded = wide(cv::Rect(0, 0, 96, 40));
+    ASSERT_GT(padded.step, 32767u);
+    RemapOptions portable{Interpolation::bilinear, 1, 0};
+    portable.portable_kernels = true;
+    EXPECT_EQ(cv::norm(run(map, padded, format, format), run(map, compact, format, format, portable), cv::NORM_INF), 0)
+        << image::name(format);
+  }
+}
+
 TEST(Remap, RejectsMismatchedOrUnsupportedInput) {
   const UndistortMap map(model::Normalization(64, 48), model::DivisionModel(-0.2));
   const cv::Mat grey = test::random_image(64, 48, 1, 11), small = test::random_image(32, 48, 1, 12);
