@@ -37,12 +37,14 @@ nlohmann::json to_json(const Measurement& m, std::uint64_t frame, std::int64_t t
                      {"filtered_distance_m", nullptr},
                      {"q", m.q},
                      {"concurrency_deg", m.concurrency_deg},
+                     {"gauge_tilt_deg", nullptr},
                      {"tracked", m.tracked},
                      {"rails", rails}};
   if (m.ok) {
     out["track_distance_m"] = m.distance_m;
     out["sigma_m"] = m.sigma_m;
   }
+  if (m.gauge_tilt_deg) out["gauge_tilt_deg"] = *m.gauge_tilt_deg;
   if (m.filtered_distance_m) out["filtered_distance_m"] = *m.filtered_distance_m;
   return out;
 }

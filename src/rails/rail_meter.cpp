@@ -96,6 +96,9 @@ RailMeter::RailMeter(const model::Normalization& normalization, double alpha, co
     throw Error("the gauge must be a positive length, got " + std::to_string(options.gauge_m));
   if (!(options.min_distance_m > options.gauge_m) || !(options.max_distance_m > options.min_distance_m))
     throw Error("the plausible track distances must satisfy gauge < min_distance_m < max_distance_m");
+  if (!(options.max_roll_deg >= 0.0 && options.max_roll_deg <= 90.0))
+    throw Error("max_roll_deg must be in [0, 90] degrees (90: no equal-gauge check), got " +
+                std::to_string(options.max_roll_deg));
   if (!options.rails.empty() && options.rails.size() != 4)
     throw Error("rail hints must name all four rails, got " + std::to_string(options.rails.size()));
   for (const RailHint& hint : options.rails)
@@ -187,7 +190,8 @@ bool RailMeter::follow(const cv::Mat& grey, std::vector<Rail>& rails) {
 std::optional<TrackSelection> RailMeter::pick(const std::vector<Rail>& candidates) const {
   if (options_.rails.empty()) {
     SelectionOptions selection{options_.gauge_m, options_.min_distance_m, options_.max_distance_m,
-                               options_.max_concurrency_deg, options_.ground_below_vanishing_point};
+                               options_.max_concurrency_deg, options_.ground_below_vanishing_point,
+                               options_.max_roll_deg};
     return select_tracks(candidates, normalization_, alpha_, selection);
   }
   // With hints: for each hint the nearest candidate, within the tolerance.
@@ -211,6 +215,7 @@ void RailMeter::assess(const std::optional<TrackSelection>& selection, Measureme
   out.ok = false;
   out.flags = kFewerThanFourRails;
   out.distance_m = out.sigma_m = out.q = out.concurrency_deg = 0.0;
+  out.gauge_tilt_deg.reset();
   tracking_ = false;
   if (selection) {
     // Into the order across the tracks, by swaps (a Rail moves without allocating).
@@ -224,6 +229,7 @@ void RailMeter::assess(const std::optional<TrackSelection>& selection, Measureme
     const model::RailDistance& d = selection->distance;
     out.q = d.q;
     out.concurrency_deg = selection->concurrency_deg;
+    out.gauge_tilt_deg = selection->gauge_tilt_deg;
     if (!d.ok()) {
       out.flags |= kNonPositiveQ;
     } else {

@@ -61,11 +61,13 @@ struct Scene {
   double alpha, distance;
   std::array<Vec3, 4> rails;
   std::vector<Segment> clutter;
+  Vec3 kerb;  // a ground line along the tracks, outside the left or the right one
+  double vanishing_row = -1e9;  // pixel row of the rails' vanishing point
 };
 
 Scene random_scene(std::mt19937_64& rng, bool pole) {
   std::uniform_real_distribution<double> alpha(-0.35, 0.0), distance(3.5, 6.0), jitter(-1.0, 1.0);
-  Scene scene{alpha(rng), distance(rng), {}, {}};
+  Scene scene{alpha(rng), distance(rng), {}, {}, Vec3::Zero()};
   synth::Camera camera;
   camera.lens = synth::DivisionLens{scene.alpha};
   synth::RailsSpec spec;
@@ -76,7 +78,11 @@ Scene random_scene(std::mt19937_64& rng, bool pole) {
   view.height += 0.3 * jitter(rng);
   const synth::RailsTruth truth = synth::rails_truth(camera, spec, view);
   for (int k = 0; k < 4; ++k) scene.rails[k] = truth.rails[k].centre.scene_line;
+  if (truth.vanishing_point_px) scene.vanishing_row = truth.vanishing_point_px->y();
   camera.pose = view.pose();
+  std::uniform_real_distribution<double> kerb_offset(2.5, 4.0);
+  const double kerb_x = jitter(rng) < 0.0 ? spec.rail_x(0) - kerb_offset(rng) : spec.rail_x(3) + kerb_offset(rng);
+  scene.kerb = synth::image_line(camera, Vec3(kerb_x, 0.0, 0.0), Vec3(kerb_x, 50.0, 0.0)).scene_line;
   for (double y = 4.0; y < 30.0; y += 2.3) {
     for (const double centre : {0.0, scene.distance}) {  // a sleeper of each track
       const Vec3 a(centre - 1.3, y, 0.0), b(centre + 1.3, y, 0.0);
@@ -193,6 +199,41 @@ TEST(TrackSelection, Eq28PicksTheFourRailsAndGivesTheTrueDistance) {
     EXPECT_LT(std::abs(selection->distance.distance - scene.distance), 4.0 * selection->distance.sigma + 1e-4);
     EXPECT_LT(selection->concurrency_deg, 0.05);
   }
+}
+
+// A kerb along the tracks is concurrent with the rails and may outnumber a rail's points;
+// the equal gauges of the two tracks tell it from the rail it would replace. (Two kerbs
+// at the same offset outside both tracks would pass as tracks of a wider gauge: no
+// geometry tells those apart.)
+TEST(TrackSelection, EqualGaugesRejectAKerbInARailsPlace) {
+  std::mt19937_64 rng(15);
+  int kerb_won_unchecked = 0;
+  for (int trial = 0; trial < 12; ++trial) {
+    const Scene scene = random_scene(rng, trial % 2 == 1);
+    RailFitter fitter(kNorm, scene.alpha);
+    std::vector<Rail> candidates;
+    std::vector<Vec3> lines(scene.rails.begin(), scene.rails.end());
+    lines.push_back(scene.kerb);
+    for (const Vec3& line : lines) {
+      auto points = points_on(line, scene.alpha, 0.2, rng);
+      std::erase_if(points, [&](const RidgePoint& p) { return p.pixel.y() < scene.vanishing_row + 5.0; });  // ground only
+      if (candidates.size() >= 4) points.insert(points.end(), points.begin(), points.end());  // a kerb: more support
+      if (auto rail = fitter.refine(line, points, fitter.normalize(points))) candidates.push_back(*rail);
+    }
+    ASSERT_EQ(candidates.size(), 5u) << "trial " << trial;
+    const auto selection = select_tracks(candidates, kNorm, scene.alpha, {});
+    ASSERT_TRUE(selection) << "trial " << trial;
+    EXPECT_EQ(selection->rails, (std::array<int, 4>{0, 1, 2, 3})) << "trial " << trial;
+    EXPECT_NEAR(selection->distance.distance, scene.distance, 0.005) << "trial " << trial;
+    ASSERT_TRUE(selection->gauge_tilt_deg);
+    EXPECT_LT(std::abs(*selection->gauge_tilt_deg), 0.2) << "the scene has no roll";
+    SelectionOptions unchecked;
+    unchecked.max_roll_deg = 90.0;
+    const auto without = select_tracks(candidates, kNorm, scene.alpha, unchecked);
+    ASSERT_TRUE(without);
+    if (without->rails != selection->rails) ++kerb_won_unchecked;
+  }
+  EXPECT_GT(kerb_won_unchecked, 6) << "without the check the kerb's support wins";
 }
 
 }  // namespace

@@ -10,7 +10,7 @@
 namespace divcam::rails {
 
 // {frame, t_ns, ok, flags: [names], track_distance_m, sigma_m, filtered_distance_m, q,
-//  concurrency_deg, tracked, rails: [{centre: [n_x, n_y, s], centre_covariance: [9],
+//  concurrency_deg, gauge_tilt_deg, tracked, rails: [{centre: [n_x, n_y, s], centre_covariance: [9],
 //  line: [a, b, c], rms_px, extent_px, width_px, points: [[u, v], ...]}]}.
 // track_distance_m and sigma_m are null unless ok. `max_points` caps the points listed
 // per rail (evenly subsampled); 0 lists all.

@@ -51,10 +51,11 @@ struct RailMeterOptions {
   RidgeOptions ridges;
   HoughOptions hough;
   RailFitOptions fit;
-  double min_distance_m = 2.0;
+  double min_distance_m = 2.6;  // see SelectionOptions
   double max_distance_m = 12.0;
   double max_concurrency_deg = 1.0;
   bool ground_below_vanishing_point = true;  // see SelectionOptions
+  double max_roll_deg = 5.0;                 // see SelectionOptions
   double max_sigma_m = 0.05;
   // Hints: search only inside these regions (pixels), and/or take the four rails that
   // pass nearest these positions (exactly four hints, in any order).
@@ -74,6 +75,7 @@ struct Measurement {
   double sigma_m = 0.0;
   double q = 0.0;
   double concurrency_deg = 0.0;
+  std::optional<double> gauge_tilt_deg;       // TrackSelection::gauge_tilt_deg
   std::optional<double> filtered_distance_m;  // median of recent ok distances
   std::vector<Rail> rails;                    // up to four, in order across the tracks
   bool tracked = false;                       // found by tracking rather than a full search

@@ -3,8 +3,12 @@
 // The four rails are parallel lines of the ground plane, so their scene-plane lines are
 // concurrent (they meet in the vanishing point) and their circle centres collinear.
 // Ordered across the tracks, rails 1, 2 and 3, 4 are the pairs spaced by the gauge, and
-// d = sqrt((m1, m4; m3, m2)) g (Eq. 28). Other straight edges (sleepers, kerbs, road
-// markings) fail the concurrency test, cover short arcs or give an implausible distance.
+// d = sqrt((m1, m4; m3, m2)) g (Eq. 28). Sleepers fail the concurrency test or cover
+// short arcs. Kerbs, lane edges and road markings along the tracks are concurrent with
+// the rails, and any four concurrent lines give some d by Eq. 28 (four lines have one
+// cross-ratio, which Eq. 28 spends on d/g). What rejects them is that both tracks have
+// the same gauge, checked against a second piece of geometry, the horizon (see
+// gauge_tilt_deg below).
 #pragma once
 
 #include <array>
@@ -19,7 +23,11 @@ namespace divcam::rails {
 
 struct SelectionOptions {
   double gauge_m = 1.5;
-  double min_distance_m = 2.0;     // plausible track distances, in the unit of the gauge
+  // Plausible track distances, in the unit of the gauge. Two vehicles of at least 2.2 m
+  // width must pass with some clearance, so no two tracks are closer than about 2.6 m
+  // (tram tracks 2.8 m and more, main lines 3.5 m and more); this also rejects a kerb or
+  // the inner strip of a grooved rail passing for the rail of a narrow "track".
+  double min_distance_m = 2.6;
   double max_distance_m = 12.0;
   double max_concurrency_deg = 1.0;  // a rail's angle off the common vanishing point
   // Rails lie on the ground, below the horizon: their points lie below (larger image rows
@@ -27,6 +35,10 @@ struct SelectionOptions {
   // overhead wires, which are concurrent with the rails too. Off for a camera mounted
   // upside down.
   bool ground_below_vanishing_point = true;
+  // The camera's largest roll: four rails must have equal gauges on a transversal at
+  // most this far from the image horizontal (TrackSelection::gauge_tilt_deg). 90 turns
+  // the check off.
+  double max_roll_deg = 5.0;
 };
 
 struct TrackSelection {
@@ -36,10 +48,19 @@ struct TrackSelection {
   // The largest angle (degrees) by which a rail misses the common vanishing point: between
   // its scene-plane line and the line from its point centroid to that point.
   double concurrency_deg = 0.0;
+  // Equal gauges. On a transversal parallel to the horizon the undistorted image is an
+  // affine copy of the ground line beneath it (that ground line is parallel to the image
+  // plane), so there the image spacings of rails 1, 2 and of 3, 4 are equal, both being
+  // g (over the same cosine of the crossing angle). For a camera without roll the horizon
+  // is horizontal in the undistorted image. This is the tilt (degrees, from the image
+  // rows) of the transversal direction nearest the rows on which the two spacings are
+  // equal, i.e. the roll the four lines imply; std::nullopt when there is none within
+  // 45 degrees. A kerb in a rail's place implies a large roll.
+  std::optional<double> gauge_tilt_deg;
 };
 
 // The best four candidates: concurrent within max_concurrency_deg, q > 0 with a distance
-// in range, and the most ridge points among those. std::nullopt if no four qualify.
+// in range, equal gauges within max_roll_deg, and the most ridge points among those. std::nullopt if no four qualify.
 std::optional<TrackSelection> select_tracks(std::span<const Rail> candidates, const model::Normalization& normalization,
                                             double alpha, const SelectionOptions& options);
 

@@ -31,8 +31,9 @@ struct MeasureOptions {
   std::string polarity = "bright";
   std::vector<std::string> regions;
   std::vector<std::string> rails;
-  double min_distance = 2.0;
+  double min_distance = 2.6;
   double max_distance = 12.0;
+  double max_roll = 5.0;
   std::size_t json_points = 200;
   std::uint64_t max_frames = 0;
 };
@@ -137,6 +138,7 @@ int run_measure(const MeasureOptions& o) {
   for (const std::string& rail : o.rails) options.rails.push_back(parse_rail_hint(rail));
   options.min_distance_m = o.min_distance;
   options.max_distance_m = o.max_distance;
+  options.max_roll_deg = o.max_roll;
 
   model::Vec2 centre_px = model::Vec2::Zero();
   const double alpha = alpha_of(o, grey.cols, grey.rows, centre_px);
@@ -183,6 +185,9 @@ const CommandRegistration registration{
       app.add_option("--rail", o->rails, "approximate rail position U,V[;U,V...] (pixels; give all four)");
       app.add_option("--min-distance", o->min_distance, "smallest plausible track distance in metres");
       app.add_option("--max-distance", o->max_distance, "largest plausible track distance in metres");
+      app.add_option("--max-roll", o->max_roll,
+                     "largest camera roll in degrees: without hints, four rails must have equal gauges on "
+                     "a transversal at most this far from the image rows (90: no check)");
       app.add_option("--json-points", o->json_points, "at most this many points per rail in --json (0: all)");
       app.add_option("--max-frames", o->max_frames, "stop after this many frames (0: all)");
       return [o] { return run_measure(*o); };

@@ -1,0 +1,68 @@
+// The rail meter on a real frame: ../shared/data/real/pilsen_tram_frame_0019880.png, a
+// tram's forward view with two grooved-rail tracks in asphalt, kerbs and lane edges
+// parallel to them, rain on the windscreen. No ground truth exists; the rails' image
+// positions were checked by hand on row profiles of the frame (the bright rail heads).
+#include <gtest/gtest.h>
+
+#include <array>
+#include <cmath>
+#include <opencv2/imgcodecs.hpp>
+#include <string>
+
+#include "divcam/model/circle.hpp"
+#include "divcam/rails/rail_meter.hpp"
+
+namespace divcam::rails {
+namespace {
+
+const std::string kPilsen = std::string(DIVCAM_SOURCE_DIR) + "/../shared/data/real/pilsen_tram_frame_0019880.png";
+
+// Hand-checked rail-head positions (u, v) in pixels, rails left to right.
+const std::array<std::vector<cv::Point2d>, 4> kRails = {{
+    {{310, 350}, {246, 400}, {185, 450}, {130, 500}},
+    {{427, 350}, {327, 450}, {281, 500}, {195, 600}},
+    {{644, 400}, {630, 450}, {616, 500}, {591, 600}},
+    {{808, 400}, {818, 450}, {828, 500}, {842, 600}},
+}};
+
+cv::Mat pilsen() {
+  cv::Mat grey = cv::imread(kPilsen, cv::IMREAD_GRAYSCALE);
+  if (grey.empty()) ADD_FAILURE() << "cannot read " << kPilsen;
+  return grey;
+}
+
+double gap_px(const Rail& rail, const cv::Point2d& p, const model::Normalization& norm, double alpha) {
+  const auto d = model::signed_distance_to_distorted_line(rail.line, alpha, norm.to_normalized({p.x, p.y}));
+  return d ? std::abs(*d) * norm.pixels_per_unit() : 1e9;
+}
+
+TEST(RailMeterReal, PilsenFindsTheFourRailsWithoutHints) {
+  const cv::Mat grey = pilsen();
+  ASSERT_FALSE(grey.empty());
+  const model::Normalization norm(grey.cols, grey.rows);
+  const double alpha = -0.2;  // a guess: the lens is unknown
+  RailMeter meter(norm, alpha);
+  const Measurement m = meter.measure(grey);
+  ASSERT_TRUE(m.ok) << "flags " << m.flags;
+  ASSERT_EQ(m.rails.size(), 4u);
+  for (int k = 0; k < 4; ++k)
+    for (const cv::Point2d& p : kRails[k])
+      // Within 3 px where the rails have points; up to 10 px at the ends, where the arc of
+      // the guessed alpha bends less than the lens (the rails are 150 px apart and more).
+      EXPECT_LT(gap_px(m.rails[k], p, norm, alpha), 12.0) << "rail " << k << " at (" << p.x << ", " << p.y << ")";
+  EXPECT_GT(m.distance_m, 3.0);
+  EXPECT_LT(m.distance_m, 5.0);
+  EXPECT_LT(m.sigma_m, 0.02);
+  ASSERT_TRUE(m.gauge_tilt_deg);
+  EXPECT_LT(std::abs(*m.gauge_tilt_deg), 10.0);
+
+  // Without the equal-gauge check a kerb takes the outer left rail's place (docs/accuracy.md).
+  RailMeterOptions unchecked;
+  unchecked.max_roll_deg = 90.0;
+  const Measurement kerb = RailMeter(norm, alpha, unchecked).measure(grey);
+  ASSERT_EQ(kerb.rails.size(), 4u);
+  EXPECT_GT(gap_px(kerb.rails[0], kRails[0][1], norm, alpha), 50.0) << "the check is what finds the rail";
+}
+
+}  // namespace
+}  // namespace divcam::rails
