@@ -85,6 +85,20 @@ divcam_shm_measurement to_shm(const rails::Measurement& m) {
   return out;
 }
 
+// What /status, STATUS= and the summary show of the latest measurement: scalars only, so
+// that handing it over needs no allocation (the rails stay in the processing thread).
+struct LatestMeasurement {
+  bool ok = false;
+  std::uint32_t flags = 0;
+  double distance_m = 0.0;
+  double sigma_m = 0.0;
+  std::optional<double> filtered_distance_m;
+  double best_distance_m() const { return filtered_distance_m.value_or(distance_m); }
+};
+
+// Threads are named for `top -H` and `ps -L` (and the allocation test tells them apart).
+void name_thread(const char* name) { pthread_setname_np(pthread_self(), name); }
+
 }  // namespace
 
 struct Node::Impl {
@@ -103,9 +117,9 @@ struct Node::Impl {
   std::atomic<bool> processing_done{false};
   std::atomic<std::uint64_t> frames_processed{0};
 
-  std::mutex state_mutex;  // guards stop_reason, last_measurement, calibration_status
+  std::mutex state_mutex;  // guards stop_reason, latest, calibration_status
   std::string stop_reason;
-  rails::Measurement last_measurement;
+  LatestMeasurement latest;
   std::string calibration_status;
 
   std::atomic<std::shared_ptr<const LensState>> lens;
@@ -118,6 +132,10 @@ struct Node::Impl {
   std::optional<shm::Producer> producer;
   std::unique_ptr<rails::RailMeter> meter;
   const LensState* meter_lens = nullptr;
+  // Reused from frame to frame, so that the steady state allocates nothing.
+  rails::Measurement measured;
+  image::PixelFormat out_format = image::PixelFormat::GREY;
+  remap::RemapOptions remap_options;
   cv::Mat grey, converted;
   image::Frame decoded;
 
@@ -197,6 +215,7 @@ struct Node::Impl {
   // -- the threads ----------------------------------------------------------------------
 
   void capture_loop() {
+    name_thread("divcam-capture");
     std::uint64_t captured = 0;
     try {
       while (!stop) {
@@ -231,6 +250,7 @@ struct Node::Impl {
   }
 
   void processing_loop() {
+    name_thread("divcam-process");
     try {
       while (!stop) {
         if (!mailbox.take(kReadTimeout)) {
@@ -275,7 +295,6 @@ struct Node::Impl {
       calibrate_with(grey);
       return;
     }
-    const auto out_format = *image::parse_pixel_format(config.undistort.format);
     if (!producer) {
       shm::ProducerConfig pc;
       pc.slots = static_cast<std::uint32_t>(config.publish.slots);
@@ -294,10 +313,8 @@ struct Node::Impl {
 
     const auto t0 = Clock::now();
     const shm::SlotWriter slot = producer->begin_frame();
-    remap::RemapOptions options;
-    options.threads = config.undistort.threads;
     remap::remap(*current->map, remappable(frame, out_format),
-                 {out_format, {slot.pixels, slot.capacity}, slot.stride}, options);
+                 {out_format, {slot.pixels, slot.capacity}, slot.stride}, remap_options);
     const auto t1 = Clock::now();
     metrics.undistort.observe(std::chrono::duration<double>(t1 - t0).count());
     offer_snapshot(slot, out_format);
@@ -317,16 +334,18 @@ struct Node::Impl {
             model::Normalization(info.width, info.height, current->center_px), current->alpha, ro);
         meter_lens = current.get();
       }
-      const rails::Measurement m = meter->measure(grey);
+      meter->measure(grey, measured);
+      const rails::Measurement& m = measured;
       metrics.measure.observe(std::chrono::duration<double>(Clock::now() - t1).count());
       measurement = to_shm(m);
+      const LatestMeasurement summary{m.ok, m.flags, m.distance_m, m.sigma_m, m.filtered_distance_m};
       if (m.ok) {
         metrics.measurements_ok++;
-        metrics.track_distance_m = m.filtered_distance_m.value_or(m.distance_m);
+        metrics.track_distance_m = summary.best_distance_m();
         metrics.track_distance_sigma_m = m.sigma_m;
       }
       std::lock_guard lock(state_mutex);
-      last_measurement = m;
+      latest = summary;
     } else {
       measurement.flags |= DIVCAM_SHM_MEAS_RAILS_DISABLED;
     }
@@ -370,28 +389,26 @@ struct Node::Impl {
     }
     std::lock_guard lock(state_mutex);
     if (!calibration_status.empty() && !lens.load()) j["calibration"] = calibration_status;
-    j["measurement"] = {{"ok", last_measurement.ok},
-                        {"track_distance_m", last_measurement.distance_m},
-                        {"sigma_m", last_measurement.sigma_m},
-                        {"flags", rails::flag_names(last_measurement.flags)}};
+    j["measurement"] = {{"ok", latest.ok},
+                        {"track_distance_m", latest.distance_m},
+                        {"sigma_m", latest.sigma_m},
+                        {"flags", rails::flag_names(latest.flags)}};
     return j.dump();
   }
 
-  std::string status_line(double fps) {
-    char text[256];
-    if (const auto l = lens.load()) {
-      std::lock_guard lock(state_mutex);
-      if (last_measurement.ok) {
-        std::snprintf(text, sizeof text, "%.1f fps, alpha %.4f, track distance %.3f +- %.3f m", fps, l->alpha,
-                      last_measurement.filtered_distance_m.value_or(last_measurement.distance_m),
-                      last_measurement.sigma_m);
-      } else {
-        std::snprintf(text, sizeof text, "%.1f fps, alpha %.4f, no trusted track distance", fps, l->alpha);
-      }
-      return text;
-    }
+  // STATUS= once a second, written into `text` (no allocation while running).
+  void status_line(double fps, char (&text)[256]) {
+    const auto l = lens.load();
     std::lock_guard lock(state_mutex);
-    return calibration_status.empty() ? std::string("waiting for frames") : calibration_status;
+    if (l && latest.ok) {
+      std::snprintf(text, sizeof text, "%.1f fps, alpha %.4f, track distance %.3f +- %.3f m", fps, l->alpha,
+                    latest.best_distance_m(), latest.sigma_m);
+    } else if (l) {
+      std::snprintf(text, sizeof text, "%.1f fps, alpha %.4f, no trusted track distance", fps, l->alpha);
+    } else {
+      std::snprintf(text, sizeof text, "%s",
+                    calibration_status.empty() ? "waiting for frames" : calibration_status.c_str());
+    }
   }
 
   void reload() {
@@ -452,6 +469,12 @@ NodeSummary Node::run() {
   so.real_time = s.config.source.real_time;
   s.source = capture::open_source(s.config.source.uri, so);
   s.info = s.source->info();
+  if (const auto format = image::parse_pixel_format(s.config.undistort.format)) {
+    s.out_format = *format;
+  } else {
+    throw Error("[undistort] format '" + s.config.undistort.format + "' is not a pixel format");
+  }
+  s.remap_options.threads = s.config.undistort.threads;
   spdlog::info("source {} ({}): {} {}x{} at {:.1f} fps", s.info.uri, s.info.backend,
                image::name(s.info.format), s.info.width, s.info.height, s.info.fps);
   if (auto l = s.configured_lens(s.config)) s.install_lens(std::move(l));
@@ -508,7 +531,9 @@ NodeSummary Node::run() {
       fps = static_cast<double>(metrics_.frames_published - status_published) / seconds;
       status_published = metrics_.frames_published;
       last_status = now;
-      s.notifier.status(s.status_line(fps));
+      char status[256];
+      s.status_line(fps, status);
+      s.notifier.status(status);
     }
   }
 
@@ -534,9 +559,9 @@ NodeSummary Node::run() {
   {
     std::lock_guard lock(s.state_mutex);
     summary.stop_reason = s.stop_reason;
-    if (s.last_measurement.ok || s.last_measurement.filtered_distance_m) {
-      summary.track_distance_m = s.last_measurement.filtered_distance_m.value_or(s.last_measurement.distance_m);
-      summary.sigma_m = s.last_measurement.sigma_m;
+    if (s.latest.ok || s.latest.filtered_distance_m) {
+      summary.track_distance_m = s.latest.best_distance_m();
+      summary.sigma_m = s.latest.sigma_m;
     }
   }
   summary.truth_alpha = metadata_number(s.info, "truth.alpha");

@@ -4,7 +4,7 @@
 #pragma once
 
 #include <chrono>
-#include <string>
+#include <string_view>
 
 namespace divcam::daemon {
 
@@ -15,7 +15,7 @@ class ServiceNotifier {
   void ready() const;
   void reloading() const;
   void stopping() const;
-  void status(const std::string& text) const;
+  void status(std::string_view text) const;  // no allocation: called while frames flow
   void watchdog() const;
 
   // The interval systemd expects WATCHDOG=1 within ($WATCHDOG_USEC), zero when the
@@ -23,7 +23,7 @@ class ServiceNotifier {
   std::chrono::microseconds watchdog_interval() const { return watchdog_interval_; }
 
  private:
-  void send(const std::string& message) const;
+  void send(const char* message) const;
   std::chrono::microseconds watchdog_interval_{0};
 };
 
