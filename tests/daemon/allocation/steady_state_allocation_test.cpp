@@ -182,7 +182,6 @@ struct Case {
   const char* source;  // a synth: URI
   const char* format;  // [undistort] format
   bool rails;
-  int threads;         // [undistort] threads
 };
 
 void PrintTo(const Case& c, std::ostream* os) { *os << c.name; }
@@ -239,7 +238,7 @@ TEST_P(SteadyStateAllocation, NoAllocationPerFrameInThePipelineThreads) {
   config.source.lossless = false;  // the live path: the freshest frame wins, the rest are dropped
   config.calibration.alpha = -0.2;  // the synthetic lens
   config.undistort.format = c.format;
-  config.undistort.threads = c.threads;
+  config.undistort.threads = 1;  // more: cv::parallel_for_ allocates its job on every call
   config.rails.enabled = c.rails;
   config.publish.shm_name = "divcam-alloc-test-" + std::to_string(getpid());
   config.http.enabled = false;  // its server thread is not part of the pipeline
@@ -286,12 +285,12 @@ TEST_P(SteadyStateAllocation, NoAllocationPerFrameInThePipelineThreads) {
 
 INSTANTIATE_TEST_SUITE_P(
     Pipeline, SteadyStateAllocation,
-    ::testing::Values(Case{"YuyvToGreyNoRails", "synth:rails?size=640x360&fps=60&loop=30&motion=0", "GREY", false, 1},
-                      Case{"YuyvToBgrNoRails", "synth:rails?size=640x360&fps=60&loop=30&motion=0", "BGR24", false, 1},
-                      Case{"GreyToGreyNoRails", "synth:rails?size=640x360&fps=60&loop=30&format=GREY", "GREY", false,
-                           1},
-                      Case{"YuyvToGreyWithRails", "synth:rails?size=640x360&fps=60&loop=30&motion=0", "GREY", true, 1},
-                      Case{"MovingYuyvToGreyWithRails", "synth:rails?size=640x360&fps=60&loop=30", "GREY", true, 1}),
+    ::testing::Values(Case{"YuyvToGreyNoRails", "synth:rails?size=640x360&fps=60&loop=30&motion=0", "GREY", false},
+                      Case{"YuyvToBgrNoRails", "synth:rails?size=640x360&fps=60&loop=30&motion=0", "BGR24", false},
+                      Case{"GreyToGreyNoRails", "synth:rails?size=640x360&fps=60&loop=30&format=GREY", "GREY", false},
+                      Case{"YuyvToYuyvNoRails", "synth:rails?size=640x360&fps=60&loop=30&motion=0", "YUYV", false},
+                      Case{"YuyvToGreyWithRails", "synth:rails?size=640x360&fps=60&loop=30&motion=0", "GREY", true},
+                      Case{"MovingYuyvToGreyWithRails", "synth:rails?size=640x360&fps=60&loop=30", "GREY", true}),
     [](const auto& info) { return std::string(info.param.name); });
 
 }  // namespace
