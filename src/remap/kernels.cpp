@@ -94,13 +94,14 @@ int sample_precise(const Plane& s, int step, int channel, SourcePosition p) {
   }
 }
 
-// Chroma positions carry one bit more than luma positions: a chroma plane at half the
-// luma resolution keeps the LUT's full precision (1/512 chroma px = 1/256 luma px).
-constexpr int kChromaBits = kBits + 1;
+// Chroma positions are in chroma pixels with the LUT's kBits fractional bits (1/256
+// chroma px), rounded from the luma positions: the 16-bit arithmetic of the luma
+// kernels then serves chroma too, at the same accuracy.
+constexpr int kChromaBits = kBits;
 
 // The YUYV chroma plane: sample m of a row holds U at byte 4m+1 and V at 4m+3, co-sited
-// with luma pixel 2m, so luma position x is chroma position x/2: the luma fixed-point x
-// is the chroma x with kChromaBits. Clamped: the last luma column lies half a chroma
+// with luma pixel 2m, so luma position x is chroma position x/2 (rounded half up in
+// fixed point; the row is the same). Clamped: the last luma column lies half a chroma
 // sample past the last chroma sample.
 Plane yuyv_chroma(const Plane& yuyv) { return {yuyv.data, yuyv.stride, yuyv.width / 2, yuyv.height}; }
 
@@ -109,7 +110,7 @@ SourcePosition clamp_chroma(const Plane& s, std::int32_t x, std::int32_t y) {
 }
 
 SourcePosition yuyv_chroma_position(const Plane& chroma, SourcePosition luma) {
-  return clamp_chroma(chroma, luma.x, luma.y * 2);
+  return clamp_chroma(chroma, (luma.x + 1) >> 1, luma.y);
 }
 
 // OpenCV's BT.601 limited-range YUV -> RGB in 20-bit fixed point (modules/imgproc,
@@ -367,9 +368,9 @@ void remap_row_nv12_chroma(const Plane& uv, const RowArgs& top, const SourcePosi
       out[0] = out[1] = kNeutralChroma;
       continue;
     }
-    // In chroma units with kChromaBits: x/2 is the mean luma x, (y - 1/2)/2 the mean luma y
-    // less half a luma pixel.
-    const SourcePosition c = clamp_chroma(uv, (a.x + b.x) >> 1, (a.y + b.y - kOne) >> 1);
+    // In chroma units (rounded half up): x/2 of the mean luma x, (y - 1/2)/2 of the mean
+    // luma y.
+    const SourcePosition c = clamp_chroma(uv, (a.x + b.x + 2) >> 2, (a.y + b.y - kOne + 2) >> 2);
     out[0] = sample<kChromaBits, Nearest>(uv, 2, 0, c);
     out[1] = sample<kChromaBits, Nearest>(uv, 2, 1, c);
   }

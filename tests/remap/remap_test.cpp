@@ -429,6 +429,7 @@ TEST(Remap, AcceleratedKernelsAreBitIdenticalToThePortableOnes) {
                   nv12 = scene(kind, width, height * 3 / 2, 1, 120 + trial), bgr = scene(kind, width, height, 3, 160 + trial);
     for (auto [src, in, out] : {std::tuple{grey, PixelFormat::GREY, PixelFormat::GREY},
                                 {bgr, PixelFormat::BGR24, PixelFormat::BGR24},
+                                {yuyv, PixelFormat::YUYV, PixelFormat::YUYV},
                                 {yuyv, PixelFormat::YUYV, PixelFormat::GREY},
                                 {nv12, PixelFormat::NV12, PixelFormat::NV12}}) {
       RemapOptions portable{Interpolation::bilinear, 1, 17};
