@@ -212,6 +212,14 @@ void portable_span(const Plane& src, const StoredRowArgs& row, int u0, int u1) {
   if constexpr (K == Kind::yuyv) remap_row_yuyv<false>(src, args);
 }
 
+// The stored entries a few blocks ahead in the direction the row part runs: the frame
+// and its output evict them from the cache between the rows that share them.
+template <bool Reversed>
+inline void prefetch_entries(const SourcePosition* entries) {
+  constexpr std::ptrdiff_t ahead = 64 * static_cast<std::ptrdiff_t>(sizeof(SourcePosition));
+  prefetch(reinterpret_cast<const std::uint8_t*>(entries), Reversed ? -ahead : ahead);
+}
+
 // The source row pointers of the windows of both lanes.
 struct WindowRows {
   const std::uint8_t* r0[2];
@@ -230,6 +238,7 @@ DIVCAM_INLINE_AVX2 __m256i interpolate_single(const Plane& src, const StoredRowA
                    right = tap_shuffle<Step>(_mm256_add_epi16(left_index, _mm256_set1_epi16(Step)));
   const WindowRows rows(src, b.w);
   prefetch(rows.r0[0], row.prefetch);
+  prefetch(rows.r0[1], row.prefetch);
   __m256i value[3];
   for (int r = 0; r < (b.two_rows ? 3 : 2); ++r) {
     const std::uint8_t* w0 = rows.r0[0] + r * rows.stride;
@@ -262,6 +271,7 @@ DIVCAM_AVX2 void remap_blocks_single(const Plane& src, const StoredRowArgs& row,
   // must exist too.
   Blocks b;
   const SourcePosition* entries = row.row.entries + j;
+  prefetch_entries<Reversed>(entries);
   decode(entries, entries + 8, mirror, src, Step, src.width - 16, src.height - 2, b);
   if (!b.w.ok[0] && !b.w.ok[1]) {
     portable_span<kind>(src, row, u, u + 16);
@@ -328,6 +338,7 @@ DIVCAM_INLINE_AVX2 void decode_quads(__m256i c0, __m256i c1, const Plane& src, i
 template <bool Reversed>
 DIVCAM_AVX2 void remap_blocks_bgr(const Plane& src, const StoredRowArgs& row, const Mirror& mirror, int u, int j) {
   const SourcePosition* p = row.row.entries + j;
+  prefetch_entries<Reversed>(p);
   Quads quads;
   // A window of 16 bytes from 3 xmin inside the row: xmin <= width - 6.
   decode_quads(load_positions(p, p + 4, mirror), load_positions(p + 2, p + 6, mirror), src, 3, 3, src.width - 6,
@@ -361,6 +372,7 @@ DIVCAM_AVX2 void remap_blocks_bgr(const Plane& src, const StoredRowArgs& row, co
 
   const WindowRows rows(src, w);
   prefetch(rows.r0[0], row.prefetch);
+  prefetch(rows.r0[1], row.prefetch);
   __m256i a[3], b[3];
   for (int r = 0; r < (quads.two_rows ? 3 : 2); ++r) {
     const __m256i window = load_windows(rows.r0[0] + r * rows.stride, rows.r0[1] + r * rows.stride);
@@ -411,6 +423,7 @@ template <bool Reversed>
 DIVCAM_AVX2 void remap_blocks_yuyv(const Plane& src, const StoredRowArgs& row, const Mirror& mirror, int u, int j) {
   Blocks b;
   const SourcePosition* entries = row.row.entries + j;
+  prefetch_entries<Reversed>(entries);
   decode(entries, entries + 8, mirror, src, 2, src.width - 16, src.height - 2, b);
   // The even output pixels are the even entries, or the odd ones of a reversed row part.
   const __m256i e0 = Reversed ? _mm256_unpackhi_epi64(b.q[0], b.q[1]) : _mm256_unpacklo_epi64(b.q[0], b.q[1]);
