@@ -124,12 +124,21 @@ Measurement RailMeter::measure(const cv::Mat& grey) {
   return m;
 }
 
-void RailMeter::measure(const cv::Mat& grey, Measurement& out) {
+void RailMeter::check_frame(const cv::Mat& grey) const {
   if (grey.type() != CV_8UC1)
     throw Error("RailMeter::measure needs an 8-bit grey frame, got OpenCV type " + std::to_string(grey.type()));
   if (grey.cols != normalization_.width() || grey.rows != normalization_.height())
     throw Error("frame is " + std::to_string(grey.cols) + "x" + std::to_string(grey.rows) + ", the meter was set up for " +
                 std::to_string(normalization_.width()) + "x" + std::to_string(normalization_.height()));
+}
+
+std::vector<Rail> RailMeter::lines(const cv::Mat& grey) {
+  check_frame(grey);
+  return search(grey);
+}
+
+void RailMeter::measure(const cv::Mat& grey, Measurement& out) {
+  check_frame(grey);
   if (options_.track && tracking_ && follow(grey, out.rails)) {
     assess(measure_tracks(out.rails, {0, 1, 2, 3}, normalization_, alpha_, options_.gauge_m), out);
     out.tracked = true;

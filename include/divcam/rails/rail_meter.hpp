@@ -93,6 +93,10 @@ class RailMeter {
   void measure(const cv::Mat& grey_distorted_frame, Measurement& out);
   Measurement measure(const cv::Mat& grey_distorted_frame);
 
+  // Every distinct straight scene line the full search finds in a frame (rails, sleeper
+  // edges, kerbs): the candidates the four rails are picked from.
+  std::vector<Rail> lines(const cv::Mat& grey_distorted_frame);
+
   // Forgets the tracked rails and the filter (e.g. after a cut in the stream).
   void reset();
 
@@ -106,6 +110,7 @@ class RailMeter {
     model::Vec3 line;
     double low, high;
   };
+  void check_frame(const cv::Mat& grey) const;
   std::vector<Rail> search(const cv::Mat& grey);
   bool follow(const cv::Mat& grey, std::vector<Rail>& rails);
   // Flags, distance and filter for the rails in `out` ordered by `selection`.

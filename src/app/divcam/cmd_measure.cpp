@@ -1,7 +1,8 @@
 // `divcam measure`: the distance between two parallel tracks, measured on the distorted
 // frames of INPUT (paper, Sec. 4.9-4.11, Eq. 28).
-#include <cstdio>
 #include <chrono>
+#include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <iostream>
 #include <memory>
@@ -13,6 +14,7 @@
 #include "divcam/capture/frame_source.hpp"
 #include "divcam/core/error.hpp"
 #include "divcam/image/convert.hpp"
+#include "divcam/rails/alpha_estimate.hpp"
 #include "divcam/rails/measurement_json.hpp"
 #include "divcam/rails/overlay.hpp"
 #include "divcam/rails/rail_meter.hpp"
@@ -25,6 +27,7 @@ struct MeasureOptions {
   std::string input;
   std::optional<double> alpha;
   std::string calib;
+  bool estimate_alpha = false;
   double gauge = 1.5;
   bool json = false;
   std::string overlay;
@@ -113,6 +116,7 @@ rails::RailHint parse_rail_hint(const std::string& text) {
 
 double alpha_of(const MeasureOptions& o, int width, int height, model::Vec2& centre_px) {
   if (o.alpha) return *o.alpha;
+  if (o.estimate_alpha) return 0.0;  // estimated once the options are set
   const calib::Calibration c = calib::read_calibration(o.calib);
   if (c.width != width || c.height != height)
     throw Error(o.calib + " holds for " + std::to_string(c.width) + "x" + std::to_string(c.height) + " frames, " +
@@ -122,7 +126,8 @@ double alpha_of(const MeasureOptions& o, int width, int height, model::Vec2& cen
 }
 
 int run_measure(const MeasureOptions& o) {
-  if (o.alpha.has_value() == !o.calib.empty()) throw Error("give exactly one of --alpha A and --calib FILE");
+  if (int(o.alpha.has_value()) + int(!o.calib.empty()) + int(o.estimate_alpha) != 1)
+    throw Error("give exactly one of --alpha A, --calib FILE and --estimate-alpha");
   Frames frames(o.input, o.max_frames);
   cv::Mat grey;
   std::int64_t t_ns = 0;
@@ -141,16 +146,35 @@ int run_measure(const MeasureOptions& o) {
   options.max_roll_deg = o.max_roll;
 
   model::Vec2 centre_px = model::Vec2::Zero();
-  const double alpha = alpha_of(o, grey.cols, grey.rows, centre_px);
+  double alpha = alpha_of(o, grey.cols, grey.rows, centre_px);
   const model::Normalization normalization(grey.cols, grey.rows, centre_px);
+  std::optional<rails::AlphaEstimate> estimate;
+  if (o.estimate_alpha) {
+    // From the first frame's straight lines, then kept for the stream (one lens).
+    rails::AlphaEstimateOptions estimation;
+    estimation.meter = options;
+    estimate = rails::estimate_alpha(grey, normalization, estimation);
+    alpha = estimate->alpha;
+    if (!o.json)
+      std::printf("alpha estimated: %.4f +- %.4f from %d straight lines (%zu points, %.2f px rms)\n", alpha,
+                  estimate->sigma, estimate->lines, estimate->points, estimate->rms_px);
+  }
   rails::RailMeter meter(normalization, alpha, options);
   rails::Measurement m;
   cv::Mat last;
   std::uint64_t frame = 0;
   do {
-    m = meter.measure(grey);
+    meter.measure(grey, m);
+    // An estimated alpha's uncertainty, carried into sigma_d.
+    std::optional<double> alpha_part;
+    if (estimate && (alpha_part = rails::distance_sigma_from_alpha(m, normalization, alpha, estimate->sigma, o.gauge)))
+      m.sigma_m = std::hypot(m.sigma_m, *alpha_part);
     if (o.json) {
-      print_json_line(rails::to_json(m, frame, t_ns, o.json_points));
+      nlohmann::json line = rails::to_json(m, frame, t_ns, o.json_points);
+      line["alpha"] = alpha;
+      line["alpha_sigma"] = estimate ? nlohmann::json(estimate->sigma) : nlohmann::json(nullptr);
+      line["sigma_from_alpha_m"] = alpha_part ? nlohmann::json(*alpha_part) : nlohmann::json(nullptr);
+      print_json_line(line);
     } else if (m.ok) {
       std::printf("frame %llu: track distance %.4f m +- %.4f m (q = %.5f, filtered %.4f m)\n",
                   static_cast<unsigned long long>(frame), m.distance_m, m.sigma_m, m.q, m.filtered_distance_m.value_or(0.0));
@@ -176,6 +200,8 @@ const CommandRegistration registration{
                      "v4l2:/dev/videoN, libcamera:ID or synth:rails")->required();
       app.add_option("--alpha", o->alpha, "distortion parameter alpha (Eq. 3)");
       app.add_option("--calib", o->calib, "calibration file (TOML) that holds alpha");
+      app.add_flag("--estimate-alpha", o->estimate_alpha,
+                   "no calibration: estimate alpha from the straight lines of the first frame (rails, sleepers)");
       app.add_option("--gauge", o->gauge, "distance between the detected rail features in metres "
                                           "(rail-head centre lines: 1.5 for standard gauge)");
       app.add_flag("--json", o->json, "one JSON object per frame on stdout");
