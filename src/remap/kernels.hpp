@@ -6,6 +6,7 @@
 #include <cstdint>
 
 #include "divcam/image/pixel_format.hpp"
+#include "divcam/remap/remap.hpp"
 #include "divcam/remap/undistort_map.hpp"
 
 namespace divcam::remap::detail {
@@ -60,8 +61,8 @@ struct StoredRowArgs {
 };
 using StoredRowKernel = void (*)(const Plane& src, const StoredRowArgs& row);
 
-// A faster bilinear kernel for this CPU, bit-identical to the portable one
-// (kernels_x86.cpp); nullptr where there is none.
-StoredRowKernel accelerated_bilinear(image::PixelFormat source, image::PixelFormat output);
+// A faster bilinear kernel for this CPU within `kernels`, bit-identical to the portable
+// one (kernels_x86.cpp); nullptr where there is none.
+StoredRowKernel accelerated_bilinear(image::PixelFormat source, image::PixelFormat output, Kernels kernels);
 
 }  // namespace divcam::remap::detail

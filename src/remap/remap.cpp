@@ -138,10 +138,10 @@ void remap(const UndistortMap& map, const image::FrameView& source, const Output
   const Plane src{source.data.data(), source.stride, source.width, source.height};
   const int width = map.width();
   const detail::StoredRowKernel accelerated =
-      nearest || options.portable_kernels
-          ? nullptr
-          : detail::accelerated_bilinear(source.format == PixelFormat::NV12 ? PixelFormat::GREY : source.format,
-                                         source.format == PixelFormat::NV12 ? PixelFormat::GREY : output.format);
+      nearest ? nullptr
+              : detail::accelerated_bilinear(source.format == PixelFormat::NV12 ? PixelFormat::GREY : source.format,
+                                             source.format == PixelFormat::NV12 ? PixelFormat::GREY : output.format,
+                                             options.kernels);
   // One output row of a packed plane: an accelerated kernel reads the stored row, a
   // portable one the row of positions.
   const auto write_row = [&](RowKernel portable, int v, std::uint8_t* dst, std::ptrdiff_t ahead) {

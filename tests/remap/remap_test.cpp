@@ -409,8 +409,8 @@ TEST(Remap, AgreesWithCvRemapFloatMapsUpToOpenCvsQuantisation) {
   }
 }
 
-// The kernels chosen for this CPU (kernels_x86.cpp) must give the portable kernels'
-// output bit for bit: random and rendered frames, sizes with ragged row ends, every
+// The kernels chosen for this CPU (kernels_x86.cpp: AVX-512 or AVX2 where the CPU has
+// them) must give the portable kernels' output bit for bit: random and rendered frames, sizes with ragged row ends, every
 // policy, strong barrel and pincushion lenses (rows that curve across many source rows,
 // invalid borders), and padded strides.
 TEST(Remap, AcceleratedKernelsAreBitIdenticalToThePortableOnes) {
@@ -432,13 +432,13 @@ TEST(Remap, AcceleratedKernelsAreBitIdenticalToThePortableOnes) {
                                 {yuyv, PixelFormat::YUYV, PixelFormat::YUYV},
                                 {yuyv, PixelFormat::YUYV, PixelFormat::GREY},
                                 {nv12, PixelFormat::NV12, PixelFormat::NV12}}) {
-      RemapOptions portable{Interpolation::bilinear, 1, 17};
-      portable.portable_kernels = true;
-      const cv::Mat expected = run(map, src, in, out, portable);
-      const cv::Mat actual = run(map, src, in, out, {Interpolation::bilinear, 1, 17});
-      ASSERT_EQ(cv::norm(actual, expected, cv::NORM_INF), 0)
-          << image::name(in) << "->" << image::name(out) << " alpha " << a << " " << width << "x" << height << " "
-          << to_string(geometry);
+      const cv::Mat expected = run(map, src, in, out, {Interpolation::bilinear, 1, 17, Kernels::portable});
+      for (Kernels kernels : {Kernels::fastest, Kernels::avx2}) {
+        const cv::Mat actual = run(map, src, in, out, {Interpolation::bilinear, 1, 17, kernels});
+        ASSERT_EQ(cv::norm(actual, expected, cv::NORM_INF), 0)
+            << image::name(in) << "->" << image::name(out) << " alpha " << a << " " << width << "x" << height << " "
+            << to_string(geometry) << (kernels == Kernels::avx2 ? " (at most AVX2)" : " (fastest)");
+      }
     }
   }
 }
@@ -453,9 +453,9 @@ TEST(Remap, AcceleratedKernelsHandleHugeSourceStrides) {
     compact.copyTo(wide(cv::Rect(0, 0, 96, 40)));
     const cv::Mat padded = wide(cv::Rect(0, 0, 96, 40));
     ASSERT_GT(padded.step, 32767u);
-    RemapOptions portable{Interpolation::bilinear, 1, 0};
-    portable.portable_kernels = true;
-    EXPECT_EQ(cv::norm(run(map, padded, format, format), run(map, compact, format, format, portable), cv::NORM_INF), 0)
+    EXPECT_EQ(cv::norm(run(map, padded, format, format),
+                       run(map, compact, format, format, {Interpolation::bilinear, 1, 0, Kernels::portable}), cv::NORM_INF),
+              0)
         << image::name(format);
   }
 }

@@ -23,6 +23,11 @@ namespace divcam::remap {
 
 enum class Interpolation { bilinear, nearest };
 
+// Which bilinear kernels run: the fastest this CPU has (x86-64: AVX-512, else AVX2, else
+// the portable ones), at most AVX2, or the portable (universal-intrinsics) ones. All
+// give the same output bit for bit; the choice exists for tests and benchmarks.
+enum class Kernels { fastest, avx2, portable };
+
 struct RemapOptions {
   Interpolation interpolation = Interpolation::bilinear;
   // Row-band threads: 1 runs on the calling thread, 0 uses OpenCV's thread pool with all
@@ -31,9 +36,7 @@ struct RemapOptions {
   // Written where the map is invalid: the grey level (GREY, and B = G = R for BGR24);
   // for YUV outputs the luma, with neutral chroma 128.
   std::uint8_t fill = 0;
-  // The portable (universal-intrinsics) kernels even where this CPU has faster,
-  // bit-identical ones: for tests and benchmarks that compare the two.
-  bool portable_kernels = false;
+  Kernels kernels = Kernels::fastest;
 };
 
 // A writable image: plane 0 at `data` with `stride` bytes per row; for NV12 the UV plane

@@ -1,0 +1,420 @@
+// The block kernels of kernels_x86.cpp, written once over the vector operations of one
+// instruction set: kernels_x86.cpp includes this file in a namespace per instruction set
+// (AVX2, AVX-512), under its `#pragma GCC target`, after defining there:
+//   V, kLanes        the vector and its number of 128-bit lanes (each holds one block)
+//   the operations   add16 .. store_lanes (see the AVX2 ones in kernels_x86.cpp)
+// Everything here works per 128-bit lane, the way the byte shuffle (pshufb) does.
+
+constexpr int kBits = UndistortMap::kFractionBits;
+static_assert(kBits == 8, "the fractions below are 8-bit");
+
+// The same 16 bytes (8 words) in every 128-bit lane.
+template <class... Bytes>
+[[gnu::always_inline]] inline V bytes(Bytes... b) {
+  static_assert(sizeof...(b) == 16);
+  return broadcast128(_mm_setr_epi8(static_cast<char>(b)...));
+}
+template <class... Words>
+[[gnu::always_inline]] inline V words(Words... w) {
+  static_assert(sizeof...(w) == 8);
+  return broadcast128(_mm_setr_epi16(static_cast<short>(w)...));
+}
+
+// The mirroring of a stored row (StoredRow) per 32-bit lane of interleaved (x, y):
+// (q ^ s) - s + offset with s = -1 negates, s = 0 keeps.
+struct Mirror {
+  V offset;
+  V sign;
+};
+
+inline Mirror mirror_of(const StoredRow& r, bool flip_x) {
+  const int ox = flip_x ? r.max_x : 0, oy = r.flip_y ? r.max_y : 0, sx = flip_x ? -1 : 0, sy = r.flip_y ? -1 : 0;
+  return {broadcast128(_mm_setr_epi32(ox, oy, ox, oy)), broadcast128(_mm_setr_epi32(sx, sy, sx, sy))};
+}
+
+// Two positions of each lane's block: lane k reads at p + k lane_entries.
+[[gnu::always_inline]] inline V load_positions(const SourcePosition* p, int lane_entries, const Mirror& m) {
+  const V q = load_strided(p, lane_entries * static_cast<std::ptrdiff_t>(sizeof(SourcePosition)));
+  return add32(sub32(xor_(q, m.sign), m.sign), m.offset);
+}
+
+// The unsigned minimum of the eight 16-bit lanes of each 128-bit lane, in all of them.
+[[gnu::always_inline]] inline V lane_minimum(V v) {
+  v = min_u16(v, shuffle32<0x4E>(v));
+  v = min_u16(v, shuffle32<0xB1>(v));
+  return min_u16(v, shufflelo16<0xB1>(shufflehi16<0xB1>(v)));
+}
+
+// Where the lanes' blocks read: the byte offset of each window in the plane, and which
+// blocks fit their window (bit k for lane k).
+struct Windows {
+  std::size_t offset[kLanes];
+  unsigned ok;
+
+  bool all() const { return ok == (1u << kLanes) - 1; }
+  bool fits(int k) const { return (ok >> k) & 1; }
+
+  // A failed lane reads a good lane's window with D = 0 and DY = 0, so that every read
+  // stays inside the plane; its result is not used.
+  [[gnu::always_inline]] void settle(V& d, V& dy_one) {
+    if (all() || ok == 0) return;
+    const V keep = lane_mask(ok);
+    d = and_(d, keep);
+    dy_one = and_(dy_one, keep);
+    const int good = __builtin_ctz(ok);
+    for (int k = 0; k < kLanes; ++k)
+      if (!fits(k)) offset[k] = offset[good];
+  }
+};
+
+// ymin stride + xmin step of each lane (strides below 2^15).
+[[gnu::always_inline]] inline void window_offsets(V xmin, V ymin, std::size_t stride, int step, Windows& w) {
+  alignas(64) std::int32_t lanes[4 * kLanes];
+  store32(lanes, madd(unpacklo16(xmin, ymin), set32(step | static_cast<int>(stride) << 16)));
+  for (int k = 0; k < kLanes; ++k) w.offset[k] = static_cast<std::uint32_t>(lanes[4 * k]);
+}
+
+// Blocks of eight output pixels, one per lane, in 16-bit lanes. Lane k reads its window:
+// D = x0 - xmin in [0, 14] and DY = y0 - ymin in {0, 1}; the fractions are scaled by 2^7
+// for pmulhrsw (f 2^7 * v 2^7 / 2^15 = f v / 2).
+struct Blocks {
+  Windows w;
+  bool two_rows;  // some DY == 1: three source rows are read
+  V dy_one;       // 0xFFFF in the 16-bit lanes whose DY == 1
+  V d;
+  V fx;
+  V fy;
+  V q[4];  // the mirrored positions: two per lane in each
+};
+
+// Decodes 8 stored positions per lane (lane k from p + 8k). A block fails when some
+// D > 14, some DY > 1, or its window or the row below leaves the plane (`x_limit`: the
+// largest xmin). Unsigned minima make every invalid position (far outside the source,
+// see UndistortMap) fail the same checks.
+[[gnu::always_inline]] inline void decode(const SourcePosition* p, const Mirror& m, const Plane& src, int step,
+                                          int x_limit, int y_limit, Blocks& b) {
+  for (int k = 0; k < 4; ++k) b.q[k] = load_positions(p + 2 * k, 8, m);
+  // (x, y) interleaved as 16-bit lanes, then x in the low half of each lane and y in the high.
+  const V split = bytes(0, 1, 4, 5, 8, 9, 12, 13, 2, 3, 6, 7, 10, 11, 14, 15);
+  const V whole0 = shuffle8(packs32(sar32<kBits>(b.q[0]), sar32<kBits>(b.q[1])), split);
+  const V whole1 = shuffle8(packs32(sar32<kBits>(b.q[2]), sar32<kBits>(b.q[3])), split);
+  const V x0 = unpacklo64(whole0, whole1), y0 = unpackhi64(whole0, whole1);
+  const V xmin = lane_minimum(x0), ymin = lane_minimum(y0);
+  window_offsets(xmin, ymin, src.stride, step, b.w);
+  b.d = sub16(x0, xmin);
+  const V dy = sub16(y0, ymin);
+  // Unsigned saturating excesses over the limits; the rows read end at max y0 + 1.
+  const V excess = or_(or_(subs_u16(b.d, set16(14)), subs_u16(dy, set16(1))),
+                       or_(subs_u16(xmin, set16(static_cast<short>(x_limit))),
+                           subs_u16(y0, set16(static_cast<short>(y_limit)))));
+  b.w.ok = zero_lanes(excess);
+  b.dy_one = eq16(dy, set16(1));
+  b.w.settle(b.d, b.dy_one);
+  b.two_rows = any(b.dy_one);
+
+  const V mask = set32((1 << kBits) - 1);
+  const V frac0 = shuffle8(packs32(and_(b.q[0], mask), and_(b.q[1], mask)), split);
+  const V frac1 = shuffle8(packs32(and_(b.q[2], mask), and_(b.q[3], mask)), split);
+  b.fx = shl16<7>(unpacklo64(frac0, frac1));
+  b.fy = shl16<7>(unpackhi64(frac0, frac1));
+}
+
+// The left and the right taps of a block's pixels in one source row, zero-extended to
+// 16-bit lanes by the shuffle itself (pshufb yields 0 for an index with bit 7 set):
+// Step 1 (GREY) shuffles one 16-byte window per lane; Step 2 (every other byte: the Y of
+// YUYV, the U and V of its chroma) two, the indices >= 16 taken from the second.
+struct TapShuffle {
+  V first;
+  V second;
+};
+
+template <int Step>
+[[gnu::always_inline]] inline TapShuffle tap_shuffle(V index) {
+  if constexpr (Step == 1) return {index, index};
+  return {adds_u8(index, set8(0x70)), or_(sub16(index, set16(16)), set16(-0x8000))};
+}
+
+// The source rows of the lanes' windows.
+struct WindowRows {
+  const std::uint8_t* r0[kLanes];
+  std::size_t stride;
+
+  WindowRows(const Plane& src, const Windows& w) : stride(src.stride) {
+    for (int k = 0; k < kLanes; ++k) r0[k] = src.data + w.offset[k];
+  }
+  [[gnu::always_inline]] V load(int row, std::size_t byte = 0) const { return load_lanes(r0, row * stride + byte); }
+};
+
+template <int Step>
+[[gnu::always_inline]] inline V taps(const TapShuffle& s, const WindowRows& rows, int row) {
+  const V a = shuffle8(rows.load(row), s.first);
+  if constexpr (Step == 1) return a;
+  return or_(a, shuffle8(rows.load(row, 16), s.second));
+}
+
+// The portable lerp() in 16-bit lanes: a row is 2^7 a + ((b - a) fx + 1) / 2 (pmulhrsw of
+// (b - a) 2^7 and fx 2^7), the rows combine as top + ((bottom - top) fy + 2^7) / 2^8,
+// then round to a level; every step is exact in 16 bits.
+[[gnu::always_inline]] inline V lerp_row(V left, V right, V fx) {
+  return add16(shl16<7>(left), mulhrs(shl16<7>(sub16(right, left)), fx));
+}
+
+[[gnu::always_inline]] inline V lerp_rows(V top, V bottom, V fy) {
+  return shr16<7>(add16(add16(top, mulhrs(sub16(bottom, top), fy)), set16(1 << 6)));
+}
+
+// The two rows a lane interpolates between, from the values of up to three rows.
+[[gnu::always_inline]] inline void pick_rows(const V* value, bool two_rows, V dy_one, V& top, V& bottom) {
+  top = value[0];
+  bottom = value[1];
+  if (two_rows) {
+    top = select(dy_one, value[0], value[1]);
+    bottom = select(dy_one, value[1], value[2]);
+  }
+}
+
+// Interpolated values of the left/right tap indices per row of the windows.
+template <int Step>
+[[gnu::always_inline]] inline V interpolate(const WindowRows& rows, V left_index, int right_offset, V fx, V fy,
+                                            bool two_rows, V dy_one) {
+  const TapShuffle left = tap_shuffle<Step>(left_index),
+                   right = tap_shuffle<Step>(add16(left_index, set16(static_cast<short>(right_offset))));
+  V value[3], top, bottom;
+  for (int r = 0; r < (two_rows ? 3 : 2); ++r) value[r] = lerp_row(taps<Step>(left, rows, r), taps<Step>(right, rows, r), fx);
+  pick_rows(value, two_rows, dy_one, top, bottom);
+  return lerp_rows(top, bottom, fy);
+}
+
+// What the kernels convert, how many bytes an output pixel has, how many output pixels a
+// lane's block covers, and the portable kernel for what no block covers.
+enum class Kind { grey, yuyv_grey, bgr, yuyv };
+
+template <Kind K>
+constexpr int kOutputBytes = K == Kind::bgr ? 3 : K == Kind::yuyv ? 2 : 1;
+template <Kind K>
+constexpr int kLanePixels = K == Kind::bgr ? 4 : 8;
+
+// Output pixels [u0, u1) (at most one step) through the portable kernel.
+template <Kind K>
+void portable_span(const Plane& src, const StoredRowArgs& row, int u0, int u1) {
+  SourcePosition positions[kLanePixels<K> * kLanes];
+  for (int u = u0; u < u1; ++u) positions[u - u0] = row.row.at(u);
+  const RowArgs args{positions, u1 - u0, row.dst + u0 * kOutputBytes<K>, row.fill, row.prefetch};
+  if constexpr (K == Kind::grey) remap_row_packed<1, 1, false>(src, args);
+  if constexpr (K == Kind::yuyv_grey) remap_row_packed<1, 2, false>(src, args);
+  if constexpr (K == Kind::bgr) remap_row_packed<3, 3, false>(src, args);
+  if constexpr (K == Kind::yuyv) remap_row_yuyv<false>(src, args);
+}
+
+// The first output pixel of lane k in a step at u: lanes run right to left in a
+// reversed (mirrored) row part.
+template <Kind K, bool Reversed>
+constexpr int lane_start(int u, int k) {
+  return u + kLanePixels<K> * (Reversed ? kLanes - 1 - k : k);
+}
+
+// Stores the lanes whose blocks fit (their first `lane_bytes` bytes, already in output
+// order within the lane) and runs the others through the portable kernel.
+template <Kind K, bool Reversed>
+[[gnu::always_inline]] inline void store_some(const Plane& src, const StoredRowArgs& row, int u, const Windows& w,
+                                              V out) {
+  alignas(64) std::uint8_t lanes[16 * kLanes];
+  store8(lanes, out);
+  for (int k = 0; k < kLanes; ++k) {
+    const int first = lane_start<K, Reversed>(u, k);
+    if (w.fits(k))
+      std::memcpy(row.dst + first * kOutputBytes<K>, lanes + 16 * k, kLanePixels<K> * kOutputBytes<K>);
+    else
+      portable_span<K>(src, row, first, first + kLanePixels<K>);
+  }
+}
+
+// The pixels of one block per lane as bytes in the lane's low 8 bytes, in output order.
+template <int Step, bool Reversed>
+[[gnu::always_inline]] inline V interpolate_single(const Plane& src, const StoredRowArgs& row, const Blocks& b) {
+  // Byte indices of the taps in 16-bit lanes: Step d | 0x8000 (left), + Step (right).
+  const V left = or_(Step == 1 ? b.d : shl16<1>(b.d), set16(-0x8000));
+  const WindowRows rows(src, b.w);
+  prefetch(rows.r0[0], row.prefetch);
+  prefetch(rows.r0[kLanes - 1], row.prefetch);
+  const V v = interpolate<Step>(rows, left, Step, b.fx, b.fy, b.two_rows, b.dy_one);
+  const V out = packus16(v, v);
+  if constexpr (!Reversed) return out;
+  return shuffle8(out, bytes(7, 6, 5, 4, 3, 2, 1, 0, 8, 9, 10, 11, 12, 13, 14, 15));
+}
+
+// The stored entries a few steps ahead in the direction the row part runs: the frame and
+// its output evict them from the cache between the rows that share them.
+template <bool Reversed>
+inline void prefetch_entries(const SourcePosition* entries) {
+  constexpr std::ptrdiff_t ahead = 64 * static_cast<std::ptrdiff_t>(sizeof(SourcePosition));
+  prefetch(reinterpret_cast<const std::uint8_t*>(entries), Reversed ? -ahead : ahead);
+}
+
+// GREY and YUYV -> GREY: output pixels [u, u + 8 kLanes) of a row part, from the stored
+// entries [j, j + 8 kLanes) in order or reversed (the mirrored right half, whose entries
+// run right to left). A window spans 16 source pixels (16 bytes of GREY, 32 of YUYV).
+template <Kind K, bool Reversed>
+void remap_blocks_single(const Plane& src, const StoredRowArgs& row, const Mirror& mirror, int u, int j) {
+  constexpr int step = K == Kind::grey ? 1 : 2;
+  Blocks b;
+  prefetch_entries<Reversed>(row.row.entries + j);
+  decode(row.row.entries + j, mirror, src, step, src.width - 16, src.height - 2, b);
+  if (b.w.ok == 0) {
+    portable_span<K>(src, row, u, u + 8 * kLanes);
+    return;
+  }
+  const V out = interpolate_single<step, Reversed>(src, row, b);
+  if (b.w.all())
+    store_lane_halves<Reversed>(row.dst + u, out);
+  else
+    store_some<K, Reversed>(src, row, u, b.w, out);
+}
+
+// Four positions per lane (two in each of c0 and c1), as the BGR24 and the chroma blocks
+// use them: x0 in 16-bit lanes 0-3 and y0 in 4-7 of D / DY == 1 / the fractions (scaled
+// by 2^7); a lane fails when some D > max_d, some DY > 1, xmin > x_limit or y0 > y_limit.
+struct Quads {
+  Windows w;
+  bool two_rows;
+  V d;       // D in lanes 0-3
+  V dy_one;  // DY == 1 in lanes 4-7
+  V frac;    // fx in lanes 0-3, fy in 4-7
+};
+
+[[gnu::always_inline]] inline void decode_quads(V c0, V c1, const Plane& src, int step, int max_d, int x_limit,
+                                                int y_limit, Quads& quads) {
+  const V split = bytes(0, 1, 4, 5, 8, 9, 12, 13, 2, 3, 6, 7, 10, 11, 14, 15);
+  const V whole = shuffle8(packs32(sar32<kBits>(c0), sar32<kBits>(c1)), split);
+  const V mask = set32((1 << kBits) - 1);
+  quads.frac = shl16<7>(shuffle8(packs32(and_(c0, mask), and_(c1, mask)), split));
+  const V y_lanes = words(0, 0, 0, 0, -1, -1, -1, -1);
+  const V xs = or_(whole, y_lanes), ys = or_(whole, xor_(y_lanes, set8(-1)));
+  const V xmin = lane_minimum(xs), ymin = lane_minimum(ys);
+  window_offsets(xmin, ymin, src.stride, step, quads.w);
+  // D (lanes 0-3) and DY (4-7) within their limits; xmin (0-3) and y0 (4-7) too.
+  const V dd = blend16<0xF0>(sub16(xs, xmin), sub16(ys, ymin));
+  const V ends = blend16<0xF0>(xmin, whole);
+  const auto md = static_cast<short>(max_d), xl = static_cast<short>(x_limit), yl = static_cast<short>(y_limit);
+  const V excess = or_(subs_u16(dd, words(md, md, md, md, 1, 1, 1, 1)), subs_u16(ends, words(xl, xl, xl, xl, yl, yl, yl, yl)));
+  quads.w.ok = zero_lanes(excess);
+  quads.d = dd;
+  quads.dy_one = eq16(dd, words(-1, -1, -1, -1, 1, 1, 1, 1));
+  quads.w.settle(quads.d, quads.dy_one);
+  quads.two_rows = any(quads.dy_one);
+}
+
+// BGR24: blocks of four output pixels, one per lane; a block's taps must lie in a 16-byte
+// window (5 pixels: D = x0 - xmin in [0, 3]) of one or two source rows.
+template <bool Reversed>
+void remap_blocks_bgr(const Plane& src, const StoredRowArgs& row, const Mirror& mirror, int u, int j) {
+  const SourcePosition* p = row.row.entries + j;
+  prefetch_entries<Reversed>(p);
+  Quads quads;
+  // A window of 16 bytes from 3 xmin inside the row: xmin <= width - 6.
+  decode_quads(load_positions(p, 4, mirror), load_positions(p + 2, 4, mirror), src, 3, 3, src.width - 6,
+               src.height - 2, quads);
+  if (quads.w.ok == 0) {
+    portable_span<Kind::bgr>(src, row, u, u + 4 * kLanes);
+    return;
+  }
+  // Per lane, the 12 channel values of its 4 pixels go in two vectors of 16-bit lanes:
+  // A = B0 G0 R0 B1 G1 R1 B2 G2 and B = R2 B3 G3 R3 (four unused lanes). The shuffles
+  // spread each pixel's D and fx (16-bit lane p) and fy and DY (lane 4+p) to its values;
+  // -1 picks zero.
+  const V x_a = bytes(0, 1, 0, 1, 0, 1, 2, 3, 2, 3, 2, 3, 4, 5, 4, 5);
+  const V x_b = bytes(4, 5, 6, 7, 6, 7, 6, 7, -1, -1, -1, -1, -1, -1, -1, -1);
+  const V y_a = bytes(8, 9, 8, 9, 8, 9, 10, 11, 10, 11, 10, 11, 12, 13, 12, 13);
+  const V y_b = bytes(12, 13, 14, 15, 14, 15, 14, 15, -1, -1, -1, -1, -1, -1, -1, -1);
+  // Byte indices into the window, 3 d + channel, with the high byte 0x80 (zero
+  // extension; d3 < 16 has a zero high byte); the unused lanes index nothing.
+  const V d3 = add16(quads.d, add16(quads.d, quads.d));
+  const V left_a = add8(shuffle8(d3, x_a), bytes(0, -128, 1, -128, 2, -128, 0, -128, 1, -128, 2, -128, 0, -128, 1, -128));
+  const V left_b = add8(shuffle8(d3, x_b), bytes(2, -128, 0, -128, 1, -128, 2, -128, -128, -128, -128, -128, -128,
+                                                 -128, -128, -128));
+  const WindowRows rows(src, quads.w);
+  prefetch(rows.r0[0], row.prefetch);
+  prefetch(rows.r0[kLanes - 1], row.prefetch);
+  const V a = interpolate<1>(rows, left_a, 3, shuffle8(quads.frac, x_a), shuffle8(quads.frac, y_a), quads.two_rows,
+                             shuffle8(quads.dy_one, y_a));
+  const V b = interpolate<1>(rows, left_b, 3, shuffle8(quads.frac, x_b), shuffle8(quads.frac, y_b), quads.two_rows,
+                             shuffle8(quads.dy_one, y_b));
+  // B0 G0 R0 B1 G1 R1 B2 G2 R2 B3 G3 R3 (and four unused bytes) per lane.
+  V out = packus16(a, b);
+  if constexpr (Reversed) out = shuffle8(out, bytes(9, 10, 11, 6, 7, 8, 3, 4, 5, 0, 1, 2, -1, -1, -1, -1));
+  if (quads.w.all())
+    store_lane_triples<Reversed>(row.dst + 3 * u, out);
+  else
+    store_some<Kind::bgr, Reversed>(src, row, u, quads.w, out);
+}
+
+// Chroma positions of luma positions: x / 2 rounded half up (kernels.cpp), y as it is.
+[[gnu::always_inline]] inline V chroma_of(V luma) { return blend32_odd(sar32<1>(add32(luma, set32(1))), luma); }
+
+// YUYV -> YUYV: the luma of 8 output pixels per lane as a GREY block, and the chroma of
+// their 4 pairs, sited at the even pixels (kernels.cpp): U at byte 4m+1 and V at 4m+3 of
+// chroma sample m, in 32-byte windows (D <= 6). Steps that do not fit whole go to the
+// portable kernel.
+template <bool Reversed>
+void remap_blocks_yuyv(const Plane& src, const StoredRowArgs& row, const Mirror& mirror, int u, int j) {
+  Blocks b;
+  prefetch_entries<Reversed>(row.row.entries + j);
+  decode(row.row.entries + j, mirror, src, 2, src.width - 16, src.height - 2, b);
+  // The even output pixels are the even entries, or the odd ones of a reversed row part.
+  const V e0 = Reversed ? unpackhi64(b.q[0], b.q[1]) : unpacklo64(b.q[0], b.q[1]);
+  const V e1 = Reversed ? unpackhi64(b.q[2], b.q[3]) : unpacklo64(b.q[2], b.q[3]);
+  Quads quads;
+  decode_quads(chroma_of(e0), chroma_of(e1), src, 4, 6, src.width / 2 - 8, src.height - 2, quads);
+  if (!b.w.all() || !quads.w.all()) {
+    portable_span<Kind::yuyv>(src, row, u, u + 8 * kLanes);
+    return;
+  }
+  const V luma = interpolate_single<2, Reversed>(src, row, b);
+  // Values U0 V0 U1 V1 U2 V2 U3 V3 per lane: sample p's D, fx (lane p), fy, DY (lane 4+p).
+  const V x_pick = bytes(0, 1, 0, 1, 2, 3, 2, 3, 4, 5, 4, 5, 6, 7, 6, 7);
+  const V y_pick = add8(x_pick, set8(8));
+  // Byte indices 4 d + 1 (U) or + 3 (V), the right tap 4 further, high byte 0x80.
+  const V left = add8(shuffle8(shl16<2>(quads.d), x_pick), bytes(1, -128, 3, -128, 1, -128, 3, -128, 1, -128, 3, -128,
+                                                                  1, -128, 3, -128));
+  const WindowRows rows(src, quads.w);
+  const V uv = interpolate<2>(rows, left, 4, shuffle8(quads.frac, x_pick), shuffle8(quads.frac, y_pick),
+                              quads.two_rows, shuffle8(quads.dy_one, y_pick));
+  V chroma = packus16(uv, uv);
+  if constexpr (Reversed) chroma = shuffle8(chroma, bytes(6, 7, 4, 5, 2, 3, 0, 1, 8, 9, 10, 11, 12, 13, 14, 15));
+  // Y0 U0 Y1 V0 .. per lane, 16 bytes = the lane's 8 pixels.
+  store_lanes<Reversed>(row.dst + 2 * u, unpacklo8(luma, chroma));
+}
+
+// The two parts of a stored row, step by step. YUYV output keeps its pixel pairs whole:
+// the mirrored part starts at an even pixel.
+template <Kind K>
+void remap_row(const Plane& src, const StoredRowArgs& row) {
+  constexpr int pixels = kLanePixels<K> * kLanes;
+  const StoredRow& r = row.row;
+  if (src.stride > 32767) {  // window offsets are 16-bit products
+    for (int u = 0; u < r.width; u += pixels) portable_span<K>(src, row, u, std::min(u + pixels, r.width));
+    return;
+  }
+  const auto run = [&](auto reversed, const Mirror& m, int u, int j) {
+    constexpr bool kReversed = decltype(reversed)::value;
+    if constexpr (K == Kind::grey || K == Kind::yuyv_grey) remap_blocks_single<K, kReversed>(src, row, m, u, j);
+    if constexpr (K == Kind::bgr) remap_blocks_bgr<kReversed>(src, row, m, u, j);
+    if constexpr (K == Kind::yuyv) remap_blocks_yuyv<kReversed>(src, row, m, u, j);
+  };
+  const Mirror direct = mirror_of(r, false), mirrored = mirror_of(r, true);
+  const int split = K == Kind::yuyv ? (r.split + 1) & ~1 : r.split;
+  int u = 0;
+  for (; u + pixels <= r.split; u += pixels) run(std::false_type{}, direct, u, u);
+  portable_span<K>(src, row, u, split);
+  for (u = split; u + pixels <= r.width; u += pixels) run(std::true_type{}, mirrored, u, r.width - pixels - u);
+  portable_span<K>(src, row, u, r.width);
+}
+
+StoredRowKernel kernel_for(image::PixelFormat source, image::PixelFormat output) {
+  using image::PixelFormat;
+  if (source == PixelFormat::GREY && output == PixelFormat::GREY) return remap_row<Kind::grey>;
+  if (source == PixelFormat::YUYV && output == PixelFormat::GREY) return remap_row<Kind::yuyv_grey>;
+  if (source == PixelFormat::BGR24 && output == PixelFormat::BGR24) return remap_row<Kind::bgr>;
+  if (source == PixelFormat::YUYV && output == PixelFormat::YUYV) return remap_row<Kind::yuyv>;
+  return nullptr;
+}
