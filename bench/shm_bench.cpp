@@ -1,7 +1,10 @@
 // Shared memory (docs/shm-protocol.md): wake-up latency from commit to a waiting
 // consumer, 1080p at 60 fps with 4 consumers (the daemon's budget: p99 < 1 ms, < 1 core),
-// unpaced throughput, and the commit cost with a stopped consumer (it must not matter).
+// for the publishing alone and for the whole daemon pipeline, unpaced throughput, and the
+// commit cost with a stopped consumer (it must not matter).
 #include <benchmark/benchmark.h>
+#include <dirent.h>
+#include <pthread.h>
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -11,11 +14,14 @@
 #include <chrono>
 #include <cstring>
 #include <ctime>
+#include <fstream>
+#include <map>
 #include <memory>
 #include <string>
 #include <thread>
 #include <vector>
 
+#include "divcam/daemon/node.hpp"
 #include "divcam/shm/consumer.hpp"
 #include "divcam/shm/producer.hpp"
 
@@ -208,6 +214,118 @@ void BM_Shm1080pThroughput4Consumers(benchmark::State& state) {
   Producer::remove(name);
 }
 BENCHMARK(BM_Shm1080pThroughput4Consumers)->UseRealTime()->Unit(benchmark::kMillisecond);
+
+// CPU time (ns) of this process's threads with these names, by thread id: the scheduler's
+// own account (/proc/self/task/TID/schedstat), exact to the nanosecond.
+struct ThreadCpu {
+  std::string name;
+  std::int64_t ns = 0;
+};
+std::map<long, ThreadCpu> thread_cpu_ns(const std::vector<std::string>& names) {
+  std::map<long, ThreadCpu> out;
+  DIR* dir = opendir("/proc/self/task");
+  if (!dir) return out;
+  while (const dirent* entry = readdir(dir)) {
+    if (entry->d_name[0] == '.') continue;
+    const std::string task = std::string("/proc/self/task/") + entry->d_name;
+    std::string comm;
+    std::getline(std::ifstream(task + "/comm"), comm);
+    if (std::find(names.begin(), names.end(), comm) == names.end()) continue;
+    std::int64_t ns = 0;
+    if (std::ifstream(task + "/schedstat") >> ns) out[std::stol(entry->d_name)] = {comm, ns};
+  }
+  closedir(dir);
+  return out;
+}
+
+// The whole daemon at 1080p 60 fps: daemon::Node on the synthetic camera (YUYV, rendered
+// once and repeated at 60 fps), undistorted straight into the shared-memory slot, the rails
+// measured on the distorted frame, with 4 consumer threads copying every frame. The
+// daemon's cost is the CPU time of the node's threads (capture, processing and the thread
+// that runs it) over 5 s of steady state, in cores. Args: output format (0 GREY, 1 BGR24),
+// rails (0 off, 1 on).
+void BM_Daemon1080p60fps4Consumers(benchmark::State& state) {
+  const bool bgr = state.range(0) != 0;
+  const bool rails = state.range(1) != 0;
+  divcam::daemon::Config config;
+  config.source.uri = "synth:rails?size=1920x1080&fps=60&loop=20&motion=0";
+  config.calibration.alpha = -0.2;
+  config.undistort.format = bgr ? "BGR24" : "GREY";
+  config.undistort.threads = 1;
+  config.rails.enabled = rails;
+  config.publish.shm_name = bench_name("daemon");
+  config.http.enabled = false;
+  config.logging.level = "warn";
+  const std::vector<std::string> node_threads{"divcam-capture", "divcam-process", "node-run"};
+
+  for (auto _ : state) {
+    divcam::daemon::Node node(config);
+    std::thread runner([&] {
+      pthread_setname_np(pthread_self(), "node-run");
+      divcam::daemon::block_signals();  // here only: SIGTERM to this thread stops the node
+      node.run();
+    });
+    const auto& m = node.metrics();
+    // Steady state: the frames are rendered (the source no longer waits for the renderer)
+    // and the catch-up burst after them is over: 1 s of 60 fps +- 2 frames in every 100 ms.
+    const auto give_up = std::chrono::steady_clock::now() + 120s;
+    int steady = 0;
+    std::uint64_t last = m.frames_captured;
+    while (steady < 10 && std::chrono::steady_clock::now() < give_up) {
+      std::this_thread::sleep_for(100ms);
+      const std::uint64_t now = m.frames_captured;
+      steady = (now - last >= 4 && now - last <= 8 && m.frames_published > 0) ? steady + 1 : 0;
+      last = now;
+    }
+    if (steady < 10) {
+      pthread_kill(runner.native_handle(), SIGTERM);
+      runner.join();
+      state.SkipWithError("the node did not reach 60 fps");
+      break;
+    }
+    {
+      ConsumerThreads consumers(config.publish.shm_name, 4, true);
+      const auto cpu0 = thread_cpu_ns(node_threads);
+      const std::uint64_t published0 = m.frames_published, dropped0 = m.dropped(divcam::daemon::DropReason::queue_full);
+      const std::int64_t wall0 = clock_ns(CLOCK_MONOTONIC);
+      std::this_thread::sleep_for(5s);
+      const auto cpu1 = thread_cpu_ns(node_threads);
+      const double wall_s = 1e-9 * static_cast<double>(clock_ns(CLOCK_MONOTONIC) - wall0);
+      const auto frames = static_cast<double>(m.frames_published - published0);
+      std::int64_t cpu_ns = 0;
+      std::map<std::string, std::int64_t> by_thread;
+      for (const auto& [tid, t] : cpu1)
+        if (const auto it = cpu0.find(tid); it != cpu0.end()) {
+          cpu_ns += t.ns - it->second.ns;
+          by_thread[t.name] += t.ns - it->second.ns;
+        }
+      std::this_thread::sleep_for(50ms);
+      consumers.stop();
+      const auto latency = consumers.latencies();
+      state.counters["fps"] = frames / wall_s;
+      state.counters["daemon_cores"] = 1e-9 * static_cast<double>(cpu_ns) / wall_s;
+      state.counters["daemon_cpu_ms_per_frame"] = 1e-6 * static_cast<double>(cpu_ns) / frames;
+      state.counters["capture_ms_per_frame"] = 1e-6 * static_cast<double>(by_thread["divcam-capture"]) / frames;
+      state.counters["processing_ms_per_frame"] = 1e-6 * static_cast<double>(by_thread["divcam-process"]) / frames;
+      state.counters["dropped"] = static_cast<double>(m.dropped(divcam::daemon::DropReason::queue_full) - dropped0);
+      state.counters["received_per_consumer"] = static_cast<double>(consumers.frames()) / 4;
+      state.counters["missed_per_consumer"] = static_cast<double>(consumers.missed()) / 4;
+      state.counters["consumer_cores"] = consumers.cpu_seconds() / wall_s;
+      state.counters["copy_done_p99_us"] = 1e-3 * percentile(latency, 0.99);
+    }
+    pthread_kill(runner.native_handle(), SIGTERM);
+    runner.join();
+  }
+  Producer::remove(config.publish.shm_name);
+}
+BENCHMARK(BM_Daemon1080p60fps4Consumers)
+    ->ArgNames({"bgr", "rails"})
+    ->Args({0, 0})
+    ->Args({0, 1})
+    ->Args({1, 1})
+    ->Iterations(1)
+    ->UseRealTime()
+    ->Unit(benchmark::kSecond);
 
 // begin_frame + commit_frame (no pixels) with no consumer, and with a consumer process
 // that is stopped with SIGSTOP: the producer's rate must be the same.
