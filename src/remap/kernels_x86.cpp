@@ -94,19 +94,12 @@ DIVCAM_OP V load_lanes(const std::uint8_t* const* rows, std::size_t offset) {
 }
 DIVCAM_OP void store8(std::uint8_t* p, V v) { _mm256_store_si256(reinterpret_cast<V*>(p), v); }
 DIVCAM_OP void store32(std::int32_t* p, V v) { _mm256_store_si256(reinterpret_cast<V*>(p), v); }
-// The lanes' first 8 bytes / 12 bytes / 16 bytes side by side, in lane order or
+// The lanes' first 8 bytes / 16 bytes side by side, in lane order or
 // (Reversed) the other way round.
 template <bool Reversed>
 DIVCAM_OP void store_lane_halves(std::uint8_t* dst, V v) {
   _mm_storeu_si128(reinterpret_cast<__m128i*>(dst),
                    _mm256_castsi256_si128(_mm256_permute4x64_epi64(v, Reversed ? 0x02 : 0x08)));
-}
-template <bool Reversed>
-DIVCAM_OP void store_lane_triples(std::uint8_t* dst, V v) {
-  const V packed = _mm256_permutevar8x32_epi32(
-      v, Reversed ? _mm256_setr_epi32(4, 5, 6, 0, 1, 2, 3, 7) : _mm256_setr_epi32(0, 1, 2, 4, 5, 6, 3, 7));
-  _mm_storeu_si128(reinterpret_cast<__m128i*>(dst), _mm256_castsi256_si128(packed));
-  _mm_storel_epi64(reinterpret_cast<__m128i*>(dst + 16), _mm256_extracti128_si256(packed, 1));
 }
 template <bool Reversed>
 DIVCAM_OP void store_lanes(std::uint8_t* dst, V v) {
@@ -202,14 +195,6 @@ template <bool Reversed>
 DIVCAM_OP void store_lane_halves(std::uint8_t* dst, V v) {
   const V order = Reversed ? _mm512_setr_epi64(6, 4, 2, 0, 0, 0, 0, 0) : _mm512_setr_epi64(0, 2, 4, 6, 0, 0, 0, 0);
   _mm256_storeu_si256(reinterpret_cast<__m256i*>(dst), _mm512_castsi512_si256(_mm512_permutexvar_epi64(order, v)));
-}
-template <bool Reversed>
-DIVCAM_OP void store_lane_triples(std::uint8_t* dst, V v) {
-  const V order = Reversed ? _mm512_setr_epi32(12, 13, 14, 8, 9, 10, 4, 5, 6, 0, 1, 2, 3, 7, 11, 15)
-                           : _mm512_setr_epi32(0, 1, 2, 4, 5, 6, 8, 9, 10, 12, 13, 14, 3, 7, 11, 15);
-  const V packed = _mm512_permutexvar_epi32(order, v);
-  _mm256_storeu_si256(reinterpret_cast<__m256i*>(dst), _mm512_castsi512_si256(packed));
-  _mm_storeu_si128(reinterpret_cast<__m128i*>(dst + 32), _mm512_extracti32x4_epi32(packed, 2));
 }
 template <bool Reversed>
 DIVCAM_OP void store_lanes(std::uint8_t* dst, V v) {

@@ -88,11 +88,11 @@ struct Blocks {
 };
 
 // Decodes 8 stored positions per lane (lane k from p + 8k). A block fails when some
-// D > 14, some DY > 1, or its window or the row below leaves the plane (`x_limit`: the
+// D > max_d, some DY > 1, or its window or the row below leaves the plane (`x_limit`: the
 // largest xmin). Unsigned minima make every invalid position (far outside the source,
 // see UndistortMap) fail the same checks.
 [[gnu::always_inline]] inline void decode(const SourcePosition* p, const Mirror& m, const Plane& src, int step,
-                                          int x_limit, int y_limit, Blocks& b) {
+                                          int max_d, int x_limit, int y_limit, Blocks& b) {
   for (int k = 0; k < 4; ++k) b.q[k] = load_positions(p + 2 * k, 8, m);
   // (x, y) interleaved as 16-bit lanes, then x in the low half of each lane and y in the high.
   const V split = bytes(0, 1, 4, 5, 8, 9, 12, 13, 2, 3, 6, 7, 10, 11, 14, 15);
@@ -104,7 +104,7 @@ struct Blocks {
   b.d = sub16(x0, xmin);
   const V dy = sub16(y0, ymin);
   // Unsigned saturating excesses over the limits; the rows read end at max y0 + 1.
-  const V excess = or_(or_(subs_u16(b.d, set16(14)), subs_u16(dy, set16(1))),
+  const V excess = or_(or_(subs_u16(b.d, set16(static_cast<short>(max_d))), subs_u16(dy, set16(1))),
                        or_(subs_u16(xmin, set16(static_cast<short>(x_limit))),
                            subs_u16(y0, set16(static_cast<short>(y_limit)))));
   b.w.ok = zero_lanes(excess);
@@ -191,13 +191,12 @@ enum class Kind { grey, yuyv_grey, bgr, yuyv };
 
 template <Kind K>
 constexpr int kOutputBytes = K == Kind::bgr ? 3 : K == Kind::yuyv ? 2 : 1;
-template <Kind K>
-constexpr int kLanePixels = K == Kind::bgr ? 4 : 8;
+constexpr int kLanePixels = 8;
 
 // Output pixels [u0, u1) (at most one step) through the portable kernel.
 template <Kind K>
 void portable_span(const Plane& src, const StoredRowArgs& row, int u0, int u1) {
-  SourcePosition positions[kLanePixels<K> * kLanes];
+  SourcePosition positions[kLanePixels * kLanes];
   for (int u = u0; u < u1; ++u) positions[u - u0] = row.row.at(u);
   const RowArgs args{positions, u1 - u0, row.dst + u0 * kOutputBytes<K>, row.fill, row.prefetch};
   if constexpr (K == Kind::grey) remap_row_packed<1, 1, false>(src, args);
@@ -210,7 +209,7 @@ void portable_span(const Plane& src, const StoredRowArgs& row, int u0, int u1) {
 // reversed (mirrored) row part.
 template <Kind K, bool Reversed>
 constexpr int lane_start(int u, int k) {
-  return u + kLanePixels<K> * (Reversed ? kLanes - 1 - k : k);
+  return u + kLanePixels * (Reversed ? kLanes - 1 - k : k);
 }
 
 // Stores the lanes whose blocks fit (their first `lane_bytes` bytes, already in output
@@ -223,9 +222,9 @@ template <Kind K, bool Reversed>
   for (int k = 0; k < kLanes; ++k) {
     const int first = lane_start<K, Reversed>(u, k);
     if (w.fits(k))
-      std::memcpy(row.dst + first * kOutputBytes<K>, lanes + 16 * k, kLanePixels<K> * kOutputBytes<K>);
+      std::memcpy(row.dst + first * kOutputBytes<K>, lanes + 16 * k, kLanePixels * kOutputBytes<K>);
     else
-      portable_span<K>(src, row, first, first + kLanePixels<K>);
+      portable_span<K>(src, row, first, first + kLanePixels);
   }
 }
 
@@ -259,7 +258,7 @@ void remap_blocks_single(const Plane& src, const StoredRowArgs& row, const Mirro
   constexpr int step = K == Kind::grey ? 1 : 2;
   Blocks b;
   prefetch_entries<Reversed>(row.row.entries + j);
-  decode(row.row.entries + j, mirror, src, step, src.width - 16, src.height - 2, b);
+  decode(row.row.entries + j, mirror, src, step, 14, src.width - 16, src.height - 2, b);
   if (b.w.ok == 0) {
     portable_span<K>(src, row, u, u + 8 * kLanes);
     return;
@@ -304,48 +303,76 @@ struct Quads {
   quads.two_rows = any(quads.dy_one);
 }
 
-// BGR24: blocks of four output pixels, one per lane; a block's taps must lie in a 16-byte
-// window (5 pixels: D = x0 - xmin in [0, 3]) of one or two source rows.
+// BGR24: blocks of eight output pixels, one per lane, whose taps lie in a 32-byte window
+// (D = x0 - xmin in [0, 8]: 3 D + 5 < 32) of one or two source rows. The 24 channel
+// values of a lane go in three vectors of 16-bit lanes, value 3 q + c being channel c of
+// the lane's q-th output pixel; the patterns spread each pixel's D, fractions and DY
+// (16-bit lane p of the decoded block) to its values.
+struct BgrPattern {
+  std::int8_t d[16];        // byte 2p, then -1 (zero)
+  std::int8_t pixel[16];    // bytes 2p, 2p + 1
+  std::int8_t channel[16];  // the channel's byte offset, then -128 (the index's high byte)
+};
+
+constexpr BgrPattern bgr_pattern(int vector, bool reversed) {
+  BgrPattern pattern{};
+  for (int s = 0; s < 8; ++s) {
+    const int value = 8 * vector + s, q = value / 3, p = reversed ? 7 - q : q;
+    pattern.d[2 * s] = static_cast<std::int8_t>(2 * p);
+    pattern.d[2 * s + 1] = -1;
+    pattern.pixel[2 * s] = static_cast<std::int8_t>(2 * p);
+    pattern.pixel[2 * s + 1] = static_cast<std::int8_t>(2 * p + 1);
+    pattern.channel[2 * s] = static_cast<std::int8_t>(value % 3);
+    pattern.channel[2 * s + 1] = -128;
+  }
+  return pattern;
+}
+
+constexpr BgrPattern kBgrPatterns[2][3] = {{bgr_pattern(0, false), bgr_pattern(1, false), bgr_pattern(2, false)},
+                                           {bgr_pattern(0, true), bgr_pattern(1, true), bgr_pattern(2, true)}};
+
+[[gnu::always_inline]] inline V pattern(const std::int8_t* p) {
+  return broadcast128(_mm_loadu_si128(reinterpret_cast<const __m128i*>(p)));
+}
+
 template <bool Reversed>
 void remap_blocks_bgr(const Plane& src, const StoredRowArgs& row, const Mirror& mirror, int u, int j) {
-  const SourcePosition* p = row.row.entries + j;
-  prefetch_entries<Reversed>(p);
-  Quads quads;
-  // A window of 16 bytes from 3 xmin inside the row: xmin <= width - 6.
-  decode_quads(load_positions(p, 4, mirror), load_positions(p + 2, 4, mirror), src, 3, 3, src.width - 6,
-               src.height - 2, quads);
-  if (quads.w.ok == 0) {
-    portable_span<Kind::bgr>(src, row, u, u + 4 * kLanes);
+  Blocks b;
+  prefetch_entries<Reversed>(row.row.entries + j);
+  // A window of 32 bytes from 3 xmin inside the row: xmin <= width - 11.
+  decode(row.row.entries + j, mirror, src, 3, 8, src.width - 11, src.height - 2, b);
+  if (b.w.ok == 0) {
+    portable_span<Kind::bgr>(src, row, u, u + 8 * kLanes);
     return;
   }
-  // Per lane, the 12 channel values of its 4 pixels go in two vectors of 16-bit lanes:
-  // A = B0 G0 R0 B1 G1 R1 B2 G2 and B = R2 B3 G3 R3 (four unused lanes). The shuffles
-  // spread each pixel's D and fx (16-bit lane p) and fy and DY (lane 4+p) to its values;
-  // -1 picks zero.
-  const V x_a = bytes(0, 1, 0, 1, 0, 1, 2, 3, 2, 3, 2, 3, 4, 5, 4, 5);
-  const V x_b = bytes(4, 5, 6, 7, 6, 7, 6, 7, -1, -1, -1, -1, -1, -1, -1, -1);
-  const V y_a = bytes(8, 9, 8, 9, 8, 9, 10, 11, 10, 11, 10, 11, 12, 13, 12, 13);
-  const V y_b = bytes(12, 13, 14, 15, 14, 15, 14, 15, -1, -1, -1, -1, -1, -1, -1, -1);
-  // Byte indices into the window, 3 d + channel, with the high byte 0x80 (zero
-  // extension; d3 < 16 has a zero high byte); the unused lanes index nothing.
-  const V d3 = add16(quads.d, add16(quads.d, quads.d));
-  const V left_a = add8(shuffle8(d3, x_a), bytes(0, -128, 1, -128, 2, -128, 0, -128, 1, -128, 2, -128, 0, -128, 1, -128));
-  const V left_b = add8(shuffle8(d3, x_b), bytes(2, -128, 0, -128, 1, -128, 2, -128, -128, -128, -128, -128, -128,
-                                                 -128, -128, -128));
-  const WindowRows rows(src, quads.w);
+  const V d3 = add16(b.d, add16(b.d, b.d));  // below 2^8: a zero high byte
+  const WindowRows rows(src, b.w);
   prefetch(rows.r0[0], row.prefetch);
   prefetch(rows.r0[kLanes - 1], row.prefetch);
-  const V a = interpolate<1>(rows, left_a, 3, shuffle8(quads.frac, x_a), shuffle8(quads.frac, y_a), quads.two_rows,
-                             shuffle8(quads.dy_one, y_a));
-  const V b = interpolate<1>(rows, left_b, 3, shuffle8(quads.frac, x_b), shuffle8(quads.frac, y_b), quads.two_rows,
-                             shuffle8(quads.dy_one, y_b));
-  // B0 G0 R0 B1 G1 R1 B2 G2 R2 B3 G3 R3 (and four unused bytes) per lane.
-  V out = packus16(a, b);
-  if constexpr (Reversed) out = shuffle8(out, bytes(9, 10, 11, 6, 7, 8, 3, 4, 5, 0, 1, 2, -1, -1, -1, -1));
-  if (quads.w.all())
-    store_lane_triples<Reversed>(row.dst + 3 * u, out);
-  else
-    store_some<Kind::bgr, Reversed>(src, row, u, quads.w, out);
+  V value[3];
+  for (int v = 0; v < 3; ++v) {
+    const BgrPattern& p = kBgrPatterns[Reversed][v];
+    const V pixel = pattern(p.pixel);
+    // Byte indices into the window: 3 d + channel (left tap), + 3 (right tap).
+    const V left = add8(shuffle8(d3, pattern(p.d)), pattern(p.channel));
+    value[v] = interpolate<2>(rows, left, 3, shuffle8(b.fx, pixel), shuffle8(b.fy, pixel), b.two_rows,
+                              shuffle8(b.dy_one, pixel));
+  }
+  // Per lane: the first 16 bytes of its 24, and the last 8.
+  const V head = packus16(value[0], value[1]), tail = packus16(value[2], value[2]);
+  alignas(64) std::uint8_t heads[16 * kLanes], tails[16 * kLanes];
+  store8(heads, head);
+  store8(tails, tail);
+  for (int k = 0; k < kLanes; ++k) {
+    const int first = lane_start<Kind::bgr, Reversed>(u, k);
+    if (!b.w.fits(k)) {
+      portable_span<Kind::bgr>(src, row, first, first + 8);
+      continue;
+    }
+    std::uint8_t* dst = row.dst + 3 * first;
+    std::memcpy(dst, heads + 16 * k, 16);
+    std::memcpy(dst + 16, tails + 16 * k, 8);
+  }
 }
 
 // Chroma positions of luma positions: x / 2 rounded half up (kernels.cpp), y as it is.
@@ -359,7 +386,7 @@ template <bool Reversed>
 void remap_blocks_yuyv(const Plane& src, const StoredRowArgs& row, const Mirror& mirror, int u, int j) {
   Blocks b;
   prefetch_entries<Reversed>(row.row.entries + j);
-  decode(row.row.entries + j, mirror, src, 2, src.width - 16, src.height - 2, b);
+  decode(row.row.entries + j, mirror, src, 2, 14, src.width - 16, src.height - 2, b);
   // The even output pixels are the even entries, or the odd ones of a reversed row part.
   const V e0 = Reversed ? unpackhi64(b.q[0], b.q[1]) : unpacklo64(b.q[0], b.q[1]);
   const V e1 = Reversed ? unpackhi64(b.q[2], b.q[3]) : unpacklo64(b.q[2], b.q[3]);
@@ -389,7 +416,7 @@ void remap_blocks_yuyv(const Plane& src, const StoredRowArgs& row, const Mirror&
 // the mirrored part starts at an even pixel.
 template <Kind K>
 void remap_row(const Plane& src, const StoredRowArgs& row) {
-  constexpr int pixels = kLanePixels<K> * kLanes;
+  constexpr int pixels = kLanePixels * kLanes;
   const StoredRow& r = row.row;
   if (src.stride > 32767) {  // window offsets are 16-bit products
     for (int u = 0; u < r.width; u += pixels) portable_span<K>(src, row, u, std::min(u + pixels, r.width));
