@@ -20,6 +20,7 @@ nlohmann::json rail_json(const Rail& rail, std::size_t max_points) {
           {"extent_px", rail.extent_px},
           {"width_px", rail.width_px},
           {"point_count", n},
+          {"effective_points", rail.effective_points},
           {"points", points}};
 }
 

@@ -20,10 +20,12 @@ constexpr double kExactFitTolerance = 1e-13;
 std::optional<MomentFit> fit_arc_moments(std::span<const model::Vec2> x, double alpha) {
   if (x.size() < 3) return std::nullopt;
   model::Mat3 moments = model::Mat3::Zero();
+  model::Vec3 row_sum = model::Vec3::Zero();
   for (const model::Vec2& p : x) {
     // Eq. 29 as the scene line through the undistorted point (Eq. 13 in Eq. 7).
     const model::Vec3 e = model::undistort_homogeneous(p, alpha);
     moments.selfadjointView<Eigen::Lower>().rankUpdate(e);
+    row_sum += e;
   }
   moments = moments.selfadjointView<Eigen::Lower>();
   const Eigen::SelfAdjointEigenSolver<model::Mat3> decomposition(moments);
@@ -62,12 +64,16 @@ std::optional<MomentFit> fit_arc_moments(std::span<const model::Vec2> x, double 
       v.col(2) * v.col(2).transpose() / s2(2) + v.col(1) * v.col(1).transpose() / s2(1);
   const model::Mat3 across = model::Mat3::Identity() - line * line.transpose();
   model::Mat3 covariance = fit.sigma * fit.sigma * gradient_squared * across * pseudo_inverse * across;
+  // Gauss-Newton on the residuals A_i l / |grad P|: a common shift s of all of them moves
+  // l by |grad P| (A^T A)^+ sum_i A_i s.
+  const model::Vec3 shift = std::sqrt(gradient_squared) * across * pseudo_inverse * row_sum;
 
   // Scaled to |(a, b)| = 1, the convention of a rail's line.
   const double scale = line.head<2>().norm();
   if (!(scale > 0.0)) return std::nullopt;  // the line at infinity: no rail
   fit.line = line / scale;
   fit.line_covariance = covariance / (scale * scale);
+  fit.shift_gradient = shift / scale;
   const Eigen::DiagonalMatrix<double, 3> to_centre(1.0, 1.0, -2.0 * alpha);  // (n, s) from l
   fit.centre = model::circle_centre_of_line(fit.line, alpha);
   fit.centre_covariance = to_centre * fit.line_covariance * to_centre;

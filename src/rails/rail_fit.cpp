@@ -13,8 +13,9 @@ namespace divcam::rails {
 RailFitter::RailFitter(const model::Normalization& normalization, double alpha, const RailFitOptions& options)
     : normalization_(normalization), alpha_(alpha), options_(options) {
   if (!(options.gate_px > 0.0) || !(options.final_gate_px > 0.0) || !(options.max_angle_deg > 0.0) ||
-      options.min_points < 3 || options.iterations < 1)
-    throw Error("rail fit options out of range: gates and max_angle_deg > 0, min_points >= 3, iterations >= 1");
+      options.min_points < 3 || options.iterations < 1 || !(options.centre_bias_px >= 0.0))
+    throw Error("rail fit options out of range: gates and max_angle_deg > 0, min_points >= 3, iterations >= 1, "
+                "centre_bias_px >= 0");
 }
 
 void RailFitter::normalize(std::span<const RidgePoint> points, std::vector<model::Vec2>& out) const {
@@ -71,10 +72,48 @@ bool RailFitter::refine(const model::Vec3& seed, std::span<const RidgePoint> poi
     line = fit->line;
   }
 
+  // The fit's covariance assumes independent points. The residuals in order along the
+  // rail give their autocorrelation rho_k, and n_eff = n / tau with the integrated
+  // autocorrelation time tau = 1 + 2 sum rho_k, summed by Geyer's initial positive
+  // sequence (pairs rho_2m + rho_2m+1 while positive: neighbours from the two edges of
+  // a head may alternate). The covariance grows by tau.
+  const model::Vec2 direction(-line.y(), line.x());
+  along_.clear();
+  double mean = 0.0;
+  for (const model::Vec2& x : x_) {
+    const double r = model::signed_distance_to_distorted_line(line, alpha_, x).value_or(0.0);
+    along_.emplace_back(direction.dot(x), r);
+    mean += r;
+  }
+  mean /= static_cast<double>(along_.size());
+  std::sort(along_.begin(), along_.end());
+  const std::size_t n = along_.size();
+  double variance = 0.0;
+  for (const auto& [t, r] : along_) variance += (r - mean) * (r - mean);
+  auto rho = [&](std::size_t lag) {
+    double c = 0.0;
+    for (std::size_t i = 0; i + lag < n; ++i) c += (along_[i].second - mean) * (along_[i + lag].second - mean);
+    return c / variance;
+  };
+  double inflation = 1.0;
+  if (variance > 0.0) {
+    double pairs = 0.0;
+    for (std::size_t m = 0; 2 * m + 1 < n / 4; ++m) {
+      const double pair = (m == 0 ? 1.0 : rho(2 * m)) + rho(2 * m + 1);
+      if (!(pair > 0.0)) break;
+      pairs += pair;
+    }
+    inflation = std::max(1.0, 2.0 * pairs - 1.0);
+  }
+
   rail.line = line;
-  rail.line_covariance = fit->line_covariance;
+  const double bias = options_.centre_bias_px / pixels;
+  rail.line_covariance =
+      inflation * fit->line_covariance + bias * bias * fit->shift_gradient * fit->shift_gradient.transpose();
   rail.centre = fit->centre;
-  rail.centre_covariance = fit->centre_covariance;
+  const Eigen::DiagonalMatrix<double, 3> to_centre(1.0, 1.0, -2.0 * alpha_);  // (n, s) from l, Eq. 9
+  rail.centre_covariance = to_centre * rail.line_covariance * to_centre;
+  rail.effective_points = static_cast<double>(n) / inflation;
   rail.rms_px = fit->rms * pixels;
   // The chord between the extreme points along the line's direction.
   const model::Vec2 along(-line.y(), line.x());

@@ -52,7 +52,7 @@ TEST(RailMeterReal, PilsenFindsTheFourRailsWithoutHints) {
       EXPECT_LT(gap_px(m.rails[k], p, norm, alpha), 12.0) << "rail " << k << " at (" << p.x << ", " << p.y << ")";
   EXPECT_GT(m.distance_m, 3.0);
   EXPECT_LT(m.distance_m, 5.0);
-  EXPECT_LT(m.sigma_m, 0.02);
+  EXPECT_LT(m.sigma_m, 0.05);
   ASSERT_TRUE(m.gauge_tilt_deg);
   EXPECT_LT(std::abs(*m.gauge_tilt_deg), 10.0);
 

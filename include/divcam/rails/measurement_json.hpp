@@ -11,7 +11,8 @@ namespace divcam::rails {
 
 // {frame, t_ns, ok, flags: [names], track_distance_m, sigma_m, filtered_distance_m, q,
 //  concurrency_deg, gauge_tilt_deg, tracked, rails: [{centre: [n_x, n_y, s], centre_covariance: [9],
-//  line: [a, b, c], rms_px, extent_px, width_px, points: [[u, v], ...]}]}.
+//  line: [a, b, c], rms_px, extent_px, width_px, point_count, effective_points,
+//  points: [[u, v], ...]}]}.
 // track_distance_m and sigma_m are null unless ok. `max_points` caps the points listed
 // per rail (evenly subsampled); 0 lists all.
 nlohmann::json to_json(const Measurement& measurement, std::uint64_t frame, std::int64_t t_ns,

@@ -22,6 +22,9 @@ struct MomentFit {
   model::Mat3 line_covariance;
   model::Vec3 centre;  // (n, s) = (a, b, -2 alpha c), Eq. 9
   model::Mat3 centre_covariance;
+  // d line / d shift: how the line moves when every point moves by the same distance
+  // (input units) along the arc's normal, to first order; for a bias the points share.
+  model::Vec3 shift_gradient = model::Vec3::Zero();
   double rms = 0.0;    // root mean square distance of the points to the arc (input units)
   double sigma = 0.0;  // sqrt(sum d_i^2 / (N - 2)), the noise the covariances assume
 };

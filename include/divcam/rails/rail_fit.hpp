@@ -6,6 +6,7 @@
 #pragma once
 
 #include <optional>
+#include <utility>
 #include <span>
 #include <vector>
 
@@ -27,6 +28,10 @@ struct Rail {
   double rms_px = 0.0;                 // their distance to the fitted arc
   double extent_px = 0.0;              // length of the arc they cover
   double width_px = 0.0;               // median width of the rail head
+  // Neighbouring ridge points share pixels, the blur and the texture, so their residuals
+  // are correlated along the rail. The covariances above are those of this many
+  // independent points (n / (1 + 2 sum rho_k), see RailFitter::refine), not of all n.
+  double effective_points = 0.0;
 };
 
 struct RailFitOptions {
@@ -36,6 +41,11 @@ struct RailFitOptions {
   int min_points = 30;
   double min_extent_px = 60.0;
   int iterations = 4;
+  // How far (pixels) a rail's ridge centres may sit off the head's centre line as a
+  // whole: under the blur a nearby edge (the head's shaded side, a groove) pulls the
+  // gradient maxima. One offset per rail, not averaged down by its points, added to the
+  // line's covariance.
+  double centre_bias_px = 0.05;
 };
 
 class RailFitter {
@@ -64,6 +74,7 @@ class RailFitter {
   std::vector<int> nearby_, inliers_;  // work buffers of refine()
   std::vector<model::Vec2> x_;
   std::vector<float> widths_;
+  std::vector<std::pair<double, double>> along_;  // (position along the rail, residual)
 };
 
 }  // namespace divcam::rails
