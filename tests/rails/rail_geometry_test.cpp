@@ -133,6 +133,50 @@ TEST(RailFit, Eq29RefinesASeedToTheExactSceneLineAndSigmaMatchesTheError) {
   EXPECT_LT(chi2 / n, 2.5);
 }
 
+// Noise correlated along the rail (a moving average over 25 points, as blur and texture
+// make it): n points carry the information of far fewer, and the covariance must say so.
+TEST(RailFit, CorrelatedResidualsWidenTheCovarianceByTheirCorrelationTime) {
+  std::mt19937_64 rng(16);
+  std::normal_distribution<double> white(0.0, 1.0);
+  std::uniform_real_distribution<double> angle(-0.6, 0.6), offset(-0.5, 0.5);
+  RailFitOptions options;
+  options.centre_bias_px = 0.0;  // the noise alone
+  double chi2 = 0.0;
+  int n = 0;
+  double effective = 0.0, points = 0.0;
+  for (int trial = 0; trial < 60; ++trial) {
+    const double alpha = -0.2, theta = angle(rng);
+    const Vec3 truth(std::cos(theta), std::sin(theta), offset(rng));
+    auto clean = points_on(truth, alpha, 0.0, rng);
+    std::vector<double> e(clean.size() + 24);
+    for (double& v : e) v = white(rng);
+    for (std::size_t i = 0; i < clean.size(); ++i) {
+      double sum = 0.0;
+      for (int k = 0; k < 25; ++k) sum += e[i + k];
+      clean[i].pixel += 0.3 * sum / 5.0 * clean[i].normal;  // 0.3 px after averaging
+    }
+    RailFitter fitter(kNorm, alpha, options);
+    const auto rail = fitter.refine(truth, clean, fitter.normalize(clean));
+    ASSERT_TRUE(rail) << "trial " << trial;
+    effective += rail->effective_points;
+    points += static_cast<double>(rail->points_px.size());
+    Vec3 expected = truth / truth.head<2>().norm();
+    if ((rail->line + expected).norm() < (rail->line - expected).norm()) expected = -expected;
+    const Vec3 error = rail->line - expected;
+    Eigen::JacobiSVD<model::Mat3> svd(rail->line_covariance, Eigen::ComputeFullU);
+    for (int k = 0; k < 2; ++k) {
+      const double along = svd.matrixU().col(k).dot(error);
+      chi2 += along * along / svd.singularValues()(k);
+      ++n;
+    }
+  }
+  // A moving average over 25 has a correlation time of 25 points.
+  EXPECT_GT(points / effective, 10.0);
+  EXPECT_LT(points / effective, 50.0);
+  EXPECT_GT(chi2 / n, 0.3);
+  EXPECT_LT(chi2 / n, 3.0) << "without the correlation time chi^2 would be ~25";
+}
+
 TEST(RailFit, RejectsASeedWithTooFewPointsOrTooShortAnArc) {
   std::mt19937_64 rng(12);
   const Vec3 truth(1.0, 0.1, 0.2);

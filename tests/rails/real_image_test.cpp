@@ -10,6 +10,7 @@
 #include <string>
 
 #include "divcam/model/circle.hpp"
+#include "divcam/rails/alpha_estimate.hpp"
 #include "divcam/rails/rail_meter.hpp"
 
 namespace divcam::rails {
@@ -50,6 +51,8 @@ TEST(RailMeterReal, PilsenFindsTheFourRailsWithoutHints) {
       // Within 3 px where the rails have points; up to 10 px at the ends, where the arc of
       // the guessed alpha bends less than the lens (the rails are 150 px apart and more).
       EXPECT_LT(gap_px(m.rails[k], p, norm, alpha), 12.0) << "rail " << k << " at (" << p.x << ", " << p.y << ")";
+  // Plausible: tram tracks are typically 2.8-3.6 m apart (../shared/data/real/README.md);
+  // this pair is wider apart or not quite parallel (docs/accuracy.md, Rails).
   EXPECT_GT(m.distance_m, 3.0);
   EXPECT_LT(m.distance_m, 5.0);
   EXPECT_LT(m.sigma_m, 0.05);
@@ -62,6 +65,29 @@ TEST(RailMeterReal, PilsenFindsTheFourRailsWithoutHints) {
   const Measurement kerb = RailMeter(norm, alpha, unchecked).measure(grey);
   ASSERT_EQ(kerb.rails.size(), 4u);
   EXPECT_GT(gap_px(kerb.rails[0], kRails[0][1], norm, alpha), 50.0) << "the check is what finds the rail";
+}
+
+// The lens estimated from the frame's own straight lines (poles, kerbs, the rails):
+// barrel distortion of a plausible size, and the same four rails. The estimated alpha
+// bends the arcs less than the left track bends in the lower left (a curve of the track
+// or a lens beyond the one-parameter model), so the arcs miss the rails' lower ends by up
+// to 14 px; within 4 px elsewhere.
+TEST(RailMeterReal, PilsenWithAlphaFromTheFrame) {
+  const cv::Mat grey = pilsen();
+  ASSERT_FALSE(grey.empty());
+  const model::Normalization norm(grey.cols, grey.rows);
+  const AlphaEstimate estimate = estimate_alpha(grey, norm);
+  EXPECT_LT(estimate.alpha, -0.02) << "a wide-angle cab camera has barrel distortion";
+  EXPECT_GT(estimate.alpha, -0.4);
+  EXPECT_LT(estimate.sigma, 0.02);
+  RailMeter meter(norm, estimate.alpha);
+  const Measurement m = meter.measure(grey);
+  ASSERT_TRUE(m.ok) << "flags " << m.flags;
+  for (int k = 0; k < 4; ++k)
+    for (const cv::Point2d& p : kRails[k])
+      EXPECT_LT(gap_px(m.rails[k], p, norm, estimate.alpha), 16.0) << "rail " << k << " at (" << p.x << ", " << p.y << ")";
+  EXPECT_GT(m.distance_m, 3.0);
+  EXPECT_LT(m.distance_m, 5.0);
 }
 
 }  // namespace
