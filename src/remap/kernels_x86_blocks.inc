@@ -185,6 +185,10 @@ template <int Step>
   return lerp_rows(top, bottom, fy);
 }
 
+// The largest y0 of a block: a step reads three rows (ymin .. ymin + 2) for all its lanes
+// when one of them needs them.
+inline int y_limit(const Plane& src) { return src.height - 3; }
+
 // What the kernels convert, how many bytes an output pixel has, how many output pixels a
 // lane's block covers, and the portable kernel for what no block covers.
 enum class Kind { grey, yuyv_grey, bgr, yuyv };
@@ -258,7 +262,7 @@ void remap_blocks_single(const Plane& src, const StoredRowArgs& row, const Mirro
   constexpr int step = K == Kind::grey ? 1 : 2;
   Blocks b;
   prefetch_entries<Reversed>(row.row.entries + j);
-  decode(row.row.entries + j, mirror, src, step, 14, src.width - 16, src.height - 2, b);
+  decode(row.row.entries + j, mirror, src, step, 14, src.width - 16, y_limit(src), b);
   if (b.w.ok == 0) {
     portable_span<K>(src, row, u, u + 8 * kLanes);
     return;
@@ -340,7 +344,7 @@ void remap_blocks_bgr(const Plane& src, const StoredRowArgs& row, const Mirror& 
   Blocks b;
   prefetch_entries<Reversed>(row.row.entries + j);
   // A window of 32 bytes from 3 xmin inside the row: xmin <= width - 11.
-  decode(row.row.entries + j, mirror, src, 3, 8, src.width - 11, src.height - 2, b);
+  decode(row.row.entries + j, mirror, src, 3, 8, src.width - 11, y_limit(src), b);
   if (b.w.ok == 0) {
     portable_span<Kind::bgr>(src, row, u, u + 8 * kLanes);
     return;
@@ -386,12 +390,12 @@ template <bool Reversed>
 void remap_blocks_yuyv(const Plane& src, const StoredRowArgs& row, const Mirror& mirror, int u, int j) {
   Blocks b;
   prefetch_entries<Reversed>(row.row.entries + j);
-  decode(row.row.entries + j, mirror, src, 2, 14, src.width - 16, src.height - 2, b);
+  decode(row.row.entries + j, mirror, src, 2, 14, src.width - 16, y_limit(src), b);
   // The even output pixels are the even entries, or the odd ones of a reversed row part.
   const V e0 = Reversed ? unpackhi64(b.q[0], b.q[1]) : unpacklo64(b.q[0], b.q[1]);
   const V e1 = Reversed ? unpackhi64(b.q[2], b.q[3]) : unpacklo64(b.q[2], b.q[3]);
   Quads quads;
-  decode_quads(chroma_of(e0), chroma_of(e1), src, 4, 6, src.width / 2 - 8, src.height - 2, quads);
+  decode_quads(chroma_of(e0), chroma_of(e1), src, 4, 6, src.width / 2 - 8, y_limit(src), quads);
   if (!b.w.all() || !quads.w.all()) {
     portable_span<Kind::yuyv>(src, row, u, u + 8 * kLanes);
     return;
@@ -418,7 +422,9 @@ template <Kind K>
 void remap_row(const Plane& src, const StoredRowArgs& row) {
   constexpr int pixels = kLanePixels * kLanes;
   const StoredRow& r = row.row;
-  if (src.stride > 32767) {  // window offsets are 16-bit products
+  // Window offsets are 16-bit products; every window needs 16 source pixels and three
+  // source rows.
+  if (src.stride > 32767 || src.width < 16 || src.height < 3) {
     for (int u = 0; u < r.width; u += pixels) portable_span<K>(src, row, u, std::min(u + pixels, r.width));
     return;
   }

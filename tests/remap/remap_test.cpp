@@ -417,12 +417,14 @@ TEST(Remap, AcceleratedKernelsAreBitIdenticalToThePortableOnes) {
   std::mt19937 rng(1300);
   std::uniform_real_distribution<double> alpha(-0.5, 0.3);
   std::uniform_int_distribution<int> size(9, 260), policy(0, 3);
-  for (int trial = 0; trial < 40; ++trial) {
-    const int width = 2 * size(rng), height = 2 * size(rng);
+  for (int trial = 0; trial < 44; ++trial) {
+    // The first trials: sources at and below the smallest the block kernels take.
+    const std::pair<int, int> tiny[] = {{4, 2}, {14, 4}, {16, 4}, {18, 2}};
+    const int width = trial < 4 ? tiny[trial].first : 2 * size(rng), height = trial < 4 ? tiny[trial].second : 2 * size(rng);
     OutputGeometry geometry;
     geometry.policy = static_cast<Policy>(policy(rng));
     geometry.scale = 0.9;
-    const double a = trial == 0 ? 0.0 : alpha(rng);
+    const double a = trial == 4 ? 0.0 : alpha(rng);
     const UndistortMap map(model::Normalization(width, height), model::DivisionModel(a), geometry);
     const Scene kind = trial % 2 ? Scene::random : Scene::rendered;
     const cv::Mat grey = scene(kind, width, height, 1, 40 + trial), yuyv = scene(kind, width, height, 2, 80 + trial),
@@ -432,6 +434,7 @@ TEST(Remap, AcceleratedKernelsAreBitIdenticalToThePortableOnes) {
                                 {yuyv, PixelFormat::YUYV, PixelFormat::YUYV},
                                 {yuyv, PixelFormat::YUYV, PixelFormat::GREY},
                                 {nv12, PixelFormat::NV12, PixelFormat::NV12}}) {
+      if (in == PixelFormat::NV12 && height < 4) continue;  // NV12 needs 4 rows
       const cv::Mat expected = run(map, src, in, out, {Interpolation::bilinear, 1, 17, Kernels::portable});
       for (Kernels kernels : {Kernels::fastest, Kernels::avx2}) {
         const cv::Mat actual = run(map, src, in, out, {Interpolation::bilinear, 1, 17, kernels});
