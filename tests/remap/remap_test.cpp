@@ -410,9 +410,10 @@ TEST(Remap, AgreesWithCvRemapFloatMapsUpToOpenCvsQuantisation) {
 }
 
 // The kernels chosen for this CPU (kernels_x86.cpp: AVX-512 or AVX2 where the CPU has
-// them) must give the portable kernels' output bit for bit: random and rendered frames, sizes with ragged row ends, every
-// policy, strong barrel and pincushion lenses (rows that curve across many source rows,
-// invalid borders), and padded strides.
+// them) must give the portable kernels' output bit for bit: random and rendered frames,
+// sizes with ragged row ends, centred and decentred maps, every policy, and strong
+// barrel and pincushion lenses (rows that curve across many source rows, invalid
+// borders).
 TEST(Remap, AcceleratedKernelsAreBitIdenticalToThePortableOnes) {
   std::mt19937 rng(1300);
   std::uniform_real_distribution<double> alpha(-0.5, 0.3);
@@ -425,7 +426,9 @@ TEST(Remap, AcceleratedKernelsAreBitIdenticalToThePortableOnes) {
     geometry.policy = static_cast<Policy>(policy(rng));
     geometry.scale = 0.9;
     const double a = trial == 4 ? 0.0 : alpha(rng);
-    const UndistortMap map(model::Normalization(width, height), model::DivisionModel(a), geometry);
+    // Every third map decentred: the full map, no mirroring.
+    const model::Vec2 centre = trial % 3 == 2 ? model::Vec2(3.25, -1.5) : model::Vec2(0, 0);
+    const UndistortMap map(model::Normalization(width, height, centre), model::DivisionModel(a), geometry);
     const Scene kind = trial % 2 ? Scene::random : Scene::rendered;
     const cv::Mat grey = scene(kind, width, height, 1, 40 + trial), yuyv = scene(kind, width, height, 2, 80 + trial),
                   nv12 = scene(kind, width, height * 3 / 2, 1, 120 + trial), bgr = scene(kind, width, height, 3, 160 + trial);
