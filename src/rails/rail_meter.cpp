@@ -66,6 +66,8 @@ void mark_band(cv::Mat& mask, const std::vector<cv::Point>& polyline, double hal
   }
 }
 
+constexpr double kMinTrackedSupport = 0.7;
+
 }  // namespace
 
 std::vector<std::string> flag_names(std::uint32_t flags) {
@@ -140,8 +142,8 @@ std::vector<Rail> RailMeter::lines(const cv::Mat& grey) {
 void RailMeter::measure(const cv::Mat& grey, Measurement& out) {
   check_frame(grey);
   if (options_.track && tracking_ && follow(grey, out.rails)) {
-    assess(measure_tracks(out.rails, {0, 1, 2, 3}, normalization_, alpha_, options_.gauge_m), out);
     out.tracked = true;
+    assess(measure_tracks(out.rails, {0, 1, 2, 3}, normalization_, alpha_, options_.gauge_m), out);
     if (out.ok) return;
   }
   std::vector<Rail> candidates = search(grey);
@@ -151,8 +153,8 @@ void RailMeter::measure(const cv::Mat& grey, Measurement& out) {
     for (const int index : selection->rails) out.rails.push_back(std::move(candidates[static_cast<std::size_t>(index)]));
     selection->rails = {0, 1, 2, 3};  // now the order of out.rails
   }
-  assess(selection, out);
   out.tracked = false;
+  assess(selection, out);
 }
 
 std::vector<Rail> RailMeter::search(const cv::Mat& grey) {
@@ -177,8 +179,9 @@ std::vector<Rail> RailMeter::search(const cv::Mat& grey) {
   return distinct;
 }
 
-// Only bands around the tracked arcs are searched; a rail missing from its band ends the
-// tracking.
+// Only bands around the tracked arcs are searched; a rail missing from its band, or left
+// with less than kMinTrackedSupport of the ridge points the full search found on it (the
+// rail moved out of its band: a fit to what remains is biased), ends the tracking.
 bool RailMeter::follow(const cv::Mat& grey, std::vector<Rail>& rails) {
   band_mask_.create(grey.size(), CV_8UC1);  // continuous; Mat::setTo would allocate
   std::fill(band_mask_.data, band_mask_.data + band_mask_.total(), 0);
@@ -192,7 +195,9 @@ bool RailMeter::follow(const cv::Mat& grey, std::vector<Rail>& rails) {
   tracker_.normalize(points_, normalized_);
   rails.resize(4);
   for (std::size_t k = 0; k < 4; ++k)
-    if (!tracker_.refine(tracked_[k].line, points_, normalized_, rails[k])) return false;
+    if (!tracker_.refine(tracked_[k].line, points_, normalized_, rails[k]) ||
+        static_cast<double>(rails[k].points_px.size()) < kMinTrackedSupport * static_cast<double>(tracked_[k].support))
+      return false;
   return true;
 }
 
@@ -254,7 +259,8 @@ void RailMeter::assess(const std::optional<TrackSelection>& selection, Measureme
     filter_.add(out.distance_m);
     for (std::size_t k = 0; k < 4; ++k) {
       const auto [low, high] = arc_range(out.rails[k], normalization_, alpha_);
-      tracked_[k] = {out.rails[k].line, low, high};
+      const std::size_t support = out.tracked ? tracked_[k].support : out.rails[k].points_px.size();
+      tracked_[k] = {out.rails[k].line, low, high, support};
     }
     tracking_ = true;
   }

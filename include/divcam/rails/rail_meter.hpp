@@ -64,7 +64,9 @@ struct RailMeterOptions {
   double hint_tolerance_px = 15.0;
   // Streams.
   bool track = true;
-  double track_band_px = 10.0;  // half-width of the band searched around a tracked arc
+  // Half-width of the band searched around a tracked arc: the synthetic cab ride of the
+  // e2e test moves its rails by more than 10 px between some frames.
+  double track_band_px = 15.0;
   std::size_t filter_window = 9;
 };
 
@@ -109,6 +111,7 @@ class RailMeter {
   struct Tracked {
     model::Vec3 line;
     double low, high;
+    std::size_t support;  // ridge points of the rail when a full search last found it
   };
   void check_frame(const cv::Mat& grey) const;
   std::vector<Rail> search(const cv::Mat& grey);
