@@ -27,6 +27,44 @@
 namespace divcam::remap::detail {
 namespace {
 
+// The operations whose intrinsics differ between the instruction sets only by their
+// prefix (_mm256 or _mm512) and the width of the bitwise ones (si256 or si512).
+#define DIVCAM_OP [[gnu::always_inline]] inline
+#define DIVCAM_COMMON_OPS(P, SI)                                                          \
+  DIVCAM_OP V set8(char v) { return P##_set1_epi8(v); }                                  \
+  DIVCAM_OP V set16(short v) { return P##_set1_epi16(v); }                               \
+  DIVCAM_OP V set32(int v) { return P##_set1_epi32(v); }                                 \
+  DIVCAM_OP V and_(V a, V b) { return P##_and_##SI(a, b); }                              \
+  DIVCAM_OP V or_(V a, V b) { return P##_or_##SI(a, b); }                                \
+  DIVCAM_OP V xor_(V a, V b) { return P##_xor_##SI(a, b); }                              \
+  DIVCAM_OP V add8(V a, V b) { return P##_add_epi8(a, b); }                              \
+  DIVCAM_OP V add16(V a, V b) { return P##_add_epi16(a, b); }                            \
+  DIVCAM_OP V sub16(V a, V b) { return P##_sub_epi16(a, b); }                            \
+  DIVCAM_OP V add32(V a, V b) { return P##_add_epi32(a, b); }                            \
+  DIVCAM_OP V sub32(V a, V b) { return P##_sub_epi32(a, b); }                            \
+  DIVCAM_OP V adds_u8(V a, V b) { return P##_adds_epu8(a, b); }                          \
+  DIVCAM_OP V subs_u16(V a, V b) { return P##_subs_epu16(a, b); }                        \
+  DIVCAM_OP V min_u16(V a, V b) { return P##_min_epu16(a, b); }                          \
+  DIVCAM_OP V mulhrs(V a, V b) { return P##_mulhrs_epi16(a, b); }                        \
+  DIVCAM_OP V madd(V a, V b) { return P##_madd_epi16(a, b); }                            \
+  DIVCAM_OP V packs32(V a, V b) { return P##_packs_epi32(a, b); }                        \
+  DIVCAM_OP V packus16(V a, V b) { return P##_packus_epi16(a, b); }                      \
+  DIVCAM_OP V shuffle8(V a, V index) { return P##_shuffle_epi8(a, index); }              \
+  DIVCAM_OP V unpacklo8(V a, V b) { return P##_unpacklo_epi8(a, b); }                    \
+  DIVCAM_OP V unpacklo16(V a, V b) { return P##_unpacklo_epi16(a, b); }                  \
+  DIVCAM_OP V unpacklo64(V a, V b) { return P##_unpacklo_epi64(a, b); }                  \
+  DIVCAM_OP V unpackhi64(V a, V b) { return P##_unpackhi_epi64(a, b); }                  \
+  template <int N>                                                                       \
+  DIVCAM_OP V shl16(V a) { return P##_slli_epi16(a, N); }                                \
+  template <int N>                                                                       \
+  DIVCAM_OP V shr16(V a) { return P##_srli_epi16(a, N); }                                \
+  template <int N>                                                                       \
+  DIVCAM_OP V sar32(V a) { return P##_srai_epi32(a, N); }                                \
+  template <int Imm>                                                                     \
+  DIVCAM_OP V shufflelo16(V a) { return P##_shufflelo_epi16(a, Imm); }                   \
+  template <int Imm>                                                                     \
+  DIVCAM_OP V shufflehi16(V a) { return P##_shufflehi_epi16(a, Imm); }
+
 #pragma GCC push_options
 #pragma GCC target("avx2")
 namespace avx2 {
@@ -34,37 +72,9 @@ namespace avx2 {
 using V = __m256i;
 constexpr int kLanes = 2;
 
-#define DIVCAM_OP [[gnu::always_inline]] inline
+DIVCAM_COMMON_OPS(_mm256, si256)
 DIVCAM_OP V broadcast128(__m128i v) { return _mm256_broadcastsi128_si256(v); }
-DIVCAM_OP V set8(char v) { return _mm256_set1_epi8(v); }
-DIVCAM_OP V set16(short v) { return _mm256_set1_epi16(v); }
-DIVCAM_OP V set32(int v) { return _mm256_set1_epi32(v); }
-DIVCAM_OP V and_(V a, V b) { return _mm256_and_si256(a, b); }
-DIVCAM_OP V or_(V a, V b) { return _mm256_or_si256(a, b); }
-DIVCAM_OP V xor_(V a, V b) { return _mm256_xor_si256(a, b); }
-DIVCAM_OP V add8(V a, V b) { return _mm256_add_epi8(a, b); }
-DIVCAM_OP V add16(V a, V b) { return _mm256_add_epi16(a, b); }
-DIVCAM_OP V sub16(V a, V b) { return _mm256_sub_epi16(a, b); }
-DIVCAM_OP V add32(V a, V b) { return _mm256_add_epi32(a, b); }
-DIVCAM_OP V sub32(V a, V b) { return _mm256_sub_epi32(a, b); }
-DIVCAM_OP V adds_u8(V a, V b) { return _mm256_adds_epu8(a, b); }
-DIVCAM_OP V subs_u16(V a, V b) { return _mm256_subs_epu16(a, b); }
-DIVCAM_OP V min_u16(V a, V b) { return _mm256_min_epu16(a, b); }
-DIVCAM_OP V mulhrs(V a, V b) { return _mm256_mulhrs_epi16(a, b); }
-DIVCAM_OP V madd(V a, V b) { return _mm256_madd_epi16(a, b); }
-DIVCAM_OP V packs32(V a, V b) { return _mm256_packs_epi32(a, b); }
-DIVCAM_OP V packus16(V a, V b) { return _mm256_packus_epi16(a, b); }
-DIVCAM_OP V shuffle8(V a, V index) { return _mm256_shuffle_epi8(a, index); }
-DIVCAM_OP V unpacklo8(V a, V b) { return _mm256_unpacklo_epi8(a, b); }
-DIVCAM_OP V unpacklo16(V a, V b) { return _mm256_unpacklo_epi16(a, b); }
-DIVCAM_OP V unpacklo64(V a, V b) { return _mm256_unpacklo_epi64(a, b); }
-DIVCAM_OP V unpackhi64(V a, V b) { return _mm256_unpackhi_epi64(a, b); }
-template <int N> DIVCAM_OP V shl16(V a) { return _mm256_slli_epi16(a, N); }
-template <int N> DIVCAM_OP V shr16(V a) { return _mm256_srli_epi16(a, N); }
-template <int N> DIVCAM_OP V sar32(V a) { return _mm256_srai_epi32(a, N); }
 template <int Imm> DIVCAM_OP V shuffle32(V a) { return _mm256_shuffle_epi32(a, Imm); }
-template <int Imm> DIVCAM_OP V shufflelo16(V a) { return _mm256_shufflelo_epi16(a, Imm); }
-template <int Imm> DIVCAM_OP V shufflehi16(V a) { return _mm256_shufflehi_epi16(a, Imm); }
 // Words of b where bit w of Imm is set (the same pattern in every lane).
 template <int Imm> DIVCAM_OP V blend16(V a, V b) { return _mm256_blend_epi16(a, b, Imm); }
 DIVCAM_OP V blend32_odd(V a, V b) { return _mm256_blend_epi32(a, b, 0xAA); }
@@ -105,8 +115,6 @@ template <bool Reversed>
 DIVCAM_OP void store_lanes(std::uint8_t* dst, V v) {
   _mm256_storeu_si256(reinterpret_cast<V*>(dst), Reversed ? _mm256_permute2x128_si256(v, v, 0x01) : v);
 }
-#undef DIVCAM_OP
-
 #include "kernels_x86_blocks.inc"
 
 }  // namespace avx2
@@ -123,37 +131,9 @@ namespace avx512 {
 using V = __m512i;
 constexpr int kLanes = 4;
 
-#define DIVCAM_OP [[gnu::always_inline]] inline
+DIVCAM_COMMON_OPS(_mm512, si512)
 DIVCAM_OP V broadcast128(__m128i v) { return _mm512_broadcast_i32x4(v); }
-DIVCAM_OP V set8(char v) { return _mm512_set1_epi8(v); }
-DIVCAM_OP V set16(short v) { return _mm512_set1_epi16(v); }
-DIVCAM_OP V set32(int v) { return _mm512_set1_epi32(v); }
-DIVCAM_OP V and_(V a, V b) { return _mm512_and_si512(a, b); }
-DIVCAM_OP V or_(V a, V b) { return _mm512_or_si512(a, b); }
-DIVCAM_OP V xor_(V a, V b) { return _mm512_xor_si512(a, b); }
-DIVCAM_OP V add8(V a, V b) { return _mm512_add_epi8(a, b); }
-DIVCAM_OP V add16(V a, V b) { return _mm512_add_epi16(a, b); }
-DIVCAM_OP V sub16(V a, V b) { return _mm512_sub_epi16(a, b); }
-DIVCAM_OP V add32(V a, V b) { return _mm512_add_epi32(a, b); }
-DIVCAM_OP V sub32(V a, V b) { return _mm512_sub_epi32(a, b); }
-DIVCAM_OP V adds_u8(V a, V b) { return _mm512_adds_epu8(a, b); }
-DIVCAM_OP V subs_u16(V a, V b) { return _mm512_subs_epu16(a, b); }
-DIVCAM_OP V min_u16(V a, V b) { return _mm512_min_epu16(a, b); }
-DIVCAM_OP V mulhrs(V a, V b) { return _mm512_mulhrs_epi16(a, b); }
-DIVCAM_OP V madd(V a, V b) { return _mm512_madd_epi16(a, b); }
-DIVCAM_OP V packs32(V a, V b) { return _mm512_packs_epi32(a, b); }
-DIVCAM_OP V packus16(V a, V b) { return _mm512_packus_epi16(a, b); }
-DIVCAM_OP V shuffle8(V a, V index) { return _mm512_shuffle_epi8(a, index); }
-DIVCAM_OP V unpacklo8(V a, V b) { return _mm512_unpacklo_epi8(a, b); }
-DIVCAM_OP V unpacklo16(V a, V b) { return _mm512_unpacklo_epi16(a, b); }
-DIVCAM_OP V unpacklo64(V a, V b) { return _mm512_unpacklo_epi64(a, b); }
-DIVCAM_OP V unpackhi64(V a, V b) { return _mm512_unpackhi_epi64(a, b); }
-template <int N> DIVCAM_OP V shl16(V a) { return _mm512_slli_epi16(a, N); }
-template <int N> DIVCAM_OP V shr16(V a) { return _mm512_srli_epi16(a, N); }
-template <int N> DIVCAM_OP V sar32(V a) { return _mm512_srai_epi32(a, N); }
 template <int Imm> DIVCAM_OP V shuffle32(V a) { return _mm512_shuffle_epi32(a, static_cast<_MM_PERM_ENUM>(Imm)); }
-template <int Imm> DIVCAM_OP V shufflelo16(V a) { return _mm512_shufflelo_epi16(a, Imm); }
-template <int Imm> DIVCAM_OP V shufflehi16(V a) { return _mm512_shufflehi_epi16(a, Imm); }
 template <int Imm> DIVCAM_OP V blend16(V a, V b) {
   constexpr __mmask32 m = static_cast<__mmask32>(Imm) * 0x01010101u;
   return _mm512_mask_blend_epi16(m, a, b);
@@ -200,13 +180,14 @@ template <bool Reversed>
 DIVCAM_OP void store_lanes(std::uint8_t* dst, V v) {
   _mm512_storeu_si512(dst, Reversed ? _mm512_shuffle_i64x2(v, v, 0x1B) : v);
 }
-#undef DIVCAM_OP
-
 #include "kernels_x86_blocks.inc"
 
 }  // namespace avx512
 #pragma GCC diagnostic pop
 #pragma GCC pop_options
+
+#undef DIVCAM_COMMON_OPS
+#undef DIVCAM_OP
 
 struct Cpu {
   bool avx2;
