@@ -69,7 +69,7 @@ cv::Mat draw_overlay(const cv::Mat& frame, const Measurement& m, const model::No
   if (m.rails.size() >= 2) draw_centre_line(out, m, normalization);
   char text[160];
   if (m.ok)
-    std::snprintf(text, sizeof text, "d = %.4f +- %.4f m  (q = %.4f)", m.distance_m, m.sigma_m, m.q);
+    std::snprintf(text, sizeof text, "d = %.4f +- %.4f m  (q = %.4f, alpha = %.4f)", m.distance_m, m.sigma_m, m.q, alpha);
   else {
     std::string flags;
     for (const std::string& name : flag_names(m.flags)) flags += (flags.empty() ? "" : ", ") + name;
