@@ -41,32 +41,32 @@ std::size_t nearest_offset(SourcePosition p, const Plane& s, int step) {
          static_cast<std::size_t>((p.x + half) >> Bits) * step;
 }
 
-// Exact fixed-point bilinear interpolation of the taps, a*(1-fx) + b*fx per row, then
-// the rows, in units of 2^-(2 Bits) levels (exact in 32 bits for Bits <= 11).
-static_assert(UndistortMap::kFractionBits + 1 <= 11);
+// Bilinear interpolation the way the SIMD kernels compute it, in 16-bit steps (pmulhrsw
+// in kernels_x86.cpp): the row results are halved to 2^(Bits-1) units of a level (below
+// 2^15), and the vertical correction (bottom - top) fy is rounded to those units. Each
+// rounding costs below 1/200 level. lerp_fine() is the result in those units, lerp() and
+// lerp_rows() round it to a level.
 template <int Bits>
-int lerp_exact(const std::uint8_t* p, std::size_t stride, int step, int fx, int fy) {
-  const int a = p[0], b = p[step], c = p[stride], d = p[stride + step];
-  const int top = (a << Bits) + (b - a) * fx;
-  const int bottom = (c << Bits) + (d - c) * fx;
-  return (top << Bits) + (bottom - top) * fy;
+int lerp_rows_fine(int top, int bottom, int fy) {
+  return top + (((bottom - top) * fy + (1 << (Bits - 1))) >> Bits);
 }
 
-// Rounded to 8 bits the way the SIMD kernels compute it, in 16-bit steps (pmulhrsw in
-// kernels_x86.cpp): the row results are halved to 2^(Bits-1) units of a level (below
-// 2^15), the vertical correction (bottom - top) fy is rounded to those units, and the
-// sum to a level. Each rounding costs below 1/200 level.
 template <int Bits>
 int lerp_rows(int top, int bottom, int fy) {
-  return (top + (((bottom - top) * fy + (1 << (Bits - 1))) >> Bits) + (1 << (Bits - 2))) >> (Bits - 1);
+  return (lerp_rows_fine<Bits>(top, bottom, fy) + (1 << (Bits - 2))) >> (Bits - 1);
+}
+
+template <int Bits>
+int lerp_fine(const std::uint8_t* p, std::size_t stride, int step, int fx, int fy) {
+  const int a = p[0], b = p[step], c = p[stride], d = p[stride + step];
+  const int top = ((a << Bits) + (b - a) * fx + 1) >> 1;
+  const int bottom = ((c << Bits) + (d - c) * fx + 1) >> 1;
+  return lerp_rows_fine<Bits>(top, bottom, fy);
 }
 
 template <int Bits>
 std::uint8_t lerp(const std::uint8_t* p, std::size_t stride, int step, int fx, int fy) {
-  const int a = p[0], b = p[step], c = p[stride], d = p[stride + step];
-  const int top = ((a << Bits) + (b - a) * fx + 1) >> 1;
-  const int bottom = ((c << Bits) + (d - c) * fx + 1) >> 1;
-  return static_cast<std::uint8_t>(lerp_rows<Bits>(top, bottom, fy));
+  return static_cast<std::uint8_t>((lerp_fine<Bits>(p, stride, step, fx, fy) + (1 << (Bits - 2))) >> (Bits - 1));
 }
 
 // A sample at p (Bits fractional bits), rounded to 8 bits.
@@ -82,15 +82,15 @@ std::uint8_t sample(const Plane& s, int step, int channel, SourcePosition p) {
 
 // The same with kPreciseBits fractional bits of a level kept (for the fused conversion).
 constexpr int kPreciseBits = 6;
+static_assert(UndistortMap::kFractionBits - 1 > kPreciseBits);
 template <int Bits, bool Nearest>
 int sample_precise(const Plane& s, int step, int channel, SourcePosition p) {
   if constexpr (Nearest) {
     return s.data[nearest_offset<Bits>(p, s, step) + channel] << kPreciseBits;
   } else {
     const Taps t = bilinear_taps<Bits>(p, s, step);
-    constexpr int shift = 2 * Bits - kPreciseBits;
-    return (lerp_exact<Bits>(s.data + t.offset + channel, s.stride, step, t.fx, t.fy) + (1 << (shift - 1))) >>
-           shift;
+    constexpr int shift = Bits - 1 - kPreciseBits;
+    return (lerp_fine<Bits>(s.data + t.offset + channel, s.stride, step, t.fx, t.fy) + (1 << (shift - 1))) >> shift;
   }
 }
 
@@ -120,16 +120,22 @@ constexpr int kCY = 1220542, kCUB = 2116026, kCUG = -409993, kCVG = -852492, kCV
 
 std::uint8_t saturate(int v) { return static_cast<std::uint8_t>(std::clamp(v, 0, 255)); }
 
+// c x for x with kPreciseBits fractional bits, in the 2^-kShift units of the
+// coefficients, exact for whole levels and in 32 bits: c (x >> 6) + (c (x & 63)) >> 6
+// (kernels_x86.cpp computes the same in 32-bit lanes).
+int scaled(int c, int x) {
+  return c * (x >> kPreciseBits) + ((c * (x & ((1 << kPreciseBits) - 1))) >> kPreciseBits);
+}
+
 // From Y, U, V with kPreciseBits fractional bits; for whole levels this is exactly
-// OpenCV's formula (every term scaled by 2^kPreciseBits).
+// OpenCV's formula.
 void yuv_to_bgr(int y, int u, int v, std::uint8_t* bgr) {
-  constexpr int shift = kShift + kPreciseBits;
-  const std::int64_t luma = std::int64_t{std::max(0, y - (16 << kPreciseBits))} * kCY + (std::int64_t{1} << (shift - 1));
+  const int luma = scaled(kCY, std::max(0, y - (16 << kPreciseBits))) + (1 << (kShift - 1));
   u -= 128 << kPreciseBits;
   v -= 128 << kPreciseBits;
-  bgr[0] = saturate(static_cast<int>((luma + std::int64_t{kCUB} * u) >> shift));
-  bgr[1] = saturate(static_cast<int>((luma + std::int64_t{kCVG} * v + std::int64_t{kCUG} * u) >> shift));
-  bgr[2] = saturate(static_cast<int>((luma + std::int64_t{kCVR} * v) >> shift));
+  bgr[0] = saturate((luma + scaled(kCUB, u)) >> kShift);
+  bgr[1] = saturate((luma + scaled(kCVG, v) + scaled(kCUG, u)) >> kShift);
+  bgr[2] = saturate((luma + scaled(kCVR, v)) >> kShift);
 }
 
 #if CV_SIMD128

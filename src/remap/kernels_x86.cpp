@@ -42,6 +42,8 @@ namespace {
   DIVCAM_OP V sub16(V a, V b) { return P##_sub_epi16(a, b); }                            \
   DIVCAM_OP V add32(V a, V b) { return P##_add_epi32(a, b); }                            \
   DIVCAM_OP V sub32(V a, V b) { return P##_sub_epi32(a, b); }                            \
+  DIVCAM_OP V mul32(V a, V b) { return P##_mullo_epi32(a, b); }                          \
+  DIVCAM_OP V max32(V a, V b) { return P##_max_epi32(a, b); }                            \
   DIVCAM_OP V adds_u8(V a, V b) { return P##_adds_epu8(a, b); }                          \
   DIVCAM_OP V subs_u16(V a, V b) { return P##_subs_epu16(a, b); }                        \
   DIVCAM_OP V min_u16(V a, V b) { return P##_min_epu16(a, b); }                          \
@@ -52,6 +54,7 @@ namespace {
   DIVCAM_OP V shuffle8(V a, V index) { return P##_shuffle_epi8(a, index); }              \
   DIVCAM_OP V unpacklo8(V a, V b) { return P##_unpacklo_epi8(a, b); }                    \
   DIVCAM_OP V unpacklo16(V a, V b) { return P##_unpacklo_epi16(a, b); }                  \
+  DIVCAM_OP V unpackhi16(V a, V b) { return P##_unpackhi_epi16(a, b); }                  \
   DIVCAM_OP V unpacklo64(V a, V b) { return P##_unpacklo_epi64(a, b); }                  \
   DIVCAM_OP V unpackhi64(V a, V b) { return P##_unpackhi_epi64(a, b); }                  \
   template <int N>                                                                       \

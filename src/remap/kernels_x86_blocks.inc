@@ -91,9 +91,18 @@ struct Blocks {
 // D > max_d, some DY > 1, or its window or the row below leaves the plane (`x_limit`: the
 // largest xmin). Unsigned minima make every invalid position (far outside the source,
 // see UndistortMap) fail the same checks.
+[[gnu::always_inline]] inline void decode_positions(const Plane& src, int step, int max_d, int x_limit, int y_limit,
+                                                    Blocks& b);
+
 [[gnu::always_inline]] inline void decode(const SourcePosition* p, const Mirror& m, const Plane& src, int step,
                                           int max_d, int x_limit, int y_limit, Blocks& b) {
   for (int k = 0; k < 4; ++k) b.q[k] = load_positions(p + 2 * k, 8, m);
+  decode_positions(src, step, max_d, x_limit, y_limit, b);
+}
+
+// The same from the positions in b.q.
+[[gnu::always_inline]] inline void decode_positions(const Plane& src, int step, int max_d, int x_limit, int y_limit,
+                                                    Blocks& b) {
   // (x, y) interleaved as 16-bit lanes, then x in the low half of each lane and y in the high.
   const V split = bytes(0, 1, 4, 5, 8, 9, 12, 13, 2, 3, 6, 7, 10, 11, 14, 15);
   const V whole0 = shuffle8(packs32(sar32<kBits>(b.q[0]), sar32<kBits>(b.q[1])), split);
@@ -159,10 +168,6 @@ template <int Step>
   return add16(shl16<7>(left), mulhrs(shl16<7>(sub16(right, left)), fx));
 }
 
-[[gnu::always_inline]] inline V lerp_rows(V top, V bottom, V fy) {
-  return shr16<7>(add16(add16(top, mulhrs(sub16(bottom, top), fy)), set16(1 << 6)));
-}
-
 // The two rows a lane interpolates between, from the values of up to three rows.
 [[gnu::always_inline]] inline void pick_rows(const V* value, bool two_rows, V dy_one, V& top, V& bottom) {
   top = value[0];
@@ -173,16 +178,23 @@ template <int Step>
   }
 }
 
-// Interpolated values of the left/right tap indices per row of the windows.
+// Interpolated values of the left/right tap indices per row of the windows, in 2^-7
+// levels (the portable lerp_fine()) or rounded to levels.
 template <int Step>
-[[gnu::always_inline]] inline V interpolate(const WindowRows& rows, V left_index, int right_offset, V fx, V fy,
-                                            bool two_rows, V dy_one) {
+[[gnu::always_inline]] inline V interpolate_fine(const WindowRows& rows, V left_index, int right_offset, V fx, V fy,
+                                                 bool two_rows, V dy_one) {
   const TapShuffle left = tap_shuffle<Step>(left_index),
                    right = tap_shuffle<Step>(add16(left_index, set16(static_cast<short>(right_offset))));
   V value[3], top, bottom;
   for (int r = 0; r < (two_rows ? 3 : 2); ++r) value[r] = lerp_row(taps<Step>(left, rows, r), taps<Step>(right, rows, r), fx);
   pick_rows(value, two_rows, dy_one, top, bottom);
-  return lerp_rows(top, bottom, fy);
+  return add16(top, mulhrs(sub16(bottom, top), fy));
+}
+
+template <int Step>
+[[gnu::always_inline]] inline V interpolate(const WindowRows& rows, V left_index, int right_offset, V fx, V fy,
+                                            bool two_rows, V dy_one) {
+  return shr16<7>(add16(interpolate_fine<Step>(rows, left_index, right_offset, fx, fy, two_rows, dy_one), set16(1 << 6)));
 }
 
 // The largest y0 of a block: a step reads three rows (ymin .. ymin + 2) for all its lanes
@@ -191,10 +203,10 @@ inline int y_limit(const Plane& src) { return src.height - 3; }
 
 // What the kernels convert, how many bytes an output pixel has, how many output pixels a
 // lane's block covers, and the portable kernel for what no block covers.
-enum class Kind { grey, yuyv_grey, bgr, yuyv };
+enum class Kind { grey, yuyv_grey, bgr, yuyv, yuyv_bgr };
 
 template <Kind K>
-constexpr int kOutputBytes = K == Kind::bgr ? 3 : K == Kind::yuyv ? 2 : 1;
+constexpr int kOutputBytes = K == Kind::bgr || K == Kind::yuyv_bgr ? 3 : K == Kind::yuyv ? 2 : 1;
 constexpr int kLanePixels = 8;
 
 // Output pixels [u0, u1) (at most one step) through the portable kernel.
@@ -207,6 +219,7 @@ void portable_span(const Plane& src, const StoredRowArgs& row, int u0, int u1) {
   if constexpr (K == Kind::yuyv_grey) remap_row_packed<1, 2, false>(src, args);
   if constexpr (K == Kind::bgr) remap_row_packed<3, 3, false>(src, args);
   if constexpr (K == Kind::yuyv) remap_row_yuyv<false>(src, args);
+  if constexpr (K == Kind::yuyv_bgr) remap_row_yuyv_to_bgr<false>(src, args);
 }
 
 // The first output pixel of lane k in a step at u: lanes run right to left in a
@@ -339,6 +352,26 @@ constexpr BgrPattern kBgrPatterns[2][3] = {{bgr_pattern(0, false), bgr_pattern(1
   return broadcast128(_mm_loadu_si128(reinterpret_cast<const __m128i*>(p)));
 }
 
+// Stores the 24 bytes of BGR24 of each fitting lane, its first 16 in `head` and the last 8
+// in `tail`, and runs the other lanes through the portable kernel.
+template <Kind K, bool Reversed>
+[[gnu::always_inline]] inline void store_bgr(const Plane& src, const StoredRowArgs& row, int u, const Windows& w, V head,
+                                             V tail) {
+  alignas(64) std::uint8_t heads[16 * kLanes], tails[16 * kLanes];
+  store8(heads, head);
+  store8(tails, tail);
+  for (int k = 0; k < kLanes; ++k) {
+    const int first = lane_start<K, Reversed>(u, k);
+    if (!w.fits(k)) {
+      portable_span<K>(src, row, first, first + kLanePixels);
+      continue;
+    }
+    std::uint8_t* dst = row.dst + 3 * first;
+    std::memcpy(dst, heads + 16 * k, 16);
+    std::memcpy(dst + 16, tails + 16 * k, 8);
+  }
+}
+
 template <bool Reversed>
 void remap_blocks_bgr(const Plane& src, const StoredRowArgs& row, const Mirror& mirror, int u, int j) {
   Blocks b;
@@ -363,20 +396,7 @@ void remap_blocks_bgr(const Plane& src, const StoredRowArgs& row, const Mirror& 
                               shuffle8(b.dy_one, pixel));
   }
   // Per lane: the first 16 bytes of its 24, and the last 8.
-  const V head = packus16(value[0], value[1]), tail = packus16(value[2], value[2]);
-  alignas(64) std::uint8_t heads[16 * kLanes], tails[16 * kLanes];
-  store8(heads, head);
-  store8(tails, tail);
-  for (int k = 0; k < kLanes; ++k) {
-    const int first = lane_start<Kind::bgr, Reversed>(u, k);
-    if (!b.w.fits(k)) {
-      portable_span<Kind::bgr>(src, row, first, first + 8);
-      continue;
-    }
-    std::uint8_t* dst = row.dst + 3 * first;
-    std::memcpy(dst, heads + 16 * k, 16);
-    std::memcpy(dst + 16, tails + 16 * k, 8);
-  }
+  store_bgr<Kind::bgr, Reversed>(src, row, u, b.w, packus16(value[0], value[1]), packus16(value[2], value[2]));
 }
 
 // Chroma positions of luma positions: x / 2 rounded half up (kernels.cpp), y as it is.
@@ -416,6 +436,87 @@ void remap_blocks_yuyv(const Plane& src, const StoredRowArgs& row, const Mirror&
   store_lanes<Reversed>(row.dst + 2 * u, unpacklo8(luma, chroma));
 }
 
+// YUYV -> BGR24 fused: Y at each pixel's position (the luma blocks), U and V at each
+// pixel's chroma position (a second decode of the same positions, halved), all three
+// with kPreciseBits = 6 fractional bits, then OpenCV's BT.601 in 32-bit lanes the way
+// kernels.cpp's yuv_to_bgr() computes it.
+constexpr int kCY = 1220542, kCUB = 2116026, kCUG = -409993, kCVG = -852492, kCVR = 1673527;
+
+// c x in 2^-20 units for x with 6 fractional bits: c (x >> 6) + (c (x & 63)) >> 6.
+[[gnu::always_inline]] inline V scaled(int c, V x) {
+  const V k = set32(c);
+  return add32(mul32(k, sar32<6>(x)), sar32<6>(mul32(k, and_(x, set32(63)))));
+}
+
+// B, G, R as 32-bit lanes from Y, U, V (6 fractional bits) as 32-bit lanes.
+[[gnu::always_inline]] inline void bt601(V y, V u, V v, V& b, V& g, V& r) {
+  const V luma = add32(scaled(kCY, max32(sub32(y, set32(16 << 6)), set32(0))), set32(1 << 19));
+  u = sub32(u, set32(128 << 6));
+  v = sub32(v, set32(128 << 6));
+  b = sar32<20>(add32(luma, scaled(kCUB, u)));
+  g = sar32<20>(add32(luma, add32(scaled(kCVG, v), scaled(kCUG, u))));
+  r = sar32<20>(add32(luma, scaled(kCVR, v)));
+}
+
+// Per lane: the BGR24 bytes of its 8 pixels from B0..B7 G0..G7 (`bg`) and R0..R7 (`red`),
+// pixel q of the output being lane pixel q (or 7 - q when Reversed).
+struct BgrInterleave {
+  std::int8_t head_bg[16], head_r[16], tail_bg[16], tail_r[16];
+};
+
+constexpr BgrInterleave bgr_interleave(bool reversed) {
+  BgrInterleave order{};
+  for (int byte = 0; byte < 24; ++byte) {
+    const int q = byte / 3, c = byte % 3, p = reversed ? 7 - q : q;
+    std::int8_t* bg = byte < 16 ? order.head_bg : order.tail_bg;
+    std::int8_t* r = byte < 16 ? order.head_r : order.tail_r;
+    const int at = byte < 16 ? byte : byte - 16;
+    bg[at] = static_cast<std::int8_t>(c == 2 ? -1 : 8 * c + p);
+    r[at] = static_cast<std::int8_t>(c == 2 ? p : -1);
+  }
+  for (int at = 8; at < 16; ++at) order.tail_bg[at] = order.tail_r[at] = -1;
+  return order;
+}
+
+constexpr BgrInterleave kBgrInterleave[2] = {bgr_interleave(false), bgr_interleave(true)};
+
+// 2^-7 levels rounded to 2^-6 (the portable sample_precise()).
+[[gnu::always_inline]] inline V precise(V fine) { return shr16<1>(add16(fine, set16(1))); }
+
+template <bool Reversed>
+void remap_blocks_yuyv_bgr(const Plane& src, const StoredRowArgs& row, const Mirror& mirror, int u, int j) {
+  Blocks luma_blocks, chroma_blocks;
+  prefetch_entries<Reversed>(row.row.entries + j);
+  decode(row.row.entries + j, mirror, src, 2, 14, src.width - 16, y_limit(src), luma_blocks);
+  for (int k = 0; k < 4; ++k) chroma_blocks.q[k] = chroma_of(luma_blocks.q[k]);
+  decode_positions(src, 4, 6, src.width / 2 - 8, y_limit(src), chroma_blocks);
+  if (!luma_blocks.w.all() || !chroma_blocks.w.all()) {
+    portable_span<Kind::yuyv_bgr>(src, row, u, u + 8 * kLanes);
+    return;
+  }
+  const Blocks& l = luma_blocks;
+  const Blocks& c = chroma_blocks;
+  const WindowRows luma_rows(src, l.w), chroma_rows(src, c.w);
+  prefetch(luma_rows.r0[0], row.prefetch);
+  prefetch(luma_rows.r0[kLanes - 1], row.prefetch);
+  const V high = set16(-0x8000);
+  const V y = precise(interpolate_fine<2>(luma_rows, or_(shl16<1>(l.d), high), 2, l.fx, l.fy, l.two_rows, l.dy_one));
+  const V chroma_index = or_(shl16<2>(c.d), high);
+  const V cu = precise(interpolate_fine<2>(chroma_rows, add16(chroma_index, set16(1)), 4, c.fx, c.fy, c.two_rows, c.dy_one));
+  const V cv = precise(interpolate_fine<2>(chroma_rows, add16(chroma_index, set16(3)), 4, c.fx, c.fy, c.two_rows, c.dy_one));
+  // Pixels 0-3 and 4-7 of each lane as 32-bit lanes (all values are positive).
+  const V zero = set32(0);
+  V b[2], g[2], r[2];
+  bt601(unpacklo16(y, zero), unpacklo16(cu, zero), unpacklo16(cv, zero), b[0], g[0], r[0]);
+  bt601(unpackhi16(y, zero), unpackhi16(cu, zero), unpackhi16(cv, zero), b[1], g[1], r[1]);
+  const V bg = packus16(packs32(b[0], b[1]), packs32(g[0], g[1]));
+  const V red = packus16(packs32(r[0], r[1]), packs32(r[0], r[1]));
+  const BgrInterleave& order = kBgrInterleave[Reversed];
+  const V head = or_(shuffle8(bg, pattern(order.head_bg)), shuffle8(red, pattern(order.head_r)));
+  const V tail = or_(shuffle8(bg, pattern(order.tail_bg)), shuffle8(red, pattern(order.tail_r)));
+  store_bgr<Kind::yuyv_bgr, Reversed>(src, row, u, l.w, head, tail);
+}
+
 // The two parts of a stored row, step by step. YUYV output keeps its pixel pairs whole:
 // the mirrored part starts at an even pixel.
 template <Kind K>
@@ -433,6 +534,7 @@ void remap_row(const Plane& src, const StoredRowArgs& row) {
     if constexpr (K == Kind::grey || K == Kind::yuyv_grey) remap_blocks_single<K, kReversed>(src, row, m, u, j);
     if constexpr (K == Kind::bgr) remap_blocks_bgr<kReversed>(src, row, m, u, j);
     if constexpr (K == Kind::yuyv) remap_blocks_yuyv<kReversed>(src, row, m, u, j);
+    if constexpr (K == Kind::yuyv_bgr) remap_blocks_yuyv_bgr<kReversed>(src, row, m, u, j);
   };
   const Mirror direct = mirror_of(r, false), mirrored = mirror_of(r, true);
   const int split = K == Kind::yuyv ? (r.split + 1) & ~1 : r.split;
@@ -449,5 +551,6 @@ StoredRowKernel kernel_for(image::PixelFormat source, image::PixelFormat output)
   if (source == PixelFormat::YUYV && output == PixelFormat::GREY) return remap_row<Kind::yuyv_grey>;
   if (source == PixelFormat::BGR24 && output == PixelFormat::BGR24) return remap_row<Kind::bgr>;
   if (source == PixelFormat::YUYV && output == PixelFormat::YUYV) return remap_row<Kind::yuyv>;
+  if (source == PixelFormat::YUYV && output == PixelFormat::BGR24) return remap_row<Kind::yuyv_bgr>;
   return nullptr;
 }
