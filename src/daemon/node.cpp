@@ -131,7 +131,8 @@ struct Node::Impl {
   std::optional<calib::TagDetector> board_watch;
   std::optional<shm::Producer> producer;
   std::unique_ptr<rails::RailMeter> meter;
-  const LensState* meter_lens = nullptr;
+  // Held, not just compared by address: a new lens could be allocated where a freed one was.
+  std::shared_ptr<const LensState> meter_lens;
   // Reused from frame to frame, so that the steady state allocates nothing.
   rails::Measurement measured;
   image::PixelFormat out_format = image::PixelFormat::GREY;
@@ -327,12 +328,12 @@ struct Node::Impl {
     if (board_watch) {
       measurement.flags |= DIVCAM_SHM_MEAS_BOARD_IN_VIEW;
     } else if (config.rails.enabled) {
-      if (meter_lens != current.get()) {
+      if (meter_lens != current) {
         rails::RailMeterOptions ro;
         ro.gauge_m = config.rails.gauge_m;
         meter = std::make_unique<rails::RailMeter>(
             model::Normalization(info.width, info.height, current->center_px), current->alpha, ro);
-        meter_lens = current.get();
+        meter_lens = current;
       }
       meter->measure(grey, measured);
       const rails::Measurement& m = measured;

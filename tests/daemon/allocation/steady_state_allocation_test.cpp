@@ -182,6 +182,7 @@ struct Case {
   const char* source;  // a synth: URI
   const char* format;  // [undistort] format
   bool rails;
+  bool lossless = false;  // replays: the capture side waits for processing instead of dropping
 };
 
 void PrintTo(const Case& c, std::ostream* os) { *os << c.name; }
@@ -235,7 +236,7 @@ TEST_P(SteadyStateAllocation, NoAllocationPerFrameInThePipelineThreads) {
   constexpr std::uint64_t kWarmup = 45, kCounted = 60;
   Config config;
   config.source.uri = c.source;
-  config.source.lossless = false;  // the live path: the freshest frame wins, the rest are dropped
+  config.source.lossless = c.lossless;
   config.calibration.alpha = -0.2;  // the synthetic lens
   config.undistort.format = c.format;
   config.undistort.threads = 1;  // more: cv::parallel_for_ allocates its job on every call
@@ -290,7 +291,8 @@ INSTANTIATE_TEST_SUITE_P(
                       Case{"GreyToGreyNoRails", "synth:rails?size=640x360&fps=60&loop=30&format=GREY", "GREY", false},
                       Case{"YuyvToYuyvNoRails", "synth:rails?size=640x360&fps=60&loop=30&motion=0", "YUYV", false},
                       Case{"YuyvToGreyWithRails", "synth:rails?size=640x360&fps=60&loop=30&motion=0", "GREY", true},
-                      Case{"MovingYuyvToGreyWithRails", "synth:rails?size=640x360&fps=60&loop=30", "GREY", true}),
+                      Case{"MovingYuyvToGreyWithRails", "synth:rails?size=640x360&fps=60&loop=30", "GREY", true},
+                      Case{"LosslessYuyvToGreyWithRails", "synth:rails?size=640x360&fps=60&loop=30", "GREY", true, true}),
     [](const auto& info) { return std::string(info.param.name); });
 
 }  // namespace
