@@ -254,7 +254,7 @@ TEST_P(SteadyStateAllocation, NoAllocationPerFrameInThePipelineThreads) {
 
   const auto published = [&] { return node.metrics().frames_published.load(); };
   const auto wait_for = [&](std::uint64_t frames) {
-    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
     while (published() < frames && std::chrono::steady_clock::now() < deadline)
       std::this_thread::sleep_for(std::chrono::milliseconds(1));
     return published() >= frames;
@@ -289,6 +289,8 @@ INSTANTIATE_TEST_SUITE_P(
     ::testing::Values(Case{"YuyvToGreyNoRails", "synth:rails?size=640x360&fps=60&loop=30&motion=0", "GREY", false},
                       Case{"YuyvToBgrNoRails", "synth:rails?size=640x360&fps=60&loop=30&motion=0", "BGR24", false},
                       Case{"GreyToGreyNoRails", "synth:rails?size=640x360&fps=60&loop=30&format=GREY", "GREY", false},
+                      Case{"FullHdYuyvToGreyNoRails", "synth:rails?size=1920x1080&fps=30&loop=8&motion=0&supersampling=1",
+                           "GREY", false},
                       Case{"YuyvToYuyvNoRails", "synth:rails?size=640x360&fps=60&loop=30&motion=0", "YUYV", false},
                       Case{"YuyvToGreyWithRails", "synth:rails?size=640x360&fps=60&loop=30&motion=0", "GREY", true},
                       Case{"MovingYuyvToGreyWithRails", "synth:rails?size=640x360&fps=60&loop=30", "GREY", true},
