@@ -231,9 +231,9 @@ void RailMeter::assess(const std::optional<TrackSelection>& selection, Measureme
   out.distance_m = out.sigma_m = out.q = out.concurrency_deg = 0.0;
   out.gauge_tilt_deg.reset();
   tracking_ = false;
+  std::array<int, 4> at{0, 1, 2, 3};  // at[p]: the input rail now at position p
   if (selection) {
     // Into the order across the tracks, by swaps (a Rail moves without allocating).
-    std::array<int, 4> at{0, 1, 2, 3};  // at[p]: the input rail now at position p
     for (int k = 0; k < 4; ++k) {
       const int p = static_cast<int>(std::find(at.begin() + k, at.end(), selection->rails[k]) - at.begin());
       std::swap(out.rails[static_cast<std::size_t>(k)], out.rails[static_cast<std::size_t>(p)]);
@@ -257,9 +257,12 @@ void RailMeter::assess(const std::optional<TrackSelection>& selection, Measureme
   }
   if (out.ok) {
     filter_.add(out.distance_m);
+    // A tracked rail keeps the support of its last full search (input rail at[k]).
+    const std::array<Tracked, 4> previous = tracked_;
     for (std::size_t k = 0; k < 4; ++k) {
       const auto [low, high] = arc_range(out.rails[k], normalization_, alpha_);
-      const std::size_t support = out.tracked ? tracked_[k].support : out.rails[k].points_px.size();
+      const std::size_t support =
+          out.tracked ? previous[static_cast<std::size_t>(at[k])].support : out.rails[k].points_px.size();
       tracked_[k] = {out.rails[k].line, low, high, support};
     }
     tracking_ = true;
