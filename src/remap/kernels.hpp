@@ -65,4 +65,9 @@ using StoredRowKernel = void (*)(const Plane& src, const StoredRowArgs& row);
 // one (kernels_x86.cpp); nullptr where there is none.
 StoredRowKernel accelerated_bilinear(image::PixelFormat source, image::PixelFormat output, Kernels kernels);
 
+// One NV12 UV row (top.width / 2 samples) from the stored rows of its two luma rows.
+using Nv12ChromaKernel = void (*)(const Plane& uv, const StoredRow& top, const StoredRow& bottom, std::uint8_t* dst,
+                                  std::uint8_t fill);
+Nv12ChromaKernel accelerated_nv12_chroma(Kernels kernels);
+
 }  // namespace divcam::remap::detail

@@ -205,12 +205,32 @@ Cpu detect() {
 
 }  // namespace
 
-StoredRowKernel accelerated_bilinear(image::PixelFormat source, image::PixelFormat output, Kernels kernels) {
+namespace {
+
+// The instruction set `kernels` allows on this CPU: 512, 256, or 0 for the portable kernels.
+int vector_bits(Kernels kernels) {
   static const Cpu cpu = detect();
-  if (kernels == Kernels::portable) return nullptr;
-  if (cpu.avx512 && kernels == Kernels::fastest) return avx512::kernel_for(source, output);
-  if (cpu.avx2) return avx2::kernel_for(source, output);
-  return nullptr;
+  if (kernels == Kernels::portable) return 0;
+  if (cpu.avx512 && kernels == Kernels::fastest) return 512;
+  return cpu.avx2 ? 256 : 0;
+}
+
+}  // namespace
+
+StoredRowKernel accelerated_bilinear(image::PixelFormat source, image::PixelFormat output, Kernels kernels) {
+  switch (vector_bits(kernels)) {
+    case 512: return avx512::kernel_for(source, output);
+    case 256: return avx2::kernel_for(source, output);
+    default: return nullptr;
+  }
+}
+
+Nv12ChromaKernel accelerated_nv12_chroma(Kernels kernels) {
+  switch (vector_bits(kernels)) {
+    case 512: return avx512::remap_nv12_chroma;
+    case 256: return avx2::remap_nv12_chroma;
+    default: return nullptr;
+  }
 }
 
 }  // namespace divcam::remap::detail
@@ -219,6 +239,7 @@ StoredRowKernel accelerated_bilinear(image::PixelFormat source, image::PixelForm
 
 namespace divcam::remap::detail {
 StoredRowKernel accelerated_bilinear(image::PixelFormat, image::PixelFormat, Kernels) { return nullptr; }
+Nv12ChromaKernel accelerated_nv12_chroma(Kernels) { return nullptr; }
 }  // namespace divcam::remap::detail
 
 #endif

@@ -517,6 +517,80 @@ void remap_blocks_yuyv_bgr(const Plane& src, const StoredRowArgs& row, const Mir
   store_bgr<Kind::yuyv_bgr, Reversed>(src, row, u, l.w, head, tail);
 }
 
+// NV12 chroma: the UV plane's sample for output chroma (i, j) sits at the mean of the
+// positions of output luma (2i, 2j) and (2i, 2j + 1), in chroma units (kernels.cpp):
+// 4 samples per lane, U and V interleaved (step 2) in 16-byte windows (D <= 6).
+// The positions of the even output pixels of a step's half (0: lane pixels 0-3, 1: 4-7),
+// the odd entries in a reversed row part.
+template <bool Reversed>
+[[gnu::always_inline]] inline V even_positions(const SourcePosition* entries, const Mirror& m, int half) {
+  const V first = load_positions(entries + 4 * half, 8, m), second = load_positions(entries + 4 * half + 2, 8, m);
+  return Reversed ? unpackhi64(first, second) : unpacklo64(first, second);
+}
+
+template <bool Reversed>
+void remap_blocks_nv12_chroma(const Plane& uv, const StoredRow& top, const StoredRow& bottom, const Mirror& top_mirror,
+                              const Mirror& bottom_mirror, std::uint8_t* dst, std::uint8_t fill, int u, int j) {
+  // x: (a + b + 2) / 4, y: (a + b - 2^8 + 2) / 4, rounded half up.
+  const V offset = broadcast128(_mm_setr_epi32(2, 2 - (1 << kBits), 2, 2 - (1 << kBits)));
+  V c[2];
+  for (int half = 0; half < 2; ++half)
+    c[half] = sar32<2>(add32(add32(even_positions<Reversed>(top.entries + j, top_mirror, half),
+                                   even_positions<Reversed>(bottom.entries + j, bottom_mirror, half)),
+                             offset));
+  Quads quads;
+  decode_quads(c[0], c[1], uv, 2, 6, uv.width - 8, y_limit(uv), quads);
+  if (!quads.w.all()) {
+    SourcePosition a[kLanePixels * kLanes], b[kLanePixels * kLanes];
+    for (int k = 0; k < kLanePixels * kLanes; ++k) {
+      a[k] = top.at(u + k);
+      b[k] = bottom.at(u + k);
+    }
+    remap_row_nv12_chroma<false>(uv, {a, kLanePixels * kLanes, dst + u, fill}, b);
+    return;
+  }
+  // Values U0 V0 U1 V1 U2 V2 U3 V3 per lane: sample p's D, fx (lane p), fy, DY (lane 4+p);
+  // byte indices 2 d (U) or 2 d + 1 (V), the right tap 2 further, high byte 0x80.
+  const V x_pick = bytes(0, 1, 0, 1, 2, 3, 2, 3, 4, 5, 4, 5, 6, 7, 6, 7);
+  const V y_pick = add8(x_pick, set8(8));
+  const V left = add8(shuffle8(shl16<1>(quads.d), x_pick),
+                      bytes(0, -128, 1, -128, 0, -128, 1, -128, 0, -128, 1, -128, 0, -128, 1, -128));
+  const WindowRows rows(uv, quads.w);
+  const V value = interpolate<1>(rows, left, 2, shuffle8(quads.frac, x_pick), shuffle8(quads.frac, y_pick),
+                                 quads.two_rows, shuffle8(quads.dy_one, y_pick));
+  V out = packus16(value, value);
+  if constexpr (Reversed) out = shuffle8(out, bytes(6, 7, 4, 5, 2, 3, 0, 1, 8, 9, 10, 11, 12, 13, 14, 15));
+  store_lane_halves<Reversed>(dst + u, out);
+}
+
+void remap_nv12_chroma(const Plane& uv, const StoredRow& top, const StoredRow& bottom, std::uint8_t* dst,
+                       std::uint8_t fill) {
+  constexpr int pixels = kLanePixels * kLanes;  // luma pixels a step covers
+  // The portable kernel for luma pixels [u0, u1) (even, at most one step).
+  const auto portable = [&](int u0, int u1) {
+    SourcePosition a[pixels], b[pixels];
+    for (int u = u0; u < u1; ++u) {
+      a[u - u0] = top.at(u);
+      b[u - u0] = bottom.at(u);
+    }
+    remap_row_nv12_chroma<false>(uv, {a, u1 - u0, dst + u0, fill}, b);
+  };
+  if (uv.stride > 32767 || uv.width < 8 || uv.height < 3) {
+    for (int u = 0; u < top.width; u += pixels) portable(u, std::min(u + pixels, top.width));
+    return;
+  }
+  const Mirror direct[2] = {mirror_of(top, false), mirror_of(bottom, false)};
+  const Mirror mirrored[2] = {mirror_of(top, true), mirror_of(bottom, true)};
+  const int split = (top.split + 1) & ~1;  // chroma pairs stay whole
+  int u = 0;
+  for (; u + pixels <= top.split; u += pixels)
+    remap_blocks_nv12_chroma<false>(uv, top, bottom, direct[0], direct[1], dst, fill, u, u);
+  portable(u, split);
+  for (u = split; u + pixels <= top.width; u += pixels)
+    remap_blocks_nv12_chroma<true>(uv, top, bottom, mirrored[0], mirrored[1], dst, fill, u, top.width - pixels - u);
+  portable(u, top.width);
+}
+
 // The two parts of a stored row, step by step. YUYV output keeps its pixel pairs whole:
 // the mirrored part starts at an even pixel.
 template <Kind K>

@@ -154,6 +154,7 @@ void remap(const UndistortMap& map, const image::FrameView& source, const Output
   if (output.format == PixelFormat::NV12) {
     const RowKernel luma = nearest ? detail::remap_row_packed<1, 1, true> : detail::remap_row_packed<1, 1, false>;
     const auto chroma = nearest ? detail::remap_row_nv12_chroma<true> : detail::remap_row_nv12_chroma<false>;
+    const detail::Nv12ChromaKernel fast_chroma = nearest ? nullptr : detail::accelerated_nv12_chroma(options.kernels);
     const Plane uv{source.data.data() + source.stride * source.height, source.stride, source.width / 2,
                    source.height / 2};
     std::uint8_t* uv_out = output.data.data() + output.stride * map.height();
@@ -161,6 +162,10 @@ void remap(const UndistortMap& map, const image::FrameView& source, const Output
       std::uint8_t* y_out = output.data.data() + output.stride * (2 * j);
       write_row(luma, 2 * j, y_out, 0);
       write_row(luma, 2 * j + 1, y_out + output.stride, 0);
+      if (fast_chroma) {
+        fast_chroma(uv, map.stored_row(2 * j), map.stored_row(2 * j + 1), uv_out + output.stride * j, options.fill);
+        return;
+      }
       const SourcePosition* top = map.row(2 * j, scratch(0, width).data());
       const SourcePosition* bottom = map.row(2 * j + 1, scratch(1, width).data());
       chroma(uv, {top, width, uv_out + output.stride * j, options.fill}, bottom);
