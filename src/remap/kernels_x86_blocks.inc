@@ -207,12 +207,13 @@ enum class Kind { grey, yuyv_grey, bgr, yuyv, yuyv_bgr };
 
 template <Kind K>
 constexpr int kOutputBytes = K == Kind::bgr || K == Kind::yuyv_bgr ? 3 : K == Kind::yuyv ? 2 : 1;
-constexpr int kLanePixels = 8;
+constexpr int kLanePixels = 8;  // output pixels of a lane's block
+constexpr int kStepPixels = kLanePixels * kLanes;  // of one step of a row
 
 // Output pixels [u0, u1) (at most one step) through the portable kernel.
 template <Kind K>
 void portable_span(const Plane& src, const StoredRowArgs& row, int u0, int u1) {
-  SourcePosition positions[kLanePixels * kLanes];
+  SourcePosition positions[kStepPixels];
   for (int u = u0; u < u1; ++u) positions[u - u0] = row.row.at(u);
   const RowArgs args{positions, u1 - u0, row.dst + u0 * kOutputBytes<K>, row.fill, row.prefetch};
   if constexpr (K == Kind::grey) remap_row_packed<1, 1, false>(src, args);
@@ -224,12 +225,12 @@ void portable_span(const Plane& src, const StoredRowArgs& row, int u0, int u1) {
 
 // The first output pixel of lane k in a step at u: lanes run right to left in a
 // reversed (mirrored) row part.
-template <Kind K, bool Reversed>
+template <bool Reversed>
 constexpr int lane_start(int u, int k) {
   return u + kLanePixels * (Reversed ? kLanes - 1 - k : k);
 }
 
-// Stores the lanes whose blocks fit (their first `lane_bytes` bytes, already in output
+// Stores the lanes whose blocks fit (the first bytes of each lane, already in output
 // order within the lane) and runs the others through the portable kernel.
 template <Kind K, bool Reversed>
 [[gnu::always_inline]] inline void store_some(const Plane& src, const StoredRowArgs& row, int u, const Windows& w,
@@ -237,7 +238,7 @@ template <Kind K, bool Reversed>
   alignas(64) std::uint8_t lanes[16 * kLanes];
   store8(lanes, out);
   for (int k = 0; k < kLanes; ++k) {
-    const int first = lane_start<K, Reversed>(u, k);
+    const int first = lane_start<Reversed>(u, k);
     if (w.fits(k))
       std::memcpy(row.dst + first * kOutputBytes<K>, lanes + 16 * k, kLanePixels * kOutputBytes<K>);
     else
@@ -361,7 +362,7 @@ template <Kind K, bool Reversed>
   store8(heads, head);
   store8(tails, tail);
   for (int k = 0; k < kLanes; ++k) {
-    const int first = lane_start<K, Reversed>(u, k);
+    const int first = lane_start<Reversed>(u, k);
     if (!w.fits(k)) {
       portable_span<K>(src, row, first, first + kLanePixels);
       continue;
@@ -520,6 +521,17 @@ void remap_blocks_yuyv_bgr(const Plane& src, const StoredRowArgs& row, const Mir
 // NV12 chroma: the UV plane's sample for output chroma (i, j) sits at the mean of the
 // positions of output luma (2i, 2j) and (2i, 2j + 1), in chroma units (kernels.cpp):
 // 4 samples per lane, U and V interleaved (step 2) in 16-byte windows (D <= 6).
+// Chroma of luma pixels [u0, u1) (even, at most one step) through the portable kernel.
+inline void portable_nv12_chroma(const Plane& uv, const StoredRow& top, const StoredRow& bottom, std::uint8_t* dst,
+                                 std::uint8_t fill, int u0, int u1) {
+  SourcePosition a[kStepPixels], b[kStepPixels];
+  for (int u = u0; u < u1; ++u) {
+    a[u - u0] = top.at(u);
+    b[u - u0] = bottom.at(u);
+  }
+  remap_row_nv12_chroma<false>(uv, {a, u1 - u0, dst + u0, fill}, b);
+}
+
 // The positions of the even output pixels of a step's half (0: lane pixels 0-3, 1: 4-7),
 // the odd entries in a reversed row part.
 template <bool Reversed>
@@ -541,12 +553,7 @@ void remap_blocks_nv12_chroma(const Plane& uv, const StoredRow& top, const Store
   Quads quads;
   decode_quads(c[0], c[1], uv, 2, 6, uv.width - 8, y_limit(uv), quads);
   if (!quads.w.all()) {
-    SourcePosition a[kLanePixels * kLanes], b[kLanePixels * kLanes];
-    for (int k = 0; k < kLanePixels * kLanes; ++k) {
-      a[k] = top.at(u + k);
-      b[k] = bottom.at(u + k);
-    }
-    remap_row_nv12_chroma<false>(uv, {a, kLanePixels * kLanes, dst + u, fill}, b);
+    portable_nv12_chroma(uv, top, bottom, dst, fill, u, u + kStepPixels);
     return;
   }
   // Values U0 V0 U1 V1 U2 V2 U3 V3 per lane: sample p's D, fx (lane p), fy, DY (lane 4+p);
@@ -563,60 +570,58 @@ void remap_blocks_nv12_chroma(const Plane& uv, const StoredRow& top, const Store
   store_lane_halves<Reversed>(dst + u, out);
 }
 
-void remap_nv12_chroma(const Plane& uv, const StoredRow& top, const StoredRow& bottom, std::uint8_t* dst,
-                       std::uint8_t fill) {
-  constexpr int pixels = kLanePixels * kLanes;  // luma pixels a step covers
-  // The portable kernel for luma pixels [u0, u1) (even, at most one step).
-  const auto portable = [&](int u0, int u1) {
-    SourcePosition a[pixels], b[pixels];
-    for (int u = u0; u < u1; ++u) {
-      a[u - u0] = top.at(u);
-      b[u - u0] = bottom.at(u);
-    }
-    remap_row_nv12_chroma<false>(uv, {a, u1 - u0, dst + u0, fill}, b);
-  };
-  if (uv.stride > 32767 || uv.width < 8 || uv.height < 3) {
-    for (int u = 0; u < top.width; u += pixels) portable(u, std::min(u + pixels, top.width));
-    return;
-  }
-  const Mirror direct[2] = {mirror_of(top, false), mirror_of(bottom, false)};
-  const Mirror mirrored[2] = {mirror_of(top, true), mirror_of(bottom, true)};
-  const int split = (top.split + 1) & ~1;  // chroma pairs stay whole
+// Steps over the two parts of a stored row: block(reversed, u, j) for the steps, span(u0,
+// u1) for the pixels no step covers. `split` is where the mirrored part's steps start.
+template <class Block, class Span>
+void drive(const StoredRow& r, int split, const Block& block, const Span& span) {
   int u = 0;
-  for (; u + pixels <= top.split; u += pixels)
-    remap_blocks_nv12_chroma<false>(uv, top, bottom, direct[0], direct[1], dst, fill, u, u);
-  portable(u, split);
-  for (u = split; u + pixels <= top.width; u += pixels)
-    remap_blocks_nv12_chroma<true>(uv, top, bottom, mirrored[0], mirrored[1], dst, fill, u, top.width - pixels - u);
-  portable(u, top.width);
+  for (; u + kStepPixels <= r.split; u += kStepPixels) block(std::false_type{}, u, u);
+  span(u, split);
+  for (u = split; u + kStepPixels <= r.width; u += kStepPixels) block(std::true_type{}, u, r.width - kStepPixels - u);
+  span(u, r.width);
 }
 
-// The two parts of a stored row, step by step. YUYV output keeps its pixel pairs whole:
-// the mirrored part starts at an even pixel.
+void remap_nv12_chroma(const Plane& uv, const StoredRow& top, const StoredRow& bottom, std::uint8_t* dst,
+                       std::uint8_t fill) {
+  const auto portable = [&](int u0, int u1) { portable_nv12_chroma(uv, top, bottom, dst, fill, u0, u1); };
+  if (uv.stride > 32767 || uv.width < 8 || uv.height < 3) {
+    for (int u = 0; u < top.width; u += kStepPixels) portable(u, std::min(u + kStepPixels, top.width));
+    return;
+  }
+  const Mirror mirrors[2][2] = {{mirror_of(top, false), mirror_of(bottom, false)},
+                                {mirror_of(top, true), mirror_of(bottom, true)}};
+  drive(top, (top.split + 1) & ~1,  // chroma pairs stay whole
+        [&](auto reversed, int u, int j) {
+          constexpr bool kReversed = decltype(reversed)::value;
+          remap_blocks_nv12_chroma<kReversed>(uv, top, bottom, mirrors[kReversed][0], mirrors[kReversed][1], dst, fill,
+                                              u, j);
+        },
+        portable);
+}
+
+// The two parts of a stored row, step by step.
 template <Kind K>
 void remap_row(const Plane& src, const StoredRowArgs& row) {
-  constexpr int pixels = kLanePixels * kLanes;
   const StoredRow& r = row.row;
+  const auto span = [&](int u0, int u1) { portable_span<K>(src, row, u0, u1); };
   // Window offsets are 16-bit products; every window needs 16 source pixels and three
   // source rows.
   if (src.stride > 32767 || src.width < 16 || src.height < 3) {
-    for (int u = 0; u < r.width; u += pixels) portable_span<K>(src, row, u, std::min(u + pixels, r.width));
+    for (int u = 0; u < r.width; u += kStepPixels) span(u, std::min(u + kStepPixels, r.width));
     return;
   }
-  const auto run = [&](auto reversed, const Mirror& m, int u, int j) {
-    constexpr bool kReversed = decltype(reversed)::value;
-    if constexpr (K == Kind::grey || K == Kind::yuyv_grey) remap_blocks_single<K, kReversed>(src, row, m, u, j);
-    if constexpr (K == Kind::bgr) remap_blocks_bgr<kReversed>(src, row, m, u, j);
-    if constexpr (K == Kind::yuyv) remap_blocks_yuyv<kReversed>(src, row, m, u, j);
-    if constexpr (K == Kind::yuyv_bgr) remap_blocks_yuyv_bgr<kReversed>(src, row, m, u, j);
-  };
-  const Mirror direct = mirror_of(r, false), mirrored = mirror_of(r, true);
-  const int split = K == Kind::yuyv ? (r.split + 1) & ~1 : r.split;
-  int u = 0;
-  for (; u + pixels <= r.split; u += pixels) run(std::false_type{}, direct, u, u);
-  portable_span<K>(src, row, u, split);
-  for (u = split; u + pixels <= r.width; u += pixels) run(std::true_type{}, mirrored, u, r.width - pixels - u);
-  portable_span<K>(src, row, u, r.width);
+  const Mirror mirrors[2] = {mirror_of(r, false), mirror_of(r, true)};
+  // YUYV output keeps its pixel pairs whole: the mirrored part starts at an even pixel.
+  drive(r, K == Kind::yuyv ? (r.split + 1) & ~1 : r.split,
+        [&](auto reversed, int u, int j) {
+          constexpr bool kReversed = decltype(reversed)::value;
+          const Mirror& m = mirrors[kReversed];
+          if constexpr (K == Kind::grey || K == Kind::yuyv_grey) remap_blocks_single<K, kReversed>(src, row, m, u, j);
+          if constexpr (K == Kind::bgr) remap_blocks_bgr<kReversed>(src, row, m, u, j);
+          if constexpr (K == Kind::yuyv) remap_blocks_yuyv<kReversed>(src, row, m, u, j);
+          if constexpr (K == Kind::yuyv_bgr) remap_blocks_yuyv_bgr<kReversed>(src, row, m, u, j);
+        },
+        span);
 }
 
 StoredRowKernel kernel_for(image::PixelFormat source, image::PixelFormat output) {
