@@ -13,9 +13,10 @@ namespace divcam::rails {
 RailFitter::RailFitter(const model::Normalization& normalization, double alpha, const RailFitOptions& options)
     : normalization_(normalization), alpha_(alpha), options_(options) {
   if (!(options.gate_px > 0.0) || !(options.final_gate_px > 0.0) || !(options.max_angle_deg > 0.0) ||
-      options.min_points < 3 || options.iterations < 1 || !(options.centre_bias_px >= 0.0))
+      options.min_points < 3 || options.iterations < 1 || !(options.centre_bias_px >= 0.0) ||
+      !(options.min_points_per_px >= 0.0))
     throw Error("rail fit options out of range: gates and max_angle_deg > 0, min_points >= 3, iterations >= 1, "
-                "centre_bias_px >= 0");
+                "centre_bias_px >= 0, min_points_per_px >= 0");
 }
 
 void RailFitter::normalize(std::span<const RidgePoint> points, std::vector<model::Vec2>& out) const {
@@ -129,7 +130,9 @@ bool RailFitter::refine(const model::Vec3& seed, std::span<const RidgePoint> poi
     if (t > along.dot(normalized[static_cast<std::size_t>(last)])) last = i;
   }
   rail.extent_px = (points[static_cast<std::size_t>(last)].pixel - points[static_cast<std::size_t>(first)].pixel).norm();
-  if (rail.extent_px < options_.min_extent_px) return false;
+  if (rail.extent_px < options_.min_extent_px ||
+      static_cast<double>(rail.points_px.size()) < options_.min_points_per_px * rail.extent_px)
+    return false;
   std::nth_element(widths_.begin(), widths_.begin() + widths_.size() / 2, widths_.end());
   rail.width_px = widths_[widths_.size() / 2];
   return true;

@@ -125,15 +125,18 @@ TEST(RailMeter, HintsSelectTheHintedRails) {
 }
 
 TEST(RailMeter, NoiseOnlyFramesGiveFlagsNotNumbers) {
-  std::mt19937_64 rng(7);
   RailMeter meter(model::Normalization(640, 360), -0.2);
-  for (int trial = 0; trial < 4; ++trial) {
+  for (int trial = 0; trial < 40; ++trial) {
     cv::Mat noise(360, 640, CV_8UC1);
-    cv::randn(noise, 100, 30 + 20 * trial);
+    cv::RNG rng(static_cast<std::uint64_t>(trial) + 1);
+    if (trial < 4)
+      rng.fill(noise, cv::RNG::NORMAL, 100, 30 + 20 * trial);
+    else
+      rng.fill(noise, cv::RNG::UNIFORM, 0, 256);
     const Measurement m = meter.measure(noise);
-    if (!m.ok) {
-      EXPECT_NE(m.flags, 0u);
-    }
+    // Chance alignments of noise are sparse along their arcs (RailFitOptions::min_points_per_px).
+    EXPECT_FALSE(m.ok) << "trial " << trial << ": d = " << m.distance_m << " from noise";
+    EXPECT_NE(m.flags, 0u);
     EXPECT_TRUE(std::isfinite(m.distance_m));
     EXPECT_TRUE(std::isfinite(m.sigma_m));
     const auto json = to_json(m, trial, 0);

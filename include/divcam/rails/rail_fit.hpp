@@ -40,6 +40,10 @@ struct RailFitOptions {
   double max_angle_deg = 15.0;   // ridge normal vs arc normal
   int min_points = 30;
   double min_extent_px = 60.0;
+  // Rails are continuous: a ridge point on at least every few pixels of the arc (edgels
+  // come about one per pixel of an edge; rain, wear and occlusion thin them). Chance
+  // alignments in noise spread a few dozen points over hundreds of pixels.
+  double min_points_per_px = 0.15;
   int iterations = 4;
   // How far (pixels) a rail's ridge centres may sit off the head's centre line as a
   // whole: under the blur a nearby edge (the head's shaded side, a groove) pulls the
