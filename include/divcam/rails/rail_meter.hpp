@@ -64,9 +64,10 @@ struct RailMeterOptions {
   double hint_tolerance_px = 15.0;
   // Streams.
   bool track = true;
-  // Half-width of the band searched around a tracked arc: the synthetic cab ride of the
-  // e2e test moves its rails by more than 10 px between some frames.
-  double track_band_px = 15.0;
+  // Half-width of the band searched around a tracked arc. A rail that moves out of it
+  // loses its support and is found again by a full search; a wider band lets a
+  // neighbouring rail into the first gate of the fit (15 px does at 640x360).
+  double track_band_px = 10.0;
   std::size_t filter_window = 9;
 };
 
