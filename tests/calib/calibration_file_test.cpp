@@ -38,8 +38,10 @@ Calibration random_calibration(std::mt19937& rng) {
   return c;
 }
 
+// A file of this test's own: ctest runs the tests of this file in parallel processes.
 std::filesystem::path scratch(const std::string& name) {
-  const auto dir = std::filesystem::path(DIVCAM_BINARY_DIR) / "calibration_file_test";
+  const auto dir = std::filesystem::path(DIVCAM_BINARY_DIR) / "calibration_file_test" /
+                   ::testing::UnitTest::GetInstance()->current_test_info()->name();
   std::filesystem::create_directories(dir);
   return dir / name;
 }

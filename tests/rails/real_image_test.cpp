@@ -6,6 +6,7 @@
 
 #include <array>
 #include <cmath>
+#include <filesystem>
 #include <opencv2/imgcodecs.hpp>
 #include <string>
 
@@ -16,7 +17,7 @@
 namespace divcam::rails {
 namespace {
 
-const std::string kPilsen = std::string(DIVCAM_SOURCE_DIR) + "/../shared/data/real/pilsen_tram_frame_0019880.png";
+const std::string kPilsen = std::string(DIVCAM_REAL_DATA_DIR) + "/pilsen_tram_frame_0019880.png";
 
 // Hand-checked rail-head positions (u, v) in pixels, rails left to right.
 const std::array<std::vector<cv::Point2d>, 4> kRails = {{
@@ -26,11 +27,16 @@ const std::array<std::vector<cv::Point2d>, 4> kRails = {{
     {{808, 400}, {818, 450}, {828, 500}, {842, 600}},
 }};
 
+// The frame, or empty when the workspace's real data is not beside this checkout (the
+// tests then skip, saying so); a file that is there but unreadable is a failure.
 cv::Mat pilsen() {
+  if (!std::filesystem::exists(kPilsen)) return {};
   cv::Mat grey = cv::imread(kPilsen, cv::IMREAD_GRAYSCALE);
   if (grey.empty()) ADD_FAILURE() << "cannot read " << kPilsen;
   return grey;
 }
+
+const std::string kNoPilsen = kPilsen + " is not there (configure with -DDIVCAM_REAL_DATA_DIR=...)";
 
 double gap_px(const Rail& rail, const cv::Point2d& p, const model::Normalization& norm, double alpha) {
   const auto d = model::signed_distance_to_distorted_line(rail.line, alpha, norm.to_normalized({p.x, p.y}));
@@ -39,7 +45,7 @@ double gap_px(const Rail& rail, const cv::Point2d& p, const model::Normalization
 
 TEST(RailMeterReal, PilsenFindsTheFourRailsWithoutHints) {
   const cv::Mat grey = pilsen();
-  ASSERT_FALSE(grey.empty());
+  if (grey.empty()) GTEST_SKIP() << kNoPilsen;
   const model::Normalization norm(grey.cols, grey.rows);
   const double alpha = -0.2;  // a guess: the lens is unknown
   RailMeter meter(norm, alpha);
@@ -74,7 +80,7 @@ TEST(RailMeterReal, PilsenFindsTheFourRailsWithoutHints) {
 // to 14 px; within 4 px elsewhere.
 TEST(RailMeterReal, PilsenWithAlphaFromTheFrame) {
   const cv::Mat grey = pilsen();
-  ASSERT_FALSE(grey.empty());
+  if (grey.empty()) GTEST_SKIP() << kNoPilsen;
   const model::Normalization norm(grey.cols, grey.rows);
   const AlphaEstimate estimate = estimate_alpha(grey, norm);
   EXPECT_LT(estimate.alpha, -0.02) << "a wide-angle cab camera has barrel distortion";
