@@ -154,6 +154,18 @@ struct WindowRows {
   [[gnu::always_inline]] V load(int row, std::size_t byte = 0) const { return load_lanes(r0, row * stride + byte); }
 };
 
+// Prefetches the windows the next two source rows of this half of the image will need:
+// every lane's window, `ahead` (StoredRowArgs::prefetch) and one row further (the
+// curved path of a row through the source defeats the hardware prefetcher).
+inline void prefetch_windows(const WindowRows& rows, std::ptrdiff_t ahead, int window_bytes) {
+  const std::ptrdiff_t further = ahead + (ahead > 0 ? 1 : -1) * static_cast<std::ptrdiff_t>(rows.stride);
+  prefetch(rows.r0[0], ahead);
+  for (int k = 0; k < kLanes; ++k) {
+    prefetch(rows.r0[k] + window_bytes - 1, ahead);
+    prefetch(rows.r0[k] + window_bytes - 1, further);
+  }
+}
+
 template <int Step>
 [[gnu::always_inline]] inline V taps(const TapShuffle& s, const WindowRows& rows, int row) {
   const V a = shuffle8(rows.load(row), s.first);
@@ -252,8 +264,7 @@ template <int Step, bool Reversed>
   // Byte indices of the taps in 16-bit lanes: Step d | 0x8000 (left), + Step (right).
   const V left = or_(Step == 1 ? b.d : shl16<1>(b.d), set16(-0x8000));
   const WindowRows rows(src, b.w);
-  prefetch(rows.r0[0], row.prefetch);
-  prefetch(rows.r0[kLanes - 1], row.prefetch);
+  prefetch_windows(rows, row.prefetch, 16 * Step);
   const V v = interpolate<Step>(rows, left, Step, b.fx, b.fy, b.two_rows, b.dy_one);
   const V out = packus16(v, v);
   if constexpr (!Reversed) return out;
@@ -385,8 +396,7 @@ void remap_blocks_bgr(const Plane& src, const StoredRowArgs& row, const Mirror& 
   }
   const V d3 = add16(b.d, add16(b.d, b.d));  // below 2^8: a zero high byte
   const WindowRows rows(src, b.w);
-  prefetch(rows.r0[0], row.prefetch);
-  prefetch(rows.r0[kLanes - 1], row.prefetch);
+  prefetch_windows(rows, row.prefetch, 32);
   V value[3];
   for (int v = 0; v < 3; ++v) {
     const BgrPattern& p = kBgrPatterns[Reversed][v];
@@ -429,6 +439,7 @@ void remap_blocks_yuyv(const Plane& src, const StoredRowArgs& row, const Mirror&
   const V left = add8(shuffle8(shl16<2>(quads.d), x_pick), bytes(1, -128, 3, -128, 1, -128, 3, -128, 1, -128, 3, -128,
                                                                   1, -128, 3, -128));
   const WindowRows rows(src, quads.w);
+  prefetch_windows(rows, row.prefetch, 32);
   const V uv = interpolate<2>(rows, left, 4, shuffle8(quads.frac, x_pick), shuffle8(quads.frac, y_pick),
                               quads.two_rows, shuffle8(quads.dy_one, y_pick));
   V chroma = packus16(uv, uv);
@@ -498,8 +509,8 @@ void remap_blocks_yuyv_bgr(const Plane& src, const StoredRowArgs& row, const Mir
   const Blocks& l = luma_blocks;
   const Blocks& c = chroma_blocks;
   const WindowRows luma_rows(src, l.w), chroma_rows(src, c.w);
-  prefetch(luma_rows.r0[0], row.prefetch);
-  prefetch(luma_rows.r0[kLanes - 1], row.prefetch);
+  prefetch_windows(luma_rows, row.prefetch, 32);
+  prefetch_windows(chroma_rows, row.prefetch, 32);
   const V high = set16(-0x8000);
   const V y = precise(interpolate_fine<2>(luma_rows, or_(shl16<1>(l.d), high), 2, l.fx, l.fy, l.two_rows, l.dy_one));
   const V chroma_index = or_(shl16<2>(c.d), high);
