@@ -337,12 +337,7 @@ LibcameraOptions parse_libcamera_uri(const std::string& uri) {
   const LiveUri parts = parse_live_uri(uri, "libcamera:");
   LibcameraOptions options;
   options.camera = parts.target.empty() ? "0" : parts.target;
-  options.format = parts.format;
-  options.width = parts.width;
-  options.height = parts.height;
-  options.fps = parts.fps;
-  options.buffer_count = parts.buffers.value_or(options.buffer_count);
-  options.decode_mjpeg = !parts.raw;
+  apply_stream_keys(parts, options);
   for (const auto& [name, value] : parts.controls) options.controls[name] = value;
   return options;
 }

@@ -13,12 +13,7 @@ V4l2Options parse_v4l2_uri(const std::string& uri) {
   options.path = parts.target.starts_with("by-id:") ? "/dev/v4l/by-id/" + parts.target.substr(6) : parts.target;
   if (options.path.empty() || options.path.back() == '/' || options.path.back() == ':')
     throw Error("'" + uri + "' names no device; use v4l2:/dev/videoN or v4l2:by-id:NAME");
-  options.format = parts.format;
-  options.width = parts.width;
-  options.height = parts.height;
-  options.fps = parts.fps;
-  options.buffer_count = parts.buffers.value_or(options.buffer_count);
-  options.decode_mjpeg = !parts.raw;
+  apply_stream_keys(parts, options);
   for (const auto& [name, value] : parts.controls) {
     if (value != std::floor(value)) {
       char text[32];

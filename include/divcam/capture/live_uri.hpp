@@ -27,4 +27,15 @@ struct LiveUri {
 // is not key=value, an unknown key or a value out of range.
 LiveUri parse_live_uri(const std::string& uri, std::string_view scheme);
 
+// Sets the stream options both backends' option structs name alike from `parts`.
+template <class Options>
+void apply_stream_keys(const LiveUri& parts, Options& options) {
+  options.format = parts.format;
+  options.width = parts.width;
+  options.height = parts.height;
+  options.fps = parts.fps;
+  options.buffer_count = parts.buffers.value_or(options.buffer_count);
+  options.decode_mjpeg = !parts.raw;
+}
+
 }  // namespace divcam::capture
