@@ -97,6 +97,21 @@ Scene random_scene(std::mt19937_64& rng, bool pole) {
   return scene;
 }
 
+// The fitted line's error against its covariance in the two directions a line can move
+// (the covariance has rank 2): chi^2 with two degrees of freedom.
+double line_chi2(const Rail& rail, const Vec3& truth) {
+  Vec3 expected = truth / truth.head<2>().norm();
+  if ((rail.line + expected).norm() < (rail.line - expected).norm()) expected = -expected;
+  const Vec3 error = rail.line - expected;
+  Eigen::JacobiSVD<model::Mat3> svd(rail.line_covariance, Eigen::ComputeFullU);
+  double chi2 = 0.0;
+  for (int k = 0; k < 2; ++k) {
+    const double along = svd.matrixU().col(k).dot(error);
+    chi2 += along * along / svd.singularValues()(k);
+  }
+  return chi2;
+}
+
 TEST(RailFit, Eq29RefinesASeedToTheExactSceneLineAndSigmaMatchesTheError) {
   std::mt19937_64 rng(11);
   std::uniform_real_distribution<double> angle(-0.6, 0.6), offset(-0.5, 0.5), alpha_dist(-0.35, 0.0);
@@ -117,16 +132,8 @@ TEST(RailFit, Eq29RefinesASeedToTheExactSceneLineAndSigmaMatchesTheError) {
     EXPECT_NEAR(rail->rms_px, 0.3, 0.06);
     // The centre is (a, b, -2 alpha c) of the line (circle.hpp, Eq. 9).
     EXPECT_LT(gap_to(rail->centre, model::circle_centre_of_line(rail->line, alpha)), 1e-12);
-    // Error against the covariance in the two directions the line can move (rank 2).
-    Vec3 expected = truth / truth.head<2>().norm();
-    if ((rail->line + expected).norm() < (rail->line - expected).norm()) expected = -expected;
-    const Vec3 error = rail->line - expected;
-    Eigen::JacobiSVD<model::Mat3> svd(rail->line_covariance, Eigen::ComputeFullU);
-    for (int k = 0; k < 2; ++k) {
-      const double along = svd.matrixU().col(k).dot(error);
-      chi2 += along * along / svd.singularValues()(k);
-      ++n;
-    }
+    chi2 += line_chi2(*rail, truth);
+    n += 2;
   }
   // Mean chi^2 per degree of freedom near 1: the covariance is the error's, not a guess.
   EXPECT_GT(chi2 / n, 0.4);
@@ -160,15 +167,8 @@ TEST(RailFit, CorrelatedResidualsWidenTheCovarianceByTheirCorrelationTime) {
     ASSERT_TRUE(rail) << "trial " << trial;
     effective += rail->effective_points;
     points += static_cast<double>(rail->points_px.size());
-    Vec3 expected = truth / truth.head<2>().norm();
-    if ((rail->line + expected).norm() < (rail->line - expected).norm()) expected = -expected;
-    const Vec3 error = rail->line - expected;
-    Eigen::JacobiSVD<model::Mat3> svd(rail->line_covariance, Eigen::ComputeFullU);
-    for (int k = 0; k < 2; ++k) {
-      const double along = svd.matrixU().col(k).dot(error);
-      chi2 += along * along / svd.singularValues()(k);
-      ++n;
-    }
+    chi2 += line_chi2(*rail, truth);
+    n += 2;
   }
   // A moving average over 25 has a correlation time of 25 points.
   EXPECT_GT(points / effective, 10.0);
