@@ -24,6 +24,17 @@
 #include <cstring>
 #include <type_traits>
 
+// The block code of one instruction set is compiled under that set's target: GCC's
+// target pragma, or clang's attribute pragma, for every function defined in between.
+#define DIVCAM_PRAGMA(text) _Pragma(#text)
+#if defined(__clang__)
+#define DIVCAM_TARGET_BEGIN(isa) DIVCAM_PRAGMA(clang attribute push(__attribute__((target(isa))), apply_to = function))
+#define DIVCAM_TARGET_END DIVCAM_PRAGMA(clang attribute pop)
+#else
+#define DIVCAM_TARGET_BEGIN(isa) DIVCAM_PRAGMA(GCC push_options) DIVCAM_PRAGMA(GCC target(isa))
+#define DIVCAM_TARGET_END DIVCAM_PRAGMA(GCC pop_options)
+#endif
+
 namespace divcam::remap::detail {
 namespace {
 
@@ -68,8 +79,7 @@ namespace {
   template <int Imm>                                                                     \
   DIVCAM_OP V shufflehi16(V a) { return P##_shufflehi_epi16(a, Imm); }
 
-#pragma GCC push_options
-#pragma GCC target("avx2")
+DIVCAM_TARGET_BEGIN("avx2")
 namespace avx2 {
 
 using V = __m256i;
@@ -121,14 +131,15 @@ DIVCAM_OP void store_lanes(std::uint8_t* dst, V v) {
 #include "kernels_x86_blocks.inc"
 
 }  // namespace avx2
-#pragma GCC pop_options
+DIVCAM_TARGET_END
 
-#pragma GCC push_options
-#pragma GCC target("avx2,avx512f,avx512bw,avx512vl,avx512dq")
+DIVCAM_TARGET_BEGIN("avx2,avx512f,avx512bw,avx512vl,avx512dq")
 // GCC 12's AVX-512 intrinsics pass a deliberately undefined operand
 // (_mm512_undefined_epi32), which -Wmaybe-uninitialized reports once they are inlined.
+#if !defined(__clang__)
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#endif
 namespace avx512 {
 
 using V = __m512i;
@@ -186,11 +197,16 @@ DIVCAM_OP void store_lanes(std::uint8_t* dst, V v) {
 #include "kernels_x86_blocks.inc"
 
 }  // namespace avx512
+#if !defined(__clang__)
 #pragma GCC diagnostic pop
-#pragma GCC pop_options
+#endif
+DIVCAM_TARGET_END
 
 #undef DIVCAM_COMMON_OPS
 #undef DIVCAM_OP
+#undef DIVCAM_TARGET_BEGIN
+#undef DIVCAM_TARGET_END
+#undef DIVCAM_PRAGMA
 
 struct Cpu {
   bool avx2;
