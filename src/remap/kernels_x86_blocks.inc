@@ -410,6 +410,13 @@ void remap_blocks_bgr(const Plane& src, const StoredRowArgs& row, const Mirror& 
   store_bgr<Kind::bgr, Reversed>(src, row, u, b.w, packus16(value[0], value[1]), packus16(value[2], value[2]));
 }
 
+// Of two position vectors (entries 2i, 2i+1 in each lane), the positions of the even
+// output pixels: the even entries, or the odd ones of a reversed row part.
+template <bool Reversed>
+[[gnu::always_inline]] inline V even_pixels(V first, V second) {
+  return Reversed ? unpackhi64(first, second) : unpacklo64(first, second);
+}
+
 // Chroma positions of luma positions: x / 2 rounded half up (kernels.cpp), y as it is.
 [[gnu::always_inline]] inline V chroma_of(V luma) { return blend32_odd(sar32<1>(add32(luma, set32(1))), luma); }
 
@@ -422,9 +429,7 @@ void remap_blocks_yuyv(const Plane& src, const StoredRowArgs& row, const Mirror&
   Blocks b;
   prefetch_entries<Reversed>(row.row.entries + j);
   decode(row.row.entries + j, mirror, src, 2, 14, src.width - 16, y_limit(src), b);
-  // The even output pixels are the even entries, or the odd ones of a reversed row part.
-  const V e0 = Reversed ? unpackhi64(b.q[0], b.q[1]) : unpacklo64(b.q[0], b.q[1]);
-  const V e1 = Reversed ? unpackhi64(b.q[2], b.q[3]) : unpacklo64(b.q[2], b.q[3]);
+  const V e0 = even_pixels<Reversed>(b.q[0], b.q[1]), e1 = even_pixels<Reversed>(b.q[2], b.q[3]);
   Quads quads;
   decode_quads(chroma_of(e0), chroma_of(e1), src, 4, 6, src.width / 2 - 8, y_limit(src), quads);
   if (!b.w.all() || !quads.w.all()) {
@@ -543,12 +548,10 @@ inline void portable_nv12_chroma(const Plane& uv, const StoredRow& top, const St
   remap_row_nv12_chroma<false>(uv, {a, u1 - u0, dst + u0, fill}, b);
 }
 
-// The positions of the even output pixels of a step's half (0: lane pixels 0-3, 1: 4-7),
-// the odd entries in a reversed row part.
+// The positions of the even output pixels of a step's half (0: lane pixels 0-3, 1: 4-7).
 template <bool Reversed>
 [[gnu::always_inline]] inline V even_positions(const SourcePosition* entries, const Mirror& m, int half) {
-  const V first = load_positions(entries + 4 * half, 8, m), second = load_positions(entries + 4 * half + 2, 8, m);
-  return Reversed ? unpackhi64(first, second) : unpacklo64(first, second);
+  return even_pixels<Reversed>(load_positions(entries + 4 * half, 8, m), load_positions(entries + 4 * half + 2, 8, m));
 }
 
 template <bool Reversed>
