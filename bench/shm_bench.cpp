@@ -247,16 +247,18 @@ std::map<long, ThreadCpu> thread_cpu_ns(const std::vector<std::string>& names) {
 void BM_Daemon1080p60fps4Consumers(benchmark::State& state) {
   const bool bgr = state.range(0) != 0;
   const bool rails = state.range(1) != 0;
+  const auto rails_max_hz = static_cast<double>(state.range(2));
   divcam::daemon::Config config;
   config.source.uri = "synth:rails?size=1920x1080&fps=60&loop=20&motion=0";
   config.calibration.alpha = -0.2;
   config.undistort.format = bgr ? "BGR24" : "GREY";
   config.undistort.threads = 1;
   config.rails.enabled = rails;
+  config.rails.max_rate_hz = rails_max_hz;
   config.publish.shm_name = bench_name("daemon");
   config.http.enabled = false;
   config.logging.level = "warn";
-  const std::vector<std::string> node_threads{"divcam-capture", "divcam-process", "node-run"};
+  const std::vector<std::string> node_threads{"divcam-capture", "divcam-process", "divcam-rails", "node-run"};
 
   for (auto _ : state) {
     divcam::daemon::Node node(config);
@@ -287,6 +289,7 @@ void BM_Daemon1080p60fps4Consumers(benchmark::State& state) {
       ConsumerThreads consumers(config.publish.shm_name, 4, true);
       const auto cpu0 = thread_cpu_ns(node_threads);
       const std::uint64_t published0 = m.frames_published, dropped0 = m.dropped(divcam::daemon::DropReason::queue_full);
+      const std::uint64_t measured0 = m.rail_measurements;
       const std::int64_t wall0 = clock_ns(CLOCK_MONOTONIC);
       std::this_thread::sleep_for(5s);
       const auto cpu1 = thread_cpu_ns(node_threads);
@@ -307,6 +310,8 @@ void BM_Daemon1080p60fps4Consumers(benchmark::State& state) {
       state.counters["daemon_cpu_ms_per_frame"] = 1e-6 * static_cast<double>(cpu_ns) / frames;
       state.counters["capture_ms_per_frame"] = 1e-6 * static_cast<double>(by_thread["divcam-capture"]) / frames;
       state.counters["processing_ms_per_frame"] = 1e-6 * static_cast<double>(by_thread["divcam-process"]) / frames;
+      state.counters["rail_measurements_per_s"] = static_cast<double>(m.rail_measurements - measured0) / wall_s;
+      state.counters["rails_ms_per_frame"] = 1e-6 * static_cast<double>(by_thread["divcam-rails"]) / frames;
       state.counters["dropped"] = static_cast<double>(m.dropped(divcam::daemon::DropReason::queue_full) - dropped0);
       state.counters["received_per_consumer"] = static_cast<double>(consumers.frames()) / 4;
       state.counters["missed_per_consumer"] = static_cast<double>(consumers.missed()) / 4;
@@ -319,10 +324,11 @@ void BM_Daemon1080p60fps4Consumers(benchmark::State& state) {
   Producer::remove(config.publish.shm_name);
 }
 BENCHMARK(BM_Daemon1080p60fps4Consumers)
-    ->ArgNames({"bgr", "rails"})
-    ->Args({0, 0})
-    ->Args({0, 1})
-    ->Args({1, 1})
+    ->ArgNames({"bgr", "rails", "rails_max_hz"})
+    ->Args({0, 0, 0})
+    ->Args({0, 1, 0})
+    ->Args({0, 1, 15})
+    ->Args({1, 1, 15})
     ->Iterations(1)
     ->UseRealTime()
     ->Unit(benchmark::kSecond);

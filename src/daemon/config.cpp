@@ -15,6 +15,7 @@ void read_source(TomlTable& t, SourceConfig& c) {
   if (auto v = t.boolean("loop")) c.loop = *v;
   if (auto v = t.boolean("real_time")) c.real_time = *v;
   if (auto v = t.boolean("lossless")) c.lossless = *v;
+  if (auto v = t.integer_in("queue_frames", 1, 64)) c.queue_frames = static_cast<int>(*v);
   if (auto v = t.integer_in("max_frames", 0, INT64_MAX)) c.max_frames = static_cast<std::uint64_t>(*v);
 }
 
@@ -48,6 +49,7 @@ void read_undistort(TomlTable& t, UndistortConfig& c) {
 void read_rails(TomlTable& t, RailsConfig& c) {
   if (auto v = t.boolean("enabled")) c.enabled = *v;
   if (auto v = t.number_in("gauge_m", 0.3, 3.0)) c.gauge_m = *v;
+  if (auto v = t.number_in("max_rate_hz", 0.0, 1000.0)) c.max_rate_hz = *v;
 }
 
 void read_publish(TomlTable& t, PublishConfig& c) {

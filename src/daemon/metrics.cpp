@@ -76,7 +76,9 @@ std::string Metrics::prometheus_text() const {
          static_cast<double>(frames_captured.load()));
   single(out, "divcam_frames_published_total", "counter", "Frames published to shared memory.",
          static_cast<double>(frames_published.load()));
-  single(out, "divcam_measurements_ok_total", "counter", "Frames with a trusted track distance.",
+  single(out, "divcam_rail_measurements_total", "counter", "Rail measurements finished, trusted or not.",
+         static_cast<double>(rail_measurements.load()));
+  single(out, "divcam_measurements_ok_total", "counter", "Rail measurements with a trusted track distance.",
          static_cast<double>(measurements_ok.load()));
   gauge_header(out, "divcam_frames_dropped_total", "counter", "Frames dropped, by reason.");
   for (std::size_t i = 0; i < drops.size(); ++i) {

@@ -18,12 +18,12 @@
 #include "divcam/calib/tag_detector.hpp"
 #include "divcam/capture/frame_source.hpp"
 #include "divcam/core/error.hpp"
-#include "divcam/daemon/frame_mailbox.hpp"
+#include "divcam/daemon/frame_queue.hpp"
 #include "divcam/daemon/http_endpoint.hpp"
+#include "divcam/daemon/rail_stage.hpp"
 #include "divcam/daemon/service_notifier.hpp"
 #include "divcam/image/convert.hpp"
 #include "divcam/model/division.hpp"
-#include "divcam/rails/rail_meter.hpp"
 #include "divcam/remap/remap.hpp"
 #include "divcam/shm/producer.hpp"
 
@@ -53,13 +53,14 @@ std::optional<double> metadata_number(const capture::SourceInfo& info, const std
 
 // The lens the processing thread uses for one frame: immutable once published.
 struct LensState {
+  std::uint64_t generation = 0;  // RailLens::generation
   double alpha = 0.0;
   double alpha_sigma = 0.0;
   model::Vec2 center_px = model::Vec2::Zero();
   std::shared_ptr<const remap::UndistortMap> map;
 };
 
-std::shared_ptr<const LensState> make_lens(int width, int height, double alpha, double alpha_sigma,
+std::shared_ptr<LensState> make_lens(int width, int height, double alpha, double alpha_sigma,
                                            const model::Vec2& center_px, const UndistortConfig& u) {
   auto lens = std::make_shared<LensState>();
   lens->alpha = alpha;
@@ -70,31 +71,6 @@ std::shared_ptr<const LensState> make_lens(int width, int height, double alpha, 
       remap::parse_output_geometry(u.policy));
   return lens;
 }
-
-divcam_shm_measurement to_shm(const rails::Measurement& m) {
-  divcam_shm_measurement out{};
-  if (m.ok) {
-    out.flags |= DIVCAM_SHM_MEAS_DISTANCE_VALID;
-    out.distance_m = m.distance_m;
-    out.sigma_m = m.sigma_m;
-  }
-  const std::size_t n = std::min<std::size_t>(m.rails.size(), DIVCAM_SHM_RAIL_COUNT);
-  out.rails_valid = static_cast<std::uint32_t>(n);
-  for (std::size_t i = 0; i < n; ++i)
-    for (int k = 0; k < 3; ++k) out.rails[i][k] = m.rails[i].centre[k];
-  return out;
-}
-
-// What /status, STATUS= and the summary show of the latest measurement: scalars only, so
-// that handing it over needs no allocation (the rails stay in the processing thread).
-struct LatestMeasurement {
-  bool ok = false;
-  std::uint32_t flags = 0;
-  double distance_m = 0.0;
-  double sigma_m = 0.0;
-  std::optional<double> filtered_distance_m;
-  double best_distance_m() const { return filtered_distance_m.value_or(distance_m); }
-};
 
 // Threads are named for `top -H` and `ps -L` (and the allocation test tells them apart).
 void name_thread(const char* name) { pthread_setname_np(pthread_self(), name); }
@@ -112,14 +88,14 @@ struct Node::Impl {
 
   std::unique_ptr<capture::FrameSource> source;
   capture::SourceInfo info;
-  FrameMailbox mailbox;
+  FrameQueue queue{static_cast<std::size_t>(config.source.queue_frames)};
   std::atomic<bool> stop{false};
   std::atomic<bool> processing_done{false};
   std::atomic<std::uint64_t> frames_processed{0};
 
   std::mutex state_mutex;  // guards stop_reason, latest, calibration_status
   std::string stop_reason;
-  LatestMeasurement latest;
+  RailSummary latest;
   std::string calibration_status;
 
   std::atomic<std::shared_ptr<const LensState>> lens;
@@ -130,14 +106,13 @@ struct Node::Impl {
   // rails are not measured, since the board's evenly spaced edges pass for four rails.
   std::optional<calib::TagDetector> board_watch;
   std::optional<shm::Producer> producer;
-  std::unique_ptr<rails::RailMeter> meter;
-  // Held, not just compared by address: a new lens could be allocated where a freed one was.
-  std::shared_ptr<const LensState> meter_lens;
-  // Reused from frame to frame, so that the steady state allocates nothing.
-  rails::Measurement measured;
+  std::unique_ptr<RailStage> rail_stage;
+  std::uint64_t rail_readings_seen = 0;
+  std::atomic<std::uint64_t> lens_generations{0};  // install_lens only
   image::PixelFormat out_format = image::PixelFormat::GREY;
   remap::RemapOptions remap_options;
   cv::Mat grey, converted;
+  bool grey_ready = false;  // grey holds this frame's (grey_of)
   image::Frame decoded;
 
   // /snapshot.jpg: the HTTP thread asks, the processing thread copies the next output.
@@ -155,7 +130,7 @@ struct Node::Impl {
 
   // The lens from the configuration (fixed alpha or file); empty when it has to be
   // calibrated from the board in view.
-  std::shared_ptr<const LensState> configured_lens(const Config& c) const {
+  std::shared_ptr<LensState> configured_lens(const Config& c) const {
     const auto& cal = c.calibration;
     if (cal.alpha) return make_lens(info.width, info.height, *cal.alpha, 0.0, model::Vec2::Zero(), c.undistort);
     if (!cal.file.empty()) {
@@ -171,7 +146,8 @@ struct Node::Impl {
                 (config_path.empty() ? std::string("the config") : config_path));
   }
 
-  void install_lens(std::shared_ptr<const LensState> next) {
+  void install_lens(std::shared_ptr<LensState> next) {
+    next->generation = ++lens_generations;
     metrics.alpha = next->alpha;
     spdlog::info("lens: alpha = {:.5f} (sigma {:.5f}), LUT {}x{}, {:.2f} bytes/px", next->alpha,
                  next->alpha_sigma, next->map->width(), next->map->height(),
@@ -220,7 +196,7 @@ struct Node::Impl {
     std::uint64_t captured = 0;
     try {
       while (!stop) {
-        image::Frame& frame = mailbox.back();
+        image::Frame& frame = queue.back();
         const capture::ReadStatus status = source->read(frame, kReadTimeout);
         const capture::SourceStats s = source->stats();
         metrics.source_sequence_gaps = s.sequence_gaps;
@@ -234,8 +210,8 @@ struct Node::Impl {
         }
         metrics.frames_captured++;
         if (config.source.lossless) {
-          mailbox.post_when_free();
-        } else if (mailbox.post()) {
+          queue.post_when_free();
+        } else if (queue.post()) {
           metrics.drop(DropReason::queue_full);
         }
         if (config.source.max_frames != 0 && ++captured >= config.source.max_frames) {
@@ -247,25 +223,26 @@ struct Node::Impl {
       spdlog::error("capture: {}", e.what());
       set_stop_reason(std::string("capture failed: ") + e.what());
     }
-    mailbox.close();
+    queue.close();
   }
 
   void processing_loop() {
     name_thread("divcam-process");
     try {
       while (!stop) {
-        if (!mailbox.take(kReadTimeout)) {
-          if (mailbox.closed()) break;
+        if (!queue.take(kReadTimeout)) {
+          if (queue.closed()) break;
           if (producer) producer->heartbeat();  // consumers can tell a stalled camera from a dead node
           continue;
         }
-        process(mailbox.front());
+        process(queue.front());
         frames_processed++;
       }
     } catch (const std::exception& e) {
       spdlog::error("processing: {}", e.what());
       set_stop_reason(std::string("processing failed: ") + e.what());
     }
+    rail_stage.reset();  // its thread ends with the pipeline
     processing_done = true;
   }
 
@@ -273,7 +250,7 @@ struct Node::Impl {
   image::FrameView remappable(const image::Frame& frame, image::PixelFormat out) {
     if (remap::supported(frame.format(), out)) return frame.view();
     if (out == image::PixelFormat::GREY) {
-      image::from_mat(grey, image::PixelFormat::GREY, decoded);
+      image::from_mat(grey_of(frame), image::PixelFormat::GREY, decoded);
     } else {
       image::to_bgr(frame.view(), converted);
       image::from_mat(converted, image::PixelFormat::BGR24, decoded);
@@ -284,16 +261,26 @@ struct Node::Impl {
     return decoded.view();
   }
 
-  void process(const image::Frame& frame) {
-    if (frame.format() == image::PixelFormat::GREY) {
-      grey = image::wrap(frame.view());
-    } else {
-      image::to_grey(frame.view(), grey);
+  // The distorted frame in 8-bit grey, made at most once per frame and only when a stage
+  // needs it (calibration, the board watch, the rails, a source remap cannot read).
+  const cv::Mat& grey_of(const image::Frame& frame) {
+    if (!grey_ready) {
+      if (frame.format() == image::PixelFormat::GREY) {
+        grey = image::wrap(frame.view());
+      } else {
+        image::to_grey(frame.view(), grey);
+      }
+      grey_ready = true;
     }
+    return grey;
+  }
+
+  void process(const image::Frame& frame) {
+    grey_ready = false;
     const std::shared_ptr<const LensState> current = lens.load();
     if (!current) {
       metrics.drop(DropReason::not_calibrated);
-      calibrate_with(grey);
+      calibrate_with(grey_of(frame));
       return;
     }
     if (!producer) {
@@ -316,43 +303,45 @@ struct Node::Impl {
     const shm::SlotWriter slot = producer->begin_frame();
     remap::remap(*current->map, remappable(frame, out_format),
                  {out_format, {slot.pixels, slot.capacity}, slot.stride}, remap_options);
-    const auto t1 = Clock::now();
-    metrics.undistort.observe(std::chrono::duration<double>(t1 - t0).count());
+    metrics.undistort.observe(std::chrono::duration<double>(Clock::now() - t0).count());
     offer_snapshot(slot, out_format);
+    producer->commit_frame({frame.info.timestamp_ns, frame.info.sequence, current->alpha, 0},
+                           measure_rails(frame, *current));
+    metrics.frames_published++;
+    metrics.capture_to_publish.observe(static_cast<double>(monotonic_ns() - frame.info.timestamp_ns) * 1e-9);
+  }
 
-    divcam_shm_measurement measurement{};
-    if (board_watch && board_watch->detect(grey).empty()) {
+  // The measurement published with `frame`: its own when the rails stage measured it
+  // (always, for lossless sources), else the newest one, flagged as from an earlier frame.
+  divcam_shm_measurement measure_rails(const image::Frame& frame, const LensState& current) {
+    divcam_shm_measurement none{};
+    if (board_watch && board_watch->detect(grey_of(frame)).empty()) {
       spdlog::info("the calibration board has left the view: measuring the rails");
       board_watch.reset();
     }
     if (board_watch) {
-      measurement.flags |= DIVCAM_SHM_MEAS_BOARD_IN_VIEW;
-    } else if (config.rails.enabled) {
-      if (meter_lens != current) {
-        rails::RailMeterOptions ro;
-        ro.gauge_m = config.rails.gauge_m;
-        meter = std::make_unique<rails::RailMeter>(
-            model::Normalization(info.width, info.height, current->center_px), current->alpha, ro);
-        meter_lens = current;
-      }
-      meter->measure(grey, measured);
-      const rails::Measurement& m = measured;
-      metrics.measure.observe(std::chrono::duration<double>(Clock::now() - t1).count());
-      measurement = to_shm(m);
-      const LatestMeasurement summary{m.ok, m.flags, m.distance_m, m.sigma_m, m.filtered_distance_m};
-      if (m.ok) {
-        metrics.measurements_ok++;
-        metrics.track_distance_m = summary.best_distance_m();
-        metrics.track_distance_sigma_m = m.sigma_m;
-      }
-      std::lock_guard lock(state_mutex);
-      latest = summary;
-    } else {
-      measurement.flags |= DIVCAM_SHM_MEAS_RAILS_DISABLED;
+      none.flags |= DIVCAM_SHM_MEAS_BOARD_IN_VIEW;
+      return none;
     }
-    producer->commit_frame({frame.info.timestamp_ns, frame.info.sequence, current->alpha, 0}, measurement);
-    metrics.frames_published++;
-    metrics.capture_to_publish.observe(static_cast<double>(monotonic_ns() - frame.info.timestamp_ns) * 1e-9);
+    if (!config.rails.enabled) {
+      none.flags |= DIVCAM_SHM_MEAS_RAILS_DISABLED;
+      return none;
+    }
+    if (!rail_stage)
+      rail_stage = std::make_unique<RailStage>(info.width, info.height, config.rails, config.source.lossless, metrics);
+    if (rail_stage->wants(frame.info.timestamp_ns))
+      rail_stage->offer(grey_of(frame), frame.info.sequence, frame.info.timestamp_ns,
+                        {current.generation, current.alpha, current.center_px});
+    const RailReading reading = rail_stage->latest();
+    if (reading.count == 0) return none;  // nothing measured yet
+    if (reading.count != rail_readings_seen) {
+      rail_readings_seen = reading.count;
+      std::lock_guard lock(state_mutex);
+      latest = reading.summary;
+    }
+    divcam_shm_measurement out = reading.shm;
+    if (reading.source_sequence != frame.info.sequence) out.flags |= DIVCAM_SHM_MEAS_FROM_EARLIER_FRAME;
+    return out;
   }
 
   void offer_snapshot(const shm::SlotWriter& slot, image::PixelFormat format) {
@@ -437,7 +426,9 @@ std::string NodeSummary::text() const {
   std::string out;
   out += "stopped: " + stop_reason + "\n";
   out += "frames: " + std::to_string(frames_captured) + " captured, " + std::to_string(frames_published) +
-         " published, " + std::to_string(measurements_ok) + " with a trusted distance\n";
+         " published\n";
+  out += "rails: " + std::to_string(rail_measurements) + " measured, " + std::to_string(measurements_ok) +
+         " with a trusted distance\n";
   out += "drops:";
   for (const auto& [reason, count] : drops) out += " " + reason + "=" + std::to_string(count);
   out += "\nalpha: " + number(alpha, "%.5f");
@@ -539,7 +530,7 @@ NodeSummary Node::run() {
   }
 
   s.stop = true;
-  s.mailbox.close();
+  s.queue.close();
   capture.join();
   processing.join();
   http.reset();
@@ -549,6 +540,7 @@ NodeSummary Node::run() {
   summary.frames_captured = metrics_.frames_captured;
   summary.frames_published = metrics_.frames_published;
   summary.measurements_ok = metrics_.measurements_ok;
+  summary.rail_measurements = metrics_.rail_measurements;
   for (std::size_t i = 0; i < metrics_.drops.size(); ++i)
     summary.drops.emplace_back(name(static_cast<DropReason>(i)), metrics_.drops[i].load());
   summary.drops.emplace_back("source_gap", metrics_.source_sequence_gaps.load());

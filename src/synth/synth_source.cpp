@@ -87,8 +87,10 @@ class SynthSource final : public capture::FrameSource {
     if (options_.max_frames && delivered_ >= options_.max_frames) return capture::ReadStatus::end_of_stream;
     const auto deadline = std::chrono::steady_clock::now() + timeout;
     const std::size_t slot = slot_of(delivered_);
+    bool rendered_in_time = true;
     {
       std::unique_lock lock(mutex_);
+      rendered_in_time = ready_ > slot;
       if (!ready_changed_.wait_until(lock, deadline, [&] { return ready_ > slot || failure_; })) {
         ++stats_.timeouts;
         return capture::ReadStatus::timeout;
@@ -99,7 +101,14 @@ class SynthSource final : public capture::FrameSource {
     const std::int64_t now = monotonic_ns();
     if (delivered_ == 0) start_ns_ = now;
     const double fps = segments_.front().settings.fps;
-    const std::int64_t due = start_ns_ + static_cast<std::int64_t>(static_cast<double>(delivered_) * 1e9 / fps);
+    std::int64_t due = start_ns_ + static_cast<std::int64_t>(static_cast<double>(delivered_) * 1e9 / fps);
+    if (!rendered_in_time && due < now) {
+      // The renderer fell behind: the camera starts its schedule again from now rather
+      // than delivering the frames it owes in one burst. (A reader that is late keeps the
+      // schedule, as a camera's driver queue does.)
+      start_ns_ += now - due;
+      due = now;
+    }
     if (due > now) {
       const auto wait = std::chrono::nanoseconds(due - now);
       if (std::chrono::steady_clock::now() + wait > deadline) {

@@ -1,4 +1,4 @@
-divcam_tests(daemon DEPS PkgConfig::HTTPLIB)
+divcam_tests(daemon DEPS PkgConfig::HTTPLIB divcam_synth)
 
 # The steady-state allocation test replaces the process's allocator: a binary of its own,
 # and not under the sanitizers, which bring their own.

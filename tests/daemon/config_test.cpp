@@ -40,6 +40,7 @@ TEST(DaemonConfig, ReadsEverySection) {
 uri = "v4l2:/dev/video0"
 max_frames = 100
 lossless = true
+queue_frames = 6
 [calibration]
 file = "/etc/divcam/cam0-calib.toml"
 [undistort]
@@ -48,6 +49,7 @@ format = "BGR24"
 threads = 2
 [rails]
 gauge_m = 1.435
+max_rate_hz = 12.5
 [publish]
 shm_name = "divcam-cam0"
 slots = 8
@@ -61,11 +63,13 @@ level = "debug"
   EXPECT_EQ(c.source.uri, "v4l2:/dev/video0");
   EXPECT_EQ(c.source.max_frames, 100u);
   EXPECT_TRUE(c.source.lossless);
+  EXPECT_EQ(c.source.queue_frames, 6);
   EXPECT_EQ(c.calibration.file, "/etc/divcam/cam0-calib.toml");
   EXPECT_EQ(c.undistort.policy, "scale:0.8");
   EXPECT_EQ(c.undistort.format, "BGR24");
   EXPECT_EQ(c.undistort.threads, 2);
   EXPECT_DOUBLE_EQ(c.rails.gauge_m, 1.435);
+  EXPECT_DOUBLE_EQ(c.rails.max_rate_hz, 12.5);
   EXPECT_EQ(c.publish.slots, 8);
   EXPECT_EQ(c.publish.group, "video");
   EXPECT_EQ(c.publish.mode, 0660u);
@@ -86,6 +90,10 @@ TEST(DaemonConfig, UnknownSectionIsAnError) {
 TEST(DaemonConfig, OutOfRangeValueSaysWhatIsAllowed) {
   const auto e = load_error("[publish]\nslots = 1000\n");
   EXPECT_NE(e.find(":2: key 'publish.slots' = 1000: allowed: 2 to 64"), std::string::npos) << e;
+  const auto queue = load_error("[source]\nqueue_frames = 0\n");
+  EXPECT_NE(queue.find(":2: key 'source.queue_frames' = 0: allowed: 1 to 64"), std::string::npos) << queue;
+  const auto rate = load_error("[rails]\nmax_rate_hz = -1.0\n");
+  EXPECT_NE(rate.find(":2: key 'rails.max_rate_hz' = -1"), std::string::npos) << rate;
 }
 
 TEST(DaemonConfig, WorldWritableSegmentIsRefused) {

@@ -53,6 +53,18 @@ TEST(SynthSource, DeliversPacedNumberedFramesThatLoop) {
   EXPECT_EQ(source->stats().frames, 9u);
 }
 
+TEST(SynthSource, ARendererThatFallsBehindDelaysTheStreamInsteadOfBursting) {
+  // Rendering 640x360 at 4 samples per pixel takes far longer than 5 ms, so the 6 frames
+  // of the loop come late, as they are rendered; from then on they are repeated from
+  // memory. The repeats keep the rate (200 fps) from the last late frame on: a schedule
+  // kept from frame 0 would owe them all and deliver them in one burst.
+  auto source = open_synth_source("rails?size=640x360&fps=200&loop=6&supersampling=2&format=GREY");
+  const auto frames = read_frames(*source, 12);
+  const std::int64_t interval = 5'000'000;
+  EXPECT_GE(frames[11].info.timestamp_ns - frames[5].info.timestamp_ns, 6 * interval - 1000);
+  EXPECT_TRUE(same_pixels(frames[5], frames[11]));
+}
+
 TEST(SynthSource, DemoShowsTheBoardFirstThenLoopsTheRails) {
   auto source = open_synth_source("demo?size=128x96&fps=200&loop=2&board_frames=2&supersampling=1&format=BGR24");
   EXPECT_EQ(source->info().metadata.at("truth.scene"), "demo");

@@ -15,6 +15,9 @@ struct SourceConfig {
   // Process every frame, making the source wait for a slow stage (replays), instead of
   // always taking the freshest frame and counting the rest as dropped (live cameras).
   bool lossless = false;
+  // Frames that may wait between capture and processing; when full, the oldest is
+  // dropped. Absorbs short stalls of the processing thread; bounds the latency.
+  int queue_frames = 4;
   std::uint64_t max_frames = 0;    // stop after this many frames (0: run until stopped)
 };
 
@@ -36,6 +39,9 @@ struct UndistortConfig {
 struct RailsConfig {
   bool enabled = true;
   double gauge_m = 1.5;           // between the detected rail features (Eq. 28)
+  // Measurements per second at most (0: as often as the rails stage keeps up). Live
+  // sources measure beside the stream, so a slow measurement never costs frames.
+  double max_rate_hz = 0.0;
 };
 
 struct PublishConfig {

@@ -33,6 +33,7 @@ enum class DropReason {
 struct Metrics {
   std::atomic<std::uint64_t> frames_captured{0};
   std::atomic<std::uint64_t> frames_published{0};
+  std::atomic<std::uint64_t> rail_measurements{0};  // finished, trusted or not
   std::atomic<std::uint64_t> measurements_ok{0};
   std::array<std::atomic<std::uint64_t>, static_cast<std::size_t>(DropReason::kCount)> drops{};
   // Copied from the source's own counters (capture::SourceStats) after every read.

@@ -1,10 +1,13 @@
 // The camera node: the pipeline divcamd runs.
 //
-//   capture thread:    FrameSource::read -> FrameMailbox (freshest frame wins, drops counted)
+//   capture thread:    FrameSource::read -> FrameQueue (bounded; when full the oldest
+//                      frame is dropped and counted)
 //   processing thread: [calibrate from the board while no lens is known]
 //                      -> undistort with the current LUT straight into a shared-memory slot
-//                      -> measure the rails on the *distorted* frame (Eq. 28)
-//                      -> commit the slot with the measurement
+//                      -> offer the *distorted* frame to the RailStage (Eq. 28), which
+//                         measures on a thread of its own ("divcam-rails"), or in line for
+//                         lossless sources
+//                      -> commit the slot with the newest measurement
 //   caller's thread:   signals (SIGTERM/SIGINT stop, SIGHUP reload), sd_notify READY /
 //                      WATCHDOG / STATUS, the HTTP endpoints
 //
@@ -29,6 +32,7 @@ namespace divcam::daemon {
 struct NodeSummary {
   std::uint64_t frames_captured = 0;
   std::uint64_t frames_published = 0;
+  std::uint64_t rail_measurements = 0;
   std::uint64_t measurements_ok = 0;
   std::vector<std::pair<std::string, std::uint64_t>> drops;  // by reason
   std::optional<double> alpha;

@@ -5,8 +5,8 @@
 // counting versions that forward to glibc's own. Counting malloc sees everything: C++'s
 // operator new calls it, and so does cv::Mat (cv::fastMalloc). Each allocation is charged
 // to the thread that made it, by the thread's name: the node names its pipeline threads
-// divcam-capture and divcam-process. After warm-up frames the test counts over the next
-// frames and expects zero in both; the first allocations found are printed with their
+// divcam-capture, divcam-process and divcam-rails. After warm-up frames the test counts
+// over the next frames and expects zero in each; the first allocations found are printed with their
 // call stacks (symbolize with addr2line -e BINARY when names are missing).
 //
 // A binary of its own, as the replaced allocator is process-wide; not built under the
@@ -70,7 +70,8 @@ std::atomic<int> g_stack_count{0};
 thread_local bool t_inside = false;  // backtrace() and prctl() must not count themselves
 
 bool traced_thread(const char* name) {
-  return std::strcmp(name, "divcam-capture") == 0 || std::strcmp(name, "divcam-process") == 0;
+  return std::strcmp(name, "divcam-capture") == 0 || std::strcmp(name, "divcam-process") == 0 ||
+         std::strcmp(name, "divcam-rails") == 0;
 }
 
 void count_allocation() {
@@ -262,10 +263,12 @@ TEST_P(SteadyStateAllocation, NoAllocationPerFrameInThePipelineThreads) {
   const bool warmed = wait_for(kWarmup);
   reset_counts();
   const std::uint64_t first = published();
+  const std::uint64_t measured_before = node.metrics().rail_measurements.load();
   g_counting = true;
   const bool counted = wait_for(first + kCounted);
   g_counting = false;
   const std::uint64_t frames = published() - first;
+  const std::uint64_t measured = node.metrics().rail_measurements.load() - measured_before;
   kill(getpid(), SIGTERM);  // blocked everywhere: Node::run takes it with sigtimedwait
   runner.join();
   shm::Producer::remove(config.publish.shm_name);
@@ -274,12 +277,15 @@ TEST_P(SteadyStateAllocation, NoAllocationPerFrameInThePipelineThreads) {
                                  << summary.stop_reason;
   const std::uint64_t capture = allocations_in("divcam-capture");
   const std::uint64_t processing = allocations_in("divcam-process");
+  const std::uint64_t rails = allocations_in("divcam-rails");
   std::printf("%s: allocations over %llu frames, by thread:\n%s", c.name, static_cast<unsigned long long>(frames),
               report().c_str());
-  if (capture + processing > 0) print_stacks();
+  if (capture + processing + rails > 0) print_stacks();
   EXPECT_EQ(processing, 0u) << "allocations in the processing thread over " << frames << " frames";
   EXPECT_EQ(capture, 0u) << "allocations in the capture thread over " << frames << " frames";
+  EXPECT_EQ(rails, 0u) << "allocations in the rails thread over " << measured << " measurements";
   if (c.rails) {
+    EXPECT_GT(measured, 0u) << "no rail measurement while counting: the rails thread was not exercised";
     EXPECT_GT(summary.measurements_ok, 0u) << "the rails were never measured: the rails path was not exercised";
   }
 }
