@@ -4,8 +4,11 @@
 // commit cost with a stopped consumer (it must not matter).
 #include <benchmark/benchmark.h>
 #include <dirent.h>
+#include <linux/futex.h>
 #include <pthread.h>
 #include <signal.h>
+#include <sys/mman.h>
+#include <sys/syscall.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -149,6 +152,56 @@ void BM_ShmWakeLatency(benchmark::State& state) {
   Producer::remove(name);
 }
 BENCHMARK(BM_ShmWakeLatency)->Arg(1)->Arg(4)->Iterations(2000)->UseRealTime();
+
+// The floor for BM_ShmWakeLatency on this machine, measured the same way: N threads
+// sleeping in FUTEX_WAIT on one word of a shared mapping (a shared futex, as consumers in
+// other processes need), woken every 1 ms by FUTEX_WAKE, with no header, seqlock or record
+// copy. What its tail shows is the scheduler's and the hypervisor's, and is in the
+// shared-memory numbers too.
+void BM_BareFutexWakeLatency(benchmark::State& state) {
+  const int waiters = static_cast<int>(state.range(0));
+  void* page = mmap(nullptr, 4096, PROT_READ | PROT_WRITE, MAP_SHARED | MAP_ANONYMOUS, -1, 0);
+  if (page == MAP_FAILED) return state.SkipWithError("mmap failed");
+  auto& word = *new (page) std::atomic<std::uint32_t>(0);
+  std::atomic<std::int64_t> woken_at_ns{0};
+  std::atomic<bool> stop{false};
+  std::vector<std::vector<std::int64_t>> latency(static_cast<std::size_t>(waiters));
+  std::vector<std::thread> threads;
+  std::atomic<int> ready{0};
+  for (int i = 0; i < waiters; ++i)
+    threads.emplace_back([&, i] {
+      auto& mine = latency[static_cast<std::size_t>(i)];
+      mine.reserve(1 << 16);
+      std::uint32_t seen = word.load();
+      ready++;
+      while (!stop.load()) {
+        const timespec timeout{0, 20'000'000};
+        syscall(SYS_futex, reinterpret_cast<std::uint32_t*>(&word), FUTEX_WAIT, seen, &timeout, nullptr, 0);
+        const std::uint32_t now = word.load();
+        if (now != seen) {
+          mine.push_back(clock_ns(CLOCK_MONOTONIC) - woken_at_ns.load());
+          seen = now;
+        }
+      }
+    });
+  while (ready.load() < waiters) std::this_thread::yield();
+  for (auto _ : state) {
+    woken_at_ns = clock_ns(CLOCK_MONOTONIC);
+    word++;
+    syscall(SYS_futex, reinterpret_cast<std::uint32_t*>(&word), FUTEX_WAKE, INT32_MAX, nullptr, nullptr, 0);
+    std::this_thread::sleep_for(1ms);
+  }
+  stop = true;
+  for (auto& t : threads) t.join();
+  munmap(page, 4096);
+  std::vector<std::int64_t> all;
+  for (const auto& l : latency) all.insert(all.end(), l.begin(), l.end());
+  state.counters["p50_us"] = 1e-3 * percentile(all, 0.50);
+  state.counters["p99_us"] = 1e-3 * percentile(all, 0.99);
+  state.counters["max_us"] = 1e-3 * percentile(all, 1.0);
+  state.counters["wakeups"] = static_cast<double>(all.size());
+}
+BENCHMARK(BM_BareFutexWakeLatency)->Arg(1)->Arg(4)->Iterations(2000)->UseRealTime();
 
 // 1080p BGR at 60 fps with 4 consumers copying every frame: the producer's CPU per frame
 // for writing the pixels into the slot (standing in for the remap's stores) and
