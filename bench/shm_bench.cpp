@@ -203,6 +203,30 @@ void BM_BareFutexWakeLatency(benchmark::State& state) {
 }
 BENCHMARK(BM_BareFutexWakeLatency)->Arg(1)->Arg(4)->Iterations(2000)->UseRealTime();
 
+// How long this machine pauses a thread that never sleeps: one thread reads the clock in
+// a loop for 5 s and counts the gaps. On a virtual machine they are the host
+// descheduling the virtual CPU; every latency tail above contains them.
+void BM_MachinePauses(benchmark::State& state) {
+  for (auto _ : state) {
+    const std::int64_t start = clock_ns(CLOCK_MONOTONIC);
+    std::int64_t last = start, paused = 0, longest = 0, now = start;
+    int over_1ms = 0, over_5ms = 0;
+    while ((now = clock_ns(CLOCK_MONOTONIC)) - start < 5'000'000'000) {
+      const std::int64_t gap = now - last;
+      if (gap > 200'000) paused += gap;
+      over_1ms += gap > 1'000'000;
+      over_5ms += gap > 5'000'000;
+      longest = std::max(longest, gap);
+      last = now;
+    }
+    state.counters["paused_percent"] = 100.0 * static_cast<double>(paused) / static_cast<double>(now - start);
+    state.counters["pauses_over_1ms"] = over_1ms;
+    state.counters["pauses_over_5ms"] = over_5ms;
+    state.counters["longest_ms"] = 1e-6 * static_cast<double>(longest);
+  }
+}
+BENCHMARK(BM_MachinePauses)->Iterations(1)->UseRealTime()->Unit(benchmark::kSecond);
+
 // 1080p BGR at 60 fps with 4 consumers copying every frame: the producer's CPU per frame
 // for writing the pixels into the slot (standing in for the remap's stores) and
 // committing, in cores, and what the consumers got.
