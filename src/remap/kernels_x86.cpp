@@ -139,6 +139,7 @@ DIVCAM_TARGET_BEGIN("avx2,avx512f,avx512bw,avx512vl,avx512dq")
 #if !defined(__clang__)
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#pragma GCC diagnostic ignored "-Wuninitialized"
 #endif
 namespace avx512 {
 

@@ -192,15 +192,24 @@ template <int Step>
 
 // Interpolated values of the left/right tap indices per row of the windows, in 2^-7
 // levels (the portable lerp_fine()) or rounded to levels.
-template <int Step>
-[[gnu::always_inline]] inline V interpolate_fine(const WindowRows& rows, V left_index, int right_offset, V fx, V fy,
-                                                 bool two_rows, V dy_one) {
+// The row count is a template argument so that the rows' values stay in registers.
+template <int Step, bool ThreeRows>
+[[gnu::always_inline]] inline V interpolate_rows(const WindowRows& rows, V left_index, int right_offset, V fx, V fy,
+                                                 V dy_one) {
   const TapShuffle left = tap_shuffle<Step>(left_index),
                    right = tap_shuffle<Step>(add16(left_index, set16(static_cast<short>(right_offset))));
   V value[3], top, bottom;
-  for (int r = 0; r < (two_rows ? 3 : 2); ++r) value[r] = lerp_row(taps<Step>(left, rows, r), taps<Step>(right, rows, r), fx);
-  pick_rows(value, two_rows, dy_one, top, bottom);
+#pragma GCC unroll 3
+  for (int r = 0; r < (ThreeRows ? 3 : 2); ++r) value[r] = lerp_row(taps<Step>(left, rows, r), taps<Step>(right, rows, r), fx);
+  pick_rows(value, ThreeRows, dy_one, top, bottom);
   return add16(top, mulhrs(sub16(bottom, top), fy));
+}
+
+template <int Step>
+[[gnu::always_inline]] inline V interpolate_fine(const WindowRows& rows, V left_index, int right_offset, V fx, V fy,
+                                                 bool two_rows, V dy_one) {
+  if (two_rows) return interpolate_rows<Step, true>(rows, left_index, right_offset, fx, fy, dy_one);
+  return interpolate_rows<Step, false>(rows, left_index, right_offset, fx, fy, dy_one);
 }
 
 template <int Step>
@@ -384,6 +393,45 @@ template <Kind K, bool Reversed>
   }
 }
 
+// The three value vectors of a BGR24 step, interpolate<2>() of each with every source row
+// loaded once for all of them and the row count known, so that everything stays in
+// registers.
+template <bool Reversed, bool ThreeRows>
+[[gnu::always_inline]] inline void bgr_values(const WindowRows& rows, const Blocks& b, V (&value)[3]) {
+  constexpr int kRows = ThreeRows ? 3 : 2;
+  const V d3 = add16(b.d, add16(b.d, b.d));  // below 2^8: a zero high byte
+  TapShuffle left[3], right[3];
+  V fx[3], fy[3], dy_one[3], fine[3][kRows];
+#pragma GCC unroll 3
+  for (int v = 0; v < 3; ++v) {
+    const BgrPattern& p = kBgrPatterns[Reversed][v];
+    const V pixel = pattern(p.pixel);
+    // Byte indices into the window: 3 d + channel (left tap), + 3 (right tap).
+    const V index = add8(shuffle8(d3, pattern(p.d)), pattern(p.channel));
+    left[v] = tap_shuffle<2>(index);
+    right[v] = tap_shuffle<2>(add16(index, set16(3)));
+    fx[v] = shuffle8(b.fx, pixel);
+    fy[v] = shuffle8(b.fy, pixel);
+    dy_one[v] = shuffle8(b.dy_one, pixel);
+  }
+#pragma GCC unroll 3
+  for (int r = 0; r < kRows; ++r) {
+    const V low = rows.load(r), high = rows.load(r, 16);
+#pragma GCC unroll 3
+    for (int v = 0; v < 3; ++v) {
+      const V l = or_(shuffle8(low, left[v].first), shuffle8(high, left[v].second));
+      const V h = or_(shuffle8(low, right[v].first), shuffle8(high, right[v].second));
+      fine[v][r] = lerp_row(l, h, fx[v]);
+    }
+  }
+#pragma GCC unroll 3
+  for (int v = 0; v < 3; ++v) {
+    V top, bottom;
+    pick_rows(fine[v], ThreeRows, dy_one[v], top, bottom);
+    value[v] = shr16<7>(add16(add16(top, mulhrs(sub16(bottom, top), fy[v])), set16(1 << 6)));
+  }
+}
+
 template <bool Reversed>
 void remap_blocks_bgr(const Plane& src, const StoredRowArgs& row, const Mirror& mirror, int u, int j) {
   Blocks b;
@@ -394,18 +442,13 @@ void remap_blocks_bgr(const Plane& src, const StoredRowArgs& row, const Mirror& 
     portable_span<Kind::bgr>(src, row, u, u + 8 * kLanes);
     return;
   }
-  const V d3 = add16(b.d, add16(b.d, b.d));  // below 2^8: a zero high byte
   const WindowRows rows(src, b.w);
   prefetch_windows(rows, row.prefetch, 32);
   V value[3];
-  for (int v = 0; v < 3; ++v) {
-    const BgrPattern& p = kBgrPatterns[Reversed][v];
-    const V pixel = pattern(p.pixel);
-    // Byte indices into the window: 3 d + channel (left tap), + 3 (right tap).
-    const V left = add8(shuffle8(d3, pattern(p.d)), pattern(p.channel));
-    value[v] = interpolate<2>(rows, left, 3, shuffle8(b.fx, pixel), shuffle8(b.fy, pixel), b.two_rows,
-                              shuffle8(b.dy_one, pixel));
-  }
+  if (b.two_rows)
+    bgr_values<Reversed, true>(rows, b, value);
+  else
+    bgr_values<Reversed, false>(rows, b, value);
   // Per lane: the first 16 bytes of its 24, and the last 8.
   store_bgr<Kind::bgr, Reversed>(src, row, u, b.w, packus16(value[0], value[1]), packus16(value[2], value[2]));
 }
