@@ -166,11 +166,15 @@ inline void prefetch_windows(const WindowRows& rows, std::ptrdiff_t ahead, int w
   }
 }
 
+// The taps of a Step 2 shuffle from the two 16-byte halves of a row's windows.
+[[gnu::always_inline]] inline V taps_of(const TapShuffle& s, V low, V high) {
+  return or_(shuffle8(low, s.first), shuffle8(high, s.second));
+}
+
 template <int Step>
 [[gnu::always_inline]] inline V taps(const TapShuffle& s, const WindowRows& rows, int row) {
-  const V a = shuffle8(rows.load(row), s.first);
-  if constexpr (Step == 1) return a;
-  return or_(a, shuffle8(rows.load(row, 16), s.second));
+  if constexpr (Step == 1) return shuffle8(rows.load(row), s.first);
+  return taps_of(s, rows.load(row), rows.load(row, 16));
 }
 
 // The portable lerp() in 16-bit lanes: a row is 2^7 a + ((b - a) fx + 1) / 2 (pmulhrsw of
@@ -180,15 +184,19 @@ template <int Step>
   return add16(shl16<7>(left), mulhrs(shl16<7>(sub16(right, left)), fx));
 }
 
-// The two rows a lane interpolates between, from the values of up to three rows.
-[[gnu::always_inline]] inline void pick_rows(const V* value, bool two_rows, V dy_one, V& top, V& bottom) {
-  top = value[0];
-  bottom = value[1];
+// The vertical step of lerp_rows_fine() between the two rows a lane interpolates between,
+// picked from the values of up to three rows.
+[[gnu::always_inline]] inline V lerp_rows(const V* value, bool two_rows, V dy_one, V fy) {
+  V top = value[0], bottom = value[1];
   if (two_rows) {
     top = select(dy_one, value[0], value[1]);
     bottom = select(dy_one, value[1], value[2]);
   }
+  return add16(top, mulhrs(sub16(bottom, top), fy));
 }
+
+// 2^-7 levels rounded to levels.
+[[gnu::always_inline]] inline V round_fine(V fine) { return shr16<7>(add16(fine, set16(1 << 6))); }
 
 // Interpolated values of the left/right tap indices per row of the windows, in 2^-7
 // levels (the portable lerp_fine()) or rounded to levels.
@@ -198,11 +206,10 @@ template <int Step, bool ThreeRows>
                                                  V dy_one) {
   const TapShuffle left = tap_shuffle<Step>(left_index),
                    right = tap_shuffle<Step>(add16(left_index, set16(static_cast<short>(right_offset))));
-  V value[3], top, bottom;
+  V value[3];
 #pragma GCC unroll 3
   for (int r = 0; r < (ThreeRows ? 3 : 2); ++r) value[r] = lerp_row(taps<Step>(left, rows, r), taps<Step>(right, rows, r), fx);
-  pick_rows(value, ThreeRows, dy_one, top, bottom);
-  return add16(top, mulhrs(sub16(bottom, top), fy));
+  return lerp_rows(value, ThreeRows, dy_one, fy);
 }
 
 template <int Step>
@@ -215,7 +222,7 @@ template <int Step>
 template <int Step>
 [[gnu::always_inline]] inline V interpolate(const WindowRows& rows, V left_index, int right_offset, V fx, V fy,
                                             bool two_rows, V dy_one) {
-  return shr16<7>(add16(interpolate_fine<Step>(rows, left_index, right_offset, fx, fy, two_rows, dy_one), set16(1 << 6)));
+  return round_fine(interpolate_fine<Step>(rows, left_index, right_offset, fx, fy, two_rows, dy_one));
 }
 
 // The largest y0 of a block: a step reads three rows (ymin .. ymin + 2) for all its lanes
@@ -418,18 +425,10 @@ template <bool Reversed, bool ThreeRows>
   for (int r = 0; r < kRows; ++r) {
     const V low = rows.load(r), high = rows.load(r, 16);
 #pragma GCC unroll 3
-    for (int v = 0; v < 3; ++v) {
-      const V l = or_(shuffle8(low, left[v].first), shuffle8(high, left[v].second));
-      const V h = or_(shuffle8(low, right[v].first), shuffle8(high, right[v].second));
-      fine[v][r] = lerp_row(l, h, fx[v]);
-    }
+    for (int v = 0; v < 3; ++v) fine[v][r] = lerp_row(taps_of(left[v], low, high), taps_of(right[v], low, high), fx[v]);
   }
 #pragma GCC unroll 3
-  for (int v = 0; v < 3; ++v) {
-    V top, bottom;
-    pick_rows(fine[v], ThreeRows, dy_one[v], top, bottom);
-    value[v] = shr16<7>(add16(add16(top, mulhrs(sub16(bottom, top), fy[v])), set16(1 << 6)));
-  }
+  for (int v = 0; v < 3; ++v) value[v] = round_fine(lerp_rows(fine[v], ThreeRows, dy_one[v], fy[v]));
 }
 
 template <bool Reversed>
