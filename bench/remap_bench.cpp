@@ -159,7 +159,7 @@ const bool registered = [] {
     benchmark::RegisterBenchmark(("RemapLut/quadrant/" + size).c_str(),
                                  [=](benchmark::State& s) { lut_build(s, w, h, {0, 0}); })
         ->Unit(benchmark::kMillisecond);
-    benchmark::RegisterBenchmark(("RemapLut/full_decentred/" + size).c_str(),
+    benchmark::RegisterBenchmark(("RemapLut/decentred/" + size).c_str(),
                                  [=](benchmark::State& s) { lut_build(s, w, h, {3.5, -2.0}); })
         ->Unit(benchmark::kMillisecond);
   }

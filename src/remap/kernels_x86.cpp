@@ -53,6 +53,7 @@ namespace {
   DIVCAM_OP V sub16(V a, V b) { return P##_sub_epi16(a, b); }                            \
   DIVCAM_OP V add32(V a, V b) { return P##_add_epi32(a, b); }                            \
   DIVCAM_OP V sub32(V a, V b) { return P##_sub_epi32(a, b); }                            \
+  DIVCAM_OP V max_u32(V a, V b) { return P##_max_epu32(a, b); }                          \
   DIVCAM_OP V mul32(V a, V b) { return P##_mullo_epi32(a, b); }                          \
   DIVCAM_OP V max32(V a, V b) { return P##_max_epi32(a, b); }                            \
   DIVCAM_OP V adds_u8(V a, V b) { return P##_adds_epu8(a, b); }                          \

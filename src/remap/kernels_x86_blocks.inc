@@ -28,7 +28,7 @@ struct Mirror {
 };
 
 inline Mirror mirror_of(const StoredRow& r, bool flip_x) {
-  const int ox = flip_x ? r.max_x : 0, oy = r.flip_y ? r.max_y : 0, sx = flip_x ? -1 : 0, sy = r.flip_y ? -1 : 0;
+  const int ox = flip_x ? r.mirror_x : 0, oy = r.flip_y ? r.mirror_y : 0, sx = flip_x ? -1 : 0, sy = r.flip_y ? -1 : 0;
   return {broadcast128(_mm_setr_epi32(ox, oy, ox, oy)), broadcast128(_mm_setr_epi32(sx, sy, sx, sy))};
 }
 
@@ -601,11 +601,22 @@ void remap_blocks_nv12_chroma(const Plane& uv, const StoredRow& top, const Store
                               const Mirror& bottom_mirror, std::uint8_t* dst, std::uint8_t fill, int u, int j) {
   // x: (a + b + 2) / 4, y: (a + b - 2^8 + 2) / 4, rounded half up.
   const V offset = broadcast128(_mm_setr_epi32(2, 2 - (1 << kBits), 2, 2 - (1 << kBits)));
-  V c[2];
-  for (int half = 0; half < 2; ++half)
-    c[half] = sar32<2>(add32(add32(even_positions<Reversed>(top.entries + j, top_mirror, half),
-                                   even_positions<Reversed>(bottom.entries + j, bottom_mirror, half)),
-                             offset));
+  // Both luma positions must lie inside the luma plane (kernels.cpp): one just outside,
+  // which a decentred map's mirror can give, would average with the other into an inside
+  // chroma position.
+  const int lx = (2 * uv.width - 1) << kBits, ly = (2 * uv.height - 1) << kBits;
+  const V limit = broadcast128(_mm_setr_epi32(lx, ly, lx, ly));
+  V c[2], outside = set32(0);
+  for (int half = 0; half < 2; ++half) {
+    const V a = even_positions<Reversed>(top.entries + j, top_mirror, half),
+            b = even_positions<Reversed>(bottom.entries + j, bottom_mirror, half);
+    outside = or_(outside, or_(sub32(max_u32(a, limit), limit), sub32(max_u32(b, limit), limit)));
+    c[half] = sar32<2>(add32(add32(a, b), offset));
+  }
+  if (zero_lanes(outside) != (1u << kLanes) - 1) {
+    portable_nv12_chroma(uv, top, bottom, dst, fill, u, u + kStepPixels);
+    return;
+  }
   Quads quads;
   decode_quads(c[0], c[1], uv, 2, 6, uv.width - 8, y_limit(uv), quads);
   if (!quads.w.all()) {
@@ -626,15 +637,27 @@ void remap_blocks_nv12_chroma(const Plane& uv, const StoredRow& top, const Store
   store_lane_halves<Reversed>(dst + u, out);
 }
 
-// Steps over the two parts of a stored row: block(reversed, u, j) for the steps, span(u0,
-// u1) for the pixels no step covers. `split` is where the mirrored part's steps start.
+// The steps of one part of a stored row from u on, up to `end`: block(reversed, u, j) with
+// j the first of the entries the step reads (a mirrored part reads them right to left).
+// Returns where the steps stopped.
+template <bool Mirrored, class Block>
+int steps(const StoredRow& r, int u, int end, const Block& block) {
+  for (; u + kStepPixels <= end; u += kStepPixels)
+    block(std::bool_constant<Mirrored>{}, u, (Mirrored ? r.mirror_u + 1 - kStepPixels - u : u) - r.base);
+  return u;
+}
+
+// Steps over the two parts of a stored row, span(u0, u1) for the pixels no step covers.
+// `split` is where the second part's steps start (r.split or later).
 template <class Block, class Span>
 void drive(const StoredRow& r, int split, const Block& block, const Span& span) {
-  int u = 0;
-  for (; u + kStepPixels <= r.split; u += kStepPixels) block(std::false_type{}, u, u);
-  span(u, split);
-  for (u = split; u + kStepPixels <= r.width; u += kStepPixels) block(std::true_type{}, u, r.width - kStepPixels - u);
-  span(u, r.width);
+  if (r.mirrored_first) {
+    span(steps<true>(r, 0, r.split, block), split);
+    span(steps<false>(r, split, r.width, block), r.width);
+  } else {
+    span(steps<false>(r, 0, r.split, block), split);
+    span(steps<true>(r, split, r.width, block), r.width);
+  }
 }
 
 void remap_nv12_chroma(const Plane& uv, const StoredRow& top, const StoredRow& bottom, std::uint8_t* dst,
@@ -667,7 +690,7 @@ void remap_row(const Plane& src, const StoredRowArgs& row) {
     return;
   }
   const Mirror mirrors[2] = {mirror_of(r, false), mirror_of(r, true)};
-  // YUYV output keeps its pixel pairs whole: the mirrored part starts at an even pixel.
+  // YUYV output keeps its pixel pairs whole: the second part starts at an even pixel.
   drive(r, K == Kind::yuyv ? (r.split + 1) & ~1 : r.split,
         [&](auto reversed, int u, int j) {
           constexpr bool kReversed = decltype(reversed)::value;

@@ -8,12 +8,16 @@
 
 namespace divcam::remap {
 
+// The output image is centred on the distortion centre, its offset from the image centre
+// rounded to whole pixels (a shift of at most 1/2 px), so that output pixels mirror onto
+// output pixels about it (undistort_map.hpp) with the parity of a centred map, which
+// keeps the YUYV and NV12 chroma pairs of a mirrored part whole.
 class OutputFrame {
  public:
   OutputFrame(const model::Normalization& source, const OutputGeometry& geometry, double scale)
       : width_(geometry.width > 0 ? geometry.width : source.width()),
         height_(geometry.height > 0 ? geometry.height : source.height()),
-        offset_(source.center_offset_px()),
+        offset_((2 * source.center_offset_px()).array().round().matrix() / 2),
         factor_(scale / source.pixels_per_unit()) {
     if (geometry.width < 0 || geometry.height < 0 || width_ > 16384 || height_ > 16384)
       throw Error("output size must be between 1x1 and 16384x16384, got " +
@@ -22,6 +26,9 @@ class OutputFrame {
 
   int width() const { return width_; }
   int height() const { return height_; }
+  // Output pixel u mirrors about the distortion centre to mirror_u() - u (v likewise).
+  int mirror_u() const { return static_cast<int>(2 * offset_.x()) + width_ - 1; }
+  int mirror_v() const { return static_cast<int>(2 * offset_.y()) + height_ - 1; }
 
   model::Vec2 to_undistorted(const model::Vec2& pixel) const {
     return factor_ * (pixel - offset_ - 0.5 * model::Vec2(width_ - 1, height_ - 1));

@@ -45,13 +45,16 @@ struct ExactMapping {
   int width;  // output
   int height;
   double scale = 1.0;
-  Point offset{0, 0};
+  Point offset{0, 0};  // of the distortion centre from the source centre, pixels
   std::function<std::optional<double>(double)> distort_factor;
+  // Of the output image's centre from the output's middle; the offset if not given.
+  std::optional<Point> output_offset = std::nullopt;
 
   std::optional<Point> operator()(double u, double v) const {
     const double d = std::hypot(double(source_width), double(source_height));
-    const double xi = scale * (2 * (u - offset.x) + 1 - width) / d;
-    const double eta = scale * (2 * (v - offset.y) + 1 - height) / d;
+    const Point o = output_offset.value_or(offset);
+    const double xi = scale * (2 * (u - o.x) + 1 - width) / d;
+    const double eta = scale * (2 * (v - o.y) + 1 - height) / d;
     const auto f = distort_factor(xi * xi + eta * eta);
     if (!f) return std::nullopt;
     return Point{(xi * *f * d - 1 + source_width) / 2 + offset.x,

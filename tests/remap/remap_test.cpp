@@ -426,8 +426,10 @@ TEST(Remap, AcceleratedKernelsAreBitIdenticalToThePortableOnes) {
     geometry.policy = static_cast<Policy>(policy(rng));
     geometry.scale = 0.9;
     const double a = trial == 4 ? 0.0 : alpha(rng);
-    // Every third map decentred: the full map, no mirroring.
-    const model::Vec2 centre = trial % 3 == 2 ? model::Vec2(3.25, -1.5) : model::Vec2(0, 0);
+    // Every third map decentred, to either side: its mirrored part comes first or last.
+    const model::Vec2 centre = trial % 3 != 2 ? model::Vec2(0, 0)
+                               : trial % 2   ? model::Vec2(-2.75, 1.25)
+                                             : model::Vec2(3.25, -1.5);
     const UndistortMap map(model::Normalization(width, height, centre), model::DivisionModel(a), geometry);
     const Scene kind = trial % 2 ? Scene::random : Scene::rendered;
     const cv::Mat grey = scene(kind, width, height, 1, 40 + trial), yuyv = scene(kind, width, height, 2, 80 + trial),

@@ -68,17 +68,34 @@ TEST(UndistortMap, PositionsAreEq6RoundedToTheLutQuantumForRandomLenses) {
   }
 }
 
-TEST(UndistortMap, DecentredModelUsesTheFullMapAndFollowsEq6) {
+// A decentred model mirrors about its distortion centre, taken to 1/512 px, with the
+// output image centred on the whole or half pixel nearest it (undistort_map.hpp): every
+// pixel of the map, stored or mirrored, is then the exact position rounded to the LUT's
+// quantum, and the stored quadrant is the larger one.
+TEST(UndistortMap, DecentredModelMirrorsAboutItsCentreAndFollowsEq6) {
   std::mt19937 rng(42);
   std::uniform_real_distribution<double> alpha(-0.5, 0.3), offset(-6, 6);
-  for (int trial = 0; trial < 8; ++trial) {
+  const auto to_grid = [](double value, double per_pixel) { return std::round(value * per_pixel) / per_pixel; };
+  for (int trial = 0; trial < 12; ++trial) {
     const double a = alpha(rng);
     const model::Vec2 c(offset(rng), offset(rng));
     const UndistortMap map(model::Normalization(120, 90, c), model::DivisionModel(a));
-    EXPECT_FALSE(map.symmetric());
-    EXPECT_DOUBLE_EQ(map.bytes_per_pixel(), 8.0);
-    EXPECT_GT(expect_map_matches(map, {120, 90, 120, 90, 1.0, {c.x(), c.y()}, [a](double r2) { return test::eq6_factor(a, r2); }}),
-              120 * 90 / 4);
+    EXPECT_TRUE(map.symmetric());
+    // The larger quadrant: (60 + |2 dx| / 2) x (45 + |2 dy| / 2) of 120 x 90 pixels.
+    const double stored = (60 + std::abs(to_grid(c.x(), 2)) + 1) * (45 + std::abs(to_grid(c.y(), 2)) + 1);
+    EXPECT_LE(map.bytes_per_pixel(), 8.0 * stored / (120 * 90));
+    test::ExactMapping exact{120, 90, 120, 90, 1.0, {to_grid(c.x(), 512), to_grid(c.y(), 512)},
+                             [a](double r2) { return test::eq6_factor(a, r2); }};
+    exact.output_offset = test::Point{to_grid(c.x(), 2), to_grid(c.y(), 2)};
+    EXPECT_GT(expect_map_matches(map, exact), 120 * 90 / 4) << "centre offset " << c.transpose();
+  }
+}
+
+TEST(UndistortMap, DecentredFullHdMapTakesAboutTwoBytesPerPixel) {
+  for (const model::Vec2& c : {model::Vec2(3.5, -2.0), model::Vec2(-17.3, 8.9), model::Vec2(40.2, 25.7)}) {
+    const UndistortMap map(model::Normalization(1920, 1080, c), model::DivisionModel(-0.2));
+    EXPECT_LT(map.bytes_per_pixel(), 2.0 * (1 + 2 * std::abs(c.x()) / 1920) * (1 + 2 * std::abs(c.y()) / 1080) + 0.01)
+        << c.transpose();
   }
 }
 

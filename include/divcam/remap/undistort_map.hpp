@@ -6,10 +6,15 @@
 //
 // Positions are fixed point with kFractionBits = 8 fractional bits (1/256 px; OpenCV's
 // CV_16SC2 maps have 1/32): the position error of 1/512 px keeps bilinear results within
-// 1.2 levels of the exact value even on noise, where gradients reach 255 levels/px. With the distortion centre at the sensor centre (the paper's
-// Eq. 1) the map is symmetric under u -> W-1-u and v -> H-1-v, and source positions
-// mirror as x -> (W_src-1) - x: only the top-left quadrant is stored, 8 bytes per four
-// output pixels = 2 bytes per pixel. A decentred model keeps the full map (8 bytes/px).
+// 1.2 levels of the exact value even on noise, where gradients reach 255 levels/px.
+//
+// Eq. 1 is symmetric about the distortion centre: output pixels mirrored about the centre
+// sample source positions mirrored about it, so only one quadrant is stored, 8 bytes per
+// four output pixels = 2 bytes per pixel (a little more for a decentred model, whose
+// larger quadrant is the one stored). For the mirror to be exact on both grids the output
+// image's offset from the image centre is the distortion centre's rounded to whole pixels
+// (a shift of at most 1/2 px; output_frame.hpp) and the distortion centre is taken to
+// half a LUT quantum (1/512 px).
 #pragma once
 
 #include <cstddef>
@@ -32,22 +37,28 @@ struct SourcePosition {
   std::int32_t y;
 };
 
-// One output row as the map stores it: output pixels [0, split) take entries[u], pixels
-// [split, width) take entries[width-1-u] mirrored in x; with flip_y every y mirrors too.
-// A full map has split = width and no flip.
+// One output row as the map stores it. The pixels on one side of `split` (left of it
+// when `mirrored_first`, else from it on) are mirrored: pixel u takes the entry of pixel
+// mirror_u - u with x -> mirror_x - x. The others take their own entry. entries[0]
+// belongs to output pixel `base`. With flip_y every y mirrors too, y -> mirror_y - y. A
+// full map has split = width, base = 0 and no flip.
 struct StoredRow {
   const SourcePosition* entries;
   int width;
   int split;
+  bool mirrored_first;
+  int base;
+  int mirror_u;
   bool flip_y;
-  std::int32_t max_x;  // the mirror maps x -> max_x - x and y -> max_y - y
-  std::int32_t max_y;
+  std::int32_t mirror_x;
+  std::int32_t mirror_y;
 
+  bool mirrored(int u) const { return mirrored_first ? u < split : u >= split; }
   // The source position of output pixel u.
   SourcePosition at(int u) const {
-    const bool flip_x = u >= split;
-    const SourcePosition e = entries[flip_x ? width - 1 - u : u];
-    return {flip_x ? max_x - e.x : e.x, flip_y ? max_y - e.y : e.y};
+    const bool flip_x = mirrored(u);
+    const SourcePosition e = entries[(flip_x ? mirror_u - u : u) - base];
+    return {flip_x ? mirror_x - e.x : e.x, flip_y ? mirror_y - e.y : e.y};
   }
 };
 
@@ -71,7 +82,7 @@ class UndistortMap {
   int source_width() const { return source_width_; }
   int source_height() const { return source_height_; }
   double scale() const { return scale_; }  // the solved scale of output_geometry.hpp
-  bool symmetric() const { return symmetric_; }  // quadrant storage
+  bool symmetric() const { return lut_width_ < width_ || lut_height_ < height_; }  // mirrored storage
 
   // The largest valid fixed-point coordinates.
   std::int32_t max_x() const { return (source_width_ - 1) * kOne; }
@@ -81,7 +92,7 @@ class UndistortMap {
            static_cast<std::uint32_t>(p.y) <= static_cast<std::uint32_t>(max_y());
   }
 
-  // Output row v as stored (the quadrant row and its mirroring).
+  // Output row v as stored (the stored row and its mirroring).
   StoredRow stored_row(int v) const;
   // The positions of output row v (width() entries). Points into the LUT for the full
   // map, or into `scratch` (width() entries), which receives the mirrored quadrant row.
@@ -101,8 +112,14 @@ class UndistortMap {
   int source_width_;
   int source_height_;
   double scale_;
-  bool symmetric_;
-  int lut_width_;  // entries per stored row: ceil(width/2) for the quadrant, else width
+  // The stored quadrant: columns [first_column_, + lut_width_), rows [first_row_, +
+  // lut_height_); the others mirror about the centre, u -> mirror_u_ - u and v ->
+  // mirror_v_ - v, their positions about the distortion centre (mirror_x_, mirror_y_).
+  int first_column_, lut_width_, split_u_;
+  int first_row_, lut_height_, split_v_;
+  bool columns_mirrored_first_, rows_mirrored_first_;  // StoredRow::mirrored_first
+  int mirror_u_, mirror_v_;
+  std::int32_t mirror_x_, mirror_y_;
   std::vector<SourcePosition> lut_;
 };
 
