@@ -21,9 +21,12 @@ std::int32_t round_positive(double value) { return static_cast<std::int32_t>(val
 
 namespace {
 
-// Which part of [0, size) a map stores when pixel i mirrors to mirror - i: the part on the
-// distortion centre's far side from the middle, which is the longer one, so that every
-// other pixel's mirror is stored. `split` is where the stored and the mirrored pixels meet.
+// Which part of [0, size) a map stores when output pixel i mirrors to mirror - i: the
+// part from the border the distortion centre has moved away from up to the centre. It is
+// the longer one, so every other pixel's mirror is stored; and a stored position outside
+// the source on that side mirrors to one outside on the other, so invalid stays invalid.
+// `centre_after_middle` tells the side from the source's centre, which the output's
+// rounded one may put on the middle. `split` is where stored and mirrored pixels meet.
 struct StoredPart {
   int first;
   int count;
@@ -31,8 +34,8 @@ struct StoredPart {
   bool mirrored_first;
 };
 
-StoredPart stored_part(int mirror, int size) {
-  if (mirror >= size - 1) {  // the centre at or after the middle: [0, split) is stored
+StoredPart stored_part(int mirror, int size, bool centre_after_middle) {
+  if (centre_after_middle) {  // [0, split) is stored
     const int split = std::min(size, mirror / 2 + 1);
     return {0, split, split, false};
   }
@@ -69,7 +72,8 @@ UndistortMap::UndistortMap(const model::Normalization& given_source, const Radia
   const model::Vec2 offset = source.center_offset_px();
   mirror_x_ = max_x() + static_cast<std::int32_t>(std::lround(2 * kOne * offset.x()));
   mirror_y_ = max_y() + static_cast<std::int32_t>(std::lround(2 * kOne * offset.y()));
-  const StoredPart columns = stored_part(mirror_u_, width_), rows = stored_part(mirror_v_, height_);
+  const StoredPart columns = stored_part(mirror_u_, width_, mirror_x_ >= max_x()),
+                   rows = stored_part(mirror_v_, height_, mirror_y_ >= max_y());
   first_column_ = columns.first;
   lut_width_ = columns.count;
   split_u_ = columns.split;

@@ -91,6 +91,21 @@ TEST(UndistortMap, DecentredModelMirrorsAboutItsCentreAndFollowsEq6) {
   }
 }
 
+// A centre less than 1/4 px off the middle leaves the output centred, while the source's
+// centre is off: a stored position just outside the source must still mirror to one
+// outside, and one inside to one inside.
+TEST(UndistortMap, ACentreJustOffTheMiddleMirrorsExactly) {
+  for (const model::Vec2& c : {model::Vec2(-0.2, 0.1), model::Vec2(0.2, -0.24), model::Vec2(-0.1, -0.1)})
+    for (double a : {-0.3, 0.2}) {
+      const UndistortMap map(model::Normalization(64, 48, c), model::DivisionModel(a), {Policy::scale, 1.1});
+      const auto to_quantum = [](double value) { return std::round(value * 512) / 512; };
+      test::ExactMapping exact{64, 48, 64, 48, 1.1, {to_quantum(c.x()), to_quantum(c.y())},
+                               [a](double r2) { return test::eq6_factor(a, r2); }};
+      exact.output_offset = test::Point{0, 0};
+      EXPECT_GT(expect_map_matches(map, exact), 64 * 48 / 4) << "centre offset " << c.transpose() << " alpha " << a;
+    }
+}
+
 TEST(UndistortMap, DecentredFullHdMapTakesAboutTwoBytesPerPixel) {
   for (const model::Vec2& c : {model::Vec2(3.5, -2.0), model::Vec2(-17.3, 8.9), model::Vec2(40.2, 25.7)}) {
     const UndistortMap map(model::Normalization(1920, 1080, c), model::DivisionModel(-0.2));
