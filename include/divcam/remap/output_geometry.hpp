@@ -3,8 +3,9 @@
 //
 // Output pixel (u, v) shows the undistorted point
 //   xi = scale * (2 (u - du) + 1 - W_out, 2 (v - dv) + 1 - H_out) / sqrt(W^2 + H^2),
-// Eq. 1 of the *source* size W x H with the distortion centre offset (du, dv): at scale 1
-// one output pixel is one source pixel at the distortion centre.
+// Eq. 1 of the *source* size W x H with the distortion centre offset (du, dv) rounded to
+// half pixels (so that the map mirrors onto the pixel grid; undistort_map.hpp): at scale
+// 1 one output pixel is one source pixel at the distortion centre.
 #pragma once
 
 #include <string>
