@@ -10,12 +10,14 @@
 #include <algorithm>
 #include <cstring>
 #include <functional>
+#include <map>
 #include <opencv2/core.hpp>
 #include <opencv2/core/utility.hpp>
 #include <opencv2/imgproc.hpp>
 #include <random>
 #include <string>
 #include <thread>
+#include <tuple>
 #include <vector>
 
 #include "divcam/image/frame.hpp"
@@ -48,10 +50,31 @@ const Format kFormats[] = {
     {"YUYV_BGR24", PixelFormat::YUYV, PixelFormat::BGR24, CV_8UC2},
 };
 
-cv::Mat random_frame(int width, int height, int type) {
-  cv::Mat m(height, width, type);
-  cv::randu(m, 0, 256);
+// The frame of a case and the buffer its output goes to, one of each per shape and shared
+// by every impl: the same frame in the same memory, so that no impl gains or loses by
+// where its buffers happen to lie (their times moved by up to a third between runs when
+// each case had buffers of its own).
+cv::Mat& shared_mat(int width, int height, int type, bool random) {
+  static std::map<std::tuple<int, int, int, bool>, cv::Mat> mats;
+  cv::Mat& m = mats[{width, height, type, random}];
+  if (m.empty()) {
+    m.create(height, width, type);
+    if (random) {
+      cv::RNG rng(0x5eed);
+      rng.fill(m, cv::RNG::UNIFORM, 0, 256);
+    } else {
+      m.setTo(0);
+    }
+  }
   return m;
+}
+
+int output_type(PixelFormat output) {
+  switch (output) {
+    case PixelFormat::GREY: return CV_8UC1;
+    case PixelFormat::BGR24: return CV_8UC3;
+    default: return CV_8UC2;  // YUYV
+  }
 }
 
 // Float maps of the division model's inverse (Eq. 1, Eq. 6) for policy center.
@@ -81,22 +104,21 @@ int cv_conversion(const Format& f) {
 void run_case(benchmark::State& state, const std::string& impl, const Format& f, int width, int height,
               int threads) {
   cv::setNumThreads(threads);
-  const cv::Mat src = random_frame(width, height, f.source_type);
+  const cv::Mat& src = shared_mat(width, height, f.source_type, true);
+  cv::Mat& dst = shared_mat(width, height, output_type(f.output), false);
   const std::size_t frame_bytes = src.step * src.rows;
   state.SetItemsProcessed(0);
   if (impl == "memcpy") {
-    std::vector<std::uint8_t> dst(frame_bytes);
+    cv::Mat& copy = shared_mat(width, height, f.source_type, false);
     for (auto _ : state) {
-      std::memcpy(dst.data(), src.data, frame_bytes);
-      benchmark::DoNotOptimize(dst.data());
+      std::memcpy(copy.data, src.data, frame_bytes);
+      benchmark::DoNotOptimize(copy.data);
       benchmark::ClobberMemory();
     }
   } else if (impl == "divcam") {
     const remap::UndistortMap map(divcam::model::Normalization(width, height), divcam::model::DivisionModel(kAlpha));
-    divcam::image::Frame out;
-    out.reset(f.output, width, height);
     const remap::RemapOptions options{remap::Interpolation::bilinear, threads, 0};
-    const remap::OutputImage target{f.output, out.bytes(), out.stride()};
+    const remap::OutputImage target{f.output, {dst.data, dst.step * dst.rows}, dst.step};
     for (auto _ : state) {
       remap::remap(map, view_of(src, f.source), target, options);
       benchmark::ClobberMemory();
@@ -110,7 +132,7 @@ void run_case(benchmark::State& state, const std::string& impl, const Format& f,
     const cv::Mat& m1 = fixed ? map1 : map_x;
     const cv::Mat& m2 = fixed ? map2 : map_y;
     const bool convert = f.source == PixelFormat::YUYV && f.output != PixelFormat::YUYV;
-    cv::Mat converted, dst;
+    cv::Mat converted;
     for (auto _ : state) {
       if (convert) {
         cv::cvtColor(src, converted, cv_conversion(f));
