@@ -48,9 +48,11 @@ RailStage::~RailStage() {
 bool RailStage::wants(std::int64_t timestamp_ns) const {
   std::lock_guard lock(mutex_);
   // 95% of the interval: a rate that divides the frame rate (15 Hz of 60 fps) must not
-  // lose every other measurement to a frame timestamp a hair early.
-  if (config_.max_rate_hz > 0 && offered_ &&
-      static_cast<double>(timestamp_ns - last_offer_ns_) < 0.95e9 / config_.max_rate_hz)
+  // lose every other measurement to a frame timestamp a hair early. Time that runs back
+  // (a replay starting over) starts the count again.
+  const std::int64_t elapsed = timestamp_ns - last_offer_ns_;
+  if (config_.max_rate_hz > 0 && offered_ && elapsed >= 0 &&
+      static_cast<double>(elapsed) < 0.95e9 / config_.max_rate_hz)
     return false;
   return synchronous_ || !has_pending_;
 }

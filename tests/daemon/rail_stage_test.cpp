@@ -77,6 +77,9 @@ TEST(RailStage, TheRateLimitFollowsTheFrameTimestamps) {
     stage.offer(s.frames[0], static_cast<std::uint64_t>(i), i * kFrameNs, lens());
   EXPECT_EQ(stage.latest().count, 5u);
   EXPECT_EQ(stage.latest().source_sequence, 24u);
+  // A replay that starts over: its timestamps run back, and the next frame is measured.
+  stage.offer(s.frames[0], 30, 0, lens());
+  EXPECT_EQ(stage.latest().count, 6u);
 }
 
 TEST(RailStage, BesideTheStreamItMeasuresOfferedFramesAndSkipsTheRest) {
