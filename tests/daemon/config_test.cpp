@@ -3,6 +3,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <unistd.h>
 
 #include "divcam/core/error.hpp"
 #include "divcam/daemon/config.hpp"
@@ -10,8 +11,12 @@
 namespace divcam::daemon {
 namespace {
 
+// ctest runs each test in a process of its own, several at once: every file is named
+// for its process and its call, so that no two tests write the same one.
 std::string write_config(const std::string& name, const std::string& text) {
-  const auto path = std::filesystem::temp_directory_path() / ("divcam_cfg_" + name + ".toml");
+  static int calls = 0;
+  const auto path = std::filesystem::temp_directory_path() /
+                    ("divcam_cfg_" + name + "_" + std::to_string(getpid()) + "_" + std::to_string(++calls) + ".toml");
   std::ofstream(path) << text;
   return path.string();
 }
