@@ -50,10 +50,10 @@ bool RailStage::wants(std::int64_t timestamp_ns) const {
   // 95% of the interval: a rate that divides the frame rate (15 Hz of 60 fps) must not
   // lose every other measurement to a frame timestamp a hair early. Time that runs back
   // (a replay starting over) starts the count again.
-  const std::int64_t elapsed = timestamp_ns - last_offer_ns_;
-  if (config_.max_rate_hz > 0 && offered_ && elapsed >= 0 &&
-      static_cast<double>(elapsed) < 0.95e9 / config_.max_rate_hz)
-    return false;
+  if (config_.max_rate_hz > 0 && last_offer_ns_) {
+    const std::int64_t elapsed = timestamp_ns - *last_offer_ns_;
+    if (elapsed >= 0 && static_cast<double>(elapsed) < 0.95e9 / config_.max_rate_hz) return false;
+  }
   return synchronous_ || !has_pending_;
 }
 
@@ -64,7 +64,6 @@ void RailStage::offer(const cv::Mat& grey, std::uint64_t source_sequence, std::i
   {
     std::lock_guard lock(mutex_);
     last_offer_ns_ = timestamp_ns;
-    offered_ = true;
     if (!synchronous_) {
       grey.copyTo(pending_);
       pending_job_ = job;

@@ -94,8 +94,7 @@ class RailStage {
   Job pending_job_;
   bool has_pending_ = false;
   bool stop_ = false;
-  std::int64_t last_offer_ns_ = 0;
-  bool offered_ = false;
+  std::optional<std::int64_t> last_offer_ns_;  // of the last frame taken
   RailReading latest_;
   std::optional<std::string> failure_;
   std::thread thread_;  // asynchronous only
