@@ -1,4 +1,4 @@
-// x86-64 bilinear kernels for CPUs with AVX2 or AVX-512 (BW), chosen at run time: the
+// x86-64 bilinear kernels for CPUs with AVX2 or AVX-512 (BW, VBMI), chosen at run time: the
 // release build targets the x86-64 baseline (SSE2) and has no -march=native.
 //
 // Why they are fast: the division model maps an output row to a smooth arc through the
@@ -65,6 +65,7 @@ namespace {
   DIVCAM_OP V packus16(V a, V b) { return P##_packus_epi16(a, b); }                      \
   DIVCAM_OP V shuffle8(V a, V index) { return P##_shuffle_epi8(a, index); }              \
   DIVCAM_OP V unpacklo8(V a, V b) { return P##_unpacklo_epi8(a, b); }                    \
+  DIVCAM_OP V unpackhi8(V a, V b) { return P##_unpackhi_epi8(a, b); }                    \
   DIVCAM_OP V unpacklo16(V a, V b) { return P##_unpacklo_epi16(a, b); }                  \
   DIVCAM_OP V unpackhi16(V a, V b) { return P##_unpackhi_epi16(a, b); }                  \
   DIVCAM_OP V unpacklo64(V a, V b) { return P##_unpacklo_epi64(a, b); }                  \
@@ -129,12 +130,40 @@ template <bool Reversed>
 DIVCAM_OP void store_lanes(std::uint8_t* dst, V v) {
   _mm256_storeu_si256(reinterpret_cast<V*>(dst), Reversed ? _mm256_permute2x128_si256(v, v, 0x01) : v);
 }
+
+// The stored entries of a step, lane k's block of 8 from p + 8k, in the layout the next
+// two take: vector i holds entries 2i and 2i + 1 of every lane's block.
+DIVCAM_OP void load_step(const SourcePosition* p, V (&q)[4]) {
+  for (int i = 0; i < 4; ++i) q[i] = load_strided(p + 2 * i, 8 * sizeof(SourcePosition));
+}
+// The whole pixels (saturated to int16) and the fractions of x and y of a step's
+// positions (load_step()) as 16-bit lanes: lane k's entry i in 16-bit lane i.
+DIVCAM_OP void split_step(const V (&q)[4], V& x, V& y, V& fx, V& fy) {
+  // Per lane x0 x1 x2 x3 y0 y1 y2 y3 of two vectors packed to 16 bits.
+  const V split = broadcast128(_mm_setr_epi8(0, 1, 4, 5, 8, 9, 12, 13, 2, 3, 6, 7, 10, 11, 14, 15));
+  const V whole0 = shuffle8(packs32(sar32<8>(q[0]), sar32<8>(q[1])), split);
+  const V whole1 = shuffle8(packs32(sar32<8>(q[2]), sar32<8>(q[3])), split);
+  const V mask = set32(0xFF);
+  const V frac0 = shuffle8(packs32(and_(q[0], mask), and_(q[1], mask)), split);
+  const V frac1 = shuffle8(packs32(and_(q[2], mask), and_(q[3], mask)), split);
+  x = unpacklo64(whole0, whole1);
+  y = unpackhi64(whole0, whole1);
+  fx = unpacklo64(frac0, frac1);
+  fy = unpackhi64(frac0, frac1);
+}
+// The even output pixels of a step's positions: entries 0, 2 (c0) and 4, 6 (c1) of every
+// lane's block, or 1, 3 and 5, 7 in a reversed row part (its output runs the other way).
+template <bool Reversed>
+DIVCAM_OP void even_quads(const V (&q)[4], V& c0, V& c1) {
+  c0 = Reversed ? unpackhi64(q[0], q[1]) : unpacklo64(q[0], q[1]);
+  c1 = Reversed ? unpackhi64(q[2], q[3]) : unpacklo64(q[2], q[3]);
+}
 #include "kernels_x86_blocks.inc"
 
 }  // namespace avx2
 DIVCAM_TARGET_END
 
-DIVCAM_TARGET_BEGIN("avx2,avx512f,avx512bw,avx512vl,avx512dq")
+DIVCAM_TARGET_BEGIN("avx2,bmi2,avx512f,avx512bw,avx512vl,avx512dq,avx512vbmi")
 // GCC 12's AVX-512 intrinsics pass a deliberately undefined operand
 // (_mm512_undefined_epi32), which -Wmaybe-uninitialized reports once they are inlined.
 #if !defined(__clang__)
@@ -159,11 +188,9 @@ DIVCAM_OP V eq16(V a, V b) { return _mm512_movm_epi16(_mm512_cmpeq_epi16_mask(a,
 DIVCAM_OP V select(V mask, V a, V b) { return _mm512_mask_blend_epi16(_mm512_movepi16_mask(mask), a, b); }
 DIVCAM_OP bool any(V mask) { return _mm512_test_epi16_mask(mask, mask) != 0; }
 DIVCAM_OP unsigned zero_lanes(V v) {
-  const auto m = static_cast<unsigned>(_mm512_cmpeq_epi16_mask(v, _mm512_setzero_si512()));
-  unsigned lanes = 0;
-  for (int k = 0; k < 4; ++k)
-    if (((m >> (8 * k)) & 0xFFu) == 0xFFu) lanes |= 1u << k;
-  return lanes;
+  // Bits 2k and 2k + 1: the 64-bit halves of lane k that are not zero.
+  const unsigned nonzero = _mm512_test_epi64_mask(v, v);
+  return ~_pext_u32(nonzero | nonzero >> 1, 0x55) & 0xFu;
 }
 DIVCAM_OP V lane_mask(unsigned lanes) {
   // Two 64-bit elements per 128-bit lane.
@@ -196,6 +223,70 @@ template <bool Reversed>
 DIVCAM_OP void store_lanes(std::uint8_t* dst, V v) {
   _mm512_storeu_si512(dst, Reversed ? _mm512_shuffle_i64x2(v, v, 0x1B) : v);
 }
+
+// A step's positions as they lie in memory, block k (8 entries) in vector k: one 64-byte
+// load per block instead of a lane-by-lane transpose.
+DIVCAM_OP void load_step(const SourcePosition* p, V (&q)[4]) {
+  for (int k = 0; k < 4; ++k) q[k] = _mm512_loadu_si512(p + 8 * k);
+}
+
+// The byte permutations that pick the 16-bit fields of 8 entries into each lane: lane k's
+// bytes from block k, which is table a (blocks 0, 2) or b (1, 3) of vpermt2b.
+struct FieldPicks {
+  std::int8_t x[64], y[64], fractions[64];
+};
+
+constexpr FieldPicks field_picks() {
+  FieldPicks picks{};
+  for (int lane = 0; lane < 4; ++lane)
+    for (int byte = 0; byte < 16; ++byte) {
+      const int table = lane % 2 ? 64 : 0, at = 16 * lane + byte, entry = byte / 2, half = byte % 2;
+      // An entry is x then y, each an int32 of 8 fractional bits: the fraction in its
+      // byte 0, the whole pixel in bytes 1-2 (split_step() tells why that suffices).
+      picks.x[at] = static_cast<std::int8_t>(table + 8 * entry + 1 + half);
+      picks.y[at] = static_cast<std::int8_t>(table + 8 * entry + 5 + half);
+      picks.fractions[at] = static_cast<std::int8_t>(table + (byte < 8 ? 8 * byte : 8 * (byte - 8) + 4));
+    }
+  return picks;
+}
+
+constexpr FieldPicks kFieldPicks = field_picks();
+
+// Lanes 0-1 from blocks 0-1 and lanes 2-3 from blocks 2-3 with one index: the second
+// permutation takes its index from the lanes the first left as they were.
+DIVCAM_OP V pick_bytes(const V (&q)[4], const std::int8_t* picks) {
+  const V index = _mm512_loadu_si512(picks);
+  const V low = _mm512_mask2_permutex2var_epi8(q[0], index, 0x00000000FFFFFFFFull, q[1]);
+  return _mm512_mask2_permutex2var_epi8(q[2], low, 0xFFFFFFFF00000000ull, q[3]);
+}
+
+// As the AVX2 split_step(), but a whole pixel is bits 8-23 of its coordinate. That is
+// exact for every valid position, and above every window limit (at least 2^15) for every
+// other coordinate in [-2^23, 2^24), which holds every one a map gives: stored ones are
+// valid, in [0, 2^22), or UndistortMap's kInvalid, -2^23; a mirror M - q only applies
+// where output pixels mirror onto output pixels, so the distortion centre lies within an
+// output of at most 16384 px of the source, M in [-2^22, 2^23), and M - q in
+// [-2^23, 2^24).
+DIVCAM_OP void split_step(const V (&q)[4], V& x, V& y, V& fx, V& fy) {
+  x = pick_bytes(q, kFieldPicks.x);
+  y = pick_bytes(q, kFieldPicks.y);
+  const V fractions = pick_bytes(q, kFieldPicks.fractions), zero = _mm512_setzero_si512();
+  fx = unpacklo8(fractions, zero);
+  fy = unpackhi8(fractions, zero);
+}
+
+// pick_bytes() for whole entries.
+DIVCAM_OP V pick_entries(const V (&q)[4], V index) {
+  return _mm512_mask2_permutex2var_epi64(q[2], _mm512_mask2_permutex2var_epi64(q[0], index, 0x0F, q[1]), 0xF0, q[3]);
+}
+
+template <bool Reversed>
+DIVCAM_OP void even_quads(const V (&q)[4], V& c0, V& c1) {
+  // Lane k's entries e, e + 2 (c0) and e + 4, e + 6 (c1) of block k, e = 1 reversed.
+  constexpr int e = Reversed ? 1 : 0;
+  c0 = pick_entries(q, _mm512_setr_epi64(e, e + 2, 8 + e, 10 + e, e, e + 2, 8 + e, 10 + e));
+  c1 = pick_entries(q, _mm512_setr_epi64(e + 4, e + 6, 12 + e, 14 + e, e + 4, e + 6, 12 + e, 14 + e));
+}
 #include "kernels_x86_blocks.inc"
 
 }  // namespace avx512
@@ -217,8 +308,9 @@ struct Cpu {
 
 Cpu detect() {
   __builtin_cpu_init();
-  return {__builtin_cpu_supports("avx2") != 0, __builtin_cpu_supports("avx512bw") && __builtin_cpu_supports("avx512vl") &&
-                                                   __builtin_cpu_supports("avx512dq") && __builtin_cpu_supports("avx2")};
+  return {__builtin_cpu_supports("avx2") != 0,
+          __builtin_cpu_supports("avx512bw") && __builtin_cpu_supports("avx512vl") && __builtin_cpu_supports("avx512dq") &&
+              __builtin_cpu_supports("avx512vbmi") && __builtin_cpu_supports("bmi2") && __builtin_cpu_supports("avx2")};
 }
 
 }  // namespace

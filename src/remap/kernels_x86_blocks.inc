@@ -21,21 +21,17 @@ template <class... Words>
 }
 
 // The mirroring of a stored row (StoredRow) per 32-bit lane of interleaved (x, y):
-// (q ^ s) - s + offset with s = -1 negates, s = 0 keeps.
+// (q ^ s) - s + offset with s = -1 negates, s = 0 keeps; `shift` is offset - s.
 struct Mirror {
-  V offset;
   V sign;
+  V shift;
+
+  [[gnu::always_inline]] V operator()(V q) const { return add32(xor_(q, sign), shift); }
 };
 
 inline Mirror mirror_of(const StoredRow& r, bool flip_x) {
   const int ox = flip_x ? r.mirror_x : 0, oy = r.flip_y ? r.mirror_y : 0, sx = flip_x ? -1 : 0, sy = r.flip_y ? -1 : 0;
-  return {broadcast128(_mm_setr_epi32(ox, oy, ox, oy)), broadcast128(_mm_setr_epi32(sx, sy, sx, sy))};
-}
-
-// Two positions of each lane's block: lane k reads at p + k lane_entries.
-[[gnu::always_inline]] inline V load_positions(const SourcePosition* p, int lane_entries, const Mirror& m) {
-  const V q = load_strided(p, lane_entries * static_cast<std::ptrdiff_t>(sizeof(SourcePosition)));
-  return add32(sub32(xor_(q, m.sign), m.sign), m.offset);
+  return {broadcast128(_mm_setr_epi32(sx, sy, sx, sy)), broadcast128(_mm_setr_epi32(ox - sx, oy - sy, ox - sx, oy - sy))};
 }
 
 // The unsigned minimum of the eight 16-bit lanes of each 128-bit lane, in all of them.
@@ -84,7 +80,7 @@ struct Blocks {
   V d;
   V fx;
   V fy;
-  V q[4];  // the mirrored positions: two per lane in each
+  V q[4];  // the mirrored positions in the layout of load_step()
 };
 
 // Decodes 8 stored positions per lane (lane k from p + 8k). A block fails when some
@@ -96,19 +92,28 @@ struct Blocks {
 
 [[gnu::always_inline]] inline void decode(const SourcePosition* p, const Mirror& m, const Plane& src, int step,
                                           int max_d, int x_limit, int y_limit, Blocks& b) {
-  for (int k = 0; k < 4; ++k) b.q[k] = load_positions(p + 2 * k, 8, m);
+  load_step(p, b.q);
+  for (V& q : b.q) q = m(q);
   decode_positions(src, step, max_d, x_limit, y_limit, b);
+}
+
+// The smaller of the first and the last of the eight 16-bit lanes of each 128-bit lane,
+// in all of them.
+[[gnu::always_inline]] inline V end_minimum(V v) {
+  return min_u16(shuffle8(v, bytes(0, 1, 0, 1, 0, 1, 0, 1, 0, 1, 0, 1, 0, 1, 0, 1)),
+                 shuffle8(v, bytes(14, 15, 14, 15, 14, 15, 14, 15, 14, 15, 14, 15, 14, 15, 14, 15)));
 }
 
 // The same from the positions in b.q.
 [[gnu::always_inline]] inline void decode_positions(const Plane& src, int step, int max_d, int x_limit, int y_limit,
                                                     Blocks& b) {
-  // (x, y) interleaved as 16-bit lanes, then x in the low half of each lane and y in the high.
-  const V split = bytes(0, 1, 4, 5, 8, 9, 12, 13, 2, 3, 6, 7, 10, 11, 14, 15);
-  const V whole0 = shuffle8(packs32(sar32<kBits>(b.q[0]), sar32<kBits>(b.q[1])), split);
-  const V whole1 = shuffle8(packs32(sar32<kBits>(b.q[2]), sar32<kBits>(b.q[3])), split);
-  const V x0 = unpacklo64(whole0, whole1), y0 = unpackhi64(whole0, whole1);
-  const V xmin = lane_minimum(x0), ymin = lane_minimum(y0);
+  V x0, y0, fx, fy;
+  split_step(b.q, x0, y0, fx, fy);
+  // A block's window starts at its smallest x and y, which lie at one of its ends: the
+  // steps of a row part stay on one side of the distortion centre, where the radial map
+  // moves x and y monotonically along the row. A block where they do not (a lens folding
+  // back near its domain's edge) fails the checks of D and DY below.
+  const V xmin = end_minimum(x0), ymin = end_minimum(y0);
   window_offsets(xmin, ymin, src.stride, step, b.w);
   b.d = sub16(x0, xmin);
   const V dy = sub16(y0, ymin);
@@ -121,11 +126,8 @@ struct Blocks {
   b.w.settle(b.d, b.dy_one);
   b.two_rows = any(b.dy_one);
 
-  const V mask = set32((1 << kBits) - 1);
-  const V frac0 = shuffle8(packs32(and_(b.q[0], mask), and_(b.q[1], mask)), split);
-  const V frac1 = shuffle8(packs32(and_(b.q[2], mask), and_(b.q[3], mask)), split);
-  b.fx = shl16<7>(unpacklo64(frac0, frac1));
-  b.fy = shl16<7>(unpackhi64(frac0, frac1));
+  b.fx = shl16<7>(fx);
+  b.fy = shl16<7>(fy);
 }
 
 // The left and the right taps of a block's pixels in one source row, zero-extended to
@@ -452,13 +454,6 @@ void remap_blocks_bgr(const Plane& src, const StoredRowArgs& row, const Mirror& 
   store_bgr<Kind::bgr, Reversed>(src, row, u, b.w, packus16(value[0], value[1]), packus16(value[2], value[2]));
 }
 
-// Of two position vectors (entries 2i, 2i+1 in each lane), the positions of the even
-// output pixels: the even entries, or the odd ones of a reversed row part.
-template <bool Reversed>
-[[gnu::always_inline]] inline V even_pixels(V first, V second) {
-  return Reversed ? unpackhi64(first, second) : unpacklo64(first, second);
-}
-
 // Chroma positions of luma positions: x / 2 rounded half up (kernels.cpp), y as it is.
 [[gnu::always_inline]] inline V chroma_of(V luma) { return blend32_odd(sar32<1>(add32(luma, set32(1))), luma); }
 
@@ -471,7 +466,8 @@ void remap_blocks_yuyv(const Plane& src, const StoredRowArgs& row, const Mirror&
   Blocks b;
   prefetch_entries<Reversed>(row.row.entries + j);
   decode(row.row.entries + j, mirror, src, 2, 14, src.width - 16, y_limit(src), b);
-  const V e0 = even_pixels<Reversed>(b.q[0], b.q[1]), e1 = even_pixels<Reversed>(b.q[2], b.q[3]);
+  V e0, e1;
+  even_quads<Reversed>(b.q, e0, e1);
   Quads quads;
   decode_quads(chroma_of(e0), chroma_of(e1), src, 4, 6, src.width / 2 - 8, y_limit(src), quads);
   if (!b.w.all() || !quads.w.all()) {
@@ -590,10 +586,14 @@ inline void portable_nv12_chroma(const Plane& uv, const StoredRow& top, const St
   remap_row_nv12_chroma<false>(uv, {a, u1 - u0, dst + u0, fill}, b);
 }
 
-// The positions of the even output pixels of a step's half (0: lane pixels 0-3, 1: 4-7).
+// The positions of a step's even output pixels (even_quads()), lane pixels 0-3 in
+// `half[0]` and 4-7 in `half[1]`.
 template <bool Reversed>
-[[gnu::always_inline]] inline V even_positions(const SourcePosition* entries, const Mirror& m, int half) {
-  return even_pixels<Reversed>(load_positions(entries + 4 * half, 8, m), load_positions(entries + 4 * half + 2, 8, m));
+[[gnu::always_inline]] inline void even_positions(const SourcePosition* entries, const Mirror& m, V (&half)[2]) {
+  V q[4];
+  load_step(entries, q);
+  for (V& v : q) v = m(v);
+  even_quads<Reversed>(q, half[0], half[1]);
 }
 
 template <bool Reversed>
@@ -606,10 +606,11 @@ void remap_blocks_nv12_chroma(const Plane& uv, const StoredRow& top, const Store
   // chroma position.
   const int lx = (2 * uv.width - 1) << kBits, ly = (2 * uv.height - 1) << kBits;
   const V limit = broadcast128(_mm_setr_epi32(lx, ly, lx, ly));
-  V c[2], outside = set32(0);
+  V a_half[2], b_half[2], c[2], outside = set32(0);
+  even_positions<Reversed>(top.entries + j, top_mirror, a_half);
+  even_positions<Reversed>(bottom.entries + j, bottom_mirror, b_half);
   for (int half = 0; half < 2; ++half) {
-    const V a = even_positions<Reversed>(top.entries + j, top_mirror, half),
-            b = even_positions<Reversed>(bottom.entries + j, bottom_mirror, half);
+    const V a = a_half[half], b = b_half[half];
     outside = or_(outside, or_(sub32(max_u32(a, limit), limit), sub32(max_u32(b, limit), limit)));
     c[half] = sar32<2>(add32(add32(a, b), offset));
   }

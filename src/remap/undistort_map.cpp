@@ -10,8 +10,9 @@
 namespace divcam::remap {
 namespace {
 
-// Far outside every source, and still outside after mirroring (mirror - kInvalid).
-constexpr SourcePosition kInvalid{-(1 << 28), -(1 << 28)};
+// Far outside every source, and still outside after mirroring (mirror - kInvalid); the
+// AVX-512 split_step() (kernels_x86.cpp) relies on this value.
+constexpr SourcePosition kInvalid{-(1 << 23), -(1 << 23)};
 
 // Round half up of a value in (-0.5, 2^30): truncation of a positive number is its floor,
 // and truncation is one instruction where std::lround is a library call.
