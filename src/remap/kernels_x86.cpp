@@ -158,6 +158,31 @@ DIVCAM_OP void even_quads(const V (&q)[4], V& c0, V& c1) {
   c0 = Reversed ? unpackhi64(q[0], q[1]) : unpacklo64(q[0], q[1]);
   c1 = Reversed ? unpackhi64(q[2], q[3]) : unpacklo64(q[2], q[3]);
 }
+
+// A source row's 32-byte windows, one per lane, and the taps picked from them: Step 2
+// (every other byte: the Y of YUYV, the U and V of its chroma) and BGR24. Here each
+// window's two 16-byte halves are shuffled apart and merged.
+struct Window32 {
+  V low;   // bytes 0-15 of every lane's window
+  V high;  // bytes 16-31
+};
+DIVCAM_OP Window32 load_window32(const std::uint8_t* const* rows, std::size_t offset) {
+  return {load_lanes(rows, offset), load_lanes(rows, offset + 16)};
+}
+// Byte indices into the lanes' windows, one per 16-bit lane with 0x80 in the high byte,
+// as taps32() takes them: pshufb yields 0 for an index with bit 7 set, so indices >= 16
+// pick nothing from `low` (saturating add) and indices < 16 nothing from `high`.
+struct TapIndex {
+  V low;
+  V high;
+};
+DIVCAM_OP TapIndex tap_index(V index) {
+  return {adds_u8(index, set8(0x70)), or_(sub16(index, set16(16)), set16(-0x8000))};
+}
+// The taps zero-extended to 16-bit lanes.
+DIVCAM_OP V taps32(const TapIndex& index, const Window32& w) {
+  return or_(shuffle8(w.low, index.low), shuffle8(w.high, index.high));
+}
 #include "kernels_x86_blocks.inc"
 
 }  // namespace avx2
@@ -286,6 +311,32 @@ DIVCAM_OP void even_quads(const V (&q)[4], V& c0, V& c1) {
   constexpr int e = Reversed ? 1 : 0;
   c0 = pick_entries(q, _mm512_setr_epi64(e, e + 2, 8 + e, 10 + e, e, e + 2, 8 + e, 10 + e));
   c1 = pick_entries(q, _mm512_setr_epi64(e + 4, e + 6, 12 + e, 14 + e, e + 4, e + 6, 12 + e, 14 + e));
+}
+
+// As the AVX2 ones, but the windows of lanes 0-1 fill one vector and those of lanes 2-3
+// another, so that one two-table byte permute (vpermt2b) picks a row's taps: window k
+// is bytes 32k .. 32k + 31 of the pair.
+struct Window32 {
+  V lanes01;
+  V lanes23;
+};
+DIVCAM_OP V load_window_pair(const std::uint8_t* first, const std::uint8_t* second) {
+  return _mm512_inserti64x4(_mm512_castsi256_si512(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(first))),
+                            _mm256_loadu_si256(reinterpret_cast<const __m256i*>(second)), 1);
+}
+DIVCAM_OP Window32 load_window32(const std::uint8_t* const* rows, std::size_t offset) {
+  return {load_window_pair(rows[0] + offset, rows[1] + offset), load_window_pair(rows[2] + offset, rows[3] + offset)};
+}
+struct TapIndex {
+  V index;  // 32k + the index in lane k
+};
+DIVCAM_OP TapIndex tap_index(V index) {
+  constexpr long long k32 = 0x2020202020202020, k64 = 2 * k32, k96 = 3 * k32;  // 32k in every byte
+  return {_mm512_add_epi8(index, _mm512_setr_epi64(0, 0, k32, k32, k64, k64, k96, k96))};
+}
+// The high bytes of the index (0x80) are not read: the zero mask clears every high byte.
+DIVCAM_OP V taps32(const TapIndex& index, const Window32& w) {
+  return _mm512_maskz_permutex2var_epi8(0x5555555555555555ull, w.lanes01, index.index, w.lanes23);
 }
 #include "kernels_x86_blocks.inc"
 

@@ -131,18 +131,24 @@ struct Blocks {
 }
 
 // The left and the right taps of a block's pixels in one source row, zero-extended to
-// 16-bit lanes by the shuffle itself (pshufb yields 0 for an index with bit 7 set):
-// Step 1 (GREY) shuffles one 16-byte window per lane; Step 2 (every other byte: the Y of
-// YUYV, the U and V of its chroma) two, the indices >= 16 taken from the second.
-struct TapShuffle {
-  V first;
-  V second;
+// 16-bit lanes: Step 1 (GREY) shuffles one 16-byte window per lane (pshufb yields 0 for
+// an index with bit 7 set); Step 2 (every other byte: the Y of YUYV, the U and V of its
+// chroma) picks them from 32-byte windows (taps32()).
+template <int Step>
+struct TapIndexOf {
+  using type = TapIndex;
 };
+template <>
+struct TapIndexOf<1> {
+  using type = V;
+};
+template <int Step>
+using TapsOf = typename TapIndexOf<Step>::type;
 
 template <int Step>
-[[gnu::always_inline]] inline TapShuffle tap_shuffle(V index) {
-  if constexpr (Step == 1) return {index, index};
-  return {adds_u8(index, set8(0x70)), or_(sub16(index, set16(16)), set16(-0x8000))};
+[[gnu::always_inline]] inline TapsOf<Step> tap_index_of(V index) {
+  if constexpr (Step == 1) return index;
+  else return tap_index(index);
 }
 
 // The source rows of the lanes' windows.
@@ -153,7 +159,8 @@ struct WindowRows {
   WindowRows(const Plane& src, const Windows& w) : stride(src.stride) {
     for (int k = 0; k < kLanes; ++k) r0[k] = src.data + w.offset[k];
   }
-  [[gnu::always_inline]] V load(int row, std::size_t byte = 0) const { return load_lanes(r0, row * stride + byte); }
+  [[gnu::always_inline]] V load(int row) const { return load_lanes(r0, row * stride); }
+  [[gnu::always_inline]] Window32 load32(int row) const { return load_window32(r0, row * stride); }
 };
 
 // Prefetches the windows the next two source rows of this half of the image will need:
@@ -168,15 +175,10 @@ inline void prefetch_windows(const WindowRows& rows, std::ptrdiff_t ahead, int w
   }
 }
 
-// The taps of a Step 2 shuffle from the two 16-byte halves of a row's windows.
-[[gnu::always_inline]] inline V taps_of(const TapShuffle& s, V low, V high) {
-  return or_(shuffle8(low, s.first), shuffle8(high, s.second));
-}
-
 template <int Step>
-[[gnu::always_inline]] inline V taps(const TapShuffle& s, const WindowRows& rows, int row) {
-  if constexpr (Step == 1) return shuffle8(rows.load(row), s.first);
-  return taps_of(s, rows.load(row), rows.load(row, 16));
+[[gnu::always_inline]] inline V taps(const TapsOf<Step>& index, const WindowRows& rows, int row) {
+  if constexpr (Step == 1) return shuffle8(rows.load(row), index);
+  else return taps32(index, rows.load32(row));
 }
 
 // The portable lerp() in 16-bit lanes: a row is 2^7 a + ((b - a) fx + 1) / 2 (pmulhrsw of
@@ -206,8 +208,8 @@ template <int Step>
 template <int Step, bool ThreeRows>
 [[gnu::always_inline]] inline V interpolate_rows(const WindowRows& rows, V left_index, int right_offset, V fx, V fy,
                                                  V dy_one) {
-  const TapShuffle left = tap_shuffle<Step>(left_index),
-                   right = tap_shuffle<Step>(add16(left_index, set16(static_cast<short>(right_offset))));
+  const TapsOf<Step> left = tap_index_of<Step>(left_index),
+                     right = tap_index_of<Step>(add16(left_index, set16(static_cast<short>(right_offset))));
   V value[3];
 #pragma GCC unroll 3
   for (int r = 0; r < (ThreeRows ? 3 : 2); ++r) value[r] = lerp_row(taps<Step>(left, rows, r), taps<Step>(right, rows, r), fx);
@@ -409,7 +411,7 @@ template <bool Reversed, bool ThreeRows>
 [[gnu::always_inline]] inline void bgr_values(const WindowRows& rows, const Blocks& b, V (&value)[3]) {
   constexpr int kRows = ThreeRows ? 3 : 2;
   const V d3 = add16(b.d, add16(b.d, b.d));  // below 2^8: a zero high byte
-  TapShuffle left[3], right[3];
+  TapIndex left[3], right[3];
   V fx[3], fy[3], dy_one[3], fine[3][kRows];
 #pragma GCC unroll 3
   for (int v = 0; v < 3; ++v) {
@@ -417,17 +419,17 @@ template <bool Reversed, bool ThreeRows>
     const V pixel = pattern(p.pixel);
     // Byte indices into the window: 3 d + channel (left tap), + 3 (right tap).
     const V index = add8(shuffle8(d3, pattern(p.d)), pattern(p.channel));
-    left[v] = tap_shuffle<2>(index);
-    right[v] = tap_shuffle<2>(add16(index, set16(3)));
+    left[v] = tap_index(index);
+    right[v] = tap_index(add16(index, set16(3)));
     fx[v] = shuffle8(b.fx, pixel);
     fy[v] = shuffle8(b.fy, pixel);
     dy_one[v] = shuffle8(b.dy_one, pixel);
   }
 #pragma GCC unroll 3
   for (int r = 0; r < kRows; ++r) {
-    const V low = rows.load(r), high = rows.load(r, 16);
+    const Window32 window = rows.load32(r);
 #pragma GCC unroll 3
-    for (int v = 0; v < 3; ++v) fine[v][r] = lerp_row(taps_of(left[v], low, high), taps_of(right[v], low, high), fx[v]);
+    for (int v = 0; v < 3; ++v) fine[v][r] = lerp_row(taps32(left[v], window), taps32(right[v], window), fx[v]);
   }
 #pragma GCC unroll 3
   for (int v = 0; v < 3; ++v) value[v] = round_fine(lerp_rows(fine[v], ThreeRows, dy_one[v], fy[v]));
