@@ -299,24 +299,45 @@ inline void prefetch_entries(const SourcePosition* entries) {
   prefetch(reinterpret_cast<const std::uint8_t*>(entries), Reversed ? -ahead : ahead);
 }
 
-// GREY and YUYV -> GREY: output pixels [u, u + 8 kLanes) of a row part, from the stored
-// entries [j, j + 8 kLanes) in order or reversed (the mirrored right half, whose entries
-// run right to left). A window spans 16 source pixels (16 bytes of GREY, 32 of YUYV).
-template <Kind K, bool Reversed>
+// A block function handles a group of N steps of a row part: the output pixels
+// [u, u + N 8 kLanes), step n from the stored entries group_entry(j, n) on, in order or
+// reversed (a mirrored part, whose entries run right to left). It decodes every step of
+// the group before it interpolates any, so that the long chain from a step's positions to
+// its windows overlaps the work of the step before.
+template <bool Reversed>
+constexpr int group_entry(int j, int n) {
+  return j + (Reversed ? -n : n) * kStepPixels;
+}
+
+template <bool Reversed, int N>
+[[gnu::always_inline]] inline void decode_group(const StoredRowArgs& row, int j, const Mirror& mirror,
+                                                const Plane& src, int step, int max_d, int x_limit, Blocks (&b)[N]) {
+#pragma GCC unroll 2
+  for (int n = 0; n < N; ++n) {
+    const SourcePosition* entries = row.row.entries + group_entry<Reversed>(j, n);
+    prefetch_entries<Reversed>(entries);
+    decode(entries, mirror, src, step, max_d, x_limit, y_limit(src), b[n]);
+  }
+}
+
+// GREY and YUYV -> GREY. A window spans 16 source pixels (16 bytes of GREY, 32 of YUYV).
+template <Kind K, bool Reversed, int N>
 void remap_blocks_single(const Plane& src, const StoredRowArgs& row, const Mirror& mirror, int u, int j) {
   constexpr int step = K == Kind::grey ? 1 : 2;
-  Blocks b;
-  prefetch_entries<Reversed>(row.row.entries + j);
-  decode(row.row.entries + j, mirror, src, step, 14, src.width - 16, y_limit(src), b);
-  if (b.w.ok == 0) {
-    portable_span<K>(src, row, u, u + 8 * kLanes);
-    return;
+  Blocks b[N];
+  decode_group<Reversed>(row, j, mirror, src, step, 14, src.width - 16, b);
+#pragma GCC unroll 2
+  for (int n = 0; n < N; ++n, u += kStepPixels) {
+    if (b[n].w.ok == 0) {
+      portable_span<K>(src, row, u, u + kStepPixels);
+      continue;
+    }
+    const V out = interpolate_single<step, Reversed>(src, row, b[n]);
+    if (b[n].w.all())
+      store_lane_halves<Reversed>(row.dst + u, out);
+    else
+      store_some<K, Reversed>(src, row, u, b[n].w, out);
   }
-  const V out = interpolate_single<step, Reversed>(src, row, b);
-  if (b.w.all())
-    store_lane_halves<Reversed>(row.dst + u, out);
-  else
-    store_some<K, Reversed>(src, row, u, b.w, out);
 }
 
 // Four positions per lane (two in each of c0 and c1), as the BGR24 and the chroma blocks
@@ -435,25 +456,27 @@ template <bool Reversed, bool ThreeRows>
   for (int v = 0; v < 3; ++v) value[v] = round_fine(lerp_rows(fine[v], ThreeRows, dy_one[v], fy[v]));
 }
 
-template <bool Reversed>
+template <bool Reversed, int N>
 void remap_blocks_bgr(const Plane& src, const StoredRowArgs& row, const Mirror& mirror, int u, int j) {
-  Blocks b;
-  prefetch_entries<Reversed>(row.row.entries + j);
+  Blocks b[N];
   // A window of 32 bytes from 3 xmin inside the row: xmin <= width - 11.
-  decode(row.row.entries + j, mirror, src, 3, 8, src.width - 11, y_limit(src), b);
-  if (b.w.ok == 0) {
-    portable_span<Kind::bgr>(src, row, u, u + 8 * kLanes);
-    return;
+  decode_group<Reversed>(row, j, mirror, src, 3, 8, src.width - 11, b);
+#pragma GCC unroll 2
+  for (int n = 0; n < N; ++n, u += kStepPixels) {
+    if (b[n].w.ok == 0) {
+      portable_span<Kind::bgr>(src, row, u, u + kStepPixels);
+      continue;
+    }
+    const WindowRows rows(src, b[n].w);
+    prefetch_windows(rows, row.prefetch, 32);
+    V value[3];
+    if (b[n].two_rows)
+      bgr_values<Reversed, true>(rows, b[n], value);
+    else
+      bgr_values<Reversed, false>(rows, b[n], value);
+    // Per lane: the first 16 bytes of its 24, and the last 8.
+    store_bgr<Kind::bgr, Reversed>(src, row, u, b[n].w, packus16(value[0], value[1]), packus16(value[2], value[2]));
   }
-  const WindowRows rows(src, b.w);
-  prefetch_windows(rows, row.prefetch, 32);
-  V value[3];
-  if (b.two_rows)
-    bgr_values<Reversed, true>(rows, b, value);
-  else
-    bgr_values<Reversed, false>(rows, b, value);
-  // Per lane: the first 16 bytes of its 24, and the last 8.
-  store_bgr<Kind::bgr, Reversed>(src, row, u, b.w, packus16(value[0], value[1]), packus16(value[2], value[2]));
 }
 
 // Chroma positions of luma positions: x / 2 rounded half up (kernels.cpp), y as it is.
@@ -640,26 +663,31 @@ void remap_blocks_nv12_chroma(const Plane& uv, const StoredRow& top, const Store
   store_lane_halves<Reversed>(dst + u, out);
 }
 
-// The steps of one part of a stored row from u on, up to `end`: block(reversed, u, j) with
-// j the first of the entries the step reads (a mirrored part reads them right to left).
+// The steps of one part of a stored row from u on, up to `end`, in groups of `Group`
+// steps while they fit, then one by one: block(reversed, steps, u, j) with `steps` the
+// group's size as a type and j the first of the entries the group's first step reads.
 // Returns where the steps stopped.
-template <bool Mirrored, class Block>
+template <bool Mirrored, int Group, class Block>
 int steps(const StoredRow& r, int u, int end, const Block& block) {
+  const auto first_entry = [&](int step_u) { return (Mirrored ? r.mirror_u + 1 - kStepPixels - step_u : step_u) - r.base; };
+  if constexpr (Group > 1)
+    for (; u + Group * kStepPixels <= end; u += Group * kStepPixels)
+      block(std::bool_constant<Mirrored>{}, std::integral_constant<int, Group>{}, u, first_entry(u));
   for (; u + kStepPixels <= end; u += kStepPixels)
-    block(std::bool_constant<Mirrored>{}, u, (Mirrored ? r.mirror_u + 1 - kStepPixels - u : u) - r.base);
+    block(std::bool_constant<Mirrored>{}, std::integral_constant<int, 1>{}, u, first_entry(u));
   return u;
 }
 
 // Steps over the two parts of a stored row, span(u0, u1) for the pixels no step covers.
 // `split` is where the second part's steps start (r.split or later).
-template <class Block, class Span>
+template <int Group, class Block, class Span>
 void drive(const StoredRow& r, int split, const Block& block, const Span& span) {
   if (r.mirrored_first) {
-    span(steps<true>(r, 0, r.split, block), split);
-    span(steps<false>(r, split, r.width, block), r.width);
+    span(steps<true, Group>(r, 0, r.split, block), split);
+    span(steps<false, Group>(r, split, r.width, block), r.width);
   } else {
-    span(steps<false>(r, 0, r.split, block), split);
-    span(steps<true>(r, split, r.width, block), r.width);
+    span(steps<false, Group>(r, 0, r.split, block), split);
+    span(steps<true, Group>(r, split, r.width, block), r.width);
   }
 }
 
@@ -672,8 +700,8 @@ void remap_nv12_chroma(const Plane& uv, const StoredRow& top, const StoredRow& b
   }
   const Mirror mirrors[2][2] = {{mirror_of(top, false), mirror_of(bottom, false)},
                                 {mirror_of(top, true), mirror_of(bottom, true)}};
-  drive(top, (top.split + 1) & ~1,  // chroma pairs stay whole
-        [&](auto reversed, int u, int j) {
+  drive<1>(top, (top.split + 1) & ~1,  // chroma pairs stay whole
+        [&](auto reversed, auto, int u, int j) {
           constexpr bool kReversed = decltype(reversed)::value;
           remap_blocks_nv12_chroma<kReversed>(uv, top, bottom, mirrors[kReversed][0], mirrors[kReversed][1], dst, fill,
                                               u, j);
@@ -694,12 +722,15 @@ void remap_row(const Plane& src, const StoredRowArgs& row) {
   }
   const Mirror mirrors[2] = {mirror_of(r, false), mirror_of(r, true)};
   // YUYV output keeps its pixel pairs whole: the second part starts at an even pixel.
-  drive(r, K == Kind::yuyv ? (r.split + 1) & ~1 : r.split,
-        [&](auto reversed, int u, int j) {
+  // Groups of two steps where the kernel takes them.
+  constexpr int group = K == Kind::grey || K == Kind::yuyv_grey || K == Kind::bgr ? 2 : 1;
+  drive<group>(r, K == Kind::yuyv ? (r.split + 1) & ~1 : r.split,
+        [&](auto reversed, auto count, int u, int j) {
           constexpr bool kReversed = decltype(reversed)::value;
+          constexpr int kSteps = decltype(count)::value;
           const Mirror& m = mirrors[kReversed];
-          if constexpr (K == Kind::grey || K == Kind::yuyv_grey) remap_blocks_single<K, kReversed>(src, row, m, u, j);
-          if constexpr (K == Kind::bgr) remap_blocks_bgr<kReversed>(src, row, m, u, j);
+          if constexpr (K == Kind::grey || K == Kind::yuyv_grey) remap_blocks_single<K, kReversed, kSteps>(src, row, m, u, j);
+          if constexpr (K == Kind::bgr) remap_blocks_bgr<kReversed, kSteps>(src, row, m, u, j);
           if constexpr (K == Kind::yuyv) remap_blocks_yuyv<kReversed>(src, row, m, u, j);
           if constexpr (K == Kind::yuyv_bgr) remap_blocks_yuyv_bgr<kReversed>(src, row, m, u, j);
         },
