@@ -482,23 +482,10 @@ void remap_blocks_bgr(const Plane& src, const StoredRowArgs& row, const Mirror& 
 // Chroma positions of luma positions: x / 2 rounded half up (kernels.cpp), y as it is.
 [[gnu::always_inline]] inline V chroma_of(V luma) { return blend32_odd(sar32<1>(add32(luma, set32(1))), luma); }
 
-// YUYV -> YUYV: the luma of 8 output pixels per lane as a GREY block, and the chroma of
-// their 4 pairs, sited at the even pixels (kernels.cpp): U at byte 4m+1 and V at 4m+3 of
-// chroma sample m, in 32-byte windows (D <= 6). Steps that do not fit whole go to the
-// portable kernel.
+// One step of remap_blocks_yuyv() whose luma and chroma blocks all fit.
 template <bool Reversed>
-void remap_blocks_yuyv(const Plane& src, const StoredRowArgs& row, const Mirror& mirror, int u, int j) {
-  Blocks b;
-  prefetch_entries<Reversed>(row.row.entries + j);
-  decode(row.row.entries + j, mirror, src, 2, 14, src.width - 16, y_limit(src), b);
-  V e0, e1;
-  even_quads<Reversed>(b.q, e0, e1);
-  Quads quads;
-  decode_quads(chroma_of(e0), chroma_of(e1), src, 4, 6, src.width / 2 - 8, y_limit(src), quads);
-  if (!b.w.all() || !quads.w.all()) {
-    portable_span<Kind::yuyv>(src, row, u, u + 8 * kLanes);
-    return;
-  }
+[[gnu::always_inline]] inline void yuyv_step(const Plane& src, const StoredRowArgs& row, const Blocks& b,
+                                             const Quads& quads, int u) {
   const V luma = interpolate_single<2, Reversed>(src, row, b);
   // Values U0 V0 U1 V1 U2 V2 U3 V3 per lane: sample p's D, fx (lane p), fy, DY (lane 4+p).
   const V x_pick = bytes(0, 1, 0, 1, 2, 3, 2, 3, 4, 5, 4, 5, 6, 7, 6, 7);
@@ -516,6 +503,29 @@ void remap_blocks_yuyv(const Plane& src, const StoredRowArgs& row, const Mirror&
   store_lanes<Reversed>(row.dst + 2 * u, unpacklo8(luma, chroma));
 }
 
+// YUYV -> YUYV: the luma of 8 output pixels per lane as a GREY block, and the chroma of
+// their 4 pairs, sited at the even pixels (kernels.cpp): U at byte 4m+1 and V at 4m+3 of
+// chroma sample m, in 32-byte windows (D <= 6). Steps that do not fit whole go to the
+// portable kernel.
+template <bool Reversed, int N>
+void remap_blocks_yuyv(const Plane& src, const StoredRowArgs& row, const Mirror& mirror, int u, int j) {
+  Blocks luma[N];
+  decode_group<Reversed>(row, j, mirror, src, 2, 14, src.width - 16, luma);
+  Quads quads[N];
+#pragma GCC unroll 2
+  for (int n = 0; n < N; ++n) {
+    V e0, e1;
+    even_quads<Reversed>(luma[n].q, e0, e1);
+    decode_quads(chroma_of(e0), chroma_of(e1), src, 4, 6, src.width / 2 - 8, y_limit(src), quads[n]);
+  }
+#pragma GCC unroll 2
+  for (int n = 0; n < N; ++n, u += kStepPixels) {
+    if (!luma[n].w.all() || !quads[n].w.all())
+      portable_span<Kind::yuyv>(src, row, u, u + kStepPixels);
+    else
+      yuyv_step<Reversed>(src, row, luma[n], quads[n], u);
+  }
+}
 // YUYV -> BGR24 fused: Y at each pixel's position (the luma blocks), U and V at each
 // pixel's chroma position (a second decode of the same positions, halved), all three
 // with kPreciseBits = 6 fractional bits, then OpenCV's BT.601 in 32-bit lanes the way
@@ -563,19 +573,10 @@ constexpr BgrInterleave kBgrInterleave[2] = {bgr_interleave(false), bgr_interlea
 // 2^-7 levels rounded to 2^-6 (the portable sample_precise()).
 [[gnu::always_inline]] inline V precise(V fine) { return shr16<1>(add16(fine, set16(1))); }
 
+// One step of remap_blocks_yuyv_bgr() whose luma and chroma blocks all fit.
 template <bool Reversed>
-void remap_blocks_yuyv_bgr(const Plane& src, const StoredRowArgs& row, const Mirror& mirror, int u, int j) {
-  Blocks luma_blocks, chroma_blocks;
-  prefetch_entries<Reversed>(row.row.entries + j);
-  decode(row.row.entries + j, mirror, src, 2, 14, src.width - 16, y_limit(src), luma_blocks);
-  for (int k = 0; k < 4; ++k) chroma_blocks.q[k] = chroma_of(luma_blocks.q[k]);
-  decode_positions(src, 4, 6, src.width / 2 - 8, y_limit(src), chroma_blocks);
-  if (!luma_blocks.w.all() || !chroma_blocks.w.all()) {
-    portable_span<Kind::yuyv_bgr>(src, row, u, u + 8 * kLanes);
-    return;
-  }
-  const Blocks& l = luma_blocks;
-  const Blocks& c = chroma_blocks;
+[[gnu::always_inline]] inline void yuyv_bgr_step(const Plane& src, const StoredRowArgs& row, const Blocks& l,
+                                                 const Blocks& c, int u) {
   const WindowRows luma_rows(src, l.w), chroma_rows(src, c.w);
   prefetch_windows(luma_rows, row.prefetch, 32);
   prefetch_windows(chroma_rows, row.prefetch, 32);
@@ -595,6 +596,24 @@ void remap_blocks_yuyv_bgr(const Plane& src, const StoredRowArgs& row, const Mir
   const V head = or_(shuffle8(bg, pattern(order.head_bg)), shuffle8(red, pattern(order.head_r)));
   const V tail = or_(shuffle8(bg, pattern(order.tail_bg)), shuffle8(red, pattern(order.tail_r)));
   store_bgr<Kind::yuyv_bgr, Reversed>(src, row, u, l.w, head, tail);
+}
+
+template <bool Reversed, int N>
+void remap_blocks_yuyv_bgr(const Plane& src, const StoredRowArgs& row, const Mirror& mirror, int u, int j) {
+  Blocks luma[N], chroma[N];
+  decode_group<Reversed>(row, j, mirror, src, 2, 14, src.width - 16, luma);
+#pragma GCC unroll 2
+  for (int n = 0; n < N; ++n) {
+    for (int k = 0; k < 4; ++k) chroma[n].q[k] = chroma_of(luma[n].q[k]);
+    decode_positions(src, 4, 6, src.width / 2 - 8, y_limit(src), chroma[n]);
+  }
+#pragma GCC unroll 2
+  for (int n = 0; n < N; ++n, u += kStepPixels) {
+    if (!luma[n].w.all() || !chroma[n].w.all())
+      portable_span<Kind::yuyv_bgr>(src, row, u, u + kStepPixels);
+    else
+      yuyv_bgr_step<Reversed>(src, row, luma[n], chroma[n], u);
+  }
 }
 
 // NV12 chroma: the UV plane's sample for output chroma (i, j) sits at the mean of the
@@ -722,17 +741,15 @@ void remap_row(const Plane& src, const StoredRowArgs& row) {
   }
   const Mirror mirrors[2] = {mirror_of(r, false), mirror_of(r, true)};
   // YUYV output keeps its pixel pairs whole: the second part starts at an even pixel.
-  // Groups of two steps where the kernel takes them.
-  constexpr int group = K == Kind::grey || K == Kind::yuyv_grey || K == Kind::bgr ? 2 : 1;
-  drive<group>(r, K == Kind::yuyv ? (r.split + 1) & ~1 : r.split,
+  drive<2>(r, K == Kind::yuyv ? (r.split + 1) & ~1 : r.split,
         [&](auto reversed, auto count, int u, int j) {
           constexpr bool kReversed = decltype(reversed)::value;
           constexpr int kSteps = decltype(count)::value;
           const Mirror& m = mirrors[kReversed];
           if constexpr (K == Kind::grey || K == Kind::yuyv_grey) remap_blocks_single<K, kReversed, kSteps>(src, row, m, u, j);
           if constexpr (K == Kind::bgr) remap_blocks_bgr<kReversed, kSteps>(src, row, m, u, j);
-          if constexpr (K == Kind::yuyv) remap_blocks_yuyv<kReversed>(src, row, m, u, j);
-          if constexpr (K == Kind::yuyv_bgr) remap_blocks_yuyv_bgr<kReversed>(src, row, m, u, j);
+          if constexpr (K == Kind::yuyv) remap_blocks_yuyv<kReversed, kSteps>(src, row, m, u, j);
+          if constexpr (K == Kind::yuyv_bgr) remap_blocks_yuyv_bgr<kReversed, kSteps>(src, row, m, u, j);
         },
         span);
 }
