@@ -5,13 +5,19 @@
 // source, so eight neighbouring output pixels read their taps from a small window,
 // usually of one or two source rows. Instead of gathering the taps byte by byte (what
 // cv::remap and the portable kernels do), a block loads 16- or 32-byte windows of the
-// rows it touches and picks its taps with one byte shuffle (pshufb) per row. Each 128-bit
-// lane of a register holds one block: two per AVX2 register, four per AVX-512 one. A
-// block whose taps do not fit a window (strong curvature, invalid pixels, the last row
-// or column) goes to the portable kernel: the output is bit-identical to it everywhere.
+// rows it touches and picks its taps with one byte shuffle (pshufb) per row, or with
+// AVX-512 VBMI one two-table byte permute (vpermt2b) per row of 32-byte windows. Each
+// 128-bit lane of a register holds one block: two per AVX2 register, four per AVX-512
+// one. A block whose taps do not fit a window (strong curvature, invalid pixels, the last
+// row or column) goes to the portable kernel: the output is bit-identical to it
+// everywhere. The steps of a row are taken in pairs, both decoded before either is
+// interpolated: a step is a long dependent chain (positions, windows, taps), and a pair
+// lets the CPU overlap two of them.
 //
 // The blocks are written once (kernels_x86_blocks.inc) over a small set of vector
-// operations, defined here per instruction set; each copy is compiled under its own
+// operations, defined here per instruction set (the few that differ in more than their
+// prefix in full: loading and splitting a step's positions, 32-byte-window taps); each
+// copy is compiled under its own
 // `#pragma GCC target`, in its own namespace with internal linkage, so no code for a
 // newer CPU leaks into the baseline.
 #include "kernels.hpp"
