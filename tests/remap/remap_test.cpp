@@ -451,6 +451,38 @@ TEST(Remap, AcceleratedKernelsAreBitIdenticalToThePortableOnes) {
   }
 }
 
+// The accelerated kernels start a block's window at the smaller end of its positions, as
+// a radial lens that moves monotonically along a row gives them. A lens that folds back
+// breaks that: x = xi (1 - 27 |xi|^2) turns round at |xi| = 0.11, 16 px from the centre,
+// sharply enough that a block's positions dip a whole pixel below both its ends. Those
+// blocks must fail their checks and take the portable path, not read a wrong window
+// (without the check of D, GREY and BGR24 differ here).
+TEST(Remap, AcceleratedKernelsHandleALensThatFoldsBack) {
+  const RadialMap folding{[](double s) -> std::optional<double> { return 1 - 27 * s; },
+                          [](double) -> std::optional<double> { return 1.0; }};
+  const UndistortMap map(model::Normalization(240, 160), folding);
+  // The test is only worth its name if some row's x turns round.
+  bool turns = false;
+  std::vector<SourcePosition> scratch(static_cast<std::size_t>(map.width()));
+  for (int v = 0; v < map.height() && !turns; ++v) {
+    const SourcePosition* row = map.row(v, scratch.data());
+    for (int u = map.width() / 2 + 1; u < map.width(); ++u)
+      if (map.valid(row[u]) && map.valid(row[u - 1]) && row[u].x < row[u - 1].x) turns = true;
+  }
+  ASSERT_TRUE(turns);
+  for (auto [channels, in, out] : {std::tuple{1, PixelFormat::GREY, PixelFormat::GREY},
+                                   {3, PixelFormat::BGR24, PixelFormat::BGR24},
+                                   {2, PixelFormat::YUYV, PixelFormat::YUYV},
+                                   {2, PixelFormat::YUYV, PixelFormat::GREY},
+                                   {2, PixelFormat::YUYV, PixelFormat::BGR24}}) {
+    const cv::Mat src = test::random_image(240, 160, channels, 31 + channels);
+    const cv::Mat expected = run(map, src, in, out, {Interpolation::bilinear, 1, 0, Kernels::portable});
+    for (Kernels kernels : {Kernels::fastest, Kernels::avx2})
+      EXPECT_EQ(cv::norm(run(map, src, in, out, {Interpolation::bilinear, 1, 0, kernels}), expected, cv::NORM_INF), 0)
+          << image::name(in) << "->" << image::name(out) << (kernels == Kernels::avx2 ? " (at most AVX2)" : " (fastest)");
+  }
+}
+
 // Source strides beyond 2^15 bytes take the portable path inside the accelerated kernels
 // (their window offsets are 16-bit products); the output must not change.
 TEST(Remap, AcceleratedKernelsHandleHugeSourceStrides) {
