@@ -526,6 +526,7 @@ void remap_blocks_yuyv(const Plane& src, const StoredRowArgs& row, const Mirror&
       yuyv_step<Reversed>(src, row, luma[n], quads[n], u);
   }
 }
+
 // YUYV -> BGR24 fused: Y at each pixel's position (the luma blocks), U and V at each
 // pixel's chroma position (a second decode of the same positions, halved), all three
 // with kPreciseBits = 6 fractional bits, then OpenCV's BT.601 in 32-bit lanes the way
