@@ -23,9 +23,9 @@ namespace divcam::remap {
 
 enum class Interpolation { bilinear, nearest };
 
-// Which bilinear kernels run: the fastest this CPU has (x86-64: AVX-512, else AVX2, else
-// the portable ones), at most AVX2, or the portable (universal-intrinsics) ones. All
-// give the same output bit for bit; the choice exists for tests and benchmarks.
+// Which bilinear kernels run: the fastest this CPU has (x86-64: AVX-512 with VBMI, else
+// AVX2, else the portable ones), at most AVX2, or the portable (universal-intrinsics)
+// ones. All give the same output bit for bit; the choice exists for tests and benchmarks.
 enum class Kernels { fastest, avx2, portable };
 
 struct RemapOptions {
