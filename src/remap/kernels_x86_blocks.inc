@@ -83,20 +83,6 @@ struct Blocks {
   V q[4];  // the mirrored positions in the layout of load_step()
 };
 
-// Decodes 8 stored positions per lane (lane k from p + 8k). A block fails when some
-// D > max_d, some DY > 1, or its window or the row below leaves the plane (`x_limit`: the
-// largest xmin). Unsigned minima make every invalid position (far outside the source,
-// see UndistortMap) fail the same checks.
-[[gnu::always_inline]] inline void decode_positions(const Plane& src, int step, int max_d, int x_limit, int y_limit,
-                                                    Blocks& b);
-
-[[gnu::always_inline]] inline void decode(const SourcePosition* p, const Mirror& m, const Plane& src, int step,
-                                          int max_d, int x_limit, int y_limit, Blocks& b) {
-  load_step(p, b.q);
-  for (V& q : b.q) q = m(q);
-  decode_positions(src, step, max_d, x_limit, y_limit, b);
-}
-
 // The smaller of the first and the last of the eight 16-bit lanes of each 128-bit lane,
 // in all of them.
 [[gnu::always_inline]] inline V end_minimum(V v) {
@@ -104,7 +90,10 @@ struct Blocks {
                  shuffle8(v, bytes(14, 15, 14, 15, 14, 15, 14, 15, 14, 15, 14, 15, 14, 15, 14, 15)));
 }
 
-// The same from the positions in b.q.
+// Decodes the mirrored positions in b.q, 8 per lane. A block fails when some D > max_d,
+// some DY > 1, or its window or the row below leaves the plane (`x_limit`: the largest
+// xmin). Unsigned minima make every invalid position (far outside the source, see
+// UndistortMap) fail the same checks.
 [[gnu::always_inline]] inline void decode_positions(const Plane& src, int step, int max_d, int x_limit, int y_limit,
                                                     Blocks& b) {
   V x0, y0, fx, fy;
@@ -128,6 +117,14 @@ struct Blocks {
 
   b.fx = shl16<7>(fx);
   b.fy = shl16<7>(fy);
+}
+
+// The same from the stored entries of a step (lane k's block from p + 8k).
+[[gnu::always_inline]] inline void decode(const SourcePosition* p, const Mirror& m, const Plane& src, int step,
+                                          int max_d, int x_limit, int y_limit, Blocks& b) {
+  load_step(p, b.q);
+  for (V& q : b.q) q = m(q);
+  decode_positions(src, step, max_d, x_limit, y_limit, b);
 }
 
 // The left and the right taps of a block's pixels in one source row, zero-extended to

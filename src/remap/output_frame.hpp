@@ -9,9 +9,8 @@
 namespace divcam::remap {
 
 // The output image is centred on the distortion centre, its offset from the image centre
-// rounded to whole pixels (a shift of at most 1/2 px), so that output pixels mirror onto
-// output pixels about it (undistort_map.hpp) with the parity of a centred map, which
-// keeps the YUYV and NV12 chroma pairs of a mirrored part whole.
+// rounded to half pixels (a shift of at most 1/4 px), so that twice the offset is whole
+// and output pixels mirror onto output pixels about it (undistort_map.hpp).
 class OutputFrame {
  public:
   OutputFrame(const model::Normalization& source, const OutputGeometry& geometry, double scale)

@@ -12,8 +12,8 @@
 // sample source positions mirrored about it, so only one quadrant is stored, 8 bytes per
 // four output pixels = 2 bytes per pixel (a little more for a decentred model, whose
 // larger quadrant is the one stored). For the mirror to be exact on both grids the output
-// image's offset from the image centre is the distortion centre's rounded to whole pixels
-// (a shift of at most 1/2 px; output_frame.hpp) and the distortion centre is taken to
+// image's offset from the image centre is the distortion centre's rounded to half pixels
+// (a shift of at most 1/4 px; output_frame.hpp) and the distortion centre is taken to
 // half a LUT quantum (1/512 px).
 #pragma once
 
