@@ -25,7 +25,9 @@ struct TagDetection {
 };
 
 struct TagDetectorOptions {
-  int threads = 2;
+  // One by default: apriltag's worker pool races between its threads (upstream
+  // AprilRobotics/apriltag#387, #184); a clean-clone ASan run crashed in a worker once.
+  int threads = 1;
   // Full resolution for the quads: decimation loses the small tags near the corners of
   // strongly distorted images, where the lines bend most.
   float quad_decimate = 1.0f;

@@ -29,7 +29,7 @@ struct CalibrateOptions {
   std::string report;
   std::uint64_t max_frames = 200;
   double max_sigma = 0.005;
-  int threads = 2;
+  int threads = 1;
   bool compare_opencv = false;
 };
 
@@ -182,7 +182,7 @@ const CommandRegistration registration{
       app.add_flag("--compare-opencv", o->compare_opencv,
                    "also run cv::calibrateCamera with k1 only on the same tag detections (3+ views) and "
                    "measure its straightness on the same edge points");
-      app.add_option("--threads", o->threads, "apriltag detector threads")->check(CLI::Range(1, 64));
+      app.add_option("--threads", o->threads, "apriltag detector threads (more than 1 risks apriltag's worker-pool races)")->check(CLI::Range(1, 64));
       return [o] { return run_calibrate(*o); };
     }};
 
