@@ -122,6 +122,14 @@ bool Board::corner_square_dark(const Vec2& p) const {
 
 bool Board::is_dark(const Vec2& p) const { return tag_cell_dark(p) || corner_square_dark(p); }
 
+double Board::uniform_run(const Vec2& p, const Vec2& direction, double limit) const {
+  const double step = cell_ / 16.0;
+  const bool dark = is_dark(p + 1e-3 * cell_ * direction);
+  for (double t = step; t < limit; t += step)
+    if (is_dark(p + t * direction) != dark) return t - 0.5 * step;
+  return limit;
+}
+
 void Board::build_lines() {
   // Positions along a line where the colour on either side can change: every cell edge of
   // every tag and every corner-square edge. Between two of them the colours are constant.

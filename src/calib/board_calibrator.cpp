@@ -54,23 +54,40 @@ class BoardToImage {
   const model::Normalization& norm_;
 };
 
+// How the edges of one round are searched.
+struct SamplingPlan {
+  double uncertainty_cells = 0.5;  // how far the prediction may be off, in cells ...
+  double uncertainty_px = 1.5;     // ... plus pixels
+  double edge_width_px = 0.0;      // the frame's edge width when known (0: per edge)
+};
+
 // Samples edge points of `line` between `lo` and `hi` (metres along it) where the board
 // shows a black/white transition, each searched along the image normal of the predicted
-// arc within half a cell.
-void sample_line(const cv::Mat& grey, const board::Board& board, const board::BoardLine& line,
-                 double lo, double hi, const BoardToImage& project, std::vector<Vec2>& out) {
+// arc. The profile reaches on each side to the board's next transition there
+// (Board::uniform_run), so that a blurred edge is never cut by a fixed window and never
+// mixed with its neighbours; samples keep clear of the segment's ends by a cell and by the
+// edge's blur, where the perpendicular edges of tag corners and X-junctions begin.
+void sample_line(const cv::Mat& grey, const board::Board& board, const board::BoardLine& line, double lo,
+                 double hi, const BoardToImage& project, const SamplingPlan& plan, EdgeLine& out,
+                 std::vector<double>& widths) {
   const double cell = board.cell_size();
   const double probe = 0.25 * cell;
+  const double max_reach = 4.0 * cell;
   const Vec2 left(-line.direction.y(), line.direction.x());
   for (const auto& segment : line.segments) {
-    const double a = std::max(segment.from, lo) + kEndMarginCells * cell;
-    const double b = std::min(segment.to, hi) - kEndMarginCells * cell;
-    if (b <= a) continue;
     const auto at = [&](double s) { return line.point + s * line.direction; };
+    double a = std::max(segment.from, lo);
+    double b = std::min(segment.to, hi);
+    if (b <= a) continue;
     const auto pa = project(at(a));
     const auto pb = project(at(b));
     if (!pa || !pb) continue;
-    const int steps = std::max(1, static_cast<int>((*pb - *pa).norm() / kSpacingPx));
+    const double px_per_metre = (*pb - *pa).norm() / (b - a);
+    const double margin = std::max(kEndMarginCells * cell, (3.0 * plan.edge_width_px + 0.5) / px_per_metre);
+    a += margin;
+    b -= margin;
+    if (b <= a) continue;
+    const int steps = std::max(1, static_cast<int>((b - a) * px_per_metre / kSpacingPx));
     const Vec2 light = segment.dark_on_left ? Vec2(-left) : left;
     for (int k = 0; k <= steps; ++k) {
       const Vec2 point = at(a + (b - a) * k / steps);
@@ -79,12 +96,21 @@ void sample_line(const cv::Mat& grey, const board::Board& board, const board::Bo
       const auto t0 = project(point - probe * line.direction);
       const auto t1 = project(point + probe * line.direction);
       if (!p || !q || !t0 || !t1) continue;
+      const double cell_px = (*q - *p).norm() / 0.25;
       const Vec2 tangent = *t1 - *t0;
       Vec2 normal = Vec2(-tangent.y(), tangent.x()).normalized();
       if (normal.dot(*q - *p) < 0.0) normal = -normal;
-      const double cell_px = (*q - *p).norm() / 0.25;
-      const double half_width = std::clamp(0.45 * cell_px, 1.5, 8.0);
-      if (const auto edge = locate_edge(grey, {*p, normal, half_width})) out.push_back(*edge);
+      EdgeSearch search;
+      search.seed = *p;
+      search.normal = normal;
+      search.uncertainty = plan.uncertainty_cells * cell_px + plan.uncertainty_px;
+      search.reach_light = board.uniform_run(point, light, max_reach) / cell * cell_px;
+      search.reach_dark = board.uniform_run(point, -light, max_reach) / cell * cell_px;
+      search.width = plan.edge_width_px;
+      if (const auto edge = locate_edge(grey, search)) {
+        out.points.push_back(edge->position);
+        widths.push_back(edge->width);
+      }
     }
   }
 }
@@ -182,6 +208,7 @@ const FrameObservation& BoardCalibrator::add_frame(const cv::Mat& grey) {
     const auto& l = board_.lines()[i];
     line_index[{static_cast<int>(l.axis), l.index, l.far_edge}] = i;
   }
+  std::vector<double> widths;
   const auto keep_lines = [&](std::vector<EdgeLine>& lines) {
     std::erase_if(lines, [&](const EdgeLine& l) {
       return static_cast<int>(l.points.size()) < options_.min_points_per_line;
@@ -191,6 +218,15 @@ const FrameObservation& BoardCalibrator::add_frame(const cv::Mat& grey) {
     if (lines.size() < 2) return;
     const LensFit fit = fit_lens(lines, width_, height_, lens, {});
     if (std::isfinite(fit.alpha_sigma) && std::abs(fit.lens.alpha) < 1.0) lens = fit.lens;
+  };
+  // The frame's edge width: the median over a round's edges, used by the next round.
+  SamplingPlan plan;
+  const auto settle_width = [&] {
+    if (widths.empty()) return;
+    std::nth_element(widths.begin(), widths.begin() + static_cast<std::ptrdiff_t>(widths.size() / 2), widths.end());
+    plan.edge_width_px = widths[widths.size() / 2];
+    frame.edge_width_px = plan.edge_width_px;
+    widths.clear();
   };
 
   LensParams lens = lens_;
@@ -208,23 +244,34 @@ const FrameObservation& BoardCalibrator::add_frame(const cv::Mat& grey) {
       if (!h) continue;
       const BoardToImage project(*h, {}, identity_norm);
       for (bool far : {false, true}) {
-        const auto& row = board_.lines()[line_index.at({0, tag.row, far})];
-        sample_line(grey, board_, row, tag.corners[0].x() - row.point.x(),
-                    tag.corners[1].x() - row.point.x(), project, lines[line_index.at({0, tag.row, far})].points);
-        const auto& col = board_.lines()[line_index.at({1, tag.col, far})];
-        sample_line(grey, board_, col, tag.corners[0].y() - col.point.y(),
-                    tag.corners[3].y() - col.point.y(), project, lines[line_index.at({1, tag.col, far})].points);
+        const std::size_t row = line_index.at({0, tag.row, far});
+        const std::size_t col = line_index.at({1, tag.col, far});
+        const auto& r = board_.lines()[row];
+        const auto& c = board_.lines()[col];
+        sample_line(grey, board_, r, tag.corners[0].x() - r.point.x(), tag.corners[1].x() - r.point.x(), project,
+                    plan, lines[row], widths);
+        sample_line(grey, board_, c, tag.corners[0].y() - c.point.y(), tag.corners[3].y() - c.point.y(), project,
+                    plan, lines[col], widths);
       }
     }
     for (std::size_t i = 0; i < lines.size(); ++i) lines[i].board_line = static_cast<int>(i);
     keep_lines(lines);
     fit_frame(lines, lens);
+    settle_width();
+    frame.lines = std::move(lines);
   }
 
-  for (int round = 1; round <= options_.rounds; ++round) {
+  // Rounds of prediction from all tags and sampling along whole lines, until the set of
+  // edge points stops growing: each better lens predicts the outer lines (the most curved,
+  // the most informative) closer, so more of them are found.
+  bool redetected = false;
+  std::size_t best_points = 0;
+  for (const auto& line : frame.lines) best_points += line.points.size();
+  for (int round = 1; round <= options_.max_rounds; ++round) {
     const model::Normalization norm(width_, height_, lens.center_px);
     const auto model = lens_model(lens);
-    if (round == 1 && std::abs(lens.alpha) > kRedetectAlpha) {
+    if (!redetected && std::abs(lens.alpha) > kRedetectAlpha) {
+      redetected = true;
       const UndistortedView view = undistorted_view(grey, lens, norm);
       for (auto detection : detector_.detect(view.image)) {
         const bool known = std::any_of(frame.tags.begin(), frame.tags.end(),
@@ -260,12 +307,20 @@ const FrameObservation& BoardCalibrator::add_frame(const cv::Mat& grey) {
     for (std::size_t i = 0; i < lines.size(); ++i) {
       lines[i].board_line = static_cast<int>(i);
       lines[i].frame = frame.index;
-      sample_line(grey, board_, board_.lines()[i], 0.0, std::numeric_limits<double>::infinity(),
-                  project, lines[i].points);
+      sample_line(grey, board_, board_.lines()[i], 0.0, std::numeric_limits<double>::infinity(), project, plan,
+                  lines[i], widths);
     }
     keep_lines(lines);
+    std::size_t points = 0;
+    for (const auto& line : lines) points += line.points.size();
+    settle_width();
+    if (points <= best_points) break;  // no growth: keep the previous round's lines and lens
+    const bool settled = points < best_points + best_points / 100;
+    best_points = points;
     frame.lines = std::move(lines);
+    frame.rounds = round;
     fit_frame(frame.lines, lens);
+    if (settled) break;
   }
   for (auto& line : frame.lines) line.frame = frame.index;
   frame.alpha = lens.alpha;

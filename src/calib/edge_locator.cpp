@@ -9,8 +9,13 @@
 namespace divcam::calib {
 namespace {
 
-constexpr double kStep = 0.25;            // px between profile samples
-constexpr double kSupportFraction = 0.1;  // of the peak: where the edge's derivative ends
+constexpr double kStep = 0.25;          // px between profile samples
+constexpr double kMaxReach = 16.0;      // px: no profile reaches further on either side
+constexpr double kWindowSigmas = 3.0;   // the centroid window's half width in edge widths
+constexpr double kWindowExtra = 0.5;    // px added to it (the pixel aperture's own spread)
+constexpr double kMinWindow = 1.0;      // px: a narrower window cannot hold an edge
+constexpr int kPeakSmoothing = 4;       // samples each side (1 px) for finding the peak
+constexpr int kMaxIterations = 30;
 
 double bilinear(const cv::Mat& grey, double u, double v) {
   const int u0 = static_cast<int>(u);
@@ -23,54 +28,120 @@ double bilinear(const cv::Mat& grey, double u, double v) {
   return (1 - fv) * ((1 - fu) * r0[u0] + fu * r0[u1]) + fv * ((1 - fu) * r1[u0] + fu * r1[u1]);
 }
 
+// A profile along the normal: samples at s = i * kStep for i in [first, last] (i may be
+// negative), and the derivative's positive part at the inner samples.
+struct Profile {
+  int first = 0;
+  std::vector<double> value;
+  std::vector<double> rise;  // max(0, d value / ds), grey levels per px; 0 at both ends
+
+  int last() const { return first + static_cast<int>(value.size()) - 1; }
+  double s(std::size_t k) const { return (first + static_cast<int>(k)) * kStep; }
+  double value_at(double position) const {
+    const double k = std::clamp(position / kStep - first, 0.0, static_cast<double>(value.size() - 1));
+    const auto k0 = static_cast<std::size_t>(k);
+    const std::size_t k1 = std::min(k0 + 1, value.size() - 1);
+    return value[k0] + (k - static_cast<double>(k0)) * (value[k1] - value[k0]);
+  }
+};
+
+// The centroid and the second moment of the rise inside [c - w, c + w], with the window's
+// ends weighted by how much of a sample's quarter pixel they cover, so that the result
+// moves continuously with c and w.
+struct Moments {
+  double mass = 0.0;
+  double centre = 0.0;
+  double sigma = 0.0;
+};
+
+Moments moments(const Profile& p, double c, double w) {
+  double mass = 0.0;
+  double first = 0.0;
+  double second = 0.0;
+  for (std::size_t k = 0; k < p.rise.size(); ++k) {
+    const double d = std::abs(p.s(k) - c);
+    const double weight = std::clamp((w - d) / kStep + 0.5, 0.0, 1.0) * p.rise[k];
+    mass += weight;
+    first += weight * p.s(k);
+    second += weight * p.s(k) * p.s(k);
+  }
+  if (!(mass > 0.0)) return {};
+  const double centre = first / mass;
+  return {mass, centre, std::sqrt(std::max(0.0, second / mass - centre * centre))};
+}
+
 }  // namespace
 
-std::optional<model::Vec2> locate_edge(const cv::Mat& grey, const EdgeSearch& search,
-                                       double min_contrast) {
+std::optional<EdgePoint> locate_edge(const cv::Mat& grey, const EdgeSearch& search, double min_contrast) {
   if (grey.type() != CV_8UC1) throw Error("edge location needs an 8-bit grey image");
-  const int half = static_cast<int>(std::ceil(search.half_width / kStep));
-  const int count = 2 * half + 1;
-  if (half < 2) return std::nullopt;
-  const model::Vec2 first = search.seed - half * kStep * search.normal;
-  const model::Vec2 last = search.seed + half * kStep * search.normal;
-  const auto inside = [&](const model::Vec2& p) {
-    return p.x() >= 0.0 && p.y() >= 0.0 && p.x() <= grey.cols - 1.0 && p.y() <= grey.rows - 1.0;
+  // The reaches count from the edge, which lies within the uncertainty of the seed.
+  const double reach_dark = std::min(search.reach_dark, kMaxReach);
+  const double reach_light = std::min(search.reach_light, kMaxReach);
+  const int first = -static_cast<int>(std::floor((reach_dark + search.uncertainty) / kStep));
+  const int last = static_cast<int>(std::floor((reach_light + search.uncertainty) / kStep));
+  if (last - first < 8) return std::nullopt;
+  const auto inside = [&](const model::Vec2& q) {
+    return q.x() >= 0.0 && q.y() >= 0.0 && q.x() <= grey.cols - 1.0 && q.y() <= grey.rows - 1.0;
   };
-  if (!inside(first) || !inside(last)) return std::nullopt;
+  if (!inside(search.seed + first * kStep * search.normal) || !inside(search.seed + last * kStep * search.normal))
+    return std::nullopt;
 
-  thread_local std::vector<double> profile;
-  profile.resize(static_cast<std::size_t>(count));
-  for (int i = 0; i < count; ++i) {
-    const model::Vec2 p = first + i * kStep * search.normal;
-    profile[static_cast<std::size_t>(i)] = bilinear(grey, p.x(), p.y());
+  thread_local Profile profile;
+  profile.first = first;
+  profile.value.resize(static_cast<std::size_t>(last - first + 1));
+  profile.rise.assign(profile.value.size(), 0.0);
+  for (std::size_t k = 0; k < profile.value.size(); ++k) {
+    const model::Vec2 q = search.seed + profile.s(k) * search.normal;
+    profile.value[k] = bilinear(grey, q.x(), q.y());
   }
-  if (profile.back() - profile.front() < min_contrast) return std::nullopt;
+  for (std::size_t k = 1; k + 1 < profile.value.size(); ++k)
+    profile.rise[k] = std::max(0.0, (profile.value[k + 1] - profile.value[k - 1]) / (2.0 * kStep));
 
-  // Central differences; the edge is the strongest rising (dark to light) peak.
-  const auto derivative = [&](int i) {
-    return profile[static_cast<std::size_t>(i + 1)] - profile[static_cast<std::size_t>(i - 1)];
-  };
-  int peak = 1;
-  for (int i = 2; i < count - 1; ++i) {
-    if (derivative(i) > derivative(peak)) peak = i;
+  // The strongest rise (smoothed over a pixel against noise) within the uncertainty.
+  const double lo = profile.first * kStep;
+  const double hi = profile.last() * kStep;
+  int peak = -1;
+  double best = 0.0;
+  for (std::size_t k = kPeakSmoothing; k + kPeakSmoothing < profile.rise.size(); ++k) {
+    if (std::abs(profile.s(k)) > search.uncertainty) continue;
+    double sum = 0.0;
+    for (std::size_t j = k - kPeakSmoothing; j <= k + kPeakSmoothing; ++j) sum += profile.rise[j];
+    if (sum > best) {
+      best = sum;
+      peak = static_cast<int>(k);
+    }
   }
-  const double top = derivative(peak);
-  if (top <= 0.0) return std::nullopt;
-  int from = peak;
-  int to = peak;
-  while (from > 1 && derivative(from - 1) > kSupportFraction * top) --from;
-  while (to < count - 2 && derivative(to + 1) > kSupportFraction * top) ++to;
-  if (from == 1 || to == count - 2) return std::nullopt;  // support cut by the search end
+  if (peak < 0) return std::nullopt;
 
-  double mass = 0.0;
-  double moment = 0.0;
-  for (int i = from; i <= to; ++i) {
-    const double d = derivative(i);
-    mass += d;
-    moment += d * i;
+  // The rise's own extent about the peak seeds the width when it is not given.
+  double c = profile.s(static_cast<std::size_t>(peak));
+  double sigma = search.width;
+  if (!(sigma > 0.0)) {
+    const double top = profile.rise[static_cast<std::size_t>(peak)];
+    std::size_t a = static_cast<std::size_t>(peak);
+    std::size_t b = a;
+    while (a > 1 && profile.rise[a - 1] > 0.1 * top) --a;
+    while (b + 2 < profile.rise.size() && profile.rise[b + 1] > 0.1 * top) ++b;
+    sigma = std::max(0.25, 0.25 * (profile.s(b) - profile.s(a)));
   }
-  const double offset = (moment / mass - half) * kStep;
-  return search.seed + offset * search.normal;
+  double w = 0.0;
+  Moments m;
+  for (int iteration = 0; iteration < kMaxIterations; ++iteration) {
+    w = std::min({kWindowSigmas * sigma + kWindowExtra, reach_dark - kStep, reach_light - kStep, c - lo - kStep,
+                  hi - kStep - c});
+    if (w < kMinWindow) return std::nullopt;
+    m = moments(profile, c, w);
+    if (!(m.mass > 0.0)) return std::nullopt;
+    const double moved = std::abs(m.centre - c);
+    const double widened = search.width > 0.0 ? 0.0 : std::abs(m.sigma - sigma);
+    c = m.centre;
+    if (!(search.width > 0.0)) sigma = std::max(0.25, m.sigma);
+    if (moved < 1e-5 && widened < 1e-4) break;
+  }
+  if (std::abs(c) > search.uncertainty + kStep) return std::nullopt;  // drifted to another edge
+  const double contrast = profile.value_at(c + w) - profile.value_at(c - w);
+  if (contrast < min_contrast) return std::nullopt;
+  return EdgePoint{search.seed + c * search.normal, m.sigma, contrast};
 }
 
 }  // namespace divcam::calib

@@ -171,6 +171,37 @@ TEST(BoardLine, TagStandard41h12LinesHoldTheInnerSquareEdgesDarkOutside) {
   }
 }
 
+// The run to the next transition from a board line: into a Kalibr tag its 2-cell black
+// border, out of it the white gap (spacing * tag_size) up to the next tag or corner square;
+// and from every point the colour stays constant over the run and changes just after it.
+TEST(Board, UniformRunReachesTheNextTransition) {
+  const Board board(parse_board_spec("kalibr:3x3:0.1:0.3"));
+  const double cell = board.cell_size();
+  const double tolerance = cell / 16.0;
+  const Vec2 bottom_mid(board.tags()[4].corners[0] + Vec2(4.5 * cell, 0.0));
+  const TagPattern& pattern = board.pattern(4);
+  int dark_cells = 0;  // up column 4 from the bottom row (row 0 of the pattern is the top)
+  while (dark_cells < pattern.cells && !pattern.is_white(4, pattern.cells - 1 - dark_cells)) ++dark_cells;
+  ASSERT_GE(dark_cells, 2);
+  EXPECT_NEAR(board.uniform_run(bottom_mid, Vec2(0, 1), 20 * cell), dark_cells * cell, tolerance);
+  EXPECT_NEAR(board.uniform_run(bottom_mid, Vec2(0, -1), 10 * cell), board.gap(), tolerance);
+  EXPECT_DOUBLE_EQ(board.uniform_run(bottom_mid, Vec2(0, -1), 0.5 * cell), 0.5 * cell);  // the limit
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> where(0.0, 3.0 * board.pitch());
+  for (int i = 0; i < 200; ++i) {
+    const Vec2 p(where(rng), where(rng));
+    const Vec2 direction = i % 2 ? Vec2(1, 0) : Vec2(0, -1);
+    const double run = board.uniform_run(p, direction, 6.0 * cell);
+    const bool dark = board.is_dark(p + 1e-3 * cell * direction);
+    for (double t = 2e-3 * cell; t < run - tolerance; t += 0.05 * cell) {
+      ASSERT_EQ(board.is_dark(p + t * direction), dark) << i;
+    }
+    if (run < 6.0 * cell) {
+      EXPECT_NE(board.is_dark(p + (run + tolerance) * direction), dark) << i;
+    }
+  }
+}
+
 TEST(DetectionFamily, KalibrWidensTheBorderAndKeepsTheCodes) {
   const auto stock = detection_family(parse_board_spec("tags:1x1:0.1:0.3"));
   const auto kalibr = detection_family(parse_board_spec("kalibr:1x1:0.1:0.3"));

@@ -142,6 +142,10 @@ class Board {
   }
   // True where the sheet is printed black (tag cells, Kalibr corner squares).
   bool is_dark(const Vec2& p) const;
+  // How far (metres, at most `limit`) from p along the unit `direction` the print keeps
+  // the colour it has just past p: where the next black/white transition lies. Resolved
+  // to 1/16 cell; the edge sampling bounds its profiles with it.
+  double uniform_run(const Vec2& p, const Vec2& direction, double limit) const;
 
   // The corner squares of Kalibr boards (empty for standard): min and max corner.
   const std::vector<std::array<Vec2, 2>>& corner_squares() const { return squares_; }

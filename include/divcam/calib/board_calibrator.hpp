@@ -1,5 +1,4 @@
-// Calibrating the lens from frames of an AprilTag board (issue 5; DESIGN, numerical
-// notes):
+// Calibrating the lens from frames of an AprilTag board:
 //
 // 1. The tags are detected (TagDetector) only to identify them and seed the sampling.
 // 2. Round 0: every detected tag's four edges are sampled between its own corners (a
@@ -8,8 +7,12 @@
 //    again (tags lost to strong distortion come back); a homography from all tag
 //    corners (board -> undistorted plane) then predicts every board line through the
 //    lens (Eq. 6), and each is sampled along its whole length, across the gaps where
-//    Kalibr's corner squares continue it; alpha is refitted.
-// 4. solve(): one robust joint fit over the lines of all kept frames (lens_fit.hpp),
+//    Kalibr's corner squares continue it; alpha is refitted. The rounds go on while the
+//    edge points grow by more than 1 %.
+// 4. Edges are located along the predicted arc's normal (edge_locator.hpp) with profiles
+//    that reach to the board's neighbouring transitions and a window set by the edge's own
+//    blur, estimated per frame as the median edge width of the previous round.
+// 5. solve(): one robust joint fit over the lines of all kept frames (lens_fit.hpp),
 //    the focal length c from the line homographies (Eq. 2, 5), refusal when the result
 //    would not mean anything.
 #pragma once
@@ -28,7 +31,8 @@ namespace divcam::calib {
 struct CalibratorOptions {
   bool estimate_center = false;  // the distortion centre (2 more parameters)
   bool iterated = false;         // also fit the two-parameter model of Eq. 34
-  int rounds = 2;                // undistort / detect / resample rounds after round 0
+  int max_rounds = 8;            // predict / resample rounds after round 0 (they stop when
+                                 // the edge points stop growing)
   int min_lines = 4;
   int min_points_per_line = 12;
   // Refuse when the fit's sigma of alpha exceeds this (the lines are too straight).
@@ -43,6 +47,8 @@ struct FrameObservation {
   std::vector<TagDetection> tags;  // all detections, distorted pixels
   int tags_redetected = 0;         // of them, found only in the undistorted image
   std::vector<EdgeLine> lines;     // its sampled board lines
+  int rounds = 0;                  // prediction rounds whose lines grew
+  double edge_width_px = 0.0;      // median sigma of its edges' derivatives (blur)
   double alpha = 0.0;              // this frame's own estimate
 };
 

@@ -1,4 +1,4 @@
-// Sub-pixel location of a straight-ish dark/light edge along a search normal.
+// Sub-pixel location of a blurred dark/light edge along a search normal.
 #pragma once
 
 #include <optional>
@@ -11,17 +11,34 @@ namespace divcam::calib {
 struct EdgeSearch {
   model::Vec2 seed;    // pixels, where the edge is expected
   model::Vec2 normal;  // unit, pointing from the dark to the light side
-  double half_width = 3.0;  // search from seed - half_width * normal to seed + half_width * normal
+  // How far (px) the prediction may be off: the edge's peak is searched within +-uncertainty.
+  double uncertainty = 1.5;
+  // How far (px) from the edge the print stays uniform on each side, i.e. where the
+  // neighbouring transitions (of the other polarity) begin: the centroid window never
+  // reaches past them.
+  double reach_dark = 4.0;
+  double reach_light = 4.0;
+  // The edge's width (px, the sigma of its derivative) if known, e.g. from the frame's
+  // other edges; 0 estimates it from this profile.
+  double width = 0.0;
 };
 
-// Samples the grey image (bilinear) along the normal every quarter pixel and returns the
-// centroid of the intensity derivative around its strongest dark-to-light peak. For an
-// area-sampled step edge the centroid of the derivative of the linearly interpolated
-// profile is exactly the edge position (no pixel locking), and a symmetric blur keeps
-// it. std::nullopt when the search leaves the image, the peak's support touches the end
-// of the search (another edge, or the edge lies outside), or the step between the ends
+struct EdgePoint {
+  model::Vec2 position;  // pixels
+  double width = 0.0;    // sigma (px) of the edge's derivative: blur, pixel aperture and optics
+  double contrast = 0.0; // grey levels between the light and the dark side
+};
+
+// The profile is sampled (bilinear) along the normal every quarter pixel; the edge is the
+// centroid of the positive part of its derivative inside a window of +-(3 width + 1/2) px
+// about the centroid itself, iterated to a fixed point. A blurred step's derivative is
+// symmetric about the edge, so a window centred on the centroid truncates it evenly and
+// the centroid is unbiased whatever the blur (a window fixed about the seed would pull the
+// estimate towards the seed). The window shrinks, staying centred, where a neighbouring
+// transition is closer than that. std::nullopt when the window leaves the image, no rising
+// peak lies within the uncertainty, the window would be narrower than a pixel, or the step
 // is below `min_contrast` grey levels.
-std::optional<model::Vec2> locate_edge(const cv::Mat& grey, const EdgeSearch& search,
-                                       double min_contrast = 20.0);
+std::optional<EdgePoint> locate_edge(const cv::Mat& grey, const EdgeSearch& search,
+                                     double min_contrast = 20.0);
 
 }  // namespace divcam::calib
