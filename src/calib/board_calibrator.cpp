@@ -28,6 +28,9 @@ constexpr double kSpacingPx = 2.0;  // between edge samples along a line
 // the perpendicular edges (tag corners, Kalibr's X-junctions) begin.
 constexpr double kEndMarginCells = 1.0;
 constexpr double kRedetectAlpha = 0.02;  // below this the undistorted view adds nothing
+// A frame's own fit beyond this is a runaway, not a lens: fisheyes whose image circle lies
+// inside the sensor reach alpha -1.5 (the TUM-VI lens), 1 + alpha |x|^2 vanishing inside it.
+constexpr double kMaxFrameAlpha = 3.0;
 
 model::IteratedDivisionModel lens_model(const LensParams& lens) {
   return model::IteratedDivisionModel({lens.alpha, lens.alpha2});
@@ -217,7 +220,7 @@ const FrameObservation& BoardCalibrator::add_frame(const cv::Mat& grey) {
   const auto fit_frame = [&](const std::vector<EdgeLine>& lines, LensParams& lens) {
     if (lines.size() < 2) return;
     const LensFit fit = fit_lens(lines, width_, height_, lens, {});
-    if (std::isfinite(fit.alpha_sigma) && std::abs(fit.lens.alpha) < 1.0) lens = fit.lens;
+    if (std::isfinite(fit.alpha_sigma) && std::abs(fit.lens.alpha) < kMaxFrameAlpha) lens = fit.lens;
   };
   // The frame's edge width: the median over a round's edges, used by the next round.
   SamplingPlan plan;

@@ -92,6 +92,36 @@ void fit_line_for_lens(const Sensor& sensor, const EdgeLine& line, const Globals
   out.e = l.z() / norm;
 }
 
+// The normal equations' matrix is block-arrow shaped: the g free globals couple with
+// every line, each line's (theta, e) only with the globals and itself. Eliminating the
+// 2x2 line blocks (Schur complement) solves it in O(lines) instead of O(lines^3).
+struct BlockArrow {
+  Eigen::MatrixXd schur;  // g x g: the globals' block of H^-1 is its inverse
+
+  // x = H^-1 b, H given densely with the globals first; false when a block is singular.
+  bool solve(const Eigen::MatrixXd& h, const Eigen::VectorXd& b, int g, Eigen::VectorXd& x) {
+    const int lines = (static_cast<int>(b.size()) - g) / 2;
+    schur = h.topLeftCorner(g, g);
+    Eigen::VectorXd reduced = b.head(g);
+    for (int l = 0; l < lines; ++l) {
+      const int o = g + 2 * l;
+      const Eigen::Matrix2d d = h.block<2, 2>(o, o);
+      if (!(std::abs(d.determinant()) > 0.0)) return false;
+      const Eigen::Matrix2d d_inv = d.inverse();
+      const Eigen::MatrixXd coupling = h.block(0, o, g, 2);
+      schur -= coupling * d_inv * coupling.transpose();
+      reduced -= coupling * (d_inv * b.segment<2>(o));
+    }
+    x.resize(b.size());
+    if (g > 0) x.head(g) = schur.ldlt().solve(reduced);
+    for (int l = 0; l < lines; ++l) {
+      const int o = g + 2 * l;
+      x.segment<2>(o) = h.block<2, 2>(o, o).inverse() * (b.segment<2>(o) - h.block(0, o, g, 2).transpose() * x.head(g));
+    }
+    return x.allFinite();
+  }
+};
+
 class JointFit {
  public:
   JointFit(std::span<const EdgeLine> lines, const Sensor& sensor, const LensParams& start,
@@ -236,8 +266,8 @@ class JointFit {
       while (lambda < 1e12) {
         Eigen::MatrixXd damped = hessian;
         damped.diagonal() += lambda * (hessian.diagonal().array() + 1e-12).matrix();
-        const Eigen::VectorXd step = damped.ldlt().solve(-gradient);
-        if (!step.allFinite()) {
+        Eigen::VectorXd step;
+        if (!BlockArrow().solve(damped, -gradient, globals_count(), step)) {
           lambda *= 10.0;
           continue;
         }
@@ -301,11 +331,13 @@ class JointFit {
     }
     const double dof = std::max(weight_sum - parameters_, 1.0);
     const double variance = weighted / dof;
-    const Eigen::LDLT<Eigen::MatrixXd> ldlt(hessian);
+    BlockArrow blocks;
+    Eigen::VectorXd unused;
+    const bool solved = blocks.solve(hessian, gradient, globals_count(), unused);
+    const Eigen::MatrixXd globals_covariance =
+        solved ? Eigen::MatrixXd(blocks.schur.inverse()) : Eigen::MatrixXd(blocks.schur.rows(), blocks.schur.cols());
     const auto sigma_of = [&](int k) {
-      Eigen::VectorXd unit = Eigen::VectorXd::Zero(parameters_);
-      unit(k) = 1.0;
-      const double v = ldlt.solve(unit)(k) * variance;
+      const double v = solved ? globals_covariance(k, k) * variance : std::numeric_limits<double>::quiet_NaN();
       return std::isfinite(v) && v >= 0.0 ? std::sqrt(v) : std::numeric_limits<double>::infinity();
     };
     int k = 0;
@@ -319,6 +351,8 @@ class JointFit {
     out.lines = std::move(fits_);
     return out;
   }
+
+  int globals_count() const { return static_cast<int>(free_globals_.size()); }
 
   std::span<const EdgeLine> lines_;
   const Sensor& sensor_;

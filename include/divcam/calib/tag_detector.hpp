@@ -34,11 +34,29 @@ struct TagDetectorOptions {
   float quad_sigma = 0.0f;
   // Curved tag edges fit straight lines worse than apriltag's default (10) allows.
   float max_line_fit_mse = 30.0f;
-  int max_hamming = 1;
+  // Bits corrected. tag36h11's codes differ in at least 11 bits, so a random quad decodes
+  // as one of a board's 36 ids with 2 errors with odds of about 1e-6; blur and JPEG flip
+  // single bits of small tags often.
+  int max_hamming = 2;
+  // Tags whose median side is below this many pixels (or a frame without tags) are also
+  // searched in the image upsampled 2x, where apriltag's segmentation resolves 2-px cells.
+  double upsample_below_px = 40.0;
+  // ... but only while the upsampled region stays below this many pixels (time).
+  double max_upsampled_pixels = 4.2e6;
 };
 
 // RAII over apriltag_detector_t with the board's detection family (for Kalibr boards the
 // run-time family with the 2-cell border, board::detection_family). Not copyable.
+//
+// The detector runs apriltag on the image as it is and, for Kalibr boards, on the image
+// with white grown by one pixel (a 3x3 maximum): Kalibr's corner squares touch the tags'
+// corners, so where the print is sharp the white gaps around a tag are four separate
+// regions and apriltag's segmentation never sees the tag's border as one quad; where blur
+// has already opened the corners the dilation would erase 2-3 px cells instead. Small tags
+// are searched again at twice the resolution. The passes are merged by id; a detection
+// whose cells, border and surrounding white do not show the board's print of its tag, and
+// a tag that disagrees with all of its detected grid neighbours (each tag's own corners
+// predict where its neighbours are), are dropped as misdecodes.
 class TagDetector {
  public:
   explicit TagDetector(const board::BoardSpec& spec, const TagDetectorOptions& options = {});
@@ -52,8 +70,15 @@ class TagDetector {
   std::vector<TagDetection> detect(const cv::Mat& grey) const;
 
  private:
+  // One apriltag pass over a region of the image at `origin` (pixels) magnified `scale`
+  // times; the corners are mapped back into the image.
+  void detect_pass(const cv::Mat& image, double scale, const model::Vec2& origin,
+                   std::vector<TagDetection>& found) const;
+  std::vector<TagDetection> consistent(const cv::Mat& grey, std::vector<TagDetection> found) const;
+
   board::BoardSpec spec_;
-  int max_hamming_;
+  board::Board board_;
+  TagDetectorOptions options_;
   std::shared_ptr<apriltag_family_t> family_;
   apriltag_detector_t* detector_ = nullptr;
 };
