@@ -186,6 +186,30 @@ void BoardCalibrator::mark_coverage(const std::vector<EdgeLine>& lines,
   }
 }
 
+bool BoardCalibrator::shows_a_new_view(const FrameObservation& frame) const {
+  // The board seen before moved by less than this share of a tag's side is the same view.
+  constexpr double kSameViewShare = 0.5;
+  const auto centre = [](const TagDetection& t) { return 0.25 * (t.corners[0] + t.corners[1] + t.corners[2] + t.corners[3]); };
+  for (const auto& kept : frames_) {
+    if (!kept.kept) continue;
+    std::vector<double> moves;
+    std::vector<double> sides;
+    for (const auto& t : frame.tags)
+      for (const auto& k : kept.tags)
+        if (k.id == t.id) {
+          moves.push_back((centre(t) - centre(k)).norm());
+          sides.push_back((t.corners[1] - t.corners[0]).norm());
+        }
+    if (moves.size() < 4) continue;
+    const auto median = [](std::vector<double>& v) {
+      std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
+      return v[v.size() / 2];
+    };
+    if (median(moves) < kSameViewShare * median(sides)) return false;
+  }
+  return true;
+}
+
 const FrameObservation& BoardCalibrator::add_frame(const cv::Mat& grey) {
   if (grey.type() != CV_8UC1 || grey.empty()) throw Error("calibration frames must be 8-bit grey images");
   if (frames_.empty()) {
@@ -220,7 +244,9 @@ const FrameObservation& BoardCalibrator::add_frame(const cv::Mat& grey) {
   const auto fit_frame = [&](const std::vector<EdgeLine>& lines, LensParams& lens) {
     if (lines.size() < 2) return;
     const LensFit fit = fit_lens(lines, width_, height_, lens, {});
-    if (std::isfinite(fit.alpha_sigma) && std::abs(fit.lens.alpha) < kMaxFrameAlpha) lens = fit.lens;
+    if (!std::isfinite(fit.alpha_sigma) || !(std::abs(fit.lens.alpha) < kMaxFrameAlpha)) return;
+    lens = fit.lens;
+    frame.alpha_sigma = fit.alpha_sigma;
   };
   // The frame's edge width: the median over a round's edges, used by the next round.
   SamplingPlan plan;
@@ -331,7 +357,8 @@ const FrameObservation& BoardCalibrator::add_frame(const cv::Mat& grey) {
   std::vector<std::uint8_t> cells = covered_;
   mark_coverage(frame.lines, cells);
   for (std::size_t i = 0; i < cells.size(); ++i) frame.new_cells += cells[i] && !covered_[i];
-  frame.kept = frame.new_cells > 0;
+  frame.new_view = !frame.lines.empty() && shows_a_new_view(frame);
+  frame.kept = frame.new_cells > 0 || frame.new_view;
   if (frame.kept) {
     covered_ = std::move(cells);
     lens_ = lens;
@@ -368,10 +395,30 @@ BoardCalibration BoardCalibrator::solve() const {
   FreeParams free;
   free.center = options_.estimate_center;
   const LensFit one = fit_lens(out.lines, width_, height_, lens_, free);
-  if (!(one.alpha_sigma <= options_.max_alpha_sigma)) {
+  // The frames' own alphas about the joint one, against their sigmas.
+  double chi2 = 0.0;
+  int fitted = 0;
+  for (const auto& frame : frames_) {
+    if (!frame.kept || !(frame.alpha_sigma > 0.0)) continue;
+    chi2 += std::pow((frame.alpha - one.lens.alpha) / frame.alpha_sigma, 2);
+    ++fitted;
+  }
+  if (fitted >= 3) out.birge_ratio = std::max(1.0, std::sqrt(chi2 / (fitted - 1)));
+
+  const double alpha_sigma = out.birge_ratio * one.alpha_sigma;
+  if (!(alpha_sigma <= options_.max_alpha_sigma) && one.alpha_sigma <= options_.max_alpha_sigma) {
+    std::ostringstream text;
+    text << "the frames disagree: their own alphas scatter " << out.birge_ratio
+         << " times their sigmas about alpha = " << one.lens.alpha << ", so sigma(alpha) = " << alpha_sigma << " > "
+         << options_.max_alpha_sigma
+         << " allowed; the lens may not follow the model (try --model iterated2 or --center), or some views "
+            "are out of focus or moving";
+    throw Error(text.str());
+  }
+  if (!(alpha_sigma <= options_.max_alpha_sigma)) {
     std::ostringstream text;
     text << "the board lines are too straight to constrain alpha: expected sigma(alpha) = "
-         << one.alpha_sigma << " > " << options_.max_alpha_sigma << " allowed (alpha = " << one.lens.alpha
+         << alpha_sigma << " > " << options_.max_alpha_sigma << " allowed (alpha = " << one.lens.alpha
          << " from " << out.lines.size()
          << " lines); move the board towards the image edges and corners, where lines bend most";
     throw Error(text.str());
@@ -404,7 +451,7 @@ BoardCalibration BoardCalibrator::solve() const {
   Calibration& c = out.calibration;
   c.model = options_.iterated ? LensModel::iterated2 : LensModel::division;
   c.alpha = one.lens.alpha;
-  c.alpha_sigma = one.alpha_sigma;
+  c.alpha_sigma = alpha_sigma;
   if (options_.iterated) {
     c.alpha1 = out.fit.lens.alpha;
     c.alpha2 = out.fit.lens.alpha2;

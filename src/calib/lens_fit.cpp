@@ -5,6 +5,7 @@
 #include <cmath>
 #include <limits>
 
+#include "divcam/core/autocorrelation.hpp"
 #include "divcam/core/error.hpp"
 #include "divcam/model/arc_fit.hpp"
 
@@ -225,15 +226,17 @@ class JointFit {
     return row;
   }
 
-  // Normal equations of the weighted (IRLS) problem at the current parameters.
-  void normal_equations(Eigen::MatrixXd& hessian, Eigen::VectorXd& gradient) const {
+  // Normal equations of the weighted (IRLS) problem at the current parameters, each line's
+  // rows further weighted by `line_weights` when given.
+  void normal_equations(Eigen::MatrixXd& hessian, Eigen::VectorXd& gradient,
+                        std::span<const double> line_weights = {}) const {
     hessian.setZero(parameters_, parameters_);
     gradient.setZero(parameters_);
     for (std::size_t l = 0; l < lines_.size(); ++l) {
       for (std::size_t i = 0; i < lines_[l].points.size(); ++i) {
         if (!fits_[l].inlier[i]) continue;
         const double r = fits_[l].residuals_px[i];
-        const double w = huber_weight(r, delta_);
+        const double w = huber_weight(r, delta_) * (line_weights.empty() ? 1.0 : line_weights[l]);
         const Row row = jacobian_row(l, i);
         for (int a = 0; a < row.size; ++a) {
           gradient(row.index[a]) += w * row.value[a] * r;
@@ -315,10 +318,19 @@ class JointFit {
     }
 
     // Covariance sigma^2 (J^T W J)^-1 of the free globals, sigma^2 from the weighted
-    // residuals with the degrees of freedom removed.
+    // residuals with the degrees of freedom removed, and each line's points counted as
+    // n / tau independent ones (their residuals' integrated autocorrelation time along it).
+    std::vector<double> effective;
+    std::vector<double> ordered;
+    for (const auto& fit : fits_) {
+      ordered.clear();
+      for (std::size_t i = 0; i < fit.residuals_px.size(); ++i)
+        if (fit.inlier[i]) ordered.push_back(fit.residuals_px[i]);
+      effective.push_back(1.0 / integrated_autocorrelation_time(ordered));
+    }
     Eigen::MatrixXd hessian;
     Eigen::VectorXd gradient;
-    normal_equations(hessian, gradient);
+    normal_equations(hessian, gradient, effective);
     double weighted = 0.0;
     double weight_sum = 0.0;
     for (const auto& fit : fits_) {

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <numbers>
 
+#include "divcam/core/autocorrelation.hpp"
 #include "divcam/core/error.hpp"
 #include "divcam/model/circle.hpp"
 #include "divcam/rails/moment_fit.hpp"
@@ -73,39 +74,17 @@ bool RailFitter::refine(const model::Vec3& seed, std::span<const RidgePoint> poi
     line = fit->line;
   }
 
-  // The fit's covariance assumes independent points. The residuals in order along the
-  // rail give their autocorrelation rho_k, and n_eff = n / tau with the integrated
-  // autocorrelation time tau = 1 + 2 sum rho_k, summed by Geyer's initial positive
-  // sequence (pairs rho_2m + rho_2m+1 while positive: neighbours from the two edges of
-  // a head may alternate). The covariance grows by tau.
+  // The fit's covariance assumes independent points; the residuals in order along the
+  // rail say how many they are worth.
   const model::Vec2 direction(-line.y(), line.x());
   along_.clear();
-  double mean = 0.0;
-  for (const model::Vec2& x : x_) {
-    const double r = model::signed_distance_to_distorted_line(line, alpha_, x).value_or(0.0);
-    along_.emplace_back(direction.dot(x), r);
-    mean += r;
-  }
-  mean /= static_cast<double>(along_.size());
+  for (const model::Vec2& x : x_)
+    along_.emplace_back(direction.dot(x), model::signed_distance_to_distorted_line(line, alpha_, x).value_or(0.0));
   std::sort(along_.begin(), along_.end());
   const std::size_t n = along_.size();
-  double variance = 0.0;
-  for (const auto& [t, r] : along_) variance += (r - mean) * (r - mean);
-  auto rho = [&](std::size_t lag) {
-    double c = 0.0;
-    for (std::size_t i = 0; i + lag < n; ++i) c += (along_[i].second - mean) * (along_[i + lag].second - mean);
-    return c / variance;
-  };
-  double inflation = 1.0;
-  if (variance > 0.0) {
-    double pairs = 0.0;
-    for (std::size_t m = 0; 2 * m + 1 < n / 4; ++m) {
-      const double pair = (m == 0 ? 1.0 : rho(2 * m)) + rho(2 * m + 1);
-      if (!(pair > 0.0)) break;
-      pairs += pair;
-    }
-    inflation = std::max(1.0, 2.0 * pairs - 1.0);
-  }
+  ordered_.clear();
+  for (const auto& [t, r] : along_) ordered_.push_back(r);
+  const double inflation = integrated_autocorrelation_time(ordered_);
 
   rail.line = line;
   const double bias = options_.centre_bias_px / pixels;

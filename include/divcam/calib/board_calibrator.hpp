@@ -42,14 +42,16 @@ struct CalibratorOptions {
 
 struct FrameObservation {
   int index = 0;       // position among the frames offered
-  bool kept = false;   // adds coverage (and shows the board)
+  bool kept = false;   // shows the board's lines, and adds coverage or a new view
   int new_cells = 0;   // coverage cells it added
+  bool new_view = false;  // the board moved by half a tag or more from every kept view
   std::vector<TagDetection> tags;  // all detections, distorted pixels
   int tags_redetected = 0;         // of them, found only in the undistorted image
   std::vector<EdgeLine> lines;     // its sampled board lines
   int rounds = 0;                  // prediction rounds whose lines grew
   double edge_width_px = 0.0;      // median sigma of its edges' derivatives (blur)
-  double alpha = 0.0;              // this frame's own estimate
+  double alpha = 0.0;              // this frame's own estimate ...
+  double alpha_sigma = 0.0;        // ... and its sigma (0 without a fit of its own)
 };
 
 struct StraightnessStats {
@@ -58,7 +60,12 @@ struct StraightnessStats {
 };
 
 struct BoardCalibration {
+  // calibration.alpha_sigma is the joint fit's sigma widened, with 3 or more kept frames,
+  // by the scatter of the frames' own alphas about the joint one where it exceeds their
+  // sigmas (the Birge ratio sqrt(chi^2 / (n - 1))): a lens the model does not quite fit,
+  // or edges biased frame by frame, shows there rather than in the points of one frame.
   Calibration calibration;
+  double birge_ratio = 1.0;
   LensFit fit;                    // the final fit; fit.lines is parallel to `lines`
   std::vector<EdgeLine> lines;    // every line of every kept frame
   StraightnessStats before;       // straight-line fits to the raw points (alpha = 0)
@@ -70,8 +77,9 @@ class BoardCalibrator {
  public:
   BoardCalibrator(const board::BoardSpec& spec, const CalibratorOptions& options = {});
 
-  // Processes one 8-bit grey frame. Frames that show no board or add no coverage cell
-  // are not kept. Throws divcam::Error for a frame of another size than the first.
+  // Processes one 8-bit grey frame. Frames that show no board lines, or show them where
+  // a kept frame did (no new coverage cell and the board moved by less than half a tag: a
+  // still board in a stream), are not kept. Throws divcam::Error for a frame of another size than the first.
   const FrameObservation& add_frame(const cv::Mat& grey);
 
   const std::vector<FrameObservation>& frames() const { return frames_; }
@@ -86,6 +94,7 @@ class BoardCalibrator {
 
  private:
   void mark_coverage(const std::vector<EdgeLine>& lines, std::vector<std::uint8_t>& cells) const;
+  bool shows_a_new_view(const FrameObservation& frame) const;
 
   board::Board board_;
   CalibratorOptions options_;

@@ -52,7 +52,8 @@ struct LineFit {
 
 struct LensFit {
   LensParams lens;
-  double alpha_sigma = 0.0;   // standard deviation of alpha from the fit
+  double alpha_sigma = 0.0;   // standard deviation of alpha from the fit, each line's points
+                              // counted as independent ones by their residuals' correlation
   double alpha2_sigma = 0.0;
   Vec2 center_sigma_px = Vec2::Zero();
   std::vector<LineFit> lines;  // parallel to the input lines

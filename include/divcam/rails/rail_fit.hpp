@@ -79,6 +79,7 @@ class RailFitter {
   std::vector<model::Vec2> x_;
   std::vector<float> widths_;
   std::vector<std::pair<double, double>> along_;  // (position along the rail, residual)
+  std::vector<double> ordered_;                   // the residuals in that order
 };
 
 }  // namespace divcam::rails

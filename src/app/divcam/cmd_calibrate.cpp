@@ -38,6 +38,7 @@ nlohmann::json to_json(const calib::BoardCalibration& r, const std::string& foca
   nlohmann::json j{
       {"alpha", c.alpha},
       {"alpha_sigma", c.alpha_sigma},
+      {"birge_ratio", r.birge_ratio},
       {"c", c.c},
       {"alpha_hat", c.alpha_hat},
       {"center_px", {c.center_px.x(), c.center_px.y()}},
@@ -97,8 +98,11 @@ int run_calibrate(const CalibrateOptions& o) {
       for (const auto& line : seen.lines) points += line.points.size();
       std::fprintf(stderr, "%s frame %d: %zu tags (%d more in the undistorted view), %zu lines, %zu points, alpha %.5f, %s\n",
                    input.c_str(), seen.index, seen.tags.size(), seen.tags_redetected, seen.lines.size(), points,
-                   seen.alpha, seen.kept ? ("kept (+" + std::to_string(seen.new_cells) + " coverage cells)").c_str()
-                                         : "not kept (no board, or no new coverage)");
+                   seen.alpha,
+                   seen.kept ? ("kept (+" + std::to_string(seen.new_cells) + " coverage cells" +
+                                (seen.new_view ? ", a new view)" : ")"))
+                                   .c_str()
+                             : "not kept (no board lines, or the view of a kept frame)");
       if (seen.kept && points > report_points) {
         report_points = points;
         report_index = seen.index;
