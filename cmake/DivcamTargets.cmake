@@ -19,6 +19,11 @@ function(divcam_subsystem name)
   target_compile_definitions(divcam_${name} ${scope} DIVCAM_VERSION="${PROJECT_VERSION}")
 endfunction()
 
+# The real frames of the workspace (../shared/data/real beside the checkout); a clone
+# elsewhere names them with -DDIVCAM_REAL_DATA_DIR=... and the tests that need them say
+# they are skipped when they are not there.
+set(DIVCAM_REAL_DATA_DIR "${PROJECT_SOURCE_DIR}/../shared/data/real" CACHE PATH "folder of the real test frames")
+
 # divcam_tests(NAME [DEPS target...])
 # Builds tests/NAME/*.cpp into test_NAME and registers every GoogleTest case with ctest.
 function(divcam_tests name)
@@ -33,6 +38,7 @@ function(divcam_tests name)
   target_link_libraries(test_${name} PRIVATE divcam_${name} ${ARG_DEPS} GTest::gtest GTest::gtest_main)
   target_compile_definitions(test_${name} PRIVATE
     DIVCAM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-    DIVCAM_BINARY_DIR="${CMAKE_BINARY_DIR}")
+    DIVCAM_BINARY_DIR="${CMAKE_BINARY_DIR}"
+    DIVCAM_REAL_DATA_DIR="${DIVCAM_REAL_DATA_DIR}")
   gtest_discover_tests(test_${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ${name})
 endfunction()

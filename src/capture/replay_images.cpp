@@ -25,8 +25,7 @@ class ImageReplay final : public ReplaySource {
  protected:
   bool next_frame(image::Frame& out) override {
     for (; index_ < paths_.size(); ++index_) {
-      // ANYCOLOR keeps grey images grey (GREY frames) and gives BGR for the rest.
-      const cv::Mat decoded = cv::imread(paths_[index_], cv::IMREAD_ANYCOLOR);
+      const cv::Mat decoded = read_8bit(paths_[index_]);
       if (decoded.empty()) {
         spdlog::warn("{}: cannot read the image {}; skipped", info().uri, paths_[index_]);
         count_corrupt();
@@ -43,8 +42,31 @@ class ImageReplay final : public ReplaySource {
   void rewind() override { index_ = 0; }
 
  private:
+  // 16-bit images scaled to 8 bits by the depth of their data, rounding (OpenCV would
+  // drop the low byte). PNG stores n-bit samples scaled to the full 16 bits (TUM-VI's
+  // 12-bit data as multiples of 16), but machine-vision drivers often write 12-bit data
+  // unscaled into the low bits, which >> 8 turns black (levels 0..15): an image with no
+  // sample above 4095 is read as such data. (A full-range image that dark would be black
+  // in 8 bits anyway.) Other depths are converted as OpenCV does. ANYCOLOR keeps grey
+  // images grey (GREY frames) and gives BGR for the rest.
+  cv::Mat read_8bit(const std::string& path) {
+    cv::Mat image = cv::imread(path, cv::IMREAD_ANYCOLOR | cv::IMREAD_ANYDEPTH);
+    if (image.empty() || image.depth() == CV_8U) return image;
+    if (image.depth() != CV_16U) return cv::imread(path, cv::IMREAD_ANYCOLOR);
+    double max = 0.0;
+    cv::minMaxLoc(image.reshape(1), nullptr, &max);
+    const bool low_12_bits = max <= 4095.0;
+    if (low_12_bits && !said_12_bit_) {
+      spdlog::info("{}: 16-bit with no sample above 4095, read as 12-bit data", path);
+      said_12_bit_ = true;
+    }
+    image.convertTo(image, CV_8U, 255.0 / (low_12_bits ? 4095.0 : 65535.0));
+    return image;
+  }
+
   std::vector<std::string> paths_;
   std::size_t index_ = 0;
+  bool said_12_bit_ = false;
 };
 
 bool is_image_file(const std::filesystem::path& path) {

@@ -100,6 +100,12 @@ FrameWriter::~FrameWriter() {
 void FrameWriter::write(const SynthFrame& frame) {
   if (closed_) throw Error("frame writer for '" + path_ + "' is closed");
   if (written_ >= frames_) throw Error("frame writer for '" + path_ + "' got more frames than announced");
+  if (frame.image.depth() != CV_8U) {
+    const std::string ext = lower_extension(path_);
+    if (kind_ != Kind::image || format_ || (ext != ".png" && ext != ".tif" && ext != ".tiff"))
+      throw Error("output '" + path_ +
+                  "': frames of more than 8 bits need a .png or .tiff image without a pixel format");
+  }
   nlohmann::json truth = frame.truth;
   if (format_) truth["pixel_format"] = image::name(*format_);
   const int jpeg_quality = frame.truth.value("/effects/jpeg_quality"_json_pointer, 0);

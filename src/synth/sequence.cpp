@@ -4,6 +4,7 @@
 #include <cmath>
 #include <numbers>
 #include <string>
+#include <tuple>
 
 #include "divcam/core/error.hpp"
 #include "divcam/synth/truth_json.hpp"
@@ -41,6 +42,13 @@ std::pair<double, double> pair(std::string_view key, std::string_view text, char
   return {number(key, text.substr(0, split)), number(key, text.substr(split + 1))};
 }
 
+// "A" or "A,DEGREES" (0 degrees when left out) -> (A, radians).
+std::pair<double, double> with_angle(std::string_view key, std::string_view text) {
+  if (text.find(',') == std::string_view::npos) return {number(key, text), 0.0};
+  const auto [a, degrees] = pair(key, text, ',');
+  return {a, degrees * kDegree};
+}
+
 bool flag(std::string_view key, std::string_view text) {
   if (text == "1" || text == "true" || text == "yes") return true;
   if (text == "0" || text == "false" || text == "no") return false;
@@ -58,6 +66,7 @@ void SynthSettings::validate() const {
   if (!(std::abs(speed) <= 100.0)) throw Error("speed " + std::to_string(speed) + ": must be within +-100 m/s");
   if (!(motion_period >= 0.0 && motion_period <= 3600.0))
     throw Error("motion period " + std::to_string(motion_period) + ": must be in [0, 3600] seconds");
+  occlusion.validate();
   if (scene == SceneKind::board) {
     board::validate(board);
     if (!(coverage > 0.0 && coverage <= 10.0))
@@ -65,6 +74,7 @@ void SynthSettings::validate() const {
   } else {
     rails.validate();
     view.pose();  // checks the pitch
+    if (occlusion.fraction > 0.0) throw Error("occlusion needs a board scene");
   }
 }
 
@@ -83,7 +93,7 @@ SynthFrame render_frame(const SynthSettings& s, int index) {
                                   s.board_yaw + 0.35 * swing * wave(t, period(4.0, 1)),
                                   s.board_pitch + 0.25 * swing * wave(t, period(5.3, 2), 1.0),
                                   s.board_roll + 0.15 * swing * wave(t, period(7.1, 3), 2.0));
-    BoardRendering r = render_board(s.camera, board, pose, s.effects, s.render);
+    BoardRendering r = render_board(s.camera, board, pose, s.effects, s.render, {}, s.occlusion);
     frame.image = std::move(r.image);
     frame.truth = to_json(r.truth);
   } else {
@@ -103,6 +113,8 @@ SynthFrame render_frame(const SynthSettings& s, int index) {
     frame.truth = to_json(r.truth);
   }
   frame.truth["effects"] = to_json(s.effects);
+  const cv::Vec3d light = light_gain_plane(s.effects, s.camera.width, s.camera.height);
+  frame.truth["effects"]["light_gain_plane"] = {light[0], light[1], light[2]};
   frame.truth["render"] = {{"supersampling", s.render.supersampling}, {"adaptive", s.render.adaptive},
                            {"colour", s.render.colour}};
   frame.truth["frame"] = {{"index", index}, {"time_s", t}, {"motion", s.motion}, {"motion_period_s", s.motion_period}};
@@ -163,6 +175,10 @@ void apply_setting(SynthSettings& s, std::string_view key, std::string_view valu
     s.effects.noise_sigma = number(key, value);
   } else if (key == "blur") {
     s.effects.blur_sigma = number(key, value);
+  } else if (key == "motion_blur") {
+    std::tie(s.effects.motion_blur_length, s.effects.motion_blur_angle) = with_angle(key, value);
+  } else if (key == "light_ramp") {
+    std::tie(s.effects.light_ramp, s.effects.light_ramp_angle) = with_angle(key, value);
   } else if (key == "vignetting") {
     s.effects.vignetting = number(key, value);
   } else if (key == "jpeg") {
@@ -184,8 +200,8 @@ void apply_setting(SynthSettings& s, std::string_view key, std::string_view valu
   } else {
     throw Error("unknown synth setting '" + std::string(key) +
                 "' (allowed: size, c, alpha, brown, iterated, offset, board, style, coverage, yaw, pitch, roll, "
-                "distance, gauge, view, height, lateral, noise, blur, vignetting, jpeg, exposure, seed, "
-                "supersampling, colour, motion, fps, speed)");
+                "distance, gauge, view, height, lateral, noise, blur, motion_blur, light_ramp, vignetting, jpeg, "
+                "exposure, seed, supersampling, colour, motion, fps, speed)");
   }
 }
 

@@ -1,5 +1,7 @@
 #include "divcam/synth/truth_json.hpp"
 
+#include <algorithm>
+
 namespace divcam::synth {
 namespace {
 
@@ -36,8 +38,19 @@ json to_json(const Camera& camera) {
 }
 
 json to_json(const Effects& e) {
-  return {{"exposure", e.exposure},     {"vignetting", e.vignetting},     {"blur_sigma", e.blur_sigma},
-          {"noise_sigma", e.noise_sigma}, {"jpeg_quality", e.jpeg_quality}, {"seed", e.seed}};
+  return {{"exposure", e.exposure},
+          {"light_ramp", e.light_ramp},
+          {"light_ramp_angle_rad", e.light_ramp_angle},
+          {"vignetting", e.vignetting},
+          {"motion_blur_length", e.motion_blur_length},
+          {"motion_blur_angle_rad", e.motion_blur_angle},
+          {"blur_sigma", e.blur_sigma},
+          {"noise_sigma", e.noise_sigma},
+          {"bit_depth", e.bit_depth},
+          {"full_scale", e.full_scale()},
+          {"sample_step", e.sample_step()},
+          {"jpeg_quality", e.jpeg_quality},
+          {"seed", e.seed}};
 }
 
 json to_json(const ImageLine& line) {
@@ -55,7 +68,12 @@ json to_json(const BoardTruth& truth) {
       corners.push_back(optional_vec(tag.corners_px[k]));
       camera_corners.push_back(vec(tag.corners_camera[k]));
     }
-    tags.push_back({{"id", tag.id}, {"corners_px", corners}, {"corners_camera", camera_corners}, {"in_image", tag.in_image}});
+    tags.push_back({{"id", tag.id},
+                    {"corners_px", corners},
+                    {"corners_camera", camera_corners},
+                    {"in_image", tag.in_image},
+                    {"occluded", tag.occluded},
+                    {"occluded_share", tag.occluded_share}});
   }
   json lines = json::array();
   for (const LineTruth& line : truth.lines) {
@@ -63,8 +81,28 @@ json to_json(const BoardTruth& truth) {
     j["axis"] = line.axis == board::BoardLine::Axis::row ? "row" : "column";
     j["index"] = line.index;
     j["far_edge"] = line.far_edge;
+    j["occluded"] = line.occluded;
+    j["occluded_share"] = line.occluded_share;
     lines.push_back(j);
   }
+  json occlusion{{"fraction", truth.occlusion.fraction}, {"side", name(truth.occlusion.side)}};
+  auto count = [&](bool TagTruth::*flag) {
+    return std::count_if(truth.tags.begin(), truth.tags.end(), [&](const TagTruth& t) { return t.*flag; });
+  };
+  occlusion["tags_in_image"] = count(&TagTruth::in_image);
+  occlusion["tags_occluded"] = count(&TagTruth::occluded);
+  occlusion["occluder"] = nullptr;
+  if (const auto& o = truth.occluder)
+    occlusion["occluder"] = {{"shape", "ellipse"},
+                             {"centre_px", vec(o->centre)},
+                             {"axis", vec(o->axis)},
+                             {"reach_px", o->reach},
+                             {"half_width_px", o->half_width},
+                             {"soft_edge_px", o->soft_edge},
+                             {"inside",
+                              "|((p - centre_px).axis / reach_px, (p - centre_px).normal / half_width_px)| < 1, "
+                              "normal = (-axis[1], axis[0])"},
+                             {"coverage", "0 on the outline, rising linearly to 1 at soft_edge_px inside"}};
   return {{"scene", "board"},
           {"camera", to_json(truth.camera)},
           {"board",
@@ -82,7 +120,8 @@ json to_json(const BoardTruth& truth) {
           {"white_level", truth.white_level},
           {"corner_order", "bottom-left, bottom-right, top-right, top-left (board.hpp)"},
           {"tags", tags},
-          {"lines", lines}};
+          {"lines", lines},
+          {"occlusion", occlusion}};
 }
 
 json to_json(const RailsTruth& truth) {

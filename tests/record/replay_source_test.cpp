@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <filesystem>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
@@ -148,6 +149,56 @@ TEST(ReplaySource, ImageGlobsAndDirectoriesReplayInNameOrder) {
       EXPECT_EQ(read[i].info.sequence, i);
     }
   }
+}
+
+// 16-bit PNGs reach the pipeline as 8 bits scaled by the depth of their data, rounded:
+// 12-bit samples x 16 (as TUM-VI's), full 16-bit, and 12-bit data in the low bits.
+TEST(ReplaySource, SixteenBitImagesAreScaledByTheDepthOfTheirData) {
+  const auto dir = test::scratch_dir();
+  cv::Mat twelve(16, 256, CV_16UC1);  // every 12-bit level once
+  for (int i = 0; i < 4096; ++i) twelve.at<std::uint16_t>(i / 256, i % 256) = static_cast<std::uint16_t>(i);
+  // The same levels as 12 bits x 16, as 16 bits (the 12 repeated in the low bits), as 12
+  // bits in the low bits.
+  const std::pair<const char*, cv::Mat> cases[] = {
+      {"high12.png", twelve * 16}, {"full16.png", twelve * 16 + twelve / 256}, {"low12.png", twelve}};
+  for (const auto& [name, stored] : cases) {
+    cv::imwrite((dir / name).string(), stored);
+    const auto read = read_all(*open_source((dir / name).string()));
+    ASSERT_EQ(read.size(), 1u) << name;
+    ASSERT_EQ(read[0].format(), image::PixelFormat::GREY) << name;
+    const cv::Mat grey = image::wrap(read[0].view());
+    // Each level's exact 8-bit value, rounded (12 bits x 16 fall 1/4096 short of full
+    // scale; dropping the low byte would be up to a level off, or black for low12).
+    for (int i = 0; i < 4096; ++i)
+      ASSERT_NEAR(grey.at<std::uint8_t>(i / 256, i % 256), i * 255.0 / 4095.0, 0.56) << name << " level " << i;
+  }
+  // Colour too: BGR24 scaled alike.
+  cv::Mat bgr;
+  cv::merge(std::vector<cv::Mat>{twelve * 16, twelve * 8, twelve * 4}, bgr);
+  cv::imwrite((dir / "colour16.png").string(), bgr);
+  const auto colour = read_all(*open_source((dir / "colour16.png").string()));
+  ASSERT_EQ(colour.size(), 1u);
+  EXPECT_EQ(colour[0].format(), image::PixelFormat::BGR24);
+  // 65520, 32760, 16380 of 65535.
+  EXPECT_EQ(image::wrap(colour[0].view()).at<cv::Vec3b>(15, 255), cv::Vec3b(255, 127, 64));
+}
+
+// TUM-VI's fisheye frames: 16-bit PNGs of 12-bit data x 16. Read as 8 bits of the same
+// picture: not dark, and white only where the 12-bit level rounds to 255 (4088 and up).
+TEST(ReplaySource, RealSixteenBitFramesReadAsTheirPicture) {
+  const std::string path = std::string(DIVCAM_REAL_DATA_DIR) + "/tumvi_fisheye_aprilgrid/TUM_VI.png";
+  if (!std::filesystem::exists(path))
+    GTEST_SKIP() << path << " is not there (configure with -DDIVCAM_REAL_DATA_DIR=...)";
+  const cv::Mat raw = cv::imread(path, cv::IMREAD_UNCHANGED);
+  ASSERT_EQ(raw.type(), CV_16UC1);
+  const auto read = read_all(*open_source(path));
+  ASSERT_EQ(read.size(), 1u);
+  ASSERT_EQ(read[0].format(), image::PixelFormat::GREY);
+  cv::Mat expected;
+  raw.convertTo(expected, CV_8U, 255.0 / 65535.0);
+  EXPECT_EQ(cv::norm(image::wrap(read[0].view()), expected, cv::NORM_INF), 0.0);
+  EXPECT_GT(cv::mean(expected)[0], 40.0);
+  EXPECT_EQ(cv::countNonZero(expected == 255), cv::countNonZero(raw >= 4088 * 16));
 }
 
 TEST(ReplaySource, ASingleImageIsOneFrameOrLoopsForever) {

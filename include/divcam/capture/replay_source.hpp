@@ -70,7 +70,9 @@ inline constexpr double kImageSequenceFps = 30.0;
 std::unique_ptr<FrameSource> open_mcap_replay(const std::string& path, const SourceOptions& options);
 // Anything cv::VideoCapture opens; frames are BGR24, timestamps from the frame rate.
 std::unique_ptr<FrameSource> open_video_replay(const std::string& path, const SourceOptions& options);
-// Images in this order (GREY or BGR24 as stored), each one frame.
+// Images in this order (GREY or BGR24 as stored), each one frame. 16-bit images are
+// scaled to 8 bits by the depth of their data: full 16 bits, or 12 bits when no sample
+// exceeds 4095 (12-bit data in the low bits, as machine-vision drivers write it).
 std::unique_ptr<FrameSource> open_image_replay(const std::string& uri, std::vector<std::string> paths,
                                                const SourceOptions& options);
 

@@ -33,7 +33,9 @@ class FrameWriter {
   FrameWriter(const FrameWriter&) = delete;
   FrameWriter& operator=(const FrameWriter&) = delete;
 
-  // Writes the image and records (or, for images, writes) its truth.
+  // Writes the image and records (or, for images, writes) its truth. Frames of more than
+  // 8 bits (CV_16U) go only to .png and .tiff images (the other writers would clip them to
+  // 8 bits); anything else throws divcam::Error.
   void write(const SynthFrame& frame);
   // Writes the truth of a video or raw output and closes it (also done by the destructor,
   // which does not throw).

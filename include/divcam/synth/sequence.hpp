@@ -25,6 +25,7 @@ struct SynthSettings {
   double board_yaw = 0.35;
   double board_pitch = -0.25;
   double board_roll = 0.08;
+  Occlusion occlusion;  // a hand or arm in front of the board (board_scene.hpp)
   // Rails scenes.
   RailsSpec rails;
   RailsView view = RailsView::cab();
@@ -39,12 +40,12 @@ struct SynthSettings {
   // so that a loop of period * fps frames repeats without a seam.
   double motion_period = 0.0;
 
-  // Throws divcam::Error for any invalid part.
+  // Throws divcam::Error for any invalid part (occlusion needs a board scene).
   void validate() const;
 };
 
 struct SynthFrame {
-  cv::Mat image;          // CV_8UC1, or CV_8UC3 with render.colour
+  cv::Mat image;          // CV_8UC1, or CV_8UC3 with render.colour (CV_16U above 8 bits)
   nlohmann::json truth;   // every parameter and the scene's truth (truth_json.hpp)
 };
 
@@ -54,8 +55,9 @@ SynthFrame render_frame(const SynthSettings& settings, int index = 0);
 // Sets one setting from text, as in "synth:rails?alpha=-0.2&distance=4.5": keys size
 // (WxH), c, alpha, brown (K1,K2), iterated (A1,A2), offset (DX,DY), board (a tags:/kalibr:
 // spec), style, coverage, yaw, pitch, roll (degrees; the board's or the rails camera's),
-// distance, gauge, view (cab|pole), height, lateral, noise, blur, vignetting, jpeg,
-// exposure, seed, supersampling, colour (0|1), motion (0|1), fps, speed.
+// distance, gauge, view (cab|pole), height, lateral, noise, blur, motion_blur (L or
+// L,DEGREES), light_ramp (R or R,DEGREES), vignetting, jpeg, exposure, seed,
+// supersampling, colour (0|1), motion (0|1), fps, speed.
 // Throws divcam::Error naming the key and the allowed values.
 void apply_setting(SynthSettings& settings, std::string_view key, std::string_view value);
 

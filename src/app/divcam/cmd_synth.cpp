@@ -1,5 +1,6 @@
 // `divcam synth board|rails`: renders synthetic camera images with exact ground truth
 // (a JSON file beside every output).
+#include <charconv>
 #include <cmath>
 #include <iostream>
 #include <memory>
@@ -34,12 +35,14 @@ struct SynthOptions {
   std::string family;
   double coverage = 0.7;
   std::optional<double> yaw, pitch, roll;  // degrees
+  std::string occlude;                     // FRACTION[,SIDE]
   // rails
   double distance = 4.5, gauge = 1.5;
   std::string view = "cab";
   std::optional<double> height, lateral;
   // effects and output
   synth::Effects effects;
+  std::vector<double> motion_blur, light_ramp;  // L[,DEGREES], R[,DEGREES]
   int supersampling = 4;
   bool colour = false, motion = false, json = false;
   int frames = 1;
@@ -51,6 +54,28 @@ template <typename T>
 std::vector<T> exactly_two(const std::vector<T>& values, const char* what) {
   if (values.size() != 2) throw Error(std::string(what) + " takes two numbers");
   return values;
+}
+
+// "A[,DEGREES]" (CLI11 has split and parsed it) -> A and radians.
+void set_with_angle(const std::vector<double>& values, double& value, double& angle) {
+  if (values.empty()) return;
+  value = values[0];
+  angle = values.size() > 1 ? values[1] * kDegree : 0.0;
+}
+
+synth::Occlusion parse_occlusion(const std::string& text) {
+  const auto comma = text.find(',');
+  const std::string fraction = text.substr(0, comma);
+  synth::Occlusion occlusion;
+  const auto [end, ec] = std::from_chars(fraction.data(), fraction.data() + fraction.size(), occlusion.fraction);
+  if (ec != std::errc() || end != fraction.data() + fraction.size())
+    throw Error("--occlude '" + text + "': expected FRACTION[,SIDE], e.g. 0.3,right");
+  if (comma != std::string::npos) {
+    const auto side = synth::parse_side(text.substr(comma + 1));
+    if (!side) throw Error("--occlude side '" + text.substr(comma + 1) + "': expected left, right, top or bottom");
+    occlusion.side = *side;
+  }
+  return occlusion;
 }
 
 synth::SynthSettings settings_from(const SynthOptions& o) {
@@ -102,6 +127,7 @@ synth::SynthSettings settings_from(const SynthOptions& o) {
   if (o.yaw) s.board_yaw = *o.yaw * kDegree;
   if (o.pitch) s.board_pitch = *o.pitch * kDegree;
   if (o.roll) s.board_roll = *o.roll * kDegree;
+  if (!o.occlude.empty()) s.occlusion = parse_occlusion(o.occlude);
   // The rails.
   s.rails.track_distance = o.distance;
   s.rails.gauge = o.gauge;
@@ -120,6 +146,8 @@ synth::SynthSettings settings_from(const SynthOptions& o) {
   if (o.height) s.view.height = *o.height;
   if (o.lateral) s.view.lateral = *o.lateral;
   s.effects = o.effects;
+  set_with_angle(o.motion_blur, s.effects.motion_blur_length, s.effects.motion_blur_angle);
+  set_with_angle(o.light_ramp, s.effects.light_ramp, s.effects.light_ramp_angle);
   s.render.supersampling = o.supersampling;
   s.render.colour = o.colour;
   s.motion = o.motion || o.frames > 1;
@@ -182,10 +210,25 @@ const CommandRegistration registration{
       app.add_option("--view", o->view, "rails: cab or pole")->capture_default_str();
       app.add_option("--height", o->height, "rails: camera height in metres");
       app.add_option("--lateral", o->lateral, "rails: camera x across the tracks in metres");
-      app.add_option("--noise", o->effects.noise_sigma, "Gaussian noise sigma in grey levels");
+      app.add_option("--occlude", o->occlude,
+                     "board: FRACTION[,SIDE]: a hand or arm reaching in from SIDE (left, right, top, bottom; "
+                     "default left) covers this share of the tags in the image");
+      app.add_option("--noise", o->effects.noise_sigma, "Gaussian noise sigma in (8-bit) grey levels");
       app.add_option("--blur", o->effects.blur_sigma, "Gaussian blur sigma in pixels");
+      app.add_option("--motion-blur", o->motion_blur,
+                     "L[,DEGREES]: linear motion blur along L pixels at this angle (0: to the right, 90: down)")
+          ->expected(1, 2)
+          ->delimiter(',');
+      app.add_option("--light-ramp", o->light_ramp,
+                     "R[,DEGREES]: uneven light, brightest side R times the darkest, growing towards this angle "
+                     "(0: right, 90: down)")
+          ->expected(1, 2)
+          ->delimiter(',');
       app.add_option("--vignetting", o->effects.vignetting, "fall-off at the image corners (0..1)");
-      app.add_option("--jpeg-quality", o->effects.jpeg_quality, "JPEG round trip at this quality (0: none)");
+      app.add_option("--bit-depth", o->effects.bit_depth,
+                     "8; 12: 16-bit PNG of 12-bit samples x 16 (machine-vision style); 16: full-range 16-bit PNG")
+          ->capture_default_str();
+      app.add_option("--jpeg-quality", o->effects.jpeg_quality, "JPEG round trip at this quality (0: none), 8 bits");
       app.add_option("--exposure", o->effects.exposure, "gain")->capture_default_str();
       app.add_option("--seed", o->effects.seed, "noise seed")->capture_default_str();
       app.add_option("--supersampling", o->supersampling, "N: N x N samples per pixel")->capture_default_str();
@@ -194,7 +237,7 @@ const CommandRegistration registration{
       app.add_option("--frames", o->frames, "number of frames (a motion sequence when > 1)")->capture_default_str();
       app.add_option("--fps", o->fps, "frames per second of the sequence")->capture_default_str();
       app.add_option("--speed", o->speed, "rails: driving speed in m/s")->capture_default_str();
-      app.add_flag("--motion", o->motion, "apply the motion even for one frame");
+      app.add_flag("--motion", o->motion, "apply the sequence's motion even for one frame (not --motion-blur)");
       app.add_flag("--json", o->json, "print a JSON summary line");
       return [o] { return run_synth(*o); };
     }};
