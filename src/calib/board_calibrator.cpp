@@ -406,7 +406,10 @@ BoardCalibration BoardCalibrator::solve() const {
   if (fitted >= 3) out.birge_ratio = std::max(1.0, std::sqrt(chi2 / (fitted - 1)));
 
   const double alpha_sigma = out.birge_ratio * one.alpha_sigma;
-  if (!(alpha_sigma <= options_.max_alpha_sigma) && one.alpha_sigma <= options_.max_alpha_sigma) {
+  // Frames scattering by more than 3 times their sigmas disagree: the lens or the edges,
+  // not the board's placement, limit alpha.
+  constexpr double kDisagreeingFrames = 3.0;
+  if (!(alpha_sigma <= options_.max_alpha_sigma) && out.birge_ratio > kDisagreeingFrames) {
     std::ostringstream text;
     text << "the frames disagree: their own alphas scatter " << out.birge_ratio
          << " times their sigmas about alpha = " << one.lens.alpha << ", so sigma(alpha) = " << alpha_sigma << " > "

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <opencv2/aruco.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "divcam/board/family.hpp"
@@ -112,18 +113,44 @@ void TagDetector::detect_pass(const cv::Mat& image, double scale, const Vec2& or
   apriltag_detections_destroy(detections);
 }
 
+void TagDetector::detect_aruco(const cv::Mat& grey, std::vector<TagDetection>& found) const {
+  if (spec_.family != board::TagFamily::tag36h11) return;  // aruco has no tagStandard41h12
+  const auto dictionary = cv::aruco::getPredefinedDictionary(cv::aruco::DICT_APRILTAG_36h11);
+  const auto parameters = cv::aruco::DetectorParameters::create();
+  parameters->markerBorderBits = spec_.style == board::BoardStyle::kalibr ? 2 : 1;
+  parameters->cornerRefinementMethod = cv::aruco::CORNER_REFINE_NONE;  // seeds only
+  std::vector<int> ids;
+  std::vector<std::vector<cv::Point2f>> corners;
+  cv::aruco::detectMarkers(grey, dictionary, corners, ids, parameters);
+  for (std::size_t i = 0; i < ids.size(); ++i) {
+    if (ids[i] < spec_.first_id || ids[i] >= spec_.first_id + spec_.rows * spec_.cols) continue;
+    TagDetection t;
+    t.id = ids[i];
+    // aruco's first corner is apriltag's second, and both go round the other way.
+    constexpr std::array<std::size_t, 4> kFromAruco{1, 0, 3, 2};
+    for (std::size_t k = 0; k < 4; ++k) t.corners[k] = {corners[i][kFromAruco[k]].x, corners[i][kFromAruco[k]].y};
+    found.push_back(t);
+  }
+}
+
 std::vector<TagDetection> TagDetector::consistent(const cv::Mat& grey, std::vector<TagDetection> found) const {
   // Of several detections of one id (several passes) the one with the largest margin, of
   // those that show the board's print of the tag.
   std::map<int, TagDetection> best;
+  std::map<int, int> mismatches;
   for (const auto& t : found) {
     const board::TagPattern& pattern = board_.pattern(static_cast<std::size_t>(t.id - spec_.first_id));
-    // Blur greys some lone cells of small tags (up to 2 of tag36h11's 140 in the real
-    // photographs tried); a standard tag read as a Kalibr one differs in 10 to 25.
-    const int allowed = options_.max_hamming + (pattern.cells + 2) * (pattern.cells + 2) / 24;
-    if (pattern_mismatches(grey, t, pattern) > allowed) continue;
+    // Blur greys lone cells of small tags, and a fisheye bends a tag's outer cells away
+    // from its corners' homography (up to 10 of tag36h11's 140 in the real photographs
+    // tried); a standard tag read as a Kalibr one differs in 10 to 25 and is then alone.
+    const int allowed = options_.max_hamming + (pattern.cells + 2) * (pattern.cells + 2) / 12;
+    const int wrong = pattern_mismatches(grey, t, pattern);
+    if (wrong > allowed) continue;
     auto [it, inserted] = best.emplace(t.id, t);
-    if (!inserted && t.margin > it->second.margin) it->second = t;
+    if (inserted || t.margin > it->second.margin) {
+      it->second = t;
+      mismatches[t.id] = wrong;
+    }
   }
   // Each tag's homography (tag-local board coordinates -> pixels) predicts the centres of
   // its 8 grid neighbours; a tag that disagrees with every neighbour found is dropped.
@@ -150,7 +177,9 @@ std::vector<TagDetection> TagDetector::consistent(const cv::Mat& grey, std::vect
         const double error = (predicted.hnormalized() - centre(n->second)).norm();
         agree += error < kNeighbourTolerance * std::max(side_px(t), side_px(n->second));
       }
-    if (neighbours == 0 || agree > 0) out.push_back(t);
+    // A tag must agree with a neighbour; a lone one is believed only where its bits and
+    // cells are all as printed.
+    if (agree > 0 || (neighbours == 0 && t.hamming == 0 && mismatches[id] <= options_.max_hamming)) out.push_back(t);
   }
   return out;
 }
@@ -162,6 +191,7 @@ std::vector<TagDetection> TagDetector::detect(const cv::Mat& grey) const {
   const bool kalibr = spec_.style == board::BoardStyle::kalibr;
   std::vector<TagDetection> found;
   detect_pass(grey, 1.0, {0, 0}, found);
+  detect_aruco(grey, found);
   cv::Mat separated;
   if (kalibr) {
     cv::dilate(grey, separated, cv::Mat::ones(3, 3, CV_8U));

@@ -1,1 +1,1 @@
-divcam_tests(calib DEPS divcam_synth opencv_imgcodecs)
+divcam_tests(calib DEPS divcam_synth opencv_imgcodecs opencv_aruco)

@@ -53,7 +53,8 @@ struct TagDetectorOptions {
 // corners, so where the print is sharp the white gaps around a tag are four separate
 // regions and apriltag's segmentation never sees the tag's border as one quad; where blur
 // has already opened the corners the dilation would erase 2-3 px cells instead. Small tags
-// are searched again at twice the resolution. The passes are merged by id; a detection
+// are searched again at twice the resolution, and OpenCV's aruco adds what its own
+// segmentation finds (tag36h11 only). The passes are merged by id; a detection
 // whose cells, border and surrounding white do not show the board's print of its tag, and
 // a tag that disagrees with all of its detected grid neighbours (each tag's own corners
 // predict where its neighbours are), are dropped as misdecodes.
@@ -74,6 +75,9 @@ class TagDetector {
   // times; the corners are mapped back into the image.
   void detect_pass(const cv::Mat& image, double scale, const model::Vec2& origin,
                    std::vector<TagDetection>& found) const;
+  // OpenCV's aruco detector (its tag36h11 dictionary): its contour-based segmentation finds
+  // tags apriltag misses on strongly curved or rotated views, and the other way round.
+  void detect_aruco(const cv::Mat& grey, std::vector<TagDetection>& found) const;
   std::vector<TagDetection> consistent(const cv::Mat& grey, std::vector<TagDetection> found) const;
 
   board::BoardSpec spec_;

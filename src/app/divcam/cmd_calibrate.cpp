@@ -96,13 +96,14 @@ int run_calibrate(const CalibrateOptions& o) {
       const calib::FrameObservation& seen = calibrator.add_frame(grey);
       std::size_t points = 0;
       for (const auto& line : seen.lines) points += line.points.size();
-      std::fprintf(stderr, "%s frame %d: %zu tags (%d more in the undistorted view), %zu lines, %zu points, alpha %.5f, %s\n",
+      const std::string kept =
+          seen.kept ? "kept (+" + std::to_string(seen.new_cells) + " coverage cells" + (seen.new_view ? ", a new view)" : ")")
+                    : "not kept (no board lines, or the view of a kept frame)";
+      std::fprintf(stderr,
+                   "%s frame %d: %zu tags (%d more in the undistorted view), %zu lines, %zu points, edge width %.2f px, "
+                   "alpha %.5f +- %.5f, %s\n",
                    input.c_str(), seen.index, seen.tags.size(), seen.tags_redetected, seen.lines.size(), points,
-                   seen.alpha,
-                   seen.kept ? ("kept (+" + std::to_string(seen.new_cells) + " coverage cells" +
-                                (seen.new_view ? ", a new view)" : ")"))
-                                   .c_str()
-                             : "not kept (no board lines, or the view of a kept frame)");
+                   seen.edge_width_px, seen.alpha, seen.alpha_sigma, kept.c_str());
       if (seen.kept && points > report_points) {
         report_points = points;
         report_index = seen.index;
