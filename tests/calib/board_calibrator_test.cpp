@@ -5,7 +5,9 @@
 
 #include <gtest/gtest.h>
 
+#include <numbers>
 #include <random>
+#include <tuple>
 
 #include "divcam/board/board.hpp"
 #include "divcam/core/error.hpp"
@@ -22,15 +24,17 @@ struct Shot {
   double yaw = 0.3, pitch = 0.2, roll = 0.1;
   double noise = 2.0;
   std::uint64_t seed = 1;
+  synth::Effects effects{};      // what a real camera adds, besides the noise above
+  synth::Occlusion occlusion{};  // a hand over part of the board
 };
 
 synth::BoardRendering render(const Shot& s) {
   const board::Board board(s.spec);
   const synth::Pose pose = synth::frame_board(s.camera, board, s.coverage, s.yaw, s.pitch, s.roll);
-  synth::Effects effects;
+  synth::Effects effects = s.effects;
   effects.noise_sigma = s.noise;
   effects.seed = s.seed;
-  return synth::render_board(s.camera, board, pose, effects);
+  return synth::render_board(s.camera, board, pose, effects, {}, {}, s.occlusion);
 }
 
 BoardCalibration calibrate(const Shot& s, const CalibratorOptions& options = {}) {
@@ -85,6 +89,62 @@ TEST(BoardCalibrator, RecoversAlphaAndFocalLengthOnBothStyles) {
 // Sampled edge points lie on the true distorted board lines: the distance of each point
 // to the exact circle of its line (Sec. 4.2, from the renderer's forward truth) is
 // small and unbiased.
+// Issue 14's example: a Kalibr board photographed as ordinary cameras do (752x480, blur
+// 0.8 px, noise 3, turned 15 and 10 degrees) gives its 24 lines and alpha within 0.002;
+// so does 1280x720 at a blur of 1.2 px.
+TEST(BoardCalibrator, BlurredBoardsGiveEveryLine) {
+  for (const auto& [width, height, blur] : {std::tuple{752, 480, 0.8}, std::tuple{1280, 720, 1.2}}) {
+    Shot s;
+    s.camera.width = width;
+    s.camera.height = height;
+    s.camera.lens = synth::DivisionLens{-0.3};
+    s.coverage = 0.7;
+    s.yaw = 15.0 * std::numbers::pi / 180.0;
+    s.pitch = 10.0 * std::numbers::pi / 180.0;
+    s.roll = 0.0;
+    s.noise = 3.0;
+    s.effects.blur_sigma = blur;
+    const BoardCalibration r = calibrate(s);
+    SCOPED_TRACE(testing::Message() << width << "x" << height << " blur " << blur);
+    EXPECT_EQ(r.calibration.lines, 24);
+    EXPECT_NEAR(r.calibration.alpha, -0.3, 0.002);
+  }
+}
+
+// What real photographs add, one at a time, on both styles with cells of 3.5 px or more
+// and the board a third or more of the frame height: |alpha error| <= 0.002, and never
+// beyond 3 sigma.
+TEST(BoardCalibrator, HoldsUnderWhatRealCamerasAdd) {
+  struct Case {
+    const char* name;
+    double blur = 0.0;
+    int jpeg = 0;
+    double ramp = 1.0;
+    double motion = 0.0;
+    double occluded = 0.0;
+  };
+  const Case cases[] = {{"blur 1.5", 1.5}, {"jpeg 60", 0.5, 60}, {"light ramp 2:1", 0.5, 0, 2.0},
+                        {"motion 2 px", 0.5, 0, 1.0, 2.0}, {"hand over a quarter", 0.5, 0, 1.0, 0.0, 0.25}};
+  for (const char* board : {"kalibr:6x6:0.088:0.3", "tags:5x7:0.08:0.3"})
+    for (const Case& c : cases) {
+      Shot s;
+      s.spec = board::parse_board_spec(board);
+      s.camera.lens = synth::DivisionLens{-0.25};
+      s.coverage = 0.6;
+      s.effects.blur_sigma = c.blur;
+      s.effects.jpeg_quality = c.jpeg;
+      s.effects.light_ramp = c.ramp;
+      s.effects.motion_blur_length = c.motion;
+      s.effects.motion_blur_angle = 0.4;
+      s.occlusion.fraction = c.occluded;
+      const BoardCalibration r = calibrate(s);
+      SCOPED_TRACE(testing::Message() << board << ", " << c.name);
+      EXPECT_NEAR(r.calibration.alpha, -0.25, 0.002);
+      EXPECT_LE(std::abs(r.calibration.alpha + 0.25), 3.0 * r.calibration.alpha_sigma + 2e-4);
+      EXPECT_GE(r.calibration.lines, 2 * (s.spec.rows + s.spec.cols) - (c.occluded > 0.0 ? 4 : 0));
+    }
+}
+
 TEST(BoardCalibrator, EdgePointsLieOnTheTrueArcs) {
   Shot s;
   const double alpha = -0.3;
