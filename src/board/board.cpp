@@ -123,10 +123,20 @@ bool Board::corner_square_dark(const Vec2& p) const {
 bool Board::is_dark(const Vec2& p) const { return tag_cell_dark(p) || corner_square_dark(p); }
 
 double Board::uniform_run(const Vec2& p, const Vec2& direction, double limit) const {
-  const double step = cell_ / 16.0;
+  // Steps of a quarter cell (no black or white region of a board is narrower), then
+  // bisection of the step where the colour changes.
+  const double step = cell_ / 4.0;
   const bool dark = is_dark(p + 1e-3 * cell_ * direction);
-  for (double t = step; t < limit; t += step)
-    if (is_dark(p + t * direction) != dark) return t - 0.5 * step;
+  for (double lo = 0.0; lo < limit; lo += step) {
+    const double end = std::min(lo + step, limit);
+    if (is_dark(p + end * direction) == dark) continue;
+    double hi = end;
+    while (hi - lo > cell_ / 32.0) {
+      const double mid = 0.5 * (lo + hi);
+      (is_dark(p + mid * direction) == dark ? lo : hi) = mid;
+    }
+    return 0.5 * (lo + hi);
+  }
   return limit;
 }
 

@@ -299,7 +299,8 @@ const FrameObservation& BoardCalibrator::add_frame(const cv::Mat& grey) {
   for (int round = 1; round <= options_.max_rounds; ++round) {
     const model::Normalization norm(width_, height_, lens.center_px);
     const auto model = lens_model(lens);
-    if (!redetected && std::abs(lens.alpha) > kRedetectAlpha) {
+    const bool all_tags = static_cast<int>(frame.tags.size()) == board_.spec().rows * board_.spec().cols;
+    if (!redetected && !all_tags && std::abs(lens.alpha) > kRedetectAlpha) {
       redetected = true;
       const UndistortedView view = undistorted_view(grey, lens, norm);
       for (auto detection : detector_.detect(view.image)) {

@@ -192,8 +192,14 @@ std::vector<TagDetection> TagDetector::detect(const cv::Mat& grey) const {
   std::vector<TagDetection> found;
   detect_pass(grey, 1.0, {0, 0}, found);
   detect_aruco(grey, found);
-  cv::Mat separated;
-  if (kalibr) {
+  const auto all_found = [&] {
+    std::vector<int> ids;
+    for (const auto& t : found) ids.push_back(t.id);
+    std::sort(ids.begin(), ids.end());
+    return std::unique(ids.begin(), ids.end()) - ids.begin() == spec_.rows * spec_.cols;
+  };
+  if (kalibr && !all_found()) {
+    cv::Mat separated;
     cv::dilate(grey, separated, cv::Mat::ones(3, 3, CV_8U));
     detect_pass(separated, 1.0, {0, 0}, found);
   }

@@ -177,7 +177,7 @@ TEST(BoardLine, TagStandard41h12LinesHoldTheInnerSquareEdgesDarkOutside) {
 TEST(Board, UniformRunReachesTheNextTransition) {
   const Board board(parse_board_spec("kalibr:3x3:0.1:0.3"));
   const double cell = board.cell_size();
-  const double tolerance = cell / 16.0;
+  const double tolerance = cell / 32.0;
   const Vec2 bottom_mid(board.tags()[4].corners[0] + Vec2(4.5 * cell, 0.0));
   const TagPattern& pattern = board.pattern(4);
   int dark_cells = 0;  // up column 4 from the bottom row (row 0 of the pattern is the top)

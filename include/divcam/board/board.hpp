@@ -144,7 +144,7 @@ class Board {
   bool is_dark(const Vec2& p) const;
   // How far (metres, at most `limit`) from p along the unit `direction` the print keeps
   // the colour it has just past p: where the next black/white transition lies. Resolved
-  // to 1/16 cell; the edge sampling bounds its profiles with it.
+  // to 1/64 cell; the edge sampling bounds its profiles with it.
   double uniform_run(const Vec2& p, const Vec2& direction, double limit) const;
 
   // The corner squares of Kalibr boards (empty for standard): min and max corner.
