@@ -396,27 +396,30 @@ BoardCalibration BoardCalibrator::solve() const {
   FreeParams free;
   free.center = options_.estimate_center;
   const LensFit one = fit_lens(out.lines, width_, height_, lens_, free);
-  // The frames' own alphas about the joint one, against their sigmas.
-  double chi2 = 0.0;
-  int fitted = 0;
-  for (const auto& frame : frames_) {
-    if (!frame.kept || !(frame.alpha_sigma > 0.0)) continue;
-    chi2 += std::pow((frame.alpha - one.lens.alpha) / frame.alpha_sigma, 2);
-    ++fitted;
+  // The frames as independent measurements of alpha: the standard error of their mean.
+  std::vector<double> alphas;
+  for (const auto& frame : frames_)
+    if (frame.kept && frame.alpha_sigma > 0.0) alphas.push_back(frame.alpha);
+  if (alphas.size() >= 3) {
+    double mean = 0.0;
+    for (double a : alphas) mean += a;
+    mean /= static_cast<double>(alphas.size());
+    double sum_sq = 0.0;
+    for (double a : alphas) sum_sq += (a - mean) * (a - mean);
+    const double n = static_cast<double>(alphas.size());
+    out.frames_alpha_sigma = std::sqrt(sum_sq / (n - 1.0) / n);
   }
-  if (fitted >= 3) out.birge_ratio = std::max(1.0, std::sqrt(chi2 / (fitted - 1)));
-
-  const double alpha_sigma = out.birge_ratio * one.alpha_sigma;
-  // Frames scattering by more than 3 times their sigmas disagree: the lens or the edges,
-  // not the board's placement, limit alpha.
+  const double alpha_sigma = std::max(one.alpha_sigma, out.frames_alpha_sigma);
+  // Frames scattering by more than 3 times what the joint fit's sigma allows disagree: the
+  // lens or the edges, not the board's placement, limit alpha.
   constexpr double kDisagreeingFrames = 3.0;
-  if (!(alpha_sigma <= options_.max_alpha_sigma) && out.birge_ratio > kDisagreeingFrames) {
+  if (!(alpha_sigma <= options_.max_alpha_sigma) && out.frames_alpha_sigma > kDisagreeingFrames * one.alpha_sigma) {
     std::ostringstream text;
-    text << "the frames disagree: their own alphas scatter " << out.birge_ratio
-         << " times their sigmas about alpha = " << one.lens.alpha << ", so sigma(alpha) = " << alpha_sigma << " > "
-         << options_.max_alpha_sigma
-         << " allowed; the lens may not follow the model (try --model iterated2 or --center), or some views "
-            "are out of focus or moving";
+    text << "the frames disagree: their own alphas (" << alphas.size() << " frames) give alpha = " << one.lens.alpha
+         << " only to +- " << out.frames_alpha_sigma << " > " << options_.max_alpha_sigma
+         << " allowed, " << out.frames_alpha_sigma / one.alpha_sigma
+         << " times the joint fit's sigma; the lens may not follow the model (try --model iterated2 or --center), "
+            "or some views are out of focus or moving";
     throw Error(text.str());
   }
   if (!(alpha_sigma <= options_.max_alpha_sigma)) {

@@ -127,8 +127,8 @@ TEST(RealBoards, TumViFisheyeGivesEveryViewsLinesAndAnHonestMismatch) {
   const BoardCalibration result = calibrator.solve();
   EXPECT_LT(result.calibration.alpha, -1.0);
   EXPECT_LT(result.after.rms_px, 0.2 * result.before.rms_px);
-  EXPECT_GT(result.birge_ratio, 10.0);
-  EXPECT_GT(result.calibration.alpha_sigma, 0.02);
+  EXPECT_GT(result.frames_alpha_sigma, 0.02);  // the views' alphas spread over 0.4
+  EXPECT_EQ(result.calibration.alpha_sigma, result.frames_alpha_sigma);
   // The default refusal names the disagreement.
   BoardCalibrator strict(spec);
   for (const auto& view : views) strict.add_frame(grey(view));

@@ -60,12 +60,12 @@ struct StraightnessStats {
 };
 
 struct BoardCalibration {
-  // calibration.alpha_sigma is the joint fit's sigma widened, with 3 or more kept frames,
-  // by the scatter of the frames' own alphas about the joint one where it exceeds their
-  // sigmas (the Birge ratio sqrt(chi^2 / (n - 1))): a lens the model does not quite fit,
-  // or edges biased frame by frame, shows there rather than in the points of one frame.
+  // calibration.alpha_sigma is the larger of the joint fit's sigma and, with 3 or more
+  // kept frames, the standard error of the mean of the frames' own alphas: a lens the
+  // model does not quite fit, or edges biased frame by frame, shows there rather than in
+  // the points of one frame.
   Calibration calibration;
-  double birge_ratio = 1.0;
+  double frames_alpha_sigma = 0.0;  // that standard error (0 with fewer than 3 frames)
   LensFit fit;                    // the final fit; fit.lines is parallel to `lines`
   std::vector<EdgeLine> lines;    // every line of every kept frame
   StraightnessStats before;       // straight-line fits to the raw points (alpha = 0)

@@ -38,7 +38,7 @@ nlohmann::json to_json(const calib::BoardCalibration& r, const std::string& foca
   nlohmann::json j{
       {"alpha", c.alpha},
       {"alpha_sigma", c.alpha_sigma},
-      {"birge_ratio", r.birge_ratio},
+      {"frames_alpha_sigma", r.frames_alpha_sigma},
       {"c", c.c},
       {"alpha_hat", c.alpha_hat},
       {"center_px", {c.center_px.x(), c.center_px.y()}},
