@@ -146,16 +146,22 @@ class JointFit {
   LensFit run() {
     update_residuals();
     int iterations = 0;
-    // Outer loop: re-estimate the noise scale, reject outliers, re-weight (IRLS).
+    // Outer loop: re-estimate the noise scale, reject outliers, re-weight (IRLS), until
+    // the inliers stay and the scale moves by less than 1 %.
     for (int round = 0; round < 4; ++round) {
       const double sigma = robust_sigma();
+      const double previous_delta = delta_;
       delta_ = std::max(1.345 * sigma, 1e-3);
       const double outlier = std::max(6.0 * sigma, 0.05);
+      bool changed = false;
       for (auto& fit : fits_) {
         for (std::size_t i = 0; i < fit.inlier.size(); ++i) {
-          fit.inlier[i] = std::abs(fit.residuals_px[i]) <= outlier;
+          const std::uint8_t inlier = std::abs(fit.residuals_px[i]) <= outlier;
+          changed = changed || inlier != fit.inlier[i];
+          fit.inlier[i] = inlier;
         }
       }
+      if (round > 0 && !changed && std::abs(delta_ - previous_delta) < 0.01 * previous_delta) break;
       iterations += levenberg_marquardt();
     }
     return finish(iterations);

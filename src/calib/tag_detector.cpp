@@ -15,6 +15,8 @@ namespace divcam::calib {
 namespace {
 
 constexpr double kUpsample = 2.0;
+// Frames above this many pixels are searched at half resolution first.
+constexpr double kDecimateAbovePixels = 1.5e6;
 // A neighbour agrees when it lies within this share of a tag's side of where the tag's own
 // corners put it: lens distortion over one pitch moves it far less, a wrong id by a pitch.
 constexpr double kNeighbourTolerance = 0.35;
@@ -91,8 +93,9 @@ TagDetector::TagDetector(const board::BoardSpec& spec, const TagDetectorOptions&
 
 TagDetector::~TagDetector() { apriltag_detector_destroy(detector_); }
 
-void TagDetector::detect_pass(const cv::Mat& image, double scale, const Vec2& origin,
+void TagDetector::detect_pass(const cv::Mat& image, double scale, const Vec2& origin, float decimate,
                               std::vector<TagDetection>& found) const {
+  detector_->quad_decimate = decimate;  // the detector's own setting, per pass
   image_u8_t u8{image.cols, image.rows, static_cast<int32_t>(image.step[0]), image.data};
   zarray_t* detections = apriltag_detector_detect(detector_, &u8);
   const int first = spec_.first_id;
@@ -190,19 +193,26 @@ std::vector<TagDetection> TagDetector::detect(const cv::Mat& grey) const {
   }
   const bool kalibr = spec_.style == board::BoardStyle::kalibr;
   std::vector<TagDetection> found;
-  detect_pass(grey, 1.0, {0, 0}, found);
-  detect_aruco(grey, found);
   const auto all_found = [&] {
     std::vector<int> ids;
     for (const auto& t : found) ids.push_back(t.id);
     std::sort(ids.begin(), ids.end());
     return std::unique(ids.begin(), ids.end()) - ids.begin() == spec_.rows * spec_.cols;
   };
-  if (kalibr && !all_found()) {
-    cv::Mat separated;
-    cv::dilate(grey, separated, cv::Mat::ones(3, 3, CV_8U));
-    detect_pass(separated, 1.0, {0, 0}, found);
+  cv::Mat separated;
+  if (kalibr) cv::dilate(grey, separated, cv::Mat::ones(3, 3, CV_8U));
+  // The passes from the cheapest, until every board tag is found: on large frames first
+  // at half resolution for the quads (apriltag still refines the edges at full
+  // resolution), which finds a board of large tags in a quarter of the time.
+  const float full = options_.quad_decimate;
+  const bool large = static_cast<double>(grey.total()) > kDecimateAbovePixels && full < 2.0f;
+  for (const float decimate : {large ? 2.0f : full, full}) {
+    detect_pass(grey, 1.0, {0, 0}, decimate, found);
+    if (kalibr && !all_found()) detect_pass(separated, 1.0, {0, 0}, decimate, found);
+    if (all_found()) return consistent(grey, std::move(found));
+    if (!large) break;
   }
+  detect_aruco(grey, found);
 
   // Small tags again at twice the resolution, in the region the found ones span widened
   // by three tag pitches (the whole frame when none was found).
@@ -225,7 +235,7 @@ std::vector<TagDetection> TagDetector::detect(const cv::Mat& grey) const {
     cv::Mat up;
     cv::resize(grey(roi), up, cv::Size(), kUpsample, kUpsample, cv::INTER_CUBIC);
     if (kalibr) cv::dilate(up, up, cv::Mat::ones(3, 3, CV_8U));
-    detect_pass(up, kUpsample, Vec2(roi.x, roi.y), found);
+    detect_pass(up, kUpsample, Vec2(roi.x, roi.y), options_.quad_decimate, found);
   }
   return consistent(grey, std::move(found));
 }

@@ -72,8 +72,9 @@ class TagDetector {
 
  private:
   // One apriltag pass over a region of the image at `origin` (pixels) magnified `scale`
-  // times; the corners are mapped back into the image.
-  void detect_pass(const cv::Mat& image, double scale, const model::Vec2& origin,
+  // times, its quads found at 1 / `decimate` resolution; the corners are mapped back into
+  // the image.
+  void detect_pass(const cv::Mat& image, double scale, const model::Vec2& origin, float decimate,
                    std::vector<TagDetection>& found) const;
   // OpenCV's aruco detector (its tag36h11 dictionary): its contour-based segmentation finds
   // tags apriltag misses on strongly curved or rotated views, and the other way round.
