@@ -42,10 +42,43 @@ std::vector<Vec2> scene_points(const EdgeLine& line, const LineFit& fit,
   return out;
 }
 
+void draw_points(cv::Mat& picture, const BoardCalibration& result, int frame_index, double scale) {
+  for (std::size_t l = 0; l < result.lines.size(); ++l) {
+    const EdgeLine& line = result.lines[l];
+    if (line.frame != frame_index) continue;
+    const LineFit& fit = result.fit.lines[l];
+    for (std::size_t i = 0; i < line.points.size(); ++i) {
+      cv::circle(picture, to_point(scale * line.points[i]), scale < 1.0 ? 12 : 16,
+                 residual_colour(fit.residuals_px[i], fit.inlier[i]), -1, cv::LINE_8, 4);
+    }
+  }
+}
+
+cv::Mat view_grid(const std::vector<ReportView>& views, const BoardCalibration& result, int width) {
+  constexpr int kColumns = 6;
+  const cv::Size cell = views.front().thumbnail.size();
+  const int rows = (static_cast<int>(views.size()) + kColumns - 1) / kColumns;
+  cv::Mat grid(rows * (cell.height + 18), width, CV_8UC3, cv::Scalar(32, 32, 32));
+  for (std::size_t k = 0; k < views.size(); ++k) {
+    cv::Mat tile;
+    cv::cvtColor(views[k].thumbnail, tile, cv::COLOR_GRAY2BGR);
+    draw_points(tile, result, views[k].frame_index, kViewScale);
+    const int x = static_cast<int>(k % kColumns) * (width / kColumns);
+    const int y = static_cast<int>(k / kColumns) * (cell.height + 18);
+    const cv::Rect into(x, y, std::min(tile.cols, width - x), tile.rows);
+    tile(cv::Rect(0, 0, into.width, into.height)).copyTo(grid(into));
+    int lines = 0;
+    for (const auto& line : result.lines) lines += line.frame == views[k].frame_index;
+    cv::putText(grid, "frame " + std::to_string(views[k].frame_index) + ": " + std::to_string(lines) + " lines",
+                {x + 4, y + cell.height + 13}, cv::FONT_HERSHEY_SIMPLEX, 0.4, {255, 255, 255}, 1, cv::LINE_AA);
+  }
+  return grid;
+}
+
 }  // namespace
 
 cv::Mat render_report(const cv::Mat& grey, int frame_index, const BoardCalibration& result,
-                      const std::vector<FrameObservation>& frames) {
+                      const std::vector<FrameObservation>& frames, const std::vector<ReportView>& views) {
   const LensParams& lensp = result.fit.lens;
   const model::IteratedDivisionModel lens({lensp.alpha, lensp.alpha2});
   const model::Normalization norm(grey.cols, grey.rows, lensp.center_px);
@@ -99,11 +132,8 @@ cv::Mat render_report(const cv::Mat& grey, int frame_index, const BoardCalibrati
     }
     cv::polylines(left, arc, false, kArcColour, 1, cv::LINE_AA, 4);
     if (chord.size() >= 2) cv::line(right, chord.front(), chord.back(), kArcColour, 1, cv::LINE_AA, 4);
-    for (std::size_t i = 0; i < line.points.size(); ++i) {
-      cv::circle(left, to_point(line.points[i]), 16, residual_colour(fit.residuals_px[i], fit.inlier[i]), -1,
-                 cv::LINE_8, 4);
-    }
   }
+  draw_points(left, result, frame_index, 1.0);
 
   const int band = 56;
   cv::Mat report(grey.rows + band, 2 * grey.cols, CV_8UC3, cv::Scalar(32, 32, 32));
@@ -121,7 +151,10 @@ cv::Mat render_report(const cv::Mat& grey, int frame_index, const BoardCalibrati
                 c.points, c.frames, 100.0 * c.coverage);
   cv::putText(report, line1, {10, grey.rows + 22}, cv::FONT_HERSHEY_SIMPLEX, 0.5, {255, 255, 255}, 1, cv::LINE_AA);
   cv::putText(report, line2, {10, grey.rows + 44}, cv::FONT_HERSHEY_SIMPLEX, 0.5, {255, 255, 255}, 1, cv::LINE_AA);
-  return report;
+  if (views.size() < 2) return report;
+  cv::Mat with_views;
+  cv::vconcat(report, view_grid(views, result, report.cols), with_views);
+  return with_views;
 }
 
 }  // namespace divcam::calib

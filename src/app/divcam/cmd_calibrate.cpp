@@ -4,6 +4,7 @@
 #include <iostream>
 #include <memory>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "command.hpp"
 #include "divcam/board/board_files.hpp"
@@ -76,6 +77,7 @@ int run_calibrate(const CalibrateOptions& o) {
   cv::Mat report_frame;
   std::size_t report_points = 0;
   int report_index = -1;
+  std::vector<calib::ReportView> report_views;  // every kept frame, small
 
   capture::SourceOptions source_options;
   source_options.max_frames = o.max_frames;
@@ -104,6 +106,10 @@ int run_calibrate(const CalibrateOptions& o) {
                    "alpha %.5f +- %.5f, %s\n",
                    input.c_str(), seen.index, seen.tags.size(), seen.tags_redetected, seen.lines.size(), points,
                    seen.edge_width_px, seen.alpha, seen.alpha_sigma, kept.c_str());
+      if (seen.kept && !o.report.empty()) {
+        report_views.push_back({seen.index, {}});
+        cv::resize(grey, report_views.back().thumbnail, cv::Size(), calib::kViewScale, calib::kViewScale, cv::INTER_AREA);
+      }
       if (seen.kept && points > report_points) {
         report_points = points;
         report_index = seen.index;
@@ -119,7 +125,7 @@ int run_calibrate(const CalibrateOptions& o) {
     std::fprintf(stderr, "wrote %s\n", o.output.c_str());
   }
   if (!o.report.empty()) {
-    const cv::Mat picture = calib::render_report(report_frame, report_index, result, calibrator.frames());
+    const cv::Mat picture = calib::render_report(report_frame, report_index, result, calibrator.frames(), report_views);
     if (!cv::imwrite(o.report, picture)) throw Error("cannot write the report image " + o.report);
     std::fprintf(stderr, "wrote %s\n", o.report.c_str());
   }
