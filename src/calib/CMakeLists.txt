@@ -2,4 +2,4 @@
 # sub-pixel edge sampling, the robust joint fit, the report, and OpenCV's k1 calibration
 # as the reference it is compared against.
 divcam_subsystem(calib DEPS divcam_core divcam_model divcam_board opencv_core opencv_imgproc
-                 opencv_calib3d opencv_aruco PkgConfig::APRILTAG)
+                 opencv_calib3d opencv_aruco PkgConfig::APRILTAG yaml-cpp)

@@ -7,11 +7,14 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <fstream>
+#include <unistd.h>
 #include <opencv2/aruco.hpp>
 #include <opencv2/imgcodecs.hpp>
 
 #include "divcam/board/board_files.hpp"
 #include "divcam/calib/board_calibrator.hpp"
+#include "divcam/calib/opencv_reference.hpp"
 #include "divcam/core/error.hpp"
 
 namespace divcam::calib {
@@ -129,6 +132,16 @@ TEST(RealBoards, TumViFisheyeGivesEveryViewsLinesAndAnHonestMismatch) {
   EXPECT_LT(result.after.rms_px, 0.2 * result.before.rms_px);
   EXPECT_GT(result.frames_alpha_sigma, 0.02);  // the views' alphas spread over 0.4
   EXPECT_EQ(result.calibration.alpha_sigma, result.frames_alpha_sigma);
+  // Next to the dataset's own equidistant calibration on the same edge points: straighter
+  // everywhere, by most near the centre (where the one-parameter model is worst relative).
+  const FisheyeCamera published = load_fisheye_camchain((kReal / "tumvi_fisheye_aprilgrid" / "published_calibration.yaml").string());
+  const ReferenceStraightness reference = fisheye_straightness(published, result);
+  EXPECT_LT(reference.overall.rms_px, result.after.rms_px);
+  ASSERT_EQ(reference.bands.size(), 3u);
+  for (const auto& band : reference.bands) {
+    EXPECT_GT(band.points, 1000);
+    EXPECT_LT(band.reference_rms_px, band.division_rms_px) << band.from;
+  }
   // The default refusal names the disagreement.
   BoardCalibrator strict(spec);
   for (const auto& view : views) strict.add_frame(grey(view));
@@ -138,6 +151,46 @@ TEST(RealBoards, TumViFisheyeGivesEveryViewsLinesAndAnHonestMismatch) {
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("the frames disagree"), std::string::npos) << e.what();
   }
+}
+
+}  // namespace
+}  // namespace divcam::calib
+
+namespace divcam::calib {
+namespace {
+
+TEST(FisheyeCamchain, ReadsKalibrsEquidistantCameraAndRefusesOthers) {
+  const fs::path dir = fs::temp_directory_path() / ("divcam-camchain-" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  const auto write = [&](const std::string& name, const std::string& text) {
+    std::ofstream(dir / name) << text;
+    return (dir / name).string();
+  };
+  const std::string good = write("good.yaml",
+                                 "cam0:\n  camera_model: pinhole\n  distortion_model: equidistant\n"
+                                 "  intrinsics: [380.8, 380.9, 510.3, 514.3]\n"
+                                 "  distortion_coeffs: [0.01, -0.01, 0.006, -0.0017]\n  resolution: [1024, 1024]\n");
+  const FisheyeCamera cam = load_fisheye_camchain(good);
+  EXPECT_DOUBLE_EQ(cam.fx, 380.8);
+  EXPECT_DOUBLE_EQ(cam.cy, 514.3);
+  EXPECT_DOUBLE_EQ(cam.k[3], -0.0017);
+  EXPECT_EQ(cam.width, 1024);
+  const auto refuses = [&](const std::string& path, const std::string& camera, const std::string& fragment) {
+    try {
+      load_fisheye_camchain(path, camera);
+      ADD_FAILURE() << "no error for " << path;
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find(fragment), std::string::npos) << e.what();
+    }
+  };
+  refuses(good, "cam1", "no camera 'cam1'");
+  refuses(write("radtan.yaml", "cam0:\n  camera_model: pinhole\n  distortion_model: radtan\n"), "cam0",
+          "only pinhole with equidistant");
+  refuses(write("short.yaml", "cam0:\n  camera_model: pinhole\n  distortion_model: equidistant\n"
+                              "  intrinsics: [1, 2, 3]\n"),
+          "cam0", "intrinsics must be a list of 4 numbers");
+  refuses((dir / "absent.yaml").string(), "cam0", "not a readable YAML file");
+  fs::remove_all(dir);
 }
 
 }  // namespace

@@ -32,6 +32,7 @@ struct CalibrateOptions {
   double max_sigma = 0.005;
   int threads = 1;
   bool compare_opencv = false;
+  std::string compare_fisheye;
 };
 
 nlohmann::json to_json(const calib::BoardCalibration& r, const std::string& focal_note) {
@@ -150,6 +151,30 @@ int run_calibrate(const CalibrateOptions& o) {
       }
     }
   }
+  std::string fisheye_text;  // printed after the summary
+  if (!o.compare_fisheye.empty()) {
+    const auto colon = o.compare_fisheye.rfind(':');
+    const bool named = colon != std::string::npos && o.compare_fisheye.compare(colon + 1, 3, "cam") == 0;
+    const calib::FisheyeCamera camera = calib::load_fisheye_camchain(
+        named ? o.compare_fisheye.substr(0, colon) : o.compare_fisheye, named ? o.compare_fisheye.substr(colon + 1) : "cam0");
+    const calib::ReferenceStraightness reference = calib::fisheye_straightness(camera, result);
+    nlohmann::json bands = nlohmann::json::array();
+    for (const auto& b : reference.bands) {
+      bands.push_back({{"radius_from", b.from}, {"radius_to", b.to}, {"points", b.points},
+                       {"division_rms_px", b.division_rms_px}, {"fisheye_rms_px", b.reference_rms_px}});
+    }
+    json["fisheye_reference"] = {{"rms_px", reference.overall.rms_px}, {"p95_px", reference.overall.p95_px},
+                                 {"bands", bands}};
+    char text[256];
+    std::snprintf(text, sizeof text, "fisheye ref  straightness rms %.3f px p95 %.3f px (%s, on the same edge points)\n",
+                  reference.overall.rms_px, reference.overall.p95_px, o.compare_fisheye.c_str());
+    fisheye_text = text;
+    for (const auto& b : reference.bands) {
+      std::snprintf(text, sizeof text, "  |x| %.1f-%.1f: %6d points, %s rms %.3f px, fisheye rms %.3f px\n", b.from,
+                    std::min(b.to, 9.9), b.points, calib::name(c.model).data(), b.division_rms_px, b.reference_rms_px);
+      fisheye_text += text;
+    }
+  }
   if (o.json) {
     print_json_line(json);
   } else {
@@ -165,6 +190,7 @@ int run_calibrate(const CalibrateOptions& o) {
                 100.0 * c.coverage);
     std::printf("straightness before rms %.3f px p95 %.3f px, after rms %.3f px p95 %.3f px\n",
                 result.before.rms_px, result.before.p95_px, c.rms_px, c.p95_px);
+    std::fputs(fisheye_text.c_str(), stdout);
   }
   return 0;
 }
@@ -193,6 +219,9 @@ const CommandRegistration registration{
       app.add_flag("--compare-opencv", o->compare_opencv,
                    "also run cv::calibrateCamera with k1 only on the same tag detections (3+ views) and "
                    "measure its straightness on the same edge points");
+      app.add_option("--compare-fisheye", o->compare_fisheye,
+                     "also measure the straightness of a published fisheye calibration (Kalibr camchain YAML, "
+                     "pinhole + equidistant; FILE or FILE:camN) on the same edge points, per band of image radius");
       app.add_option("--threads", o->threads, "apriltag detector threads (more than 1 risks apriltag's worker-pool races)")->check(CLI::Range(1, 64));
       return [o] { return run_calibrate(*o); };
     }};
