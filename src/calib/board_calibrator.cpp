@@ -359,7 +359,8 @@ const FrameObservation& BoardCalibrator::add_frame(const cv::Mat& grey) {
   mark_coverage(frame.lines, cells);
   for (std::size_t i = 0; i < cells.size(); ++i) frame.new_cells += cells[i] && !covered_[i];
   frame.new_view = !frame.lines.empty() && shows_a_new_view(frame);
-  frame.kept = frame.new_cells > 0 || frame.new_view;
+  frame.blurred = frame.edge_width_px > options_.max_edge_width_px;
+  frame.kept = !frame.blurred && (frame.new_cells > 0 || frame.new_view);
   if (frame.kept) {
     covered_ = std::move(cells);
     lens_ = lens;

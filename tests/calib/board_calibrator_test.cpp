@@ -145,6 +145,27 @@ TEST(BoardCalibrator, HoldsUnderWhatRealCamerasAdd) {
     }
 }
 
+// A frame whose edges are wider than 3 px (blur 4 px: far out of focus, or swept during
+// the exposure) is not kept, although its lines are found; the same view at a blur of
+// 1.5 px is.
+TEST(BoardCalibrator, FramesBlurredBeyondTheLimitAreNotKept) {
+  Shot s;
+  s.camera.lens = synth::DivisionLens{-0.2};
+  s.coverage = 0.9;
+  s.effects.blur_sigma = 4.0;
+  BoardCalibrator calibrator(s.spec);
+  const FrameObservation blurred = calibrator.add_frame(render(s).image);
+  EXPECT_FALSE(blurred.lines.empty());
+  EXPECT_GT(blurred.edge_width_px, 3.0);
+  EXPECT_TRUE(blurred.blurred);
+  EXPECT_FALSE(blurred.kept);
+  s.effects.blur_sigma = 1.5;
+  const FrameObservation& sharp = calibrator.add_frame(render(s).image);
+  EXPECT_LT(sharp.edge_width_px, 2.0);
+  EXPECT_FALSE(sharp.blurred);
+  EXPECT_TRUE(sharp.kept);
+}
+
 TEST(BoardCalibrator, EdgePointsLieOnTheTrueArcs) {
   Shot s;
   const double alpha = -0.3;

@@ -37,12 +37,17 @@ struct CalibratorOptions {
   int min_points_per_line = 12;
   // Refuse when the fit's sigma of alpha exceeds this (the lines are too straight).
   double max_alpha_sigma = 0.005;
+  // Frames whose edges are wider than this (px, the median sigma of the edge derivative)
+  // are not kept: a board moving during the exposure or far out of focus, where the edge
+  // points stop being the print's edges. Focus blur of real cameras is 0.5-2 px.
+  double max_edge_width_px = 3.0;
   TagDetectorOptions detector{};
 };
 
 struct FrameObservation {
   int index = 0;       // position among the frames offered
-  bool kept = false;   // shows the board's lines, and adds coverage or a new view
+  bool kept = false;   // shows the board's lines sharply enough, and adds coverage or a new view
+  bool blurred = false;  // its edges are wider than max_edge_width_px
   int new_cells = 0;   // coverage cells it added
   bool new_view = false;  // the board moved by half a tag or more from every kept view
   std::vector<TagDetection> tags;  // all detections, distorted pixels

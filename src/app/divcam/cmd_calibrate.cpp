@@ -30,6 +30,7 @@ struct CalibrateOptions {
   std::string report;
   std::uint64_t max_frames = 200;
   double max_sigma = 0.005;
+  double max_edge_width = calib::CalibratorOptions{}.max_edge_width_px;
   int threads = 1;
   bool compare_opencv = false;
   std::string compare_fisheye;
@@ -44,6 +45,7 @@ nlohmann::json to_json(const calib::BoardCalibration& r, const std::string& foca
       {"c", c.c},
       {"alpha_hat", c.alpha_hat},
       {"center_px", {c.center_px.x(), c.center_px.y()}},
+      {"center_sigma_px", {r.fit.center_sigma_px.x(), r.fit.center_sigma_px.y()}},
       {"model", calib::name(c.model)},
       {"lines", c.lines},
       {"points", c.points},
@@ -71,6 +73,7 @@ int run_calibrate(const CalibrateOptions& o) {
   options.estimate_center = o.center;
   options.iterated = o.model == "iterated2";
   options.max_alpha_sigma = o.max_sigma;
+  options.max_edge_width_px = o.max_edge_width;
   options.detector.threads = o.threads;
   calib::BoardCalibrator calibrator(spec, options);
 
@@ -100,8 +103,10 @@ int run_calibrate(const CalibrateOptions& o) {
       std::size_t points = 0;
       for (const auto& line : seen.lines) points += line.points.size();
       const std::string kept =
-          seen.kept ? "kept (+" + std::to_string(seen.new_cells) + " coverage cells" + (seen.new_view ? ", a new view)" : ")")
-                    : "not kept (no board lines, or the view of a kept frame)";
+          seen.kept      ? "kept (+" + std::to_string(seen.new_cells) + " coverage cells" + (seen.new_view ? ", a new view)" : ")")
+          : seen.lines.empty() ? "not kept (no board lines)"
+          : seen.blurred       ? "not kept (too blurred: edges wider than --max-edge-width)"
+                               : "not kept (the view of a kept frame)";
       std::fprintf(stderr,
                    "%s frame %d: %zu tags (%d more in the undistorted view), %zu lines, %zu points, edge width %.2f px, "
                    "alpha %.5f +- %.5f, %s\n",
@@ -185,7 +190,12 @@ int run_calibrate(const CalibrateOptions& o) {
     } else {
       std::printf("c           unknown: %s\n", result.focal_note.c_str());
     }
-    std::printf("centre      %.3f %.3f px\n", c.center_px.x(), c.center_px.y());
+    if (o.center) {
+      std::printf("centre      %.3f %.3f px (+- %.3f %.3f)\n", c.center_px.x(), c.center_px.y(),
+                  result.fit.center_sigma_px.x(), result.fit.center_sigma_px.y());
+    } else {
+      std::printf("centre      %.3f %.3f px (held)\n", c.center_px.x(), c.center_px.y());
+    }
     std::printf("lines       %d (%d points, %d frames, coverage %.0f%%)\n", c.lines, c.points, c.frames,
                 100.0 * c.coverage);
     std::printf("straightness before rms %.3f px p95 %.3f px, after rms %.3f px p95 %.3f px\n",
@@ -215,6 +225,9 @@ const CommandRegistration registration{
       app.add_option("--max-frames", o->max_frames, "read at most this many frames from each input")
           ->check(CLI::PositiveNumber);
       app.add_option("--max-sigma", o->max_sigma, "refuse when the sigma of alpha exceeds this")
+          ->check(CLI::PositiveNumber);
+      app.add_option("--max-edge-width", o->max_edge_width, "px: frames whose edges are blurred wider are not kept")
+          ->capture_default_str()
           ->check(CLI::PositiveNumber);
       app.add_flag("--compare-opencv", o->compare_opencv,
                    "also run cv::calibrateCamera with k1 only on the same tag detections (3+ views) and "
