@@ -209,7 +209,7 @@ std::vector<TagDetection> TagDetector::detect(const cv::Mat& grey) const {
   for (const float decimate : {large ? 2.0f : full, full}) {
     detect_pass(grey, 1.0, {0, 0}, decimate, found);
     if (kalibr && !all_found()) detect_pass(separated, 1.0, {0, 0}, decimate, found);
-    if (all_found()) return consistent(grey, std::move(found));
+    if (all_found() || !options_.thorough) return consistent(grey, std::move(found));
     if (!large) break;
   }
   detect_aruco(grey, found);

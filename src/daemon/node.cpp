@@ -180,6 +180,7 @@ struct Node::Impl {
       calib::TagDetectorOptions quick;
       quick.threads = 1;
       quick.quad_decimate = 2.0f;  // finding whether any tag is left needs no precision
+      quick.thorough = false;
       board_watch.emplace(board::load_board(config.calibration.board), quick);
     } catch (const Error& e) {
       spdlog::warn("calibration failed, trying again on the next frames: {}", e.what());

@@ -43,6 +43,9 @@ struct TagDetectorOptions {
   double upsample_below_px = 40.0;
   // ... but only while the upsampled region stays below this many pixels (time).
   double max_upsampled_pixels = 4.2e6;
+  // The aruco and upsampled passes where apriltag's own left tags out; off where only
+  // whether a board is in view matters (the daemon's board watch).
+  bool thorough = true;
 };
 
 // RAII over apriltag_detector_t with the board's detection family (for Kalibr boards the
