@@ -234,6 +234,11 @@ std::vector<TagDetection> TagDetector::detect(const cv::Mat& grey) const {
   if (kUpsample * kUpsample * roi.area() <= options_.max_upsampled_pixels) {
     cv::Mat up;
     cv::resize(grey(roi), up, cv::Size(), kUpsample, kUpsample, cv::INTER_CUBIC);
+    // Unsharp masking at the scale of one original pixel gives blurred 2-3 px cells back
+    // the contrast apriltag's thresholding needs (at blur 1.5 px twice the tags found).
+    cv::Mat smooth;
+    cv::GaussianBlur(up, smooth, cv::Size(), kUpsample);
+    cv::addWeighted(up, 2.0, smooth, -1.0, 0.0, up);
     if (kalibr) cv::dilate(up, up, cv::Mat::ones(3, 3, CV_8U));
     detect_pass(up, kUpsample, Vec2(roi.x, roi.y), options_.quad_decimate, found);
   }
