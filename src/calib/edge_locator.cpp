@@ -58,7 +58,10 @@ Moments moments(const Profile& p, double c, double w) {
   double mass = 0.0;
   double first = 0.0;
   double second = 0.0;
-  for (std::size_t k = 0; k < p.rise.size(); ++k) {
+  const auto index = [&](double s) {
+    return static_cast<std::size_t>(std::clamp(s / kStep - p.first, 0.0, static_cast<double>(p.rise.size())));
+  };
+  for (std::size_t k = index(c - w - kStep); k < index(c + w + 2.0 * kStep); ++k) {
     const double d = std::abs(p.s(k) - c);
     const double weight = std::clamp((w - d) / kStep + 0.5, 0.0, 1.0) * p.rise[k];
     mass += weight;
