@@ -107,8 +107,18 @@ void sample_line(const cv::Mat& grey, const board::Board& board, const board::Bo
       search.seed = *p;
       search.normal = normal;
       search.uncertainty = plan.uncertainty_cells * cell_px + plan.uncertainty_px;
-      search.reach_light = board.uniform_run(point, light, max_reach) / cell * cell_px;
-      search.reach_dark = board.uniform_run(point, -light, max_reach) / cell * cell_px;
+      // The print must stay uniform over the blur's reach beside the normal too: a white
+      // data cell diagonally behind a standard tag's 1-cell border brightens its dark side.
+      const double beside = (3.0 * plan.edge_width_px + 0.5) * cell / cell_px;
+      double reach_light = max_reach;
+      double reach_dark = max_reach;
+      for (const double offset : {-beside, 0.0, beside}) {
+        const Vec2 at_offset = point + offset * line.direction;
+        reach_light = std::min(reach_light, board.uniform_run(at_offset, light, max_reach));
+        reach_dark = std::min(reach_dark, board.uniform_run(at_offset, -light, max_reach));
+      }
+      search.reach_light = reach_light / cell * cell_px;
+      search.reach_dark = reach_dark / cell * cell_px;
       search.width = plan.edge_width_px;
       if (const auto edge = locate_edge(grey, search)) {
         out.points.push_back(edge->position);

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 #include <vector>
 
 #include "divcam/core/error.hpp"
@@ -14,6 +15,11 @@ constexpr double kMaxReach = 16.0;      // px: no profile reaches further on eit
 constexpr double kWindowSigmas = 3.0;   // the centroid window's half width in edge widths
 constexpr double kWindowExtra = 0.5;    // px added to it (the pixel aperture's own spread)
 constexpr double kMinWindow = 1.0;      // px: a narrower window cannot hold an edge
+// The window ends this many edge widths before a neighbouring transition: the neighbour's
+// derivative, of the other sign, would otherwise cancel the edge's own tail on that side
+// and pull the centroid away from it (0.15-0.3 px for a standard tag's 1-cell border
+// against a white data cell at a blur of a third of a cell).
+constexpr double kNeighbourSigmas = 2.5;
 constexpr int kPeakSmoothing = 4;       // samples each side (1 px) for finding the peak
 constexpr int kMaxIterations = 30;
 
@@ -53,6 +59,22 @@ struct Moments {
   double centre = 0.0;
   double sigma = 0.0;
 };
+
+// The sigma of a Gaussian whose second moment inside +-w is `measured`: a window closer
+// than 3 sigma cuts the tails, and a width taken at face value would shrink the next
+// round's windows and margins further.
+double untruncated_sigma(double measured, double w) {
+  double sigma = measured;
+  for (int i = 0; i < 20; ++i) {
+    const double k = w / sigma;
+    if (k > 6.0) break;
+    const double phi = std::exp(-0.5 * k * k) / std::sqrt(2.0 * std::numbers::pi);
+    const double kept = 1.0 - 2.0 * k * phi / std::erf(k / std::numbers::sqrt2);
+    if (!(kept > 0.05)) break;  // too little of the edge inside to tell
+    sigma = measured / std::sqrt(kept);
+  }
+  return sigma;
+}
 
 Moments moments(const Profile& p, double c, double w) {
   double mass = 0.0;
@@ -130,21 +152,21 @@ std::optional<EdgePoint> locate_edge(const cv::Mat& grey, const EdgeSearch& sear
   double w = 0.0;
   Moments m;
   for (int iteration = 0; iteration < kMaxIterations; ++iteration) {
-    w = std::min({kWindowSigmas * sigma + kWindowExtra, reach_dark - kStep, reach_light - kStep, c - lo - kStep,
-                  hi - kStep - c});
+    w = std::min({kWindowSigmas * sigma + kWindowExtra, reach_dark - kNeighbourSigmas * sigma,
+                  reach_light - kNeighbourSigmas * sigma, c - lo - kStep, hi - kStep - c});
     if (w < kMinWindow) return std::nullopt;
     m = moments(profile, c, w);
     if (!(m.mass > 0.0)) return std::nullopt;
     const double moved = std::abs(m.centre - c);
     const double widened = search.width > 0.0 ? 0.0 : std::abs(m.sigma - sigma);
     c = m.centre;
-    if (!(search.width > 0.0)) sigma = std::max(0.25, m.sigma);
+    if (!(search.width > 0.0)) sigma = std::max(0.25, untruncated_sigma(m.sigma, w));
     if (moved < 1e-5 && widened < 1e-4) break;
   }
   if (std::abs(c) > search.uncertainty + kStep) return std::nullopt;  // drifted to another edge
   const double contrast = profile.value_at(c + w) - profile.value_at(c - w);
   if (contrast < min_contrast) return std::nullopt;
-  return EdgePoint{search.seed + c * search.normal, m.sigma, contrast};
+  return EdgePoint{search.seed + c * search.normal, untruncated_sigma(m.sigma, w), contrast};
 }
 
 }  // namespace divcam::calib

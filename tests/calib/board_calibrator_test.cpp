@@ -289,7 +289,7 @@ TEST(BoardCalibrator, RefusesLinesTooStraightAndReportsTheSigma) {
   s.spec = board::parse_board_spec("tags:2x2:0.08:0.3");
   s.camera.width = 640;
   s.camera.height = 360;
-  s.coverage = 0.12;
+  s.coverage = 0.2;  // cells of about 3 px
   s.yaw = s.pitch = s.roll = 0.0;
   expect_error([&] { calibrate(s, {.max_alpha_sigma = 0.002}); }, "too straight to constrain alpha: expected sigma");
 }

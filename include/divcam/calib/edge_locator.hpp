@@ -25,7 +25,8 @@ struct EdgeSearch {
 
 struct EdgePoint {
   model::Vec2 position;  // pixels
-  double width = 0.0;    // sigma (px) of the edge's derivative: blur, pixel aperture and optics
+  double width = 0.0;    // sigma (px) of the edge's derivative (blur, pixel aperture, optics),
+                         // corrected for the window's truncation of its tails
   double contrast = 0.0; // grey levels between the light and the dark side
 };
 
@@ -34,8 +35,9 @@ struct EdgePoint {
 // about the centroid itself, iterated to a fixed point. A blurred step's derivative is
 // symmetric about the edge, so a window centred on the centroid truncates it evenly and
 // the centroid is unbiased whatever the blur (a window fixed about the seed would pull the
-// estimate towards the seed). The window shrinks, staying centred, where a neighbouring
-// transition is closer than that. std::nullopt when the window leaves the image, no rising
+// estimate towards the seed). The window shrinks, staying centred, to end 2.5 edge widths
+// before a neighbouring transition, whose derivative of the other sign would cancel the
+// edge's tail on that side. std::nullopt when the window leaves the image, no rising
 // peak lies within the uncertainty, the window would be narrower than a pixel, or the step
 // is below `min_contrast` grey levels.
 std::optional<EdgePoint> locate_edge(const cv::Mat& grey, const EdgeSearch& search,
