@@ -3,18 +3,16 @@
 // against its own definition: edge profiles against the average along the path, column
 // levels against the gain plane, covered pixels against the occlusion flags and the
 // apriltag detector, stored values against the bit depth.
-#include <apriltag/apriltag.h>
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <filesystem>
-#include <memory>
 #include <numbers>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <set>
 
-#include "divcam/board/family.hpp"
+#include "apriltag_probe.hpp"
 #include "divcam/core/error.hpp"
 #include "divcam/synth/output.hpp"
 #include "divcam/synth/sequence.hpp"
@@ -251,21 +249,8 @@ TEST(Occlusion, TheDetectorLosesTheCoveredTagsAndFindsTheRest) {
   s.effects.noise_sigma = 1.5;
   const board::Board board(s.board);
   const SynthFrame frame = render_frame(s);
-  const auto family = board::detection_family(board.spec());
-  std::unique_ptr<apriltag_detector_t, void (*)(apriltag_detector_t*)> detector(apriltag_detector_create(),
-                                                                               apriltag_detector_destroy);
-  apriltag_detector_add_family(detector.get(), family.get());
-  detector->nthreads = 1;
-  cv::Mat grey = frame.image.clone();
-  image_u8_t image{grey.cols, grey.rows, static_cast<int32_t>(grey.step), grey.data};
-  std::unique_ptr<zarray_t, void (*)(zarray_t*)> detections(apriltag_detector_detect(detector.get(), &image),
-                                                            apriltag_detections_destroy);
   std::set<int> found;
-  for (int i = 0; i < zarray_size(detections.get()); ++i) {
-    apriltag_detection_t* d = nullptr;
-    zarray_get(detections.get(), i, &d);
-    found.insert(d->id);
-  }
+  for (const testing::FoundTag& tag : testing::apriltag_tags(frame.image, board.spec())) found.insert(tag.id);
   int hidden = 0;
   for (const auto& tag : frame.truth["tags"]) {
     if (!tag["in_image"].get<bool>()) continue;
@@ -279,7 +264,6 @@ TEST(Occlusion, TheDetectorLosesTheCoveredTagsAndFindsTheRest) {
     }
   }
   EXPECT_GT(hidden, 0);
-  apriltag_detector_remove_family(detector.get(), family.get());
 }
 
 TEST(Occlusion, ReachesInFromItsSideOverTheAskedShare) {
