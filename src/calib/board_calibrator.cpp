@@ -379,7 +379,7 @@ const FrameObservation& BoardCalibrator::add_frame(const cv::Mat& grey) {
   return frames_.back();
 }
 
-BoardCalibration BoardCalibrator::solve() const {
+BoardCalibration BoardCalibrator::solve(Refusal refusal) const {
   const std::string board_name = board::format_board_spec(board_.spec());
   const bool any_tags = std::any_of(frames_.begin(), frames_.end(),
                                     [](const FrameObservation& f) { return !f.tags.empty(); });
@@ -424,7 +424,8 @@ BoardCalibration BoardCalibrator::solve() const {
   // Frames scattering by more than 3 times what the joint fit's sigma allows disagree: the
   // lens or the edges, not the board's placement, limit alpha.
   constexpr double kDisagreeingFrames = 3.0;
-  if (!(alpha_sigma <= options_.max_alpha_sigma) && out.frames_alpha_sigma > kDisagreeingFrames * one.alpha_sigma) {
+  const bool unsure = refusal == Refusal::when_unsure && !(alpha_sigma <= options_.max_alpha_sigma);
+  if (unsure && out.frames_alpha_sigma > kDisagreeingFrames * one.alpha_sigma) {
     std::ostringstream text;
     text << "the frames disagree: their own alphas (" << alphas.size() << " frames) give alpha = " << one.lens.alpha
          << " only to +- " << out.frames_alpha_sigma << " > " << options_.max_alpha_sigma
@@ -433,7 +434,7 @@ BoardCalibration BoardCalibrator::solve() const {
             "or some views are out of focus or moving";
     throw Error(text.str());
   }
-  if (!(alpha_sigma <= options_.max_alpha_sigma)) {
+  if (unsure) {
     std::ostringstream text;
     text << "the board lines are too straight to constrain alpha: expected sigma(alpha) = "
          << alpha_sigma << " > " << options_.max_alpha_sigma << " allowed (alpha = " << one.lens.alpha

@@ -78,7 +78,8 @@ cv::Mat view_grid(const std::vector<ReportView>& views, const BoardCalibration& 
 }  // namespace
 
 cv::Mat render_report(const cv::Mat& grey, int frame_index, const BoardCalibration& result,
-                      const std::vector<FrameObservation>& frames, const std::vector<ReportView>& views) {
+                      const std::vector<FrameObservation>& frames, const std::vector<ReportView>& views,
+                      const std::string& refusal) {
   const LensParams& lensp = result.fit.lens;
   const model::IteratedDivisionModel lens({lensp.alpha, lensp.alpha2});
   const model::Normalization norm(grey.cols, grey.rows, lensp.center_px);
@@ -135,7 +136,7 @@ cv::Mat render_report(const cv::Mat& grey, int frame_index, const BoardCalibrati
   }
   draw_points(left, result, frame_index, 1.0);
 
-  const int band = 56;
+  const int band = refusal.empty() ? 56 : 78;
   cv::Mat report(grey.rows + band, 2 * grey.cols, CV_8UC3, cv::Scalar(32, 32, 32));
   left.copyTo(report(cv::Rect(0, 0, grey.cols, grey.rows)));
   right.copyTo(report(cv::Rect(grey.cols, 0, grey.cols, grey.rows)));
@@ -149,8 +150,15 @@ cv::Mat render_report(const cv::Mat& grey, int frame_index, const BoardCalibrati
                 "%d lines, %d points, %d frame(s), coverage %.0f%%   points: green < 0.1 px, yellow < 0.3 px, red",
                 result.before.rms_px, result.before.p95_px, result.after.rms_px, result.after.p95_px, c.lines,
                 c.points, c.frames, 100.0 * c.coverage);
-  cv::putText(report, line1, {10, grey.rows + 22}, cv::FONT_HERSHEY_SIMPLEX, 0.5, {255, 255, 255}, 1, cv::LINE_AA);
-  cv::putText(report, line2, {10, grey.rows + 44}, cv::FONT_HERSHEY_SIMPLEX, 0.5, {255, 255, 255}, 1, cv::LINE_AA);
+  const int top = refusal.empty() ? 0 : 22;
+  if (!refusal.empty()) {
+    cv::putText(report, "REFUSED: " + refusal, {10, grey.rows + 22}, cv::FONT_HERSHEY_SIMPLEX, 0.45, {80, 80, 255}, 1,
+                cv::LINE_AA);
+  }
+  cv::putText(report, line1, {10, grey.rows + top + 22}, cv::FONT_HERSHEY_SIMPLEX, 0.5, {255, 255, 255}, 1,
+              cv::LINE_AA);
+  cv::putText(report, line2, {10, grey.rows + top + 44}, cv::FONT_HERSHEY_SIMPLEX, 0.5, {255, 255, 255}, 1,
+              cv::LINE_AA);
   if (views.size() < 2) return report;
   cv::Mat with_views;
   cv::vconcat(report, view_grid(views, result, report.cols), with_views);

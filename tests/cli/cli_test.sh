@@ -25,6 +25,19 @@ case $case_name in
     "$divcamd" --version >"$out" 2>"$err" || fail "divcamd --version"
     grep -qE '^divcamd [0-9]+\.[0-9]+\.[0-9]+$' "$out" || fail "divcamd version format"
     ;;
+  refused_calibration_still_reports)
+    # A board too small and central to constrain alpha: refused, non-zero, the reason on
+    # stderr, and the report picture written to show what was found.
+    dir=$(mktemp -d)
+    "$divcam" synth board --board tags:2x2:0.08:0.3 --size 640x360 --coverage 0.2 --alpha 0 --noise 2 \
+      -o "$dir/small.png" >"$out" 2>"$err" || fail "synth board"
+    if "$divcam" calibrate "$dir/small.png" --board tags:2x2:0.08:0.3 --max-sigma 0.002 --report "$dir/r.png" \
+      >"$out" 2>"$err"; then fail "a too-straight board was calibrated"; fi
+    grep -q "too straight to constrain alpha" "$err" || fail "the refusal does not say why"
+    python3 -c "import sys; sys.exit(0 if open('$dir/r.png','rb').read(8) == b'\\x89PNG\\r\\n\\x1a\\n' else 1)" \
+      || fail "no report picture for the refused calibration"
+    rm -rf "$dir"
+    ;;
   bad_usage_fails)
     if "$divcam" no-such-command >"$out" 2>"$err"; then fail "an unknown command succeeded"; fi
     [ -s "$err" ] || fail "no message on stderr for an unknown command"

@@ -91,8 +91,11 @@ class BoardCalibrator {
   double coverage() const;  // fraction of the coverage grid's cells holding edge points
 
   // The joint fit. Throws divcam::Error, saying why and what to change, when no board was
-  // found, the lines are too few, or alpha's sigma exceeds max_alpha_sigma.
-  BoardCalibration solve() const;
+  // found, the lines are too few, or (with Refusal::when_unsure) alpha's sigma exceeds
+  // max_alpha_sigma. Refusal::never still fits, for a report that shows why a calibration
+  // was refused.
+  enum class Refusal : std::uint8_t { when_unsure, never };
+  BoardCalibration solve(Refusal refusal = Refusal::when_unsure) const;
 
   static constexpr int kCoverageCols = 16;
   static constexpr int kCoverageRows = 9;

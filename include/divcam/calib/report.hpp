@@ -5,6 +5,7 @@
 #pragma once
 
 #include <opencv2/core.hpp>
+#include <string>
 
 #include "divcam/calib/board_calibrator.hpp"
 
@@ -21,7 +22,9 @@ inline constexpr double kViewScale = 1.0 / 3.0;  // six views across a report of
 // twice the frame's width plus a caption band, and below it, when there are two or more
 // views, every view with its edge points coloured as above, six to a row: the lines of
 // every frame, at a glance.
+// A non-empty `refusal` (why the calibration was refused) heads the caption in red.
 cv::Mat render_report(const cv::Mat& grey, int frame_index, const BoardCalibration& result,
-                      const std::vector<FrameObservation>& frames, const std::vector<ReportView>& views = {});
+                      const std::vector<FrameObservation>& frames, const std::vector<ReportView>& views = {},
+                      const std::string& refusal = {});
 
 }  // namespace divcam::calib

@@ -82,6 +82,12 @@ int run_calibrate(const CalibrateOptions& o) {
   std::size_t report_points = 0;
   int report_index = -1;
   std::vector<calib::ReportView> report_views;  // every kept frame, small
+  const auto write_report = [&](const calib::BoardCalibration& result, const std::string& refusal) {
+    const cv::Mat picture =
+        calib::render_report(report_frame, report_index, result, calibrator.frames(), report_views, refusal);
+    if (!cv::imwrite(o.report, picture)) throw Error("cannot write the report image " + o.report);
+    std::fprintf(stderr, "wrote %s\n", o.report.c_str());
+  };
 
   capture::SourceOptions source_options;
   source_options.max_frames = o.max_frames;
@@ -124,17 +130,21 @@ int run_calibrate(const CalibrateOptions& o) {
     }
   }
 
-  const calib::BoardCalibration result = calibrator.solve();
+  calib::BoardCalibration result;
+  try {
+    result = calibrator.solve();
+  } catch (const Error& refused) {
+    // The report shows what was found and why it is not enough, then the error stands.
+    if (o.report.empty() || report_index < 0) throw;
+    write_report(calibrator.solve(calib::BoardCalibrator::Refusal::never), refused.what());
+    throw;
+  }
   const calib::Calibration& c = result.calibration;
   if (!o.output.empty()) {
     calib::write_calibration(c, o.output);
     std::fprintf(stderr, "wrote %s\n", o.output.c_str());
   }
-  if (!o.report.empty()) {
-    const cv::Mat picture = calib::render_report(report_frame, report_index, result, calibrator.frames(), report_views);
-    if (!cv::imwrite(o.report, picture)) throw Error("cannot write the report image " + o.report);
-    std::fprintf(stderr, "wrote %s\n", o.report.c_str());
-  }
+  if (!o.report.empty()) write_report(result, "");
   nlohmann::json json = to_json(result, result.focal_note);
   if (o.compare_opencv) {
     const auto reference = calib::calibrate_opencv_k1(board::Board(spec), calibrator.frames(), result.lines,
