@@ -199,7 +199,6 @@ void BoardCalibrator::mark_coverage(const std::vector<EdgeLine>& lines,
 bool BoardCalibrator::shows_a_new_view(const FrameObservation& frame) const {
   // The board seen before moved by less than this share of a tag's side is the same view.
   constexpr double kSameViewShare = 0.5;
-  const auto centre = [](const TagDetection& t) { return 0.25 * (t.corners[0] + t.corners[1] + t.corners[2] + t.corners[3]); };
   for (const auto& kept : frames_) {
     if (!kept.kept) continue;
     std::vector<double> moves;
@@ -207,7 +206,7 @@ bool BoardCalibrator::shows_a_new_view(const FrameObservation& frame) const {
     for (const auto& t : frame.tags)
       for (const auto& k : kept.tags)
         if (k.id == t.id) {
-          moves.push_back((centre(t) - centre(k)).norm());
+          moves.push_back((t.centre() - k.centre()).norm());
           sides.push_back((t.corners[1] - t.corners[0]).norm());
         }
     if (moves.size() < 4) continue;

@@ -93,7 +93,7 @@ cv::Mat render_report(const cv::Mat& grey, int frame_index, const BoardCalibrati
         cv::line(left, to_point(tag.corners[static_cast<std::size_t>(k)]),
                  to_point(tag.corners[static_cast<std::size_t>((k + 1) % 4)]), kTagColour, 1, cv::LINE_AA, 4);
       }
-      const Vec2 c = 0.25 * (tag.corners[0] + tag.corners[1] + tag.corners[2] + tag.corners[3]);
+      const Vec2 c = tag.centre();
       cv::putText(left, std::to_string(tag.id), {cvRound(c.x()) - 8, cvRound(c.y()) + 5}, cv::FONT_HERSHEY_SIMPLEX,
                   0.4, kTagColour, 1, cv::LINE_AA);
     }

@@ -27,7 +27,6 @@ double side_px(const TagDetection& t) {
   return sum / 4.0;
 }
 
-Vec2 centre(const TagDetection& t) { return 0.25 * (t.corners[0] + t.corners[1] + t.corners[2] + t.corners[3]); }
 
 const std::vector<Vec2> kUnitSquare{{0, 0}, {1, 0}, {1, 1}, {0, 1}};  // board::Tag's corner order
 
@@ -177,7 +176,7 @@ std::vector<TagDetection> TagDetector::consistent(const cv::Mat& grey, std::vect
         ++neighbours;
         const Vec3 predicted = *h * Vec3(dc * pitch + 0.5, dr * pitch + 0.5, 1.0);
         if (!(predicted.z() > 0.0 || predicted.z() < 0.0)) continue;
-        const double error = (predicted.hnormalized() - centre(n->second)).norm();
+        const double error = (predicted.hnormalized() - n->second.centre()).norm();
         agree += error < kNeighbourTolerance * std::max(side_px(t), side_px(n->second));
       }
     // A tag must agree with a neighbour; a lone one is believed only where its bits and
