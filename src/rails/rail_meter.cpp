@@ -77,6 +77,7 @@ std::vector<std::string> flag_names(std::uint32_t flags) {
   if (flags & kNonPositiveQ) names.emplace_back("non_positive_q");
   if (flags & kSigmaTooLarge) names.emplace_back("sigma_too_large");
   if (flags & kOutOfRange) names.emplace_back("out_of_range");
+  if (flags & kUnequalGauges) names.emplace_back("unequal_gauges");
   return names;
 }
 
@@ -88,7 +89,8 @@ RailMeter::RailMeter(const model::Normalization& normalization, double alpha, co
       hough_(normalization_, alpha, options.hough),
       fitter_(normalization_, alpha, options.fit),
       tracker_(normalization_, alpha, widened(options.fit, options.track_band_px)),
-      filter_(options.filter_window) {
+      filter_(options.filter_window),
+      roll_(25) {
   const int width = normalization.width(), height = normalization.height();
   if (width < 8 || height < 8)
     throw Error("rail measurement needs frames of at least 8x8 pixels, got " + std::to_string(width) + "x" +
@@ -118,6 +120,7 @@ RailMeter::RailMeter(const model::Normalization& normalization, double alpha, co
 void RailMeter::reset() {
   tracking_ = false;
   filter_.clear();
+  roll_.clear();
 }
 
 Measurement RailMeter::measure(const cv::Mat& grey) {
@@ -143,16 +146,16 @@ void RailMeter::measure(const cv::Mat& grey, Measurement& out) {
   check_frame(grey);
   if (options_.track && tracking_ && follow(grey, out.rails)) {
     out.tracked = true;
+    out.other_rails.clear();
+    out.pairs.assign(1, PairMeasurement{});
+    out.pairs[0].right_track = 1;
+    out.measured_pair = 0;
+    out.reference_track = tracked_reference_;
     assess(measure_tracks(out.rails, {0, 1, 2, 3}, normalization_, alpha_, options_.gauge_m), out);
     if (out.ok) return;
   }
   std::vector<Rail> candidates = search(grey);
-  std::optional<TrackSelection> selection = pick(candidates);
-  out.rails.clear();
-  if (selection) {
-    for (const int index : selection->rails) out.rails.push_back(std::move(candidates[static_cast<std::size_t>(index)]));
-    selection->rails = {0, 1, 2, 3};  // now the order of out.rails
-  }
+  const std::optional<TrackSelection> selection = pick(candidates, out);
   out.tracked = false;
   assess(selection, out);
 }
@@ -201,28 +204,83 @@ bool RailMeter::follow(const cv::Mat& grey, std::vector<Rail>& rails) {
   return true;
 }
 
-std::optional<TrackSelection> RailMeter::pick(const std::vector<Rail>& candidates) const {
-  if (options_.rails.empty()) {
-    SelectionOptions selection{options_.gauge_m, options_.min_distance_m, options_.max_distance_m,
-                               options_.max_concurrency_deg, options_.ground_below_vanishing_point,
-                               options_.max_roll_deg};
-    return select_tracks(candidates, normalization_, alpha_, selection);
+std::uint32_t RailMeter::flags_of(const TrackSelection& selection) const {
+  std::uint32_t flags = 0;
+  const model::RailDistance& d = selection.distance;
+  if (!d.ok()) {
+    flags |= kNonPositiveQ;
+  } else {
+    if (d.sigma > options_.max_sigma_m) flags |= kSigmaTooLarge;
+    if (d.distance < options_.min_distance_m || d.distance > options_.max_distance_m) flags |= kOutOfRange;
   }
-  // With hints: for each hint the nearest candidate, within the tolerance.
-  std::array<int, 4> chosen{};
-  for (int k = 0; k < 4; ++k) {
-    double best = options_.hint_tolerance_px;
-    chosen[k] = -1;
-    for (std::size_t i = 0; i < candidates.size(); ++i) {
-      const double gap = hint_gap_px(options_.rails[k], candidates[i], normalization_, alpha_);
-      if (gap <= best && std::find(chosen.begin(), chosen.begin() + k, static_cast<int>(i)) == chosen.begin() + k) {
-        best = gap;
-        chosen[k] = static_cast<int>(i);
+  if (selection.concurrency_deg > options_.max_concurrency_deg) flags |= kNotConcurrent;
+  if (roll_.size() >= options_.roll_prior_frames && options_.rails.empty() &&
+      !(selection.gauge_tilt_deg && std::abs(*selection.gauge_tilt_deg - *roll_.value()) <= options_.roll_tolerance_deg))
+    flags |= kUnequalGauges;
+  return flags;
+}
+
+std::optional<TrackSelection> RailMeter::pick(std::vector<Rail>& candidates, Measurement& out) {
+  out.rails.clear();
+  out.other_rails.clear();
+  out.pairs.clear();
+  out.measured_pair = out.reference_track = -1;
+  auto take = [&](TrackSelection selection) {
+    for (const int index : selection.rails) out.rails.push_back(std::move(candidates[static_cast<std::size_t>(index)]));
+    selection.rails = {0, 1, 2, 3};  // now the order of out.rails
+    return selection;
+  };
+  if (!options_.rails.empty()) {
+    // With hints: for each hint the nearest candidate, within the tolerance.
+    std::array<int, 4> chosen{};
+    for (int k = 0; k < 4; ++k) {
+      double best = options_.hint_tolerance_px;
+      chosen[k] = -1;
+      for (std::size_t i = 0; i < candidates.size(); ++i) {
+        const double gap = hint_gap_px(options_.rails[k], candidates[i], normalization_, alpha_);
+        if (gap <= best && std::find(chosen.begin(), chosen.begin() + k, static_cast<int>(i)) == chosen.begin() + k) {
+          best = gap;
+          chosen[k] = static_cast<int>(i);
+        }
       }
+      if (chosen[k] < 0) return std::nullopt;
     }
-    if (chosen[k] < 0) return std::nullopt;
+    out.pairs.assign(1, PairMeasurement{});
+    out.pairs[0].right_track = 1;
+    out.measured_pair = 0;
+    return take(measure_tracks(candidates, chosen, normalization_, alpha_, options_.gauge_m));
   }
-  return measure_tracks(candidates, chosen, normalization_, alpha_, options_.gauge_m);
+
+  const SelectionOptions selection{options_.gauge_m, options_.min_distance_m, options_.max_distance_m,
+                                   options_.max_concurrency_deg, options_.ground_below_vanishing_point,
+                                   options_.max_roll_deg};
+  LayoutPrior prior;
+  prior.roll_tolerance_deg = options_.roll_tolerance_deg;
+  if (options_.track && roll_.size() >= options_.roll_prior_frames) prior.roll_deg = roll_.value();
+  const std::optional<TrackLayout> layout = find_tracks(candidates, normalization_, alpha_, selection, prior);
+  if (!layout) return std::nullopt;
+  out.reference_track = layout->reference;
+  for (const TrackPair& pair : layout->pairs) {
+    PairMeasurement& p = out.pairs.emplace_back();
+    p.left_track = pair.left;
+    p.right_track = pair.right;
+    p.flags = flags_of(pair.selection);
+    p.ok = p.flags == 0;
+    p.distance_m = pair.selection.distance.distance;
+    p.sigma_m = pair.selection.distance.sigma;
+    p.q = pair.selection.distance.q;
+    p.concurrency_deg = pair.selection.concurrency_deg;
+    p.gauge_tilt_deg = pair.selection.gauge_tilt_deg;
+  }
+  const TrackPair* chosen = layout->reference_pair(options_.pair);
+  if (!chosen) return std::nullopt;
+  out.measured_pair = static_cast<int>(chosen - layout->pairs.data());
+  for (int k = 0; k < static_cast<int>(layout->tracks.size()); ++k)
+    if (k != chosen->left && k != chosen->right)
+      for (const int index : layout->tracks[static_cast<std::size_t>(k)].rails)
+        out.other_rails.push_back(candidates[static_cast<std::size_t>(index)]);
+  tracked_reference_ = layout->reference == chosen->left ? 0 : 1;
+  return take(chosen->selection);
 }
 
 void RailMeter::assess(const std::optional<TrackSelection>& selection, Measurement& out) {
@@ -239,24 +297,30 @@ void RailMeter::assess(const std::optional<TrackSelection>& selection, Measureme
       std::swap(out.rails[static_cast<std::size_t>(k)], out.rails[static_cast<std::size_t>(p)]);
       std::swap(at[k], at[p]);
     }
-    out.flags = 0;
+    out.flags = flags_of(*selection);
     const model::RailDistance& d = selection->distance;
     out.q = d.q;
     out.concurrency_deg = selection->concurrency_deg;
     out.gauge_tilt_deg = selection->gauge_tilt_deg;
-    if (!d.ok()) {
-      out.flags |= kNonPositiveQ;
-    } else {
+    if (d.ok()) {
       out.distance_m = d.distance;
       out.sigma_m = d.sigma;
-      if (d.sigma > options_.max_sigma_m) out.flags |= kSigmaTooLarge;
-      if (d.distance < options_.min_distance_m || d.distance > options_.max_distance_m) out.flags |= kOutOfRange;
     }
-    if (selection->concurrency_deg > options_.max_concurrency_deg) out.flags |= kNotConcurrent;
     out.ok = out.flags == 0;
+  }
+  if (out.measured_pair >= 0) {
+    PairMeasurement& p = out.pairs[static_cast<std::size_t>(out.measured_pair)];
+    p.ok = out.ok;
+    p.flags = out.flags;
+    p.distance_m = out.distance_m;
+    p.sigma_m = out.sigma_m;
+    p.q = out.q;
+    p.concurrency_deg = out.concurrency_deg;
+    p.gauge_tilt_deg = out.gauge_tilt_deg;
   }
   if (out.ok) {
     filter_.add(out.distance_m);
+    if (out.gauge_tilt_deg) roll_.add(*out.gauge_tilt_deg);
     // A tracked rail keeps the support of its last full search (input rail at[k]).
     const std::array<Tracked, 4> previous = tracked_;
     for (std::size_t k = 0; k < 4; ++k) {

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <vector>
 
 #include "divcam/model/cross_ratio.hpp"
 #include "divcam/model/homogeneous.hpp"
@@ -73,8 +74,7 @@ std::optional<double> gauge_tilt_deg(const std::array<model::Vec3, 4>& lines, co
 
 // The four rails `chosen` of `rails`, with their scene centroids in the same order.
 TrackSelection measure(std::span<const Rail> rails, const std::array<int, 4>& chosen,
-                       const std::array<model::Vec3, 4>& centroids, double gauge_m,
-                       bool* below_vanishing_point = nullptr) {
+                       const std::array<model::Vec3, 4>& centroids, double gauge_m) {
   std::array<model::Vec3, 4> lines;
   for (int k = 0; k < 4; ++k) lines[k] = rails[static_cast<std::size_t>(chosen[k])].line;
   TrackSelection result{chosen, {}, 180.0, std::nullopt};
@@ -84,14 +84,6 @@ TrackSelection measure(std::span<const Rail> rails, const std::array<int, 4>& ch
     return result;
   }
   const model::Vec3& vanishing = common->line;
-  if (below_vanishing_point) {
-    // A vanishing point beyond ten sensor radii says nothing about up and down.
-    const bool near = std::abs(vanishing.z()) * 10.0 > vanishing.head<2>().norm();
-    *below_vanishing_point = true;
-    for (int k = 0; k < 4 && near; ++k)
-      if (centroids[k].y() < vanishing.y() / vanishing.z())
-        *below_vanishing_point = false;
-  }
 
   // Concurrency: each rail against the line from its centroid to the vanishing point.
   model::Vec3 centroid = model::Vec3::Zero();
@@ -139,35 +131,168 @@ TrackSelection measure_tracks(std::span<const Rail> rails, const std::array<int,
   return measure(rails, chosen, centroids, gauge_m);
 }
 
-std::optional<TrackSelection> select_tracks(std::span<const Rail> candidates, const model::Normalization& normalization,
-                                            double alpha, const SelectionOptions& options) {
+const TrackPair* TrackLayout::reference_pair(PairChoice choice) const {
+  const TrackPair *left = nullptr, *right = nullptr;
+  for (const TrackPair& pair : pairs) {
+    if (pair.right == reference) left = &pair;
+    if (pair.left == reference) right = &pair;
+  }
+  if (choice == PairChoice::left) return left;
+  if (choice == PairChoice::right) return right;
+  if (!left || !right) return left ? left : right;
+  return left->selection.distance.distance <= right->selection.distance.distance ? left : right;
+}
+
+std::optional<TrackLayout> find_tracks(std::span<const Rail> candidates, const model::Normalization& normalization,
+                                       double alpha, const SelectionOptions& options, const LayoutPrior& prior) {
+  const int n = static_cast<int>(candidates.size());
+  if (n < 4) return std::nullopt;
   std::vector<model::Vec3> centroids;
   for (const Rail& rail : candidates) centroids.push_back(scene_centroid(rail, normalization, alpha));
-  const int n = static_cast<int>(candidates.size());
-  std::optional<TrackSelection> best;
+
+  // The vanishing point: of all pairwise intersections, the one through which the
+  // candidates with the most points pass (rails on the ground: below it).
+  auto through = [&](const model::Vec3& point, int k) {
+    const model::Vec3& c = centroids[static_cast<std::size_t>(k)];
+    if (angle_deg(candidates[static_cast<std::size_t>(k)].line, c.cross(point)) > options.max_concurrency_deg)
+      return false;
+    // A vanishing point beyond ten sensor radii says nothing about up and down.
+    const bool near = std::abs(point.z()) * 10.0 > point.head<2>().norm();
+    return !options.ground_below_vanishing_point || !near || c.y() >= point.y() / point.z();
+  };
+  TrackLayout layout;
   std::size_t best_support = 0;
   for (int a = 0; a < n; ++a)
-    for (int b = a + 1; b < n; ++b)
-      for (int c = b + 1; c < n; ++c)
-        for (int d = c + 1; d < n; ++d) {
-          std::size_t support = 0;
-          for (const int k : {a, b, c, d}) support += candidates[static_cast<std::size_t>(k)].points_px.size();
-          if (support <= best_support) continue;
-          bool below = true;
-          TrackSelection selection =
-              measure(candidates, {a, b, c, d}, {centroids[a], centroids[b], centroids[c], centroids[d]},
-                      options.gauge_m, &below);
-          if (!selection.distance.ok() || selection.concurrency_deg > options.max_concurrency_deg) continue;
-          if (options.ground_below_vanishing_point && !below) continue;
-          if (options.max_roll_deg < 90.0 &&
-              !(selection.gauge_tilt_deg && std::abs(*selection.gauge_tilt_deg) <= options.max_roll_deg))
-            continue;
-          if (selection.distance.distance < options.min_distance_m || selection.distance.distance > options.max_distance_m)
-            continue;
-          best = selection;
-          best_support = support;
+    for (int b = a + 1; b < n; ++b) {
+      const model::Vec3 point = candidates[static_cast<std::size_t>(a)].line.cross(candidates[static_cast<std::size_t>(b)].line);
+      if (!(point.norm() > 0.0)) continue;
+      std::size_t support = 0, count = 0;
+      for (int k = 0; k < n; ++k)
+        if (through(point, k)) {
+          support += candidates[static_cast<std::size_t>(k)].points_px.size();
+          ++count;
         }
-  return best;
+      if (count >= 4 && support > best_support) {
+        best_support = support;
+        layout.vanishing_point = point;
+      }
+    }
+  if (best_support == 0) return std::nullopt;
+  const model::Vec3& vanishing = layout.vanishing_point;
+
+  // Positions across, on the transversal through the ground points' centroid along the
+  // horizon (rotated by the prior's roll); the camera's own line crosses it where the
+  // line through the vanishing point perpendicular to the horizon does.
+  const double roll = prior.roll_deg.value_or(0.0) * std::numbers::pi / 180.0;
+  const model::Vec2 across(std::cos(roll), std::sin(roll));
+  model::Vec2 middle = model::Vec2::Zero();
+  for (int k = 0; k < n; ++k)
+    if (through(vanishing, k)) {
+      layout.concurrent.push_back(k);
+      middle += centroids[static_cast<std::size_t>(k)].head<2>() / centroids[static_cast<std::size_t>(k)].z();
+    }
+  middle /= static_cast<double>(layout.concurrent.size());
+  std::vector<double> position(static_cast<std::size_t>(n), 0.0);
+  std::erase_if(layout.concurrent, [&](int k) {
+    const model::Vec3& l = candidates[static_cast<std::size_t>(k)].line;
+    const double slope = l.head<2>().dot(across);
+    if (std::abs(slope) < 1e-9) return true;  // along the horizon: not a line on the ground towards it
+    position[static_cast<std::size_t>(k)] = -(l.head<2>().dot(middle) + l.z()) / slope;
+    return false;
+  });
+  std::sort(layout.concurrent.begin(), layout.concurrent.end(),
+            [&](int a, int b) { return position[static_cast<std::size_t>(a)] < position[static_cast<std::size_t>(b)]; });
+  const double camera = std::abs(vanishing.z()) > 1e-12 ? (vanishing.head<2>() / vanishing.z() - middle).dot(across)
+                                                        : -middle.dot(across);
+
+  // Candidate tracks (p, q): positions in `concurrent`, at most one line between them.
+  const auto& order = layout.concurrent;
+  const int m = static_cast<int>(order.size());
+  std::vector<Track> tracks;
+  for (int p = 0; p < m; ++p)
+    for (int q = p + 1; q < m && q <= p + 2; ++q) {
+      const double mid = 0.5 * (position[static_cast<std::size_t>(order[p])] + position[static_cast<std::size_t>(order[q])]);
+      tracks.push_back({{p, q}, mid});
+    }
+  const int t = static_cast<int>(tracks.size());
+  std::vector<std::optional<TrackSelection>> valid(static_cast<std::size_t>(t * t));
+  std::vector<int> partners(static_cast<std::size_t>(t), 0);
+  for (int i = 0; i < t; ++i)
+    for (int j = 0; j < t; ++j) {
+      if (tracks[i].rails[1] >= tracks[j].rails[0]) continue;  // i wholly left of j
+      const std::array<int, 4> chosen{order[tracks[i].rails[0]], order[tracks[i].rails[1]], order[tracks[j].rails[0]],
+                                      order[tracks[j].rails[1]]};
+      TrackSelection selection =
+          measure(candidates, chosen,
+                  {centroids[chosen[0]], centroids[chosen[1]], centroids[chosen[2]], centroids[chosen[3]]},
+                  options.gauge_m);
+      if (!selection.distance.ok() || selection.concurrency_deg > options.max_concurrency_deg) continue;
+      if (selection.distance.distance < options.min_distance_m || selection.distance.distance > options.max_distance_m)
+        continue;
+      if (selection.rails != chosen) continue;  // the rails interleave on the vanishing point's transversal
+      if (prior.roll_deg) {
+        if (!selection.gauge_tilt_deg || std::abs(*selection.gauge_tilt_deg - *prior.roll_deg) > prior.roll_tolerance_deg)
+          continue;
+      } else if (options.max_roll_deg < 90.0 &&
+                 !(selection.gauge_tilt_deg && std::abs(*selection.gauge_tilt_deg) <= options.max_roll_deg)) {
+        continue;
+      }
+      valid[static_cast<std::size_t>(i * t + j)] = selection;
+      ++partners[static_cast<std::size_t>(i)];
+      ++partners[static_cast<std::size_t>(j)];
+    }
+
+  // The reference: a track with partners that straddles the camera's line (the most
+  // partners, then the narrowest), else the one nearest that line.
+  int reference = -1;
+  auto better = [&](int i, int j) {  // whether track i beats track j as the reference
+    const auto straddles = [&](int k) {
+      return position[static_cast<std::size_t>(order[tracks[k].rails[0]])] <= camera &&
+             camera <= position[static_cast<std::size_t>(order[tracks[k].rails[1]])];
+    };
+    if (straddles(i) != straddles(j)) return straddles(i);
+    if (!straddles(i)) return std::abs(tracks[i].position - camera) < std::abs(tracks[j].position - camera);
+    if (partners[i] != partners[j]) return partners[i] > partners[j];
+    const auto width = [&](int k) {
+      return position[static_cast<std::size_t>(order[tracks[k].rails[1]])] -
+             position[static_cast<std::size_t>(order[tracks[k].rails[0]])];
+    };
+    return width(i) < width(j);
+  };
+  for (int i = 0; i < t; ++i)
+    if (partners[static_cast<std::size_t>(i)] > 0 && (reference < 0 || better(i, reference))) reference = i;
+  if (reference < 0) return std::nullopt;
+
+  // Outwards from the reference, each side's nearest track with equal gauge.
+  std::vector<int> left{reference}, right;
+  for (int current = reference;;) {
+    int next = -1;
+    for (int i = 0; i < t; ++i)
+      if (valid[static_cast<std::size_t>(i * t + current)] && (next < 0 || tracks[i].position > tracks[next].position))
+        next = i;
+    if (next < 0) break;
+    left.push_back(current = next);
+  }
+  for (int current = reference;;) {
+    int next = -1;
+    for (int j = 0; j < t; ++j)
+      if (valid[static_cast<std::size_t>(current * t + j)] && (next < 0 || tracks[j].position < tracks[next].position))
+        next = j;
+    if (next < 0) break;
+    right.push_back(current = next);
+  }
+  std::vector<int> chain(left.rbegin(), left.rend());
+  chain.insert(chain.end(), right.begin(), right.end());
+  for (std::size_t k = 0; k < chain.size(); ++k) {
+    Track track = tracks[static_cast<std::size_t>(chain[k])];
+    track.rails = {order[track.rails[0]], order[track.rails[1]]};
+    layout.tracks.push_back(track);
+    if (chain[k] == reference) layout.reference = static_cast<int>(k);
+    if (k > 0)
+      layout.pairs.push_back({static_cast<int>(k) - 1, static_cast<int>(k),
+                              *valid[static_cast<std::size_t>(chain[k - 1] * t + chain[k])]});
+  }
+  return layout;
 }
 
 }  // namespace divcam::rails

@@ -233,8 +233,12 @@ TEST(TrackSelection, Eq28PicksTheFourRailsAndGivesTheTrueDistance) {
       if (auto rail = fitter.refine(seed.line, points, fitter.normalize(points))) candidates.push_back(*rail);
     }
     ASSERT_GE(candidates.size(), 4u);
-    const auto selection = select_tracks(candidates, kNorm, scene.alpha, {});
-    ASSERT_TRUE(selection) << "trial " << trial;
+    const auto layout = find_tracks(candidates, kNorm, scene.alpha, {});
+    ASSERT_TRUE(layout) << "trial " << trial;
+    ASSERT_EQ(layout->tracks.size(), 2u) << "trial " << trial;
+    ASSERT_EQ(layout->pairs.size(), 1u) << "trial " << trial;
+    EXPECT_EQ(layout->reference, 0) << "the cab rides the left track, the pole stands beside it";
+    const TrackSelection* selection = &layout->pairs[0].selection;
     ASSERT_TRUE(selection->distance.ok());
     for (int k = 0; k < 4; ++k)
       EXPECT_LT(gap_to(candidates[static_cast<std::size_t>(selection->rails[k])].line, scene.rails[k]), 1e-3)
@@ -265,19 +269,23 @@ TEST(TrackSelection, EqualGaugesRejectAKerbInARailsPlace) {
       if (auto rail = fitter.refine(line, points, fitter.normalize(points))) candidates.push_back(*rail);
     }
     ASSERT_EQ(candidates.size(), 5u) << "trial " << trial;
-    const auto selection = select_tracks(candidates, kNorm, scene.alpha, {});
-    ASSERT_TRUE(selection) << "trial " << trial;
+    const auto layout = find_tracks(candidates, kNorm, scene.alpha, {});
+    ASSERT_TRUE(layout) << "trial " << trial;
+    ASSERT_EQ(layout->pairs.size(), 1u) << "trial " << trial;
+    const TrackSelection* selection = &layout->pairs[0].selection;
     EXPECT_EQ(selection->rails, (std::array<int, 4>{0, 1, 2, 3})) << "trial " << trial;
     EXPECT_NEAR(selection->distance.distance, scene.distance, 0.005) << "trial " << trial;
     ASSERT_TRUE(selection->gauge_tilt_deg);
     EXPECT_LT(std::abs(*selection->gauge_tilt_deg), 0.2) << "the scene has no roll";
     SelectionOptions unchecked;
     unchecked.max_roll_deg = 90.0;
-    const auto without = select_tracks(candidates, kNorm, scene.alpha, unchecked);
+    const auto without = find_tracks(candidates, kNorm, scene.alpha, unchecked);
     ASSERT_TRUE(without);
-    if (without->rails != selection->rails) ++kerb_won_unchecked;
+    if (without->pairs.size() != 1 || without->pairs[0].selection.rails != selection->rails) ++kerb_won_unchecked;
   }
-  EXPECT_GT(kerb_won_unchecked, 6) << "without the check the kerb's support wins";
+  // Tracks are pairs of neighbouring lines, which keeps most kerbs out; the equal
+  // gauges keep out the rest.
+  EXPECT_GT(kerb_won_unchecked, 0) << "without the check the kerb's support wins in some scenes";
 }
 
 }  // namespace

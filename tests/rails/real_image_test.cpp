@@ -65,12 +65,13 @@ TEST(RailMeterReal, PilsenFindsTheFourRailsWithoutHints) {
   ASSERT_TRUE(m.gauge_tilt_deg);
   EXPECT_LT(std::abs(*m.gauge_tilt_deg), 10.0);
 
-  // Without the equal-gauge check a kerb takes the outer left rail's place (docs/accuracy.md).
+  // The kerb beside the left track has no partner rail: even without the equal-gauge
+  // check it is in no track, and the outer left rail is found.
   RailMeterOptions unchecked;
   unchecked.max_roll_deg = 90.0;
   const Measurement kerb = RailMeter(norm, alpha, unchecked).measure(grey);
   ASSERT_EQ(kerb.rails.size(), 4u);
-  EXPECT_GT(gap_px(kerb.rails[0], kRails[0][1], norm, alpha), 50.0) << "the check is what finds the rail";
+  EXPECT_LT(gap_px(kerb.rails[0], kRails[0][1], norm, alpha), 12.0) << "pairing is what keeps the kerb out";
 }
 
 // The lens estimated from the frame's own straight lines (poles, kerbs, the rails):

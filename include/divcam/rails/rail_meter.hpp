@@ -36,6 +36,7 @@ enum MeasurementFlag : std::uint32_t {
   kNonPositiveQ = 1u << 2,        // q <= 0 or degenerate: no real distance
   kSigmaTooLarge = 1u << 3,       // sigma above RailMeterOptions::max_sigma_m
   kOutOfRange = 1u << 4,          // distance outside [min_distance_m, max_distance_m]
+  kUnequalGauges = 1u << 5,       // the gauges are equal only on a transversal off the camera's roll
 };
 
 // The names of the set flags, e.g. {"fewer_than_four_rails"}.
@@ -53,10 +54,16 @@ struct RailMeterOptions {
   RailFitOptions fit;
   double min_distance_m = 2.6;  // see SelectionOptions
   double max_distance_m = 12.0;
-  double max_concurrency_deg = 1.0;
+  double max_concurrency_deg = 2.5;
   bool ground_below_vanishing_point = true;  // see SelectionOptions
   double max_roll_deg = 5.0;                 // see SelectionOptions
   double max_sigma_m = 0.05;
+  // Which neighbour of the camera's track is measured when several are in view.
+  PairChoice pair = PairChoice::nearest;
+  // In a stream, once this many frames have measured, their median roll (the equal-gauge
+  // transversal's tilt) is the camera's, and later frames must agree within the tolerance.
+  std::size_t roll_prior_frames = 5;
+  double roll_tolerance_deg = 0.75;
   // Hints: search only inside these regions (pixels), and/or take the four rails that
   // pass nearest these positions (exactly four hints, in any order).
   std::vector<cv::Rect> regions;
@@ -71,6 +78,15 @@ struct RailMeterOptions {
   std::size_t filter_window = 9;
 };
 
+// One pair of neighbouring tracks.
+struct PairMeasurement {
+  int left_track = 0, right_track = 0;  // indices into the tracks found, left to right
+  bool ok = false;
+  std::uint32_t flags = kFewerThanFourRails;
+  double distance_m = 0.0, sigma_m = 0.0, q = 0.0, concurrency_deg = 0.0;
+  std::optional<double> gauge_tilt_deg;
+};
+
 struct Measurement {
   bool ok = false;
   std::uint32_t flags = kFewerThanFourRails;
@@ -82,6 +98,14 @@ struct Measurement {
   std::optional<double> filtered_distance_m;  // median of recent ok distances
   std::vector<Rail> rails;                    // up to four, in order across the tracks
   bool tracked = false;                       // found by tracking rather than a full search
+  // Every pair of neighbouring tracks found (the full search finds all in view, tracking
+  // follows the measured pair), the one `rails` and the fields above report, and the
+  // camera's own track; the rails of the tracks outside that pair, two per track, left
+  // to right.
+  std::vector<PairMeasurement> pairs;
+  int measured_pair = -1;
+  int reference_track = -1;
+  std::vector<Rail> other_rails;
 };
 
 class RailMeter {
@@ -119,7 +143,10 @@ class RailMeter {
   bool follow(const cv::Mat& grey, std::vector<Rail>& rails);
   // Flags, distance and filter for the rails in `out` ordered by `selection`.
   void assess(const std::optional<TrackSelection>& selection, Measurement& out);
-  std::optional<TrackSelection> pick(const std::vector<Rail>& candidates) const;
+  // The rails of the pair to measure, moved from `candidates` into out.rails (the other
+  // tracks' into out.other_rails, the pairs into out.pairs), in the order across.
+  std::optional<TrackSelection> pick(std::vector<Rail>& candidates, Measurement& out);
+  std::uint32_t flags_of(const TrackSelection& selection) const;
 
   model::Normalization normalization_;
   double alpha_;
@@ -129,12 +156,14 @@ class RailMeter {
   RailFitter fitter_;
   RailFitter tracker_;  // the same fit with the gate widened to the tracking band
   MedianFilter filter_;
+  MedianFilter roll_;  // gauge_tilt_deg of the measured frames
   cv::Mat region_mask_, band_mask_;
   std::vector<RidgePoint> points_;
   std::vector<model::Vec2> normalized_;
   std::vector<cv::Point> polyline_;
   std::array<Tracked, 4> tracked_;  // the four rails of the last good frame, in order
   bool tracking_ = false;
+  int tracked_reference_ = 0;  // the camera's track in the tracked pair: 0 left, 1 right
 };
 
 // The stretch [low, high] of a rail's scene-plane line that its points cover, as the

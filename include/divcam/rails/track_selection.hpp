@@ -14,6 +14,7 @@
 #include <array>
 #include <optional>
 #include <span>
+#include <vector>
 
 #include "divcam/model/normalization.hpp"
 #include "divcam/model/rail_distance.hpp"
@@ -29,7 +30,7 @@ struct SelectionOptions {
   // the inner strip of a grooved rail passing for the rail of a narrow "track".
   double min_distance_m = 2.6;
   double max_distance_m = 12.0;
-  double max_concurrency_deg = 1.0;  // a rail's angle off the common vanishing point
+  double max_concurrency_deg = 2.5;  // a rail's angle off the common vanishing point
   // Rails lie on the ground, below the horizon: their points lie below (larger image rows
   // than) the vanishing point whenever that point is within a few image sizes. Rejects
   // overhead wires, which are concurrent with the rails too. Off for a camera mounted
@@ -59,10 +60,53 @@ struct TrackSelection {
   std::optional<double> gauge_tilt_deg;
 };
 
-// The best four candidates: concurrent within max_concurrency_deg, q > 0 with a distance
-// in range, equal gauges within max_roll_deg, and the most ridge points among those. std::nullopt if no four qualify.
-std::optional<TrackSelection> select_tracks(std::span<const Rail> candidates, const model::Normalization& normalization,
-                                            double alpha, const SelectionOptions& options);
+// Which of the tracks in view a measurement reports (RailMeterOptions::pair).
+enum class PairChoice { nearest, left, right };
+
+// A track: two concurrent candidates one gauge apart (checked against its neighbours).
+struct Track {
+  std::array<int, 2> rails;  // indices into the candidates, left then right
+  double position = 0.0;     // where its centre crosses the transversal (TrackLayout)
+};
+
+// Two neighbouring tracks measured by Eq. 28.
+struct TrackPair {
+  int left = 0, right = 0;  // indices into TrackLayout::tracks
+  TrackSelection selection;
+};
+
+// Every track in view, from one frame's candidates (find_tracks).
+struct TrackLayout {
+  model::Vec3 vanishing_point;  // of the concurrent candidates, scene plane, homogeneous
+  std::vector<int> concurrent;  // the candidates through it that lie on the ground, left to right
+  std::vector<Track> tracks;    // left to right
+  // The track the camera rides on: the one whose rails straddle the camera's own line
+  // (the line through the vanishing point across the horizon), else the one nearest it.
+  int reference = -1;
+  // Each track next to the reference measured against its inner neighbour, outwards on
+  // both sides: pairs[k].right == pairs[k].left + 1, left to right.
+  std::vector<TrackPair> pairs;
+
+  // The pair `choice` picks among those that hold the reference track: the left or the
+  // right neighbour, or the nearer of the two; nullptr if there is none.
+  const TrackPair* reference_pair(PairChoice choice) const;
+};
+
+// What the frames before this one say: a camera fixed in a cab keeps its roll.
+struct LayoutPrior {
+  std::optional<double> roll_deg;  // median TrackSelection::gauge_tilt_deg of recent frames
+  double roll_tolerance_deg = 0.75;
+};
+
+// The tracks among the candidates. The common vanishing point is the one most of the
+// candidates' points agree with (every pair's intersection tried, each candidate weighted
+// by its points); the candidates through it that lie on the ground, ordered across, are
+// paired into tracks (two lines with at most one other between them) wherever two such
+// pairs give a distance in range with equal gauges (gauge_tilt_deg within max_roll_deg,
+// or within the prior's tolerance of its roll). A line without a partner rail (a kerb, a
+// platform edge) is in no track. std::nullopt when no two tracks qualify.
+std::optional<TrackLayout> find_tracks(std::span<const Rail> candidates, const model::Normalization& normalization,
+                                       double alpha, const SelectionOptions& options, const LayoutPrior& prior = {});
 
 // The four rails `chosen` sorted across the tracks (by where they cross a transversal
 // through their centroid, perpendicular to the direction of the vanishing point) and
