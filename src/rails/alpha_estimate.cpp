@@ -156,6 +156,41 @@ AlphaEstimate estimate_alpha(const cv::Mat& grey, const model::Normalization& no
   return estimate;
 }
 
+AlphaEstimate estimate_alpha(std::span<const cv::Mat> frames, const model::Normalization& normalization,
+                             const AlphaEstimateOptions& options) {
+  std::vector<AlphaEstimate> each;
+  std::string last_error;
+  for (const cv::Mat& frame : frames) {
+    try {
+      each.push_back(estimate_alpha(frame, normalization, options));
+    } catch (const Error& e) {
+      last_error = e.what();
+    }
+  }
+  if (each.empty())
+    throw Error("alpha estimation: none of the " + std::to_string(frames.size()) + " frames has enough straight lines" +
+                (last_error.empty() ? std::string() : " (" + last_error + ")"));
+  if (each.size() == 1) return each.front();
+  std::vector<LineAlpha> per_frame;
+  for (const AlphaEstimate& e : each) per_frame.push_back({e.alpha, e.sigma * e.sigma, e.points, 0.0});
+  const std::optional<Combined> combined = combine(std::move(per_frame), 2);
+  AlphaEstimate estimate;
+  estimate.alpha = combined->alpha;
+  estimate.sigma = combined->sigma;
+  estimate.rounds = static_cast<int>(combined->kept.size());
+  double squares = 0.0;
+  for (const AlphaEstimate& e : each) {
+    if (std::none_of(combined->kept.begin(), combined->kept.end(),
+                     [&](const LineAlpha& kept) { return kept.alpha == e.alpha && kept.points == e.points; }))
+      continue;
+    estimate.lines += e.lines;
+    estimate.points += e.points;
+    squares += e.rms_px * e.rms_px * static_cast<double>(e.points);
+  }
+  estimate.rms_px = std::sqrt(squares / static_cast<double>(estimate.points));
+  return estimate;
+}
+
 std::optional<double> distance_sigma_from_alpha(const Measurement& m, const model::Normalization& normalization,
                                                 double alpha, double alpha_sigma, double gauge_m) {
   if (!m.ok || m.rails.size() != 4) return std::nullopt;

@@ -90,7 +90,7 @@ RailMeter::RailMeter(const model::Normalization& normalization, double alpha, co
       fitter_(normalization_, alpha, options.fit),
       tracker_(normalization_, alpha, widened(options.fit, options.track_band_px)),
       filter_(options.filter_window),
-      roll_(25) {
+      roll_(std::max<std::size_t>(options.roll_prior_frames, 1)) {
   const int width = normalization.width(), height = normalization.height();
   if (width < 8 || height < 8)
     throw Error("rail measurement needs frames of at least 8x8 pixels, got " + std::to_string(width) + "x" +
@@ -103,6 +103,10 @@ RailMeter::RailMeter(const model::Normalization& normalization, double alpha, co
   if (!(options.max_roll_deg >= 0.0 && options.max_roll_deg <= 90.0))
     throw Error("max_roll_deg must be in [0, 90] degrees (90: no equal-gauge check), got " +
                 std::to_string(options.max_roll_deg));
+  if (options.roll_deg && !(std::abs(*options.roll_deg) <= 45.0))
+    throw Error("roll_deg must be within [-45, 45] degrees, got " + std::to_string(*options.roll_deg));
+  if (!(options.roll_tolerance_deg > 0.0))
+    throw Error("roll_tolerance_deg must be > 0, got " + std::to_string(options.roll_tolerance_deg));
   if (!options.rails.empty() && options.rails.size() != 4)
     throw Error("rail hints must name all four rails, got " + std::to_string(options.rails.size()));
   for (const RailHint& hint : options.rails)
@@ -214,10 +218,17 @@ std::uint32_t RailMeter::flags_of(const TrackSelection& selection) const {
     if (d.distance < options_.min_distance_m || d.distance > options_.max_distance_m) flags |= kOutOfRange;
   }
   if (selection.concurrency_deg > options_.max_concurrency_deg) flags |= kNotConcurrent;
-  if (roll_.size() >= options_.roll_prior_frames && options_.rails.empty() &&
-      !(selection.gauge_tilt_deg && std::abs(*selection.gauge_tilt_deg - *roll_.value()) <= options_.roll_tolerance_deg))
+  const std::optional<double> roll = roll_prior();
+  if (roll && options_.rails.empty() &&
+      !(selection.gauge_tilt_deg && std::abs(*selection.gauge_tilt_deg - *roll) <= options_.roll_tolerance_deg))
     flags |= kUnequalGauges;
   return flags;
+}
+
+std::optional<double> RailMeter::roll_prior() const {
+  if (options_.roll_deg) return options_.roll_deg;
+  if (options_.track && roll_.size() >= options_.roll_prior_frames) return roll_.value();
+  return std::nullopt;
 }
 
 std::optional<TrackSelection> RailMeter::pick(std::vector<Rail>& candidates, Measurement& out) {
@@ -254,9 +265,7 @@ std::optional<TrackSelection> RailMeter::pick(std::vector<Rail>& candidates, Mea
   const SelectionOptions selection{options_.gauge_m, options_.min_distance_m, options_.max_distance_m,
                                    options_.max_concurrency_deg, options_.ground_below_vanishing_point,
                                    options_.max_roll_deg};
-  LayoutPrior prior;
-  prior.roll_tolerance_deg = options_.roll_tolerance_deg;
-  if (options_.track && roll_.size() >= options_.roll_prior_frames) prior.roll_deg = roll_.value();
+  const LayoutPrior prior{roll_prior(), options_.roll_tolerance_deg};
   const std::optional<TrackLayout> layout = find_tracks(candidates, normalization_, alpha_, selection, prior);
   if (!layout) return std::nullopt;
   out.reference_track = layout->reference;
@@ -332,6 +341,23 @@ void RailMeter::assess(const std::optional<TrackSelection>& selection, Measureme
     tracking_ = true;
   }
   out.filtered_distance_m = filter_.value();
+}
+
+std::optional<double> estimate_roll_deg(std::span<const cv::Mat> frames, const model::Normalization& normalization,
+                                        double alpha, RailMeterOptions options) {
+  options.track = false;
+  options.roll_deg.reset();
+  RailMeter meter(normalization, alpha, options);
+  std::vector<double> tilts;
+  Measurement m;
+  for (const cv::Mat& frame : frames) {
+    meter.measure(frame, m);
+    // Only the tilt counts here, not how precisely the frame measures the distance.
+    if ((m.flags & ~std::uint32_t{kSigmaTooLarge}) == 0 && m.gauge_tilt_deg) tilts.push_back(*m.gauge_tilt_deg);
+  }
+  if (tilts.size() < 3) return std::nullopt;
+  std::nth_element(tilts.begin(), tilts.begin() + static_cast<std::ptrdiff_t>(tilts.size() / 2), tilts.end());
+  return tilts[tilts.size() / 2];
 }
 
 std::pair<double, double> arc_range(const Rail& rail, const model::Normalization& normalization, double alpha) {

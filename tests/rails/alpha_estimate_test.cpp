@@ -53,6 +53,38 @@ INSTANTIATE_TEST_SUITE_P(RenderedScenes, AlphaEstimation,
                          ::testing::Values(Case{false, -0.35, 3.8, 0.03}, Case{false, 0.0, 5.5, 0.03},
                                            Case{true, -0.2, 4.5, 0.002}, Case{true, -0.08, 6.0, 0.002}));
 
+// Several frames of one lens, the camera moving along the track: the combined alpha is
+// as close as the single frames', and frames without lines are left out, not an error.
+TEST(AlphaEstimationFrames, CombinesTheFramesAndSkipsThoseWithoutLines) {
+  synth::Camera camera;
+  camera.lens = synth::DivisionLens{-0.2};
+  std::vector<cv::Mat> frames;
+  for (int k = 0; k < 4; ++k) {
+    synth::RailsView view = synth::RailsView::pole();
+    view.along = 1.7 * k;
+    view.yaw += 0.02 * k;
+    synth::Effects effects;
+    effects.noise_sigma = 2.0;
+    effects.seed = 80 + k;
+    frames.push_back(synth::render_rails(camera, {}, view, effects).image);
+  }
+  cv::Mat noise(frames[0].size(), CV_8UC1);
+  cv::randn(noise, 100, 20);
+  frames.push_back(noise);
+  const AlphaEstimate estimate = estimate_alpha(frames, camera.normalization());
+  EXPECT_EQ(estimate.rounds, 4) << "the frames used";
+  EXPECT_NEAR(estimate.alpha, -0.2, 0.002);
+  EXPECT_GT(estimate.sigma, 0.0);
+  EXPECT_LT(estimate.sigma, 0.002);
+  EXPECT_GE(estimate.lines, 16);
+  try {
+    estimate_alpha(std::vector<cv::Mat>{noise, noise}, camera.normalization());
+    FAIL() << "no frame with lines, no alpha";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("none of the 2 frames"), std::string::npos) << e.what();
+  }
+}
+
 TEST(AlphaEstimationInput, AFrameWithoutLinesIsAClearError) {
   cv::Mat noise(360, 640, CV_8UC1);
   cv::randn(noise, 100, 20);

@@ -288,5 +288,70 @@ TEST(TrackSelection, EqualGaugesRejectAKerbInARailsPlace) {
   EXPECT_GT(kerb_won_unchecked, 0) << "without the check the kerb's support wins in some scenes";
 }
 
+
+// Three tracks with the camera on the middle one, and lines along them that are not rails
+// (a kerb, a platform edge): every track is found, the camera's is the reference, each
+// neighbour is measured against it, and the decoys are in no track.
+TEST(TrackSelection, ThreeTracksAndDecoys) {
+  std::mt19937_64 rng(16);
+  std::uniform_real_distribution<double> alpha(-0.3, 0.0), distance(3.8, 6.0), jitter(-1.0, 1.0);
+  for (int trial = 0; trial < 12; ++trial) {
+    synth::Camera camera;
+    camera.lens = synth::DivisionLens{alpha(rng)};
+    synth::RailsView view = synth::RailsView::cab();
+    view.yaw += 0.03 * jitter(rng);
+    view.pitch += 0.02 * jitter(rng);
+    view.height += 0.3 * jitter(rng);
+    view.roll = 0.01 * jitter(rng);
+    camera.pose = view.pose();
+    const double left = distance(rng), right = distance(rng), gauge = 1.5;
+    // Ground lines along the tracks at x (the rail heads 0.16 m above the ballast).
+    std::vector<std::pair<double, double>> xs;  // (x, height)
+    for (const double centre : {-left, 0.0, right})
+      for (const double side : {-0.5, 0.5}) xs.emplace_back(centre + side * gauge, 0.16);
+    const double kerb = right + gauge / 2 + 1.4 + 0.6 * jitter(rng), platform = -left - gauge / 2 - 1.6;
+    xs.emplace_back(kerb, 0.12);
+    xs.emplace_back(platform, 0.9);
+    std::shuffle(xs.begin(), xs.end(), rng);
+    const double alpha_true = std::get<synth::DivisionLens>(camera.lens).alpha;
+    RailFitter fitter(kNorm, alpha_true);
+    std::vector<Rail> candidates;
+    std::vector<double> candidate_x;
+    for (const auto& [x, z] : xs) {
+      const Vec3 line = synth::image_line(camera, Vec3(x, 0.0, z), Vec3(x, 50.0, z)).scene_line;
+      auto points = points_on(line, alpha_true, 0.2, rng);
+      std::erase_if(points, [&](const RidgePoint& p) { return p.pixel.y() < 0.45 * 720; });  // below the horizon
+      if (auto rail = fitter.refine(line, points, fitter.normalize(points))) {
+        candidates.push_back(*rail);
+        candidate_x.push_back(x);
+      }
+    }
+    ASSERT_EQ(candidates.size(), 8u) << "trial " << trial;
+    const auto layout = find_tracks(candidates, kNorm, alpha_true, {});
+    ASSERT_TRUE(layout) << "trial " << trial;
+    ASSERT_EQ(layout->tracks.size(), 3u) << "trial " << trial;
+    EXPECT_EQ(layout->reference, 1) << "trial " << trial;
+    const double centres[3] = {-left, 0.0, right};
+    for (int k = 0; k < 3; ++k)
+      for (const int index : layout->tracks[k].rails)
+        EXPECT_NEAR(std::abs(candidate_x[static_cast<std::size_t>(index)] - centres[k]), gauge / 2, 1e-9)
+            << "trial " << trial << " track " << k << ": a rail, not a decoy";
+    ASSERT_EQ(layout->pairs.size(), 2u);
+    EXPECT_NEAR(layout->pairs[0].selection.distance.distance, left, 0.005) << "trial " << trial;
+    EXPECT_NEAR(layout->pairs[1].selection.distance.distance, right, 0.005) << "trial " << trial;
+    EXPECT_EQ(layout->reference_pair(PairChoice::left), &layout->pairs[0]);
+    EXPECT_EQ(layout->reference_pair(PairChoice::right), &layout->pairs[1]);
+    EXPECT_EQ(layout->reference_pair(PairChoice::nearest), &layout->pairs[left <= right ? 0 : 1]);
+    // The roll the tracks imply, as a prior, keeps them; a roll 4 degrees off does not.
+    ASSERT_TRUE(layout->pairs[0].selection.gauge_tilt_deg);
+    const double roll = *layout->pairs[0].selection.gauge_tilt_deg;
+    EXPECT_NEAR(roll, *layout->pairs[1].selection.gauge_tilt_deg, 0.05) << "one camera roll";
+    const auto kept = find_tracks(candidates, kNorm, alpha_true, {}, LayoutPrior{roll, 0.75});
+    ASSERT_TRUE(kept);
+    EXPECT_EQ(kept->pairs.size(), 2u);
+    const auto off = find_tracks(candidates, kNorm, alpha_true, {}, LayoutPrior{roll + 4.0, 0.75});
+    EXPECT_TRUE(!off || off->pairs.size() < 2 || off->tracks[1].rails != layout->tracks[1].rails) << "trial " << trial;
+  }
+}
 }  // namespace
 }  // namespace divcam::rails

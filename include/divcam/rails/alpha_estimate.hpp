@@ -21,6 +21,7 @@
 
 #include <cstddef>
 #include <optional>
+#include <span>
 
 #include <opencv2/core.hpp>
 
@@ -49,6 +50,15 @@ struct AlphaEstimate {
 
 // Throws divcam::Error when the frame shows fewer than min_lines usable straight lines.
 AlphaEstimate estimate_alpha(const cv::Mat& grey_distorted_frame, const model::Normalization& normalization,
+                             const AlphaEstimateOptions& options = {});
+
+// alpha from several frames of one lens (e.g. spread over a video): each frame alone as
+// above, then the frames combined as the lines of one frame are (step 2), so that what
+// one frame's lines get wrong together (a curve of the track, a lens beyond the model)
+// shows as scatter between frames and widens sigma. `lines`, `points` and `rms_px` sum
+// or pool over the frames used; `rounds` is the number of frames used. Throws
+// divcam::Error when no frame has min_lines usable lines.
+AlphaEstimate estimate_alpha(std::span<const cv::Mat> grey_distorted_frames, const model::Normalization& normalization,
                              const AlphaEstimateOptions& options = {});
 
 // The part of sigma_d that an uncertain alpha adds: the four rails of an ok measurement

@@ -14,6 +14,7 @@
 #include <array>
 #include <cstdint>
 #include <optional>
+#include <span>
 #include <string>
 #include <utility>
 #include <vector>
@@ -60,9 +61,12 @@ struct RailMeterOptions {
   double max_sigma_m = 0.05;
   // Which neighbour of the camera's track is measured when several are in view.
   PairChoice pair = PairChoice::nearest;
-  // In a stream, once this many frames have measured, their median roll (the equal-gauge
-  // transversal's tilt) is the camera's, and later frames must agree within the tolerance.
-  std::size_t roll_prior_frames = 5;
+  // The camera's roll (the tilt of the transversal on which the gauges are equal,
+  // TrackSelection::gauge_tilt_deg), when known (estimate_roll_deg). Without it, in a
+  // stream, the median over the frames measured is taken once there are
+  // roll_prior_frames of them. Every measurement must agree with it within the tolerance.
+  std::optional<double> roll_deg;
+  std::size_t roll_prior_frames = 25;
   double roll_tolerance_deg = 0.75;
   // Hints: search only inside these regions (pixels), and/or take the four rails that
   // pass nearest these positions (exactly four hints, in any order).
@@ -147,6 +151,7 @@ class RailMeter {
   // tracks' into out.other_rails, the pairs into out.pairs), in the order across.
   std::optional<TrackSelection> pick(std::vector<Rail>& candidates, Measurement& out);
   std::uint32_t flags_of(const TrackSelection& selection) const;
+  std::optional<double> roll_prior() const;
 
   model::Normalization normalization_;
   double alpha_;
@@ -165,6 +170,13 @@ class RailMeter {
   bool tracking_ = false;
   int tracked_reference_ = 0;  // the camera's track in the tracked pair: 0 left, 1 right
 };
+
+// The camera's roll (degrees) from frames of one stream: the median gauge_tilt_deg of the
+// frames in which a meter with `options` but without tracking or a prior finds two
+// tracks (its sigma may be too large); std::nullopt when fewer than three do.
+std::optional<double> estimate_roll_deg(std::span<const cv::Mat> grey_distorted_frames,
+                                        const model::Normalization& normalization, double alpha,
+                                        RailMeterOptions options);
 
 // The stretch [low, high] of a rail's scene-plane line that its points cover, as the
 // parameter t of foot + t along (foot the line's point nearest the origin, along its

@@ -37,6 +37,9 @@ struct MeasureOptions {
   double min_distance = 2.6;
   double max_distance = 12.0;
   double max_roll = 5.0;
+  std::optional<double> roll;
+  std::string pair = "nearest";
+  std::size_t learn_frames = 24;
   std::size_t json_points = 200;
   std::uint64_t max_frames = 0;
 };
@@ -125,13 +128,24 @@ double alpha_of(const MeasureOptions& o, int width, int height, model::Vec2& cen
   return c.alpha;
 }
 
+// Every kLearnStride-th frame of the stream's start, up to `count`: what the lens and the
+// camera's roll are learnt from (consecutive frames would repeat one view).
+constexpr std::uint64_t kLearnStride = 10;
+
+std::vector<cv::Mat> learning_frames(Frames& frames, cv::Mat& grey, std::int64_t& t_ns, std::size_t count) {
+  std::vector<cv::Mat> kept{grey.clone()};
+  for (std::uint64_t index = 1; kept.size() < count && frames.next(grey, t_ns); ++index)
+    if (index % kLearnStride == 0) kept.push_back(grey.clone());
+  return kept;
+}
+
 int run_measure(const MeasureOptions& o) {
   if (int(o.alpha.has_value()) + int(!o.calib.empty()) + int(o.estimate_alpha) != 1)
     throw Error("give exactly one of --alpha A, --calib FILE and --estimate-alpha");
-  Frames frames(o.input, o.max_frames);
+  auto frames = std::make_unique<Frames>(o.input, o.max_frames);
   cv::Mat grey;
   std::int64_t t_ns = 0;
-  if (!frames.next(grey, t_ns)) throw Error("'" + o.input + "' holds no frame");
+  if (!frames->next(grey, t_ns)) throw Error("'" + o.input + "' holds no frame");
 
   rails::RailMeterOptions options;
   options.gauge_m = o.gauge;
@@ -139,25 +153,56 @@ int run_measure(const MeasureOptions& o) {
     options.ridges.polarity = rails::Polarity::dark;
   else if (o.polarity != "bright")
     throw Error("--polarity is 'bright' or 'dark', got '" + o.polarity + "'");
+  if (o.pair == "left")
+    options.pair = rails::PairChoice::left;
+  else if (o.pair == "right")
+    options.pair = rails::PairChoice::right;
+  else if (o.pair != "nearest")
+    throw Error("--pair is 'nearest', 'left' or 'right', got '" + o.pair + "'");
   for (const std::string& region : o.regions) options.regions.push_back(parse_region(region));
   for (const std::string& rail : o.rails) options.rails.push_back(parse_rail_hint(rail));
   options.min_distance_m = o.min_distance;
   options.max_distance_m = o.max_distance;
   options.max_roll_deg = o.max_roll;
+  options.roll_deg = o.roll;
 
   model::Vec2 centre_px = model::Vec2::Zero();
   double alpha = alpha_of(o, grey.cols, grey.rows, centre_px);
   const model::Normalization normalization(grey.cols, grey.rows, centre_px);
+
+  // The lens and the roll, learnt once from frames spread over the stream's start. A file
+  // is then measured from its first frame; a live source goes on from where it is.
+  const bool learn_roll = !o.roll && o.rails.empty() && o.learn_frames > 1;
   std::optional<rails::AlphaEstimate> estimate;
-  if (o.estimate_alpha) {
-    // From the first frame's straight lines, then kept for the stream (one lens).
-    rails::AlphaEstimateOptions estimation;
-    estimation.meter = options;
-    estimate = rails::estimate_alpha(grey, normalization, estimation);
-    alpha = estimate->alpha;
-    if (!o.json)
-      std::printf("alpha estimated: %.4f +- %.4f from %d straight lines (%zu points, %.2f px rms)\n", alpha,
-                  estimate->sigma, estimate->lines, estimate->points, estimate->rms_px);
+  if (o.estimate_alpha || learn_roll) {
+    const std::vector<cv::Mat> learning = learning_frames(*frames, grey, t_ns, std::max<std::size_t>(o.learn_frames, 1));
+    if (o.estimate_alpha) {
+      rails::AlphaEstimateOptions estimation;
+      estimation.meter = options;
+      estimate = rails::estimate_alpha(learning, normalization, estimation);
+      alpha = estimate->alpha;
+      if (!o.json)
+        std::printf("alpha estimated: %.4f +- %.4f from %d frames of %zu (%d straight lines, %zu points, %.2f px rms)\n",
+                    alpha, estimate->sigma, estimate->rounds, learning.size(), estimate->lines, estimate->points,
+                    estimate->rms_px);
+    }
+    if (learn_roll && learning.size() > 1) {
+      options.roll_deg = rails::estimate_roll_deg(learning, normalization, alpha, options);
+      if (!o.json) {
+        if (options.roll_deg)
+          std::printf("camera roll estimated: %.2f deg from %zu frames\n", *options.roll_deg, learning.size());
+        else
+          std::printf("camera roll: fewer than 3 of %zu frames measure; learnt from the stream\n", learning.size());
+      }
+    }
+    if (learning.size() > 1) {
+      if (std::filesystem::exists(o.input)) {
+        frames = std::make_unique<Frames>(o.input, o.max_frames);
+        frames->next(grey, t_ns);
+      } else if (!frames->next(grey, t_ns)) {
+        return 0;
+      }
+    }
   }
   rails::RailMeter meter(normalization, alpha, options);
   rails::Measurement m;
@@ -174,6 +219,7 @@ int run_measure(const MeasureOptions& o) {
       line["alpha"] = alpha;
       line["alpha_sigma"] = estimate ? nlohmann::json(estimate->sigma) : nlohmann::json(nullptr);
       line["sigma_from_alpha_m"] = alpha_part ? nlohmann::json(*alpha_part) : nlohmann::json(nullptr);
+      line["roll_deg"] = options.roll_deg ? nlohmann::json(*options.roll_deg) : nlohmann::json(nullptr);
       print_json_line(line);
     } else if (m.ok) {
       std::printf("frame %llu: track distance %.4f m +- %.4f m (q = %.5f, filtered %.4f m)\n",
@@ -185,7 +231,7 @@ int run_measure(const MeasureOptions& o) {
     }
     last = grey.clone();
     ++frame;
-  } while ((o.max_frames == 0 || frame < o.max_frames) && frames.next(grey, t_ns));
+  } while ((o.max_frames == 0 || frame < o.max_frames) && frames->next(grey, t_ns));
   if (!o.overlay.empty() && !cv::imwrite(o.overlay, rails::draw_overlay(last, m, normalization, alpha)))
     throw Error("cannot write the overlay to '" + o.overlay + "'");
   return 0;
@@ -201,7 +247,7 @@ const CommandRegistration registration{
       app.add_option("--alpha", o->alpha, "distortion parameter alpha (Eq. 3)");
       app.add_option("--calib", o->calib, "calibration file (TOML) that holds alpha");
       app.add_flag("--estimate-alpha", o->estimate_alpha,
-                   "no calibration: estimate alpha from the straight lines of the first frame (rails, sleepers)");
+                   "no calibration: estimate alpha from the straight lines (rails, sleepers) of the first frames");
       app.add_option("--gauge", o->gauge, "distance between the detected rail features in metres "
                                           "(rail-head centre lines: 1.5 for standard gauge)");
       app.add_flag("--json", o->json, "one JSON object per frame on stdout");
@@ -214,6 +260,14 @@ const CommandRegistration registration{
       app.add_option("--max-roll", o->max_roll,
                      "largest camera roll in degrees: without hints, four rails must have equal gauges on "
                      "a transversal at most this far from the image rows (90: no check)");
+      app.add_option("--roll", o->roll,
+                     "the camera's roll in degrees, when known (the tilt of the transversal on which both "
+                     "tracks' gauges are equal); otherwise learnt from the first frames");
+      app.add_option("--pair", o->pair,
+                     "which neighbour of the camera's track to measure: nearest, left or right")->capture_default_str();
+      app.add_option("--learn-frames", o->learn_frames,
+                     "learn alpha (--estimate-alpha) and the roll from this many frames, every 10th of the "
+                     "start (1: the first frame only, no roll)")->capture_default_str();
       app.add_option("--json-points", o->json_points, "at most this many points per rail in --json (0: all)");
       app.add_option("--max-frames", o->max_frames, "stop after this many frames (0: all)");
       return [o] { return run_measure(*o); };
