@@ -24,11 +24,32 @@ nlohmann::json rail_json(const Rail& rail, std::size_t max_points) {
           {"points", points}};
 }
 
+nlohmann::json pair_json(const PairMeasurement& p) {
+  nlohmann::json out{{"left_track", p.left_track},
+                     {"right_track", p.right_track},
+                     {"ok", p.ok},
+                     {"flags", flag_names(p.flags)},
+                     {"track_distance_m", nullptr},
+                     {"sigma_m", nullptr},
+                     {"q", p.q},
+                     {"gauge_tilt_deg", nullptr}};
+  if (p.ok) {
+    out["track_distance_m"] = p.distance_m;
+    out["sigma_m"] = p.sigma_m;
+  }
+  if (p.gauge_tilt_deg) out["gauge_tilt_deg"] = *p.gauge_tilt_deg;
+  return out;
+}
+
 }  // namespace
 
 nlohmann::json to_json(const Measurement& m, std::uint64_t frame, std::int64_t t_ns, std::size_t max_points) {
   nlohmann::json rails = nlohmann::json::array();
   for (const Rail& rail : m.rails) rails.push_back(rail_json(rail, max_points));
+  nlohmann::json other_rails = nlohmann::json::array();
+  for (const Rail& rail : m.other_rails) other_rails.push_back(rail_json(rail, max_points));
+  nlohmann::json pairs = nlohmann::json::array();
+  for (const PairMeasurement& pair : m.pairs) pairs.push_back(pair_json(pair));
   nlohmann::json out{{"frame", frame},
                      {"t_ns", t_ns},
                      {"ok", m.ok},
@@ -40,7 +61,12 @@ nlohmann::json to_json(const Measurement& m, std::uint64_t frame, std::int64_t t
                      {"concurrency_deg", m.concurrency_deg},
                      {"gauge_tilt_deg", nullptr},
                      {"tracked", m.tracked},
-                     {"rails", rails}};
+                     {"rails", rails},
+                     {"pairs", pairs},
+                     {"measured_pair", m.measured_pair >= 0 ? nlohmann::json(m.measured_pair) : nlohmann::json(nullptr)},
+                     {"reference_track",
+                      m.reference_track >= 0 ? nlohmann::json(m.reference_track) : nlohmann::json(nullptr)},
+                     {"other_rails", other_rails}};
   if (m.ok) {
     out["track_distance_m"] = m.distance_m;
     out["sigma_m"] = m.sigma_m;

@@ -1,6 +1,7 @@
 #include "divcam/rails/overlay.hpp"
 
 #include <Eigen/SVD>
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <opencv2/imgproc.hpp>
@@ -11,6 +12,7 @@ namespace {
 
 const cv::Scalar kRailColours[4] = {{0, 200, 255}, {0, 255, 0}, {255, 160, 0}, {255, 0, 255}};
 const cv::Scalar kCentreLineColour{0, 0, 255};
+const cv::Scalar kOtherTrackColour{230, 230, 230};  // tracks found beside the measured pair
 
 // The best-fit line through the homogeneous circle centres, in pixel coordinates:
 // for x = k u + b (Eq. 1), L . (x, 1) = 0 becomes (k L1, k L2, L1 b1 + L2 b2 + L3).
@@ -60,6 +62,8 @@ cv::Mat draw_overlay(const cv::Mat& frame, const Measurement& m, const model::No
     cv::cvtColor(frame, out, cv::COLOR_GRAY2BGR);
   else
     out = frame.clone();
+  for (const Rail& rail : m.other_rails)
+    cv::polylines(out, arc_polyline(rail, normalization, alpha, 0.25, 96), false, kOtherTrackColour, 1, cv::LINE_AA);
   for (std::size_t k = 0; k < m.rails.size(); ++k) {
     const Rail& rail = m.rails[k];
     const cv::Scalar& colour = kRailColours[k % 4];
@@ -75,8 +79,25 @@ cv::Mat draw_overlay(const cv::Mat& frame, const Measurement& m, const model::No
     for (const std::string& name : flag_names(m.flags)) flags += (flags.empty() ? "" : ", ") + name;
     std::snprintf(text, sizeof text, "no distance: %s", flags.c_str());
   }
-  cv::putText(out, text, {12, 32}, cv::FONT_HERSHEY_SIMPLEX, 0.8, {0, 0, 0}, 4, cv::LINE_AA);
-  cv::putText(out, text, {12, 32}, cv::FONT_HERSHEY_SIMPLEX, 0.8, {255, 255, 255}, 1, cv::LINE_AA);
+  // Scaled to the frame: the caption and one line per pair of neighbouring tracks.
+  const double scale = std::clamp(out.cols / 1600.0, 0.4, 0.8);
+  const int step = cvRound(40 * scale);
+  auto caption = [&](const char* line, int row) {
+    cv::putText(out, line, {12, row}, cv::FONT_HERSHEY_SIMPLEX, scale, {0, 0, 0}, 4, cv::LINE_AA);
+    cv::putText(out, line, {12, row}, cv::FONT_HERSHEY_SIMPLEX, scale, {255, 255, 255}, 1, cv::LINE_AA);
+  };
+  caption(text, step);
+  for (std::size_t k = 0; k < m.pairs.size(); ++k) {
+    const PairMeasurement& p = m.pairs[k];
+    const char* mark = static_cast<int>(k) == m.measured_pair ? "*" : " ";
+    if (p.ok)
+      std::snprintf(text, sizeof text, "%s tracks %d-%d: %.3f +- %.3f m", mark, p.left_track, p.right_track,
+                    p.distance_m, p.sigma_m);
+    else
+      std::snprintf(text, sizeof text, "%s tracks %d-%d: %s", mark, p.left_track, p.right_track,
+                    flag_names(p.flags).empty() ? "-" : flag_names(p.flags).front().c_str());
+    caption(text, step * static_cast<int>(k + 2));
+  }
   return out;
 }
 

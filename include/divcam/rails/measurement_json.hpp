@@ -1,5 +1,5 @@
-// The JSON form of a measurement, as `divcam measure --json` prints it and the daemon
-// publishes it: one object per frame.
+// The JSON form of a measurement, as `divcam measure --json` prints it: one object per
+// frame.
 #pragma once
 
 #include <cstdint>
@@ -12,7 +12,10 @@ namespace divcam::rails {
 // {frame, t_ns, ok, flags: [names], track_distance_m, sigma_m, filtered_distance_m, q,
 //  concurrency_deg, gauge_tilt_deg, tracked, rails: [{centre: [n_x, n_y, s], centre_covariance: [9],
 //  line: [a, b, c], rms_px, extent_px, width_px, point_count, effective_points,
-//  points: [[u, v], ...]}]}.
+//  points: [[u, v], ...]}], pairs: [{left_track, right_track, ok, flags, track_distance_m,
+//  sigma_m, q, gauge_tilt_deg}], measured_pair, reference_track, other_rails: [rails as above]}.
+// `rails` and the top-level distance are those of pairs[measured_pair]; tracks are numbered
+// left to right, other_rails holds two per track outside the measured pair.
 // track_distance_m and sigma_m are null unless ok. `max_points` caps the points listed
 // per rail (evenly subsampled); 0 lists all.
 nlohmann::json to_json(const Measurement& measurement, std::uint64_t frame, std::int64_t t_ns,

@@ -1,7 +1,9 @@
 // A picture of a measurement on the distorted frame: the fitted arcs of the rails with
 // the points they used, the line through the four circle centres (by Sec. 4.9 the centres
 // of concurrent scene lines are collinear; when that line passes outside the picture an
-// arrow at the border shows its direction), and d +- sigma.
+// arrow at the border shows its direction), and d +- sigma or why there is none; the rails
+// of the other tracks found in light grey, and a line per pair of neighbouring tracks
+// (numbered left to right) with its distance or its first flag, the measured pair starred.
 #pragma once
 
 #include <opencv2/core.hpp>

@@ -7,6 +7,7 @@
 #include <iostream>
 #include <memory>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/videoio.hpp>
 #include <sstream>
 
 #include "command.hpp"
@@ -207,6 +208,18 @@ int run_measure(const MeasureOptions& o) {
   rails::RailMeter meter(normalization, alpha, options);
   rails::Measurement m;
   cv::Mat last;
+  // --overlay: a video of every frame's overlay, or a PNG of the last.
+  const std::string extension = std::filesystem::path(o.overlay).extension().string();
+  const bool overlay_video = extension == ".mp4" || extension == ".avi" || extension == ".mkv";
+  cv::VideoWriter video;
+  cv::Mat first_overlay;
+  const std::int64_t first_t_ns = t_ns;
+  auto open_video = [&](double fps) {
+    if (!video.open(o.overlay, cv::VideoWriter::fourcc('m', 'p', '4', 'v'), std::clamp(fps, 1.0, 240.0),
+                    first_overlay.size()))
+      throw Error("cannot write the overlay video '" + o.overlay + "' (OpenCV has no encoder for it)");
+    video.write(first_overlay);
+  };
   std::uint64_t frame = 0;
   do {
     meter.measure(grey, m);
@@ -229,10 +242,22 @@ int run_measure(const MeasureOptions& o) {
       for (const std::string& name : rails::flag_names(m.flags)) flags += (flags.empty() ? "" : ", ") + name;
       std::printf("frame %llu: no distance: %s\n", static_cast<unsigned long long>(frame), flags.c_str());
     }
-    last = grey.clone();
+    if (overlay_video) {
+      // Opened at the second frame, at the rate of the first two frames' times.
+      cv::Mat picture = rails::draw_overlay(grey, m, normalization, alpha);
+      if (frame == 0) {
+        first_overlay = std::move(picture);
+      } else {
+        if (frame == 1) open_video(t_ns > first_t_ns ? 1e9 / static_cast<double>(t_ns - first_t_ns) : 25.0);
+        video.write(picture);
+      }
+    } else {
+      last = grey.clone();
+    }
     ++frame;
   } while ((o.max_frames == 0 || frame < o.max_frames) && frames->next(grey, t_ns));
-  if (!o.overlay.empty() && !cv::imwrite(o.overlay, rails::draw_overlay(last, m, normalization, alpha)))
+  if (overlay_video && frame == 1) open_video(25.0);
+  if (!o.overlay.empty() && !overlay_video && !cv::imwrite(o.overlay, rails::draw_overlay(last, m, normalization, alpha)))
     throw Error("cannot write the overlay to '" + o.overlay + "'");
   return 0;
 }
@@ -251,7 +276,8 @@ const CommandRegistration registration{
       app.add_option("--gauge", o->gauge, "distance between the detected rail features in metres "
                                           "(rail-head centre lines: 1.5 for standard gauge)");
       app.add_flag("--json", o->json, "one JSON object per frame on stdout");
-      app.add_option("--overlay", o->overlay, "write a PNG with the fitted arcs, the centre line and d +- sigma");
+      app.add_option("--overlay", o->overlay, "write a picture of what was found (the tracks, the measured pair's arcs, d +- sigma or why "
+                     "none): a PNG of the last frame, or with .mp4/.avi/.mkv a video of every frame");
       app.add_option("--polarity", o->polarity, "rail heads brighter ('bright') or darker ('dark') than their surround");
       app.add_option("--region", o->regions, "search only in X,Y,W,H (pixels; repeatable)");
       app.add_option("--rail", o->rails, "approximate rail position U,V[;U,V...] (pixels; give all four)");
