@@ -11,6 +11,15 @@ json vec(const Eigen::Ref<const Eigen::VectorXd>& v) { return std::vector<double
 
 json optional_vec(const std::optional<Vec2>& v) { return v ? vec(*v) : json(nullptr); }
 
+json rail_json(const RailTruth& rail) {
+  return {{"x", rail.x},
+          {"point", vec(rail.point)},
+          {"direction", vec(rail.direction)},
+          {"centre", to_json(rail.centre)},
+          {"left_edge", to_json(rail.left)},
+          {"right_edge", to_json(rail.right)}};
+}
+
 }  // namespace
 
 json to_json(const Lens& lens) {
@@ -125,28 +134,44 @@ json to_json(const BoardTruth& truth) {
 }
 
 json to_json(const RailsTruth& truth) {
-  json rails = json::array();
-  for (const RailTruth& rail : truth.rails)
-    rails.push_back({{"x", rail.x},
-                     {"point", vec(rail.point)},
-                     {"direction", vec(rail.direction)},
-                     {"centre", to_json(rail.centre)},
-                     {"left_edge", to_json(rail.left)},
-                     {"right_edge", to_json(rail.right)}});
+  json rails = json::array(), tracks = json::array(), pairs = json::array(), decoys = json::array();
+  for (const RailTruth& rail : truth.rails) rails.push_back(rail_json(rail));
+  for (const TrackTruth& track : truth.tracks)
+    tracks.push_back({{"x", track.x}, {"rails", {rail_json(track.rails[0]), rail_json(track.rails[1])}}});
+  for (const TrackPairTruth& pair : truth.pairs)
+    pairs.push_back({{"left", pair.left}, {"right", pair.right}, {"distance", pair.distance}});
+  for (const DecoyTruth& d : truth.decoys)
+    decoys.push_back({{"kind", name(d.decoy.kind)},
+                      {"x", d.decoy.x},
+                      {"beyond", d.decoy.beyond()},
+                      {"edge_point", vec(d.point)},
+                      {"edge", to_json(d.edge)}});
   const RailsSpec& s = truth.spec;
   const RailsView& v = truth.view;
+  const auto optional = [](const std::optional<int>& i) { return i ? json(*i) : json(nullptr); };
+  json curve = nullptr;
+  if (s.curve_radius != 0.0)
+    curve = {{"radius", s.curve_radius}, {"start", s.curve_start}, {"centre", {s.curve_radius, s.curve_start}}};
   return {{"scene", "rails"},
           {"camera", to_json(truth.camera)},
-          {"track_distance", s.track_distance},
+          {"track_distance", truth.rails_pair ? json(truth.pairs[*truth.rails_pair].distance) : json(nullptr)},
           {"gauge", s.gauge},
           {"rails_spec",
            {{"head_width", s.head_width}, {"head_height", s.head_height}, {"sleeper_spacing", s.sleeper_spacing},
-            {"sleeper_width", s.sleeper_width}, {"sleeper_length", s.sleeper_length}}},
+            {"sleeper_width", s.sleeper_width}, {"sleeper_length", s.sleeper_length}, {"kerb_width", s.kerb_width},
+            {"kerb_height", s.kerb_height}, {"platform_height", s.platform_height},
+            {"platform_strip", s.platform_strip}}},
           {"view",
            {{"lateral", v.lateral}, {"along", v.along}, {"height", v.height}, {"yaw_rad", v.yaw},
             {"pitch_rad", v.pitch}, {"roll_rad", v.roll}}},
           {"vanishing_point_px", optional_vec(truth.vanishing_point_px)},
-          {"rails", rails}};
+          {"rails", rails},
+          {"tracks", tracks},
+          {"ego_track", optional(truth.ego_track)},
+          {"pairs", pairs},
+          {"rails_pair", optional(truth.rails_pair)},
+          {"decoys", decoys},
+          {"curve", curve}};
 }
 
 }  // namespace divcam::synth

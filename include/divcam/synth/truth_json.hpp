@@ -2,7 +2,11 @@
 // radians, lengths in metres, pixel positions in the OpenCV convention of Eq. 1 (the
 // centre of pixel (C, R) at (C, R)); scene lines and circle centres homogeneous. Board
 // truth says per tag and line whether the occluder covers some of it ("occluded") and how
-// much ("occluded_share"), and describes the occluder under "occlusion".
+// much ("occluded_share"), and describes the occluder under "occlusion". Rails truth lists
+// every track ("tracks", left to right, each with its two rails), the adjacent "pairs" with
+// their distances, the "ego_track" (null when no track's rails straddle the camera), the
+// "decoys" and the "curve" (null: straight); "rails" and "track_distance" are those of
+// the pair "rails_pair" (rails_scene.hpp).
 #pragma once
 
 #include <nlohmann/json.hpp>
