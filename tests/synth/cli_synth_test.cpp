@@ -60,6 +60,53 @@ TEST_F(SynthCli, BoardAndRailsImagesWithTruth) {
   EXPECT_NE(rails.output.find("\"files\""), std::string::npos);
 }
 
+TEST_F(SynthCli, TracksDecoysAndCurveReachTheTruth) {
+  const auto r = run("synth rails --alpha -0.2 --size 320x184 --supersampling 1 --tracks -4.7,0,4.5,9.2 "
+                     "--decoy platform:11 --decoy kerb:-6.6 --curve-radius -500 --curve-start 30 -o " +
+                     (dir_ / "t.png").string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_EQ(cv::imread((dir_ / "t.png").string(), cv::IMREAD_UNCHANGED).cols, 320);
+  std::ifstream truth_file(dir_ / "t.json");
+  const auto truth = nlohmann::json::parse(truth_file);
+  const double centres[] = {-4.7, 0.0, 4.5, 9.2};
+  ASSERT_EQ(truth["tracks"].size(), 4u);
+  for (int t = 0; t < 4; ++t) {
+    EXPECT_DOUBLE_EQ(truth["tracks"][t]["x"].get<double>(), centres[t]);
+    EXPECT_DOUBLE_EQ(truth["tracks"][t]["rails"][1]["x"].get<double>(), centres[t] + 0.75);
+    EXPECT_EQ(truth["tracks"][t]["rails"][0]["centre"]["scene_line"].size(), 3u);
+  }
+  EXPECT_EQ(truth["ego_track"], 1);
+  ASSERT_EQ(truth["pairs"].size(), 3u);
+  for (int p = 0; p < 3; ++p) {
+    EXPECT_EQ(truth["pairs"][p]["left"], p);
+    EXPECT_EQ(truth["pairs"][p]["right"], p + 1);
+    EXPECT_DOUBLE_EQ(truth["pairs"][p]["distance"].get<double>(), centres[p + 1] - centres[p]);
+  }
+  // The four rails of old: the ego track's and its right neighbour's.
+  EXPECT_EQ(truth["rails_pair"], 1);
+  EXPECT_DOUBLE_EQ(truth["track_distance"].get<double>(), 4.5);
+  ASSERT_EQ(truth["rails"].size(), 4u);
+  EXPECT_DOUBLE_EQ(truth["rails"][0]["x"].get<double>(), -0.75);
+  ASSERT_EQ(truth["decoys"].size(), 2u);
+  EXPECT_EQ(truth["decoys"][0]["kind"], "platform");
+  EXPECT_DOUBLE_EQ(truth["decoys"][0]["x"].get<double>(), 11.0);
+  EXPECT_EQ(truth["decoys"][0]["beyond"], 1);
+  EXPECT_DOUBLE_EQ(truth["decoys"][0]["edge_point"][2].get<double>(),
+                   truth["rails_spec"]["platform_height"].get<double>());
+  EXPECT_EQ(truth["decoys"][1]["kind"], "kerb");
+  EXPECT_EQ(truth["decoys"][1]["edge"]["circle_centre"].size(), 3u);
+  EXPECT_DOUBLE_EQ(truth["curve"]["radius"].get<double>(), -500.0);
+  EXPECT_DOUBLE_EQ(truth["curve"]["start"].get<double>(), 30.0);
+
+  const auto plain = run("synth rails --size 320x184 --supersampling 1 -o " + (dir_ / "s.png").string());
+  ASSERT_EQ(plain.status, 0) << plain.output;
+  std::ifstream plain_file(dir_ / "s.json");
+  const auto straight = nlohmann::json::parse(plain_file);
+  EXPECT_TRUE(straight["curve"].is_null());
+  EXPECT_TRUE(straight["decoys"].empty());
+  EXPECT_EQ(straight["tracks"].size(), 2u);
+}
+
 TEST_F(SynthCli, PhotoEffectsReachTheImageAndTheTruth) {
   const auto r = run("synth board --alpha -0.2 --size 640x360 --supersampling 2 --motion-blur 6,30 --light-ramp 2,90 "
                      "--occlude 0.3,right --bit-depth 12 --noise 1 -o " + (dir_ / "p.png").string());
@@ -95,6 +142,11 @@ TEST_F(SynthCli, BadOptionsNameTheProblem) {
       {"synth board --style fancy" + out, "--style 'fancy'"},
       {"synth rails --view sky" + out, "--view 'sky'"},
       {"synth rails --distance 1" + out, "track_distance"},
+      {"synth rails --tracks 0,2" + out, "tracks[1] = 2.000000: must be in [2.650000"},
+      {"synth rails --tracks 0,3,6,9,12,15,18,21,24" + out, "at most 8"},
+      {"synth rails --decoy wall:2" + out, "decoy 'wall:2': expected KIND:X"},
+      {"synth rails --decoy platform:3" + out, "track at 4.500000 lies beyond it"},
+      {"synth rails --curve-radius 20" + out, "|curve_radius| = 20.000000"},
       {"synth board --size 0x0" + out, "size must be WxH"},
       {"synth board -o " + (dir_ / "x.what").string(), "unknown kind"},
       {"synth board --frames 3" + out, "needs a pattern"},
@@ -115,6 +167,9 @@ TEST_F(SynthCli, BadOptionsNameTheProblem) {
     EXPECT_NE(r.output.find(message), std::string::npos) << arguments << "\n" << r.output;
   }
   EXPECT_NE(run("synth sky" + out).status, 0);  // not board or rails (CLI11)
+  const CommandResult both = run("synth rails --distance 5 --tracks 0,5" + out);
+  EXPECT_NE(both.status, 0);
+  EXPECT_NE(both.output.find("excludes"), std::string::npos) << both.output;
 }
 
 }  // namespace

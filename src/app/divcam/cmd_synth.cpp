@@ -40,6 +40,9 @@ struct SynthOptions {
   double distance = 4.5, gauge = 1.5;
   std::string view = "cab";
   std::optional<double> height, lateral;
+  std::vector<double> tracks;
+  std::vector<std::string> decoys;  // KIND:X
+  double curve_radius = 0.0, curve_start = 40.0;
   // effects and output
   synth::Effects effects;
   std::vector<double> motion_blur, light_ramp;  // L[,DEGREES], R[,DEGREES]
@@ -131,6 +134,10 @@ synth::SynthSettings settings_from(const SynthOptions& o) {
   // The rails.
   s.rails.track_distance = o.distance;
   s.rails.gauge = o.gauge;
+  s.rails.tracks = o.tracks;
+  for (const std::string& decoy : o.decoys) s.rails.decoys.push_back(synth::parse_decoy(decoy));
+  s.rails.curve_radius = o.curve_radius;
+  s.rails.curve_start = o.curve_start;
   if (o.view == "cab") {
     s.view = synth::RailsView::cab();
   } else if (o.view == "pole") {
@@ -205,7 +212,24 @@ const CommandRegistration registration{
       app.add_option("--yaw", o->yaw, "degrees: the board's turn, or the rails camera's");
       app.add_option("--pitch", o->pitch, "degrees: the board's tilt, or the rails camera's (down)");
       app.add_option("--roll", o->roll, "degrees");
-      app.add_option("--distance", o->distance, "rails: track distance d in metres")->capture_default_str();
+      auto* distance =
+          app.add_option("--distance", o->distance, "rails: track distance d in metres (two tracks, x = 0 and d)")
+              ->capture_default_str();
+      app.add_option("--tracks", o->tracks,
+                     "rails: X1,X2,...: 1 to 8 track centres in metres, left to right, the sleepers apart "
+                     "(instead of --distance; the camera stands at --lateral, default 0)")
+          ->delimiter(',')
+          ->excludes(distance);
+      app.add_option("--decoy", o->decoys,
+                     "rails: KIND:X, repeatable: a line along the tracks that is not a rail at x = X metres: "
+                     "kerb (a low bright kerb centred on X), platform (a 0.9 m block with a bright edge strip, its "
+                     "edge at X), embankment (dark grass from X); platform and grass lie beyond X, away from x = 0");
+      app.add_option("--curve-radius", o->curve_radius,
+                     "rails: R metres: beyond --curve-start every track follows a circle about one centre, the "
+                     "track at x = 0 one of radius |R| (> 0: bends right; 0: straight)")
+          ->capture_default_str();
+      app.add_option("--curve-start", o->curve_start, "rails: Y metres: where the curve starts along the tracks")
+          ->capture_default_str();
       app.add_option("--gauge", o->gauge, "rails: gauge g between rail-head centre lines")->capture_default_str();
       app.add_option("--view", o->view, "rails: cab or pole")->capture_default_str();
       app.add_option("--height", o->height, "rails: camera height in metres");
