@@ -21,7 +21,7 @@ std::vector<Points> find_lines(const cv::Mat& grey, const model::Normalization& 
                                const AlphaEstimateOptions& options) {
   RailMeter meter(normalization, alpha, options.meter);
   std::vector<Points> lines;
-  for (const Rail& rail : meter.lines(grey)) {
+  for (const Rail& rail : meter.straight_lines(grey)) {
     if (rail.extent_px < options.min_extent_px) continue;
     Points& x = lines.emplace_back();
     for (const model::Vec2& p : rail.points_px) x.push_back(normalization.to_normalized(p));

@@ -146,6 +146,11 @@ std::vector<Rail> RailMeter::lines(const cv::Mat& grey) {
   return search(grey);
 }
 
+std::vector<Rail> RailMeter::straight_lines(const cv::Mat& grey) {
+  check_frame(grey);
+  return all_lines(grey);
+}
+
 void RailMeter::measure(const cv::Mat& grey, Measurement& out) {
   check_frame(grey);
   if (options_.track && tracking_ && follow(grey, out.rails)) {
@@ -164,7 +169,7 @@ void RailMeter::measure(const cv::Mat& grey, Measurement& out) {
   assess(selection, out);
 }
 
-std::vector<Rail> RailMeter::search(const cv::Mat& grey) {
+std::vector<Rail> RailMeter::all_lines(const cv::Mat& grey) {
   ridges_.detect(grey, region_mask_, points_);
   fitter_.normalize(points_, normalized_);
   std::vector<Rail> found;
@@ -172,9 +177,36 @@ std::vector<Rail> RailMeter::search(const cv::Mat& grey) {
     auto rail = fitter_.refine(peak.line, points_, normalized_);
     if (rail) found.push_back(std::move(*rail));
   }
-  // Several peaks may refine to the same rail, and a grooved tram rail shows two bright
-  // strips a few head widths apart: keep the best supported arc of each.
-  std::sort(found.begin(), found.end(), [](const Rail& a, const Rail& b) { return a.points_px.size() > b.points_px.size(); });
+  return keep_distinct(std::move(found));
+}
+
+std::vector<Rail> RailMeter::search(const cv::Mat& grey) {
+  std::vector<Rail> distinct = all_lines(grey);
+  const auto vanishing = common_vanishing_point(distinct, normalization_, alpha_, selection_options());
+  if (!vanishing || !(std::abs(vanishing->z()) * 10.0 > vanishing->head<2>().norm())) return distinct;
+  // Rails lie on the ground: once their vanishing point is known, every line is gathered
+  // again from the points below it alone (a line through it would otherwise take edges of
+  // the sky on its far side), from the same seeds and from the fainter lines that meet there.
+  const model::Vec2 apex = vanishing->head<2>() / vanishing->z();
+  ground_points_.clear();
+  for (std::size_t i = 0; i < points_.size(); ++i) {
+    const model::Vec3 xi = model::undistort_homogeneous(normalized_[i], alpha_);
+    if (xi.y() / xi.z() > apex.y()) ground_points_.push_back(points_[i]);
+  }
+  fitter_.normalize(ground_points_, ground_normalized_);
+  std::vector<model::Vec3> seeds = lines_through(*vanishing, ground_points_, ground_normalized_, alpha_);
+  for (const Rail& rail : distinct) seeds.push_back(rail.line);
+  std::vector<Rail> found;
+  for (const model::Vec3& seed : seeds)
+    if (auto rail = fitter_.refine(seed, ground_points_, ground_normalized_)) found.push_back(std::move(*rail));
+  return keep_distinct(std::move(found));
+}
+
+// Several seeds may refine to the same rail, and a grooved tram rail shows two bright
+// strips a few head widths apart: the best supported arc of each.
+std::vector<Rail> RailMeter::keep_distinct(std::vector<Rail> found) const {
+  std::stable_sort(found.begin(), found.end(),
+                   [](const Rail& a, const Rail& b) { return a.points_px.size() > b.points_px.size(); });
   std::vector<Rail> distinct;
   for (Rail& rail : found) {
     const bool duplicate = std::any_of(distinct.begin(), distinct.end(), [&](const Rail& kept) {
@@ -184,6 +216,12 @@ std::vector<Rail> RailMeter::search(const cv::Mat& grey) {
     if (!duplicate) distinct.push_back(std::move(rail));
   }
   return distinct;
+}
+
+SelectionOptions RailMeter::selection_options() const {
+  return {options_.gauge_m,          options_.min_distance_m,
+          options_.max_distance_m,   options_.max_concurrency_deg,
+          options_.ground_below_vanishing_point, options_.max_roll_deg};
 }
 
 // Only bands around the tracked arcs are searched; a rail missing from its band, or left
@@ -262,11 +300,8 @@ std::optional<TrackSelection> RailMeter::pick(std::vector<Rail>& candidates, Mea
     return take(measure_tracks(candidates, chosen, normalization_, alpha_, options_.gauge_m));
   }
 
-  const SelectionOptions selection{options_.gauge_m, options_.min_distance_m, options_.max_distance_m,
-                                   options_.max_concurrency_deg, options_.ground_below_vanishing_point,
-                                   options_.max_roll_deg};
   const LayoutPrior prior{roll_prior(), options_.roll_tolerance_deg};
-  const std::optional<TrackLayout> layout = find_tracks(candidates, normalization_, alpha_, selection, prior);
+  const std::optional<TrackLayout> layout = find_tracks(candidates, normalization_, alpha_, selection_options(), prior);
   if (!layout) return std::nullopt;
   out.reference_track = layout->reference;
   for (const TrackPair& pair : layout->pairs) {
@@ -281,7 +316,9 @@ std::optional<TrackSelection> RailMeter::pick(std::vector<Rail>& candidates, Mea
     p.concurrency_deg = pair.selection.concurrency_deg;
     p.gauge_tilt_deg = pair.selection.gauge_tilt_deg;
   }
-  const TrackPair* chosen = layout->reference_pair(options_.pair);
+  std::vector<bool> usable;
+  for (const PairMeasurement& pair : out.pairs) usable.push_back(pair.ok);
+  const TrackPair* chosen = layout->reference_pair(options_.pair, usable);
   if (!chosen) return std::nullopt;
   out.measured_pair = static_cast<int>(chosen - layout->pairs.data());
   for (int k = 0; k < static_cast<int>(layout->tracks.size()); ++k)

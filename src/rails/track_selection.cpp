@@ -121,6 +121,43 @@ TrackSelection measure(std::span<const Rail> rails, const std::array<int, 4>& ch
   return result;
 }
 
+// Whether candidate k passes through `point` (within max_concurrency_deg, seen from its
+// centroid) and, for a point near the image, lies below it (on the ground).
+bool passes(std::span<const Rail> candidates, const std::vector<model::Vec3>& centroids,
+            const SelectionOptions& options, const model::Vec3& point, int k) {
+  const model::Vec3& c = centroids[static_cast<std::size_t>(k)];
+  if (angle_deg(candidates[static_cast<std::size_t>(k)].line, c.cross(point)) > options.max_concurrency_deg) return false;
+  // A vanishing point beyond ten sensor radii says nothing about up and down.
+  const bool near = std::abs(point.z()) * 10.0 > point.head<2>().norm();
+  return !options.ground_below_vanishing_point || !near || c.y() >= point.y() / point.z();
+}
+
+// Of all pairwise intersections, the one through which the candidates with the most
+// points pass, at least four of them.
+std::optional<model::Vec3> vanishing_point(std::span<const Rail> candidates, const std::vector<model::Vec3>& centroids,
+                                           const SelectionOptions& options) {
+  const int n = static_cast<int>(candidates.size());
+  std::optional<model::Vec3> best;
+  std::size_t best_support = 0;
+  for (int a = 0; a < n; ++a)
+    for (int b = a + 1; b < n; ++b) {
+      const model::Vec3 point =
+          candidates[static_cast<std::size_t>(a)].line.cross(candidates[static_cast<std::size_t>(b)].line);
+      if (!(point.norm() > 0.0)) continue;
+      std::size_t support = 0, count = 0;
+      for (int k = 0; k < n; ++k)
+        if (passes(candidates, centroids, options, point, k)) {
+          support += candidates[static_cast<std::size_t>(k)].points_px.size();
+          ++count;
+        }
+      if (count >= 4 && support > best_support) {
+        best_support = support;
+        best = point;
+      }
+    }
+  return best;
+}
+
 }  // namespace
 
 TrackSelection measure_tracks(std::span<const Rail> rails, const std::array<int, 4>& chosen,
@@ -131,7 +168,15 @@ TrackSelection measure_tracks(std::span<const Rail> rails, const std::array<int,
   return measure(rails, chosen, centroids, gauge_m);
 }
 
-const TrackPair* TrackLayout::reference_pair(PairChoice choice) const {
+std::optional<model::Vec3> common_vanishing_point(std::span<const Rail> candidates,
+                                                  const model::Normalization& normalization, double alpha,
+                                                  const SelectionOptions& options) {
+  std::vector<model::Vec3> centroids;
+  for (const Rail& rail : candidates) centroids.push_back(scene_centroid(rail, normalization, alpha));
+  return vanishing_point(candidates, centroids, options);
+}
+
+const TrackPair* TrackLayout::reference_pair(PairChoice choice, const std::vector<bool>& usable) const {
   const TrackPair *left = nullptr, *right = nullptr;
   for (const TrackPair& pair : pairs) {
     if (pair.right == reference) left = &pair;
@@ -140,6 +185,10 @@ const TrackPair* TrackLayout::reference_pair(PairChoice choice) const {
   if (choice == PairChoice::left) return left;
   if (choice == PairChoice::right) return right;
   if (!left || !right) return left ? left : right;
+  const auto use = [&](const TrackPair* pair) {
+    return usable.empty() || usable[static_cast<std::size_t>(pair - pairs.data())];
+  };
+  if (use(left) != use(right)) return use(left) ? left : right;
   return left->selection.distance.distance <= right->selection.distance.distance ? left : right;
 }
 
@@ -150,35 +199,12 @@ std::optional<TrackLayout> find_tracks(std::span<const Rail> candidates, const m
   std::vector<model::Vec3> centroids;
   for (const Rail& rail : candidates) centroids.push_back(scene_centroid(rail, normalization, alpha));
 
-  // The vanishing point: of all pairwise intersections, the one through which the
-  // candidates with the most points pass (rails on the ground: below it).
-  auto through = [&](const model::Vec3& point, int k) {
-    const model::Vec3& c = centroids[static_cast<std::size_t>(k)];
-    if (angle_deg(candidates[static_cast<std::size_t>(k)].line, c.cross(point)) > options.max_concurrency_deg)
-      return false;
-    // A vanishing point beyond ten sensor radii says nothing about up and down.
-    const bool near = std::abs(point.z()) * 10.0 > point.head<2>().norm();
-    return !options.ground_below_vanishing_point || !near || c.y() >= point.y() / point.z();
-  };
+  const std::optional<model::Vec3> common = vanishing_point(candidates, centroids, options);
+  if (!common) return std::nullopt;
   TrackLayout layout;
-  std::size_t best_support = 0;
-  for (int a = 0; a < n; ++a)
-    for (int b = a + 1; b < n; ++b) {
-      const model::Vec3 point = candidates[static_cast<std::size_t>(a)].line.cross(candidates[static_cast<std::size_t>(b)].line);
-      if (!(point.norm() > 0.0)) continue;
-      std::size_t support = 0, count = 0;
-      for (int k = 0; k < n; ++k)
-        if (through(point, k)) {
-          support += candidates[static_cast<std::size_t>(k)].points_px.size();
-          ++count;
-        }
-      if (count >= 4 && support > best_support) {
-        best_support = support;
-        layout.vanishing_point = point;
-      }
-    }
-  if (best_support == 0) return std::nullopt;
+  layout.vanishing_point = *common;
   const model::Vec3& vanishing = layout.vanishing_point;
+  auto through = [&](const model::Vec3& point, int k) { return passes(candidates, centroids, options, point, k); };
 
   // Positions across, on the transversal through the ground points' centroid along the
   // horizon (rotated by the prior's roll); the camera's own line crosses it where the

@@ -27,6 +27,7 @@
 #include "divcam/rails/ridge_detector.hpp"
 #include "divcam/rails/temporal_filter.hpp"
 #include "divcam/rails/track_selection.hpp"
+#include "divcam/rails/vanishing_search.hpp"
 
 namespace divcam::rails {
 
@@ -124,9 +125,12 @@ class RailMeter {
   void measure(const cv::Mat& grey_distorted_frame, Measurement& out);
   Measurement measure(const cv::Mat& grey_distorted_frame);
 
-  // Every distinct straight scene line the full search finds in a frame (rails, sleeper
-  // edges, kerbs): the candidates the four rails are picked from.
+  // Every distinct straight scene line on the ground that the full search finds in a frame
+  // (rails, sleeper edges, kerbs): the candidates the tracks are picked from.
   std::vector<Rail> lines(const cv::Mat& grey_distorted_frame);
+  // Every distinct straight scene line in the frame (on the ground or not: poles, walls),
+  // the first step of the full search.
+  std::vector<Rail> straight_lines(const cv::Mat& grey_distorted_frame);
 
   // Forgets the tracked rails and the filter (e.g. after a cut in the stream).
   void reset();
@@ -144,6 +148,9 @@ class RailMeter {
   };
   void check_frame(const cv::Mat& grey) const;
   std::vector<Rail> search(const cv::Mat& grey);
+  std::vector<Rail> all_lines(const cv::Mat& grey);
+  std::vector<Rail> keep_distinct(std::vector<Rail> found) const;
+  SelectionOptions selection_options() const;
   bool follow(const cv::Mat& grey, std::vector<Rail>& rails);
   // Flags, distance and filter for the rails in `out` ordered by `selection`.
   void assess(const std::optional<TrackSelection>& selection, Measurement& out);
@@ -165,6 +172,8 @@ class RailMeter {
   cv::Mat region_mask_, band_mask_;
   std::vector<RidgePoint> points_;
   std::vector<model::Vec2> normalized_;
+  std::vector<RidgePoint> ground_points_;  // those below the vanishing point
+  std::vector<model::Vec2> ground_normalized_;
   std::vector<cv::Point> polyline_;
   std::array<Tracked, 4> tracked_;  // the four rails of the last good frame, in order
   bool tracking_ = false;

@@ -88,8 +88,9 @@ struct TrackLayout {
   std::vector<TrackPair> pairs;
 
   // The pair `choice` picks among those that hold the reference track: the left or the
-  // right neighbour, or the nearer of the two; nullptr if there is none.
-  const TrackPair* reference_pair(PairChoice choice) const;
+  // right neighbour, or the nearer of the two, where `usable` (one per pair, empty: all)
+  // prefers the usable one; nullptr if there is none.
+  const TrackPair* reference_pair(PairChoice choice, const std::vector<bool>& usable = {}) const;
 };
 
 // What the frames before this one say: a camera fixed in a cab keeps its roll.
@@ -97,6 +98,12 @@ struct LayoutPrior {
   std::optional<double> roll_deg;  // median TrackSelection::gauge_tilt_deg of recent frames
   double roll_tolerance_deg = 0.75;
 };
+
+// The point of the scene plane (homogeneous) through which the candidates with the most
+// points pass, at least four of them on the ground: find_tracks' first step.
+std::optional<model::Vec3> common_vanishing_point(std::span<const Rail> candidates,
+                                                  const model::Normalization& normalization, double alpha,
+                                                  const SelectionOptions& options);
 
 // The tracks among the candidates. The common vanishing point is the one most of the
 // candidates' points agree with (every pair's intersection tried, each candidate weighted
