@@ -210,7 +210,7 @@ std::vector<Rail> RailMeter::keep_distinct(std::vector<Rail> found) const {
   std::vector<Rail> distinct;
   for (Rail& rail : found) {
     const bool duplicate = std::any_of(distinct.begin(), distinct.end(), [&](const Rail& kept) {
-      const double same_rail_px = std::max(2.0 * options_.fit.final_gate_px, 4.0 * std::max(rail.width_px, kept.width_px));
+      const double same_rail_px = std::max(2.0 * options_.fit.final_gate_px, 2.0 * std::max(rail.width_px, kept.width_px));
       return median_gap_px(rail, kept, normalization_, alpha_) < same_rail_px;
     });
     if (!duplicate) distinct.push_back(std::move(rail));
