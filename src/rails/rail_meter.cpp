@@ -177,7 +177,7 @@ std::vector<Rail> RailMeter::all_lines(const cv::Mat& grey) {
     auto rail = fitter_.refine(peak.line, points_, normalized_);
     if (rail) found.push_back(std::move(*rail));
   }
-  return keep_distinct(std::move(found));
+  return keep_distinct(std::move(found), 4.0);
 }
 
 std::vector<Rail> RailMeter::search(const cv::Mat& grey) {
@@ -199,18 +199,20 @@ std::vector<Rail> RailMeter::search(const cv::Mat& grey) {
   std::vector<Rail> found;
   for (const model::Vec3& seed : seeds)
     if (auto rail = fitter_.refine(seed, ground_points_, ground_normalized_)) found.push_back(std::move(*rail));
-  return keep_distinct(std::move(found));
+  return keep_distinct(std::move(found), 2.0);
 }
 
-// Several seeds may refine to the same rail, and a grooved tram rail shows two bright
-// strips a few head widths apart: the best supported arc of each.
-std::vector<Rail> RailMeter::keep_distinct(std::vector<Rail> found) const {
+// Several seeds may refine to the same rail: the best supported arc of those whose points
+// lie within `widths` head widths of each other. Four take the two bright strips of a
+// grooved tram rail for one line (one line's evidence of alpha); two keep apart the two
+// rails of a far track, which converge to within four widths over much of their length.
+std::vector<Rail> RailMeter::keep_distinct(std::vector<Rail> found, double widths) const {
   std::stable_sort(found.begin(), found.end(),
                    [](const Rail& a, const Rail& b) { return a.points_px.size() > b.points_px.size(); });
   std::vector<Rail> distinct;
   for (Rail& rail : found) {
     const bool duplicate = std::any_of(distinct.begin(), distinct.end(), [&](const Rail& kept) {
-      const double same_rail_px = std::max(2.0 * options_.fit.final_gate_px, 2.0 * std::max(rail.width_px, kept.width_px));
+      const double same_rail_px = std::max(2.0 * options_.fit.final_gate_px, widths * std::max(rail.width_px, kept.width_px));
       return median_gap_px(rail, kept, normalization_, alpha_) < same_rail_px;
     });
     if (!duplicate) distinct.push_back(std::move(rail));
@@ -219,9 +221,14 @@ std::vector<Rail> RailMeter::keep_distinct(std::vector<Rail> found) const {
 }
 
 SelectionOptions RailMeter::selection_options() const {
-  return {options_.gauge_m,          options_.min_distance_m,
-          options_.max_distance_m,   options_.max_concurrency_deg,
-          options_.ground_below_vanishing_point, options_.max_roll_deg};
+  SelectionOptions selection;
+  selection.gauge_m = options_.gauge_m;
+  selection.min_distance_m = options_.min_distance_m;
+  selection.max_distance_m = options_.max_distance_m;
+  selection.max_concurrency_deg = options_.max_concurrency_deg;
+  selection.ground_below_vanishing_point = options_.ground_below_vanishing_point;
+  selection.max_roll_deg = options_.max_roll_deg;
+  return selection;
 }
 
 // Only bands around the tracked arcs are searched; a rail missing from its band, or left

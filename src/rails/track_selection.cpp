@@ -143,7 +143,7 @@ std::optional<model::Vec3> vanishing_point(std::span<const Rail> candidates, con
     for (int b = a + 1; b < n; ++b) {
       const model::Vec3 point =
           candidates[static_cast<std::size_t>(a)].line.cross(candidates[static_cast<std::size_t>(b)].line);
-      if (!(point.norm() > 0.0)) continue;
+      if (!(std::abs(point.z()) * options.max_vanishing_distance > point.head<2>().norm())) continue;
       std::size_t support = 0, count = 0;
       for (int k = 0; k < n; ++k)
         if (passes(candidates, centroids, options, point, k)) {
@@ -289,23 +289,40 @@ std::optional<TrackLayout> find_tracks(std::span<const Rail> candidates, const m
     if (partners[static_cast<std::size_t>(i)] > 0 && (reference < 0 || better(i, reference))) reference = i;
   if (reference < 0) return std::nullopt;
 
-  // Outwards from the reference, each side's nearest track with equal gauge.
+  // Outwards from the reference, each side's nearest track with equal gauge. The two
+  // beside the reference must imply one roll; beyond them a pair that implies another ends
+  // the row.
+  auto nearest = [&](int current, bool leftwards) {
+    int next = -1;
+    for (int k = 0; k < t; ++k) {
+      const bool ok = leftwards ? valid[static_cast<std::size_t>(k * t + current)].has_value()
+                                : valid[static_cast<std::size_t>(current * t + k)].has_value();
+      if (ok && (next < 0 || (leftwards ? tracks[k].position > tracks[next].position
+                                        : tracks[k].position < tracks[next].position)))
+        next = k;
+    }
+    return next;
+  };
+  auto tilt = [&](int a, int b) { return valid[static_cast<std::size_t>(a * t + b)]->gauge_tilt_deg.value_or(0.0); };
+  const int first_left = nearest(reference, true), first_right = nearest(reference, false);
+  // When those two disagree, the one nearer the prior's roll holds, without a prior the
+  // more precise one (a decoy's line is rarely as long and straight as a rail).
+  auto sigma = [&](int a, int b) { return valid[static_cast<std::size_t>(a * t + b)]->distance.sigma; };
+  bool left_holds = first_left >= 0;
+  if (first_left >= 0 && first_right >= 0 &&
+      std::abs(tilt(first_left, reference) - tilt(reference, first_right)) > options.max_roll_spread_deg)
+    left_holds = prior.roll_deg ? std::abs(tilt(first_left, reference) - *prior.roll_deg) <=
+                                      std::abs(tilt(reference, first_right) - *prior.roll_deg)
+                                : sigma(first_left, reference) <= sigma(reference, first_right);
+  const double roll_here = left_holds ? tilt(first_left, reference) : tilt(reference, first_right);
   std::vector<int> left{reference}, right;
-  for (int current = reference;;) {
-    int next = -1;
-    for (int i = 0; i < t; ++i)
-      if (valid[static_cast<std::size_t>(i * t + current)] && (next < 0 || tracks[i].position > tracks[next].position))
-        next = i;
-    if (next < 0) break;
-    left.push_back(current = next);
+  for (int current = reference, next; (next = nearest(current, true)) >= 0; current = next) {
+    if (std::abs(tilt(next, current) - roll_here) > options.max_roll_spread_deg) break;
+    left.push_back(next);
   }
-  for (int current = reference;;) {
-    int next = -1;
-    for (int j = 0; j < t; ++j)
-      if (valid[static_cast<std::size_t>(current * t + j)] && (next < 0 || tracks[j].position < tracks[next].position))
-        next = j;
-    if (next < 0) break;
-    right.push_back(current = next);
+  for (int current = reference, next; (next = nearest(current, false)) >= 0; current = next) {
+    if (std::abs(tilt(current, next) - roll_here) > options.max_roll_spread_deg) break;
+    right.push_back(next);
   }
   std::vector<int> chain(left.rbegin(), left.rend());
   chain.insert(chain.end(), right.begin(), right.end());

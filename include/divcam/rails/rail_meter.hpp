@@ -149,7 +149,7 @@ class RailMeter {
   void check_frame(const cv::Mat& grey) const;
   std::vector<Rail> search(const cv::Mat& grey);
   std::vector<Rail> all_lines(const cv::Mat& grey);
-  std::vector<Rail> keep_distinct(std::vector<Rail> found) const;
+  std::vector<Rail> keep_distinct(std::vector<Rail> found, double widths) const;
   SelectionOptions selection_options() const;
   bool follow(const cv::Mat& grey, std::vector<Rail>& rails);
   // Flags, distance and filter for the rails in `out` ordered by `selection`.

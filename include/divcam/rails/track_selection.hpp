@@ -40,6 +40,13 @@ struct SelectionOptions {
   // most this far from the image horizontal (TrackSelection::gauge_tilt_deg). 90 turns
   // the check off.
   double max_roll_deg = 5.0;
+  // Rails converge within a few sensor radii of the image (normalised units, Eq. 1) for a
+  // camera looking along them or down at them; sleepers, kerb stones and the rungs of a
+  // fence are parallel in the image or meet far to the side.
+  double max_vanishing_distance = 4.0;
+  // One camera has one roll: the pairs of a frame must imply rolls this close together
+  // (the two beside the camera's track; an outer pair ends the row of tracks otherwise).
+  double max_roll_spread_deg = 1.5;
 };
 
 struct TrackSelection {
