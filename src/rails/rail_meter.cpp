@@ -392,16 +392,27 @@ std::optional<double> estimate_roll_deg(std::span<const cv::Mat> frames, const m
   options.track = false;
   options.roll_deg.reset();
   RailMeter meter(normalization, alpha, options);
-  std::vector<double> tilts;
-  Measurement m;
-  for (const cv::Mat& frame : frames) {
-    meter.measure(frame, m);
-    // Only the tilt counts here, not how precisely the frame measures the distance.
-    if ((m.flags & ~std::uint32_t{kSigmaTooLarge}) == 0 && m.gauge_tilt_deg) tilts.push_back(*m.gauge_tilt_deg);
+  SelectionOptions selection = meter.selection_options();
+  std::vector<double> rolls;
+  std::size_t frames_with_tracks = 0;
+  for (const cv::Mat& frame : frames)
+    if (const auto layout = find_tracks(meter.lines(frame), normalization, alpha, selection)) {
+      rolls.insert(rolls.end(), layout->reference_rolls.begin(), layout->reference_rolls.end());
+      ++frames_with_tracks;
+    }
+  if (frames_with_tracks < 3) return std::nullopt;
+  // The densest window of twice the tolerance, and the median inside it.
+  std::sort(rolls.begin(), rolls.end());
+  const double window = 2.0 * options.roll_tolerance_deg;
+  std::size_t best_first = 0, best_count = 0;
+  for (std::size_t first = 0, last = 0; first < rolls.size(); ++first) {
+    while (last < rolls.size() && rolls[last] <= rolls[first] + window) ++last;
+    if (last - first > best_count) {
+      best_count = last - first;
+      best_first = first;
+    }
   }
-  if (tilts.size() < 3) return std::nullopt;
-  std::nth_element(tilts.begin(), tilts.begin() + static_cast<std::ptrdiff_t>(tilts.size() / 2), tilts.end());
-  return tilts[tilts.size() / 2];
+  return rolls[best_first + best_count / 2];
 }
 
 std::pair<double, double> arc_range(const Rail& rail, const model::Normalization& normalization, double alpha) {

@@ -289,6 +289,11 @@ std::optional<TrackLayout> find_tracks(std::span<const Rail> candidates, const m
     if (partners[static_cast<std::size_t>(i)] > 0 && (reference < 0 || better(i, reference))) reference = i;
   if (reference < 0) return std::nullopt;
 
+  for (int k = 0; k < t; ++k)
+    for (const auto& pair : {valid[static_cast<std::size_t>(k * t + reference)],
+                             valid[static_cast<std::size_t>(reference * t + k)]})
+      if (pair && pair->gauge_tilt_deg) layout.reference_rolls.push_back(*pair->gauge_tilt_deg);
+
   // Outwards from the reference, each side's nearest track with equal gauge. The two
   // beside the reference must imply one roll; beyond them a pair that implies another ends
   // the row.

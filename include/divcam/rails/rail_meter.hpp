@@ -138,6 +138,8 @@ class RailMeter {
   const model::Normalization& normalization() const { return normalization_; }
   double alpha() const { return alpha_; }
   const RailMeterOptions& options() const { return options_; }
+  // The options of find_tracks that `options` imply.
+  SelectionOptions selection_options() const;
 
  private:
   // A tracked rail: its line and the stretch of it the points covered (arc_range).
@@ -150,7 +152,7 @@ class RailMeter {
   std::vector<Rail> search(const cv::Mat& grey);
   std::vector<Rail> all_lines(const cv::Mat& grey);
   std::vector<Rail> keep_distinct(std::vector<Rail> found, double widths) const;
-  SelectionOptions selection_options() const;
+
   bool follow(const cv::Mat& grey, std::vector<Rail>& rails);
   // Flags, distance and filter for the rails in `out` ordered by `selection`.
   void assess(const std::optional<TrackSelection>& selection, Measurement& out);
@@ -180,9 +182,10 @@ class RailMeter {
   int tracked_reference_ = 0;  // the camera's track in the tracked pair: 0 left, 1 right
 };
 
-// The camera's roll (degrees) from frames of one stream: the median gauge_tilt_deg of the
-// frames in which a meter with `options` but without tracking or a prior finds two
-// tracks (its sigma may be too large); std::nullopt when fewer than three do.
+// The camera's roll (degrees) from frames of one stream: the mode of the rolls that the
+// pairs of tracks with equal gauges beside the camera's track imply (every such pair of
+// every frame, TrackLayout::reference_rolls): the median of the densest window of twice
+// roll_tolerance_deg. std::nullopt when fewer than three frames show two tracks.
 std::optional<double> estimate_roll_deg(std::span<const cv::Mat> grey_distorted_frames,
                                         const model::Normalization& normalization, double alpha,
                                         RailMeterOptions options);

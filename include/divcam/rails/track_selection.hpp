@@ -93,6 +93,10 @@ struct TrackLayout {
   // Each track next to the reference measured against its inner neighbour, outwards on
   // both sides: pairs[k].right == pairs[k].left + 1, left to right.
   std::vector<TrackPair> pairs;
+  // The roll (gauge_tilt_deg) of every pair of tracks with equal gauges that holds the
+  // reference, chosen or not: over many frames the true pairs pile up at the camera's
+  // roll, the chance ones spread (estimate_roll_deg).
+  std::vector<double> reference_rolls;
 
   // The pair `choice` picks among those that hold the reference track: the left or the
   // right neighbour, or the nearer of the two, where `usable` (one per pair, empty: all)

@@ -129,14 +129,25 @@ double alpha_of(const MeasureOptions& o, int width, int height, model::Vec2& cen
   return c.alpha;
 }
 
-// Every kLearnStride-th frame of the stream's start, up to `count`: what the lens and the
-// camera's roll are learnt from (consecutive frames would repeat one view).
+// The frames the lens and the camera's roll are learnt from: `count` to twice as many,
+// evenly spread (consecutive frames would repeat one view). From a file, over all of it
+// (every kLearnStride-th frame, the stride doubled whenever twice `count` are kept); from
+// a live source, every kLearnStride-th of its first frames.
 constexpr std::uint64_t kLearnStride = 10;
 
-std::vector<cv::Mat> learning_frames(Frames& frames, cv::Mat& grey, std::int64_t& t_ns, std::size_t count) {
+std::vector<cv::Mat> learning_frames(Frames& frames, cv::Mat& grey, std::int64_t& t_ns, std::size_t count,
+                                     bool whole) {
   std::vector<cv::Mat> kept{grey.clone()};
-  for (std::uint64_t index = 1; kept.size() < count && frames.next(grey, t_ns); ++index)
-    if (index % kLearnStride == 0) kept.push_back(grey.clone());
+  std::uint64_t stride = kLearnStride;
+  for (std::uint64_t index = 1; (whole || kept.size() < count) && frames.next(grey, t_ns); ++index) {
+    if (index % stride != 0) continue;
+    kept.push_back(grey.clone());
+    if (kept.size() >= 2 * count && count > 0) {
+      for (std::size_t k = 0; 2 * k < kept.size(); ++k) kept[k] = kept[2 * k];
+      kept.resize((kept.size() + 1) / 2);
+      stride *= 2;
+    }
+  }
   return kept;
 }
 
@@ -176,7 +187,9 @@ int run_measure(const MeasureOptions& o) {
   const bool learn_roll = !o.roll && o.rails.empty() && o.learn_frames > 1;
   std::optional<rails::AlphaEstimate> estimate;
   if (o.estimate_alpha || learn_roll) {
-    const std::vector<cv::Mat> learning = learning_frames(*frames, grey, t_ns, std::max<std::size_t>(o.learn_frames, 1));
+    const bool file = std::filesystem::exists(o.input);
+    const std::vector<cv::Mat> learning =
+        learning_frames(*frames, grey, t_ns, std::max<std::size_t>(o.learn_frames, 1), file);
     if (o.estimate_alpha) {
       rails::AlphaEstimateOptions estimation;
       estimation.meter = options;
@@ -197,7 +210,7 @@ int run_measure(const MeasureOptions& o) {
       }
     }
     if (learning.size() > 1) {
-      if (std::filesystem::exists(o.input)) {
+      if (file) {
         frames = std::make_unique<Frames>(o.input, o.max_frames);
         frames->next(grey, t_ns);
       } else if (!frames->next(grey, t_ns)) {
@@ -292,8 +305,8 @@ const CommandRegistration registration{
       app.add_option("--pair", o->pair,
                      "which neighbour of the camera's track to measure: nearest, left or right")->capture_default_str();
       app.add_option("--learn-frames", o->learn_frames,
-                     "learn alpha (--estimate-alpha) and the roll from this many frames, every 10th of the "
-                     "start (1: the first frame only, no roll)")->capture_default_str();
+                     "learn alpha (--estimate-alpha) and the roll from this many frames (up to twice as many), "
+                     "spread over a file, or every 10th of a live source's first (1: the first frame only, no roll)")->capture_default_str();
       app.add_option("--json-points", o->json_points, "at most this many points per rail in --json (0: all)");
       app.add_option("--max-frames", o->max_frames, "stop after this many frames (0: all)");
       return [o] { return run_measure(*o); };
