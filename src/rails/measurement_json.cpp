@@ -33,7 +33,7 @@ nlohmann::json pair_json(const PairMeasurement& p) {
                      {"sigma_m", nullptr},
                      {"q", p.q},
                      {"gauge_tilt_deg", nullptr}};
-  if (p.ok) {
+  if (!(p.flags & kNonPositiveQ)) {  // a real distance, trusted or not (flags)
     out["track_distance_m"] = p.distance_m;
     out["sigma_m"] = p.sigma_m;
   }

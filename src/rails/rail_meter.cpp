@@ -105,6 +105,10 @@ RailMeter::RailMeter(const model::Normalization& normalization, double alpha, co
                 std::to_string(options.max_roll_deg));
   if (options.roll_deg && !(std::abs(*options.roll_deg) <= 45.0))
     throw Error("roll_deg must be within [-45, 45] degrees, got " + std::to_string(*options.roll_deg));
+  if (options.track_width && !(*options.track_width > 0.0 && std::isfinite(*options.track_width)))
+    throw Error("track_width must be a positive number, got " + std::to_string(*options.track_width));
+  if (!(options.track_width_tolerance > 0.0))
+    throw Error("track_width_tolerance must be > 0, got " + std::to_string(options.track_width_tolerance));
   if (!(options.roll_tolerance_deg > 0.0))
     throw Error("roll_tolerance_deg must be > 0, got " + std::to_string(options.roll_tolerance_deg));
   if (!options.rails.empty() && options.rails.size() != 4)
@@ -307,7 +311,8 @@ std::optional<TrackSelection> RailMeter::pick(std::vector<Rail>& candidates, Mea
     return take(measure_tracks(candidates, chosen, normalization_, alpha_, options_.gauge_m));
   }
 
-  const LayoutPrior prior{roll_prior(), options_.roll_tolerance_deg};
+  LayoutPrior prior{roll_prior(), options_.roll_tolerance_deg, std::nullopt, options_.track_width_tolerance};
+  if (prior.roll_deg) prior.track_width = options_.track_width;
   const std::optional<TrackLayout> layout = find_tracks(candidates, normalization_, alpha_, selection_options(), prior);
   if (!layout) return std::nullopt;
   out.reference_track = layout->reference;
@@ -387,32 +392,63 @@ void RailMeter::assess(const std::optional<TrackSelection>& selection, Measureme
   out.filtered_distance_m = filter_.value();
 }
 
-std::optional<double> estimate_roll_deg(std::span<const cv::Mat> frames, const model::Normalization& normalization,
-                                        double alpha, RailMeterOptions options) {
-  options.track = false;
-  options.roll_deg.reset();
-  RailMeter meter(normalization, alpha, options);
-  SelectionOptions selection = meter.selection_options();
-  std::vector<double> rolls;
-  std::size_t frames_with_tracks = 0;
-  for (const cv::Mat& frame : frames)
-    if (const auto layout = find_tracks(meter.lines(frame), normalization, alpha, selection)) {
-      rolls.insert(rolls.end(), layout->reference_rolls.begin(), layout->reference_rolls.end());
-      ++frames_with_tracks;
-    }
-  if (frames_with_tracks < 3) return std::nullopt;
-  // The densest window of twice the tolerance, and the median inside it.
-  std::sort(rolls.begin(), rolls.end());
-  const double window = 2.0 * options.roll_tolerance_deg;
+namespace {
+
+// The median of the densest window [x, x + window(x)] of `values`; std::nullopt if empty.
+template <typename Window>
+std::optional<double> mode(std::vector<double> values, Window window) {
+  if (values.empty()) return std::nullopt;
+  std::sort(values.begin(), values.end());
   std::size_t best_first = 0, best_count = 0;
-  for (std::size_t first = 0, last = 0; first < rolls.size(); ++first) {
-    while (last < rolls.size() && rolls[last] <= rolls[first] + window) ++last;
+  for (std::size_t first = 0, last = 0; first < values.size(); ++first) {
+    last = std::max(last, first);
+    while (last < values.size() && values[last] <= values[first] + window(values[first])) ++last;
     if (last - first > best_count) {
       best_count = last - first;
       best_first = first;
     }
   }
-  return rolls[best_first + best_count / 2];
+  return values[best_first + best_count / 2];
+}
+
+}  // namespace
+
+LearntLayout learn_layout(std::span<const cv::Mat> frames, const model::Normalization& normalization, double alpha,
+                          RailMeterOptions options) {
+  options.track = false;
+  options.roll_deg.reset();
+  options.track_width.reset();
+  RailMeter meter(normalization, alpha, options);
+  const SelectionOptions selection = meter.selection_options();
+  std::vector<std::vector<Rail>> lines;
+  for (const cv::Mat& frame : frames) lines.push_back(meter.lines(frame));
+  LearntLayout learnt;
+  // Each pass: the values every frame's layout offers, once at least three frames show two tracks.
+  auto gather = [&](const LayoutPrior& prior, auto values_of) {
+    std::vector<double> values;
+    std::size_t frames_with_tracks = 0;
+    for (const std::vector<Rail>& candidates : lines)
+      if (const auto layout = find_tracks(candidates, normalization, alpha, selection, prior)) {
+        const std::vector<double>& offered = values_of(*layout);
+        values.insert(values.end(), offered.begin(), offered.end());
+        ++frames_with_tracks;
+      }
+    if (frames_with_tracks < 3) values.clear();
+    return values;
+  };
+  learnt.roll_deg = mode(gather(LayoutPrior{}, [](const TrackLayout& l) -> const std::vector<double>& {
+                           return l.reference_rolls;
+                         }),
+                         [&](double) { return 2.0 * options.roll_tolerance_deg; });
+  if (!learnt.roll_deg) return learnt;
+  LayoutPrior prior;
+  prior.roll_deg = learnt.roll_deg;
+  prior.roll_tolerance_deg = options.roll_tolerance_deg;
+  learnt.track_width = mode(gather(prior, [](const TrackLayout& l) -> const std::vector<double>& {
+                              return l.reference_widths;
+                            }),
+                            [&](double width) { return 2.0 * options.track_width_tolerance * width; });
+  return learnt;
 }
 
 std::pair<double, double> arc_range(const Rail& rail, const model::Normalization& normalization, double alpha) {

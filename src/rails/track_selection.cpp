@@ -228,8 +228,11 @@ std::optional<TrackLayout> find_tracks(std::span<const Rail> candidates, const m
   });
   std::sort(layout.concurrent.begin(), layout.concurrent.end(),
             [&](int a, int b) { return position[static_cast<std::size_t>(a)] < position[static_cast<std::size_t>(b)]; });
-  const double camera = std::abs(vanishing.z()) > 1e-12 ? (vanishing.head<2>() / vanishing.z() - middle).dot(across)
-                                                        : -middle.dot(across);
+  const bool finite = std::abs(vanishing.z()) > 1e-12;
+  const double camera = finite ? (vanishing.head<2>() / vanishing.z() - middle).dot(across) : -middle.dot(across);
+  // The transversal's depth below the vanishing point, for Track::width.
+  const double depth = finite ? (middle - vanishing.head<2>() / vanishing.z()).dot(model::Vec2(-across.y(), across.x()))
+                              : 0.0;
 
   // Candidate tracks (p, q): positions in `concurrent`, at most one line between them.
   const auto& order = layout.concurrent;
@@ -237,8 +240,11 @@ std::optional<TrackLayout> find_tracks(std::span<const Rail> candidates, const m
   std::vector<Track> tracks;
   for (int p = 0; p < m; ++p)
     for (int q = p + 1; q < m && q <= p + 2; ++q) {
-      const double mid = 0.5 * (position[static_cast<std::size_t>(order[p])] + position[static_cast<std::size_t>(order[q])]);
-      tracks.push_back({{p, q}, mid});
+      const double a = position[static_cast<std::size_t>(order[p])], b = position[static_cast<std::size_t>(order[q])];
+      const double width = depth > 0.0 ? (b - a) / depth : 0.0;
+      if (prior.track_width && !(std::abs(width - *prior.track_width) <= prior.width_tolerance * *prior.track_width))
+        continue;
+      tracks.push_back({{p, q}, 0.5 * (a + b), width});
     }
   const int t = static_cast<int>(tracks.size());
   std::vector<std::optional<TrackSelection>> valid(static_cast<std::size_t>(t * t));
@@ -271,11 +277,11 @@ std::optional<TrackLayout> find_tracks(std::span<const Rail> candidates, const m
   // The reference: a track with partners that straddles the camera's line (the most
   // partners, then the narrowest), else the one nearest that line.
   int reference = -1;
+  const auto straddles = [&](int k) {
+    return position[static_cast<std::size_t>(order[tracks[k].rails[0]])] <= camera &&
+           camera <= position[static_cast<std::size_t>(order[tracks[k].rails[1]])];
+  };
   auto better = [&](int i, int j) {  // whether track i beats track j as the reference
-    const auto straddles = [&](int k) {
-      return position[static_cast<std::size_t>(order[tracks[k].rails[0]])] <= camera &&
-             camera <= position[static_cast<std::size_t>(order[tracks[k].rails[1]])];
-    };
     if (straddles(i) != straddles(j)) return straddles(i);
     if (!straddles(i)) return std::abs(tracks[i].position - camera) < std::abs(tracks[j].position - camera);
     if (partners[i] != partners[j]) return partners[i] > partners[j];
@@ -288,6 +294,8 @@ std::optional<TrackLayout> find_tracks(std::span<const Rail> candidates, const m
   for (int i = 0; i < t; ++i)
     if (partners[static_cast<std::size_t>(i)] > 0 && (reference < 0 || better(i, reference))) reference = i;
   if (reference < 0) return std::nullopt;
+  for (int i = 0; i < t; ++i)
+    if (partners[static_cast<std::size_t>(i)] > 0 && straddles(i)) layout.reference_widths.push_back(tracks[i].width);
 
   for (int k = 0; k < t; ++k)
     for (const auto& pair : {valid[static_cast<std::size_t>(k * t + reference)],

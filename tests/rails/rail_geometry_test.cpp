@@ -346,10 +346,10 @@ TEST(TrackSelection, ThreeTracksAndDecoys) {
     ASSERT_TRUE(layout->pairs[0].selection.gauge_tilt_deg);
     const double roll = *layout->pairs[0].selection.gauge_tilt_deg;
     EXPECT_NEAR(roll, *layout->pairs[1].selection.gauge_tilt_deg, 0.05) << "one camera roll";
-    const auto kept = find_tracks(candidates, kNorm, alpha_true, {}, LayoutPrior{roll, 0.75});
+    const auto kept = find_tracks(candidates, kNorm, alpha_true, {}, LayoutPrior{roll, 0.75, std::nullopt, 0.1});
     ASSERT_TRUE(kept);
     EXPECT_EQ(kept->pairs.size(), 2u);
-    const auto off = find_tracks(candidates, kNorm, alpha_true, {}, LayoutPrior{roll + 4.0, 0.75});
+    const auto off = find_tracks(candidates, kNorm, alpha_true, {}, LayoutPrior{roll + 4.0, 0.75, std::nullopt, 0.1});
     EXPECT_TRUE(!off || off->pairs.size() < 2 || off->tracks[1].rails != layout->tracks[1].rails) << "trial " << trial;
   }
 }

@@ -16,7 +16,8 @@ namespace divcam::rails {
 //  sigma_m, q, gauge_tilt_deg}], measured_pair, reference_track, other_rails: [rails as above]}.
 // `rails` and the top-level distance are those of pairs[measured_pair]; tracks are numbered
 // left to right, other_rails holds two per track outside the measured pair.
-// track_distance_m and sigma_m are null unless ok. `max_points` caps the points listed
+// The top-level track_distance_m and sigma_m are null unless ok; a pair's whenever its q
+// gives a real distance, its flags saying whether to trust it. `max_points` caps the points listed
 // per rail (evenly subsampled); 0 lists all.
 nlohmann::json to_json(const Measurement& measurement, std::uint64_t frame, std::int64_t t_ns,
                        std::size_t max_points = 0);

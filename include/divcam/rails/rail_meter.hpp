@@ -59,7 +59,7 @@ struct RailMeterOptions {
   double max_concurrency_deg = 2.5;
   bool ground_below_vanishing_point = true;  // see SelectionOptions
   double max_roll_deg = 5.0;                 // see SelectionOptions
-  double max_sigma_m = 0.05;
+  double max_sigma_m = 0.1;  // a distance less certain than this is flagged, not reported
   // Which neighbour of the camera's track is measured when several are in view.
   PairChoice pair = PairChoice::nearest;
   // The camera's roll (the tilt of the transversal on which the gauges are equal,
@@ -69,6 +69,10 @@ struct RailMeterOptions {
   std::optional<double> roll_deg;
   std::size_t roll_prior_frames = 25;
   double roll_tolerance_deg = 0.75;
+  // With roll_deg, the width of the camera's track (Track::width), when known
+  // (learn_layout): every track must have it within the relative tolerance.
+  std::optional<double> track_width;
+  double track_width_tolerance = 0.1;
   // Hints: search only inside these regions (pixels), and/or take the four rails that
   // pass nearest these positions (exactly four hints, in any order).
   std::vector<cv::Rect> regions;
@@ -182,13 +186,20 @@ class RailMeter {
   int tracked_reference_ = 0;  // the camera's track in the tracked pair: 0 left, 1 right
 };
 
-// The camera's roll (degrees) from frames of one stream: the mode of the rolls that the
-// pairs of tracks with equal gauges beside the camera's track imply (every such pair of
-// every frame, TrackLayout::reference_rolls): the median of the densest window of twice
-// roll_tolerance_deg. std::nullopt when fewer than three frames show two tracks.
-std::optional<double> estimate_roll_deg(std::span<const cv::Mat> grey_distorted_frames,
-                                        const model::Normalization& normalization, double alpha,
-                                        RailMeterOptions options);
+// What a fixed camera keeps from frame to frame, from frames of one stream (a meter with
+// `options` but without tracking or priors searching each): the roll, as the mode of the
+// rolls that the pairs of tracks with equal gauges beside the camera's track imply (every
+// such pair of every frame, TrackLayout::reference_rolls: the true ones pile up, the chance
+// ones spread), the median of the densest window of twice roll_tolerance_deg; then, with
+// that roll, the width of the camera's track the same way (TrackLayout::reference_widths,
+// windows of twice track_width_tolerance). Each std::nullopt when fewer than three frames
+// show two tracks.
+struct LearntLayout {
+  std::optional<double> roll_deg;
+  std::optional<double> track_width;
+};
+LearntLayout learn_layout(std::span<const cv::Mat> grey_distorted_frames, const model::Normalization& normalization,
+                          double alpha, RailMeterOptions options);
 
 // The stretch [low, high] of a rail's scene-plane line that its points cover, as the
 // parameter t of foot + t along (foot the line's point nearest the origin, along its

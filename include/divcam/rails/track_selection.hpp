@@ -74,6 +74,12 @@ enum class PairChoice { nearest, left, right };
 struct Track {
   std::array<int, 2> rails;  // indices into the candidates, left then right
   double position = 0.0;     // where its centre crosses the transversal (TrackLayout)
+  // Its rails' spacing across the horizon per unit of depth below the vanishing point
+  // (scene plane, rows turned by the roll): lines through the vanishing point cut every
+  // such row in proportion to their ground positions, so for a camera at height H and
+  // pitch p every track's width is g cos(p) / H, in every frame of a fixed camera.
+  // 0 when the vanishing point is at infinity.
+  double width = 0.0;
 };
 
 // Two neighbouring tracks measured by Eq. 28.
@@ -97,6 +103,9 @@ struct TrackLayout {
   // reference, chosen or not: over many frames the true pairs pile up at the camera's
   // roll, the chance ones spread (estimate_roll_deg).
   std::vector<double> reference_rolls;
+  // The widths of the candidate tracks that straddle the camera's line and have a partner:
+  // over many frames they pile up at the camera's own track's width.
+  std::vector<double> reference_widths;
 
   // The pair `choice` picks among those that hold the reference track: the left or the
   // right neighbour, or the nearer of the two, where `usable` (one per pair, empty: all)
@@ -106,8 +115,10 @@ struct TrackLayout {
 
 // What the frames before this one say: a camera fixed in a cab keeps its roll.
 struct LayoutPrior {
-  std::optional<double> roll_deg;  // median TrackSelection::gauge_tilt_deg of recent frames
+  std::optional<double> roll_deg;  // TrackSelection::gauge_tilt_deg of the camera
   double roll_tolerance_deg = 0.75;
+  std::optional<double> track_width;  // Track::width of the camera (with roll_deg)
+  double width_tolerance = 0.1;       // relative
 };
 
 // The point of the scene plane (homogeneous) through which the candidates with the most
@@ -121,7 +132,8 @@ std::optional<model::Vec3> common_vanishing_point(std::span<const Rail> candidat
 // by its points); the candidates through it that lie on the ground, ordered across, are
 // paired into tracks (two lines with at most one other between them) wherever two such
 // pairs give a distance in range with equal gauges (gauge_tilt_deg within max_roll_deg,
-// or within the prior's tolerance of its roll). A line without a partner rail (a kerb, a
+// or within the prior's tolerance of its roll; with the prior's track width, each track
+// must have it too). A line without a partner rail (a kerb, a
 // platform edge) is in no track. std::nullopt when no two tracks qualify.
 std::optional<TrackLayout> find_tracks(std::span<const Rail> candidates, const model::Normalization& normalization,
                                        double alpha, const SelectionOptions& options, const LayoutPrior& prior = {});

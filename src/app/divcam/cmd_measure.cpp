@@ -38,6 +38,7 @@ struct MeasureOptions {
   double min_distance = 2.6;
   double max_distance = 12.0;
   double max_roll = 5.0;
+  double max_sigma = rails::RailMeterOptions{}.max_sigma_m;
   std::optional<double> roll;
   std::string pair = "nearest";
   std::size_t learn_frames = 24;
@@ -176,6 +177,7 @@ int run_measure(const MeasureOptions& o) {
   options.min_distance_m = o.min_distance;
   options.max_distance_m = o.max_distance;
   options.max_roll_deg = o.max_roll;
+  options.max_sigma_m = o.max_sigma;
   options.roll_deg = o.roll;
 
   model::Vec2 centre_px = model::Vec2::Zero();
@@ -201,12 +203,16 @@ int run_measure(const MeasureOptions& o) {
                     estimate->rms_px);
     }
     if (learn_roll && learning.size() > 1) {
-      options.roll_deg = rails::estimate_roll_deg(learning, normalization, alpha, options);
+      const rails::LearntLayout learnt = rails::learn_layout(learning, normalization, alpha, options);
+      options.roll_deg = learnt.roll_deg;
+      options.track_width = learnt.track_width;
       if (!o.json) {
         if (options.roll_deg)
-          std::printf("camera roll estimated: %.2f deg from %zu frames\n", *options.roll_deg, learning.size());
+          std::printf("camera roll learnt: %.2f deg, its track's width %.4f, from %zu frames\n", *options.roll_deg,
+                      options.track_width.value_or(0.0), learning.size());
         else
-          std::printf("camera roll: fewer than 3 of %zu frames measure; learnt from the stream\n", learning.size());
+          std::printf("camera roll: fewer than 3 of %zu frames show two tracks; learnt from the stream\n",
+                      learning.size());
       }
     }
     if (learning.size() > 1) {
@@ -246,6 +252,7 @@ int run_measure(const MeasureOptions& o) {
       line["alpha_sigma"] = estimate ? nlohmann::json(estimate->sigma) : nlohmann::json(nullptr);
       line["sigma_from_alpha_m"] = alpha_part ? nlohmann::json(*alpha_part) : nlohmann::json(nullptr);
       line["roll_deg"] = options.roll_deg ? nlohmann::json(*options.roll_deg) : nlohmann::json(nullptr);
+      line["track_width"] = options.track_width ? nlohmann::json(*options.track_width) : nlohmann::json(nullptr);
       print_json_line(line);
     } else if (m.ok) {
       std::printf("frame %llu: track distance %.4f m +- %.4f m (q = %.5f, filtered %.4f m)\n",
@@ -299,6 +306,8 @@ const CommandRegistration registration{
       app.add_option("--max-roll", o->max_roll,
                      "largest camera roll in degrees: without hints, four rails must have equal gauges on "
                      "a transversal at most this far from the image rows (90: no check)");
+      app.add_option("--max-sigma", o->max_sigma, "report no distance whose sigma exceeds this (metres)")
+          ->capture_default_str();
       app.add_option("--roll", o->roll,
                      "the camera's roll in degrees, when known (the tilt of the transversal on which both "
                      "tracks' gauges are equal); otherwise learnt from the first frames");
