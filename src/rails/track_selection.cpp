@@ -328,13 +328,34 @@ std::optional<TrackLayout> find_tracks(std::span<const Rail> candidates, const m
                                       std::abs(tilt(reference, first_right) - *prior.roll_deg)
                                 : sigma(first_left, reference) <= sigma(reference, first_right);
   const double roll_here = left_holds ? tilt(first_left, reference) : tilt(reference, first_right);
+  // A track's width at that roll (Track::width): every track beyond the reference's
+  // neighbours must have the reference's, as the neighbours do by their roll.
+  const double turn = roll_here * std::numbers::pi / 180.0;
+  const model::Vec2 level(std::cos(turn), std::sin(turn));
+  auto width_here = [&](int k) {
+    const model::Vec2 apex = vanishing.head<2>() / vanishing.z();
+    const model::Vec2 down(-level.y(), level.x());
+    double c[2];
+    for (int side = 0; side < 2; ++side) {
+      // Where the rail crosses the row one unit below the vanishing point.
+      const model::Vec3& l = candidates[static_cast<std::size_t>(order[tracks[k].rails[side]])].line;
+      const model::Vec2 base = apex + down;
+      c[side] = -(l.head<2>().dot(base) + l.z()) / l.head<2>().dot(level);
+    }
+    return c[1] - c[0];
+  };
+  auto same_width = [&](int k) {
+    return !finite || std::abs(width_here(k) - width_here(reference)) <= prior.width_tolerance * width_here(reference);
+  };
   std::vector<int> left{reference}, right;
   for (int current = reference, next; (next = nearest(current, true)) >= 0; current = next) {
     if (std::abs(tilt(next, current) - roll_here) > options.max_roll_spread_deg) break;
+    if (current != reference && !same_width(next)) break;
     left.push_back(next);
   }
   for (int current = reference, next; (next = nearest(current, false)) >= 0; current = next) {
     if (std::abs(tilt(current, next) - roll_here) > options.max_roll_spread_deg) break;
+    if (current != reference && !same_width(next)) break;
     right.push_back(next);
   }
   std::vector<int> chain(left.rbegin(), left.rend());
