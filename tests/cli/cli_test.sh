@@ -25,6 +25,34 @@ case $case_name in
     "$divcamd" --version >"$out" 2>"$err" || fail "divcamd --version"
     grep -qE '^divcamd [0-9]+\.[0-9]+\.[0-9]+$' "$out" || fail "divcamd version format"
     ;;
+  measure_norway_video)
+    # The real cab video (../shared/data/real/README.md): alpha and the camera's roll learnt
+    # from frames spread over it, then every frame measured; skipped (77) without the data.
+    video=${DIVCAM_REAL_DATA_DIR:-$src/../shared/data/real}/cab_video_norway/double_track_station.mp4
+    [ -f "$video" ] || { echo "SKIP: $video is not there"; exit 77; }
+    dir=$(mktemp -d)
+    "$divcam" measure "$video" --estimate-alpha --json --json-points 0 --overlay "$dir/o.mp4" >"$dir/m.jsonl" 2>"$err" \
+      || fail "measure the video"
+    [ -s "$dir/o.mp4" ] || fail "no overlay video"
+    python3 - "$dir/m.jsonl" >"$out" <<'PY' || fail "the video's figures"
+import json, statistics, sys
+rows = [json.loads(line) for line in open(sys.argv[1])]
+ok = [r for r in rows if r["ok"]]
+print(len(rows), "frames,", len(ok), "with a distance")
+assert len(rows) == 924, "every frame once"
+assert len(ok) >= 300, "a distance in at least 300 frames"
+# Frames 500-599: the ego track and its right neighbour run straight and parallel.
+straight = [r["track_distance_m"] for r in ok if 500 <= r["frame"] < 600]
+assert len(straight) >= 90, f"{len(straight)} of the 100 straight frames measure"
+q = statistics.quantiles(straight, n=10)
+print("frames 500-599: p10 %.3f p90 %.3f" % (q[0], q[8]))
+assert q[8] - q[0] <= 0.15, "steady along the straight section"
+for r in ok:
+    pair = r["pairs"][r["measured_pair"]]
+    assert pair["ok"] and abs(pair["track_distance_m"] - r["track_distance_m"]) < 1e-12, "the measured pair is reported"
+PY
+    rm -rf "$dir"
+    ;;
   refused_calibration_still_reports)
     # A board too small and central to constrain alpha: refused, non-zero, the reason on
     # stderr, and the report picture written to show what was found.
