@@ -177,12 +177,13 @@ AlphaEstimate estimate_alpha(std::span<const cv::Mat> frames, const model::Norma
   AlphaEstimate estimate;
   estimate.alpha = combined->alpha;
   estimate.sigma = combined->sigma;
-  estimate.rounds = static_cast<int>(combined->kept.size());
+  estimate.frames = static_cast<int>(combined->kept.size());
   double squares = 0.0;
   for (const AlphaEstimate& e : each) {
     if (std::none_of(combined->kept.begin(), combined->kept.end(),
                      [&](const LineAlpha& kept) { return kept.alpha == e.alpha && kept.points == e.points; }))
       continue;
+    estimate.rounds = std::max(estimate.rounds, e.rounds);
     estimate.lines += e.lines;
     estimate.points += e.points;
     squares += e.rms_px * e.rms_px * static_cast<double>(e.points);

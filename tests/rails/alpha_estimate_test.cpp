@@ -72,7 +72,7 @@ TEST(AlphaEstimationFrames, CombinesTheFramesAndSkipsThoseWithoutLines) {
   cv::randn(noise, 100, 20);
   frames.push_back(noise);
   const AlphaEstimate estimate = estimate_alpha(frames, camera.normalization());
-  EXPECT_EQ(estimate.rounds, 4) << "the frames used";
+  EXPECT_EQ(estimate.frames, 4) << "the noise frame has no lines";
   EXPECT_NEAR(estimate.alpha, -0.2, 0.002);
   EXPECT_GT(estimate.sigma, 0.0);
   EXPECT_LT(estimate.sigma, 0.002);

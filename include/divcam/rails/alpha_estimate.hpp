@@ -43,7 +43,8 @@ struct AlphaEstimate {
   double alpha = 0.0;
   double sigma = 0.0;        // standard deviation (step 2)
   int lines = 0;             // the lines used (after dropping outliers)
-  int rounds = 0;            // of step 3
+  int rounds = 0;            // of step 3 (for several frames: the most any frame took)
+  int frames = 1;            // the frames used
   std::size_t points = 0;    // their points
   double rms_px = 0.0;       // the points' distance to their arcs at alpha
 };
@@ -56,8 +57,8 @@ AlphaEstimate estimate_alpha(const cv::Mat& grey_distorted_frame, const model::N
 // above, then the frames combined as the lines of one frame are (step 2), so that what
 // one frame's lines get wrong together (a curve of the track, a lens beyond the model)
 // shows as scatter between frames and widens sigma. `lines`, `points` and `rms_px` sum
-// or pool over the frames used; `rounds` is the number of frames used. Throws
-// divcam::Error when no frame has min_lines usable lines.
+// or pool over the frames used. Throws divcam::Error when no frame has min_lines usable
+// lines.
 AlphaEstimate estimate_alpha(std::span<const cv::Mat> grey_distorted_frames, const model::Normalization& normalization,
                              const AlphaEstimateOptions& options = {});
 

@@ -199,7 +199,7 @@ int run_measure(const MeasureOptions& o) {
       alpha = estimate->alpha;
       if (!o.json)
         std::printf("alpha estimated: %.4f +- %.4f from %d frames of %zu (%d straight lines, %zu points, %.2f px rms)\n",
-                    alpha, estimate->sigma, estimate->rounds, learning.size(), estimate->lines, estimate->points,
+                    alpha, estimate->sigma, estimate->frames, learning.size(), estimate->lines, estimate->points,
                     estimate->rms_px);
     }
     if (learn_roll && learning.size() > 1) {
