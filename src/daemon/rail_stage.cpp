@@ -87,7 +87,7 @@ void RailStage::measure(const cv::Mat& grey, const Job& job) {
   // A new lens needs a new meter: tracked rails and the filter belong to the old alpha.
   if (!meter_ || meter_generation_ != job.lens.generation) {
     rails::RailMeterOptions options;
-    options.gauge_m = config_.gauge_m;
+    options.selection.gauge_m = config_.gauge_m;
     meter_ = std::make_unique<rails::RailMeter>(model::Normalization(width_, height_, job.lens.center_px),
                                                 job.lens.alpha, options);
     meter_generation_ = job.lens.generation;

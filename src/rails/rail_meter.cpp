@@ -96,13 +96,13 @@ RailMeter::RailMeter(const model::Normalization& normalization, double alpha, co
     throw Error("rail measurement needs frames of at least 8x8 pixels, got " + std::to_string(width) + "x" +
                 std::to_string(height));
   if (!std::isfinite(alpha)) throw Error("alpha must be a finite number");
-  if (!(options.gauge_m > 0.0) || !std::isfinite(options.gauge_m))
-    throw Error("the gauge must be a positive length, got " + std::to_string(options.gauge_m));
-  if (!(options.min_distance_m > options.gauge_m) || !(options.max_distance_m > options.min_distance_m))
+  if (!(options.selection.gauge_m > 0.0) || !std::isfinite(options.selection.gauge_m))
+    throw Error("the gauge must be a positive length, got " + std::to_string(options.selection.gauge_m));
+  if (!(options.selection.min_distance_m > options.selection.gauge_m) || !(options.selection.max_distance_m > options.selection.min_distance_m))
     throw Error("the plausible track distances must satisfy gauge < min_distance_m < max_distance_m");
-  if (!(options.max_roll_deg >= 0.0 && options.max_roll_deg <= 90.0))
+  if (!(options.selection.max_roll_deg >= 0.0 && options.selection.max_roll_deg <= 90.0))
     throw Error("max_roll_deg must be in [0, 90] degrees (90: no equal-gauge check), got " +
-                std::to_string(options.max_roll_deg));
+                std::to_string(options.selection.max_roll_deg));
   if (options.roll_deg && !(std::abs(*options.roll_deg) <= 45.0))
     throw Error("roll_deg must be within [-45, 45] degrees, got " + std::to_string(*options.roll_deg));
   if (options.track_width && !(*options.track_width > 0.0 && std::isfinite(*options.track_width)))
@@ -164,7 +164,7 @@ void RailMeter::measure(const cv::Mat& grey, Measurement& out) {
     out.pairs[0].right_track = 1;
     out.measured_pair = 0;
     out.reference_track = tracked_reference_;
-    assess(measure_tracks(out.rails, {0, 1, 2, 3}, normalization_, alpha_, options_.gauge_m), out);
+    assess(measure_tracks(out.rails, {0, 1, 2, 3}, normalization_, alpha_, options_.selection.gauge_m), out);
     if (out.ok) return;
   }
   std::vector<Rail> candidates = search(grey);
@@ -186,7 +186,7 @@ std::vector<Rail> RailMeter::all_lines(const cv::Mat& grey) {
 
 std::vector<Rail> RailMeter::search(const cv::Mat& grey) {
   std::vector<Rail> distinct = all_lines(grey);
-  const auto vanishing = common_vanishing_point(distinct, normalization_, alpha_, selection_options());
+  const auto vanishing = common_vanishing_point(distinct, normalization_, alpha_, options_.selection);
   if (!vanishing || !(std::abs(vanishing->z()) * 10.0 > vanishing->head<2>().norm())) return distinct;
   // Rails lie on the ground: once their vanishing point is known, every line is gathered
   // again from the points below it alone (a line through it would otherwise take edges of
@@ -224,17 +224,6 @@ std::vector<Rail> RailMeter::keep_distinct(std::vector<Rail> found, double width
   return distinct;
 }
 
-SelectionOptions RailMeter::selection_options() const {
-  SelectionOptions selection;
-  selection.gauge_m = options_.gauge_m;
-  selection.min_distance_m = options_.min_distance_m;
-  selection.max_distance_m = options_.max_distance_m;
-  selection.max_concurrency_deg = options_.max_concurrency_deg;
-  selection.ground_below_vanishing_point = options_.ground_below_vanishing_point;
-  selection.max_roll_deg = options_.max_roll_deg;
-  return selection;
-}
-
 // Only bands around the tracked arcs are searched; a rail missing from its band, or left
 // with less than kMinTrackedSupport of the ridge points the full search found on it (the
 // rail moved out of its band: a fit to what remains is biased), ends the tracking.
@@ -264,9 +253,9 @@ std::uint32_t RailMeter::flags_of(const TrackSelection& selection) const {
     flags |= kNonPositiveQ;
   } else {
     if (d.sigma > options_.max_sigma_m) flags |= kSigmaTooLarge;
-    if (d.distance < options_.min_distance_m || d.distance > options_.max_distance_m) flags |= kOutOfRange;
+    if (d.distance < options_.selection.min_distance_m || d.distance > options_.selection.max_distance_m) flags |= kOutOfRange;
   }
-  if (selection.concurrency_deg > options_.max_concurrency_deg) flags |= kNotConcurrent;
+  if (selection.concurrency_deg > options_.selection.max_concurrency_deg) flags |= kNotConcurrent;
   const std::optional<double> roll = roll_prior();
   if (roll && options_.rails.empty() &&
       !(selection.gauge_tilt_deg && std::abs(*selection.gauge_tilt_deg - *roll) <= options_.roll_tolerance_deg))
@@ -308,12 +297,12 @@ std::optional<TrackSelection> RailMeter::pick(std::vector<Rail>& candidates, Mea
     out.pairs.assign(1, PairMeasurement{});
     out.pairs[0].right_track = 1;
     out.measured_pair = 0;
-    return take(measure_tracks(candidates, chosen, normalization_, alpha_, options_.gauge_m));
+    return take(measure_tracks(candidates, chosen, normalization_, alpha_, options_.selection.gauge_m));
   }
 
   LayoutPrior prior{roll_prior(), options_.roll_tolerance_deg, std::nullopt, options_.track_width_tolerance};
   if (prior.roll_deg) prior.track_width = options_.track_width;
-  const std::optional<TrackLayout> layout = find_tracks(candidates, normalization_, alpha_, selection_options(), prior);
+  const std::optional<TrackLayout> layout = find_tracks(candidates, normalization_, alpha_, options_.selection, prior);
   if (!layout) return std::nullopt;
   out.reference_track = layout->reference;
   for (const TrackPair& pair : layout->pairs) {
@@ -419,7 +408,7 @@ LearntLayout learn_layout(std::span<const cv::Mat> frames, const model::Normaliz
   options.roll_deg.reset();
   options.track_width.reset();
   RailMeter meter(normalization, alpha, options);
-  const SelectionOptions selection = meter.selection_options();
+  const SelectionOptions selection = meter.options().selection;
   std::vector<std::vector<Rail>> lines;
   for (const cv::Mat& frame : frames) lines.push_back(meter.lines(frame));
   LearntLayout learnt;

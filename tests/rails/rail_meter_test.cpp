@@ -156,7 +156,7 @@ TEST(RailMeter, RejectsBadFramesAndOptionsWithAClearError) {
   three_hints.rails.resize(3, RailHint{{{1.0, 2.0}}});
   EXPECT_THROW(RailMeter(model::Normalization(640, 360), -0.2, three_hints), Error);
   RailMeterOptions bad_gauge;
-  bad_gauge.gauge_m = 0.0;
+  bad_gauge.selection.gauge_m = 0.0;
   EXPECT_THROW(RailMeter(model::Normalization(640, 360), -0.2, bad_gauge), Error);
   try {
     meter.measure(cv::Mat(100, 100, CV_8UC1));

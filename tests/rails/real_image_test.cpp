@@ -68,7 +68,7 @@ TEST(RailMeterReal, PilsenFindsTheFourRailsWithoutHints) {
   // The kerb beside the left track has no partner rail: even without the equal-gauge
   // check it is in no track, and the outer left rail is found.
   RailMeterOptions unchecked;
-  unchecked.max_roll_deg = 90.0;
+  unchecked.selection.max_roll_deg = 90.0;
   const Measurement kerb = RailMeter(norm, alpha, unchecked).measure(grey);
   ASSERT_EQ(kerb.rails.size(), 4u);
   EXPECT_LT(gap_px(kerb.rails[0], kRails[0][1], norm, alpha), 12.0) << "pairing is what keeps the kerb out";

@@ -50,15 +50,12 @@ struct RailHint {
 };
 
 struct RailMeterOptions {
-  double gauge_m = 1.5;  // between the detected features: rail-head centre lines
   RidgeOptions ridges;
   HoughOptions hough;
   RailFitOptions fit;
-  double min_distance_m = 2.6;  // see SelectionOptions
-  double max_distance_m = 12.0;
-  double max_concurrency_deg = 2.5;
-  bool ground_below_vanishing_point = true;  // see SelectionOptions
-  double max_roll_deg = 5.0;                 // see SelectionOptions
+  // The gauge (between the detected features: rail-head centre lines), the plausible
+  // distances and the checks that make lines tracks.
+  SelectionOptions selection;
   double max_sigma_m = 0.1;  // a distance less certain than this is flagged, not reported
   // Which neighbour of the camera's track is measured when several are in view.
   PairChoice pair = PairChoice::nearest;
@@ -142,8 +139,6 @@ class RailMeter {
   const model::Normalization& normalization() const { return normalization_; }
   double alpha() const { return alpha_; }
   const RailMeterOptions& options() const { return options_; }
-  // The options of find_tracks that `options` imply.
-  SelectionOptions selection_options() const;
 
  private:
   // A tracked rail: its line and the stretch of it the points covered (arc_range).

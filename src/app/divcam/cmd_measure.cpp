@@ -29,15 +29,15 @@ struct MeasureOptions {
   std::optional<double> alpha;
   std::string calib;
   bool estimate_alpha = false;
-  double gauge = 1.5;
+  double gauge = rails::SelectionOptions{}.gauge_m;
   bool json = false;
   std::string overlay;
   std::string polarity = "bright";
   std::vector<std::string> regions;
   std::vector<std::string> rails;
-  double min_distance = 2.6;
-  double max_distance = 12.0;
-  double max_roll = 5.0;
+  double min_distance = rails::SelectionOptions{}.min_distance_m;
+  double max_distance = rails::SelectionOptions{}.max_distance_m;
+  double max_roll = rails::SelectionOptions{}.max_roll_deg;
   double max_sigma = rails::RailMeterOptions{}.max_sigma_m;
   std::optional<double> roll;
   std::string pair = "nearest";
@@ -161,7 +161,7 @@ int run_measure(const MeasureOptions& o) {
   if (!frames->next(grey, t_ns)) throw Error("'" + o.input + "' holds no frame");
 
   rails::RailMeterOptions options;
-  options.gauge_m = o.gauge;
+  options.selection.gauge_m = o.gauge;
   if (o.polarity == "dark")
     options.ridges.polarity = rails::Polarity::dark;
   else if (o.polarity != "bright")
@@ -174,9 +174,9 @@ int run_measure(const MeasureOptions& o) {
     throw Error("--pair is 'nearest', 'left' or 'right', got '" + o.pair + "'");
   for (const std::string& region : o.regions) options.regions.push_back(parse_region(region));
   for (const std::string& rail : o.rails) options.rails.push_back(parse_rail_hint(rail));
-  options.min_distance_m = o.min_distance;
-  options.max_distance_m = o.max_distance;
-  options.max_roll_deg = o.max_roll;
+  options.selection.min_distance_m = o.min_distance;
+  options.selection.max_distance_m = o.max_distance;
+  options.selection.max_roll_deg = o.max_roll;
   options.max_sigma_m = o.max_sigma;
   options.roll_deg = o.roll;
 
@@ -294,18 +294,23 @@ const CommandRegistration registration{
       app.add_flag("--estimate-alpha", o->estimate_alpha,
                    "no calibration: estimate alpha from the straight lines (rails, sleepers) of the first frames");
       app.add_option("--gauge", o->gauge, "distance between the detected rail features in metres "
-                                          "(rail-head centre lines: 1.5 for standard gauge)");
+                                          "(rail-head centre lines: 1.5 for standard gauge)")
+          ->capture_default_str();
       app.add_flag("--json", o->json, "one JSON object per frame on stdout");
-      app.add_option("--overlay", o->overlay, "write a picture of what was found (the tracks, the measured pair's arcs, d +- sigma or why "
+      app.add_option("--overlay", o->overlay,
+                     "write a picture of what was found (the tracks, the measured pair's arcs, d +- sigma or why "
                      "none): a PNG of the last frame, or with .mp4/.avi/.mkv a video of every frame");
       app.add_option("--polarity", o->polarity, "rail heads brighter ('bright') or darker ('dark') than their surround");
       app.add_option("--region", o->regions, "search only in X,Y,W,H (pixels; repeatable)");
       app.add_option("--rail", o->rails, "approximate rail position U,V[;U,V...] (pixels; give all four)");
-      app.add_option("--min-distance", o->min_distance, "smallest plausible track distance in metres");
-      app.add_option("--max-distance", o->max_distance, "largest plausible track distance in metres");
+      app.add_option("--min-distance", o->min_distance, "smallest plausible track distance in metres")
+          ->capture_default_str();
+      app.add_option("--max-distance", o->max_distance, "largest plausible track distance in metres")
+          ->capture_default_str();
       app.add_option("--max-roll", o->max_roll,
                      "largest camera roll in degrees: without hints, four rails must have equal gauges on "
-                     "a transversal at most this far from the image rows (90: no check)");
+                     "a transversal at most this far from the image rows (90: no check)")
+          ->capture_default_str();
       app.add_option("--max-sigma", o->max_sigma, "report no distance whose sigma exceeds this (metres)")
           ->capture_default_str();
       app.add_option("--roll", o->roll,
