@@ -40,6 +40,7 @@ struct MeasureOptions {
   double max_roll = rails::SelectionOptions{}.max_roll_deg;
   double max_sigma = rails::RailMeterOptions{}.max_sigma_m;
   std::optional<double> roll;
+  std::optional<double> track_width;
   std::string pair = "nearest";
   std::size_t learn_frames = 24;
   std::size_t json_points = 200;
@@ -155,6 +156,7 @@ std::vector<cv::Mat> learning_frames(Frames& frames, cv::Mat& grey, std::int64_t
 int run_measure(const MeasureOptions& o) {
   if (int(o.alpha.has_value()) + int(!o.calib.empty()) + int(o.estimate_alpha) != 1)
     throw Error("give exactly one of --alpha A, --calib FILE and --estimate-alpha");
+  if (o.track_width && !o.roll) throw Error("--track-width holds only with the roll it was learnt at: give --roll too");
   auto frames = std::make_unique<Frames>(o.input, o.max_frames);
   cv::Mat grey;
   std::int64_t t_ns = 0;
@@ -179,6 +181,7 @@ int run_measure(const MeasureOptions& o) {
   options.selection.max_roll_deg = o.max_roll;
   options.max_sigma_m = o.max_sigma;
   options.roll_deg = o.roll;
+  options.track_width = o.track_width;
 
   model::Vec2 centre_px = model::Vec2::Zero();
   double alpha = alpha_of(o, grey.cols, grey.rows, centre_px);
@@ -316,6 +319,9 @@ const CommandRegistration registration{
       app.add_option("--roll", o->roll,
                      "the camera's roll in degrees, when known (the tilt of the transversal on which both "
                      "tracks' gauges are equal); otherwise learnt from the first frames");
+      app.add_option("--track-width", o->track_width,
+                     "with --roll: the width of the camera's track in lateral units (track_width in --json), "
+                     "when known; otherwise learnt with the roll");
       app.add_option("--pair", o->pair,
                      "which neighbour of the camera's track to measure: nearest, left or right")->capture_default_str();
       app.add_option("--learn-frames", o->learn_frames,
