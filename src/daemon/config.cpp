@@ -50,6 +50,12 @@ void read_rails(TomlTable& t, RailsConfig& c) {
   if (auto v = t.boolean("enabled")) c.enabled = *v;
   if (auto v = t.number_in("gauge_m", 0.3, 3.0)) c.gauge_m = *v;
   if (auto v = t.number_in("max_rate_hz", 0.0, 1000.0)) c.max_rate_hz = *v;
+  if (auto v = t.choice("pair", {"nearest", "left", "right"})) c.pair = *v;
+  if (auto v = t.number_in("roll_deg", -45.0, 45.0)) c.roll_deg = *v;
+  if (auto v = t.number_in("track_width", 1e-6, 100.0)) {
+    if (!c.roll_deg) t.fail("track_width", "holds only with the roll it was learnt at: set roll_deg too");
+    c.track_width = *v;
+  }
 }
 
 void read_publish(TomlTable& t, PublishConfig& c) {

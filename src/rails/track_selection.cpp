@@ -176,6 +176,13 @@ std::optional<model::Vec3> common_vanishing_point(std::span<const Rail> candidat
   return vanishing_point(candidates, centroids, options);
 }
 
+std::optional<PairChoice> parse_pair_choice(std::string_view text) {
+  if (text == "nearest") return PairChoice::nearest;
+  if (text == "left") return PairChoice::left;
+  if (text == "right") return PairChoice::right;
+  return std::nullopt;
+}
+
 const TrackPair* TrackLayout::reference_pair(PairChoice choice, const std::vector<bool>& usable) const {
   const TrackPair *left = nullptr, *right = nullptr;
   for (const TrackPair& pair : pairs) {

@@ -55,6 +55,9 @@ threads = 2
 [rails]
 gauge_m = 1.435
 max_rate_hz = 12.5
+pair = "left"
+track_width = 0.51
+roll_deg = 0.9
 [publish]
 shm_name = "divcam-cam0"
 slots = 8
@@ -75,6 +78,9 @@ level = "debug"
   EXPECT_EQ(c.undistort.threads, 2);
   EXPECT_DOUBLE_EQ(c.rails.gauge_m, 1.435);
   EXPECT_DOUBLE_EQ(c.rails.max_rate_hz, 12.5);
+  EXPECT_EQ(c.rails.pair, "left");
+  EXPECT_EQ(c.rails.roll_deg, 0.9);
+  EXPECT_EQ(c.rails.track_width, 0.51);
   EXPECT_EQ(c.publish.slots, 8);
   EXPECT_EQ(c.publish.group, "video");
   EXPECT_EQ(c.publish.mode, 0660u);
@@ -85,6 +91,13 @@ level = "debug"
 TEST(DaemonConfig, UnknownKeyNamesFileLineAndKey) {
   const auto e = load_error("[rails]\nenabled = true\ngauge = 1.5\n");
   EXPECT_NE(e.find(":3: unknown key 'rails.gauge'"), std::string::npos) << e;
+}
+
+TEST(DaemonConfig, ATrackWidthNeedsItsRoll) {
+  const auto e = load_error("[rails]\ntrack_width = 0.5\n");
+  EXPECT_NE(e.find("rails.track_width"), std::string::npos) << e;
+  EXPECT_NE(e.find("set roll_deg too"), std::string::npos) << e;
+  EXPECT_NE(load_error("[rails]\npair = \"middle\"\n").find("rails.pair"), std::string::npos);
 }
 
 TEST(DaemonConfig, UnknownSectionIsAnError) {

@@ -39,6 +39,12 @@ struct UndistortConfig {
 struct RailsConfig {
   bool enabled = true;
   double gauge_m = 1.5;           // between the detected rail features (Eq. 28)
+  std::string pair = "nearest";   // the camera track's neighbour measured: nearest | left | right
+  // The camera's roll and its track's width (RailMeterOptions::roll_deg, track_width), as
+  // `divcam measure --json` learns them from a recording of this camera; without them the
+  // stage learns the roll from the frames it measures.
+  std::optional<double> roll_deg;
+  std::optional<double> track_width;
   // Measurements per second at most (0: as often as the rails stage keeps up). Live
   // sources measure beside the stream, so a slow measurement never costs frames.
   double max_rate_hz = 0.0;

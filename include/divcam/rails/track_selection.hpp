@@ -14,6 +14,7 @@
 #include <array>
 #include <optional>
 #include <span>
+#include <string_view>
 #include <vector>
 
 #include "divcam/model/normalization.hpp"
@@ -69,6 +70,8 @@ struct TrackSelection {
 
 // Which of the tracks in view a measurement reports (RailMeterOptions::pair).
 enum class PairChoice { nearest, left, right };
+// "nearest", "left" or "right"; std::nullopt for anything else.
+std::optional<PairChoice> parse_pair_choice(std::string_view text);
 
 // A track: two concurrent candidates one gauge apart (checked against its neighbours).
 struct Track {

@@ -168,11 +168,9 @@ int run_measure(const MeasureOptions& o) {
     options.ridges.polarity = rails::Polarity::dark;
   else if (o.polarity != "bright")
     throw Error("--polarity is 'bright' or 'dark', got '" + o.polarity + "'");
-  if (o.pair == "left")
-    options.pair = rails::PairChoice::left;
-  else if (o.pair == "right")
-    options.pair = rails::PairChoice::right;
-  else if (o.pair != "nearest")
+  if (const auto pair = rails::parse_pair_choice(o.pair))
+    options.pair = *pair;
+  else
     throw Error("--pair is 'nearest', 'left' or 'right', got '" + o.pair + "'");
   for (const std::string& region : o.regions) options.regions.push_back(parse_region(region));
   for (const std::string& rail : o.rails) options.rails.push_back(parse_rail_hint(rail));
