@@ -3,7 +3,9 @@
 // length.
 //
 //   ridges (rail heads) -> Hough over homogeneous circle centres (Eq. 32) -> constrained
-//   arc fits (Eq. 29) -> the four concurrent rails of two tracks -> d = sqrt(q) g (Eq. 28)
+//   arc fits (Eq. 29) -> their vanishing point -> the ground's lines again, and those
+//   through it (vanishing_search.hpp) -> every track in view (find_tracks) -> the camera's
+//   track and its neighbour -> d = sqrt(q) g (Eq. 28)
 //
 // In a stream, the rails found in one frame seed the next: only bands around the previous
 // arcs are searched, and the full search runs again when tracking loses a rail. A median

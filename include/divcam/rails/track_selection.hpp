@@ -1,4 +1,5 @@
-// Which four of the detected rails are the two tracks (paper, Sec. 4.9-4.10).
+// Which of the detected lines are tracks, and which four rails are two neighbouring
+// tracks (paper, Sec. 4.9-4.10).
 //
 // The four rails are parallel lines of the ground plane, so their scene-plane lines are
 // concurrent (they meet in the vanishing point) and their circle centres collinear.
@@ -8,7 +9,8 @@
 // the rails, and any four concurrent lines give some d by Eq. 28 (four lines have one
 // cross-ratio, which Eq. 28 spends on d/g). What rejects them is that both tracks have
 // the same gauge, checked against a second piece of geometry, the horizon (see
-// gauge_tilt_deg below).
+// gauge_tilt_deg below), and that a track's two rails are neighbours with a partner track
+// (find_tracks).
 #pragma once
 
 #include <array>
