@@ -187,7 +187,7 @@ std::vector<Rail> RailMeter::all_lines(const cv::Mat& grey) {
 std::vector<Rail> RailMeter::search(const cv::Mat& grey) {
   std::vector<Rail> distinct = all_lines(grey);
   const auto vanishing = common_vanishing_point(distinct, normalization_, alpha_, options_.selection);
-  if (!vanishing || !(std::abs(vanishing->z()) * 10.0 > vanishing->head<2>().norm())) return distinct;
+  if (!vanishing) return distinct;
   // Rails lie on the ground: once their vanishing point is known, every line is gathered
   // again from the points below it alone (a line through it would otherwise take edges of
   // the sky on its far side), from the same seeds and from the fainter lines that meet there.
@@ -263,6 +263,16 @@ std::uint32_t RailMeter::flags_of(const TrackSelection& selection) const {
   return flags;
 }
 
+void RailMeter::describe(const TrackSelection& selection, PairMeasurement& pair) const {
+  pair.flags = flags_of(selection);
+  pair.ok = pair.flags == 0;
+  pair.distance_m = selection.distance.distance;
+  pair.sigma_m = selection.distance.sigma;
+  pair.q = selection.distance.q;
+  pair.concurrency_deg = selection.concurrency_deg;
+  pair.gauge_tilt_deg = selection.gauge_tilt_deg;
+}
+
 std::optional<double> RailMeter::roll_prior() const {
   if (options_.roll_deg) return options_.roll_deg;
   if (options_.track && roll_.size() >= options_.roll_prior_frames) return roll_.value();
@@ -309,13 +319,7 @@ std::optional<TrackSelection> RailMeter::pick(std::vector<Rail>& candidates, Mea
     PairMeasurement& p = out.pairs.emplace_back();
     p.left_track = pair.left;
     p.right_track = pair.right;
-    p.flags = flags_of(pair.selection);
-    p.ok = p.flags == 0;
-    p.distance_m = pair.selection.distance.distance;
-    p.sigma_m = pair.selection.distance.sigma;
-    p.q = pair.selection.distance.q;
-    p.concurrency_deg = pair.selection.concurrency_deg;
-    p.gauge_tilt_deg = pair.selection.gauge_tilt_deg;
+    describe(pair.selection, p);
   }
   std::vector<bool> usable;
   for (const PairMeasurement& pair : out.pairs) usable.push_back(pair.ok);
@@ -344,26 +348,24 @@ void RailMeter::assess(const std::optional<TrackSelection>& selection, Measureme
       std::swap(out.rails[static_cast<std::size_t>(k)], out.rails[static_cast<std::size_t>(p)]);
       std::swap(at[k], at[p]);
     }
-    out.flags = flags_of(*selection);
-    const model::RailDistance& d = selection->distance;
-    out.q = d.q;
-    out.concurrency_deg = selection->concurrency_deg;
-    out.gauge_tilt_deg = selection->gauge_tilt_deg;
-    if (d.ok()) {
-      out.distance_m = d.distance;
-      out.sigma_m = d.sigma;
+    // The pair's numbers, and the measurement's the same (a distance only where q gives one).
+    PairMeasurement measured;
+    describe(*selection, measured);
+    out.ok = measured.ok;
+    out.flags = measured.flags;
+    out.q = measured.q;
+    out.concurrency_deg = measured.concurrency_deg;
+    out.gauge_tilt_deg = measured.gauge_tilt_deg;
+    if (selection->distance.ok()) {
+      out.distance_m = measured.distance_m;
+      out.sigma_m = measured.sigma_m;
     }
-    out.ok = out.flags == 0;
-  }
-  if (out.measured_pair >= 0) {
-    PairMeasurement& p = out.pairs[static_cast<std::size_t>(out.measured_pair)];
-    p.ok = out.ok;
-    p.flags = out.flags;
-    p.distance_m = out.distance_m;
-    p.sigma_m = out.sigma_m;
-    p.q = out.q;
-    p.concurrency_deg = out.concurrency_deg;
-    p.gauge_tilt_deg = out.gauge_tilt_deg;
+    if (out.measured_pair >= 0) {
+      PairMeasurement& p = out.pairs[static_cast<std::size_t>(out.measured_pair)];
+      measured.left_track = p.left_track;
+      measured.right_track = p.right_track;
+      p = measured;
+    }
   }
   if (out.ok) {
     filter_.add(out.distance_m);
@@ -408,7 +410,7 @@ LearntLayout learn_layout(std::span<const cv::Mat> frames, const model::Normaliz
   options.roll_deg.reset();
   options.track_width.reset();
   RailMeter meter(normalization, alpha, options);
-  const SelectionOptions selection = meter.options().selection;
+  const SelectionOptions& selection = options.selection;
   std::vector<std::vector<Rail>> lines;
   for (const cv::Mat& frame : frames) lines.push_back(meter.lines(frame));
   LearntLayout learnt;

@@ -132,6 +132,17 @@ bool passes(std::span<const Rail> candidates, const std::vector<model::Vec3>& ce
   return !options.ground_below_vanishing_point || !near || c.y() >= point.y() / point.z();
 }
 
+// Track::position of `line` for the vanishing point `apex` (finite) and the roll, taken on
+// the row `depth` below it (where the lines have their points: they meet the vanishing
+// point only within the concurrency tolerance); std::nullopt for a line along the rows.
+std::optional<double> lateral(const model::Vec3& line, const model::Vec2& apex, double roll_deg, double depth) {
+  const double turn = roll_deg * std::numbers::pi / 180.0;
+  const model::Vec2 level(std::cos(turn), std::sin(turn)), down(-level.y(), level.x());
+  const double slope = line.head<2>().dot(level);
+  if (std::abs(slope) < 1e-9) return std::nullopt;
+  return -(line.head<2>().dot(apex + depth * down) + line.z()) / slope / depth;
+}
+
 // Of all pairwise intersections, the one through which the candidates with the most
 // points pass, at least four of them.
 std::optional<model::Vec3> vanishing_point(std::span<const Rail> candidates, const std::vector<model::Vec3>& centroids,
@@ -213,33 +224,32 @@ std::optional<TrackLayout> find_tracks(std::span<const Rail> candidates, const m
   const model::Vec3& vanishing = layout.vanishing_point;
   auto through = [&](const model::Vec3& point, int k) { return passes(candidates, centroids, options, point, k); };
 
-  // Positions across, on the transversal through the ground points' centroid along the
-  // horizon (rotated by the prior's roll); the camera's own line crosses it where the
-  // line through the vanishing point perpendicular to the horizon does.
-  const double roll = prior.roll_deg.value_or(0.0) * std::numbers::pi / 180.0;
-  const model::Vec2 across(std::cos(roll), std::sin(roll));
+  // Lateral positions (Track::position) at the prior's roll, on the row through the ground
+  // lines' centroid; vanishing_point() keeps the point within a few sensor radii, so it is
+  // finite.
+  const model::Vec2 apex = vanishing.head<2>() / vanishing.z();
+  const double roll = prior.roll_deg.value_or(0.0);
   model::Vec2 middle = model::Vec2::Zero();
+  int through_count = 0;
   for (int k = 0; k < n; ++k)
     if (through(vanishing, k)) {
-      layout.concurrent.push_back(k);
       middle += centroids[static_cast<std::size_t>(k)].head<2>() / centroids[static_cast<std::size_t>(k)].z();
+      ++through_count;
     }
-  middle /= static_cast<double>(layout.concurrent.size());
+  const double turn = roll * std::numbers::pi / 180.0;
+  // That row's depth below the vanishing point (above it for a camera mounted upside down).
+  const double depth =
+      std::max(std::abs((middle / through_count - apex).dot(model::Vec2(-std::sin(turn), std::cos(turn)))), 1e-9);
   std::vector<double> position(static_cast<std::size_t>(n), 0.0);
-  std::erase_if(layout.concurrent, [&](int k) {
-    const model::Vec3& l = candidates[static_cast<std::size_t>(k)].line;
-    const double slope = l.head<2>().dot(across);
-    if (std::abs(slope) < 1e-9) return true;  // along the horizon: not a line on the ground towards it
-    position[static_cast<std::size_t>(k)] = -(l.head<2>().dot(middle) + l.z()) / slope;
-    return false;
-  });
+  for (int k = 0; k < n; ++k) {
+    const auto at = lateral(candidates[static_cast<std::size_t>(k)].line, apex, roll, depth);
+    // Along the rows a line does not run on the ground towards the vanishing point.
+    if (!through(vanishing, k) || !at) continue;
+    layout.concurrent.push_back(k);
+    position[static_cast<std::size_t>(k)] = *at;
+  }
   std::sort(layout.concurrent.begin(), layout.concurrent.end(),
             [&](int a, int b) { return position[static_cast<std::size_t>(a)] < position[static_cast<std::size_t>(b)]; });
-  const bool finite = std::abs(vanishing.z()) > 1e-12;
-  const double camera = finite ? (vanishing.head<2>() / vanishing.z() - middle).dot(across) : -middle.dot(across);
-  // The transversal's depth below the vanishing point, for Track::width.
-  const double depth = finite ? (middle - vanishing.head<2>() / vanishing.z()).dot(model::Vec2(-across.y(), across.x()))
-                              : 0.0;
 
   // Candidate tracks (p, q): positions in `concurrent`, at most one line between them.
   const auto& order = layout.concurrent;
@@ -248,7 +258,7 @@ std::optional<TrackLayout> find_tracks(std::span<const Rail> candidates, const m
   for (int p = 0; p < m; ++p)
     for (int q = p + 1; q < m && q <= p + 2; ++q) {
       const double a = position[static_cast<std::size_t>(order[p])], b = position[static_cast<std::size_t>(order[q])];
-      const double width = depth > 0.0 ? (b - a) / depth : 0.0;
+      const double width = b - a;
       if (prior.track_width && !(std::abs(width - *prior.track_width) <= prior.width_tolerance * *prior.track_width))
         continue;
       tracks.push_back({{p, q}, 0.5 * (a + b), width});
@@ -285,18 +295,14 @@ std::optional<TrackLayout> find_tracks(std::span<const Rail> candidates, const m
   // partners, then the narrowest), else the one nearest that line.
   int reference = -1;
   const auto straddles = [&](int k) {
-    return position[static_cast<std::size_t>(order[tracks[k].rails[0]])] <= camera &&
-           camera <= position[static_cast<std::size_t>(order[tracks[k].rails[1]])];
+    return position[static_cast<std::size_t>(order[tracks[k].rails[0]])] <= 0.0 &&
+           0.0 <= position[static_cast<std::size_t>(order[tracks[k].rails[1]])];
   };
   auto better = [&](int i, int j) {  // whether track i beats track j as the reference
     if (straddles(i) != straddles(j)) return straddles(i);
-    if (!straddles(i)) return std::abs(tracks[i].position - camera) < std::abs(tracks[j].position - camera);
+    if (!straddles(i)) return std::abs(tracks[i].position) < std::abs(tracks[j].position);
     if (partners[i] != partners[j]) return partners[i] > partners[j];
-    const auto width = [&](int k) {
-      return position[static_cast<std::size_t>(order[tracks[k].rails[1]])] -
-             position[static_cast<std::size_t>(order[tracks[k].rails[0]])];
-    };
-    return width(i) < width(j);
+    return tracks[i].width < tracks[j].width;
   };
   for (int i = 0; i < t; ++i)
     if (partners[static_cast<std::size_t>(i)] > 0 && (reference < 0 || better(i, reference))) reference = i;
@@ -337,22 +343,15 @@ std::optional<TrackLayout> find_tracks(std::span<const Rail> candidates, const m
   const double roll_here = left_holds ? tilt(first_left, reference) : tilt(reference, first_right);
   // A track's width at that roll (Track::width): every track beyond the reference's
   // neighbours must have the reference's, as the neighbours do by their roll.
-  const double turn = roll_here * std::numbers::pi / 180.0;
-  const model::Vec2 level(std::cos(turn), std::sin(turn));
   auto width_here = [&](int k) {
-    const model::Vec2 apex = vanishing.head<2>() / vanishing.z();
-    const model::Vec2 down(-level.y(), level.x());
-    double c[2];
-    for (int side = 0; side < 2; ++side) {
-      // Where the rail crosses the row one unit below the vanishing point.
-      const model::Vec3& l = candidates[static_cast<std::size_t>(order[tracks[k].rails[side]])].line;
-      const model::Vec2 base = apex + down;
-      c[side] = -(l.head<2>().dot(base) + l.z()) / l.head<2>().dot(level);
-    }
-    return c[1] - c[0];
+    const auto at = [&](int side) {
+      return lateral(candidates[static_cast<std::size_t>(order[tracks[k].rails[side]])].line, apex, roll_here, 1.0);
+    };
+    const auto a = at(0), b = at(1);
+    return a && b ? *b - *a : 0.0;
   };
   auto same_width = [&](int k) {
-    return !finite || std::abs(width_here(k) - width_here(reference)) <= prior.width_tolerance * width_here(reference);
+    return std::abs(width_here(k) - width_here(reference)) <= prior.width_tolerance * width_here(reference);
   };
   std::vector<int> left{reference}, right;
   for (int current = reference, next; (next = nearest(current, true)) >= 0; current = next) {

@@ -161,6 +161,8 @@ class RailMeter {
   // tracks' into out.other_rails, the pairs into out.pairs), in the order across.
   std::optional<TrackSelection> pick(std::vector<Rail>& candidates, Measurement& out);
   std::uint32_t flags_of(const TrackSelection& selection) const;
+  // A pair's flags and numbers from its four rails (its track indices left alone).
+  void describe(const TrackSelection& selection, PairMeasurement& pair) const;
   std::optional<double> roll_prior() const;
 
   model::Normalization normalization_;

@@ -78,12 +78,12 @@ std::optional<PairChoice> parse_pair_choice(std::string_view text);
 // A track: two concurrent candidates one gauge apart (checked against its neighbours).
 struct Track {
   std::array<int, 2> rails;  // indices into the candidates, left then right
-  double position = 0.0;     // where its centre crosses the transversal (TrackLayout)
-  // Its rails' spacing across the horizon per unit of depth below the vanishing point
-  // (scene plane, rows turned by the roll): lines through the vanishing point cut every
-  // such row in proportion to their ground positions, so for a camera at height H and
-  // pitch p every track's width is g cos(p) / H, in every frame of a fixed camera.
-  // 0 when the vanishing point is at infinity.
+  // Lateral coordinates: where a line through the vanishing point crosses a row below it
+  // (scene plane, rows turned by the roll), per unit of that row's depth, 0 on the camera's
+  // own line (through the vanishing point, across the rows). Such lines cut every row in proportion
+  // to their ground positions, so for a camera at height H and pitch p every track's width
+  // is g cos(p) / H, in every frame of a fixed camera.
+  double position = 0.0;  // of its centre
   double width = 0.0;
 };
 
