@@ -185,8 +185,9 @@ int run_measure(const MeasureOptions& o) {
   double alpha = alpha_of(o, grey.cols, grey.rows, centre_px);
   const model::Normalization normalization(grey.cols, grey.rows, centre_px);
 
-  // The lens and the roll, learnt once from frames spread over the stream's start. A file
-  // is then measured from its first frame; a live source goes on from where it is.
+  // The lens and the roll, learnt once from frames spread over the input (a file's whole
+  // length, a live source's first frames). A file is then measured from its first frame;
+  // a live source goes on from where it is.
   const bool learn_roll = !o.roll && o.rails.empty() && o.learn_frames > 1;
   std::optional<rails::AlphaEstimate> estimate;
   if (o.estimate_alpha || learn_roll) {
