@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cstdio>
 #include <exception>
+#include <limits>
 #include <span>
 #include <stdexcept>
 #include <string>
@@ -48,10 +49,20 @@ extern "C" {
 
 divcam_shm_consumer* divcam_shm_attach(const char* name, std::int64_t timeout_ns, char* error,
                                        std::size_t error_size) {
+  return divcam_shm_attach_with_owner(name, timeout_ns, -1, error, error_size);
+}
+
+divcam_shm_consumer* divcam_shm_attach_with_owner(const char* name, std::int64_t timeout_ns,
+                                                  std::int64_t producer_uid, char* error,
+                                                  std::size_t error_size) {
   try {
     if (name == nullptr) throw std::invalid_argument("the shared-memory name is NULL");
+    if (producer_uid > std::numeric_limits<uid_t>::max())
+      throw std::invalid_argument("producer uid " + std::to_string(producer_uid) + " is out of range");
+    divcam::shm::ConsumerOptions options;
+    if (producer_uid >= 0) options.producer_uid = static_cast<uid_t>(producer_uid);
     return new divcam_shm_consumer{
-        divcam::shm::Consumer::attach(name, nanoseconds(timeout_ns)), {}};
+        divcam::shm::Consumer::attach(name, nanoseconds(timeout_ns), options), {}};
   } catch (const std::exception& e) {
     if (error != nullptr && error_size > 0) std::snprintf(error, error_size, "%s", e.what());
     return nullptr;

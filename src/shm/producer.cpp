@@ -23,7 +23,8 @@ using detail::Mapping;
 
 namespace {
 
-constexpr std::uint32_t kMaxSlots = 1024;
+using detail::kMaxSlots;
+using detail::kMinSlots;
 constexpr std::uint64_t kMaxSegmentBytes = std::uint64_t{64} << 30;
 
 struct Geometry {
@@ -34,16 +35,19 @@ struct Geometry {
 };
 
 Geometry check_config(const ProducerConfig& c) {
-  if (c.slots < 1 || c.slots > kMaxSlots)
-    throw Error("shared memory: slots = " + std::to_string(c.slots) + ", allowed 1 to 1024");
+  if (c.slots < kMinSlots || c.slots > kMaxSlots)
+    throw Error("shared memory: slots = " + std::to_string(c.slots) + ", allowed " +
+                std::to_string(kMinSlots) + " to " + std::to_string(kMaxSlots));
   if (c.width < 1 || c.height < 1 || c.width > 65535 || c.height > 65535)
     throw Error("shared memory: frame size " + std::to_string(c.width) + "x" +
                 std::to_string(c.height) + ", allowed 1x1 to 65535x65535");
-  if ((c.mode & ~mode_t{0777}) != 0 || (c.mode & 0600) != 0600 || (c.mode & 0002) != 0) {
+  // Consumers only read (PROT_READ); anyone else who could write could forge frames.
+  if ((c.mode & ~mode_t{0777}) != 0 || (c.mode & 0600) != 0600 || (c.mode & 0022) != 0) {
     char text[16];
     std::snprintf(text, sizeof text, "%04o", static_cast<unsigned>(c.mode));
     throw Error(std::string("shared memory: mode ") + text +
-                " is not allowed: permission bits only, owner read+write, never world-writable");
+                " is not allowed: permission bits only, owner read+write, and no write access "
+                "for group or others (consumers only need read access, e.g. 0640)");
   }
   Geometry g;
   const std::size_t minimum = image::min_stride(c.format, c.width);
@@ -92,63 +96,94 @@ std::optional<gid_t> group_id(const std::string& group) {
 // REPLACED) only after its successor is live so its consumers find the new one.
 struct Predecessor {
   Fd fd;
-  Mapping mapping;  // empty if it never got a valid header
+  Mapping mapping;  // its header only
   std::uint64_t epoch = 0;
 
   divcam_shm_header* header() const { return static_cast<divcam_shm_header*>(mapping.data()); }
 };
 
+std::string mode_text(mode_t mode) {
+  char text[8];
+  std::snprintf(text, sizeof text, "%04o", static_cast<unsigned>(mode & 07777));
+  return text;
+}
+
+// The object in the way of a new segment `object`: replaced only if it is verifiably a
+// divcam segment (magic and ABI version) of this user, writable by nobody else, whose
+// producer is gone. nullopt if it vanished meanwhile; anything else is refused, naming it.
 std::optional<Predecessor> take_over(const std::string& object) {
+  const std::string remove_it = "; remove it (rm /dev/shm" + object + ") or choose another name";
   Fd fd(shm_open(object.c_str(), O_RDWR, 0));
   if (!fd) {
-    if (errno == ENOENT) return std::nullopt;  // gone meanwhile: create again
-    throw Error("shared memory " + object + " exists but cannot be opened: " +
-                detail::errno_text(errno));
+    const int error = errno;
+    if (error == ENOENT) return std::nullopt;  // gone meanwhile: create again
+    struct stat st{};
+    const std::string who = stat(("/dev/shm" + object).c_str(), &st) == 0
+                                ? " (owner uid " + std::to_string(st.st_uid) + ", mode " +
+                                      mode_text(st.st_mode) + ")"
+                                : std::string();
+    throw Error("shared memory " + object + " exists" + who + " but cannot be opened: " +
+                detail::errno_text(error) + remove_it);
   }
   struct stat st{};
   if (fstat(fd.get(), &st) != 0)
     throw Error("shared memory " + object + ": fstat: " + detail::errno_text(errno));
+  auto refuse = [&](const std::string& what) {
+    throw Error("shared memory " + object + " exists and " + what + remove_it);
+  };
+  if (st.st_uid != geteuid())
+    refuse("belongs to uid " + std::to_string(st.st_uid) + ", not to this producer's uid " +
+           std::to_string(geteuid()));
+  if ((st.st_mode & 0022) != 0)
+    refuse("is writable by group or others (mode " + mode_text(st.st_mode) +
+           "), so it is no segment divcam made");
   const auto size = static_cast<std::uint64_t>(st.st_size);
+  if (size < sizeof(divcam_shm_header))
+    refuse("is not a divcam segment (" + std::to_string(size) + " bytes, less than a header)");
   Predecessor p;
-  if (size >= sizeof(divcam_shm_header)) p.mapping = Mapping(fd.get(), size, true);
-  if (!detail::try_lock_producer(fd.get())) {
-    const int pid = p.mapping ? detail::load(p.header()->producer_pid) : 0;
-    throw Error("shared memory " + object + " is in use by a running producer" +
-                (pid > 0 ? " (pid " + std::to_string(pid) + ")" : std::string()) +
-                "; stop it or choose another name");
-  }
-  if (p.mapping) {
-    const std::string problem = detail::check_header(*p.header(), size);
-    if (problem.empty()) {
-      p.epoch = p.header()->epoch;
-    } else if (problem != detail::kNotReady && p.header()->magic != DIVCAM_SHM_MAGIC) {
-      throw Error("shared memory " + object + " exists and " + problem +
-                  "; remove it or choose another name");
-    } else {
-      p.mapping = Mapping();  // another ABI version or half-created: just replace it
-    }
-  }
-  shm_unlink(object.c_str());
+  p.mapping = Mapping(fd.get(), sizeof(divcam_shm_header), true);
+  const divcam_shm_header old = detail::snapshot(*p.header());
+  if (old.magic != DIVCAM_SHM_MAGIC)
+    refuse(old.magic == 0 ? "is not a divcam segment (no magic: empty, zero-filled or never finished)"
+                          : "is not a divcam segment (wrong magic)");
+  if (old.abi_version != DIVCAM_SHM_ABI_VERSION)
+    refuse("is a divcam segment of ABI version " + std::to_string(old.abi_version) +
+           ", not " + std::to_string(DIVCAM_SHM_ABI_VERSION));
+  if (!detail::try_lock_producer(fd.get()))
+    throw Error("shared memory " + object + " is in use by a running producer (pid " +
+                std::to_string(old.producer_pid) + "); stop it or choose another name");
+  if (shm_unlink(object.c_str()) != 0 && errno != ENOENT)
+    throw Error("shared memory " + object + ": cannot remove the segment of the exited producer: " +
+                detail::errno_text(errno));
+  p.epoch = old.epoch;
   p.fd = std::move(fd);
   return p;
 }
 
 }  // namespace
 
+// The layout, the head and every slot's seqlock live here and are only written out:
+// whatever another process writes into the mapping never steers the producer's writes.
 struct Producer::State {
   std::string name;
   Fd fd;
   Mapping mapping;
   Geometry geometry;
   ProducerConfig config;
+  std::uint64_t epoch = 0;
+  std::uint64_t head = 0;              // sequence of the newest committed frame
+  std::uint32_t wake_count = 0;        // the value last stored into wake_futex
+  std::vector<std::uint64_t> seqlocks; // per slot, as last stored
   bool frame_open = false;
 
   divcam_shm_header& header() const { return *static_cast<divcam_shm_header*>(mapping.data()); }
+  std::uint64_t index(std::uint64_t sequence) const { return (sequence - 1) % config.slots; }
   divcam_shm_slot& slot(std::uint64_t sequence) const {
-    return const_cast<divcam_shm_slot&>(detail::slot_at(header(), sequence));
+    return const_cast<divcam_shm_slot&>(
+        detail::slot_at(mapping.data(), geometry.layout, sequence));
   }
   void wake() {
-    std::atomic_ref<std::uint32_t>(header().wake_futex).fetch_add(1, std::memory_order_release);
+    detail::store(header().wake_futex, ++wake_count);
     detail::futex_wake_all(header().wake_futex);
   }
 };
@@ -179,8 +214,12 @@ Producer Producer::create(std::string_view name, const ProducerConfig& config) {
   if (gid && fchown(fd, static_cast<uid_t>(-1), *gid) != 0)
     fail("cannot give it to group \"" + config.group + "\"");
   if (fchmod(fd, config.mode) != 0) fail("cannot set its mode");
-  if (ftruncate(fd, static_cast<off_t>(geometry.layout.segment_size)) != 0)
-    fail("cannot size it to " + std::to_string(geometry.layout.segment_size) + " bytes");
+  try {
+    detail::reserve(fd, geometry.layout.segment_size);  // sizes it, every page allocated
+  } catch (const Error& e) {
+    shm_unlink(s->name.c_str());
+    throw Error("shared memory " + s->name + ": " + e.what());
+  }
   s->mapping = Mapping(fd, geometry.layout.segment_size, true);
 
   // A fresh object is zero-filled: only the non-zero fields are written, magic last.
@@ -198,14 +237,16 @@ Producer Producer::create(std::string_view name, const ProducerConfig& config) {
   h.height = static_cast<std::uint32_t>(config.height);
   h.stride = static_cast<std::uint32_t>(geometry.stride);
   const std::int64_t now = detail::realtime_ns();
-  h.epoch = std::max(static_cast<std::uint64_t>(now), predecessor ? predecessor->epoch + 1 : 0);
+  s->epoch = std::max(static_cast<std::uint64_t>(now), predecessor ? predecessor->epoch + 1 : 0);
+  s->seqlocks.assign(config.slots, 0);
+  h.epoch = s->epoch;
   h.producer_pid = static_cast<std::int32_t>(getpid());
   h.created_realtime_ns = now;
   h.heartbeat_ns = detail::monotonic_ns();
   h.state = DIVCAM_SHM_STATE_LIVE;
   detail::store(h.magic, DIVCAM_SHM_MAGIC);
 
-  if (predecessor && predecessor->mapping) {
+  if (predecessor) {
     divcam_shm_header& old = *predecessor->header();
     detail::store(old.state, DIVCAM_SHM_STATE_REPLACED);
     std::atomic_ref<std::uint32_t>(old.wake_futex).fetch_add(1, std::memory_order_release);
@@ -231,17 +272,16 @@ Producer::~Producer() {
 }
 
 SlotWriter Producer::begin_frame() {
-  divcam_shm_header& h = s_->header();
-  const std::uint64_t sequence = h.head_sequence + 1;
+  const std::uint64_t sequence = s_->head + 1;
   divcam_shm_slot& slot = s_->slot(sequence);
   if (!s_->frame_open) {
     // Odd seqlock first, then the pixels: readers of the old frame see the change.
-    detail::store(slot.seqlock, slot.seqlock + 1, std::memory_order_relaxed);
+    detail::store(slot.seqlock, ++s_->seqlocks[s_->index(sequence)], std::memory_order_relaxed);
     std::atomic_thread_fence(std::memory_order_release);
     s_->frame_open = true;
   }
   auto* pixels = reinterpret_cast<std::uint8_t*>(&slot) + DIVCAM_SHM_SLOT_HEADER_SIZE;
-  return {pixels, s_->geometry.stride, s_->geometry.pixel_capacity, sequence, &h};
+  return {pixels, s_->geometry.stride, s_->geometry.pixel_capacity, sequence, &s_->header()};
 }
 
 std::uint64_t Producer::commit_frame(const FrameMeta& meta, const Measurement& measurement) {
@@ -260,23 +300,26 @@ std::uint64_t Producer::commit_frame(const FrameMeta& meta, const Measurement& m
     throw Error("shared memory: rails_valid = " + std::to_string(measurement.rails_valid) +
                 ", allowed 0 to 4");
 
-  divcam_shm_header& h = s_->header();
-  const std::uint64_t sequence = h.head_sequence + 1;
+  const ProducerConfig& c = s_->config;
+  const std::uint64_t sequence = s_->head + 1;
   divcam_shm_slot& slot = s_->slot(sequence);
   divcam_shm_frame frame{};
   frame.sequence = sequence;
   frame.capture_ns = meta.capture_ns;
   frame.publish_ns = detail::monotonic_ns();
   frame.source_sequence = meta.source_sequence;
-  frame.fourcc = h.fourcc;
-  frame.width = h.width;
-  frame.height = h.height;
-  frame.stride = h.stride;
+  frame.fourcc = image::fourcc(c.format);
+  frame.width = static_cast<std::uint32_t>(c.width);
+  frame.height = static_cast<std::uint32_t>(c.height);
+  frame.stride = static_cast<std::uint32_t>(g.stride);
   frame.pixel_bytes = bytes;
   frame.alpha = meta.alpha;
   frame.measurement = measurement;
   std::memcpy(&slot.frame, &frame, sizeof frame);
-  detail::store(slot.seqlock, slot.seqlock + 1);  // even again: the frame is complete
+  // Even again: the frame is complete.
+  detail::store(slot.seqlock, ++s_->seqlocks[s_->index(sequence)]);
+  s_->head = sequence;
+  divcam_shm_header& h = s_->header();
   detail::store(h.head_sequence, sequence);
   detail::store(h.heartbeat_ns, frame.publish_ns);
   s_->frame_open = false;
@@ -287,7 +330,7 @@ std::uint64_t Producer::commit_frame(const FrameMeta& meta, const Measurement& m
 void Producer::heartbeat() { detail::store(s_->header().heartbeat_ns, detail::monotonic_ns()); }
 
 const std::string& Producer::name() const { return s_->name; }
-std::uint64_t Producer::epoch() const { return s_->header().epoch; }
+std::uint64_t Producer::epoch() const { return s_->epoch; }
 const divcam_shm_header& Producer::header() const { return s_->header(); }
 
 }  // namespace divcam::shm

@@ -6,6 +6,7 @@
 #include <atomic>
 #include <chrono>
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <utility>
@@ -19,18 +20,34 @@ namespace divcam::shm::detail {
 // a '/' inside it, "." or "..", or more than 200 characters.
 std::string object_name(std::string_view name);
 
+inline constexpr std::uint32_t kMinSlots = 2;  // one slot would always be the one being written
+inline constexpr std::uint32_t kMaxSlots = 1024;
+
+// Where everything of a segment is. The producer computes it, the consumers take it from
+// a validated header, and both keep it in private memory: nobody reads it back from the
+// shared mapping, whose bytes another process could change.
 struct Layout {
+  std::uint32_t slot_count = 0;
+  std::uint64_t pixel_capacity = 0;
   std::uint64_t slot_size = 0;     // header + pixels, rounded up to DIVCAM_SHM_SLOT_ALIGN
   std::uint64_t slots_offset = 0;  // DIVCAM_SHM_HEADER_SIZE
   std::uint64_t segment_size = 0;
 };
+// For slot_count <= kMaxSlots and pixel_capacity below 2^62 (no overflow).
 Layout layout(std::uint32_t slot_count, std::uint64_t pixel_capacity);
 
-// Checks a mapped header of a segment of `object_size` bytes against this ABI. Returns an
-// empty string when it is readable, otherwise what is wrong. A segment still being
-// created (magic not yet written) reports "not ready".
+// Checks a private copy of a segment's header against this ABI and the object's real
+// size (fstat) with overflow-checked arithmetic. Returns an empty string when every slot
+// it describes lies inside the object, otherwise what is wrong. A segment still being
+// created (smaller than a header, magic not yet written) reports "not ready".
 std::string check_header(const divcam_shm_header& header, std::uint64_t object_size);
 inline constexpr std::string_view kNotReady = "not ready";
+// The layout of a header check_header accepted.
+Layout layout_of(const divcam_shm_header& header);
+
+// The header's bytes copied out of the mapping, magic first (acquire): a copy that has the
+// magic has everything the producer wrote before it.
+divcam_shm_header snapshot(const divcam_shm_header& shared);
 
 // Shared words are accessed atomically: the other side is another process.
 template <typename T>
@@ -43,10 +60,10 @@ void store(T& word, T value, std::memory_order order = std::memory_order_release
   std::atomic_ref<T>(word).store(value, order);
 }
 
-inline const divcam_shm_slot& slot_at(const divcam_shm_header& h, std::uint64_t sequence) {
-  const auto* base = reinterpret_cast<const std::uint8_t*>(&h);
-  const std::uint64_t index = (sequence - 1) % h.slot_count;
-  return *reinterpret_cast<const divcam_shm_slot*>(base + h.slots_offset + index * h.slot_size);
+inline const divcam_shm_slot& slot_at(const void* base, const Layout& l, std::uint64_t sequence) {
+  const std::uint64_t index = (sequence - 1) % l.slot_count;
+  return *reinterpret_cast<const divcam_shm_slot*>(static_cast<const std::uint8_t*>(base) +
+                                                   l.slots_offset + index * l.slot_size);
 }
 
 std::int64_t monotonic_ns();
@@ -62,6 +79,15 @@ bool futex_wait(const std::uint32_t& word, std::uint32_t expected, std::chrono::
 // lifetime; the kernel drops it when the producer dies, however it dies.
 bool try_lock_producer(int fd);              // false: another producer holds it
 bool producer_lock_held(int fd);             // works on a read-only descriptor
+
+// Allocates all `size` bytes of the object now (posix_fallocate), so that a full file
+// system is an error here instead of a SIGBUS on first touch; the error names the bytes
+// needed and the bytes free.
+void reserve(int fd, std::uint64_t size);
+
+// Whether a segment's owner and mode can be trusted: owned by this process's effective
+// user, root or `also_trusted`, and writable by its owner only. Empty if so, otherwise why not.
+std::string check_owner(uid_t owner, mode_t mode, std::optional<uid_t> also_trusted);
 
 // RAII file descriptor and mapping.
 class Fd {

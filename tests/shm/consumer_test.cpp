@@ -19,7 +19,7 @@ TEST(ShmConsumer, EveryFieldRoundTripsForRandomConfigs) {
   std::mt19937 rng(81);
   for (int config = 0; config < 20; ++config) {
     TestSegment segment("roundtrip");
-    const auto slots = std::uniform_int_distribution<std::uint32_t>(1, 9)(rng);
+    const auto slots = std::uniform_int_distribution<std::uint32_t>(2, 9)(rng);
     ProducerConfig c = grey_config(slots, 8 * std::uniform_int_distribution<int>(1, 60)(rng),
                                    std::uniform_int_distribution<int>(1, 50)(rng));
     if (config % 2) c.format = image::PixelFormat::BGR24;
@@ -58,7 +58,7 @@ TEST(ShmConsumer, MissedCountsOverwrittenFramesExactly) {
   std::mt19937 rng(82);
   for (int config = 0; config < 10; ++config) {
     TestSegment segment("missed");
-    const auto slots = std::uniform_int_distribution<std::uint32_t>(1, 8)(rng);
+    const auto slots = std::uniform_int_distribution<std::uint32_t>(2, 8)(rng);
     Producer p = Producer::create(segment.name(), grey_config(slots, 16, 4));
     Consumer consumer = Consumer::attach(segment.name());
     std::uint64_t head = 0, last = 0, missed_total = 0;

@@ -28,7 +28,7 @@ TEST(ShmProducer, HeaderDescribesTheLayoutForRandomConfigs) {
   for (int i = 0; i < 40; ++i) {
     TestSegment segment("layout");
     ProducerConfig c;
-    c.slots = std::uniform_int_distribution<std::uint32_t>(1, 12)(rng);
+    c.slots = std::uniform_int_distribution<std::uint32_t>(2, 12)(rng);
     c.width = 2 * std::uniform_int_distribution<int>(1, 400)(rng);
     c.height = 2 * std::uniform_int_distribution<int>(1, 300)(rng);
     c.format = formats[i % 4];
@@ -77,12 +77,18 @@ TEST(ShmProducer, RejectsBadConfigsWithTheReason) {
     return c;
   };
   const std::vector<Case> cases = {
-      {with([](auto& c) { c.slots = 0; }), "slots = 0, allowed 1 to 1024"},
+      {with([](auto& c) { c.slots = 0; }), "slots = 0, allowed 2 to 1024"},
+      {with([](auto& c) { c.slots = 1; }), "slots = 1, allowed 2 to 1024"},
       {with([](auto& c) { c.slots = 5000; }), "slots = 5000"},
       {with([](auto& c) { c.width = 0; }), "frame size 0x48"},
       {with([](auto& c) { c.height = -3; }), "frame size 64x-3"},
       {with([](auto& c) { c.stride = 63; }), "stride 63 for GREY 64 pixels wide, allowed 64"},
       {with([](auto& c) { c.mode = 0646; }), "mode 0646 is not allowed"},
+      // Anyone but the owner who can write could forge frames and steer the producer.
+      {with([](auto& c) { c.mode = 0660; }), "mode 0660 is not allowed: permission bits only, "
+                                             "owner read+write, and no write access for group or others"},
+      {with([](auto& c) { c.mode = 0620; }), "mode 0620 is not allowed"},
+      {with([](auto& c) { c.mode = 0662; }), "mode 0662 is not allowed"},
       {with([](auto& c) { c.mode = 0440; }), "mode 0440 is not allowed"},
       {with([](auto& c) { c.mode = 04640; }), "mode 4640 is not allowed"},
       {with([](auto& c) { c.format = image::PixelFormat::MJPEG; }), "needs pixel_capacity"},
@@ -121,7 +127,7 @@ TEST(ShmProducer, ModeAndGroupAreAsConfigured) {
   for (const gid_t gid : groups) {
     const ::group* g = getgrgid(gid);
     ASSERT_NE(g, nullptr) << "gid " << gid << " has no name";
-    for (const mode_t mode : {0600, 0640, 0660, 0644, 0604}) {
+    for (const mode_t mode : {0600, 0640, 0644, 0604}) {
       TestSegment segment("mode");
       ProducerConfig c = grey_config(2, 16, 16);
       c.mode = mode;
@@ -173,27 +179,87 @@ TEST(ShmProducer, TakesOverTheSegmentOfAKilledProducer) {
   EXPECT_NE(stat_of(segment).st_ino, old_inode);
 }
 
-TEST(ShmProducer, TakesOverHalfCreatedAndRefusesForeignObjects) {
-  TestSegment segment("foreign");
-  {  // an empty object, as a producer that died before sizing it leaves
-    const int fd = shm_open(("/" + segment.name()).c_str(), O_RDWR | O_CREAT | O_EXCL, 0600);
+// Only a divcam segment of this user's (magic, ABI version, writable by nobody else)
+// whose producer is gone is replaced; anything else in the way stays as it is and is
+// named. Each object here was replaced, or misreported, before.
+TEST(ShmProducer, TakeoverRefusesWhatIsNotAVerifiablyDeadSegmentOfItsOwn) {
+  struct Case {
+    const char* what;
+    std::vector<std::uint8_t> bytes;
+    mode_t mode;
+    const char* message;
+  };
+  auto header_bytes = [](divcam_shm_header h) {
+    std::vector<std::uint8_t> bytes(h.segment_size);
+    std::memcpy(bytes.data(), &h, sizeof h);
+    return bytes;
+  };
+  divcam_shm_header other_abi = crafted_header(2, 64);
+  other_abi.abi_version = 2;
+  divcam_shm_header squatted = crafted_header(2, 64);
+  squatted.producer_pid = 4242;
+  const std::vector<Case> cases = {
+      {"empty", {}, 0600, "is not a divcam segment (0 bytes, less than a header)"},
+      {"small", std::vector<std::uint8_t>(100, 'x'), 0600, "(100 bytes, less than a header)"},
+      {"zeros", std::vector<std::uint8_t>(8192, 0), 0600, "is not a divcam segment (no magic"},
+      {"junk", std::vector<std::uint8_t>(8192, 'x'), 0600, "is not a divcam segment (wrong magic)"},
+      {"abi", header_bytes(other_abi), 0600, "is a divcam segment of ABI version 2, not 1"},
+      // Anyone may have written a world-writable object, its pid and its lock included.
+      {"squat", header_bytes(squatted), 0666, "is writable by group or others (mode 0666)"},
+  };
+  for (const auto& test : cases) {
+    TestSegment segment(test.what);
+    const std::string object = "/" + segment.name();
+    const int fd = shm_open(object.c_str(), O_RDWR | O_CREAT | O_EXCL, 0600);
     ASSERT_GE(fd, 0);
+    ASSERT_EQ(write(fd, test.bytes.data(), test.bytes.size()), static_cast<ssize_t>(test.bytes.size()));
+    ASSERT_EQ(fchmod(fd, test.mode), 0);
     close(fd);
-    Producer p = Producer::create(segment.name(), grey_config(2, 16, 16));
-    EXPECT_EQ(p.header().state, DIVCAM_SHM_STATE_LIVE);
+    // The squatter holds a lock, as a live producer would.
+    Child holder([&](const Channel& channel) {
+      const int held = shm_open(object.c_str(), O_RDWR, 0);
+      flock l{};
+      l.l_type = F_WRLCK;
+      l.l_whence = SEEK_SET;
+      if (held < 0 || fcntl(held, F_OFD_SETLK, &l) != 0) return 1;
+      channel.send(0);
+      pause();
+      return 0;
+    });
+    ASSERT_EQ(holder.channel().receive(), 0u) << test.what;
+    const struct stat before = stat_of(segment);
+    try {
+      Producer::create(segment.name(), grey_config(2, 16, 16));
+      ADD_FAILURE() << test.what << " was replaced";
+    } catch (const Error& e) {
+      const std::string m = e.what();
+      EXPECT_NE(m.find("shared memory " + object + " exists and "), std::string::npos) << m;
+      EXPECT_NE(m.find(test.message), std::string::npos) << test.what << ": " << m;
+      EXPECT_NE(m.find("remove it (rm /dev/shm" + object + ")"), std::string::npos) << m;
+      EXPECT_EQ(m.find("in use by a running producer"), std::string::npos) << m;
+    }
+    const struct stat after = stat_of(segment);
+    EXPECT_EQ(after.st_ino, before.st_ino) << test.what << " was unlinked";
+    EXPECT_EQ(after.st_size, before.st_size) << test.what << " was resized";
+    EXPECT_EQ(after.st_mode, before.st_mode) << test.what;
   }
-  Producer::remove(segment.name());
-  const int fd = shm_open(("/" + segment.name()).c_str(), O_RDWR | O_CREAT | O_EXCL, 0600);
-  ASSERT_GE(fd, 0);
-  std::vector<char> junk(8192, 'x');
-  ASSERT_EQ(write(fd, junk.data(), junk.size()), static_cast<ssize_t>(junk.size()));
-  close(fd);
+}
+
+// Root can open anything, so ownership must be checked, not left to the permissions.
+TEST(ShmProducer, TakeoverRefusesTheDeadSegmentOfAnotherUser) {
+  if (geteuid() != 0) GTEST_SKIP() << "needs root to give a segment to another uid";
+  TestSegment segment("other-user");
+  { Producer p = Producer::create(segment.name(), grey_config(2, 16, 16)); }  // exited
+  ASSERT_EQ(chown(segment.path().c_str(), 12345, static_cast<gid_t>(-1)), 0);
+  const ino_t inode = stat_of(segment).st_ino;
   try {
     Producer::create(segment.name(), grey_config(2, 16, 16));
-    FAIL() << "a foreign object was replaced";
+    FAIL() << "another user's segment was replaced";
   } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("is not a divcam segment"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("exists and belongs to uid 12345, not to this producer's uid 0"),
+              std::string::npos) << e.what();
   }
+  EXPECT_EQ(stat_of(segment).st_ino, inode);
 }
 
 // Lifetime policy: destruction marks CLOSED but keeps the segment and its frames; only

@@ -2,13 +2,18 @@
 // the test through pipes.
 #pragma once
 
+#include <fcntl.h>
 #include <gtest/gtest.h>
 #include <poll.h>
 #include <signal.h>
+#include <sys/mman.h>
+#include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
+#include <cerrno>
 #include <chrono>
 #include <cstdio>
 #include <ctime>
@@ -18,6 +23,7 @@
 #include <span>
 #include <string>
 #include <thread>
+#include <utility>
 #include <vector>
 
 #include "divcam/shm/consumer.hpp"
@@ -87,6 +93,51 @@ inline ::testing::AssertionResult is_pattern_frame(const divcam_shm_frame& f,
   if (const std::size_t e = pattern_errors(pixels.data(), pixels.size(), s))
     return ::testing::AssertionFailure() << e << " pixel words of frame " << s << " are foreign";
   return ::testing::AssertionSuccess();
+}
+
+// A header as a producer of `slots` GREY slots of `capacity` pixel bytes (one row) would
+// write it, for tests that craft segments themselves to play a crashed, stuck or hostile
+// producer and then change single fields.
+inline divcam_shm_header crafted_header(std::uint32_t slots, std::uint64_t capacity) {
+  divcam_shm_header h{};
+  h.magic = DIVCAM_SHM_MAGIC;
+  h.abi_version = DIVCAM_SHM_ABI_VERSION;
+  h.header_size = DIVCAM_SHM_HEADER_SIZE;
+  h.slot_header_size = DIVCAM_SHM_SLOT_HEADER_SIZE;
+  h.slot_count = slots;
+  h.slot_size = (256 + capacity + 4095) / 4096 * 4096;
+  h.slots_offset = 4096;
+  h.segment_size = 4096 + slots * h.slot_size;
+  h.pixel_capacity = capacity;
+  h.fourcc = image::fourcc(image::PixelFormat::GREY);
+  h.width = static_cast<std::uint32_t>(capacity);
+  h.height = 1;
+  h.stride = static_cast<std::uint32_t>(capacity);
+  h.epoch = 1;
+  h.state = DIVCAM_SHM_STATE_LIVE;
+  return h;
+}
+
+// Creates "/NAME" of `size` bytes with `header` at offset 0 and 64-bit `words` at their
+// offsets, then gives it `mode`. False (with a test failure) if a step fails.
+inline bool write_segment(const std::string& name, const divcam_shm_header& header,
+                          std::uint64_t size,
+                          std::vector<std::pair<std::uint64_t, std::uint64_t>> words = {},
+                          mode_t mode = 0600) {
+  const int fd = shm_open(("/" + name).c_str(), O_RDWR | O_CREAT | O_EXCL, 0600);
+  if (fd < 0) {
+    ADD_FAILURE() << "cannot create /" << name << ": " << std::strerror(errno);
+    return false;
+  }
+  bool ok = ftruncate(fd, static_cast<off_t>(size)) == 0;
+  const std::size_t head = std::min<std::uint64_t>(size, sizeof header);
+  ok = ok && pwrite(fd, &header, head, 0) == static_cast<ssize_t>(head);
+  for (const auto& [offset, value] : words)
+    ok = ok && pwrite(fd, &value, sizeof value, static_cast<off_t>(offset)) == sizeof value;
+  ok = ok && fchmod(fd, mode) == 0;
+  close(fd);
+  EXPECT_TRUE(ok) << "writing /" << name;
+  return ok;
 }
 
 // A pipe end that carries 64-bit words.
@@ -216,6 +267,20 @@ class Command {
     waitpid(pid_, &status, 0);
     pid_ = -1;
     return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+  }
+  // As wait(), but nullopt if it is still running after `timeout` (then killed by the
+  // destructor).
+  std::optional<int> wait_for(std::chrono::milliseconds timeout) {
+    const auto deadline = std::chrono::steady_clock::now() + timeout;
+    for (;;) {
+      int status = 0;
+      if (waitpid(pid_, &status, WNOHANG) == pid_) {
+        pid_ = -1;
+        return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+      }
+      if (std::chrono::steady_clock::now() >= deadline) return std::nullopt;
+      std::this_thread::sleep_for(1ms);
+    }
   }
 
  private:

@@ -35,9 +35,15 @@ typedef struct divcam_shm_read {
 #define DIVCAM_SHM_ERROR (-1)
 
 /* Attaches read-only to "NAME", waiting up to timeout_ns for it to appear. NULL on error,
- * with the reason in `error` (if not NULL). */
+ * with the reason in `error` (if not NULL). Only a segment owned by this process's
+ * effective user or root, and writable by its owner only, is trusted. */
 divcam_shm_consumer* divcam_shm_attach(const char* name, int64_t timeout_ns, char* error,
                                        size_t error_size);
+/* The same, also trusting a segment owned by producer_uid (the user the producer runs
+ * as; < 0: none). */
+divcam_shm_consumer* divcam_shm_attach_with_owner(const char* name, int64_t timeout_ns,
+                                                  int64_t producer_uid, char* error,
+                                                  size_t error_size);
 void divcam_shm_detach(divcam_shm_consumer* consumer);
 
 /* The frame after the last one read / the newest frame, waiting up to timeout_ns (< 0: no

@@ -10,10 +10,12 @@
 #include <chrono>
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <span>
 #include <string>
 #include <string_view>
 #include <vector>
+#include <sys/types.h>
 
 #include "divcam/image/frame.hpp"
 #include "divcam/shm_abi.h"
@@ -30,7 +32,8 @@ struct FrameRecord {
 
 struct ReceivedFrame : FrameRecord {
   std::vector<std::uint8_t> pixels;  // frame.pixel_bytes bytes
-  // The pixels as an image frame; throws divcam::Error for a fourcc divcam does not know.
+  // The pixels as an image frame; throws divcam::Error for a fourcc divcam does not know
+  // or a record whose frame size does not fit its pixels.
   image::FrameView view() const;
 };
 
@@ -41,6 +44,12 @@ struct ConsumerStats {
   std::uint64_t reattaches = 0;
 };
 
+struct ConsumerOptions {
+  // A segment is trusted only if it is owned by this process's effective user, root, or
+  // this uid (the producer's, e.g. the user divcamd runs as), and nobody else may write it.
+  std::optional<uid_t> producer_uid;
+};
+
 enum class ReadMode {
   Next,    // the frame after the last one returned (the oldest still in the ring if lagging)
   Latest,  // the newest frame (frames in between count as missed)
@@ -49,15 +58,18 @@ enum class ReadMode {
 class Consumer {
  public:
   // Opens "/NAME" read-only, waiting up to `timeout` (negative: no limit; checked every
-  // 10 ms) for it to appear.
+  // 10 ms) for it to appear. Throws divcam::Error for a segment of an untrusted owner
+  // (ConsumerOptions) or whose header does not describe the object it is in.
   // The first read returns the newest frame published before attaching, if any.
-  static Consumer attach(std::string_view name, std::chrono::nanoseconds timeout = {});
+  static Consumer attach(std::string_view name, std::chrono::nanoseconds timeout = {},
+                         const ConsumerOptions& options = {});
 
   Consumer(Consumer&&) noexcept;
   Consumer& operator=(Consumer&&) noexcept;
   ~Consumer();
 
-  // Waits up to `timeout` (negative: no limit) for a frame; false on timeout.
+  // Waits up to `timeout` (negative: no limit) for a frame; false on timeout, also when
+  // the slots holding the wanted frames stay in the middle of a write.
   bool next(ReceivedFrame& out, std::chrono::nanoseconds timeout);
   bool latest(ReceivedFrame& out, std::chrono::nanoseconds timeout);
   // The same into caller memory: copies min(pixel_bytes, pixels.size()) bytes (none for an

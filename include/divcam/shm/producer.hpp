@@ -24,13 +24,13 @@
 namespace divcam::shm {
 
 struct ProducerConfig {
-  std::uint32_t slots = 4;                                 // ring size N, 1 to 1024
+  std::uint32_t slots = 4;                                 // ring size N, 2 to 1024
   int width = 0;
   int height = 0;
   image::PixelFormat format = image::PixelFormat::BGR24;
   std::size_t stride = 0;          // bytes per row of plane 0; 0: the minimum for the width
   std::size_t pixel_capacity = 0;  // bytes per slot; 0: one frame (required for MJPEG)
-  mode_t mode = 0640;              // owner read+write required, never world-writable
+  mode_t mode = 0640;              // owner read+write required; no write for group or others
   std::string group;               // owner group by name; "": the process's effective group
 };
 
@@ -54,9 +54,12 @@ using Measurement = divcam_shm_measurement;
 
 class Producer {
  public:
-  // Creates the segment "/NAME". An existing segment whose producer is alive is an error
-  // (naming its pid); one left by a dead or exited producer is taken over: marked
+  // Creates the segment "/NAME" with all its pages allocated (a full /dev/shm is an error
+  // naming the bytes needed and free). An existing segment whose producer is alive is an
+  // error (naming its pid); one left by a dead or exited producer is taken over: marked
   // REPLACED, unlinked and recreated, and its waiting consumers are woken to re-attach.
+  // Only a divcam segment of this ABI, this user and writable by nobody else is taken
+  // over; any other object is refused, saying what it is.
   static Producer create(std::string_view name, const ProducerConfig& config);
   // Unlinks "/NAME" (consumers keep what they mapped). No error if it does not exist.
   static void remove(std::string_view name);

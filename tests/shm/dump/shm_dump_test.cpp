@@ -2,6 +2,7 @@
 // sequence, gap, timestamps and measurement, PNGs with --save, errors on a timeout.
 #include <opencv2/imgcodecs.hpp>
 
+#include <cstddef>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 
@@ -63,6 +64,36 @@ TEST(ShmDump, ATimeoutIsAnErrorThatSaysWhy) {
   EXPECT_NE(message.find("no frame from /" + segment.name()), std::string::npos) << message;
   EXPECT_NE(message.find("producer alive"), std::string::npos) << message;
   EXPECT_EQ(idle.wait(), 1);
+}
+
+// The reviewer's two reproductions: a segment whose only frames stay half-written made
+// `shm-dump --timeout 1` spin forever, and a pixel capacity of 2^64 - 255 (which wrapped
+// the layout check) made it die of a bus error. Both now end in time with the reason.
+TEST(ShmDump, AStuckOrCraftedSegmentEndsWithAnError) {
+  TestSegment stuck("dump-stuck");
+  const divcam_shm_header h = crafted_header(2, 64);
+  ASSERT_TRUE(write_segment(stuck.name(), h, h.segment_size,
+                            {{offsetof(divcam_shm_header, head_sequence), 2},
+                             {4096, 1},
+                             {4096 + h.slot_size, 1}}));
+  Command dump({DIVCAM_TOOL, "shm-dump", stuck.name(), "--timeout", "1"}, true);
+  const auto start = std::chrono::steady_clock::now();
+  EXPECT_EQ(dump.wait_for(10s), 1) << "still running after 10 s";
+  EXPECT_LT(std::chrono::steady_clock::now() - start, 5s);
+  const std::string message = dump.line();
+  EXPECT_NE(message.find("no frame from /" + stuck.name() + " within 1"), std::string::npos)
+      << message;
+
+  TestSegment wrapping("dump-wrap");
+  divcam_shm_header w = crafted_header(2, 64);
+  w.pixel_capacity = ~std::uint64_t{0} - 254;
+  ASSERT_TRUE(write_segment(wrapping.name(), w, w.segment_size,
+                            {{offsetof(divcam_shm_header, head_sequence), 1}}));
+  Command crafted({DIVCAM_TOOL, "shm-dump", wrapping.name(), "--timeout", "1"}, true);
+  EXPECT_EQ(crafted.wait_for(10s), 1);
+  const std::string refusal = crafted.line();
+  EXPECT_NE(refusal.find("pixel capacity of 18446744073709551361 bytes exceeds"), std::string::npos)
+      << refusal;
 }
 
 }  // namespace
