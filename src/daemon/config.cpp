@@ -1,8 +1,20 @@
 #include "divcam/daemon/config.hpp"
 
+#include <arpa/inet.h>
+#include <grp.h>
+
+#include <algorithm>
+#include <cctype>
+#include <sstream>
+
 #include "divcam/board/board_files.hpp"
+#include "divcam/calib/calibration_file.hpp"
+#include "divcam/capture/frame_source.hpp"
+#include "divcam/capture/libcamera_source.hpp"
+#include "divcam/capture/v4l2_source.hpp"
 #include "divcam/core/error.hpp"
 #include "divcam/core/toml_reader.hpp"
+#include "divcam/remap/output_geometry.hpp"
 
 namespace divcam::daemon {
 namespace {
@@ -17,6 +29,7 @@ void read_source(TomlTable& t, SourceConfig& c) {
   if (auto v = t.boolean("lossless")) c.lossless = *v;
   if (auto v = t.integer_in("queue_frames", 1, 64)) c.queue_frames = static_cast<int>(*v);
   if (auto v = t.integer_in("max_frames", 0, INT64_MAX)) c.max_frames = static_cast<std::uint64_t>(*v);
+  if (auto v = t.number_in("fail_after_s", 0.1, 3600.0)) c.fail_after_s = *v;
 }
 
 void read_calibration(TomlTable& t, CalibrationConfig& c) {
@@ -38,8 +51,11 @@ void read_calibration(TomlTable& t, CalibrationConfig& c) {
 void read_undistort(TomlTable& t, UndistortConfig& c) {
   if (auto v = t.boolean("enabled")) c.enabled = *v;
   if (auto v = t.string("policy")) {
-    if (*v != "center" && *v != "fit" && *v != "crop" && v->rfind("scale:", 0) != 0)
-      t.fail("policy", "allowed: center, fit, crop, scale:S");
+    try {
+      remap::parse_output_geometry(*v);
+    } catch (const Error&) {
+      t.fail("policy", "allowed: center, fit, crop, scale:S with a number S > 0");
+    }
     c.policy = *v;
   }
   if (auto v = t.choice("format", {"GREY", "BGR24", "YUYV", "NV12"})) c.format = *v;
@@ -60,8 +76,11 @@ void read_rails(TomlTable& t, RailsConfig& c) {
 
 void read_publish(TomlTable& t, PublishConfig& c) {
   if (auto v = t.string("shm_name")) {
-    if (v->empty() || v->size() > 200 || v->find('/') != std::string::npos)
-      t.fail("shm_name", "allowed: 1 to 200 characters without '/'");
+    const bool plain = std::all_of(v->begin(), v->end(), [](unsigned char ch) {
+      return std::isalnum(ch) || ch == '-' || ch == '_' || ch == '.';
+    });
+    if (v->empty() || v->size() > 200 || !plain || v->front() == '.')
+      t.fail("shm_name", "allowed: 1 to 200 letters, digits, '-', '_' and '.', not starting with '.'");
     c.shm_name = *v;
   }
   if (auto v = t.integer_in("slots", 2, 64)) c.slots = static_cast<int>(*v);
@@ -83,7 +102,12 @@ void read_publish(TomlTable& t, PublishConfig& c) {
 
 void read_http(TomlTable& t, HttpConfig& c) {
   if (auto v = t.boolean("enabled")) c.enabled = *v;
-  if (auto v = t.string("bind")) c.bind = *v;
+  if (auto v = t.string("bind")) {
+    unsigned char address[16];
+    if (inet_pton(AF_INET, v->c_str(), address) != 1 && inet_pton(AF_INET6, v->c_str(), address) != 1)
+      t.fail("bind", "allowed: a numeric IPv4 or IPv6 address such as 127.0.0.1 or ::1");
+    c.bind = *v;
+  }
   if (auto v = t.integer_in("port", 0, 65535)) c.port = static_cast<int>(*v);
 }
 
@@ -114,6 +138,115 @@ Config load_config(const std::string& path) {
   read_section(root, "logging", config.logging, read_logging);
   root.reject_unknown_keys();
   return config;
+}
+
+namespace {
+
+[[noreturn]] void fail(const std::string& path, const std::string& key, const std::string& value,
+                       const std::string& why) {
+  throw Error(path + ": key '" + key + "' = '" + value + "': " + why);
+}
+
+// Every key with its value as text, in file order: what plan_reload compares.
+std::vector<std::pair<std::string, std::string>> key_values(const Config& c) {
+  std::vector<std::pair<std::string, std::string>> out;
+  auto add = [&](const char* key, const auto& value) {
+    std::ostringstream text;
+    text.precision(17);
+    using T = std::decay_t<decltype(value)>;
+    if constexpr (std::is_same_v<T, std::optional<double>>) {
+      if (value) text << *value;
+    } else {
+      text << value;
+    }
+    out.emplace_back(key, text.str());
+  };
+  add("source.uri", c.source.uri);
+  add("source.loop", c.source.loop);
+  add("source.real_time", c.source.real_time);
+  add("source.lossless", c.source.lossless);
+  add("source.queue_frames", c.source.queue_frames);
+  add("source.max_frames", c.source.max_frames);
+  add("source.fail_after_s", c.source.fail_after_s);
+  add("calibration.file", c.calibration.file);
+  add("calibration.board", c.calibration.board);
+  add("calibration.frames", c.calibration.frames);
+  add("calibration.alpha", c.calibration.alpha);
+  add("undistort.enabled", c.undistort.enabled);
+  add("undistort.policy", c.undistort.policy);
+  add("undistort.format", c.undistort.format);
+  add("undistort.threads", c.undistort.threads);
+  add("rails.enabled", c.rails.enabled);
+  add("rails.gauge_m", c.rails.gauge_m);
+  add("rails.pair", c.rails.pair);
+  add("rails.roll_deg", c.rails.roll_deg);
+  add("rails.track_width", c.rails.track_width);
+  add("rails.max_rate_hz", c.rails.max_rate_hz);
+  add("publish.shm_name", c.publish.shm_name);
+  add("publish.slots", c.publish.slots);
+  add("publish.group", c.publish.group);
+  add("publish.mode", c.publish.mode);
+  add("http.enabled", c.http.enabled);
+  add("http.bind", c.http.bind);
+  add("http.port", c.http.port);
+  add("logging.level", c.logging.level);
+  return out;
+}
+
+// calibration.alpha and file apply only when the new config gives a lens by them (a
+// switch to calibrating from a board needs a restart).
+bool applies_live(const std::string& key, const Config& next) {
+  if (key == "calibration.alpha" || key == "calibration.file")
+    return next.calibration.alpha || !next.calibration.file.empty();
+  return key == "undistort.policy" || key.starts_with("rails.") || key == "logging.level";
+}
+
+}  // namespace
+
+void check_config(const Config& config, const std::string& path) {
+  const auto& cal = config.calibration;
+  if (cal.file.empty() && cal.board.empty() && !cal.alpha)
+    throw Error(path + ": no lens: set [calibration] alpha, file or board");
+
+  const std::string& uri = config.source.uri;
+  std::optional<capture::SourceInfo> info;  // of a source that is not a camera
+  try {
+    if (uri.starts_with("v4l2:")) {
+      capture::parse_v4l2_uri(uri);
+    } else if (uri.starts_with("libcamera:")) {
+      capture::parse_libcamera_uri(uri);
+    } else {
+      info = capture::open_source(uri)->info();
+    }
+  } catch (const Error& e) {
+    fail(path, "source.uri", uri, e.what());
+  }
+
+  if (!cal.file.empty()) {
+    calib::Calibration file;
+    try {
+      file = calib::read_calibration(cal.file);
+    } catch (const Error& e) {
+      fail(path, "calibration.file", cal.file, e.what());
+    }
+    if (info && (file.width != info->width || file.height != info->height))
+      fail(path, "calibration.file", cal.file,
+           "is for " + std::to_string(file.width) + "x" + std::to_string(file.height) + " frames, the source delivers " +
+               std::to_string(info->width) + "x" + std::to_string(info->height));
+  }
+
+  if (!config.publish.group.empty() && getgrnam(config.publish.group.c_str()) == nullptr)
+    fail(path, "publish.group", config.publish.group, "no such group on this system");
+}
+
+ReloadPlan plan_reload(const Config& running, const Config& next) {
+  const auto before = key_values(running);
+  const auto after = key_values(next);
+  ReloadPlan plan;
+  for (std::size_t i = 0; i < before.size(); ++i)
+    if (before[i].second != after[i].second)
+      (applies_live(before[i].first, next) ? plan.live : plan.restart).push_back(before[i].first);
+  return plan;
 }
 
 }  // namespace divcam::daemon

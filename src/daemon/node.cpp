@@ -4,6 +4,7 @@
 #include <signal.h>
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <chrono>
 #include <condition_variable>
 #include <cstdio>
@@ -34,6 +35,7 @@ using Clock = std::chrono::steady_clock;
 using namespace std::chrono_literals;
 
 constexpr auto kReadTimeout = 100ms;  // bounds how long a stop waits for the capture thread
+constexpr auto kFailureLogInterval = 5s;  // a frame failure is logged at most this often
 
 std::int64_t monotonic_ns() {
   timespec ts{};
@@ -57,19 +59,38 @@ struct LensState {
   double alpha = 0.0;
   double alpha_sigma = 0.0;
   model::Vec2 center_px = model::Vec2::Zero();
+  std::string policy;  // [undistort] policy the map was built for
+  // The LUT frames of the map's source size are published through: with [undistort]
+  // enabled = false the identity (alpha 0), so the frames go out as they came.
   std::shared_ptr<const remap::UndistortMap> map;
 };
 
 std::shared_ptr<LensState> make_lens(int width, int height, double alpha, double alpha_sigma,
-                                           const model::Vec2& center_px, const UndistortConfig& u) {
+                                     const model::Vec2& center_px, const std::string& policy, bool undistort) {
   auto lens = std::make_shared<LensState>();
   lens->alpha = alpha;
   lens->alpha_sigma = alpha_sigma;
   lens->center_px = center_px;
+  lens->policy = policy;
   lens->map = std::make_shared<const remap::UndistortMap>(
-      model::Normalization(width, height, center_px), model::DivisionModel(alpha),
-      remap::parse_output_geometry(u.policy));
+      model::Normalization(width, height, center_px), model::DivisionModel(undistort ? alpha : 0.0),
+      remap::parse_output_geometry(undistort ? policy : "center"));
   return lens;
+}
+
+// `lens` for frames of another size (a reconnected camera granted another mode): alpha is
+// relative to the frame diagonal, the centre's offset scales with the frame.
+std::shared_ptr<LensState> resized(const LensState& lens, int width, int height, bool undistort) {
+  const model::Vec2 scale(static_cast<double>(width) / lens.map->source_width(),
+                          static_cast<double>(height) / lens.map->source_height());
+  return make_lens(width, height, lens.alpha, lens.alpha_sigma, lens.center_px.cwiseProduct(scale), lens.policy,
+                   undistort);
+}
+
+std::string joined(const std::vector<std::string>& items) {
+  std::string out;
+  for (const auto& item : items) out += (out.empty() ? "" : ", ") + item;
+  return out;
 }
 
 // Threads are named for `top -H` and `ps -L` (and the allocation test tells them apart).
@@ -79,9 +100,10 @@ void name_thread(const char* name) { pthread_setname_np(pthread_self(), name); }
 
 struct Node::Impl {
   Impl(Config c, std::string path, Metrics& m)
-      : config(std::move(c)), config_path(std::move(path)), metrics(m) {}
+      : config(std::move(c)), config_path(std::move(path)), metrics(m), applied(config),
+        live_policy(config.undistort.policy), live_rails(config.rails), rails_config(config.rails) {}
 
-  Config config;
+  Config config;  // as started; what a reload applies lives in the live_ fields
   std::string config_path;
   Metrics& metrics;
   ServiceNotifier notifier;
@@ -93,10 +115,18 @@ struct Node::Impl {
   std::atomic<bool> processing_done{false};
   std::atomic<std::uint64_t> frames_processed{0};
 
-  std::mutex state_mutex;  // guards stop_reason, latest, calibration_status
+  std::mutex state_mutex;  // guards stop_reason, stop_failed, latest, calibration_status, live_*
   std::string stop_reason;
+  bool stop_failed = false;
   RailSummary latest;
   std::string calibration_status;
+
+  // Reloads (the caller's thread): the config as applied so far, and the live settings
+  // handed to the processing thread.
+  Config applied;
+  std::string live_policy;
+  RailsConfig live_rails;
+  std::atomic<std::uint64_t> rails_generation{0};
 
   std::atomic<std::shared_ptr<const LensState>> lens;
 
@@ -107,7 +137,10 @@ struct Node::Impl {
   std::optional<calib::TagDetector> board_watch;
   std::optional<shm::Producer> producer;
   std::unique_ptr<RailStage> rail_stage;
+  RailsConfig rails_config;  // live_rails as of rails_seen
+  std::uint64_t rails_seen = 0;
   std::uint64_t rail_readings_seen = 0;
+  int frame_width = 0, frame_height = 0;  // of the frames processed last
   std::atomic<std::uint64_t> lens_generations{0};  // install_lens only
   image::PixelFormat out_format = image::PixelFormat::GREY;
   remap::RemapOptions remap_options;
@@ -121,9 +154,12 @@ struct Node::Impl {
   bool snapshot_wanted = false;
   std::vector<std::uint8_t> snapshot_jpeg;
 
-  void set_stop_reason(const std::string& reason) {
+  // `failed`: the node stops because it cannot go on (a non-zero exit).
+  void set_stop_reason(const std::string& reason, bool failed = false) {
     std::lock_guard lock(state_mutex);
-    if (stop_reason.empty()) stop_reason = reason;
+    if (!stop_reason.empty()) return;
+    stop_reason = reason;
+    stop_failed = failed;
   }
 
   // -- lens ---------------------------------------------------------------------------
@@ -132,14 +168,17 @@ struct Node::Impl {
   // calibrated from the board in view.
   std::shared_ptr<LensState> configured_lens(const Config& c) const {
     const auto& cal = c.calibration;
-    if (cal.alpha) return make_lens(info.width, info.height, *cal.alpha, 0.0, model::Vec2::Zero(), c.undistort);
+    const bool undistort = config.undistort.enabled;  // a restart-only key
+    if (cal.alpha)
+      return make_lens(info.width, info.height, *cal.alpha, 0.0, model::Vec2::Zero(), c.undistort.policy, undistort);
     if (!cal.file.empty()) {
       const calib::Calibration file = calib::read_calibration(cal.file);
       if (file.width != info.width || file.height != info.height)
         throw Error("calibration " + cal.file + " is for " + std::to_string(file.width) + "x" +
                     std::to_string(file.height) + " frames, the source " + info.uri + " delivers " +
                     std::to_string(info.width) + "x" + std::to_string(info.height));
-      return make_lens(info.width, info.height, file.alpha, file.alpha_sigma, file.center_px, c.undistort);
+      return make_lens(info.width, info.height, file.alpha, file.alpha_sigma, file.center_px, c.undistort.policy,
+                       undistort);
     }
     if (!cal.board.empty()) return nullptr;
     throw Error("no lens: set [calibration] alpha, file or board in " +
@@ -176,7 +215,13 @@ struct Node::Impl {
       const auto& c = result.calibration;
       spdlog::info("calibrated: alpha = {:.5f} +- {:.5f} from {} lines in {} frames, rms {:.3f} px",
                    c.alpha, c.alpha_sigma, c.lines, c.frames, c.rms_px);
-      install_lens(make_lens(info.width, info.height, c.alpha, c.alpha_sigma, c.center_px, config.undistort));
+      std::string policy;
+      {
+        std::lock_guard lock(state_mutex);
+        policy = live_policy;
+      }
+      install_lens(make_lens(frame_grey.cols, frame_grey.rows, c.alpha, c.alpha_sigma, c.center_px, policy,
+                             config.undistort.enabled));
       calib::TagDetectorOptions quick;
       quick.threads = 1;
       quick.quad_decimate = 2.0f;  // finding whether any tag is left needs no precision
@@ -222,15 +267,22 @@ struct Node::Impl {
       }
     } catch (const std::exception& e) {
       spdlog::error("capture: {}", e.what());
-      set_stop_reason(std::string("capture failed: ") + e.what());
+      set_stop_reason(std::string("capture failed: ") + e.what(), true);
     }
     queue.close();
   }
 
+  // A frame that fails is dropped, counted and logged (at most every
+  // kFailureLogInterval); the node stops only when frames have failed without a success
+  // in between for source.fail_after_s.
   void processing_loop() {
     name_thread("divcam-process");
-    try {
-      while (!stop) {
+    const auto fail_after = std::chrono::duration<double>(config.source.fail_after_s);
+    std::optional<Clock::time_point> failing_since;
+    Clock::time_point next_log{};
+    std::uint64_t unlogged = 0;
+    while (!stop) {
+      try {
         if (!queue.take(kReadTimeout)) {
           if (queue.closed()) break;
           if (producer) producer->heartbeat();  // consumers can tell a stalled camera from a dead node
@@ -238,13 +290,66 @@ struct Node::Impl {
         }
         process(queue.front());
         frames_processed++;
+        failing_since.reset();
+      } catch (const std::exception& e) {
+        metrics.drop(DropReason::processing_error);
+        const auto now = Clock::now();
+        if (!failing_since) failing_since = now;
+        if (now - *failing_since >= fail_after) {
+          spdlog::error("processing: every frame for {:.1f} s failed, the last with: {}", config.source.fail_after_s,
+                        e.what());
+          set_stop_reason(std::string("processing failed: ") + e.what(), true);
+          break;
+        }
+        if (now < next_log) {
+          ++unlogged;
+          continue;
+        }
+        if (unlogged > 0) {
+          spdlog::warn("frame {} dropped: {} ({} more dropped since the last message)", queue.front().info.sequence,
+                       e.what(), unlogged);
+        } else {
+          spdlog::warn("frame {} dropped: {}", queue.front().info.sequence, e.what());
+        }
+        unlogged = 0;
+        next_log = now + kFailureLogInterval;
       }
-    } catch (const std::exception& e) {
-      spdlog::error("processing: {}", e.what());
-      set_stop_reason(std::string("processing failed: ") + e.what());
     }
     rail_stage.reset();  // its thread ends with the pipeline
     processing_done = true;
+  }
+
+  // Creates the segment for frames of this size, replacing the node's own one.
+  void open_producer(int width, int height) {
+    producer.reset();  // marks the segment closed and frees the name for create()
+    shm::ProducerConfig pc;
+    pc.slots = static_cast<std::uint32_t>(config.publish.slots);
+    pc.width = width;
+    pc.height = height;
+    pc.format = out_format;
+    pc.mode = static_cast<mode_t>(config.publish.mode);
+    pc.group = config.publish.group;
+    producer.emplace(shm::Producer::create(config.publish.shm_name, pc));
+    spdlog::info("publishing {} {}x{} frames to /dev/shm/{} ({} slots)", config.undistort.format, width, height,
+                 config.publish.shm_name, pc.slots);
+  }
+
+  // At a frame boundary, when the frame size changed (a reconnect granted another size)
+  // or the lens was built for another one: the lens, the segment and the stages that
+  // depend on the size are built again.
+  void follow_frame_size(const image::Frame& frame) {
+    if (frame.width() != frame_width || frame.height() != frame_height) {
+      if (frame_width != 0)
+        spdlog::warn("the frame size changed from {}x{} to {}x{}", frame_width, frame_height, frame.width(),
+                     frame.height());
+      frame_width = frame.width();
+      frame_height = frame.height();
+      calibrator.reset();
+      rail_stage.reset();
+    }
+    const auto current = lens.load();
+    if (current && (current->map->source_width() != frame_width || current->map->source_height() != frame_height))
+      install_lens(resized(*current, frame_width, frame_height, config.undistort.enabled));
   }
 
   // The source frame in a format remap() takes to the configured output format.
@@ -278,27 +383,16 @@ struct Node::Impl {
 
   void process(const image::Frame& frame) {
     grey_ready = false;
+    follow_frame_size(frame);
     const std::shared_ptr<const LensState> current = lens.load();
     if (!current) {
       metrics.drop(DropReason::not_calibrated);
       calibrate_with(grey_of(frame));
       return;
     }
-    if (!producer) {
-      shm::ProducerConfig pc;
-      pc.slots = static_cast<std::uint32_t>(config.publish.slots);
-      pc.width = current->map->width();
-      pc.height = current->map->height();
-      pc.format = out_format;
-      pc.mode = static_cast<mode_t>(config.publish.mode);
-      pc.group = config.publish.group;
-      producer.emplace(shm::Producer::create(config.publish.shm_name, pc));
-      spdlog::info("publishing {} {}x{} frames to /dev/shm/{} ({} slots)", config.undistort.format,
-                   pc.width, pc.height, config.publish.shm_name, pc.slots);
-    }
-    if (current->map->width() != static_cast<int>(producer->header().width) ||
+    if (!producer || current->map->width() != static_cast<int>(producer->header().width) ||
         current->map->height() != static_cast<int>(producer->header().height))
-      throw Error("the new lens changes the output size; restart divcamd to apply it");
+      open_producer(current->map->width(), current->map->height());
 
     const auto t0 = Clock::now();
     const shm::SlotWriter slot = producer->begin_frame();
@@ -306,7 +400,8 @@ struct Node::Impl {
                  {out_format, {slot.pixels, slot.capacity}, slot.stride}, remap_options);
     metrics.undistort.observe(std::chrono::duration<double>(Clock::now() - t0).count());
     offer_snapshot(slot, out_format);
-    producer->commit_frame({frame.info.timestamp_ns, frame.info.sequence, current->alpha, 0},
+    producer->commit_frame({frame.info.timestamp_ns, frame.info.sequence,
+                            config.undistort.enabled ? current->alpha : 0.0, 0},
                            measure_rails(frame, *current));
     metrics.frames_published++;
     metrics.capture_to_publish.observe(static_cast<double>(monotonic_ns() - frame.info.timestamp_ns) * 1e-9);
@@ -324,12 +419,19 @@ struct Node::Impl {
       none.flags |= DIVCAM_SHM_MEAS_BOARD_IN_VIEW;
       return none;
     }
-    if (!config.rails.enabled) {
+    if (const std::uint64_t g = rails_generation; g != rails_seen) {  // a reload changed [rails]
+      rails_seen = g;
+      rail_stage.reset();
+      std::lock_guard lock(state_mutex);
+      rails_config = live_rails;
+    }
+    if (!rails_config.enabled) {
       none.flags |= DIVCAM_SHM_MEAS_RAILS_DISABLED;
       return none;
     }
     if (!rail_stage)
-      rail_stage = std::make_unique<RailStage>(info.width, info.height, config.rails, config.source.lossless, metrics);
+      rail_stage = std::make_unique<RailStage>(frame.width(), frame.height(), rails_config, config.source.lossless,
+                                               metrics);
     if (rail_stage->wants(frame.info.timestamp_ns))
       rail_stage->offer(grey_of(frame), frame.info.sequence, frame.info.timestamp_ns,
                         {current.generation, current.alpha, current.center_px});
@@ -402,19 +504,44 @@ struct Node::Impl {
     }
   }
 
+  // Applies the live keys of the file (plan_reload), warns about the others. The lens is
+  // read again even when its keys did not change: a calibration file may have.
   void reload() {
     notifier.reloading();
     try {
-      Config next = load_config(config_path);
-      if (next.source.uri != config.source.uri)
-        spdlog::warn("reload: source.uri changed; restart divcamd to switch sources");
-      if (auto l = configured_lens(next)) install_lens(std::move(l));
-      spdlog::info("reloaded {}", config_path);
+      const Config next = load_config(config_path);
+      const ReloadPlan plan = plan_reload(applied, next);
+      auto next_lens = configured_lens(next);
+      if (!next_lens && next.undistort.policy != applied.undistort.policy)
+        if (const auto l = lens.load())
+          next_lens = make_lens(l->map->source_width(), l->map->source_height(), l->alpha, l->alpha_sigma, l->center_px,
+                                next.undistort.policy, config.undistort.enabled);
+      {
+        std::lock_guard lock(state_mutex);
+        live_policy = next.undistort.policy;
+        live_rails = next.rails;
+      }
+      if (next_lens) install_lens(std::move(next_lens));
+      if (std::any_of(plan.live.begin(), plan.live.end(), [](const std::string& k) { return k.starts_with("rails."); }))
+        rails_generation++;
+      if (next.calibration.alpha || !next.calibration.file.empty()) {
+        applied.calibration.alpha = next.calibration.alpha;
+        applied.calibration.file = next.calibration.file;
+      }
+      applied.undistort.policy = next.undistort.policy;
+      applied.rails = next.rails;
+      applied.logging = next.logging;
+      if (!plan.restart.empty())
+        spdlog::warn("reload: {} changed; restart divcamd to apply", joined(plan.restart));
+      spdlog::info("reloaded {}: {}", config_path,
+                   plan.live.empty() ? "no live setting changed" : "applied " + joined(plan.live));
+      spdlog::default_logger()->set_level(spdlog::level::from_str(next.logging.level));  // after saying so
     } catch (const std::exception& e) {
       spdlog::error("reload failed, keeping the running configuration: {}", e.what());
     }
     notifier.ready();
   }
+
 };
 
 std::string NodeSummary::text() const {
@@ -471,6 +598,8 @@ NodeSummary Node::run() {
   spdlog::info("source {} ({}): {} {}x{} at {:.1f} fps", s.info.uri, s.info.backend,
                image::name(s.info.format), s.info.width, s.info.height, s.info.fps);
   if (auto l = s.configured_lens(s.config)) s.install_lens(std::move(l));
+  // The name first: a second node with it fails here, not after calibrating.
+  s.open_producer(s.info.width, s.info.height);
 
   std::unique_ptr<HttpEndpoint> http;
   double fps = 0.0;
@@ -553,6 +682,7 @@ NodeSummary Node::run() {
   {
     std::lock_guard lock(s.state_mutex);
     summary.stop_reason = s.stop_reason;
+    summary.failed = s.stop_failed;
     if (s.latest.ok || s.latest.filtered_distance_m) {
       summary.track_distance_m = s.latest.best_distance_m();
       summary.sigma_m = s.latest.sigma_m;

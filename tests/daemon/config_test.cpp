@@ -135,8 +135,90 @@ TEST(DaemonConfig, ABadBoardSpecFailsAtLoad) {
 TEST(DaemonConfig, BadPolicyAndFormatListTheChoices) {
   EXPECT_NE(load_error("[undistort]\npolicy = \"wide\"\n").find("center, fit, crop, scale:S"),
             std::string::npos);
+  EXPECT_NE(load_error("[undistort]\npolicy = \"scale:abc\"\n").find(":2: key 'undistort.policy' = 'scale:abc'"),
+            std::string::npos);
   EXPECT_NE(load_error("[undistort]\nformat = \"RGB565\"\n").find("GREY, BGR24, YUYV, NV12"),
             std::string::npos);
+}
+
+TEST(DaemonConfig, BindMustBeANumericAddress) {
+  const auto e = load_error("[http]\nbind = \"not-an-address\"\n");
+  EXPECT_NE(e.find(":2: key 'http.bind'"), std::string::npos) << e;
+  EXPECT_NE(e.find("numeric IPv4 or IPv6"), std::string::npos) << e;
+  EXPECT_EQ(load_config(write_config("v6", "[http]\nbind = \"::1\"\n")).http.bind, "::1");
+}
+
+TEST(DaemonConfig, ShmNamesAreOnePlainFileName) {
+  for (const char* name : {"..", ".", ".hidden", "a b", "x/y", ""})
+    EXPECT_NE(load_error(std::string("[publish]\nshm_name = \"") + name + "\"\n").find("key 'publish.shm_name'"),
+              std::string::npos)
+        << name;
+  EXPECT_EQ(load_config(write_config("shm", "[publish]\nshm_name = \"cam0.v2_a-b\"\n")).publish.shm_name,
+            "cam0.v2_a-b");
+}
+
+TEST(DaemonConfig, FailAfterIsBounded) {
+  EXPECT_DOUBLE_EQ(load_config(write_config("fail", "")).source.fail_after_s, 5.0);
+  EXPECT_NE(load_error("[source]\nfail_after_s = 0.0\n").find("key 'source.fail_after_s' = 0"), std::string::npos);
+}
+
+// check_config: what --check-config adds to load_config, each with the key and the reason.
+std::string check_error(const std::string& text) {
+  const auto path = write_config("check", text);
+  try {
+    check_config(load_config(path), path);
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(DaemonConfig, CheckNeedsALens) {
+  EXPECT_NE(check_error("").find("no lens: set [calibration] alpha, file or board"), std::string::npos);
+}
+
+TEST(DaemonConfig, CheckOpensTheSourceOrParsesACameraUri) {
+  const std::string lens = "[calibration]\nalpha = -0.2\n";
+  const auto unknown = check_error("[source]\nuri = \"nonsense:foo\"\n" + lens);
+  EXPECT_NE(unknown.find("key 'source.uri' = 'nonsense:foo': unknown source scheme"), std::string::npos) << unknown;
+  EXPECT_NE(check_error("[source]\nuri = \"/no/such/recording.mcap\"\n" + lens).find("key 'source.uri'"),
+            std::string::npos);
+  const auto option = check_error("[source]\nuri = \"v4l2:/dev/video0?size=big\"\n" + lens);
+  EXPECT_NE(option.find("key 'source.uri'"), std::string::npos) << option;
+  // A camera is not opened: its URI only has to parse.
+  EXPECT_EQ(check_error("[source]\nuri = \"v4l2:/dev/video-not-plugged-in\"\n" + lens), "");
+  EXPECT_EQ(check_error("[source]\nuri = \"synth:rails?size=320x240\"\n" + lens), "");
+}
+
+TEST(DaemonConfig, CheckReadsTheCalibrationFile) {
+  const auto e = check_error("[calibration]\nfile = \"/no/such/calib.toml\"\n");
+  EXPECT_NE(e.find("key 'calibration.file' = '/no/such/calib.toml'"), std::string::npos) << e;
+}
+
+TEST(DaemonConfig, CheckNeedsThePublishingGroup) {
+  const auto e = check_error("[calibration]\nalpha = -0.2\n[publish]\ngroup = \"nosuchgroup\"\n");
+  EXPECT_NE(e.find("key 'publish.group' = 'nosuchgroup': no such group"), std::string::npos) << e;
+}
+
+TEST(DaemonConfig, AReloadPlanSplitsLiveKeysFromRestartKeys) {
+  Config running;
+  running.calibration.alpha = -0.2;
+  Config next = running;
+  next.calibration.alpha = -0.1;
+  next.undistort.policy = "fit";
+  next.rails.gauge_m = 1.435;
+  next.publish.slots = 8;
+  next.source.uri = "synth:rails";
+  const ReloadPlan plan = plan_reload(running, next);
+  EXPECT_EQ(plan.live, (std::vector<std::string>{"calibration.alpha", "undistort.policy", "rails.gauge_m"}));
+  EXPECT_EQ(plan.restart, (std::vector<std::string>{"source.uri", "publish.slots"}));
+  // Calibrating from a board instead needs a restart.
+  Config board = running;
+  board.calibration.alpha.reset();
+  board.calibration.board = "kalibr:6x6:0.088:0.3";
+  EXPECT_EQ(plan_reload(running, board).restart,
+            (std::vector<std::string>{"calibration.board", "calibration.alpha"}));
+  EXPECT_TRUE(plan_reload(running, running).live.empty());
 }
 
 }  // namespace

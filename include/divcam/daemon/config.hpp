@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <optional>
 #include <string>
+#include <vector>
 
 namespace divcam::daemon {
 
@@ -19,6 +20,9 @@ struct SourceConfig {
   // dropped. Absorbs short stalls of the processing thread; bounds the latency.
   int queue_frames = 4;
   std::uint64_t max_frames = 0;    // stop after this many frames (0: run until stopped)
+  // A frame that fails to process (undecodable, ...) is dropped and counted; only when
+  // every frame has failed for this many seconds does the node stop, with a non-zero exit.
+  double fail_after_s = 5.0;
 };
 
 struct CalibrationConfig {
@@ -30,7 +34,7 @@ struct CalibrationConfig {
 };
 
 struct UndistortConfig {
-  bool enabled = true;
+  bool enabled = true;            // false: the source frames are published as they come
   std::string policy = "center";  // center | fit | crop | scale:S
   std::string format = "GREY";    // output pixel format in shared memory
   int threads = 1;
@@ -80,5 +84,20 @@ struct Config {
 // Reads and validates a config file; errors name the file, line, key, value and what is
 // allowed; unknown keys and sections are errors.
 Config load_config(const std::string& path);
+
+// Checks what the file alone does not show, without opening a camera: a lens is given, a
+// replay or synthetic source opens (a camera's URI is parsed), the calibration file reads
+// and fits the source's frame size, the publishing group exists. Throws divcam::Error
+// naming `path` and the key. `divcamd --check-config` runs load_config and this.
+void check_config(const Config& config, const std::string& path);
+
+// What a reload (SIGHUP) does with a changed config: `live` keys are applied at once
+// (calibration.alpha and file, undistort.policy, rails.*, logging.level); the `restart`
+// keys take effect only when divcamd restarts.
+struct ReloadPlan {
+  std::vector<std::string> live;
+  std::vector<std::string> restart;
+};
+ReloadPlan plan_reload(const Config& running, const Config& next);
 
 }  // namespace divcam::daemon

@@ -42,6 +42,7 @@ struct NodeSummary {
   std::optional<double> truth_alpha;  // from a synthetic source's metadata
   std::optional<double> truth_track_distance_m;
   std::string stop_reason;
+  bool failed = false;  // stopped because it could not go on: divcamd exits non-zero
   // One line per item, for people.
   std::string text() const;
 };

@@ -29,7 +29,7 @@ int main(int argc, char** argv) {
 
   try {
     if (!check_path.empty()) {
-      divcam::daemon::load_config(check_path);
+      divcam::daemon::check_config(divcam::daemon::load_config(check_path), check_path);
       std::cout << check_path << ": ok\n";
       return 0;
     }
@@ -39,10 +39,7 @@ int main(int argc, char** argv) {
     divcam::daemon::Node node(config, config_path);
     const divcam::daemon::NodeSummary summary = node.run();
     std::cout << summary.text() << std::flush;
-    return summary.stop_reason.rfind("capture failed", 0) == 0 ||
-                   summary.stop_reason.rfind("processing failed", 0) == 0
-               ? 1
-               : 0;
+    return summary.failed ? 1 : 0;
   } catch (const std::exception& e) {
     std::cerr << "divcamd: error: " << e.what() << '\n';
     return 1;

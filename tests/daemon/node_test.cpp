@@ -1,0 +1,201 @@
+// The node on replayed inputs: frames that fail, frames that change size, the name taken
+// before anything else, raw publishing and what a reload applies.
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <spdlog/sinks/ringbuffer_sink.h>
+#include <spdlog/spdlog.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <opencv2/imgcodecs.hpp>
+#include <thread>
+
+#include "divcam/core/error.hpp"
+#include "divcam/daemon/node.hpp"
+#include "divcam/record/recording.hpp"
+#include "divcam/shm/consumer.hpp"
+#include "divcam/shm/producer.hpp"
+
+namespace divcam::daemon {
+namespace {
+
+using namespace std::chrono_literals;
+namespace fs = std::filesystem;
+
+// ctest runs tests in parallel processes: paths and segment names carry the pid.
+class NodeTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    const std::string test = ::testing::UnitTest::GetInstance()->current_test_info()->name();
+    dir_ = fs::temp_directory_path() / ("divcam_node_" + test + "_" + std::to_string(getpid()));
+    fs::create_directories(dir_);
+    shm_name_ = "divcam-node-test-" + std::to_string(getpid());
+    block_signals();  // Node::run() waits for them on this thread
+  }
+  void TearDown() override {
+    fs::remove_all(dir_);
+    shm::Producer::remove(shm_name_);
+  }
+
+  // A replay of `uri` that processes every frame, at a fixed alpha, rails off.
+  Config replay(const std::string& uri) const {
+    Config c;
+    c.source.uri = uri;
+    c.source.real_time = false;
+    c.source.lossless = true;
+    c.calibration.alpha = -0.2;
+    c.rails.enabled = false;
+    c.http.enabled = false;
+    c.publish.shm_name = shm_name_;
+    return c;
+  }
+
+  std::string image(const std::string& name, int width, int height) const {
+    cv::Mat grey(height, width, CV_8UC1);
+    for (int v = 0; v < height; ++v)
+      for (int u = 0; u < width; ++u) grey.at<std::uint8_t>(v, u) = static_cast<std::uint8_t>((u * 7 + v * 3) & 0xFF);
+    const std::string path = (dir_ / name).string();
+    EXPECT_TRUE(cv::imwrite(path, grey));
+    return path;
+  }
+
+  // An MJPEG recording of `frames` 64x48 frames; those in `bad` hold bytes that do not
+  // decode (a camera's corrupt frame).
+  std::string mjpeg_recording(int frames, const std::vector<int>& bad) const {
+    const cv::Mat grey = cv::imread(image("f.png", 64, 48), cv::IMREAD_GRAYSCALE);
+    std::vector<std::uint8_t> jpeg;
+    cv::imencode(".jpg", grey, jpeg);
+    const std::vector<std::uint8_t> garbage{0xFF, 0xD8, 0x00, 0x01, 0x02, 0x03, 0xFF, 0xD9};
+    const std::string path = (dir_ / "mjpeg.mcap").string();
+    record::RecordingWriter writer(path);
+    for (int i = 0; i < frames; ++i) {
+      const auto& bytes = std::find(bad.begin(), bad.end(), i) != bad.end() ? garbage : jpeg;
+      image::FrameInfo info;
+      info.sequence = static_cast<std::uint64_t>(i);
+      info.timestamp_ns = 1'000'000'000 + i * 33'000'000LL;
+      writer.write_frame({image::PixelFormat::MJPEG, 64, 48, 0, bytes}, info);
+    }
+    writer.close();
+    return path;
+  }
+
+  fs::path dir_;
+  std::string shm_name_;
+};
+
+TEST_F(NodeTest, AnUndecodableFrameIsDroppedAndTheNodeGoesOn) {
+  Node node(replay(mjpeg_recording(6, {2})));
+  const NodeSummary summary = node.run();
+  EXPECT_EQ(summary.stop_reason, "the source ended");
+  EXPECT_FALSE(summary.failed);
+  EXPECT_EQ(summary.frames_published, 5u);
+  EXPECT_EQ(node.metrics().dropped(DropReason::processing_error), 1u);
+}
+
+TEST_F(NodeTest, FramesThatFailForTheConfiguredTimeStopTheNodeAsAFailure) {
+  Config c = replay(mjpeg_recording(4, {0, 1, 2, 3}));
+  c.source.loop = true;
+  c.source.fail_after_s = 0.2;
+  Node node(c);
+  const auto start = std::chrono::steady_clock::now();
+  const NodeSummary summary = node.run();
+  EXPECT_LT(std::chrono::steady_clock::now() - start, 5s);
+  EXPECT_TRUE(summary.failed);
+  EXPECT_NE(summary.stop_reason.find("processing failed: corrupt MJPEG frame"), std::string::npos)
+      << summary.stop_reason;
+  EXPECT_EQ(summary.frames_published, 0u);
+  EXPECT_GT(node.metrics().dropped(DropReason::processing_error), 1u);
+}
+
+TEST_F(NodeTest, AFrameSizeChangeRebuildsTheLutAndTheSegment) {
+  for (const char* name : {"a.png", "b.png", "c.png"}) image(name, 64, 48);
+  for (const char* name : {"d.png", "e.png"}) image(name, 96, 72);
+  Node node(replay(dir_.string()));
+  const NodeSummary summary = node.run();
+  EXPECT_EQ(summary.stop_reason, "the source ended");
+  EXPECT_FALSE(summary.failed);
+  EXPECT_EQ(summary.frames_published, 5u);
+  EXPECT_EQ(node.metrics().dropped(DropReason::processing_error), 0u);
+  auto consumer = shm::Consumer::attach(shm_name_, 1s);
+  EXPECT_EQ(consumer.header().width, 96u);
+  EXPECT_EQ(consumer.header().height, 72u);
+}
+
+// Taken before calibrating from the board (which takes seconds on a real camera): the
+// node fails at once, and its capture never starts.
+TEST_F(NodeTest, ANameInUseFailsBeforeCalibration) {
+  shm::ProducerConfig pc;
+  pc.width = 64;
+  pc.height = 48;
+  const shm::Producer other = shm::Producer::create(shm_name_, pc);
+  Config c = replay("synth:board?size=320x240");
+  c.calibration.alpha.reset();
+  c.calibration.board = "kalibr:6x6:0.088:0.3";
+  Node node(c);
+  try {
+    node.run();
+    FAIL() << "a second producer of the name must be refused";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("in use"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(node.metrics().frames_captured, 0u);
+}
+
+TEST_F(NodeTest, UndistortDisabledPublishesTheFramesAsTheyCame) {
+  const std::string path = image("raw.png", 64, 48);
+  Config c = replay(path);
+  c.undistort.enabled = false;
+  Node node(c);
+  EXPECT_EQ(node.run().frames_published, 1u);
+  auto consumer = shm::Consumer::attach(shm_name_, 1s);
+  shm::ReceivedFrame frame;
+  ASSERT_TRUE(consumer.latest(frame, 1s));
+  EXPECT_EQ(frame.frame.alpha, 0.0);  // not undistorted
+  const cv::Mat expected = cv::imread(path, cv::IMREAD_GRAYSCALE);
+  const image::FrameView view = frame.view();
+  ASSERT_EQ(view.width, 64);
+  for (int v = 0; v < 48; ++v)
+    ASSERT_EQ(std::memcmp(view.data.data() + v * view.stride, expected.ptr(v), 64), 0) << "row " << v;
+}
+
+// SIGHUP: the live keys are applied and said so, every other changed key is named in a
+// warning.
+TEST_F(NodeTest, AReloadAppliesLiveKeysAndNamesTheOthers) {
+  const std::string path = (dir_ / "node.toml").string();
+  const std::string frame = image("loop.png", 64, 48);
+  auto write = [&](double alpha, int slots, const char* level) {
+    std::ofstream(path) << "[source]\nuri = \"" << frame
+                        << "\"\nloop = true\n[calibration]\nalpha = " << alpha << "\n[rails]\nenabled = false\n"
+                        << "[publish]\nshm_name = \"" << shm_name_ << "\"\nslots = " << slots
+                        << "\n[http]\nenabled = false\n[logging]\nlevel = \"" << level << "\"\n";
+  };
+  write(-0.2, 4, "info");
+  auto sink = std::make_shared<spdlog::sinks::ringbuffer_sink_mt>(64);
+  const auto previous = spdlog::default_logger();
+  spdlog::set_default_logger(std::make_shared<spdlog::logger>("test", sink));
+  Node node(load_config(path), path);
+  std::thread driver([&] {
+    const auto deadline = std::chrono::steady_clock::now() + 10s;
+    while (node.metrics().frames_published == 0 && std::chrono::steady_clock::now() < deadline)
+      std::this_thread::sleep_for(5ms);
+    write(-0.1, 8, "warn");
+    kill(getpid(), SIGHUP);
+    while (node.metrics().alpha != -0.1 && std::chrono::steady_clock::now() < deadline)
+      std::this_thread::sleep_for(5ms);
+    kill(getpid(), SIGTERM);
+  });
+  const NodeSummary summary = node.run();
+  driver.join();
+  spdlog::set_default_logger(previous);
+  EXPECT_EQ(summary.stop_reason, "SIGTERM");
+  EXPECT_EQ(summary.alpha, -0.1);
+  std::string log;
+  for (const auto& line : sink->last_formatted()) log += line;
+  EXPECT_NE(log.find("reload: publish.slots changed; restart divcamd to apply"), std::string::npos) << log;
+  EXPECT_NE(log.find("applied calibration.alpha, logging.level"), std::string::npos) << log;
+}
+
+}  // namespace
+}  // namespace divcam::daemon
