@@ -9,10 +9,12 @@
 The segment is mapped read-only (PROT_READ), frames are copied out under each slot's
 seqlock and the copy retried when the producer rewrote the slot meanwhile, `missed`
 counts the frames of the epoch that went by unread, waiting sleeps on the header's
-futex word, and a replaced segment (producer restart) is re-attached.
+futex word, and a replaced segment (producer restart) is re-attached. Only a segment
+owned by this user, root or `producer_uid`, and writable by its owner only, is trusted;
+its header must describe the object it is in, and every read ends at its timeout.
 
 Also a command line consumer: python3 -m divcam_shm NAME [--frames N] [--json]
-[--timeout S].
+[--timeout S] [--producer-uid UID].
 
 Memory ordering: the reader's loads are plain loads from Python. That is enough on x86
 (loads are not reordered with loads); on weakly ordered CPUs (ARM) a torn copy could in
@@ -36,6 +38,7 @@ ABI_VERSION = 1
 HEADER_SIZE = 4096
 SLOT_HEADER_SIZE = 256
 SLOT_ALIGN = 4096
+MIN_SLOTS, MAX_SLOTS = 2, 1024
 
 STATE_INIT, STATE_LIVE, STATE_CLOSED, STATE_REPLACED = 0, 1, 2, 3
 MEAS_DISTANCE_VALID = 1 << 0
@@ -110,11 +113,12 @@ class Frame:
 class _Segment:
     """A read-only mapping of one segment object."""
 
-    def __init__(self, path):
+    def __init__(self, path, producer_uid):
         self.fd = os.open(path, os.O_RDONLY | os.O_CLOEXEC)
         self.address = None
         try:
             st = os.fstat(self.fd)
+            _check_owner(path, st, producer_uid)
             self.inode = (st.st_dev, st.st_ino)
             self.size = st.st_size
             if self.size < HEADER_SIZE:
@@ -138,12 +142,18 @@ class _Segment:
         if h.abi_version != ABI_VERSION:
             raise Error("%s: its ABI version is %d, this reader knows %d"
                         % (path, h.abi_version, ABI_VERSION))
+        if h.header_size != HEADER_SIZE or h.slot_header_size != SLOT_HEADER_SIZE:
+            raise Error("%s: its header or slot header size differs from ABI version 1" % path)
+        if not MIN_SLOTS <= h.slot_count <= MAX_SLOTS:
+            raise Error("%s: it has %d slots, allowed %d to %d"
+                        % (path, h.slot_count, MIN_SLOTS, MAX_SLOTS))
+        # Python's integers do not wrap, so the sums are exact; they must give the object.
         slot_size = -(-(SLOT_HEADER_SIZE + h.pixel_capacity) // SLOT_ALIGN) * SLOT_ALIGN
-        if (h.header_size != HEADER_SIZE or h.slot_header_size != SLOT_HEADER_SIZE
-                or h.slot_count == 0 or h.slot_size != slot_size
+        if (h.slots_offset != HEADER_SIZE or h.slot_size != slot_size
                 or h.segment_size != h.slots_offset + h.slot_count * h.slot_size
                 or h.segment_size != self.size):
-            raise Error("%s: its layout is inconsistent" % path)
+            raise Error("%s: its layout (%d slots of %d pixel bytes) is inconsistent with the "
+                        "object's %d bytes" % (path, h.slot_count, h.pixel_capacity, self.size))
 
     def read(self, offset, size):
         return ctypes.string_at(self.address + offset, size)
@@ -167,15 +177,29 @@ class _NotReady(Exception):
     pass
 
 
-class Reader:
-    """A consumer of the segment NAME (without the leading '/')."""
+def _check_owner(path, st, producer_uid):
+    """Trusts a segment of this user, root or producer_uid that only its owner may write."""
+    if st.st_uid not in (os.geteuid(), 0, producer_uid):
+        raise Error("%s is not trusted: it is owned by uid %d, not by this user (uid %d), root "
+                    "or %s" % (path, st.st_uid, os.geteuid(),
+                               "the producer uid %d" % producer_uid if producer_uid is not None
+                               else "a configured producer uid"))
+    if st.st_mode & 0o022:
+        raise Error("%s is not trusted: others than its owner may write it (mode %04o)"
+                    % (path, st.st_mode & 0o7777))
 
-    def __init__(self, name, timeout=0.0):
+
+class Reader:
+    """A consumer of the segment NAME (without the leading '/'). Trusted are segments of
+    this user, root and, if given, producer_uid (the user the producer runs as)."""
+
+    def __init__(self, name, timeout=0.0, producer_uid=None):
         name = name[1:] if name.startswith("/") else name
         if not name or "/" in name or name in (".", "..") or len(name) > 200:
             raise Error("shared-memory name %r is invalid: allowed are 1 to 200 characters "
                         "without '/'" % name)
         self.name = name
+        self.producer_uid = producer_uid
         self._path = "/dev/shm/" + name  # where glibc's shm_open keeps the objects
         self.torn_reads = 0
         self.reattaches = 0
@@ -183,7 +207,7 @@ class Reader:
         deadline = time.monotonic() + timeout
         while True:
             try:
-                self._segment = _Segment(self._path)
+                self._segment = _Segment(self._path, producer_uid)
                 break
             except (FileNotFoundError, _NotReady):
                 if time.monotonic() >= deadline:
@@ -230,11 +254,12 @@ class Reader:
             s = self._segment
             wake = s.u32(_WAKE_FUTEX)  # before the head: a commit in between ends the wait
             head = s.u64(_HEAD_SEQUENCE)
+            # Wanted frames that are all being rewritten (a producer that died mid-frame
+            # leaves its slot odd) are waited for like new ones: next commit or deadline.
             if head > self._last:
-                frame = self._copy(head, latest)
+                frame = self._copy(head, latest, deadline)
                 if frame is not None:
                     return frame
-                continue
             if s.u32(_STATE) != STATE_LIVE and self._reattach():
                 continue
             remaining = None
@@ -246,7 +271,7 @@ class Reader:
                     return None
             self._futex_wait(s, wake, remaining)
 
-    def _copy(self, head, latest):
+    def _copy(self, head, latest, deadline):
         s, h = self._segment, self._segment.header
         want = head if latest else self._last + 1
         if head - want >= h.slot_count:
@@ -261,6 +286,8 @@ class Reader:
             pixels = s.read(slot + SLOT_HEADER_SIZE, min(fields[8], h.pixel_capacity))
             if s.u64(slot) != before:
                 self.torn_reads += 1
+                if deadline is not None and time.monotonic() >= deadline:
+                    return None
                 continue
             if fields[0] != want:
                 want += 1
@@ -276,7 +303,7 @@ class Reader:
             st = os.stat(self._path)
             if (st.st_dev, st.st_ino) == self._segment.inode:
                 return False
-            successor = _Segment(self._path)
+            successor = _Segment(self._path, self.producer_uid)
         except (OSError, _NotReady, Error):
             return False
         self._segment.close()
@@ -324,10 +351,13 @@ def main(argv=None):
     parser.add_argument("--json", action="store_true", help="one JSON object per frame")
     parser.add_argument("--timeout", type=float, default=10.0,
                         help="seconds to wait for the segment and each frame (0: no limit)")
+    parser.add_argument("--producer-uid", type=int, default=None,
+                        help="also trust a segment owned by this uid (the producer's user)")
     args = parser.parse_args(argv)
     limit = None if args.timeout == 0 else args.timeout
     try:
-        reader = Reader(args.name, timeout=limit if limit is not None else 1e9)
+        reader = Reader(args.name, timeout=limit if limit is not None else 1e9,
+                        producer_uid=args.producer_uid)
         count = 0
         while args.frames == 0 or count < args.frames:
             frame = reader.next(timeout=limit)

@@ -32,5 +32,7 @@ add_test(NAME shm_python_consumer
 # python3-numpy comes with scripts/install-deps: a missing numpy is a failure, not a skip.
 add_test(NAME shm_python_numpy
          COMMAND ${DIVCAM_SYSTEM_PYTHON} ${PROJECT_SOURCE_DIR}/python/tests/test_shm_numpy.py -v)
-set_tests_properties(shm_python_consumer shm_python_numpy PROPERTIES
+add_test(NAME shm_python_hostile
+         COMMAND ${DIVCAM_SYSTEM_PYTHON} ${PROJECT_SOURCE_DIR}/python/tests/test_shm_hostile.py -v)
+set_tests_properties(shm_python_consumer shm_python_numpy shm_python_hostile PROPERTIES
   LABELS shm ENVIRONMENT "${python_env}" TIMEOUT 60)

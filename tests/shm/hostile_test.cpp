@@ -122,14 +122,15 @@ TEST(ShmHostile, ConsumersRefuseHeadersThatDoNotDescribeTheirObject) {
     const char* message;
   };
   std::vector<Case> cases;
-  auto add = [&](const char* what, auto change, const char* message) {
+  auto add = [&](const char* what, auto change, const char* message, std::uint64_t size = 12288) {
     divcam_shm_header h = crafted_header(2, 64);
     change(h);
-    cases.push_back({what, h, crafted_header(2, 64).segment_size, message});
+    cases.push_back({what, h, size, message});
   };
   add("wrapping", [](auto& h) { h.pixel_capacity = ~std::uint64_t{0} - 254; },
       "its pixel capacity of 18446744073709551361 bytes exceeds the object's 12288");
-  add("one-slot", [](auto& h) { h.slot_count = 1; h.segment_size = 8192; }, "it has 1 slots, allowed 2 to 1024");
+  add("one-slot", [](auto& h) { h.slot_count = 1; h.segment_size = 8192; },
+      "it has 1 slots, allowed 2 to 1024", 8192);
   add("many-slots", [](auto& h) { h.slot_count = 2000; }, "it has 2000 slots, allowed 2 to 1024");
   add("offset", [](auto& h) { h.slots_offset = 0; h.segment_size = 8192; }, "its slots start at 0, not at 4096");
   add("slot-size", [](auto& h) { h.slot_size = 2048; h.segment_size = 8192; },

@@ -187,6 +187,7 @@ TEST(ShmProducer, TakeoverRefusesWhatIsNotAVerifiablyDeadSegmentOfItsOwn) {
     const char* what;
     std::vector<std::uint8_t> bytes;
     mode_t mode;
+    bool locked;  // by another process, as a live producer holds its segment
     const char* message;
   };
   auto header_bytes = [](divcam_shm_header h) {
@@ -199,13 +200,13 @@ TEST(ShmProducer, TakeoverRefusesWhatIsNotAVerifiablyDeadSegmentOfItsOwn) {
   divcam_shm_header squatted = crafted_header(2, 64);
   squatted.producer_pid = 4242;
   const std::vector<Case> cases = {
-      {"empty", {}, 0600, "is not a divcam segment (0 bytes, less than a header)"},
-      {"small", std::vector<std::uint8_t>(100, 'x'), 0600, "(100 bytes, less than a header)"},
-      {"zeros", std::vector<std::uint8_t>(8192, 0), 0600, "is not a divcam segment (no magic"},
-      {"junk", std::vector<std::uint8_t>(8192, 'x'), 0600, "is not a divcam segment (wrong magic)"},
-      {"abi", header_bytes(other_abi), 0600, "is a divcam segment of ABI version 2, not 1"},
+      {"empty", {}, 0600, false, "is not a divcam segment (0 bytes, less than a header)"},
+      {"small", std::vector<std::uint8_t>(100, 'x'), 0600, false, "(100 bytes, less than a header)"},
+      {"zeros", std::vector<std::uint8_t>(8192, 0), 0600, false, "is not a divcam segment (no magic"},
+      {"junk", std::vector<std::uint8_t>(8192, 'x'), 0600, false, "is not a divcam segment (wrong magic)"},
+      {"abi", header_bytes(other_abi), 0600, false, "is a divcam segment of ABI version 2, not 1"},
       // Anyone may have written a world-writable object, its pid and its lock included.
-      {"squat", header_bytes(squatted), 0666, "is writable by group or others (mode 0666)"},
+      {"squat", header_bytes(squatted), 0666, true, "is writable by group or others (mode 0666)"},
   };
   for (const auto& test : cases) {
     TestSegment segment(test.what);
@@ -215,18 +216,20 @@ TEST(ShmProducer, TakeoverRefusesWhatIsNotAVerifiablyDeadSegmentOfItsOwn) {
     ASSERT_EQ(write(fd, test.bytes.data(), test.bytes.size()), static_cast<ssize_t>(test.bytes.size()));
     ASSERT_EQ(fchmod(fd, test.mode), 0);
     close(fd);
-    // The squatter holds a lock, as a live producer would.
-    Child holder([&](const Channel& channel) {
-      const int held = shm_open(object.c_str(), O_RDWR, 0);
-      flock l{};
-      l.l_type = F_WRLCK;
-      l.l_whence = SEEK_SET;
-      if (held < 0 || fcntl(held, F_OFD_SETLK, &l) != 0) return 1;
-      channel.send(0);
-      pause();
-      return 0;
-    });
-    ASSERT_EQ(holder.channel().receive(), 0u) << test.what;
+    std::optional<Child> holder;
+    if (test.locked) {
+      holder.emplace([&](const Channel& channel) {
+        const int held = shm_open(object.c_str(), O_RDWR, 0);
+        flock l{};
+        l.l_type = F_WRLCK;
+        l.l_whence = SEEK_SET;
+        if (held < 0 || fcntl(held, F_OFD_SETLK, &l) != 0) return 1;
+        channel.send(0);
+        pause();
+        return 0;
+      });
+      ASSERT_EQ(holder->channel().receive(), 0u) << test.what;
+    }
     const struct stat before = stat_of(segment);
     try {
       Producer::create(segment.name(), grey_config(2, 16, 16));
