@@ -15,8 +15,18 @@ foreach(fuzzer IN LISTS DIVCAM_FUZZERS)
   set_target_properties(${fuzzer} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/fuzz)
 endforeach()
 
+# The shared-memory header validation is private to src/shm (segment.hpp).
+add_executable(fuzz_shm_header fuzz_shm_header.cpp)
+target_link_libraries(fuzz_shm_header PRIVATE divcam_shm)
+target_include_directories(fuzz_shm_header PRIVATE ${PROJECT_SOURCE_DIR}/src/shm)
+target_compile_options(fuzz_shm_header PRIVATE -fsanitize=fuzzer)
+target_link_options(fuzz_shm_header PRIVATE -fsanitize=fuzzer)
+set_target_properties(fuzz_shm_header PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/fuzz)
+list(APPEND DIVCAM_FUZZERS fuzz_shm_header)
+
 add_executable(fuzz-seeds seeds.cpp)
-target_link_libraries(fuzz-seeds PRIVATE divcam_record)
+target_link_libraries(fuzz-seeds PRIVATE divcam_record divcam_shm)
+target_include_directories(fuzz-seeds PRIVATE ${PROJECT_SOURCE_DIR}/src/shm)
 set_target_properties(fuzz-seeds PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/fuzz)
 
 add_custom_target(divcam-fuzz DEPENDS ${DIVCAM_FUZZERS} fuzz-seeds)

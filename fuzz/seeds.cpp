@@ -1,12 +1,15 @@
 // fuzz-seeds DIR: writes a small seed corpus for each fuzzer into DIR/<fuzzer>/: valid
 // recordings (several chunks, JSON messages, metadata, an empty one), a truncated one,
-// and frame messages of every format.
+// frame messages of every format, and shared-memory headers (object size, then header).
+#include <cstddef>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
 
 #include "divcam/record/frame_message.hpp"
 #include "divcam/record/recording.hpp"
+#include "segment.hpp"
 
 namespace {
 
@@ -65,6 +68,60 @@ void write_frame_messages(const fs::path& dir) {
   }
 }
 
+// As fuzz_shm_header reads them: the object's size, then the header's constant part.
+void write_shm_header(const fs::path& path, const divcam_shm_header& h, std::uint64_t object_size) {
+  std::vector<std::uint8_t> bytes(sizeof object_size + offsetof(divcam_shm_header, wake_futex));
+  std::memcpy(bytes.data(), &object_size, sizeof object_size);
+  std::memcpy(bytes.data() + sizeof object_size, &h, bytes.size() - sizeof object_size);
+  write_file(path, bytes);
+}
+
+void write_shm_headers(const fs::path& dir) {
+  struct Seed {
+    const char* name;
+    PixelFormat format;
+    int width, height;
+    std::uint32_t slots;
+    std::uint64_t capacity;  // 0: one frame
+  };
+  const Seed seeds[] = {{"grey", PixelFormat::GREY, 64, 8, 2, 0},
+                        {"nv12", PixelFormat::NV12, 640, 480, 4, 0},
+                        {"bgr", PixelFormat::BGR24, 1920, 1080, 8, 0},
+                        {"mjpeg", PixelFormat::MJPEG, 1280, 720, 3, 200000}};
+  for (const Seed& seed : seeds) {
+    const std::size_t stride = divcam::image::min_stride(seed.format, seed.width);
+    const std::uint64_t capacity =
+        seed.capacity ? seed.capacity
+                      : divcam::image::frame_bytes(seed.format, seed.width, seed.height, stride);
+    const auto l = divcam::shm::detail::layout(seed.slots, capacity);
+    divcam_shm_header h{};
+    h.magic = DIVCAM_SHM_MAGIC;
+    h.abi_version = DIVCAM_SHM_ABI_VERSION;
+    h.header_size = DIVCAM_SHM_HEADER_SIZE;
+    h.slot_header_size = DIVCAM_SHM_SLOT_HEADER_SIZE;
+    h.slot_count = seed.slots;
+    h.slot_size = l.slot_size;
+    h.slots_offset = l.slots_offset;
+    h.segment_size = l.segment_size;
+    h.pixel_capacity = capacity;
+    h.fourcc = divcam::image::fourcc(seed.format);
+    h.width = static_cast<std::uint32_t>(seed.width);
+    h.height = static_cast<std::uint32_t>(seed.height);
+    h.stride = static_cast<std::uint32_t>(stride);
+    h.epoch = 1;
+    h.state = DIVCAM_SHM_STATE_LIVE;
+    write_shm_header(dir / (std::string(seed.name) + ".header"), h, l.segment_size);
+    if (seed.format == PixelFormat::GREY) {
+      // The layout sum that wrapped: 2^64 - 255 pixel bytes in one page per slot.
+      divcam_shm_header wrapping = h;
+      wrapping.pixel_capacity = ~std::uint64_t{0} - 254;
+      wrapping.slot_size = 4096;
+      wrapping.segment_size = 4096 + seed.slots * 4096;
+      write_shm_header(dir / "wrapping.header", wrapping, wrapping.segment_size);
+    }
+  }
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -75,7 +132,9 @@ int main(int argc, char** argv) {
   const fs::path root = argv[1];
   fs::create_directories(root / "fuzz_mcap_reader");
   fs::create_directories(root / "fuzz_frame_message");
+  fs::create_directories(root / "fuzz_shm_header");
   write_recordings(root / "fuzz_mcap_reader");
   write_frame_messages(root / "fuzz_frame_message");
+  write_shm_headers(root / "fuzz_shm_header");
   return 0;
 }
