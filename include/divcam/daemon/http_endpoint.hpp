@@ -1,18 +1,25 @@
 // The daemon's HTTP endpoints: /metrics (Prometheus text), /status (JSON) and
-// /snapshot.jpg (the latest undistorted frame). Served on its own thread by cpp-httplib,
-// bound to the configured address (127.0.0.1 by default: nothing is exposed unasked).
+// /snapshot.jpg (the latest undistorted frame), bound to the configured address
+// (127.0.0.1 by default: nothing is exposed unasked).
+//
+// One thread serves every connection with poll(), so a slow or hostile client costs a
+// connection slot and a bounded buffer, never a thread: a request is one GET or HEAD
+// without a body and its head must fit `max_request_bytes` and arrive within
+// `request_timeout`; every response closes the connection. When all slots are taken, a
+// new connection pushes out the oldest one still sending its request, so a scraper gets
+// through a flood of slow clients. The snapshot, which waits for the next frame, is
+// fetched on a second thread, once for all requests waiting for it.
 #pragma once
 
+#include <chrono>
+#include <cstddef>
 #include <cstdint>
 #include <functional>
 #include <memory>
 #include <string>
+#include <string_view>
 #include <thread>
 #include <vector>
-
-namespace httplib {
-class Server;
-}
 
 namespace divcam::daemon {
 
@@ -22,10 +29,26 @@ struct HttpHandlers {
   std::function<std::vector<std::uint8_t>()> snapshot;  // JPEG bytes; empty: no frame yet
 };
 
+// What the endpoint reads of a request head (the bytes up to the empty line): the
+// response status it calls for (200 when it may be served) and the path without the query.
+struct HttpRequest {
+  int status = 400;
+  bool head = false;  // HEAD: the response without its body
+  std::string path;
+};
+HttpRequest parse_http_request(std::string_view head);
+
+struct HttpLimits {
+  std::size_t max_request_bytes = 8192;  // request line and headers
+  std::size_t max_connections = 32;
+  std::chrono::milliseconds request_timeout{2000};   // from accepting to the request's end
+  std::chrono::milliseconds response_timeout{5000};  // from the request's end to the response's
+};
+
 class HttpEndpoint {
  public:
   // Binds at once (port 0 picks a free port) and throws divcam::Error when it cannot.
-  HttpEndpoint(const std::string& address, int port, HttpHandlers handlers);
+  HttpEndpoint(const std::string& address, int port, HttpHandlers handlers, HttpLimits limits = {});
   ~HttpEndpoint();
   HttpEndpoint(const HttpEndpoint&) = delete;
   HttpEndpoint& operator=(const HttpEndpoint&) = delete;
@@ -33,7 +56,8 @@ class HttpEndpoint {
   int port() const { return port_; }
 
  private:
-  std::unique_ptr<httplib::Server> server_;
+  struct Server;
+  std::unique_ptr<Server> server_;
   std::thread thread_;
   int port_ = 0;
 };
