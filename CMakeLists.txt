@@ -91,7 +91,8 @@ if(DIVCAM_FUZZ AND EXISTS ${CMAKE_SOURCE_DIR}/fuzz/CMakeLists.txt)
   add_subdirectory(fuzz)
 endif()
 
-# FHS places: binaries, the service unit (ExecStart pointing at the installed divcamd),
+# FHS places: binaries, the service unit (ExecStart pointing at the installed divcamd), its
+# user (sysusers.d) and config folder (tmpfiles.d),
 # example configs, the consumers' C header and the Python consumer.
 include(GNUInstallDirs)
 install(TARGETS divcam-tool divcamd RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
@@ -99,6 +100,8 @@ file(READ ${CMAKE_SOURCE_DIR}/systemd/divcam@.service unit)
 string(REPLACE "/usr/bin/divcamd" "${CMAKE_INSTALL_FULL_BINDIR}/divcamd" unit "${unit}")
 file(WRITE ${CMAKE_BINARY_DIR}/systemd/divcam@.service "${unit}")
 install(FILES ${CMAKE_BINARY_DIR}/systemd/divcam@.service DESTINATION lib/systemd/system)
+install(FILES systemd/sysusers.d/divcam.conf DESTINATION lib/sysusers.d)
+install(FILES systemd/tmpfiles.d/divcam.conf DESTINATION lib/tmpfiles.d)
 file(GLOB example_configs ${CMAKE_SOURCE_DIR}/config/*.toml)
 install(FILES ${example_configs} DESTINATION ${CMAKE_INSTALL_DOCDIR}/examples)
 install(FILES include/divcam/shm_abi.h DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/divcam)
