@@ -3,6 +3,7 @@
 // close wakes both sides.
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <set>
 #include <thread>
 
@@ -139,14 +140,28 @@ TEST(FrameQueue, CloseReleasesABlockedLosslessProducer) {
   FrameQueue queue(1);
   fill(queue.back(), 1);
   queue.post();
+  std::atomic<bool> returned{false};
   std::thread producer([&] {
     fill(queue.back(), 2);
     queue.post_when_free();  // blocks: frame 1 is never taken
+    returned = true;
   });
   std::this_thread::sleep_for(20ms);
+  EXPECT_FALSE(returned) << "post_when_free must wait while the queue is full";
   queue.close();
-  producer.join();  // returns instead of hanging
-  SUCCEED();
+  const auto deadline = std::chrono::steady_clock::now() + 2s;
+  while (!returned && std::chrono::steady_clock::now() < deadline) std::this_thread::sleep_for(1ms);
+  if (!returned) {
+    ADD_FAILURE() << "close() must release the waiting producer";
+    producer.detach();  // still blocked: joining would hang the test
+    return;
+  }
+  producer.join();
+  // The frame queued before close is still delivered, the one posted after is not.
+  ASSERT_TRUE(queue.take(0ms));
+  EXPECT_EQ(queue.front().info.sequence, 1u);
+  EXPECT_FALSE(queue.take(0ms));
+  EXPECT_TRUE(queue.closed());
 }
 
 }  // namespace

@@ -17,6 +17,7 @@
 #include "divcam/record/recording.hpp"
 #include "divcam/shm/consumer.hpp"
 #include "divcam/shm/producer.hpp"
+#include "notify_socket.hpp"
 
 namespace divcam::daemon {
 namespace {
@@ -195,6 +196,54 @@ TEST_F(NodeTest, AReloadAppliesLiveKeysAndNamesTheOthers) {
   for (const auto& line : sink->last_formatted()) log += line;
   EXPECT_NE(log.find("reload: publish.slots changed; restart divcamd to apply"), std::string::npos) << log;
   EXPECT_NE(log.find("applied calibration.alpha, logging.level"), std::string::npos) << log;
+}
+
+// WATCHDOG=1 comes while frames flow and stops when they stop: a replay paced in real time
+// whose ten frames (a third of a second) are followed by one due ten seconds later, a
+// camera that stalls.
+TEST_F(NodeTest, TheWatchdogIsFedOnlyWhileFramesFlow) {
+  const std::string path = (dir_ / "stall.mcap").string();
+  {
+    const std::vector<std::uint8_t> grey(64 * 48, 128);
+    record::RecordingWriter writer(path);
+    for (int i = 0; i <= 10; ++i) {
+      image::FrameInfo info;
+      info.sequence = static_cast<std::uint64_t>(i);
+      info.timestamp_ns = 1'000'000'000LL + (i < 10 ? i * 33'000'000LL : 10'000'000'000LL);
+      writer.write_frame({image::PixelFormat::GREY, 64, 48, 64, grey}, info);
+    }
+    writer.close();
+  }
+  Config c = replay(path);
+  c.source.real_time = true;
+  c.source.lossless = false;
+  NotifySocket socket(50ms);
+  setenv("WATCHDOG_USEC", "200000", 1);  // pings every 100 ms
+  unsetenv("WATCHDOG_PID");
+  Node node(c);
+  unsetenv("WATCHDOG_USEC");
+  const auto start = std::chrono::steady_clock::now();
+  std::vector<std::chrono::steady_clock::duration> pings;
+  std::chrono::steady_clock::duration last_frame{};
+  std::thread listener([&] {
+    std::uint64_t published = 0;
+    while (std::chrono::steady_clock::now() - start < 1500ms) {
+      if (socket.receive() == "WATCHDOG=1") pings.push_back(std::chrono::steady_clock::now() - start);
+      if (node.metrics().frames_published != published) {
+        published = node.metrics().frames_published;
+        last_frame = std::chrono::steady_clock::now() - start;
+      }
+    }
+    kill(getpid(), SIGTERM);
+  });
+  const NodeSummary summary = node.run();
+  listener.join();
+  EXPECT_EQ(summary.frames_published, 10u);
+  ASSERT_GE(pings.size(), 2u) << "WATCHDOG=1 while the first frames flowed";
+  // One more ping may report the last interval that had frames; none after that.
+  EXPECT_LE(pings.back(), last_frame + 250ms) << "a ping " << std::chrono::duration<double>(pings.back()).count()
+                                               << " s in, frames stopped at "
+                                               << std::chrono::duration<double>(last_frame).count() << " s";
 }
 
 }  // namespace

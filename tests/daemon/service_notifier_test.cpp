@@ -1,46 +1,15 @@
 // The notify protocol on the wire: the test binds $NOTIFY_SOCKET itself, as systemd does.
 #include <gtest/gtest.h>
-#include <sys/socket.h>
-#include <sys/un.h>
 #include <unistd.h>
 
 #include <cstdlib>
 #include <string>
 
 #include "divcam/daemon/service_notifier.hpp"
+#include "notify_socket.hpp"
 
 namespace divcam::daemon {
 namespace {
-
-class NotifySocket {
- public:
-  NotifySocket() {
-    path_ = "/tmp/divcam-notify-" + std::to_string(getpid()) + ".sock";
-    unlink(path_.c_str());
-    fd_ = socket(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC, 0);
-    sockaddr_un addr{};
-    addr.sun_family = AF_UNIX;
-    path_.copy(addr.sun_path, sizeof addr.sun_path - 1);
-    EXPECT_EQ(bind(fd_, reinterpret_cast<sockaddr*>(&addr), sizeof addr), 0);
-    timeval timeout{2, 0};
-    setsockopt(fd_, SOL_SOCKET, SO_RCVTIMEO, &timeout, sizeof timeout);
-    setenv("NOTIFY_SOCKET", path_.c_str(), 1);
-  }
-  ~NotifySocket() {
-    unsetenv("NOTIFY_SOCKET");
-    close(fd_);
-    unlink(path_.c_str());
-  }
-  std::string receive() {
-    char buffer[4096];
-    const ssize_t n = recv(fd_, buffer, sizeof buffer, 0);
-    return n > 0 ? std::string(buffer, static_cast<std::size_t>(n)) : std::string();
-  }
-
- private:
-  std::string path_;
-  int fd_ = -1;
-};
 
 TEST(ServiceNotifier, SendsEachMessageToNotifySocket) {
   NotifySocket socket;
