@@ -95,7 +95,7 @@ void read_publish(TomlTable& t, PublishConfig& c) {
     }
     if (used != v->size() || mode > 0777 || (mode & 0600) != 0600)
       t.fail("mode", "allowed: an octal mode string such as \"0640\" that the owner can read and write");
-    if (mode & 0002) t.fail("mode", "a world-writable segment would let any user corrupt frames");
+    if (mode & 0022) t.fail("mode", "consumers map the segment read-only: no write access for group or others");
     c.mode = static_cast<std::uint32_t>(mode);
   }
 }

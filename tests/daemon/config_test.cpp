@@ -62,7 +62,7 @@ roll_deg = 0.9
 shm_name = "divcam-cam0"
 slots = 8
 group = "video"
-mode = "0660"
+mode = "0600"
 [http]
 port = 9000
 [logging]
@@ -83,7 +83,7 @@ level = "debug"
   EXPECT_EQ(c.rails.track_width, 0.51);
   EXPECT_EQ(c.publish.slots, 8);
   EXPECT_EQ(c.publish.group, "video");
-  EXPECT_EQ(c.publish.mode, 0660u);
+  EXPECT_EQ(c.publish.mode, 0600u);
   EXPECT_EQ(c.http.port, 9000);
   EXPECT_EQ(c.logging.level, "debug");
 }
@@ -114,9 +114,11 @@ TEST(DaemonConfig, OutOfRangeValueSaysWhatIsAllowed) {
   EXPECT_NE(rate.find(":2: key 'rails.max_rate_hz' = -1"), std::string::npos) << rate;
 }
 
-TEST(DaemonConfig, WorldWritableSegmentIsRefused) {
-  const auto e = load_error("[publish]\nmode = \"0666\"\n");
-  EXPECT_NE(e.find("world-writable"), std::string::npos) << e;
+TEST(DaemonConfig, AGroupOrWorldWritableSegmentIsRefused) {
+  for (const char* mode : {"0666", "0660", "0602"}) {
+    const auto e = load_error(std::string("[publish]\nmode = \"") + mode + "\"\n");
+    EXPECT_NE(e.find("no write access for group or others"), std::string::npos) << e;
+  }
   EXPECT_NE(load_error("[publish]\nmode = \"rw\"\n").find("octal"), std::string::npos);
   // The producer writes the segment: the owner needs read and write.
   EXPECT_NE(load_error("[publish]\nmode = \"0440\"\n").find("read and write"), std::string::npos);
