@@ -102,12 +102,6 @@ struct Predecessor {
   divcam_shm_header* header() const { return static_cast<divcam_shm_header*>(mapping.data()); }
 };
 
-std::string mode_text(mode_t mode) {
-  char text[8];
-  std::snprintf(text, sizeof text, "%04o", static_cast<unsigned>(mode & 07777));
-  return text;
-}
-
 // The object in the way of a new segment `object`: replaced only if it is verifiably a
 // divcam segment (magic and ABI version) of this user, writable by nobody else, whose
 // producer is gone. nullopt if it vanished meanwhile; anything else is refused, naming it.
@@ -120,7 +114,7 @@ std::optional<Predecessor> take_over(const std::string& object) {
     struct stat st{};
     const std::string who = stat(("/dev/shm" + object).c_str(), &st) == 0
                                 ? " (owner uid " + std::to_string(st.st_uid) + ", mode " +
-                                      mode_text(st.st_mode) + ")"
+                                      detail::mode_text(st.st_mode) + ")"
                                 : std::string();
     throw Error("shared memory " + object + " exists" + who + " but cannot be opened: " +
                 detail::errno_text(error) + remove_it);
@@ -135,7 +129,7 @@ std::optional<Predecessor> take_over(const std::string& object) {
     refuse("belongs to uid " + std::to_string(st.st_uid) + ", not to this producer's uid " +
            std::to_string(geteuid()));
   if ((st.st_mode & 0022) != 0)
-    refuse("is writable by group or others (mode " + mode_text(st.st_mode) +
+    refuse("is writable by group or others (mode " + detail::mode_text(st.st_mode) +
            "), so it is no segment divcam made");
   const auto size = static_cast<std::uint64_t>(st.st_size);
   if (size < sizeof(divcam_shm_header))

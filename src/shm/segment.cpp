@@ -181,12 +181,14 @@ std::string check_owner(uid_t owner, mode_t mode, std::optional<uid_t> also_trus
            std::to_string(self) + "), root" +
            (also_trusted ? " or the producer uid " + std::to_string(*also_trusted)
                          : std::string(" or a configured producer uid"));
-  if ((mode & 0022) != 0) {
-    char text[8];
-    std::snprintf(text, sizeof text, "%04o", static_cast<unsigned>(mode & 07777));
-    return std::string("others than its owner may write it (mode ") + text + ")";
-  }
+  if ((mode & 0022) != 0) return "others than its owner may write it (mode " + mode_text(mode) + ")";
   return {};
+}
+
+std::string mode_text(mode_t mode) {
+  char text[8];
+  std::snprintf(text, sizeof text, "%04o", static_cast<unsigned>(mode & 07777));
+  return text;
 }
 
 Fd& Fd::operator=(Fd&& o) noexcept {

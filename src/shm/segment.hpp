@@ -88,6 +88,8 @@ void reserve(int fd, std::uint64_t size);
 // Whether a segment's owner and mode can be trusted: owned by this process's effective
 // user, root or `also_trusted`, and writable by its owner only. Empty if so, otherwise why not.
 std::string check_owner(uid_t owner, mode_t mode, std::optional<uid_t> also_trusted);
+// The permission bits of a mode as "0640".
+std::string mode_text(mode_t mode);
 
 // RAII file descriptor and mapping.
 class Fd {
