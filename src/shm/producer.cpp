@@ -325,6 +325,8 @@ void Producer::heartbeat() { detail::store(s_->header().heartbeat_ns, detail::mo
 
 const std::string& Producer::name() const { return s_->name; }
 std::uint64_t Producer::epoch() const { return s_->epoch; }
+int Producer::width() const { return s_->config.width; }
+int Producer::height() const { return s_->config.height; }
 const divcam_shm_header& Producer::header() const { return s_->header(); }
 
 }  // namespace divcam::shm

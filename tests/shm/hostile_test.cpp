@@ -23,9 +23,10 @@ bool put(int fd, std::size_t offset, T value) {
   return pwrite(fd, &value, sizeof value, static_cast<off_t>(offset)) == sizeof value;
 }
 
-// What a group member could do to a segment of mode 0660: rewrite the layout and the head
-// behind the producer's back. The producer keeps publishing into its own layout with its
-// own sequence, and the head it writes out puts the consumers right again.
+// What a group member could do to a segment of mode 0660: rewrite the layout, the frame
+// size and the head behind the producer's back. The producer keeps publishing into its
+// own layout with its own sequence and size, and the head it writes out puts the
+// consumers right again.
 TEST(ShmHostile, WritesIntoTheSegmentDoNotSteerTheProducer) {
   TestSegment segment("steer");
   Producer p = Producer::create(segment.name(), grey_config(3, 64, 8));
@@ -37,11 +38,14 @@ TEST(ShmHostile, WritesIntoTheSegmentDoNotSteerTheProducer) {
     const bool ok = fd >= 0 && put(fd, offsetof(divcam_shm_header, slots_offset), std::uint64_t{1} << 40) &&
                     put(fd, offsetof(divcam_shm_header, slot_count), std::uint32_t{0}) &&
                     put(fd, offsetof(divcam_shm_header, slot_size), std::uint64_t{1} << 50) &&
+                    put(fd, offsetof(divcam_shm_header, width), std::uint32_t{1} << 30) &&
                     put(fd, offsetof(divcam_shm_header, head_sequence), std::uint64_t{1000000000006});
     return ok ? 0 : 1;
   });
   ASSERT_TRUE(exited_with(writer.wait(), 0));
   ASSERT_EQ(p.header().slots_offset, std::uint64_t{1} << 40);  // the writes landed
+  EXPECT_EQ(p.width(), 64);
+  EXPECT_EQ(p.height(), 8);
 
   for (std::uint64_t s = 3; s <= 8; ++s) ASSERT_EQ(publish_pattern(p), s);
   EXPECT_EQ(load_acquire(p.header().head_sequence), 8u);

@@ -80,6 +80,10 @@ class Producer {
 
   const std::string& name() const;
   std::uint64_t epoch() const;
+  // The frame size it was created for, from its own memory: the header below is in the
+  // shared mapping, which others may have written, and is for looking at what consumers see.
+  int width() const;
+  int height() const;
   const divcam_shm_header& header() const;
 
  private:
