@@ -58,6 +58,7 @@ Header = namedtuple("Header", "magic abi_version header_size slot_header_size sl
                     "stride epoch producer_pid state created_realtime_ns")
 Measurement = namedtuple("Measurement", "distance_m sigma_m flags rails_valid rails")
 
+_BYTES_PER_PIXEL = {"GREY": 1, "YUYV": 2, "UYVY": 2, "BGR3": 3, "NV12": 1, "YU12": 1}  # plane 0
 _PROT_READ, _MAP_SHARED, _FUTEX_WAIT = 1, 1, 0
 _SYS_FUTEX = {"x86_64": 202, "aarch64": 98, "riscv64": 98, "armv7l": 240, "i686": 240}
 
@@ -154,6 +155,19 @@ class _Segment:
                 or h.segment_size != self.size):
             raise Error("%s: its layout (%d slots of %d pixel bytes) is inconsistent with the "
                         "object's %d bytes" % (path, h.slot_count, h.pixel_capacity, self.size))
+        # A format this reader does not know is no error; a known one must fit.
+        fmt = struct.pack("<I", h.fourcc).decode("ascii", "replace")
+        if fmt in _BYTES_PER_PIXEL:
+            if not (1 <= h.width <= 65535 and 1 <= h.height <= 65535):
+                raise Error("%s: its frame size %dx%d is outside 1x1 to 65535x65535"
+                            % (path, h.width, h.height))
+            if h.stride < h.width * _BYTES_PER_PIXEL[fmt]:
+                raise Error("%s: its stride %d is less than a row of %d pixels"
+                            % (path, h.stride, h.width))
+            rows = h.height + ((h.height + 1) // 2 if fmt in ("NV12", "YU12") else 0)
+            if rows * h.stride > h.pixel_capacity:
+                raise Error("%s: its %dx%d frames do not fit into its pixel capacity of %d bytes"
+                            % (path, h.width, h.height, h.pixel_capacity))
 
     def read(self, offset, size):
         return ctypes.string_at(self.address + offset, size)

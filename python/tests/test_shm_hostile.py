@@ -108,6 +108,9 @@ class HostileSegments(unittest.TestCase):
              "is inconsistent with the object's"),
             ("offset", crafted(slots_offset=0, segment_size=8192), size, "is inconsistent"),
             ("beyond", crafted(slots=4), size, "is inconsistent with the object's 12288 bytes"),
+            ("frame size", crafted(width=100, height=100, stride=100), size,
+             "its 100x100 frames do not fit into its pixel capacity of 64 bytes"),
+            ("stride", crafted(stride=10), size, "its stride 10 is less than a row of 64 pixels"),
         ]
         for what, header, file_size, message in cases:
             with self.subTest(what):
