@@ -387,6 +387,7 @@ struct Node::Impl {
     const std::shared_ptr<const LensState> current = lens.load();
     if (!current) {
       metrics.drop(DropReason::not_calibrated);
+      if (producer) producer->heartbeat();  // the segment exists from the start: consumers see the node alive
       calibrate_with(grey_of(frame));
       return;
     }
