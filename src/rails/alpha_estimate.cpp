@@ -19,7 +19,11 @@ using Points = std::vector<model::Vec2>;  // one line's points, normalised (Eq. 
 // The lines the search finds at `alpha`, long enough to carry a bend.
 std::vector<Points> find_lines(const cv::Mat& grey, const model::Normalization& normalization, double alpha,
                                const AlphaEstimateOptions& options) {
-  RailMeter meter(normalization, alpha, options.meter);
+  // Of both kinds of ridges only the bright ones: a cab view's dark thin lines are mostly
+  // overhead wires against the sky, and those sag.
+  RailMeterOptions meter_options = options.meter;
+  if (meter_options.ridges.polarity == Polarity::either) meter_options.ridges.polarity = Polarity::bright;
+  RailMeter meter(normalization, alpha, meter_options);
   std::vector<Points> lines;
   for (const Rail& rail : meter.straight_lines(grey)) {
     if (rail.extent_px < options.min_extent_px) continue;

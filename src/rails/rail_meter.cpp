@@ -173,14 +173,22 @@ void RailMeter::measure(const cv::Mat& grey, Measurement& out) {
   assess(selection, out);
 }
 
+void RailMeter::split(const RailFitter& fitter) {
+  for (Points& set : points_) set.ridges.clear();
+  for (const RidgePoint& point : detected_) points_[point.polarity == Polarity::dark].ridges.push_back(point);
+  for (Points& set : points_) fitter.normalize(set.ridges, set.normalized);
+}
+
 std::vector<Rail> RailMeter::all_lines(const cv::Mat& grey) {
-  ridges_.detect(grey, region_mask_, points_);
-  fitter_.normalize(points_, normalized_);
+  ridges_.detect(grey, region_mask_, detected_);
+  split(fitter_);
   std::vector<Rail> found;
-  for (const HoughPeak& peak : hough_.peaks(points_)) {
-    auto rail = fitter_.refine(peak.line, points_, normalized_);
-    if (rail) found.push_back(std::move(*rail));
-  }
+  for (const Points& set : points_)
+    for (const HoughPeak& peak : hough_.peaks(set.ridges))
+      if (auto rail = fitter_.refine(peak.line, set.ridges, set.normalized)) {
+        rail->polarity = set.polarity;
+        found.push_back(std::move(*rail));
+      }
   return keep_distinct(std::move(found), 4.0);
 }
 
@@ -192,31 +200,43 @@ std::vector<Rail> RailMeter::search(const cv::Mat& grey) {
   // again from the points below it alone (a line through it would otherwise take edges of
   // the sky on its far side), from the same seeds and from the fainter lines that meet there.
   const model::Vec2 apex = vanishing->head<2>() / vanishing->z();
-  ground_points_.clear();
-  for (std::size_t i = 0; i < points_.size(); ++i) {
-    const model::Vec3 xi = model::undistort_homogeneous(normalized_[i], alpha_);
-    if (xi.y() / xi.z() > apex.y()) ground_points_.push_back(points_[i]);
-  }
-  fitter_.normalize(ground_points_, ground_normalized_);
-  std::vector<model::Vec3> seeds = lines_through(*vanishing, ground_points_, ground_normalized_, alpha_);
-  for (const Rail& rail : distinct) seeds.push_back(rail.line);
   std::vector<Rail> found;
-  for (const model::Vec3& seed : seeds)
-    if (auto rail = fitter_.refine(seed, ground_points_, ground_normalized_)) found.push_back(std::move(*rail));
+  for (std::size_t k = 0; k < points_.size(); ++k) {
+    const Points& all = points_[k];
+    Points& ground = ground_[k];
+    ground.ridges.clear();
+    for (std::size_t i = 0; i < all.ridges.size(); ++i) {
+      const model::Vec3 xi = model::undistort_homogeneous(all.normalized[i], alpha_);
+      if (xi.y() / xi.z() > apex.y()) ground.ridges.push_back(all.ridges[i]);
+    }
+    fitter_.normalize(ground.ridges, ground.normalized);
+    std::vector<model::Vec3> seeds = lines_through(*vanishing, ground.ridges, ground.normalized, alpha_);
+    for (const Rail& rail : distinct)
+      if (rail.polarity == ground.polarity) seeds.push_back(rail.line);
+    for (const model::Vec3& seed : seeds)
+      if (auto rail = fitter_.refine(seed, ground.ridges, ground.normalized)) {
+        rail->polarity = ground.polarity;
+        found.push_back(std::move(*rail));
+      }
+  }
   return keep_distinct(std::move(found), 2.0);
 }
 
 // Several seeds may refine to the same rail: the best supported arc of those whose points
-// lie within `widths` head widths of each other. Four take the two bright strips of a
-// grooved tram rail for one line (one line's evidence of alpha); two keep apart the two
-// rails of a far track, which converge to within four widths over much of their length.
+// lie within `widths` head widths of each other, a bright one before a dark one (a dark
+// strip beside a polished head is its shadow or its web, not the head the gauge refers
+// to). Four take the two bright strips of a grooved tram rail for one line (one line's
+// evidence of alpha); two keep apart the two rails of a far track, which converge to
+// within four widths over much of their length.
 std::vector<Rail> RailMeter::keep_distinct(std::vector<Rail> found, double widths) const {
-  std::stable_sort(found.begin(), found.end(),
-                   [](const Rail& a, const Rail& b) { return a.points_px.size() > b.points_px.size(); });
+  std::stable_sort(found.begin(), found.end(), [](const Rail& a, const Rail& b) {
+    if (a.polarity != b.polarity) return a.polarity == Polarity::bright;
+    return a.points_px.size() > b.points_px.size();
+  });
   std::vector<Rail> distinct;
   for (Rail& rail : found) {
     const bool duplicate = std::any_of(distinct.begin(), distinct.end(), [&](const Rail& kept) {
-      const double same_rail_px = std::max(2.0 * options_.fit.final_gate_px, widths * std::max(rail.width_px, kept.width_px));
+      const double same_rail_px = std::max(2.0 * options_.fit.final_gate_px, widths * std::min(rail.width_px, kept.width_px));
       return median_gap_px(rail, kept, normalization_, alpha_) < same_rail_px;
     });
     if (!duplicate) distinct.push_back(std::move(rail));
@@ -236,17 +256,20 @@ bool RailMeter::follow(const cv::Mat& grey, std::vector<Rail>& rails) {
   }
   if (!region_mask_.empty())
     for (std::size_t i = 0; i < band_mask_.total(); ++i) band_mask_.data[i] &= region_mask_.data[i];
-  ridges_.detect(grey, band_mask_, points_);
-  tracker_.normalize(points_, normalized_);
+  ridges_.detect(grey, band_mask_, detected_);
+  split(tracker_);
   rails.resize(4);
-  for (std::size_t k = 0; k < 4; ++k)
-    if (!tracker_.refine(tracked_[k].line, points_, normalized_, rails[k]) ||
+  for (std::size_t k = 0; k < 4; ++k) {
+    const Points& set = points_[tracked_[k].polarity == Polarity::dark];
+    if (!tracker_.refine(tracked_[k].line, set.ridges, set.normalized, rails[k]) ||
         static_cast<double>(rails[k].points_px.size()) < kMinTrackedSupport * static_cast<double>(tracked_[k].support))
       return false;
+    rails[k].polarity = set.polarity;
+  }
   return true;
 }
 
-std::uint32_t RailMeter::flags_of(const TrackSelection& selection) const {
+std::uint32_t RailMeter::flags_of(std::span<const Rail> rails, const TrackSelection& selection) const {
   std::uint32_t flags = 0;
   const model::RailDistance& d = selection.distance;
   if (!d.ok()) {
@@ -257,14 +280,21 @@ std::uint32_t RailMeter::flags_of(const TrackSelection& selection) const {
   }
   if (selection.concurrency_deg > options_.selection.max_concurrency_deg) flags |= kNotConcurrent;
   const std::optional<double> roll = roll_prior();
-  if (roll && options_.rails.empty() &&
-      !(selection.gauge_tilt_deg && std::abs(*selection.gauge_tilt_deg - *roll) <= options_.roll_tolerance_deg))
+  if (!roll || !options_.rails.empty()) return flags;
+  if (options_.track_width) {
+    // Both tracks have the camera's track's width: the test find_tracks makes.
+    const auto widths = track_widths(rails, selection, normalization_, alpha_, *roll);
+    const double width = *options_.track_width, tolerance = options_.track_width_tolerance * width;
+    if (!widths || !(std::abs((*widths)[0] - width) <= tolerance && std::abs((*widths)[1] - width) <= tolerance))
+      flags |= kUnequalGauges;
+  } else if (!(selection.gauge_tilt_deg && std::abs(*selection.gauge_tilt_deg - *roll) <= options_.roll_tolerance_deg)) {
     flags |= kUnequalGauges;
+  }
   return flags;
 }
 
-void RailMeter::describe(const TrackSelection& selection, PairMeasurement& pair) const {
-  pair.flags = flags_of(selection);
+void RailMeter::describe(std::span<const Rail> rails, const TrackSelection& selection, PairMeasurement& pair) const {
+  pair.flags = flags_of(rails, selection);
   pair.ok = pair.flags == 0;
   pair.distance_m = selection.distance.distance;
   pair.sigma_m = selection.distance.sigma;
@@ -312,14 +342,31 @@ std::optional<TrackSelection> RailMeter::pick(std::vector<Rail>& candidates, Mea
 
   LayoutPrior prior{roll_prior(), options_.roll_tolerance_deg, std::nullopt, options_.track_width_tolerance};
   if (prior.roll_deg) prior.track_width = options_.track_width;
-  const std::optional<TrackLayout> layout = find_tracks(candidates, normalization_, alpha_, options_.selection, prior);
+  // The bright lines alone first (polished heads), and only where they give no usable pair
+  // with the dark ones too (a rusty track shows no bright head): a dark line beside a
+  // polished head (its shadow, a groove) would otherwise compete with it.
+  const auto bright_end = std::stable_partition(candidates.begin(), candidates.end(),
+                                                [](const Rail& rail) { return rail.polarity == Polarity::bright; });
+  const std::size_t bright = static_cast<std::size_t>(bright_end - candidates.begin());
+  std::optional<TrackLayout> layout;
+  if (bright < candidates.size()) {
+    layout = find_tracks(std::span<const Rail>(candidates.data(), bright), normalization_, alpha_, options_.selection,
+                         prior);
+    if (layout && !std::any_of(layout->pairs.begin(), layout->pairs.end(), [&](const TrackPair& pair) {
+          PairMeasurement p;
+          describe(candidates, pair.selection, p);
+          return p.ok;
+        }))
+      layout.reset();
+  }
+  if (!layout) layout = find_tracks(candidates, normalization_, alpha_, options_.selection, prior);
   if (!layout) return std::nullopt;
   out.reference_track = layout->reference;
   for (const TrackPair& pair : layout->pairs) {
     PairMeasurement& p = out.pairs.emplace_back();
     p.left_track = pair.left;
     p.right_track = pair.right;
-    describe(pair.selection, p);
+    describe(candidates, pair.selection, p);
   }
   std::vector<bool> usable;
   for (const PairMeasurement& pair : out.pairs) usable.push_back(pair.ok);
@@ -350,7 +397,9 @@ void RailMeter::assess(const std::optional<TrackSelection>& selection, Measureme
     }
     // The pair's numbers, and the measurement's the same (a distance only where q gives one).
     PairMeasurement measured;
-    describe(*selection, measured);
+    TrackSelection ordered = *selection;
+    ordered.rails = {0, 1, 2, 3};
+    describe(out.rails, ordered, measured);
     out.ok = measured.ok;
     out.flags = measured.flags;
     out.q = measured.q;
@@ -376,7 +425,7 @@ void RailMeter::assess(const std::optional<TrackSelection>& selection, Measureme
       const auto [low, high] = arc_range(out.rails[k], normalization_, alpha_);
       const std::size_t support =
           out.tracked ? previous[static_cast<std::size_t>(at[k])].support : out.rails[k].points_px.size();
-      tracked_[k] = {out.rails[k].line, low, high, support};
+      tracked_[k] = {out.rails[k].line, low, high, support, out.rails[k].polarity};
     }
     tracking_ = true;
   }

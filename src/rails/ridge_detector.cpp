@@ -71,7 +71,9 @@ void RidgeDetector::detect(const cv::Mat& grey, const cv::Mat& mask, std::vector
   }
   filter(grey);
   find_edgels(mask);
-  pair_edgels(out);
+  out.clear();
+  if (options_.polarity != Polarity::dark) pair_edgels(Polarity::bright, out);
+  if (options_.polarity != Polarity::bright) pair_edgels(Polarity::dark, out);
 }
 
 // Gaussian smoothing and Sobel gradients scaled by 1/8 (cv::GaussianBlur and cv::Sobel
@@ -165,10 +167,9 @@ void RidgeDetector::find_edgels(const cv::Mat& mask) {
 // Walks from each edgel across the strip (along its gradient for a bright strip,
 // against it for a dark one) and pairs it with the first edgel that faces it. An edgel
 // of the same orientation on the way ends the walk: that is a step, not a strip.
-void RidgeDetector::pair_edgels(std::vector<RidgePoint>& out) {
-  out.clear();
+void RidgeDetector::pair_edgels(Polarity polarity, std::vector<RidgePoint>& out) {
   paired_.assign(edgels_.size(), 0);
-  const double sign = options_.polarity == Polarity::bright ? 1.0 : -1.0;
+  const double sign = polarity == Polarity::bright ? 1.0 : -1.0;
   const double step = 0.5;
   for (std::size_t i = 0; i < edgels_.size(); ++i) {
     if (paired_[i]) continue;
@@ -192,7 +193,7 @@ void RidgeDetector::pair_edgels(std::vector<RidgePoint>& out) {
       normal.normalize();
       const double width = std::abs((b.pixel - a.pixel).dot(normal));
       out.push_back({0.5 * (a.pixel + b.pixel), normal, static_cast<float>(width),
-                     std::min(a.magnitude, b.magnitude)});
+                     std::min(a.magnitude, b.magnitude), polarity});
       paired_[i] = paired_[static_cast<std::size_t>(j)] = 1;
       break;
     }

@@ -143,6 +143,47 @@ std::optional<double> lateral(const model::Vec3& line, const model::Vec2& apex, 
   return -(line.head<2>().dot(apex + depth * down) + line.z()) / slope / depth;
 }
 
+// The depth below `apex` (at the roll) of the mean of `points` (scene plane, homogeneous):
+// the row on which lateral() measures.
+double depth_below(const model::Vec2& apex, std::span<const model::Vec3> points, double roll_deg) {
+  model::Vec2 middle = model::Vec2::Zero();
+  for (const model::Vec3& p : points) middle += p.head<2>() / p.z();
+  const double turn = roll_deg * std::numbers::pi / 180.0;
+  // Above it for a camera mounted upside down.
+  return std::max(std::abs((middle / static_cast<double>(points.size()) - apex).dot(model::Vec2(-std::sin(turn), std::cos(turn)))),
+                  1e-9);
+}
+
+// Rails are a gauge apart within a track and at least about 0.7 gauges (2.6 m - 1.5 m)
+// apart between tracks, so of two lines closer than a quarter gauge one is the other's
+// companion (the dark side of a polished head, a guard rail, the groove beside a tram
+// rail's head): it goes from `order` (the lines across, with their positions), the
+// bright one staying, else the better supported. The gauge is the camera's track's width
+// when known, otherwise the spacing of the two lines either side of the camera's line.
+void drop_companions(std::span<const Rail> candidates, const std::vector<double>& position,
+                     std::optional<double> track_width, std::vector<int>& order) {
+  const auto at = [&](int k) { return position[static_cast<std::size_t>(k)]; };
+  double gauge = track_width.value_or(0.0);
+  if (!track_width)
+    for (std::size_t i = 0; i + 1 < order.size(); ++i)
+      if (at(order[i]) <= 0.0 && 0.0 <= at(order[i + 1])) gauge = at(order[i + 1]) - at(order[i]);
+  if (!(gauge > 0.0)) return;
+  const auto stronger = [&](int a, int b) {
+    const Rail &ra = candidates[static_cast<std::size_t>(a)], &rb = candidates[static_cast<std::size_t>(b)];
+    if (ra.polarity != rb.polarity) return ra.polarity == Polarity::bright;
+    return ra.points_px.size() >= rb.points_px.size();
+  };
+  std::vector<int> kept;
+  for (const int k : order) {
+    if (!kept.empty() && at(k) - at(kept.back()) < 0.25 * gauge) {
+      if (stronger(k, kept.back())) kept.back() = k;
+      continue;
+    }
+    kept.push_back(k);
+  }
+  order = std::move(kept);
+}
+
 // Of all pairwise intersections, the one through which the candidates with the most
 // points pass, at least four of them.
 std::optional<model::Vec3> vanishing_point(std::span<const Rail> candidates, const std::vector<model::Vec3>& centroids,
@@ -177,6 +218,28 @@ TrackSelection measure_tracks(std::span<const Rail> rails, const std::array<int,
   for (int k = 0; k < 4; ++k)
     centroids[k] = scene_centroid(rails[static_cast<std::size_t>(chosen[k])], normalization, alpha);
   return measure(rails, chosen, centroids, gauge_m);
+}
+
+std::optional<std::array<double, 2>> track_widths(std::span<const Rail> rails, const TrackSelection& selection,
+                                                  const model::Normalization& normalization, double alpha,
+                                                  double roll_deg) {
+  std::array<model::Vec3, 4> lines, centroids;
+  for (int k = 0; k < 4; ++k) {
+    const Rail& rail = rails[static_cast<std::size_t>(selection.rails[k])];
+    lines[k] = rail.line;
+    centroids[k] = scene_centroid(rail, normalization, alpha);
+  }
+  const auto common = model::cross_ratio_of_concurrent_lines(lines[0], lines[1], lines[2], lines[3]);
+  if (!common || !(std::abs(common->line.z()) > 0.0)) return std::nullopt;
+  const model::Vec2 apex = common->line.head<2>() / common->line.z();
+  const double depth = depth_below(apex, centroids, roll_deg);
+  std::array<double, 4> at;
+  for (int k = 0; k < 4; ++k) {
+    const auto position = lateral(lines[k], apex, roll_deg, depth);
+    if (!position) return std::nullopt;
+    at[k] = *position;
+  }
+  return std::array<double, 2>{at[1] - at[0], at[3] - at[2]};
 }
 
 std::optional<model::Vec3> common_vanishing_point(std::span<const Rail> candidates,
@@ -229,17 +292,10 @@ std::optional<TrackLayout> find_tracks(std::span<const Rail> candidates, const m
   // finite.
   const model::Vec2 apex = vanishing.head<2>() / vanishing.z();
   const double roll = prior.roll_deg.value_or(0.0);
-  model::Vec2 middle = model::Vec2::Zero();
-  int through_count = 0;
+  std::vector<model::Vec3> on_ground;
   for (int k = 0; k < n; ++k)
-    if (through(vanishing, k)) {
-      middle += centroids[static_cast<std::size_t>(k)].head<2>() / centroids[static_cast<std::size_t>(k)].z();
-      ++through_count;
-    }
-  const double turn = roll * std::numbers::pi / 180.0;
-  // That row's depth below the vanishing point (above it for a camera mounted upside down).
-  const double depth =
-      std::max(std::abs((middle / through_count - apex).dot(model::Vec2(-std::sin(turn), std::cos(turn)))), 1e-9);
+    if (through(vanishing, k)) on_ground.push_back(centroids[static_cast<std::size_t>(k)]);
+  const double depth = depth_below(apex, on_ground, roll);
   std::vector<double> position(static_cast<std::size_t>(n), 0.0);
   for (int k = 0; k < n; ++k) {
     const auto at = lateral(candidates[static_cast<std::size_t>(k)].line, apex, roll, depth);
@@ -250,8 +306,12 @@ std::optional<TrackLayout> find_tracks(std::span<const Rail> candidates, const m
   }
   std::sort(layout.concurrent.begin(), layout.concurrent.end(),
             [&](int a, int b) { return position[static_cast<std::size_t>(a)] < position[static_cast<std::size_t>(b)]; });
+  drop_companions(candidates, position, prior.track_width, layout.concurrent);
 
   // Candidate tracks (p, q): positions in `concurrent`, at most one line between them.
+  // With the camera's roll and its track's width known, every track must have that width:
+  // the equal-gauge test of each pair and of the row of tracks.
+  const bool widths_known = prior.roll_deg && prior.track_width;
   const auto& order = layout.concurrent;
   const int m = static_cast<int>(order.size());
   std::vector<Track> tracks;
@@ -279,7 +339,9 @@ std::optional<TrackLayout> find_tracks(std::span<const Rail> candidates, const m
       if (selection.distance.distance < options.min_distance_m || selection.distance.distance > options.max_distance_m)
         continue;
       if (selection.rails != chosen) continue;  // the rails interleave on the vanishing point's transversal
-      if (prior.roll_deg) {
+      if (widths_known) {
+        // Both tracks have the camera's track's width (above): their gauges are equal.
+      } else if (prior.roll_deg) {
         if (!selection.gauge_tilt_deg || std::abs(*selection.gauge_tilt_deg - *prior.roll_deg) > prior.roll_tolerance_deg)
           continue;
       } else if (options.max_roll_deg < 90.0 &&
@@ -355,13 +417,13 @@ std::optional<TrackLayout> find_tracks(std::span<const Rail> candidates, const m
   };
   std::vector<int> left{reference}, right;
   for (int current = reference, next; (next = nearest(current, true)) >= 0; current = next) {
-    if (std::abs(tilt(next, current) - roll_here) > options.max_roll_spread_deg) break;
-    if (current != reference && !same_width(next)) break;
+    if (!widths_known && std::abs(tilt(next, current) - roll_here) > options.max_roll_spread_deg) break;
+    if (!widths_known && current != reference && !same_width(next)) break;
     left.push_back(next);
   }
   for (int current = reference, next; (next = nearest(current, false)) >= 0; current = next) {
-    if (std::abs(tilt(current, next) - roll_here) > options.max_roll_spread_deg) break;
-    if (current != reference && !same_width(next)) break;
+    if (!widths_known && std::abs(tilt(current, next) - roll_here) > options.max_roll_spread_deg) break;
+    if (!widths_known && current != reference && !same_width(next)) break;
     right.push_back(next);
   }
   std::vector<int> chain(left.rbegin(), left.rend());

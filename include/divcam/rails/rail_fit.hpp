@@ -28,6 +28,7 @@ struct Rail {
   double rms_px = 0.0;                 // their distance to the fitted arc
   double extent_px = 0.0;              // length of the arc they cover
   double width_px = 0.0;               // median width of the rail head
+  Polarity polarity = Polarity::bright;  // of the ridge points it was fitted to
   // Neighbouring ridge points share pixels, the blur and the texture, so their residuals
   // are correlated along the rail. The covariances above are those of this many
   // independent points (n / (1 + 2 sum rho_k), see RailFitter::refine), not of all n.

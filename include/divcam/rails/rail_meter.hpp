@@ -71,7 +71,7 @@ struct RailMeterOptions {
   // With roll_deg, the width of the camera's track (Track::width), when known
   // (learn_layout): every track must have it within the relative tolerance.
   std::optional<double> track_width;
-  double track_width_tolerance = 0.1;
+  double track_width_tolerance = 0.15;
   // Hints: search only inside these regions (pixels), and/or take the four rails that
   // pass nearest these positions (exactly four hints, in any order).
   std::vector<cv::Rect> regions;
@@ -148,6 +148,7 @@ class RailMeter {
     model::Vec3 line;
     double low, high;
     std::size_t support;  // ridge points of the rail when a full search last found it
+    Polarity polarity;
   };
   void check_frame(const cv::Mat& grey) const;
   std::vector<Rail> search(const cv::Mat& grey);
@@ -160,9 +161,9 @@ class RailMeter {
   // The rails of the pair to measure, moved from `candidates` into out.rails (the other
   // tracks' into out.other_rails, the pairs into out.pairs), in the order across.
   std::optional<TrackSelection> pick(std::vector<Rail>& candidates, Measurement& out);
-  std::uint32_t flags_of(const TrackSelection& selection) const;
+  std::uint32_t flags_of(std::span<const Rail> rails, const TrackSelection& selection) const;
   // A pair's flags and numbers from its four rails (its track indices left alone).
-  void describe(const TrackSelection& selection, PairMeasurement& pair) const;
+  void describe(std::span<const Rail> rails, const TrackSelection& selection, PairMeasurement& pair) const;
   std::optional<double> roll_prior() const;
 
   model::Normalization normalization_;
@@ -175,10 +176,19 @@ class RailMeter {
   MedianFilter filter_;
   MedianFilter roll_;  // gauge_tilt_deg of the measured frames
   cv::Mat region_mask_, band_mask_;
-  std::vector<RidgePoint> points_;
-  std::vector<model::Vec2> normalized_;
-  std::vector<RidgePoint> ground_points_;  // those below the vanishing point
-  std::vector<model::Vec2> ground_normalized_;
+  // Ridge points of one polarity with their normalised positions: a rail is fitted to
+  // points of one kind (a bright head's dark shadow beside it is another line).
+  struct Points {
+    Polarity polarity;
+    std::vector<RidgePoint> ridges;
+    std::vector<model::Vec2> normalized;
+  };
+  // The detected points by polarity (those ridges_ looks for), all of them and those below
+  // the vanishing point.
+  void split(const RailFitter& fitter);
+  std::vector<RidgePoint> detected_;
+  std::array<Points, 2> points_{Points{Polarity::bright, {}, {}}, Points{Polarity::dark, {}, {}}};
+  std::array<Points, 2> ground_{Points{Polarity::bright, {}, {}}, Points{Polarity::dark, {}, {}}};
   std::vector<cv::Point> polyline_;
   std::array<Tracked, 4> tracked_;  // the four rails of the last good frame, in order
   bool tracking_ = false;

@@ -16,14 +16,16 @@
 
 namespace divcam::rails {
 
-enum class Polarity { bright, dark };
+// Which strips are rail heads: polished heads are brighter than the ballast, rusty heads
+// of a little-used track often darker; `either` finds both kinds (each point says which).
+enum class Polarity { bright, dark, either };
 
 struct RidgeOptions {
   double blur_sigma_px = 1.0;     // Gaussian pre-smoothing
   float min_gradient = 6.0f;      // grey levels per pixel after smoothing
   double max_width_px = 40.0;     // widest rail head the detector pairs edges across
   double min_opposition = 0.85;   // -cos of the angle between the two edge gradients
-  Polarity polarity = Polarity::bright;
+  Polarity polarity = Polarity::either;
 };
 
 struct RidgePoint {
@@ -31,6 +33,7 @@ struct RidgePoint {
   model::Vec2 normal;  // unit normal across the strip (orientation arbitrary)
   float width_px = 0;  // distance between the two edges
   float strength = 0;  // the weaker of the two edge gradients
+  Polarity polarity = Polarity::bright;  // of this strip: bright or dark
 };
 
 class RidgeDetector {
@@ -58,7 +61,7 @@ class RidgeDetector {
   };
   void filter(const cv::Mat& grey);
   void find_edgels(const cv::Mat& mask);
-  void pair_edgels(std::vector<RidgePoint>& out);
+  void pair_edgels(Polarity polarity, std::vector<RidgePoint>& out);
 
   RidgeOptions options_;
   std::vector<float> kernel_;  // the Gaussian's taps 0..radius

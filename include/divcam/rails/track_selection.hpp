@@ -143,6 +143,13 @@ std::optional<model::Vec3> common_vanishing_point(std::span<const Rail> candidat
 std::optional<TrackLayout> find_tracks(std::span<const Rail> candidates, const model::Normalization& normalization,
                                        double alpha, const SelectionOptions& options, const LayoutPrior& prior = {});
 
+// The widths (Track::width) of the selection's two tracks at the camera's roll, on the row
+// through the rails' points; std::nullopt when the four lines do not meet in a finite point.
+// Equal gauges on level ground give both the camera's track's width.
+std::optional<std::array<double, 2>> track_widths(std::span<const Rail> rails, const TrackSelection& selection,
+                                                  const model::Normalization& normalization, double alpha,
+                                                  double roll_deg);
+
 // The four rails `chosen` sorted across the tracks (by where they cross a transversal
 // through their centroid, perpendicular to the direction of the vanishing point) and
 // measured: Eq. 28 with sigma, and their concurrency error.

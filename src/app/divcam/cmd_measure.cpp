@@ -32,7 +32,7 @@ struct MeasureOptions {
   double gauge = rails::SelectionOptions{}.gauge_m;
   bool json = false;
   std::string overlay;
-  std::string polarity = "bright";
+  std::string polarity = "either";
   std::vector<std::string> regions;
   std::vector<std::string> rails;
   double min_distance = rails::SelectionOptions{}.min_distance_m;
@@ -164,10 +164,14 @@ int run_measure(const MeasureOptions& o) {
 
   rails::RailMeterOptions options;
   options.selection.gauge_m = o.gauge;
-  if (o.polarity == "dark")
+  if (o.polarity == "bright")
+    options.ridges.polarity = rails::Polarity::bright;
+  else if (o.polarity == "dark")
     options.ridges.polarity = rails::Polarity::dark;
-  else if (o.polarity != "bright")
-    throw Error("--polarity is 'bright' or 'dark', got '" + o.polarity + "'");
+  else if (o.polarity == "either")
+    options.ridges.polarity = rails::Polarity::either;
+  else
+    throw Error("--polarity is 'bright', 'dark' or 'either', got '" + o.polarity + "'");
   if (const auto pair = rails::parse_pair_choice(o.pair))
     options.pair = *pair;
   else
@@ -302,7 +306,7 @@ const CommandRegistration registration{
       app.add_option("--overlay", o->overlay,
                      "write a picture of what was found (the tracks, the measured pair's arcs, d +- sigma or why "
                      "none): a PNG of the last frame, or with .mp4/.avi/.mkv a video of every frame");
-      app.add_option("--polarity", o->polarity, "rail heads brighter ('bright') or darker ('dark') than their surround");
+      app.add_option("--polarity", o->polarity, "rail heads brighter ('bright') or darker ('dark') than their surround, or look for both ('either': polished and rusty rails)");
       app.add_option("--region", o->regions, "search only in X,Y,W,H (pixels; repeatable)");
       app.add_option("--rail", o->rails, "approximate rail position U,V[;U,V...] (pixels; give all four)");
       app.add_option("--min-distance", o->min_distance, "smallest plausible track distance in metres")
