@@ -13,7 +13,9 @@
 //
 // A new lens (reload, calibration) builds its LUT off the hot path and is swapped in as
 // one immutable LensState between two frames, so no frame is undistorted with half of
-// each.
+// each; a frame of another size has the processing thread rebuild the lens, the segment
+// and the rails stage for it. A frame that fails is dropped and counted
+// (DropReason::processing_error); only source.fail_after_s of failing frames stop the node.
 #pragma once
 
 #include <atomic>
