@@ -391,8 +391,7 @@ struct Node::Impl {
       calibrate_with(grey_of(frame));
       return;
     }
-    if (!producer || current->map->width() != static_cast<int>(producer->header().width) ||
-        current->map->height() != static_cast<int>(producer->header().height))
+    if (!producer || current->map->width() != producer->width() || current->map->height() != producer->height())
       open_producer(current->map->width(), current->map->height());
 
     const auto t0 = Clock::now();
@@ -451,8 +450,7 @@ struct Node::Impl {
   void offer_snapshot(const shm::SlotWriter& slot, image::PixelFormat format) {
     std::lock_guard lock(snapshot_mutex);
     if (!snapshot_wanted) return;
-    const auto& h = producer->header();
-    const image::FrameView view{format, static_cast<int>(h.width), static_cast<int>(h.height), slot.stride,
+    const image::FrameView view{format, producer->width(), producer->height(), slot.stride,
                                 {slot.pixels, slot.capacity}};
     cv::Mat bgr;
     image::to_bgr(view, bgr);
