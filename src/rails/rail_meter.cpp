@@ -451,6 +451,30 @@ std::optional<double> mode(std::vector<double> values, Window window) {
   return values[best_first + best_count / 2];
 }
 
+// The roll inside the most of the intervals, the middle of the first stretch where they
+// overlap most; std::nullopt if there are none.
+std::optional<double> densest_roll(const std::vector<TrackLayout::Roll>& rolls) {
+  if (rolls.empty()) return std::nullopt;
+  std::vector<std::pair<double, int>> ends;  // (roll, +1 opening / -1 closing), openings first at a tie
+  for (const TrackLayout::Roll& roll : rolls) {
+    ends.emplace_back(roll.deg - roll.half_width_deg, 1);
+    ends.emplace_back(roll.deg + roll.half_width_deg, -1);
+  }
+  std::sort(ends.begin(), ends.end(), [](const auto& a, const auto& b) {
+    return a.first != b.first ? a.first < b.first : a.second > b.second;
+  });
+  int inside = 0, most = 0;
+  double best = 0.0;
+  for (std::size_t i = 0; i < ends.size(); ++i) {
+    inside += ends[i].second;
+    if (inside > most && i + 1 < ends.size()) {
+      most = inside;
+      best = 0.5 * (ends[i].first + ends[i + 1].first);
+    }
+  }
+  return best;
+}
+
 }  // namespace
 
 LearntLayout learn_layout(std::span<const cv::Mat> frames, const model::Normalization& normalization, double alpha,
@@ -464,29 +488,24 @@ LearntLayout learn_layout(std::span<const cv::Mat> frames, const model::Normaliz
   for (const cv::Mat& frame : frames) lines.push_back(meter.lines(frame));
   LearntLayout learnt;
   // Each pass: the values every frame's layout offers, once at least three frames show two tracks.
-  auto gather = [&](const LayoutPrior& prior, auto values_of) {
-    std::vector<double> values;
+  auto gather = [&]<typename T>(const LayoutPrior& prior, const std::vector<T> TrackLayout::*offered) {
+    std::vector<T> values;
     std::size_t frames_with_tracks = 0;
     for (const std::vector<Rail>& candidates : lines)
       if (const auto layout = find_tracks(candidates, normalization, alpha, selection, prior)) {
-        const std::vector<double>& offered = values_of(*layout);
-        values.insert(values.end(), offered.begin(), offered.end());
+        values.insert(values.end(), ((*layout).*offered).begin(), ((*layout).*offered).end());
         ++frames_with_tracks;
       }
     if (frames_with_tracks < 3) values.clear();
     return values;
   };
-  learnt.roll_deg = mode(gather(LayoutPrior{}, [](const TrackLayout& l) -> const std::vector<double>& {
-                           return l.reference_rolls;
-                         }),
-                         [&](double) { return 2.0 * options.roll_tolerance_deg; });
-  if (!learnt.roll_deg) return learnt;
   LayoutPrior prior;
+  prior.width_tolerance = options.track_width_tolerance;
+  learnt.roll_deg = densest_roll(gather(prior, &TrackLayout::reference_rolls));
+  if (!learnt.roll_deg) return learnt;
   prior.roll_deg = learnt.roll_deg;
   prior.roll_tolerance_deg = options.roll_tolerance_deg;
-  learnt.track_width = mode(gather(prior, [](const TrackLayout& l) -> const std::vector<double>& {
-                              return l.reference_widths;
-                            }),
+  learnt.track_width = mode(gather(prior, &TrackLayout::reference_widths),
                             [&](double width) { return 2.0 * options.track_width_tolerance * width; });
   return learnt;
 }

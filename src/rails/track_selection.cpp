@@ -375,7 +375,16 @@ std::optional<TrackLayout> find_tracks(std::span<const Rail> candidates, const m
   for (int k = 0; k < t; ++k)
     for (const auto& pair : {valid[static_cast<std::size_t>(k * t + reference)],
                              valid[static_cast<std::size_t>(reference * t + k)]})
-      if (pair && pair->gauge_tilt_deg) layout.reference_rolls.push_back(*pair->gauge_tilt_deg);
+      if (pair && pair->gauge_tilt_deg) {
+        // The widths' ratio moves off 1 about linearly with the roll, as fast as the two
+        // tracks lie apart.
+        const double step = 0.5;
+        const auto widths = track_widths(candidates, *pair, normalization, alpha, *pair->gauge_tilt_deg + step);
+        const double change = widths && (*widths)[1] > 0.0 ? std::abs((*widths)[0] / (*widths)[1] - 1.0) / step : 0.0;
+        const double half_width = change > 0.0 ? std::min(prior.width_tolerance / change, options.max_roll_deg)
+                                               : options.max_roll_deg;
+        layout.reference_rolls.push_back({*pair->gauge_tilt_deg, half_width});
+      }
 
   // Outwards from the reference, each side's nearest track with equal gauge. The two
   // beside the reference must imply one roll; beyond them a pair that implies another ends

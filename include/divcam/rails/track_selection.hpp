@@ -105,9 +105,14 @@ struct TrackLayout {
   // both sides: pairs[k].right == pairs[k].left + 1, left to right.
   std::vector<TrackPair> pairs;
   // The roll (gauge_tilt_deg) of every pair of tracks with equal gauges that holds the
-  // reference, chosen or not: over many frames the true pairs pile up at the camera's
-  // roll, the chance ones spread (estimate_roll_deg).
-  std::vector<double> reference_rolls;
+  // reference, chosen or not, with the half-width of the rolls about it at which the two
+  // tracks' widths (Track::width) still agree within the prior's width tolerance: narrow
+  // for tracks far apart, wide for near ones. Over many frames the true pairs' intervals
+  // overlap at the camera's roll, the chance ones spread (learn_layout).
+  struct Roll {
+    double deg = 0.0, half_width_deg = 0.0;
+  };
+  std::vector<Roll> reference_rolls;
   // The widths of the candidate tracks that straddle the camera's line and have a partner:
   // over many frames they pile up at the camera's own track's width.
   std::vector<double> reference_widths;
