@@ -40,7 +40,26 @@ rows = [json.loads(line) for line in open(sys.argv[1])]
 ok = [r for r in rows if r["ok"]]
 print(len(rows), "frames,", len(ok), "with a distance")
 assert len(rows) == 924, "every frame once"
-assert len(ok) >= 300, "a distance in at least 300 frames"
+assert len(ok) >= 462, "a distance in at least half the frames"
+# Truth-free: both tracks of a measured pair are one gauge wide, so on an image row that
+# crosses all four rails their spacings agree (the camera's roll is a tenth of a degree).
+def x_at(points, row):
+    near = sorted(points, key=lambda p: abs(p[1] - row))[:6]
+    if abs(near[0][1] - row) > 15:
+        return None
+    my = sum(p[1] for p in near) / len(near)
+    mx = sum(p[0] for p in near) / len(near)
+    v = sum((p[1] - my) ** 2 for p in near)
+    return mx + (sum((p[1] - my) * (p[0] - mx) for p in near) / v if v else 0.0) * (row - my)
+unequal = 0
+for r in ok:
+    points = [rail["points"] for rail in r["rails"]]
+    row = min(max(p[1] for p in rail) for rail in points) - 5
+    x = [x_at(rail, row) for rail in points]
+    if None not in x and not 0.85 < (x[1] - x[0]) / (x[3] - x[2]) < 1 / 0.85:
+        unequal += 1
+print(unequal, "measured frames whose gauges differ by more than 15 % on one row")
+assert unequal <= 0.03 * len(ok), "the four rails are two tracks of one gauge"
 # Frames 500-599: the ego track and its right neighbour run straight and parallel.
 straight = [r["track_distance_m"] for r in ok if 500 <= r["frame"] < 600]
 assert len(straight) >= 90, f"{len(straight)} of the 100 straight frames measure"
@@ -90,8 +109,13 @@ assert abs(b["v_out"] - (y * f * D + 720 - 1) / 2) < 1e-9, b
 PY
     ;;
   daemon_check_config)
+    # The examples name a recording and a calibration file of a deployment (under
+    # /var/lib/divcam, /etc/divcam), absent here: only that may fail.
     for f in "$src"/config/*.toml; do
-      "$divcamd" --check-config "$f" >"$out" 2>"$err" || fail "example config $f does not validate"
+      if ! "$divcamd" --check-config "$f" >"$out" 2>"$err"; then
+        grep -Eq "key '(source.uri|calibration.file)' = '(file:)?/(var/lib|etc)/divcam/" "$err" ||
+          fail "example config $f does not validate: $(cat "$err")"
+      fi
     done
     bad=$(mktemp --suffix=.toml)
     printf '[rails]\ngauge = 1.5\n' >"$bad"

@@ -6,6 +6,7 @@
 #include <ctime>
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <opencv2/imgcodecs.hpp>
 
 #include "command.hpp"
@@ -24,6 +25,7 @@ struct ShmDumpOptions {
   bool json = false;
   std::string save;
   double timeout_s = 10.0;
+  std::optional<uid_t> producer_uid;
 };
 
 std::int64_t monotonic_ns() {
@@ -99,7 +101,7 @@ int run_shm_dump(const ShmDumpOptions& o) {
                            ? std::chrono::nanoseconds(-1)
                            : std::chrono::nanoseconds(static_cast<std::int64_t>(o.timeout_s * 1e9));
   if (!o.save.empty()) std::filesystem::create_directories(o.save);
-  shm::Consumer consumer = shm::Consumer::attach(o.name, timeout);
+  shm::Consumer consumer = shm::Consumer::attach(o.name, timeout, {.producer_uid = o.producer_uid});
   shm::ReceivedFrame frame;
   for (std::uint64_t n = 0; o.frames == 0 || n < o.frames; ++n) {
     if (!consumer.next(frame, timeout))
@@ -128,6 +130,9 @@ const CommandRegistration registration{
       app.add_option("--timeout", o->timeout_s,
                      "seconds to wait for the segment and for each frame (0: no limit)")
           ->capture_default_str();
+      app.add_option("--producer-uid", o->producer_uid,
+                     "also trust a segment owned by this uid (the user divcamd runs as); always trusted: "
+                     "this user's and root's");
       return [o] { return run_shm_dump(*o); };
     }};
 
