@@ -115,9 +115,9 @@ std::string attach_error(const std::string& name, const ConsumerOptions& options
   return "attached";
 }
 
-// Each header describes slots outside the object, or of no use; the first one is the
-// reviewer's: 2^64 - 255 bytes of pixels wrap the layout sum to one page per slot, and the
-// copy of a frame ran off the mapping (bus error).
+// Each header describes slots outside the object, or of no use; in the first, 2^64 - 255
+// bytes of pixels wrap an unchecked layout sum to one page per slot, so that copying a
+// frame would run off the mapping (bus error).
 TEST(ShmHostile, ConsumersRefuseHeadersThatDoNotDescribeTheirObject) {
   struct Case {
     const char* what;
@@ -153,17 +153,12 @@ TEST(ShmHostile, ConsumersRefuseHeadersThatDoNotDescribeTheirObject) {
   }
 }
 
-// Two slots whose seqlocks stay odd under a head of 5, as a producer that died in the
-// middle of writing leaves them when nothing else would commit: every read, whatever its
-// mode, ends at its deadline, sleeping rather than spinning. Before, reads retried at
-// 100% CPU forever; the child bounds that.
+// Two slots whose seqlocks stay odd under a head of 5: every read, whatever its mode,
+// ends at its deadline, sleeping rather than spinning (a read that retried without looking
+// at its deadline would spin at 100 % CPU; the child bounds that).
 TEST(ShmHostile, AStuckSegmentEndsEveryReadAtItsDeadline) {
   TestSegment segment("stuck");
-  const divcam_shm_header h = crafted_header(2, 64);
-  ASSERT_TRUE(write_segment(segment.name(), h, h.segment_size,
-                            {{offsetof(divcam_shm_header, head_sequence), 5},
-                             {4096, 9},
-                             {4096 + h.slot_size, 11}}));
+  ASSERT_TRUE(write_stuck_segment(segment.name(), 5, 9, 11));
   Child reader([&](const Channel&) {
     Consumer consumer = Consumer::attach(segment.name());
     for (const auto timeout : {0ms, 100ms}) {

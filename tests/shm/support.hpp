@@ -140,6 +140,15 @@ inline bool write_segment(const std::string& name, const divcam_shm_header& head
   return ok;
 }
 
+// A segment of two slots whose seqlocks stay odd (`first`, `second`) under `head`: what a
+// producer that died in the middle of writing leaves when nothing else commits.
+inline bool write_stuck_segment(const std::string& name, std::uint64_t head, std::uint64_t first,
+                                std::uint64_t second) {
+  const divcam_shm_header h = crafted_header(2, 64);
+  return write_segment(name, h, h.segment_size,
+                       {{offsetof(divcam_shm_header, head_sequence), head}, {4096, first}, {4096 + h.slot_size, second}});
+}
+
 // A pipe end that carries 64-bit words.
 class Channel {
  public:

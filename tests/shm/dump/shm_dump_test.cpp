@@ -66,16 +66,12 @@ TEST(ShmDump, ATimeoutIsAnErrorThatSaysWhy) {
   EXPECT_EQ(idle.wait(), 1);
 }
 
-// The reviewer's two reproductions: a segment whose only frames stay half-written made
-// `shm-dump --timeout 1` spin forever, and a pixel capacity of 2^64 - 255 (which wrapped
-// the layout check) made it die of a bus error. Both now end in time with the reason.
+// A segment whose only frames stay half-written, and one whose pixel capacity of
+// 2^64 - 255 wraps a layout sum that is not checked for overflow: `shm-dump --timeout 1`
+// ends in time with the reason for both, rather than spinning or running off the mapping.
 TEST(ShmDump, AStuckOrCraftedSegmentEndsWithAnError) {
   TestSegment stuck("dump-stuck");
-  const divcam_shm_header h = crafted_header(2, 64);
-  ASSERT_TRUE(write_segment(stuck.name(), h, h.segment_size,
-                            {{offsetof(divcam_shm_header, head_sequence), 2},
-                             {4096, 1},
-                             {4096 + h.slot_size, 1}}));
+  ASSERT_TRUE(write_stuck_segment(stuck.name(), 2, 1, 1));
   Command dump({DIVCAM_TOOL, "shm-dump", stuck.name(), "--timeout", "1"}, true);
   const auto start = std::chrono::steady_clock::now();
   EXPECT_EQ(dump.wait_for(10s), 1) << "still running after 10 s";
