@@ -92,6 +92,35 @@ PY
     grep -q "size must be WxH" "$err" || fail "the bad --size message does not say what is allowed"
     [ ! -s "$out" ] || fail "errors must not go to stdout"
     ;;
+  record_limits_and_sigterm)
+    # A limit given must be one (0, negative and non-finite would record forever), and
+    # SIGTERM ends a recording as SIGINT does: the file is complete, summary and footer.
+    dir=$(mktemp -d)
+    for bad in "--frames 0" "--seconds -1" "--seconds nan" "--seconds inf" "--seconds 0"; do
+      # shellcheck disable=SC2086
+      if timeout 10 "$divcam" record synth:rails -o "$dir/bad.mcap" $bad >"$out" 2>"$err"; then fail "record $bad succeeded"; fi
+      grep -qE -- "--(frames|seconds): must be (a whole number of at least 1|a finite number above 0)" "$err" || fail "record $bad: the message does not say what is allowed"
+      [ ! -e "$dir/bad.mcap" ] || fail "record $bad created a file"
+    done
+    "$divcam" record synth:rails -o "$dir/r.mcap" --json >"$out" 2>"$err" &
+    pid=$!
+    for _ in $(seq 200); do grep -qE "record: [1-9]" "$err" && break; sleep 0.05; done
+    grep -qE "record: [1-9]" "$err" || { kill -KILL "$pid"; fail "no frame recorded within 10 s"; }
+    kill -TERM "$pid"
+    wait "$pid" || fail "record exited non-zero after SIGTERM"
+    grep -q '"interrupted":true' "$out" || fail "record did not report the interruption"
+    "$divcam" info "$dir/r.mcap" --json >"$out" 2>"$err" || fail "info of the SIGTERMed recording"
+    python3 - "$out" "$dir/r.mcap" <<'PY' || fail "the SIGTERMed recording is not complete"
+import json, sys
+info = json.loads(open(sys.argv[1]).read())
+assert info["indexed"], "read from its summary"
+assert info["problems"] == [], info["problems"]
+assert info["frames"] >= 1, info
+data = open(sys.argv[2], "rb").read()
+assert data.endswith(b"\x89MCAP0\r\n"), "the footer's magic ends the file"
+PY
+    rm -rf "$dir"
+    ;;
   point_maps_through_the_model)
     # Eq. 1 + 3: the pixel at the sensor centre stays; a corner moves outwards for alpha < 0.
     "$divcam" point --alpha -0.25 --size 1280x720 --json 639.5 359.5 0 0 >"$out" 2>"$err" || fail "point"

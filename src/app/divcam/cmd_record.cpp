@@ -2,9 +2,11 @@
 // recording) into an MCAP file, frames exactly as the source delivers them.
 #include <atomic>
 #include <chrono>
+#include <cmath>
 #include <csignal>
 #include <cstdio>
 #include <memory>
+#include <optional>
 
 #include "command.hpp"
 #include "divcam/calib/calibration_file.hpp"
@@ -19,8 +21,8 @@ namespace {
 struct RecordOptions {
   std::string source;
   std::string output;
-  std::uint64_t frames = 0;
-  double seconds = 0.0;
+  std::uint64_t frames = 0;  // 0: until the source ends or SIGINT/SIGTERM
+  double seconds = 0.0;      // 0: no limit
   std::string calibration;
   bool real_time = false;
   bool loop = false;
@@ -69,8 +71,12 @@ int run_record(const RecordOptions& o) {
   writer.write_metadata({std::string(record::kSourceMetadata), source_metadata});
   if (!o.calibration.empty()) writer.write_calibration(calibration_entries(o.calibration));
 
+  // SIGINT (Ctrl-C) and SIGTERM (kill, systemd, a container's stop) both end the
+  // recording at a frame boundary, so the file gets its summary and footer.
   g_interrupted = false;
-  const auto previous = std::signal(SIGINT, [](int) { g_interrupted = true; });
+  const auto on_signal = [](int) { g_interrupted = true; };
+  const auto previous_int = std::signal(SIGINT, on_signal);
+  const auto previous_term = std::signal(SIGTERM, on_signal);
   image::Frame frame;
   std::int64_t first_ns = 0;
   double span_s = 0.0;
@@ -96,7 +102,8 @@ int run_record(const RecordOptions& o) {
       last_progress = now;
     }
   }
-  std::signal(SIGINT, previous);
+  std::signal(SIGINT, previous_int);
+  std::signal(SIGTERM, previous_term);
   writer.close();
   print_progress(writer.frames(), span_s, writer.bytes_written(), true);
 
@@ -125,8 +132,29 @@ const CommandRegistration registration{
                      "synth:rails, v4l2:/dev/video0, libcamera:0, rec.mcap, video.mp4, image.png, 'frames/*.png'")
           ->required();
       app.add_option("-o,--output", o->output, "the MCAP file to write")->required();
-      auto* frames = app.add_option("--frames", o->frames, "stop after N frames");
-      app.add_option("--seconds", o->seconds, "stop after S seconds of capture time")->excludes(frames);
+      // Given explicitly, a limit must be one: 0, a negative or a non-finite count would
+      // otherwise mean "no limit" and record until the disk is full.
+      auto* frames = app.add_option("--frames", o->frames, "stop after N frames (N >= 1)")
+                         ->check(CLI::Validator(
+                             [](std::string& value) -> std::string {
+                               std::uint64_t n = 0;
+                               if (!CLI::detail::lexical_cast(value, n) || n == 0)
+                                 return "must be a whole number of at least 1, got '" + value +
+                                        "' (leave it out to record until the source ends or SIGINT/SIGTERM)";
+                               return {};
+                             },
+                             "N>=1"));
+      app.add_option("--seconds", o->seconds, "stop after S seconds of capture time (S > 0)")
+          ->check(CLI::Validator(
+              [](std::string& value) -> std::string {
+                double s = 0.0;
+                if (!CLI::detail::lexical_cast(value, s) || !std::isfinite(s) || s <= 0.0)
+                  return "must be a finite number above 0, got '" + value +
+                         "' (leave it out to record until the source ends or SIGINT/SIGTERM)";
+                return {};
+              },
+              "S>0"))
+          ->excludes(frames);
       app.add_option("--calibration", o->calibration, "a calibration file to store as metadata")
           ->check(CLI::ExistingFile);
       app.add_flag("--real-time", o->real_time, "replay file sources at their recorded rate");
