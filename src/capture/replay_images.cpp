@@ -9,6 +9,7 @@
 #include "divcam/capture/replay_source.hpp"
 #include "divcam/core/error.hpp"
 #include "divcam/image/convert.hpp"
+#include "divcam/image/decode.hpp"
 
 namespace divcam::capture {
 namespace {
@@ -25,9 +26,14 @@ class ImageReplay final : public ReplaySource {
  protected:
   bool next_frame(image::Frame& out) override {
     for (; index_ < paths_.size(); ++index_) {
-      const cv::Mat decoded = read_8bit(paths_[index_]);
-      if (decoded.empty()) {
-        spdlog::warn("{}: cannot read the image {}; skipped", info().uri, paths_[index_]);
+      // A single image that cannot be read (too large, truncated, corrupt) is an error; in
+      // a sequence the image is skipped, warned about and counted as corrupt.
+      cv::Mat decoded;
+      try {
+        decoded = read_8bit(paths_[index_]);
+      } catch (const Error& e) {
+        if (paths_.size() == 1) throw;
+        spdlog::warn("{}: {}; skipped", info().uri, e.what());
         count_corrupt();
         continue;
       }
@@ -49,10 +55,11 @@ class ImageReplay final : public ReplaySource {
   // sample above 4095 is read as such data. (A full-range image that dark would be black
   // in 8 bits anyway.) Other depths are converted as OpenCV does. ANYCOLOR keeps grey
   // images grey (GREY frames) and gives BGR for the rest.
+  // Throws divcam::Error when the image is refused or does not decode.
   cv::Mat read_8bit(const std::string& path) {
-    cv::Mat image = cv::imread(path, cv::IMREAD_ANYCOLOR | cv::IMREAD_ANYDEPTH);
-    if (image.empty() || image.depth() == CV_8U) return image;
-    if (image.depth() != CV_16U) return cv::imread(path, cv::IMREAD_ANYCOLOR);
+    cv::Mat image = image::read_image(path, cv::IMREAD_ANYCOLOR | cv::IMREAD_ANYDEPTH);
+    if (image.depth() == CV_8U) return image;
+    if (image.depth() != CV_16U) return image::read_image(path, cv::IMREAD_ANYCOLOR);
     double max = 0.0;
     cv::minMaxLoc(image.reshape(1), nullptr, &max);
     const bool low_12_bits = max <= 4095.0;

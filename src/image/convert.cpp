@@ -4,6 +4,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "divcam/core/error.hpp"
+#include "divcam/image/decode.hpp"
 
 namespace divcam::image {
 namespace {
@@ -22,12 +23,10 @@ void check_size(const FrameView& frame) {
                 std::to_string(frame.height) + " needs " + std::to_string(need));
 }
 
+// A truncated JPEG or one declaring more pixels than the limit is refused as corrupt
+// (decode_image), before OpenCV would decode it into a partly grey picture.
 cv::Mat decode_jpeg(const FrameView& frame, int flags) {
-  const cv::Mat buffer(1, static_cast<int>(frame.data.size()), CV_8UC1,
-                       const_cast<std::uint8_t*>(frame.data.data()));
-  cv::Mat decoded = cv::imdecode(buffer, flags);
-  if (decoded.empty()) throw Error("corrupt MJPEG frame: the JPEG does not decode");
-  return decoded;
+  return decode_image(frame.data, flags, "corrupt MJPEG frame");
 }
 
 }  // namespace

@@ -121,6 +121,26 @@ assert data.endswith(b"\x89MCAP0\r\n"), "the footer's magic ends the file"
 PY
     rm -rf "$dir"
     ;;
+  measure_refuses_huge_and_truncated_images)
+    # A 57-byte PNG declaring 20000x20000 is refused before decoding, naming the size and
+    # the limit; a truncated JPEG is an error, not a silent half-grey measurement.
+    dir=$(mktemp -d)
+    python3 - "$dir/huge.png" <<'PY'
+import struct, sys, zlib
+def chunk(kind, data):
+    return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data))
+ihdr = struct.pack(">IIBBBBB", 20000, 20000, 8, 0, 0, 0, 0)
+open(sys.argv[1], "wb").write(b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", ihdr) + chunk(b"IEND", b""))
+PY
+    if "$divcam" measure "$dir/huge.png" --alpha -0.2 >"$out" 2>"$err"; then fail "measure of a 20000x20000 PNG header succeeded"; fi
+    grep -q "declares 20000x20000 = 400000000 pixels, more than the limit of" "$err" || fail "the message names no size and limit"
+    "$divcam" synth rails --alpha -0.2 --size 320x240 -o "$dir/r.jpg" >/dev/null 2>"$err" || fail "synth rails"
+    size=$(stat -c %s "$dir/r.jpg")
+    head -c $((size / 2)) "$dir/r.jpg" >"$dir/cut.jpg"
+    if "$divcam" measure "$dir/cut.jpg" --alpha -0.2 >"$out" 2>"$err"; then fail "a truncated JPEG was measured"; fi
+    grep -q "cut.jpg: the JPEG of $((size / 2)) bytes does not end with EOI (FF D9): truncated" "$err" || fail "the truncation is not named"
+    rm -rf "$dir"
+    ;;
   point_maps_through_the_model)
     # Eq. 1 + 3: the pixel at the sensor centre stays; a corner moves outwards for alpha < 0.
     "$divcam" point --alpha -0.25 --size 1280x720 --json 639.5 359.5 0 0 >"$out" 2>"$err" || fail "point"

@@ -215,6 +215,26 @@ TEST(ReplaySource, ASingleImageIsOneFrameOrLoopsForever) {
   EXPECT_NEAR(static_cast<double>(read[3].info.timestamp_ns), 3 * 1e9 / kImageSequenceFps, 3.0);
 }
 
+// A truncated JPEG is refused, not decoded half grey: in a sequence it is skipped and
+// counted corrupt like an unreadable image, alone it is an error naming it.
+TEST(ReplaySource, ATruncatedJpegIsSkippedInASequenceAndAnErrorAlone) {
+  const auto dir = test::scratch_dir();
+  std::filesystem::create_directories(dir / "frames");
+  for (int i = 0; i < 3; ++i) cv::imwrite((dir / "frames" / ("f" + std::to_string(i) + ".jpg")).string(), gradient(40, 30, 10 * i));
+  const auto cut = dir / "frames" / "f1.jpg";
+  std::filesystem::resize_file(cut, std::filesystem::file_size(cut) / 2);
+  auto source = open_source((dir / "frames").string());
+  EXPECT_EQ(read_all(*source).size(), 2u);
+  EXPECT_EQ(source->stats().corrupt, 1u);
+  try {
+    open_source(cut.string());
+    ADD_FAILURE() << "a single truncated JPEG opened";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("truncated"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("f1.jpg"), std::string::npos) << e.what();
+  }
+}
+
 TEST(ReplaySource, VideosReplayThroughVideoCapture) {
   const auto path = test::scratch_dir() / "clip.avi";
   {

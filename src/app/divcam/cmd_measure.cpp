@@ -15,6 +15,7 @@
 #include "divcam/capture/frame_source.hpp"
 #include "divcam/core/error.hpp"
 #include "divcam/image/convert.hpp"
+#include "divcam/image/decode.hpp"
 #include "divcam/rails/alpha_estimate.hpp"
 #include "divcam/rails/measurement_json.hpp"
 #include "divcam/rails/overlay.hpp"
@@ -53,7 +54,7 @@ class Frames {
  public:
   Frames(const std::string& input, std::uint64_t max_frames) {
     if (std::filesystem::is_regular_file(input) && cv::haveImageReader(input))
-      image_ = cv::imread(input, cv::IMREAD_GRAYSCALE);
+      image_ = image::read_image(input, cv::IMREAD_GRAYSCALE);  // throws when refused or corrupt
     if (image_.empty()) source_ = capture::open_source(input, {.max_frames = max_frames});
   }
   // The next grey frame with its capture time; false at the end of the input.
