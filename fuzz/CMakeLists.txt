@@ -24,9 +24,27 @@ target_link_options(fuzz_shm_header PRIVATE -fsanitize=fuzzer)
 set_target_properties(fuzz_shm_header PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/fuzz)
 list(APPEND DIVCAM_FUZZERS fuzz_shm_header)
 
+# The parsers of files and strings from outside: divcamd's config, the calibration file,
+# board specs with board TOML and Kalibr YAML, live-source URIs, HTTP request heads.
+foreach(pair IN ITEMS fuzz_daemon_config:divcam_daemon fuzz_calibration_file:divcam_calib
+                      fuzz_board_spec:divcam_board fuzz_source_uri:divcam_capture
+                      fuzz_http_request:divcam_daemon)
+  string(REPLACE ":" ";" pair ${pair})
+  list(GET pair 0 fuzzer)
+  list(GET pair 1 library)
+  add_executable(${fuzzer} ${fuzzer}.cpp)
+  target_link_libraries(${fuzzer} PRIVATE ${library})
+  target_compile_options(${fuzzer} PRIVATE -fsanitize=fuzzer)
+  target_link_options(${fuzzer} PRIVATE -fsanitize=fuzzer)
+  set_target_properties(${fuzzer} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/fuzz)
+  list(APPEND DIVCAM_FUZZERS ${fuzzer})
+endforeach()
+
 add_executable(fuzz-seeds seeds.cpp)
-target_link_libraries(fuzz-seeds PRIVATE divcam_record divcam_shm)
+target_link_libraries(fuzz-seeds PRIVATE divcam_record divcam_shm divcam_calib)
 target_include_directories(fuzz-seeds PRIVATE ${PROJECT_SOURCE_DIR}/src/shm)
+# The example configs of config/ seed the config fuzzer.
+target_compile_definitions(fuzz-seeds PRIVATE DIVCAM_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
 set_target_properties(fuzz-seeds PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/fuzz)
 
 add_custom_target(divcam-fuzz DEPENDS ${DIVCAM_FUZZERS} fuzz-seeds)

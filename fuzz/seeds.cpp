@@ -1,12 +1,17 @@
 // fuzz-seeds DIR: writes a small seed corpus for each fuzzer into DIR/<fuzzer>/: valid
 // recordings (several chunks, JSON messages, metadata, an empty one), a truncated one,
-// frame messages of every format, and shared-memory headers (object size, then header).
+// frame messages of every format, shared-memory headers (object size, then header), the
+// example daemon configs, calibration files, board specs, board TOML and Kalibr YAML (a
+// first byte choosing the reader), live-source URIs and HTTP request heads.
 #include <cstddef>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <string_view>
+#include <utility>
 
+#include "divcam/calib/calibration_file.hpp"
 #include "divcam/record/frame_message.hpp"
 #include "divcam/record/recording.hpp"
 #include "segment.hpp"
@@ -122,6 +127,72 @@ void write_shm_headers(const fs::path& dir) {
   }
 }
 
+void write_text(const fs::path& path, std::string_view text) {
+  write_file(path, {reinterpret_cast<const std::uint8_t*>(text.data()), text.size()});
+}
+
+void write_configs(const fs::path& dir) {
+  for (const auto& entry : fs::directory_iterator(DIVCAM_CONFIG_DIR))
+    if (entry.path().extension() == ".toml") fs::copy_file(entry.path(), dir / entry.path().filename());
+  write_text(dir / "small.toml",
+             "[source]\nuri = \"synth:rails?size=64x48\"\nfail_after_s = 2\n[calibration]\nalpha = -0.2\n"
+             "[undistort]\npolicy = \"scale:0.5\"\nenabled = true\n[publish]\nshm_name = \"x\"\nslots = 3\n"
+             "mode = \"0600\"\n[http]\nbind = \"::1\"\nport = 0\n[logging]\nlevel = \"debug\"\n");
+}
+
+void write_calibrations(const fs::path& dir) {
+  divcam::calib::Calibration c;
+  c.alpha = -0.21;
+  c.alpha_sigma = 0.001;
+  c.width = 1280;
+  c.height = 720;
+  c.lines = 40;
+  c.points = 4000;
+  c.frames = 3;
+  c.board = "kalibr:6x6:0.088:0.3";
+  write_text(dir / "division.toml", divcam::calib::format_calibration(c));
+  c.model = divcam::calib::LensModel::iterated2;
+  c.alpha1 = -0.2;
+  c.alpha2 = 0.01;
+  c.center_px = {3.5, -2.0};
+  write_text(dir / "iterated2.toml", divcam::calib::format_calibration(c));
+}
+
+void write_boards(const fs::path& dir) {
+  using namespace std::literals;
+  const std::pair<const char*, std::string_view> seeds[] = {
+      {"spec-kalibr", "\0kalibr:6x6:0.088:0.3"sv},
+      {"spec-tags", "\0tags:4x6:0.08:0.3:tag36h11:10"sv},
+      {"spec-41h12", "\0tags:3x3:0.05:0.8:tagStandard41h12"sv},
+      {"toml-top", "\1style = \"standard\"\nrows = 4\ncols = 6\ntag_size = 0.08\nspacing = 0.3\n"sv},
+      {"toml-board", "\1[board]\nstyle = \"kalibr\"\nrows = 6\ncols = 6\ntag_size = 0.088\nspacing = 0.3\n"
+                     "family = \"tag36h11\"\nfirst_id = 0\n"sv},
+      {"kalibr-yaml", "\2target_type: 'aprilgrid'\ntagCols: 6\ntagRows: 6\ntagSize: 0.088\ntagSpacing: 0.3\n"sv},
+  };
+  for (const auto& [name, text] : seeds) write_text(dir / name, text);
+}
+
+void write_uris(const fs::path& dir) {
+  const std::pair<const char*, std::string_view> seeds[] = {
+      {"v4l2", "v4l2:/dev/video0?format=MJPEG&size=1920x1080&fps=30&buffers=4&ctrl.exposure_absolute=100"},
+      {"by-id", "v4l2:by-id:usb-Cam-video-index0?raw=1"},
+      {"libcamera", "libcamera:0?format=NV12&size=640x480&fps=29.97&ctrl.ExposureTime=10000"},
+      {"bare", "/dev/video2?size=320x240"},
+  };
+  for (const auto& [name, text] : seeds) write_text(dir / name, text);
+}
+
+void write_http_requests(const fs::path& dir) {
+  const std::pair<const char*, std::string_view> seeds[] = {
+      {"metrics", "GET /metrics HTTP/1.1\r\nHost: localhost\r\nAccept: */*\r\n\r\n"},
+      {"head", "HEAD /status?x=1 HTTP/1.0\r\n\r\n"},
+      {"post", "POST /metrics HTTP/1.1\r\nContent-Length: 200000000\r\n\r\n"},
+      {"chunked", "GET /snapshot.jpg HTTP/1.1\r\nTransfer-Encoding: chunked\r\n\r\n"},
+      {"http2", "GET / HTTP/2\r\n\r\n"},
+  };
+  for (const auto& [name, text] : seeds) write_text(dir / name, text);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -136,5 +207,13 @@ int main(int argc, char** argv) {
   write_recordings(root / "fuzz_mcap_reader");
   write_frame_messages(root / "fuzz_frame_message");
   write_shm_headers(root / "fuzz_shm_header");
+  for (const char* fuzzer : {"fuzz_daemon_config", "fuzz_calibration_file", "fuzz_board_spec", "fuzz_source_uri",
+                             "fuzz_http_request"})
+    fs::create_directories(root / fuzzer);
+  write_configs(root / "fuzz_daemon_config");
+  write_calibrations(root / "fuzz_calibration_file");
+  write_boards(root / "fuzz_board_spec");
+  write_uris(root / "fuzz_source_uri");
+  write_http_requests(root / "fuzz_http_request");
   return 0;
 }

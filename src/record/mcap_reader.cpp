@@ -179,6 +179,11 @@ void McapReader::read_summary() {
     return;
   }
   summary_ = std::move(summary);
+  for (const auto& index : summary_->chunk_indexes)
+    if (index.chunk_start_offset >= data_start_ && index.chunk_start_offset < footer_offset)
+      chunk_starts_.push_back(index.chunk_start_offset);
+  std::sort(chunk_starts_.begin(), chunk_starts_.end());
+  chunk_starts_.erase(std::unique(chunk_starts_.begin(), chunk_starts_.end()), chunk_starts_.end());
 }
 
 std::optional<Metadata> McapReader::read_metadata(const MetadataIndex& index) {
@@ -206,65 +211,120 @@ void McapReader::rewind() {
   data_crc_ = header_crc_;
   finished_ = false;
   deferred_problem_.reset();
+  data_crc_valid_ = true;
   chunk_records_ = {};
   chunk_position_ = 0;
 }
 
-bool McapReader::read_record(std::uint8_t& opcode) {
+std::optional<std::uint64_t> McapReader::resync_point(std::uint64_t offset, std::uint64_t length) const {
+  const auto next = std::upper_bound(chunk_starts_.begin(), chunk_starts_.end(), offset);
+  if (next == chunk_starts_.end()) return std::nullopt;
+  const std::uint64_t available = bytes_->size() - offset - codec::kRecordPrefixBytes;
+  const std::uint64_t before_next = *next - offset;
+  if (length > kMaxRecordBytes || length > available || before_next < codec::kRecordPrefixBytes ||
+      length > before_next - codec::kRecordPrefixBytes)
+    return *next;
+  return std::nullopt;
+}
+
+std::string McapReader::resync_message(std::uint8_t opcode, std::uint64_t offset, std::uint64_t length,
+                                       std::uint64_t next) const {
+  return opcode_name(opcode) + " record" + at(offset) + " claims " + std::to_string(length) +
+         " bytes, running past the chunk the summary indexes" + at(next) + ": the length is corrupt; the " +
+         std::to_string(next - offset) + " bytes from " + std::to_string(offset) +
+         " are skipped and reading resumes at that chunk";
+}
+
+void McapReader::check_framing() {
   const std::uint64_t size = bytes_->size();
-  const std::uint64_t remaining = size - position_;
-  record_offset_ = position_;
-  chunk_truncated_ = false;
-  if (remaining == 0) {
-    report(position_, "the file ends" + at(position_) +
-                          " without a Data End record: it is truncated; every complete message before it was read",
-           ReadProblem::Kind::truncated);
-    return false;
-  }
+  std::uint64_t offset = data_start_;
   std::array<std::uint8_t, codec::kRecordPrefixBytes> prefix{};
-  if (remaining < prefix.size()) {
-    report(position_, "the file ends inside a record header" + at(position_) +
-                          ": it is truncated; every complete message before it was read",
-           ReadProblem::Kind::truncated);
-    return false;
+  while (size - offset >= prefix.size()) {
+    bytes_->read(offset, prefix);
+    const std::uint8_t opcode = prefix[0];
+    if (opcode == static_cast<std::uint8_t>(Opcode::data_end) || opcode == static_cast<std::uint8_t>(Opcode::footer))
+      return;
+    const std::uint64_t length = wire::load_le64(prefix.data() + 1);
+    if (const auto next = resync_point(offset, length)) {
+      report(offset, resync_message(opcode, offset, length, *next));
+      offset = *next;
+      continue;
+    }
+    if (length > kMaxRecordBytes || length > size - offset - prefix.size()) {
+      report(offset, opcode_name(opcode) + " record" + at(offset) + " claims " + std::to_string(length) +
+                         " bytes but the file ends after " + std::to_string(size - offset - prefix.size()) +
+                         ": the length is corrupt; a scan stops here");
+      return;
+    }
+    offset += prefix.size() + length;
   }
-  bytes_->read(position_, prefix);
-  opcode = prefix[0];
-  const std::uint64_t length = wire::load_le64(prefix.data() + 1);
-  const std::uint64_t available = remaining - prefix.size();
-  if (length > kMaxRecordBytes) {
-    report(position_, opcode_name(opcode) + " record" + at(position_) + " claims " + std::to_string(length) +
-                          " bytes, more than the " + std::to_string(kMaxRecordBytes) +
-                          " divcam accepts: the length is corrupt; reading stops here");
-    return false;
-  }
-  if (length > available) {
-    const std::string what = opcode_name(opcode) + " record" + at(position_) + " claims " + std::to_string(length) +
-                             " bytes but the file ends after " + std::to_string(available);
-    if (opcode != static_cast<std::uint8_t>(Opcode::chunk)) {
-      report(position_, what + ": the file is truncated (or the length is corrupt); reading stops here",
+}
+
+bool McapReader::read_record(std::uint8_t& opcode) {
+  for (;;) {
+    const std::uint64_t size = bytes_->size();
+    const std::uint64_t remaining = size - position_;
+    record_offset_ = position_;
+    chunk_truncated_ = false;
+    if (remaining == 0) {
+      report(position_, "the file ends" + at(position_) +
+                            " without a Data End record: it is truncated; every complete message before it was read",
              ReadProblem::Kind::truncated);
       return false;
     }
-    // A chunk cut off by the end of the file: its complete records are still usable;
-    // the truncation is reported after them, when the scan ends.
-    deferred_problem_ = ReadProblem{position_, what + ": the file is truncated; the complete messages of "
-                                                      "this chunk were read without a CRC check",
-                                    ReadProblem::Kind::truncated};
-    chunk_truncated_ = true;
-    record_.resize(static_cast<std::size_t>(available));
+    std::array<std::uint8_t, codec::kRecordPrefixBytes> prefix{};
+    if (remaining < prefix.size()) {
+      report(position_, "the file ends inside a record header" + at(position_) +
+                            ": it is truncated; every complete message before it was read",
+             ReadProblem::Kind::truncated);
+      return false;
+    }
+    bytes_->read(position_, prefix);
+    opcode = prefix[0];
+    const std::uint64_t length = wire::load_le64(prefix.data() + 1);
+    const std::uint64_t available = remaining - prefix.size();
+    // A length that runs into a chunk the summary indexes is corrupt: resume at that chunk
+    // instead of losing everything after it. The data section's CRC no longer applies.
+    if (const auto next = resync_point(position_, length)) {
+      report(position_, resync_message(opcode, position_, length, *next));
+      position_ = *next;
+      data_crc_valid_ = false;
+      continue;
+    }
+    if (length > kMaxRecordBytes) {
+      report(position_, opcode_name(opcode) + " record" + at(position_) + " claims " + std::to_string(length) +
+                            " bytes, more than the " + std::to_string(kMaxRecordBytes) +
+                            " divcam accepts: the length is corrupt; reading stops here");
+      return false;
+    }
+    if (length > available) {
+      const std::string what = opcode_name(opcode) + " record" + at(position_) + " claims " + std::to_string(length) +
+                               " bytes but the file ends after " + std::to_string(available);
+      if (opcode != static_cast<std::uint8_t>(Opcode::chunk)) {
+        report(position_, what + ": the file is truncated (or the length is corrupt); reading stops here",
+               ReadProblem::Kind::truncated);
+        return false;
+      }
+      // A chunk cut off by the end of the file: its complete records are still usable;
+      // the truncation is reported after them, when the scan ends.
+      deferred_problem_ = ReadProblem{position_, what + ": the file is truncated; the complete messages of "
+                                                        "this chunk were read without a CRC check",
+                                      ReadProblem::Kind::truncated};
+      chunk_truncated_ = true;
+      record_.resize(static_cast<std::size_t>(available));
+      bytes_->read(position_ + prefix.size(), record_);
+      position_ = size;
+      finished_ = true;
+      return true;
+    }
+    record_.resize(static_cast<std::size_t>(length));
     bytes_->read(position_ + prefix.size(), record_);
-    position_ = size;
-    finished_ = true;
+    crc_before_record_ = data_crc_;
+    data_crc_.update(prefix);
+    data_crc_.update(record_);
+    position_ += prefix.size() + length;
     return true;
   }
-  record_.resize(static_cast<std::size_t>(length));
-  bytes_->read(position_ + prefix.size(), record_);
-  crc_before_record_ = data_crc_;
-  data_crc_.update(prefix);
-  data_crc_.update(record_);
-  position_ += prefix.size() + length;
-  return true;
 }
 
 void McapReader::handle_definition(std::uint8_t opcode, std::span<const std::uint8_t> content) {
@@ -380,7 +440,7 @@ bool McapReader::next(MessageView& out) {
         case Opcode::data_end: {
           wire::Decoder d(record_, "Data End");
           const auto stored = d.u32();
-          if (stored != 0 && stored != crc_before_record_.value())
+          if (stored != 0 && data_crc_valid_ && stored != crc_before_record_.value())
             report(record_offset_, "the data section failed its CRC check (stored " + hex32(stored) + ", computed " +
                                        hex32(crc_before_record_.value()) + "): some bytes before" +
                                        at(record_offset_) + " were changed");

@@ -85,6 +85,7 @@ RecordingInfo inspect_recording(const std::string& path) {
   info.from_summary = reader.summary().has_value() && reader.summary()->statistics.has_value();
   if (info.from_summary) {
     from_summary(reader, info);
+    reader.check_framing();  // what replay, which scans, would skip
   } else {
     from_scan(reader, info);
   }

@@ -2,9 +2,11 @@
 // garbage. The reader must replay every intact frame, name the damage, and never crash.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <random>
 
 #include "divcam/record/recording.hpp"
+#include "divcam/record/recording_info.hpp"
 #include "test_support.hpp"
 
 namespace divcam::record {
@@ -196,6 +198,60 @@ TEST(McapDamage, ADamagedSummaryIsIgnoredAndTheDataStillReplays) {
   ASSERT_FALSE(reader.problems().empty());
   EXPECT_NE(reader.problems().front().message.find("summary section failed its CRC check"), std::string::npos);
   EXPECT_EQ(replay(bytes).frames.size(), f.frames.size());
+}
+
+// A corrupt length in the first record after the Header (the frames' Schema; the
+// channel and the source's Metadata follow before the first chunk) made a scan skip or
+// stop over every chunk: the
+// reader resumes at the first chunk the summary indexes, and `divcam info`, which reads
+// the summary, reports the bytes a replay skips.
+TEST(McapDamage, ACorruptLengthBeforeTheFirstChunkResumesAtTheSummarysChunks) {
+  const auto dir = test::scratch_dir();
+  std::mt19937 rng(56);
+  std::vector<image::Frame> frames;
+  {
+    RecordingOptions options;
+    options.mcap.chunk_size = 1500;
+    RecordingWriter writer((dir / "r.mcap").string(), options);
+    writer.write_metadata({std::string(kSourceMetadata), {{"source.uri", "synth:rails"}}});
+    for (int i = 0; i < 10; ++i) {
+      frames.push_back(test::random_frame(rng, image::PixelFormat::GREY, 32, 20, 0, i, 5'000'000 * i));
+      writer.write_frame(frames.back().view(), frames.back().info);
+    }
+    writer.close();
+  }
+  const auto good = test::read_bytes(dir / "r.mcap");
+  const auto summary = *McapReader(good, "r.mcap").summary();
+  ASSERT_GE(summary.chunk_indexes.size(), 2u);
+  const std::uint64_t first_chunk = summary.chunk_indexes.front().chunk_start_offset;
+  const std::uint64_t at = header_end();
+  ASSERT_LT(at, first_chunk) << "a record lies between the Header and the first chunk";
+  ASSERT_EQ(good[at], 0x03) << "the frames' Schema, which the writer puts before the chunks";
+  EXPECT_TRUE(inspect_recording((dir / "r.mcap").string()).problems.empty());
+  // Past the end of the file; into the first chunk; across every chunk to the summary.
+  for (const std::uint64_t length : {std::uint64_t{1} << 40, first_chunk - at, good.size() - at - 200}) {
+    auto bytes = good;
+    for (int i = 0; i < 8; ++i) bytes[at + 1 + i] = static_cast<std::uint8_t>(length >> (8 * i));
+    const auto r = replay(bytes);
+    ASSERT_EQ(r.frames.size(), frames.size()) << "length " << length;
+    for (std::size_t i = 0; i < frames.size(); ++i) EXPECT_TRUE(test::same_frame(r.frames[i], frames[i]));
+    ASSERT_FALSE(r.problems.empty());
+    const std::string skipped = "the " + std::to_string(first_chunk - at) + " bytes from " + std::to_string(at) +
+                                " are skipped and reading resumes at that chunk";
+    EXPECT_EQ(r.problems.front().offset, at);
+    EXPECT_NE(r.problems.front().message.find(skipped), std::string::npos) << r.problems.front().message;
+    for (const auto& p : r.problems) EXPECT_EQ(p.message.find("data section failed its CRC"), std::string::npos);
+
+    test::write_bytes(dir / "bad.mcap", bytes);
+    const auto info = inspect_recording((dir / "bad.mcap").string());
+    EXPECT_TRUE(info.from_summary);
+    EXPECT_EQ(info.frames, frames.size());
+    // The skip (a length across the Metadata also makes its index point to a bad record).
+    const auto named = std::find_if(info.problems.begin(), info.problems.end(), [&](const ReadProblem& p) {
+      return p.offset == at && p.message.find(skipped) != std::string::npos;
+    });
+    EXPECT_NE(named, info.problems.end()) << "length " << length << ": " << info.problems.size() << " problems";
+  }
 }
 
 }  // namespace

@@ -75,6 +75,12 @@ class McapReader {
   const std::vector<Metadata>& scanned_metadata() const { return scanned_metadata_; }
   const std::vector<ReadProblem>& problems() const { return problems_; }
 
+  // Walks the data section's record headers (not their contents, so it is quick on any
+  // file) and reports what a scan would skip: a record whose length runs into a chunk
+  // the summary indexes (a scan resumes at that chunk) or past the end of the file (a
+  // scan stops there). For a file read from its summary, which a scan does not check.
+  void check_framing();
+
  private:
   void open();
   void read_summary();
@@ -83,6 +89,11 @@ class McapReader {
   bool next_in_chunk(MessageView& out);
   void handle_definition(std::uint8_t opcode, std::span<const std::uint8_t> content);
   void report(std::uint64_t offset, std::string message, ReadProblem::Kind kind = ReadProblem::Kind::corrupt);
+  // The first chunk the summary indexes after `offset` when a record there of `length`
+  // content bytes would run into it or past the file: the length is corrupt.
+  std::optional<std::uint64_t> resync_point(std::uint64_t offset, std::uint64_t length) const;
+  std::string resync_message(std::uint8_t opcode, std::uint64_t offset, std::uint64_t length,
+                             std::uint64_t next) const;
 
   std::unique_ptr<ByteSource> bytes_;
   std::string name_;
@@ -102,6 +113,8 @@ class McapReader {
   Crc32 data_crc_;             // of every byte scanned so far (the Data End CRC)
   Crc32 header_crc_;           // of the magic and the Header, where a rewind restarts
   Crc32 crc_before_record_;    // data_crc_ before the current record
+  bool data_crc_valid_ = true;  // false once a corrupt length made the scan skip bytes
+  std::vector<std::uint64_t> chunk_starts_;  // the summary's chunk offsets, sorted
   bool finished_ = false;
   bool chunk_truncated_ = false;  // the current chunk is cut off by the end of the file
   std::optional<ReadProblem> deferred_problem_;  // reported once the scan ends
