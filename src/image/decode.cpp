@@ -5,6 +5,7 @@
 #include <cstring>
 #include <fstream>
 #include <iterator>
+#include <limits>
 #include <opencv2/imgcodecs.hpp>
 #include <vector>
 
@@ -94,6 +95,8 @@ void check_encoded_image(std::span<const std::uint8_t> bytes, const std::string&
 cv::Mat decode_image(std::span<const std::uint8_t> bytes, int flags, const std::string& what) {
   check_encoded_image(bytes, what);
   if (bytes.empty()) throw Error(what + ": empty, not an image");
+  if (bytes.size() > static_cast<std::size_t>(std::numeric_limits<int>::max()))
+    throw Error(what + ": " + std::to_string(bytes.size()) + " bytes, more than an encoded image may have");
   const cv::Mat buffer(1, static_cast<int>(bytes.size()), CV_8UC1, const_cast<std::uint8_t*>(bytes.data()));
   cv::Mat decoded;
   try {
