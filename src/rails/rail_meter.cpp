@@ -342,24 +342,7 @@ std::optional<TrackSelection> RailMeter::pick(std::vector<Rail>& candidates, Mea
 
   LayoutPrior prior{roll_prior(), options_.roll_tolerance_deg, std::nullopt, options_.track_width_tolerance};
   if (prior.roll_deg) prior.track_width = options_.track_width;
-  // The bright lines alone first (polished heads), and only where they give no usable pair
-  // with the dark ones too (a rusty track shows no bright head): a dark line beside a
-  // polished head (its shadow, a groove) would otherwise compete with it.
-  const auto bright_end = std::stable_partition(candidates.begin(), candidates.end(),
-                                                [](const Rail& rail) { return rail.polarity == Polarity::bright; });
-  const std::size_t bright = static_cast<std::size_t>(bright_end - candidates.begin());
-  std::optional<TrackLayout> layout;
-  if (bright < candidates.size()) {
-    layout = find_tracks(std::span<const Rail>(candidates.data(), bright), normalization_, alpha_, options_.selection,
-                         prior);
-    if (layout && !std::any_of(layout->pairs.begin(), layout->pairs.end(), [&](const TrackPair& pair) {
-          PairMeasurement p;
-          describe(candidates, pair.selection, p);
-          return p.ok;
-        }))
-      layout.reset();
-  }
-  if (!layout) layout = find_tracks(candidates, normalization_, alpha_, options_.selection, prior);
+  const std::optional<TrackLayout> layout = find_tracks(candidates, normalization_, alpha_, options_.selection, prior);
   if (!layout) return std::nullopt;
   out.reference_track = layout->reference;
   for (const TrackPair& pair : layout->pairs) {

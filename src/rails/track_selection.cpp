@@ -159,14 +159,25 @@ double depth_below(const model::Vec2& apex, std::span<const model::Vec3> points,
 // companion (the dark side of a polished head, a guard rail, the groove beside a tram
 // rail's head): it goes from `order` (the lines across, with their positions), the
 // bright one staying, else the better supported. The gauge is the camera's track's width
-// when known, otherwise the spacing of the two lines either side of the camera's line.
+// when known, otherwise the spacing of the two lines either side of the camera's line, for a
+// camera beside the tracks the median spacing of neighbouring lines (the rails of tracks
+// outnumber their companions, and the spacings between tracks are wider).
 void drop_companions(std::span<const Rail> candidates, const std::vector<double>& position,
                      std::optional<double> track_width, std::vector<int>& order) {
   const auto at = [&](int k) { return position[static_cast<std::size_t>(k)]; };
+  if (order.size() < 2) return;
   double gauge = track_width.value_or(0.0);
-  if (!track_width)
-    for (std::size_t i = 0; i + 1 < order.size(); ++i)
-      if (at(order[i]) <= 0.0 && 0.0 <= at(order[i + 1])) gauge = at(order[i + 1]) - at(order[i]);
+  if (!track_width) {
+    std::vector<double> spacings;
+    for (std::size_t i = 0; i + 1 < order.size(); ++i) {
+      spacings.push_back(at(order[i + 1]) - at(order[i]));
+      if (at(order[i]) <= 0.0 && 0.0 <= at(order[i + 1])) gauge = spacings.back();
+    }
+    if (!(gauge > 0.0)) {
+      std::nth_element(spacings.begin(), spacings.begin() + spacings.size() / 2, spacings.end());
+      gauge = spacings[spacings.size() / 2];
+    }
+  }
   if (!(gauge > 0.0)) return;
   const auto stronger = [&](int a, int b) {
     const Rail &ra = candidates[static_cast<std::size_t>(a)], &rb = candidates[static_cast<std::size_t>(b)];

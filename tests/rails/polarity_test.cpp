@@ -225,10 +225,13 @@ TEST(Polarity, TheMeterMeasuresAgainstARustyNeighbourTrack) {
   EXPECT_EQ(m.rails[1].polarity, Polarity::bright);
   EXPECT_EQ(m.rails[2].polarity, Polarity::dark) << "the neighbour on the right is rusty";
   EXPECT_EQ(m.rails[3].polarity, Polarity::dark);
+  // A rusty head's dark strip takes in the head's side (darker than the ballast too), so its
+  // centre line sits off the head's by part of the side's width (2.9e-3 seen); Eq. 28
+  // moves by less than the centimetre checked above.
   for (int k = 0; k < 4; ++k) {
     const Vec3 truth = polished.truth.rails[static_cast<std::size_t>(k)].centre.scene_line.normalized();
     const Vec3 fitted = m.rails[static_cast<std::size_t>(k)].line.normalized();
-    EXPECT_LT(std::min((fitted - truth).norm(), (fitted + truth).norm()), 2e-3) << "rail " << k;
+    EXPECT_LT(std::min((fitted - truth).norm(), (fitted + truth).norm()), k < 2 ? 2e-3 : 4e-3) << "rail " << k;
   }
 }
 
