@@ -1,5 +1,6 @@
 // RailMeter per 1280x720 frame: the full search, and a tracked frame (the stream case the
-// daemon runs at 30 fps, budget 20 ms on one thread).
+// daemon runs at 30 fps, budget 20 ms on one thread), looking for bright rail heads only
+// and for both kinds (the default), in one run so that their ratio is the dark heads' cost.
 #include <benchmark/benchmark.h>
 
 #include <opencv2/core.hpp>
@@ -22,20 +23,24 @@ const cv::Mat& rails_frame() {
   return frame;
 }
 
-void BM_RailsFullSearch(benchmark::State& state) {
+void BM_RailsFullSearch(benchmark::State& state, divcam::rails::Polarity polarity) {
   cv::setNumThreads(1);
   const cv::Mat& frame = rails_frame();
   divcam::rails::RailMeterOptions options;
   options.track = false;
+  options.ridges.polarity = polarity;
   divcam::rails::RailMeter meter(divcam::model::Normalization(frame.cols, frame.rows), kAlpha, options);
   for (auto _ : state) benchmark::DoNotOptimize(meter.measure(frame));
 }
-BENCHMARK(BM_RailsFullSearch)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_RailsFullSearch, bright, divcam::rails::Polarity::bright)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_RailsFullSearch, either, divcam::rails::Polarity::either)->Unit(benchmark::kMillisecond);
 
-void BM_RailsTracked(benchmark::State& state) {
+void BM_RailsTracked(benchmark::State& state, divcam::rails::Polarity polarity) {
   cv::setNumThreads(1);
   const cv::Mat& frame = rails_frame();
-  divcam::rails::RailMeter meter(divcam::model::Normalization(frame.cols, frame.rows), kAlpha);
+  divcam::rails::RailMeterOptions options;
+  options.ridges.polarity = polarity;
+  divcam::rails::RailMeter meter(divcam::model::Normalization(frame.cols, frame.rows), kAlpha, options);
   if (!meter.measure(frame).ok) {
     state.SkipWithError("no measurement on the rendered frame");
     return;
@@ -47,6 +52,7 @@ void BM_RailsTracked(benchmark::State& state) {
     benchmark::DoNotOptimize(m);
   }
 }
-BENCHMARK(BM_RailsTracked)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_RailsTracked, bright, divcam::rails::Polarity::bright)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_RailsTracked, either, divcam::rails::Polarity::either)->Unit(benchmark::kMillisecond);
 
 }  // namespace
