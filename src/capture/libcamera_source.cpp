@@ -180,7 +180,7 @@ class LibcameraSource::Impl {
     for (const auto& [name, value] : options_.controls) {
       const auto& available = camera_->controls();
       const auto found = std::find_if(available.begin(), available.end(),
-                                      [&](const auto& entry) { return entry.first->name() == name; });
+                                      [&name = name](const auto& entry) { return entry.first->name() == name; });
       if (found == available.end()) {
         std::string names;
         for (const auto& entry : available) names += (names.empty() ? "" : ", ") + entry.first->name();

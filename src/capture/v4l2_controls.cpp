@@ -113,7 +113,7 @@ void apply_controls(V4l2Device& device, int fd, const std::map<std::string, std:
   const auto controls = query_controls(device, fd);
   for (const auto& [key, value] : requested) {
     const auto found = std::find_if(controls.begin(), controls.end(),
-                                    [&](const V4l2Control& c) { return c.key == key; });
+                                    [&key = key](const V4l2Control& c) { return c.key == key; });
     if (found == controls.end()) {
       std::string names;
       for (const auto& c : controls) names += (names.empty() ? "" : ", ") + c.key;

@@ -45,8 +45,9 @@ namespace divcam::remap::detail {
 namespace {
 
 // The operations whose intrinsics differ between the instruction sets only by their
-// prefix (_mm256 or _mm512) and the width of the bitwise ones (si256 or si512).
-#define DIVCAM_OP [[gnu::always_inline]] inline
+// prefix (_mm256 or _mm512) and the width of the bitwise ones (si256 or si512). Not every
+// kernel uses every one (clang warns about unused ones).
+#define DIVCAM_OP [[gnu::always_inline, maybe_unused]] inline
 #define DIVCAM_COMMON_OPS(P, SI)                                                          \
   DIVCAM_OP V set8(char v) { return P##_set1_epi8(v); }                                  \
   DIVCAM_OP V set16(short v) { return P##_set1_epi16(v); }                               \

@@ -13,6 +13,8 @@ template <class... Ts>
 struct Overloaded : Ts... {
   using Ts::operator()...;
 };
+template <class... Ts>
+Overloaded(Ts...) -> Overloaded<Ts...>;  // clang 14 has no aggregate deduction
 
 // Eq. 3 restricted to where it is one-to-one: inside C_alpha for alpha < 0, and below the
 // fold |x|^2 = 1/alpha of |x| / (1 + alpha |x|^2) for alpha > 0 (beyond it Eq. 6 returns
