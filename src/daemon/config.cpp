@@ -67,6 +67,7 @@ void read_rails(TomlTable& t, RailsConfig& c) {
   if (auto v = t.number_in("gauge_m", 0.3, 3.0)) c.gauge_m = *v;
   if (auto v = t.number_in("max_rate_hz", 0.0, 1000.0)) c.max_rate_hz = *v;
   if (auto v = t.choice("pair", {"nearest", "left", "right"})) c.pair = *v;
+  if (auto v = t.choice("polarity", {"bright", "dark", "either"})) c.polarity = *v;
   if (auto v = t.number_in("roll_deg", -45.0, 45.0)) c.roll_deg = *v;
   if (auto v = t.number_in("track_width", 1e-6, 100.0)) {
     if (!c.roll_deg) t.fail("track_width", "holds only with the roll it was learnt at: set roll_deg too");
@@ -179,6 +180,7 @@ std::vector<std::pair<std::string, std::string>> key_values(const Config& c) {
   add("rails.enabled", c.rails.enabled);
   add("rails.gauge_m", c.rails.gauge_m);
   add("rails.pair", c.rails.pair);
+  add("rails.polarity", c.rails.polarity);
   add("rails.roll_deg", c.rails.roll_deg);
   add("rails.track_width", c.rails.track_width);
   add("rails.max_rate_hz", c.rails.max_rate_hz);

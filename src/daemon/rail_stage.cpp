@@ -89,6 +89,7 @@ void RailStage::measure(const cv::Mat& grey, const Job& job) {
     rails::RailMeterOptions options;
     options.selection.gauge_m = config_.gauge_m;
     options.pair = rails::parse_pair_choice(config_.pair).value_or(rails::PairChoice::nearest);
+    options.ridges.polarity = rails::parse_polarity(config_.polarity).value_or(rails::Polarity::either);
     options.roll_deg = config_.roll_deg;
     options.track_width = config_.track_width;
     meter_ = std::make_unique<rails::RailMeter>(model::Normalization(width_, height_, job.lens.center_px),

@@ -26,6 +26,13 @@ int reflect(int i, int n) {
 
 }  // namespace
 
+std::optional<Polarity> parse_polarity(std::string_view text) {
+  if (text == "bright") return Polarity::bright;
+  if (text == "dark") return Polarity::dark;
+  if (text == "either") return Polarity::either;
+  return std::nullopt;
+}
+
 RidgeDetector::RidgeDetector(const RidgeOptions& options) : options_(options) {
   if (!(options.blur_sigma_px >= 0.0) || !(options.blur_sigma_px <= 20.0) || !(options.max_width_px >= 1.0) ||
       !(options.max_width_px <= 1000.0) || !(options.min_gradient > 0.0f) ||

@@ -56,6 +56,7 @@ threads = 2
 gauge_m = 1.435
 max_rate_hz = 12.5
 pair = "left"
+polarity = "bright"
 track_width = 0.51
 roll_deg = 0.9
 [publish]
@@ -79,6 +80,7 @@ level = "debug"
   EXPECT_DOUBLE_EQ(c.rails.gauge_m, 1.435);
   EXPECT_DOUBLE_EQ(c.rails.max_rate_hz, 12.5);
   EXPECT_EQ(c.rails.pair, "left");
+  EXPECT_EQ(c.rails.polarity, "bright");
   EXPECT_EQ(c.rails.roll_deg, 0.9);
   EXPECT_EQ(c.rails.track_width, 0.51);
   EXPECT_EQ(c.publish.slots, 8);
@@ -98,6 +100,7 @@ TEST(DaemonConfig, ATrackWidthNeedsItsRoll) {
   EXPECT_NE(e.find("rails.track_width"), std::string::npos) << e;
   EXPECT_NE(e.find("set roll_deg too"), std::string::npos) << e;
   EXPECT_NE(load_error("[rails]\npair = \"middle\"\n").find("rails.pair"), std::string::npos);
+  EXPECT_NE(load_error("[rails]\npolarity = \"grey\"\n").find("rails.polarity"), std::string::npos);
 }
 
 TEST(DaemonConfig, UnknownSectionIsAnError) {

@@ -44,6 +44,7 @@ struct RailsConfig {
   bool enabled = true;
   double gauge_m = 1.5;           // between the detected rail features (Eq. 28)
   std::string pair = "nearest";   // the camera track's neighbour measured: nearest | left | right
+  std::string polarity = "either";  // rail heads looked for: bright | dark | either (polished and rusty)
   // The camera's roll and its track's width (RailMeterOptions::roll_deg, track_width), as
   // `divcam measure --json` learns them from a recording of this camera; without them the
   // stage learns the roll from the frames it measures.

@@ -10,6 +10,8 @@
 #pragma once
 
 #include <opencv2/core.hpp>
+#include <optional>
+#include <string_view>
 #include <vector>
 
 #include "divcam/model/types.hpp"
@@ -19,6 +21,8 @@ namespace divcam::rails {
 // Which strips are rail heads: polished heads are brighter than the ballast, rusty heads
 // of a little-used track often darker; `either` finds both kinds (each point says which).
 enum class Polarity { bright, dark, either };
+// "bright", "dark" or "either"; std::nullopt for anything else.
+std::optional<Polarity> parse_polarity(std::string_view text);
 
 struct RidgeOptions {
   double blur_sigma_px = 1.0;     // Gaussian pre-smoothing

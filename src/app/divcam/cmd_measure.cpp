@@ -165,12 +165,8 @@ int run_measure(const MeasureOptions& o) {
 
   rails::RailMeterOptions options;
   options.selection.gauge_m = o.gauge;
-  if (o.polarity == "bright")
-    options.ridges.polarity = rails::Polarity::bright;
-  else if (o.polarity == "dark")
-    options.ridges.polarity = rails::Polarity::dark;
-  else if (o.polarity == "either")
-    options.ridges.polarity = rails::Polarity::either;
+  if (const auto polarity = rails::parse_polarity(o.polarity))
+    options.ridges.polarity = *polarity;
   else
     throw Error("--polarity is 'bright', 'dark' or 'either', got '" + o.polarity + "'");
   if (const auto pair = rails::parse_pair_choice(o.pair))
