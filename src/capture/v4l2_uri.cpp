@@ -21,6 +21,8 @@ V4l2Options parse_v4l2_uri(const std::string& uri) {
       throw Error("'" + uri + "': V4L2 control values are integers, got ctrl." + name + "=" +
                   std::string(text, end));
     }
+    if (!(value >= -0x1p63 && value < 0x1p63))  // the cast would be undefined
+      throw Error("'" + uri + "': V4L2 control values are 64-bit integers, ctrl." + name + " is out of range");
     options.controls[name] = static_cast<std::int64_t>(value);
   }
   return options;

@@ -56,6 +56,7 @@ TEST(LiveUri, ErrorsNameTheProblem) {
   EXPECT_NE(message(v4l2, "v4l2:/dev/video0?buffers=0").find("buffers must be a whole number from 1 to 32"),
             std::string::npos);
   EXPECT_NE(message(v4l2, "v4l2:/dev/video0?ctrl.gain=1.5").find("integers"), std::string::npos);
+  EXPECT_NE(message(v4l2, "v4l2:/dev/video0?ctrl.gain=1e73").find("ctrl.gain is out of range"), std::string::npos);
   EXPECT_NE(message(v4l2, "v4l2:/dev/video0?gain=1").find("unknown option 'gain'"), std::string::npos);
   EXPECT_NE(message(v4l2, "v4l2:/dev/video0?fps").find("options are key=value"), std::string::npos);
   EXPECT_NE(message(lc, "libcamera:0?fps=abc").find("fps must be a number"), std::string::npos);
