@@ -402,13 +402,29 @@ TEST(V4l2Source, PrefersAFormatDivcamHandles) {
   EXPECT_EQ(source.granted().format, image::PixelFormat::UYVY);
 }
 
+// by-id:NAME names the udev link, which the emulated device knows as an alias of
+// /dev/video0: the source opens that link (re-resolved on every reopen), reports it, and
+// streams the node behind it; a name without a link is refused with the path tried.
 TEST(V4l2Source, OpensByStableId) {
   EmulatedConfig config;
   config.aliases = {"/dev/v4l/by-id/usb-Emulated_Camera-video-index0"};
   auto device = std::make_shared<EmulatedV4l2Device>(config);
   auto options = parse_v4l2_uri("v4l2:by-id:usb-Emulated_Camera-video-index0?fps=1000");
+  EXPECT_EQ(options.path, "/dev/v4l/by-id/usb-Emulated_Camera-video-index0");
   V4l2Source source(options, device);
+  EXPECT_EQ(device->open_handles(), 1u);
+  const SourceInfo info = source.info();
+  EXPECT_EQ(info.uri, "v4l2:/dev/v4l/by-id/usb-Emulated_Camera-video-index0");
+  EXPECT_EQ(info.metadata.at("v4l2.card"), "Emulated Camera");
   read_frame(source);
+
+  auto other = parse_v4l2_uri("v4l2:by-id:usb-Other_Camera-video-index0?fps=1000");
+  try {
+    V4l2Source missing(other, std::make_shared<EmulatedV4l2Device>(config));
+    ADD_FAILURE() << "a stable id without a link opened";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("/dev/v4l/by-id/usb-Other_Camera-video-index0"), std::string::npos) << e.what();
+  }
 }
 
 TEST(ReconnectBackoff, DoublesFromInitialAndNeverExceedsTheCap) {
