@@ -103,10 +103,22 @@ void read_publish(TomlTable& t, PublishConfig& c) {
 
 void read_http(TomlTable& t, HttpConfig& c) {
   if (auto v = t.boolean("enabled")) c.enabled = *v;
+  if (auto v = t.boolean("expose")) c.expose = *v;
   if (auto v = t.string("bind")) {
     unsigned char address[16];
-    if (inet_pton(AF_INET, v->c_str(), address) != 1 && inet_pton(AF_INET6, v->c_str(), address) != 1)
+    bool loopback = false;
+    if (inet_pton(AF_INET, v->c_str(), address) == 1) {
+      loopback = address[0] == 127;
+    } else if (inet_pton(AF_INET6, v->c_str(), address) == 1) {
+      const unsigned char one[16] = {0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 1};
+      loopback = std::equal(address, address + 16, one);
+    } else {
       t.fail("bind", "allowed: a numeric IPv4 or IPv6 address such as 127.0.0.1 or ::1");
+    }
+    // The snapshot shows what the camera sees: beyond this machine only when asked for.
+    if (!loopback && !c.expose)
+      t.fail("bind", "is not a loopback address: set http.expose = true to serve beyond this machine (and allow "
+                     "the address in divcam@.service's IPAddressAllow)");
     c.bind = *v;
   }
   if (auto v = t.integer_in("port", 0, 65535)) c.port = static_cast<int>(*v);
@@ -190,6 +202,7 @@ std::vector<std::pair<std::string, std::string>> key_values(const Config& c) {
   add("publish.mode", c.publish.mode);
   add("http.enabled", c.http.enabled);
   add("http.bind", c.http.bind);
+  add("http.expose", c.http.expose);
   add("http.port", c.http.port);
   add("logging.level", c.logging.level);
   return out;

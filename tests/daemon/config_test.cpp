@@ -153,6 +153,18 @@ TEST(DaemonConfig, BindMustBeANumericAddress) {
   EXPECT_EQ(load_config(write_config("v6", "[http]\nbind = \"::1\"\n")).http.bind, "::1");
 }
 
+TEST(DaemonConfig, ANonLoopbackBindIsAnExplicitOptIn) {
+  for (const char* address : {"0.0.0.0", "192.168.1.20", "::", "::ffff:127.0.0.1"}) {
+    const auto e = load_error(std::string("[http]\nbind = \"") + address + "\"\n");
+    EXPECT_NE(e.find("key 'http.bind'"), std::string::npos) << address << ": " << e;
+    EXPECT_NE(e.find("http.expose = true"), std::string::npos) << address << ": " << e;
+  }
+  EXPECT_EQ(load_config(write_config("lo", "[http]\nbind = \"127.0.0.2\"\n")).http.bind, "127.0.0.2");
+  const Config exposed = load_config(write_config("any", "[http]\nbind = \"0.0.0.0\"\nexpose = true\n"));
+  EXPECT_EQ(exposed.http.bind, "0.0.0.0");
+  EXPECT_TRUE(exposed.http.expose);
+}
+
 TEST(DaemonConfig, ShmNamesAreOnePlainFileName) {
   for (const char* name : {"..", ".", ".hidden", "a b", "x/y", ""})
     EXPECT_NE(load_error(std::string("[publish]\nshm_name = \"") + name + "\"\n").find("key 'publish.shm_name'"),

@@ -64,7 +64,8 @@ struct PublishConfig {
 
 struct HttpConfig {
   bool enabled = true;
-  std::string bind = "127.0.0.1";
+  std::string bind = "127.0.0.1";  // a non-loopback address needs expose = true
+  bool expose = false;
   int port = 8081;
 };
 
