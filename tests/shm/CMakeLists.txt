@@ -34,5 +34,7 @@ add_test(NAME shm_python_numpy
          COMMAND ${DIVCAM_SYSTEM_PYTHON} ${PROJECT_SOURCE_DIR}/python/tests/test_shm_numpy.py -v)
 add_test(NAME shm_python_hostile
          COMMAND ${DIVCAM_SYSTEM_PYTHON} ${PROJECT_SOURCE_DIR}/python/tests/test_shm_hostile.py -v)
-set_tests_properties(shm_python_consumer shm_python_numpy shm_python_hostile PROPERTIES
+add_test(NAME shm_python_header_fuzz
+         COMMAND ${DIVCAM_SYSTEM_PYTHON} ${PROJECT_SOURCE_DIR}/python/tests/test_shm_header_fuzz.py -v)
+set_tests_properties(shm_python_consumer shm_python_numpy shm_python_hostile shm_python_header_fuzz PROPERTIES
   LABELS shm ENVIRONMENT "${python_env}" TIMEOUT 60)
