@@ -1,5 +1,6 @@
 #include "divcam/rails/rail_meter.hpp"
 
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -173,6 +174,25 @@ void RailMeter::measure(const cv::Mat& grey, Measurement& out) {
   assess(selection, out);
 }
 
+void RailMeter::keep_ground(const model::Vec3& vanishing) {
+  // A vanishing point beyond ten sensor radii says nothing about up and down.
+  const bool near = std::abs(vanishing.z()) * 10.0 > vanishing.head<2>().norm();
+  const double horizon = near ? vanishing.y() / vanishing.z() : 0.0;
+  for (std::size_t k = 0; k < points_.size(); ++k) {
+    const Points& all = points_[k];
+    Points& ground = ground_[k];
+    ground.ridges.clear();
+    ground.normalized.clear();
+    for (std::size_t i = 0; i < all.ridges.size(); ++i) {
+      const model::Vec3 xi = model::undistort_homogeneous(all.normalized[i], alpha_);
+      if (!near || xi.y() / xi.z() > horizon) {
+        ground.ridges.push_back(all.ridges[i]);
+        ground.normalized.push_back(all.normalized[i]);
+      }
+    }
+  }
+}
+
 void RailMeter::split(const RailFitter& fitter) {
   for (Points& set : points_) set.ridges.clear();
   for (const RidgePoint& point : detected_) points_[point.polarity == Polarity::dark].ridges.push_back(point);
@@ -199,17 +219,9 @@ std::vector<Rail> RailMeter::search(const cv::Mat& grey) {
   // Rails lie on the ground: once their vanishing point is known, every line is gathered
   // again from the points below it alone (a line through it would otherwise take edges of
   // the sky on its far side), from the same seeds and from the fainter lines that meet there.
-  const model::Vec2 apex = vanishing->head<2>() / vanishing->z();
+  keep_ground(*vanishing);
   std::vector<Rail> found;
-  for (std::size_t k = 0; k < points_.size(); ++k) {
-    const Points& all = points_[k];
-    Points& ground = ground_[k];
-    ground.ridges.clear();
-    for (std::size_t i = 0; i < all.ridges.size(); ++i) {
-      const model::Vec3 xi = model::undistort_homogeneous(all.normalized[i], alpha_);
-      if (xi.y() / xi.z() > apex.y()) ground.ridges.push_back(all.ridges[i]);
-    }
-    fitter_.normalize(ground.ridges, ground.normalized);
+  for (const Points& ground : ground_) {
     std::vector<model::Vec3> seeds = lines_through(*vanishing, ground.ridges, ground.normalized, alpha_);
     for (const Rail& rail : distinct)
       if (rail.polarity == ground.polarity) seeds.push_back(rail.line);
@@ -258,9 +270,12 @@ bool RailMeter::follow(const cv::Mat& grey, std::vector<Rail>& rails) {
     for (std::size_t i = 0; i < band_mask_.total(); ++i) band_mask_.data[i] &= region_mask_.data[i];
   ridges_.detect(grey, band_mask_, detected_);
   split(tracker_);
+  // The bands reach past the ends of the rails' points; beyond the vanishing point they
+  // would take the sky's and the hills' edges along the arcs' continuation.
+  keep_ground(tracked_[0].line.cross(tracked_[3].line));
   rails.resize(4);
   for (std::size_t k = 0; k < 4; ++k) {
-    const Points& set = points_[tracked_[k].polarity == Polarity::dark];
+    const Points& set = ground_[tracked_[k].polarity == Polarity::dark];
     if (!tracker_.refine(tracked_[k].line, set.ridges, set.normalized, rails[k]) ||
         static_cast<double>(rails[k].points_px.size()) < kMinTrackedSupport * static_cast<double>(tracked_[k].support))
       return false;

@@ -186,6 +186,8 @@ class RailMeter {
   // The detected points by polarity (those ridges_ looks for), all of them and those below
   // the vanishing point.
   void split(const RailFitter& fitter);
+  // ground_: those of points_ below the vanishing point (scene plane, homogeneous).
+  void keep_ground(const model::Vec3& vanishing);
   std::vector<RidgePoint> detected_;
   std::array<Points, 2> points_{Points{Polarity::bright, {}, {}}, Points{Polarity::dark, {}, {}}};
   std::array<Points, 2> ground_{Points{Polarity::bright, {}, {}}, Points{Polarity::dark, {}, {}}};
