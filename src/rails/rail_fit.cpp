@@ -117,4 +117,9 @@ bool RailFitter::refine(const model::Vec3& seed, std::span<const RidgePoint> poi
   return true;
 }
 
+bool stronger(const Rail& a, const Rail& b) {
+  if (a.polarity != b.polarity) return a.polarity == Polarity::bright;
+  return a.points_px.size() > b.points_px.size();
+}
+
 }  // namespace divcam::rails

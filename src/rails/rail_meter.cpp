@@ -234,17 +234,12 @@ std::vector<Rail> RailMeter::search(const cv::Mat& grey) {
   return keep_distinct(std::move(found), 2.0);
 }
 
-// Several seeds may refine to the same rail: the best supported arc of those whose points
-// lie within `widths` head widths of each other, a bright one before a dark one (a dark
-// strip beside a polished head is its shadow or its web, not the head the gauge refers
-// to). Four take the two bright strips of a grooved tram rail for one line (one line's
+// Several seeds may refine to the same rail: the stronger arc of those whose points lie
+// within `widths` head widths of each other. Four take the two bright strips of a grooved tram rail for one line (one line's
 // evidence of alpha); two keep apart the two rails of a far track, which converge to
 // within four widths over much of their length.
 std::vector<Rail> RailMeter::keep_distinct(std::vector<Rail> found, double widths) const {
-  std::stable_sort(found.begin(), found.end(), [](const Rail& a, const Rail& b) {
-    if (a.polarity != b.polarity) return a.polarity == Polarity::bright;
-    return a.points_px.size() > b.points_px.size();
-  });
+  std::stable_sort(found.begin(), found.end(), stronger);
   std::vector<Rail> distinct;
   for (Rail& rail : found) {
     const bool duplicate = std::any_of(distinct.begin(), distinct.end(), [&](const Rail& kept) {

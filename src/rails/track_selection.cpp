@@ -157,8 +157,8 @@ double depth_below(const model::Vec2& apex, std::span<const model::Vec3> points,
 // Rails are a gauge apart within a track and at least about 0.7 gauges (2.6 m - 1.5 m)
 // apart between tracks, so of two lines closer than a quarter gauge one is the other's
 // companion (the dark side of a polished head, a guard rail, the groove beside a tram
-// rail's head): it goes from `order` (the lines across, with their positions), the
-// bright one staying, else the better supported. The gauge is the camera's track's width
+// rail's head): the weaker (`stronger`, rail_fit.hpp) goes from `order` (the lines across,
+// with their positions). The gauge is the camera's track's width
 // when known, otherwise the spacing of the two lines either side of the camera's line, for a
 // camera beside the tracks the median spacing of neighbouring lines (the rails of tracks
 // outnumber their companions, and the spacings between tracks are wider).
@@ -179,15 +179,11 @@ void drop_companions(std::span<const Rail> candidates, const std::vector<double>
     }
   }
   if (!(gauge > 0.0)) return;
-  const auto stronger = [&](int a, int b) {
-    const Rail &ra = candidates[static_cast<std::size_t>(a)], &rb = candidates[static_cast<std::size_t>(b)];
-    if (ra.polarity != rb.polarity) return ra.polarity == Polarity::bright;
-    return ra.points_px.size() >= rb.points_px.size();
-  };
   std::vector<int> kept;
   for (const int k : order) {
     if (!kept.empty() && at(k) - at(kept.back()) < 0.25 * gauge) {
-      if (stronger(k, kept.back())) kept.back() = k;
+      if (!stronger(candidates[static_cast<std::size_t>(kept.back())], candidates[static_cast<std::size_t>(k)]))
+        kept.back() = k;
       continue;
     }
     kept.push_back(k);

@@ -35,6 +35,11 @@ struct Rail {
   double effective_points = 0.0;
 };
 
+// Of two lines on one rail, which stays: a bright one before a dark one (a dark strip beside
+// a polished head is its shadow or its web, not the head the gauge refers to), then the
+// one with more points.
+bool stronger(const Rail& a, const Rail& b);
+
 struct RailFitOptions {
   double gate_px = 4.0;          // first gathering band around a candidate arc
   double final_gate_px = 2.0;    // the band the gate shrinks to over the iterations
