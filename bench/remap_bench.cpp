@@ -101,6 +101,14 @@ int cv_conversion(const Format& f) {
   return cv::COLOR_YUV2BGR_YUYV;
 }
 
+// divcam: the fastest kernels of this CPU; divcam_avx2: at most AVX2 (what an AVX2-only
+// CPU runs, measured on any x86-64 with AVX2); divcam_portable: the portable kernels.
+remap::Kernels kernels_of(const std::string& impl) {
+  if (impl == "divcam_avx2") return remap::Kernels::avx2;
+  if (impl == "divcam_portable") return remap::Kernels::portable;
+  return remap::Kernels::fastest;
+}
+
 void run_case(benchmark::State& state, const std::string& impl, const Format& f, int width, int height,
               int threads) {
   cv::setNumThreads(threads);
@@ -115,9 +123,9 @@ void run_case(benchmark::State& state, const std::string& impl, const Format& f,
       benchmark::DoNotOptimize(copy.data);
       benchmark::ClobberMemory();
     }
-  } else if (impl == "divcam") {
+  } else if (impl.starts_with("divcam")) {
     const remap::UndistortMap map(divcam::model::Normalization(width, height), divcam::model::DivisionModel(kAlpha));
-    const remap::RemapOptions options{remap::Interpolation::bilinear, threads, 0};
+    const remap::RemapOptions options{remap::Interpolation::bilinear, threads, 0, kernels_of(impl)};
     const remap::OutputImage target{f.output, {dst.data, dst.step * dst.rows}, dst.step};
     for (auto _ : state) {
       remap::remap(map, view_of(src, f.source), target, options);
@@ -167,7 +175,7 @@ const bool registered = [] {
     const std::string size = std::to_string(w) + "x" + std::to_string(h);
     for (const Format& f : kFormats)
       for (int threads : {1, all}) {
-        for (const std::string impl : {"divcam", "cv_fixed", "cv_float", "memcpy"}) {
+        for (const std::string impl : {"divcam", "divcam_avx2", "divcam_portable", "cv_fixed", "cv_float", "memcpy"}) {
           const std::string name =
               "Remap/" + impl + "/" + f.name + "/" + size + "/threads:" + std::to_string(threads);
           auto* b = benchmark::RegisterBenchmark(name.c_str(),
