@@ -11,6 +11,7 @@
 #include "divcam/image/convert.hpp"
 #include "divcam/model/division.hpp"
 #include "divcam/remap/remap.hpp"
+#include "kernels.hpp"  // src/remap: which kernels a Kernels value selects
 #include "reference.hpp"
 
 namespace divcam::remap {
@@ -438,6 +439,7 @@ TEST(Remap, AcceleratedKernelsAreBitIdenticalToThePortableOnes) {
                                 {bgr, PixelFormat::BGR24, PixelFormat::BGR24},
                                 {yuyv, PixelFormat::YUYV, PixelFormat::YUYV},
                                 {yuyv, PixelFormat::YUYV, PixelFormat::GREY},
+                                {yuyv, PixelFormat::YUYV, PixelFormat::BGR24},
                                 {nv12, PixelFormat::NV12, PixelFormat::NV12}}) {
       if (in == PixelFormat::NV12 && height < 4) continue;  // NV12 needs 4 rows
       const cv::Mat expected = run(map, src, in, out, {Interpolation::bilinear, 1, 17, Kernels::portable});
@@ -448,6 +450,51 @@ TEST(Remap, AcceleratedKernelsAreBitIdenticalToThePortableOnes) {
             << to_string(geometry) << (kernels == Kernels::avx2 ? " (at most AVX2)" : " (fastest)");
       }
     }
+  }
+}
+
+// Every conversion the remap supports, with a source of its format (NV12: 3H/2 rows).
+struct Conversion {
+  PixelFormat in;
+  PixelFormat out;
+  int channels;  // of the source cv::Mat
+};
+constexpr Conversion kConversions[] = {{PixelFormat::GREY, PixelFormat::GREY, 1},   {PixelFormat::BGR24, PixelFormat::BGR24, 3},
+                                       {PixelFormat::YUYV, PixelFormat::YUYV, 2},   {PixelFormat::YUYV, PixelFormat::GREY, 2},
+                                       {PixelFormat::YUYV, PixelFormat::BGR24, 2}, {PixelFormat::NV12, PixelFormat::NV12, 1}};
+
+// Kernels::avx2 must run the AVX2 block kernels wherever the CPU has AVX2, also on an
+// AVX-512 CPU whose `fastest` kernels are others: otherwise the bit-identity tests above
+// would compare the portable kernels with themselves and pass with a wrong AVX2 kernel.
+TEST(Remap, ForcedAvx2RunsTheAvx2KernelsForEveryFormat) {
+#if defined(__x86_64__)
+  if (!__builtin_cpu_supports("avx2")) GTEST_SKIP() << "this CPU has no AVX2";
+  for (const Conversion& c : kConversions) {
+    const bool nv12 = c.in == PixelFormat::NV12;
+    // NV12's luma runs the GREY kernel, its chroma a kernel of its own.
+    EXPECT_NE(detail::accelerated_bilinear(nv12 ? PixelFormat::GREY : c.in, nv12 ? PixelFormat::GREY : c.out, Kernels::avx2),
+              nullptr)
+        << image::name(c.in) << "->" << image::name(c.out);
+  }
+  EXPECT_NE(detail::accelerated_nv12_chroma(Kernels::avx2), nullptr);
+  EXPECT_EQ(detail::accelerated_bilinear(PixelFormat::GREY, PixelFormat::GREY, Kernels::portable), nullptr);
+#else
+  GTEST_SKIP() << "no x86-64 kernels on this architecture";
+#endif
+}
+
+// The benchmark's case (bench/remap_bench.cpp: 1920x1080, alpha -0.25, policy center),
+// where nearly every block takes the block path: each kernel family gives the portable
+// kernels' output bit for bit, for every format.
+TEST(Remap, EveryKernelFamilyIsBitIdenticalAt1080p) {
+  const UndistortMap map(model::Normalization(1920, 1080), model::DivisionModel(-0.25));
+  for (const Conversion& c : kConversions) {
+    const int rows = c.in == PixelFormat::NV12 ? 1080 * 3 / 2 : 1080;
+    const cv::Mat src = test::random_image(1920, rows, c.channels, 500 + static_cast<int>(c.out));
+    const cv::Mat expected = run(map, src, c.in, c.out, {Interpolation::bilinear, 1, 9, Kernels::portable});
+    for (Kernels kernels : {Kernels::fastest, Kernels::avx2})
+      EXPECT_EQ(cv::norm(run(map, src, c.in, c.out, {Interpolation::bilinear, 1, 9, kernels}), expected, cv::NORM_INF), 0)
+          << image::name(c.in) << "->" << image::name(c.out) << (kernels == Kernels::avx2 ? " (at most AVX2)" : " (fastest)");
   }
 }
 
