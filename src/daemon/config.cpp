@@ -9,6 +9,7 @@
 
 #include "divcam/board/board_files.hpp"
 #include "divcam/calib/calibration_file.hpp"
+#include "divcam/calib/lens.hpp"
 #include "divcam/capture/frame_source.hpp"
 #include "divcam/capture/libcamera_source.hpp"
 #include "divcam/capture/v4l2_source.hpp"
@@ -244,10 +245,13 @@ void check_config(const Config& config, const std::string& path) {
     } catch (const Error& e) {
       fail(path, "calibration.file", cal.file, e.what());
     }
-    if (info && (file.width != info->width || file.height != info->height))
-      fail(path, "calibration.file", cal.file,
-           "is for " + std::to_string(file.width) + "x" + std::to_string(file.height) + " frames, the source delivers " +
-               std::to_string(info->width) + "x" + std::to_string(info->height));
+    if (info) {
+      try {
+        calib::lens_of(file, info->width, info->height, "the file");  // the lens divcamd would build
+      } catch (const Error& e) {
+        fail(path, "calibration.file", cal.file, e.what());
+      }
+    }
   }
 
   if (!config.publish.group.empty() && getgrnam(config.publish.group.c_str()) == nullptr)

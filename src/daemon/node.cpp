@@ -16,6 +16,7 @@
 #include "divcam/board/board_files.hpp"
 #include "divcam/calib/board_calibrator.hpp"
 #include "divcam/calib/calibration_file.hpp"
+#include "divcam/calib/lens.hpp"
 #include "divcam/calib/tag_detector.hpp"
 #include "divcam/capture/frame_source.hpp"
 #include "divcam/core/error.hpp"
@@ -24,7 +25,6 @@
 #include "divcam/daemon/rail_stage.hpp"
 #include "divcam/daemon/service_notifier.hpp"
 #include "divcam/image/convert.hpp"
-#include "divcam/model/division.hpp"
 #include "divcam/remap/remap.hpp"
 #include "divcam/shm/producer.hpp"
 
@@ -56,35 +56,30 @@ std::optional<double> metadata_number(const capture::SourceInfo& info, const std
 // The lens the processing thread uses for one frame: immutable once published.
 struct LensState {
   std::uint64_t generation = 0;  // RailLens::generation
-  double alpha = 0.0;
-  double alpha_sigma = 0.0;
-  model::Vec2 center_px = model::Vec2::Zero();
+  calib::Calibration calibration;  // the lens (model, alpha, centre) for the map's source size
   std::string policy;  // [undistort] policy the map was built for
   // The LUT frames of the map's source size are published through: with [undistort]
   // enabled = false the identity (alpha 0), so the frames go out as they came.
   std::shared_ptr<const remap::UndistortMap> map;
+
+  double alpha() const { return calibration.alpha; }
 };
 
-std::shared_ptr<LensState> make_lens(int width, int height, double alpha, double alpha_sigma,
-                                     const model::Vec2& center_px, const std::string& policy, bool undistort) {
+// The lens of `calibration` for frames of `width` x `height` (calib::lens_of, which
+// refuses a calibration for another size, naming it by `what`).
+std::shared_ptr<LensState> make_lens(const calib::Calibration& calibration, int width, int height,
+                                     const std::string& policy, bool undistort,
+                                     std::string_view what = "the calibration") {
   auto lens = std::make_shared<LensState>();
-  lens->alpha = alpha;
-  lens->alpha_sigma = alpha_sigma;
-  lens->center_px = center_px;
+  lens->calibration = calibration;
   lens->policy = policy;
-  lens->map = std::make_shared<const remap::UndistortMap>(
-      model::Normalization(width, height, center_px), model::DivisionModel(undistort ? alpha : 0.0),
-      remap::parse_output_geometry(undistort ? policy : "center"));
+  calib::Calibration identity = calibration;
+  identity.model = calib::LensModel::division;
+  identity.alpha = 0.0;
+  const calib::Lens l = calib::lens_of(undistort ? calibration : identity, width, height, what);
+  lens->map = std::make_shared<const remap::UndistortMap>(l.normalization, l.radial,
+                                                          remap::parse_output_geometry(undistort ? policy : "center"));
   return lens;
-}
-
-// `lens` for frames of another size (a reconnected camera granted another mode): alpha is
-// relative to the frame diagonal, the centre's offset scales with the frame.
-std::shared_ptr<LensState> resized(const LensState& lens, int width, int height, bool undistort) {
-  const model::Vec2 scale(static_cast<double>(width) / lens.map->source_width(),
-                          static_cast<double>(height) / lens.map->source_height());
-  return make_lens(width, height, lens.alpha, lens.alpha_sigma, lens.center_px.cwiseProduct(scale), lens.policy,
-                   undistort);
 }
 
 std::string joined(const std::vector<std::string>& items) {
@@ -170,16 +165,11 @@ struct Node::Impl {
     const auto& cal = c.calibration;
     const bool undistort = config.undistort.enabled;  // a restart-only key
     if (cal.alpha)
-      return make_lens(info.width, info.height, *cal.alpha, 0.0, model::Vec2::Zero(), c.undistort.policy, undistort);
-    if (!cal.file.empty()) {
-      const calib::Calibration file = calib::read_calibration(cal.file);
-      if (file.width != info.width || file.height != info.height)
-        throw Error("calibration " + cal.file + " is for " + std::to_string(file.width) + "x" +
-                    std::to_string(file.height) + " frames, the source " + info.uri + " delivers " +
-                    std::to_string(info.width) + "x" + std::to_string(info.height));
-      return make_lens(info.width, info.height, file.alpha, file.alpha_sigma, file.center_px, c.undistort.policy,
-                       undistort);
-    }
+      return make_lens(calib::division_calibration(*cal.alpha, info.width, info.height), info.width, info.height,
+                       c.undistort.policy, undistort);
+    if (!cal.file.empty())
+      return make_lens(calib::read_calibration(cal.file), info.width, info.height, c.undistort.policy, undistort,
+                       "calibration " + cal.file + " (source " + info.uri + ")");
     if (!cal.board.empty()) return nullptr;
     throw Error("no lens: set [calibration] alpha, file or board in " +
                 (config_path.empty() ? std::string("the config") : config_path));
@@ -187,9 +177,9 @@ struct Node::Impl {
 
   void install_lens(std::shared_ptr<LensState> next) {
     next->generation = ++lens_generations;
-    metrics.alpha = next->alpha;
-    spdlog::info("lens: alpha = {:.5f} (sigma {:.5f}), LUT {}x{}, {:.2f} bytes/px", next->alpha,
-                 next->alpha_sigma, next->map->width(), next->map->height(),
+    metrics.alpha = next->alpha();
+    spdlog::info("lens: {} alpha = {:.5f} (sigma {:.5f}), LUT {}x{}, {:.2f} bytes/px",
+                 calib::name(next->calibration.model), next->alpha(), next->calibration.alpha_sigma, next->map->width(), next->map->height(),
                  next->map->bytes_per_pixel());
     lens.store(std::move(next));
   }
@@ -220,8 +210,7 @@ struct Node::Impl {
         std::lock_guard lock(state_mutex);
         policy = live_policy;
       }
-      install_lens(make_lens(frame_grey.cols, frame_grey.rows, c.alpha, c.alpha_sigma, c.center_px, policy,
-                             config.undistort.enabled));
+      install_lens(make_lens(c, frame_grey.cols, frame_grey.rows, policy, config.undistort.enabled));
       calib::TagDetectorOptions quick;
       quick.threads = 1;
       quick.quad_decimate = 2.0f;  // finding whether any tag is left needs no precision
@@ -349,7 +338,8 @@ struct Node::Impl {
     }
     const auto current = lens.load();
     if (current && (current->map->source_width() != frame_width || current->map->source_height() != frame_height))
-      install_lens(resized(*current, frame_width, frame_height, config.undistort.enabled));
+      install_lens(make_lens(calib::resized(current->calibration, frame_width, frame_height), frame_width,
+                             frame_height, current->policy, config.undistort.enabled));
   }
 
   // The source frame in a format remap() takes to the configured output format.
@@ -401,7 +391,7 @@ struct Node::Impl {
     metrics.undistort.observe(std::chrono::duration<double>(Clock::now() - t0).count());
     offer_snapshot(slot, out_format);
     producer->commit_frame({frame.info.timestamp_ns, frame.info.sequence,
-                            config.undistort.enabled ? current->alpha : 0.0, 0},
+                            config.undistort.enabled ? current->alpha() : 0.0, 0},
                            measure_rails(frame, *current));
     metrics.frames_published++;
     metrics.capture_to_publish.observe(static_cast<double>(monotonic_ns() - frame.info.timestamp_ns) * 1e-9);
@@ -434,7 +424,7 @@ struct Node::Impl {
                                                metrics);
     if (rail_stage->wants(frame.info.timestamp_ns))
       rail_stage->offer(grey_of(frame), frame.info.sequence, frame.info.timestamp_ns,
-                        {current.generation, current.alpha, current.center_px});
+                        {current.generation, current.alpha(), current.calibration.center_px});
     const RailReading reading = rail_stage->latest();
     if (reading.count == 0) return none;  // nothing measured yet
     if (reading.count != rail_readings_seen) {
@@ -476,8 +466,8 @@ struct Node::Impl {
                      {"frames_published", metrics.frames_published.load()},
                      {"shm", config.publish.shm_name}};
     if (const auto l = lens.load()) {
-      j["alpha"] = l->alpha;
-      j["alpha_sigma"] = l->alpha_sigma;
+      j["alpha"] = l->alpha();
+      j["alpha_sigma"] = l->calibration.alpha_sigma;
     }
     std::lock_guard lock(state_mutex);
     if (!calibration_status.empty() && !lens.load()) j["calibration"] = calibration_status;
@@ -493,10 +483,10 @@ struct Node::Impl {
     const auto l = lens.load();
     std::lock_guard lock(state_mutex);
     if (l && latest.ok) {
-      std::snprintf(text, sizeof text, "%.1f fps, alpha %.4f, track distance %.3f +- %.3f m", fps, l->alpha,
+      std::snprintf(text, sizeof text, "%.1f fps, alpha %.4f, track distance %.3f +- %.3f m", fps, l->alpha(),
                     latest.best_distance_m(), latest.sigma_m);
     } else if (l) {
-      std::snprintf(text, sizeof text, "%.1f fps, alpha %.4f, no trusted track distance", fps, l->alpha);
+      std::snprintf(text, sizeof text, "%.1f fps, alpha %.4f, no trusted track distance", fps, l->alpha());
     } else {
       std::snprintf(text, sizeof text, "%s",
                     calibration_status.empty() ? "waiting for frames" : calibration_status.c_str());
@@ -513,8 +503,8 @@ struct Node::Impl {
       auto next_lens = configured_lens(next);
       if (!next_lens && next.undistort.policy != applied.undistort.policy)
         if (const auto l = lens.load())
-          next_lens = make_lens(l->map->source_width(), l->map->source_height(), l->alpha, l->alpha_sigma, l->center_px,
-                                next.undistort.policy, config.undistort.enabled);
+          next_lens = make_lens(l->calibration, l->map->source_width(), l->map->source_height(), next.undistort.policy,
+                                config.undistort.enabled);
       {
         std::lock_guard lock(state_mutex);
         live_policy = next.undistort.policy;
@@ -675,8 +665,8 @@ NodeSummary Node::run() {
   summary.drops.emplace_back("source_gap", metrics_.source_sequence_gaps.load());
   summary.drops.emplace_back("source_corrupt", metrics_.source_corrupt.load());
   if (const auto l = s.lens.load()) {
-    summary.alpha = l->alpha;
-    summary.alpha_sigma = l->alpha_sigma;
+    summary.alpha = l->alpha();
+    summary.alpha_sigma = l->calibration.alpha_sigma;
   }
   {
     std::lock_guard lock(s.state_mutex);

@@ -12,8 +12,12 @@
 #include <opencv2/imgcodecs.hpp>
 #include <thread>
 
+#include "divcam/calib/calibration_file.hpp"
+#include "divcam/calib/lens.hpp"
 #include "divcam/core/error.hpp"
 #include "divcam/daemon/node.hpp"
+#include "divcam/model/iterated.hpp"
+#include "divcam/remap/remap.hpp"
 #include "divcam/record/recording.hpp"
 #include "divcam/shm/consumer.hpp"
 #include "divcam/shm/producer.hpp"
@@ -159,6 +163,58 @@ TEST_F(NodeTest, UndistortDisabledPublishesTheFramesAsTheyCame) {
   ASSERT_EQ(view.width, 64);
   for (int v = 0; v < 48; ++v)
     ASSERT_EQ(std::memcmp(view.data.data() + v * view.stride, expected.ptr(v), 64), 0) << "row " << v;
+}
+
+// An iterated2 file: the node undistorts with Eq. 35 and its two alphas, building the map
+// the way `divcam undistort --calib` does (calib::lens_of), not with the file's
+// one-parameter alpha.
+TEST_F(NodeTest, AnIteratedCalibrationFileUndistortsAsDivcamUndistortDoes) {
+  const std::string path = image("iterated.png", 64, 48);
+  calib::Calibration file;
+  file.model = calib::LensModel::iterated2;
+  file.alpha = -0.05;  // the best division fit, unlike the two stages below
+  file.alpha1 = -0.3;
+  file.alpha2 = 0.12;
+  file.center_px = {1.5, -1.0};
+  file.width = 64;
+  file.height = 48;
+  const std::string calibration = (dir_ / "iterated.toml").string();
+  calib::write_calibration(file, calibration);
+  Config c = replay(path);
+  c.calibration.alpha.reset();
+  c.calibration.file = calibration;
+  Node node(c);
+  EXPECT_EQ(node.run().frames_published, 1u);
+  auto consumer = shm::Consumer::attach(shm_name_, 1s);
+  shm::ReceivedFrame frame;
+  ASSERT_TRUE(consumer.latest(frame, 1s));
+  const image::FrameView published = frame.view();
+
+  const cv::Mat source = cv::imread(path, cv::IMREAD_GRAYSCALE);
+  const image::FrameView view{image::PixelFormat::GREY, source.cols, source.rows, source.step,
+                              {source.data, source.step * source.rows}};
+  const auto remapped = [&](const remap::UndistortMap& map) {
+    image::Frame out;
+    remap::remap(map, view, image::PixelFormat::GREY, out);
+    return out;
+  };
+  // `divcam undistort --calib`'s map, and the same lens written out by hand.
+  const calib::Lens lens = calib::lens_of(calib::read_calibration(calibration), 64, 48);
+  const image::Frame undistorted = remapped(remap::UndistortMap(lens.normalization, lens.radial));
+  const image::Frame by_hand = remapped(remap::UndistortMap(model::Normalization(64, 48, file.center_px),
+                                                            model::IteratedDivisionModel({-0.3, 0.12})));
+  const image::Frame division = remapped(remap::UndistortMap(model::Normalization(64, 48, file.center_px),
+                                                             model::DivisionModel(file.alpha)));
+  ASSERT_EQ(published.width, undistorted.width());
+  ASSERT_EQ(published.height, undistorted.height());
+  bool differs_from_division = false;
+  for (int v = 0; v < published.height; ++v) {
+    const std::uint8_t* row = published.data.data() + v * published.stride;
+    ASSERT_EQ(std::memcmp(row, undistorted.view().data.data() + v * undistorted.view().stride, 64), 0) << "row " << v;
+    ASSERT_EQ(std::memcmp(row, by_hand.view().data.data() + v * by_hand.view().stride, 64), 0) << "row " << v;
+    differs_from_division |= std::memcmp(row, division.view().data.data() + v * division.view().stride, 64) != 0;
+  }
+  EXPECT_TRUE(differs_from_division) << "the two alphas must give another image than alpha alone";
 }
 
 // SIGHUP: the live keys are applied and said so, every other changed key is named in a

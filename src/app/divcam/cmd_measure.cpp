@@ -12,6 +12,7 @@
 
 #include "command.hpp"
 #include "divcam/calib/calibration_file.hpp"
+#include "divcam/calib/lens.hpp"
 #include "divcam/capture/frame_source.hpp"
 #include "divcam/core/error.hpp"
 #include "divcam/image/convert.hpp"
@@ -125,10 +126,9 @@ double alpha_of(const MeasureOptions& o, int width, int height, model::Vec2& cen
   if (o.alpha) return *o.alpha;
   if (o.estimate_alpha) return 0.0;  // estimated once the options are set
   const calib::Calibration c = calib::read_calibration(o.calib);
-  if (c.width != width || c.height != height)
-    throw Error(o.calib + " holds for " + std::to_string(c.width) + "x" + std::to_string(c.height) + " frames, " +
-                o.input + " is " + std::to_string(width) + "x" + std::to_string(height));
-  centre_px = c.center_px;
+  // The rail meter takes the division model (Eq. 28): alpha, the best one-parameter fit of
+  // any file, about the lens's centre.
+  centre_px = calib::lens_of(c, width, height, o.calib + " (input " + o.input + ")").normalization.center_offset_px();
   return c.alpha;
 }
 

@@ -1,4 +1,4 @@
-// `divcam undistort`: writes the undistorted image or video of an input (issue 4): output
+// `divcam undistort`: writes the undistorted image or video of an input: output
 // pixel -> undistorted point -> distorted point (Eq. 6, or Eq. 35 for the iterated
 // model) -> source pixel (Eq. 1), through the remap LUT.
 #include <algorithm>
@@ -15,11 +15,10 @@
 
 #include "command.hpp"
 #include "divcam/calib/calibration_file.hpp"
+#include "divcam/calib/lens.hpp"
 #include "divcam/capture/frame_source.hpp"
 #include "divcam/core/error.hpp"
 #include "divcam/image/convert.hpp"
-#include "divcam/model/division.hpp"
-#include "divcam/model/iterated.hpp"
 #include "divcam/remap/remap.hpp"
 #include "output.hpp"
 
@@ -52,32 +51,25 @@ bool is_image_path(const std::string& path) {
   return false;
 }
 
-// The lens of the options for frames of `width` x `height`.
+// The lens of the options for frames of `width` x `height`, and how --json describes it.
 struct Lens {
-  model::Normalization normalization;
-  remap::RadialMap radial;
+  calib::Lens lens;
   nlohmann::json description;
 };
 
 Lens lens_of(const UndistortOptions& o, int width, int height) {
-  if (o.alpha) {
-    return {model::Normalization(width, height), remap::radial_map_of(model::DivisionModel(*o.alpha)),
+  if (o.alpha)
+    return {calib::lens_of(calib::division_calibration(*o.alpha, width, height), width, height),
             {{"model", "division"}, {"alpha", *o.alpha}}};
-  }
   const calib::Calibration c = calib::read_calibration(o.calib);
-  if (c.width != width || c.height != height)
-    throw Error(o.calib + " holds for " + std::to_string(c.width) + "x" + std::to_string(c.height) +
-                " frames, " + o.input + " is " + std::to_string(width) + "x" + std::to_string(height));
-  const model::Normalization norm(width, height, c.center_px);
   nlohmann::json d{{"model", std::string(calib::name(c.model))},
                    {"alpha", c.alpha},
                    {"center_px", {c.center_px.x(), c.center_px.y()}}};
   if (c.model == calib::LensModel::iterated2) {
     d["alpha1"] = c.alpha1;
     d["alpha2"] = c.alpha2;
-    return {norm, remap::radial_map_of(model::IteratedDivisionModel({c.alpha1, c.alpha2})), d};
   }
-  return {norm, remap::radial_map_of(model::DivisionModel(c.alpha)), d};
+  return {calib::lens_of(c, width, height, o.calib + " (input " + o.input + ")"), d};
 }
 
 // The remap's output for a source format: BGR24 for colour (fused from YUYV), GREY for
@@ -141,7 +133,7 @@ int run_undistort(const UndistortOptions& o) {
     if (!map || map->source_width() != frame.width() || map->source_height() != frame.height()) {
       const auto start = std::chrono::steady_clock::now();
       Lens lens = lens_of(o, frame.width(), frame.height());
-      map = std::make_unique<remap::UndistortMap>(lens.normalization, lens.radial, geometry);
+      map = std::make_unique<remap::UndistortMap>(lens.lens.normalization, lens.lens.radial, geometry);
       build_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
       lens_description = lens.description;
     }
