@@ -10,9 +10,9 @@
 // 128-bit lane of a register holds one block: two per AVX2 register, four per AVX-512
 // one. A block whose taps do not fit a window (strong curvature, invalid pixels, the last
 // row or column) goes to the portable kernel: the output is bit-identical to it
-// everywhere. The steps of a row are taken in pairs, both decoded before either is
-// interpolated: a step is a long dependent chain (positions, windows, taps), and a pair
-// lets the CPU overlap two of them.
+// everywhere. The steps of a row are taken in groups (pairs on AVX-512, fours on AVX2),
+// all decoded before any is interpolated: a step is a long dependent chain (positions,
+// windows, taps), and a group lets the CPU overlap several of them.
 //
 // The blocks are written once (kernels_x86_blocks.inc) over a small set of vector
 // operations, defined here per instruction set (the few that differ in more than their
@@ -61,12 +61,12 @@ namespace {
   DIVCAM_OP V add32(V a, V b) { return P##_add_epi32(a, b); }                            \
   DIVCAM_OP V sub32(V a, V b) { return P##_sub_epi32(a, b); }                            \
   DIVCAM_OP V max_u32(V a, V b) { return P##_max_epu32(a, b); }                          \
-  DIVCAM_OP V mul32(V a, V b) { return P##_mullo_epi32(a, b); }                          \
-  DIVCAM_OP V max32(V a, V b) { return P##_max_epi32(a, b); }                            \
   DIVCAM_OP V adds_u8(V a, V b) { return P##_adds_epu8(a, b); }                          \
   DIVCAM_OP V subs_u16(V a, V b) { return P##_subs_epu16(a, b); }                        \
   DIVCAM_OP V min_u16(V a, V b) { return P##_min_epu16(a, b); }                          \
   DIVCAM_OP V mulhrs(V a, V b) { return P##_mulhrs_epi16(a, b); }                        \
+  DIVCAM_OP V mulhi16(V a, V b) { return P##_mulhi_epi16(a, b); }                        \
+  DIVCAM_OP V mulhi_u16(V a, V b) { return P##_mulhi_epu16(a, b); }                      \
   DIVCAM_OP V madd(V a, V b) { return P##_madd_epi16(a, b); }                            \
   DIVCAM_OP V packs32(V a, V b) { return P##_packs_epi32(a, b); }                        \
   DIVCAM_OP V packus16(V a, V b) { return P##_packus_epi16(a, b); }                      \

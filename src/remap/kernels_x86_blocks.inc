@@ -238,6 +238,11 @@ template <Kind K>
 constexpr int kOutputBytes = K == Kind::bgr || K == Kind::yuyv_bgr ? 3 : K == Kind::yuyv ? 2 : 1;
 constexpr int kLanePixels = 8;  // output pixels of a lane's block
 constexpr int kStepPixels = kLanePixels * kLanes;  // of one step of a row
+// Steps decoded together before any is interpolated (see group_entry()). AVX2 steps are
+// half as wide, so more of them are needed to keep the CPU busy: at 1080p groups of four
+// took GREY from 1.91 to 1.72 ms and BGR24 from 4.2-4.4 to 3.9-4.0 ms; on AVX-512 groups
+// of 3 or 4 came within 4% of pairs.
+constexpr int kGroup = kLanes == 2 ? 4 : 2;
 
 // Output pixels [u0, u1) (at most one step) through the portable kernel.
 template <Kind K>
@@ -309,7 +314,7 @@ constexpr int group_entry(int j, int n) {
 template <bool Reversed, int N>
 [[gnu::always_inline]] inline void decode_group(const StoredRowArgs& row, int j, const Mirror& mirror,
                                                 const Plane& src, int step, int max_d, int x_limit, Blocks (&b)[N]) {
-#pragma GCC unroll 2
+#pragma GCC unroll kGroup
   for (int n = 0; n < N; ++n) {
     const SourcePosition* entries = row.row.entries + group_entry<Reversed>(j, n);
     prefetch_entries<Reversed>(entries);
@@ -323,7 +328,7 @@ void remap_blocks_single(const Plane& src, const StoredRowArgs& row, const Mirro
   constexpr int step = K == Kind::grey ? 1 : 2;
   Blocks b[N];
   decode_group<Reversed>(row, j, mirror, src, step, 14, src.width - 16, b);
-#pragma GCC unroll 2
+#pragma GCC unroll kGroup
   for (int n = 0; n < N; ++n, u += kStepPixels) {
     if (b[n].w.ok == 0) {
       portable_span<K>(src, row, u, u + kStepPixels);
@@ -458,7 +463,7 @@ void remap_blocks_bgr(const Plane& src, const StoredRowArgs& row, const Mirror& 
   Blocks b[N];
   // A window of 32 bytes from 3 xmin inside the row: xmin <= width - 11.
   decode_group<Reversed>(row, j, mirror, src, 3, 8, src.width - 11, b);
-#pragma GCC unroll 2
+#pragma GCC unroll kGroup
   for (int n = 0; n < N; ++n, u += kStepPixels) {
     if (b[n].w.ok == 0) {
       portable_span<Kind::bgr>(src, row, u, u + kStepPixels);
@@ -509,13 +514,13 @@ void remap_blocks_yuyv(const Plane& src, const StoredRowArgs& row, const Mirror&
   Blocks luma[N];
   decode_group<Reversed>(row, j, mirror, src, 2, 14, src.width - 16, luma);
   Quads quads[N];
-#pragma GCC unroll 2
+#pragma GCC unroll kGroup
   for (int n = 0; n < N; ++n) {
     V e0, e1;
     even_quads<Reversed>(luma[n].q, e0, e1);
     decode_quads(chroma_of(e0), chroma_of(e1), src, 4, 6, src.width / 2 - 8, y_limit(src), quads[n]);
   }
-#pragma GCC unroll 2
+#pragma GCC unroll kGroup
   for (int n = 0; n < N; ++n, u += kStepPixels) {
     if (!luma[n].w.all() || !quads[n].w.all())
       portable_span<Kind::yuyv>(src, row, u, u + kStepPixels);
@@ -526,24 +531,49 @@ void remap_blocks_yuyv(const Plane& src, const StoredRowArgs& row, const Mirror&
 
 // YUYV -> BGR24 fused: Y at each pixel's position (the luma blocks), U and V at each
 // pixel's chroma position (a second decode of the same positions, halved), all three
-// with kPreciseBits = 6 fractional bits, then OpenCV's BT.601 in 32-bit lanes the way
-// kernels.cpp's yuv_to_bgr() computes it.
+// with kPreciseBits = 6 fractional bits, then OpenCV's BT.601 the way kernels.cpp's
+// yuv_to_bgr() computes it, its 32-bit products as 16-bit multiplies and pmaddwd (at
+// 1080p on AVX2 7.0 -> 6.4 ms against two pmulld per product).
 constexpr int kCY = 1220542, kCUB = 2116026, kCUG = -409993, kCVG = -852492, kCVR = 1673527;
 
-// c x in 2^-20 units for x with 6 fractional bits: c (x >> 6) + (c (x & 63)) >> 6.
-[[gnu::always_inline]] inline V scaled(int c, V x) {
-  const V k = set32(c);
-  return add32(mul32(k, sar32<6>(x)), sar32<6>(mul32(k, and_(x, set32(63)))));
+// c x in 2^-20 units for x with 6 fractional bits, the portable scaled():
+// c (x >> 6) + (c (x & 63)) >> 6, which is floor(c x / 64). With c = 2^7 c1 + c0, c0 in
+// [0, 127], that is 2 c1 x + floor(c0 x / 64): the second term is the high half of
+// (4 x) (c0 2^8) (pmulhw, or pmulhuw for the luma, whose 4 x reaches 61184), and one
+// pmaddwd of the pairs (2 x, that term) with (c1, 1) gives the sum in 32 bits, exactly:
+// |2 x| < 2^15 and both factors of the high half fit 16 bits for x in [-2^13, 2^14).
+// Pixels 0-3 of each lane (`low`) and 4-7 (`high`) as 32-bit lanes.
+struct Wide {
+  V low;
+  V high;
+};
+template <int C, bool Unsigned = false>
+[[gnu::always_inline]] inline Wide scaled(V x) {
+  constexpr int c1 = C >> 7, c0 = C & 127;  // C >> 7 rounds down (C++20)
+  static_assert(c1 >= -0x8000 && c1 < 0x8000);
+  const V x4 = shl16<2>(x), c0_8 = set16(static_cast<short>(c0 << 8));
+  const V small = Unsigned ? mulhi_u16(x4, c0_8) : mulhi16(x4, c0_8);
+  const V twice = add16(x, x), k = set32((c1 & 0xFFFF) | 1 << 16);
+  return {madd(unpacklo16(twice, small), k), madd(unpackhi16(twice, small), k)};
 }
 
-// B, G, R as 32-bit lanes from Y, U, V (6 fractional bits) as 32-bit lanes.
+[[gnu::always_inline]] inline Wide operator+(const Wide& a, const Wide& b) {
+  return {add32(a.low, b.low), add32(a.high, b.high)};
+}
+
+// The 8-bit channel (saturated) of every pixel, 16-bit lanes, from its 2^-20 sum.
+[[gnu::always_inline]] inline V channel(const Wide& sum) { return packs32(sar32<20>(sum.low), sar32<20>(sum.high)); }
+
+// B, G, R as 16-bit lanes from Y, U, V (6 fractional bits) as 16-bit lanes, the portable
+// yuv_to_bgr() exactly: max(0, y - 2^10) is a saturating subtraction.
 [[gnu::always_inline]] inline void bt601(V y, V u, V v, V& b, V& g, V& r) {
-  const V luma = add32(scaled(kCY, max32(sub32(y, set32(16 << 6)), set32(0))), set32(1 << 19));
-  u = sub32(u, set32(128 << 6));
-  v = sub32(v, set32(128 << 6));
-  b = sar32<20>(add32(luma, scaled(kCUB, u)));
-  g = sar32<20>(add32(luma, add32(scaled(kCVG, v), scaled(kCUG, u))));
-  r = sar32<20>(add32(luma, scaled(kCVR, v)));
+  Wide luma = scaled<kCY, true>(subs_u16(y, set16(16 << 6)));
+  luma = luma + Wide{set32(1 << 19), set32(1 << 19)};
+  u = sub16(u, set16(128 << 6));
+  v = sub16(v, set16(128 << 6));
+  b = channel(luma + scaled<kCUB>(u));
+  g = channel(luma + scaled<kCVG>(v) + scaled<kCUG>(u));
+  r = channel(luma + scaled<kCVR>(v));
 }
 
 // Per lane: the BGR24 bytes of its 8 pixels from B0..B7 G0..G7 (`bg`) and R0..R7 (`red`),
@@ -583,13 +613,10 @@ template <bool Reversed>
   const V chroma_index = or_(shl16<2>(c.d), high);
   const V cu = precise(interpolate_fine<2>(chroma_rows, add16(chroma_index, set16(1)), 4, c.fx, c.fy, c.two_rows, c.dy_one));
   const V cv = precise(interpolate_fine<2>(chroma_rows, add16(chroma_index, set16(3)), 4, c.fx, c.fy, c.two_rows, c.dy_one));
-  // Pixels 0-3 and 4-7 of each lane as 32-bit lanes (all values are positive).
-  const V zero = set32(0);
-  V b[2], g[2], r[2];
-  bt601(unpacklo16(y, zero), unpacklo16(cu, zero), unpacklo16(cv, zero), b[0], g[0], r[0]);
-  bt601(unpackhi16(y, zero), unpackhi16(cu, zero), unpackhi16(cv, zero), b[1], g[1], r[1]);
-  const V bg = packus16(packs32(b[0], b[1]), packs32(g[0], g[1]));
-  const V red = packus16(packs32(r[0], r[1]), packs32(r[0], r[1]));
+  V b, g, r;
+  bt601(y, cu, cv, b, g, r);
+  const V bg = packus16(b, g);
+  const V red = packus16(r, r);
   const BgrInterleave& order = kBgrInterleave[Reversed];
   const V head = or_(shuffle8(bg, pattern(order.head_bg)), shuffle8(red, pattern(order.head_r)));
   const V tail = or_(shuffle8(bg, pattern(order.tail_bg)), shuffle8(red, pattern(order.tail_r)));
@@ -600,12 +627,12 @@ template <bool Reversed, int N>
 void remap_blocks_yuyv_bgr(const Plane& src, const StoredRowArgs& row, const Mirror& mirror, int u, int j) {
   Blocks luma[N], chroma[N];
   decode_group<Reversed>(row, j, mirror, src, 2, 14, src.width - 16, luma);
-#pragma GCC unroll 2
+#pragma GCC unroll kGroup
   for (int n = 0; n < N; ++n) {
     for (int k = 0; k < 4; ++k) chroma[n].q[k] = chroma_of(luma[n].q[k]);
     decode_positions(src, 4, 6, src.width / 2 - 8, y_limit(src), chroma[n]);
   }
-#pragma GCC unroll 2
+#pragma GCC unroll kGroup
   for (int n = 0; n < N; ++n, u += kStepPixels) {
     if (!luma[n].w.all() || !chroma[n].w.all())
       portable_span<Kind::yuyv_bgr>(src, row, u, u + kStepPixels);
@@ -739,7 +766,7 @@ void remap_row(const Plane& src, const StoredRowArgs& row) {
   }
   const Mirror mirrors[2] = {mirror_of(r, false), mirror_of(r, true)};
   // YUYV output keeps its pixel pairs whole: the second part starts at an even pixel.
-  drive<2>(r, K == Kind::yuyv ? (r.split + 1) & ~1 : r.split,
+  drive<kGroup>(r, K == Kind::yuyv ? (r.split + 1) & ~1 : r.split,
         [&](auto reversed, auto count, int u, int j) {
           constexpr bool kReversed = decltype(reversed)::value;
           constexpr int kSteps = decltype(count)::value;
