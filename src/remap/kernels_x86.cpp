@@ -143,20 +143,24 @@ DIVCAM_OP void store_lanes(std::uint8_t* dst, V v) {
 DIVCAM_OP void load_step(const SourcePosition* p, V (&q)[4]) {
   for (int i = 0; i < 4; ++i) q[i] = load_strided(p + 2 * i, 8 * sizeof(SourcePosition));
 }
-// The whole pixels (saturated to int16) and the fractions of x and y of a step's
-// positions (load_step()) as 16-bit lanes: lane k's entry i in 16-bit lane i.
+// The whole pixels and the fractions of x and y of a step's positions (load_step()) as
+// 16-bit lanes: lane k's entry i in 16-bit lane i. A whole pixel is bits 8-23 of its
+// coordinate, as in the AVX-512 split_step() (which says why that suffices). One byte
+// shuffle per vector gathers its two entries' fields into the 32-bit lanes x, y, fx, fy
+// of every lane, and a 4x4 transpose of 32-bit lanes puts vector i's in lane i of each
+// field: 12 shuffles where shifts, masks and saturating packs took 20 instructions.
 DIVCAM_OP void split_step(const V (&q)[4], V& x, V& y, V& fx, V& fy) {
-  // Per lane x0 x1 x2 x3 y0 y1 y2 y3 of two vectors packed to 16 bits.
-  const V split = broadcast128(_mm_setr_epi8(0, 1, 4, 5, 8, 9, 12, 13, 2, 3, 6, 7, 10, 11, 14, 15));
-  const V whole0 = shuffle8(packs32(sar32<8>(q[0]), sar32<8>(q[1])), split);
-  const V whole1 = shuffle8(packs32(sar32<8>(q[2]), sar32<8>(q[3])), split);
-  const V mask = set32(0xFF);
-  const V frac0 = shuffle8(packs32(and_(q[0], mask), and_(q[1], mask)), split);
-  const V frac1 = shuffle8(packs32(and_(q[2], mask), and_(q[3], mask)), split);
-  x = unpacklo64(whole0, whole1);
-  y = unpackhi64(whole0, whole1);
-  fx = unpacklo64(frac0, frac1);
-  fy = unpackhi64(frac0, frac1);
+  // An entry is x then y, each an int32 of 8 fractional bits (entry a in bytes 0-7, b in
+  // 8-15); the fractions are zero-extended to 16 bits (-1 yields 0).
+  const V fields = broadcast128(_mm_setr_epi8(1, 2, 9, 10, 5, 6, 13, 14, 0, -1, 8, -1, 4, -1, 12, -1));
+  V t[4];
+  for (int i = 0; i < 4; ++i) t[i] = shuffle8(q[i], fields);
+  const V xy01 = _mm256_unpacklo_epi32(t[0], t[1]), xy23 = _mm256_unpacklo_epi32(t[2], t[3]);
+  const V f01 = _mm256_unpackhi_epi32(t[0], t[1]), f23 = _mm256_unpackhi_epi32(t[2], t[3]);
+  x = unpacklo64(xy01, xy23);
+  y = unpackhi64(xy01, xy23);
+  fx = unpacklo64(f01, f23);
+  fy = unpackhi64(f01, f23);
 }
 // The even output pixels of a step's positions: entries 0, 2 (c0) and 4, 6 (c1) of every
 // lane's block, or 1, 3 and 5, 7 in a reversed row part (its output runs the other way).
