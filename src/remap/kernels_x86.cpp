@@ -68,6 +68,7 @@ namespace {
   DIVCAM_OP V mulhi16(V a, V b) { return P##_mulhi_epi16(a, b); }                        \
   DIVCAM_OP V mulhi_u16(V a, V b) { return P##_mulhi_epu16(a, b); }                      \
   DIVCAM_OP V madd(V a, V b) { return P##_madd_epi16(a, b); }                            \
+  DIVCAM_OP V maddubs(V a, V b) { return P##_maddubs_epi16(a, b); }                      \
   DIVCAM_OP V packs32(V a, V b) { return P##_packs_epi32(a, b); }                        \
   DIVCAM_OP V packus16(V a, V b) { return P##_packus_epi16(a, b); }                      \
   DIVCAM_OP V shuffle8(V a, V index) { return P##_shuffle_epi8(a, index); }              \
@@ -180,17 +181,15 @@ struct Window32 {
 DIVCAM_OP Window32 load_window32(const std::uint8_t* const* rows, std::size_t offset) {
   return {load_lanes(rows, offset), load_lanes(rows, offset + 16)};
 }
-// Byte indices into the lanes' windows, one per 16-bit lane with 0x80 in the high byte,
-// as taps32() takes them: pshufb yields 0 for an index with bit 7 set, so indices >= 16
-// pick nothing from `low` (saturating add) and indices < 16 nothing from `high`.
+// Byte indices into the lanes' windows (pair indices, kernels_x86_blocks.inc), as taps32()
+// takes them: pshufb yields 0 for an index with bit 7 set, so indices >= 16 pick nothing
+// from `low` (saturating add) and indices < 16 nothing from `high` (they wrap to >= 0xF0).
 struct TapIndex {
   V low;
   V high;
 };
-DIVCAM_OP TapIndex tap_index(V index) {
-  return {adds_u8(index, set8(0x70)), or_(sub16(index, set16(16)), set16(-0x8000))};
-}
-// The taps zero-extended to 16-bit lanes.
+DIVCAM_OP TapIndex tap_index(V index) { return {adds_u8(index, set8(0x70)), add8(index, set8(-16))}; }
+// The tap bytes the indices name.
 DIVCAM_OP V taps32(const TapIndex& index, const Window32& w) {
   return or_(shuffle8(w.low, index.low), shuffle8(w.high, index.high));
 }
@@ -345,9 +344,8 @@ DIVCAM_OP TapIndex tap_index(V index) {
   constexpr long long k32 = 0x2020202020202020, k64 = 2 * k32, k96 = 3 * k32;  // 32k in every byte
   return {_mm512_add_epi8(index, _mm512_setr_epi64(0, 0, k32, k32, k64, k64, k96, k96))};
 }
-// The high bytes of the index (0x80) are not read: the zero mask clears every high byte.
 DIVCAM_OP V taps32(const TapIndex& index, const Window32& w) {
-  return _mm512_maskz_permutex2var_epi8(0x5555555555555555ull, w.lanes01, index.index, w.lanes23);
+  return _mm512_permutex2var_epi8(w.lanes01, index.index, w.lanes23);
 }
 #include "kernels_x86_blocks.inc"
 

@@ -127,27 +127,6 @@ struct Blocks {
   decode_positions(src, step, max_d, x_limit, y_limit, b);
 }
 
-// The left and the right taps of a block's pixels in one source row, zero-extended to
-// 16-bit lanes: Step 1 (GREY) shuffles one 16-byte window per lane (pshufb yields 0 for
-// an index with bit 7 set); Step 2 (every other byte: the Y of YUYV, the U and V of its
-// chroma) picks them from 32-byte windows (taps32()).
-template <int Step>
-struct TapIndexOf {
-  using type = TapIndex;
-};
-template <>
-struct TapIndexOf<1> {
-  using type = V;
-};
-template <int Step>
-using TapsOf = typename TapIndexOf<Step>::type;
-
-template <int Step>
-[[gnu::always_inline]] inline TapsOf<Step> tap_index_of(V index) {
-  if constexpr (Step == 1) return index;
-  else return tap_index(index);
-}
-
 // The source rows of the lanes' windows.
 struct WindowRows {
   const std::uint8_t* r0[kLanes];
@@ -172,18 +151,29 @@ inline void prefetch_windows(const WindowRows& rows, std::ptrdiff_t ahead, int w
   }
 }
 
-template <int Step>
-[[gnu::always_inline]] inline V taps(const TapsOf<Step>& index, const WindowRows& rows, int row) {
-  if constexpr (Step == 1) return shuffle8(rows.load(row), index);
-  else return taps32(index, rows.load32(row));
+// The taps of a block's pixels in one source row. Step 1 (GREY) shuffles one 16-byte
+// window per lane, one shuffle for the left taps and one for the right, zero-extended to
+// 16-bit lanes (pshufb yields 0 for an index with bit 7 set). Step 2 (every other byte:
+// the Y of YUYV, the U and V of its chroma) and BGR24 pick both taps of a pixel from
+// 32-byte windows at once (taps32()), the left one in the low byte of its 16-bit lane and
+// the right one in the high byte, from a pair index: the left byte index of a 16-bit lane
+// (below 2^8) in its low byte, the right one, right_offset bytes further, in its high byte.
+[[gnu::always_inline]] inline V pair_index(V left, int right_offset) {
+  return add16(or_(left, shl16<8>(left)), set16(static_cast<short>(right_offset << 8)));
 }
 
 // The portable lerp() in 16-bit lanes: a row is 2^7 a + ((b - a) fx + 1) / 2 (pmulhrsw of
 // (b - a) 2^7 and fx 2^7), the rows combine as top + ((bottom - top) fy + 2^7) / 2^8,
-// then round to a level; every step is exact in 16 bits.
-[[gnu::always_inline]] inline V lerp_row(V left, V right, V fx) {
-  return add16(shl16<7>(left), mulhrs(shl16<7>(sub16(right, left)), fx));
+// then round to a level; every step is exact in 16 bits. From a pair of taps a (low byte)
+// and b (high byte), b - a is one pmaddubsw with the weights (-1, 1).
+[[gnu::always_inline]] inline V lerp_row_of(V left, V difference, V fx) {
+  return add16(shl16<7>(left), mulhrs(shl16<7>(difference), fx));
 }
+[[gnu::always_inline]] inline V lerp_row(V pairs, V fx) {
+  return lerp_row_of(and_(pairs, set16(0xFF)), maddubs(pairs, set16(0x01FF)), fx);
+}
+// The same from the taps a and b zero-extended to 16-bit lanes.
+[[gnu::always_inline]] inline V lerp_row(V left, V right, V fx) { return lerp_row_of(left, sub16(right, left), fx); }
 
 // The vertical step of lerp_rows_fine() between the two rows a lane interpolates between,
 // picked from the values of up to three rows.
@@ -199,17 +189,28 @@ template <int Step>
 // 2^-7 levels rounded to levels.
 [[gnu::always_inline]] inline V round_fine(V fine) { return shr16<7>(add16(fine, set16(1 << 6))); }
 
-// Interpolated values of the left/right tap indices per row of the windows, in 2^-7
-// levels (the portable lerp_fine()) or rounded to levels.
+// Interpolated values of the left tap indices (byte indices in 16-bit lanes) and the right
+// ones right_offset bytes further per row of the windows, in 2^-7 levels (the portable
+// lerp_fine()) or rounded to levels.
 // The row count is a template argument so that the rows' values stay in registers.
 template <int Step, bool ThreeRows>
 [[gnu::always_inline]] inline V interpolate_rows(const WindowRows& rows, V left_index, int right_offset, V fx, V fy,
                                                  V dy_one) {
-  const TapsOf<Step> left = tap_index_of<Step>(left_index),
-                     right = tap_index_of<Step>(add16(left_index, set16(static_cast<short>(right_offset))));
   V value[3];
+  if constexpr (Step == 1) {
+    // One shuffle per tap: fewer instructions than a shuffle of pairs and their split
+    // (at 1080p on AVX2 GREY took 1.59 ms so and 1.66 ms with pairs).
+    const V left = or_(left_index, set16(-0x8000)), right = add16(left, set16(static_cast<short>(right_offset)));
 #pragma GCC unroll 3
-  for (int r = 0; r < (ThreeRows ? 3 : 2); ++r) value[r] = lerp_row(taps<Step>(left, rows, r), taps<Step>(right, rows, r), fx);
+    for (int r = 0; r < (ThreeRows ? 3 : 2); ++r) {
+      const V window = rows.load(r);
+      value[r] = lerp_row(shuffle8(window, left), shuffle8(window, right), fx);
+    }
+  } else {
+    const TapIndex index = tap_index(pair_index(left_index, right_offset));
+#pragma GCC unroll 3
+    for (int r = 0; r < (ThreeRows ? 3 : 2); ++r) value[r] = lerp_row(taps32(index, rows.load32(r)), fx);
+  }
   return lerp_rows(value, ThreeRows, dy_one, fy);
 }
 
@@ -283,8 +284,8 @@ template <Kind K, bool Reversed>
 // The pixels of one block per lane as bytes in the lane's low 8 bytes, in output order.
 template <int Step, bool Reversed>
 [[gnu::always_inline]] inline V interpolate_single(const Plane& src, const StoredRowArgs& row, const Blocks& b) {
-  // Byte indices of the taps in 16-bit lanes: Step d | 0x8000 (left), + Step (right).
-  const V left = or_(Step == 1 ? b.d : shl16<1>(b.d), set16(-0x8000));
+  // Byte indices of the taps in 16-bit lanes: Step d (left), + Step (right).
+  const V left = Step == 1 ? b.d : shl16<1>(b.d);
   const WindowRows rows(src, b.w);
   prefetch_windows(rows, row.prefetch, 16 * Step);
   const V v = interpolate<Step>(rows, left, Step, b.fx, b.fy, b.two_rows, b.dy_one);
@@ -383,7 +384,7 @@ struct Quads {
 struct BgrPattern {
   std::int8_t d[16];        // byte 2p, then -1 (zero)
   std::int8_t pixel[16];    // bytes 2p, 2p + 1
-  std::int8_t channel[16];  // the channel's byte offset, then -128 (the index's high byte)
+  std::int8_t channel[16];  // the channel's byte offset, then 0 (the index's high byte)
 };
 
 constexpr BgrPattern bgr_pattern(int vector, bool reversed) {
@@ -395,7 +396,7 @@ constexpr BgrPattern bgr_pattern(int vector, bool reversed) {
     pattern.pixel[2 * s] = static_cast<std::int8_t>(2 * p);
     pattern.pixel[2 * s + 1] = static_cast<std::int8_t>(2 * p + 1);
     pattern.channel[2 * s] = static_cast<std::int8_t>(value % 3);
-    pattern.channel[2 * s + 1] = -128;
+    pattern.channel[2 * s + 1] = 0;
   }
   return pattern;
 }
@@ -434,16 +435,14 @@ template <bool Reversed, bool ThreeRows>
 [[gnu::always_inline]] inline void bgr_values(const WindowRows& rows, const Blocks& b, V (&value)[3]) {
   constexpr int kRows = ThreeRows ? 3 : 2;
   const V d3 = add16(b.d, add16(b.d, b.d));  // below 2^8: a zero high byte
-  TapIndex left[3], right[3];
+  TapIndex index[3];
   V fx[3], fy[3], dy_one[3], fine[3][kRows];
 #pragma GCC unroll 3
   for (int v = 0; v < 3; ++v) {
     const BgrPattern& p = kBgrPatterns[Reversed][v];
     const V pixel = pattern(p.pixel);
     // Byte indices into the window: 3 d + channel (left tap), + 3 (right tap).
-    const V index = add8(shuffle8(d3, pattern(p.d)), pattern(p.channel));
-    left[v] = tap_index(index);
-    right[v] = tap_index(add16(index, set16(3)));
+    index[v] = tap_index(pair_index(add8(shuffle8(d3, pattern(p.d)), pattern(p.channel)), 3));
     fx[v] = shuffle8(b.fx, pixel);
     fy[v] = shuffle8(b.fy, pixel);
     dy_one[v] = shuffle8(b.dy_one, pixel);
@@ -452,7 +451,7 @@ template <bool Reversed, bool ThreeRows>
   for (int r = 0; r < kRows; ++r) {
     const Window32 window = rows.load32(r);
 #pragma GCC unroll 3
-    for (int v = 0; v < 3; ++v) fine[v][r] = lerp_row(taps32(left[v], window), taps32(right[v], window), fx[v]);
+    for (int v = 0; v < 3; ++v) fine[v][r] = lerp_row(taps32(index[v], window), fx[v]);
   }
 #pragma GCC unroll 3
   for (int v = 0; v < 3; ++v) value[v] = round_fine(lerp_rows(fine[v], ThreeRows, dy_one[v], fy[v]));
@@ -492,9 +491,8 @@ template <bool Reversed>
   // Values U0 V0 U1 V1 U2 V2 U3 V3 per lane: sample p's D, fx (lane p), fy, DY (lane 4+p).
   const V x_pick = bytes(0, 1, 0, 1, 2, 3, 2, 3, 4, 5, 4, 5, 6, 7, 6, 7);
   const V y_pick = add8(x_pick, set8(8));
-  // Byte indices 4 d + 1 (U) or + 3 (V), the right tap 4 further, high byte 0x80.
-  const V left = add8(shuffle8(shl16<2>(quads.d), x_pick), bytes(1, -128, 3, -128, 1, -128, 3, -128, 1, -128, 3, -128,
-                                                                  1, -128, 3, -128));
+  // Byte indices 4 d + 1 (U) or + 3 (V), the right tap 4 further.
+  const V left = add8(shuffle8(shl16<2>(quads.d), x_pick), words(1, 3, 1, 3, 1, 3, 1, 3));
   const WindowRows rows(src, quads.w);
   prefetch_windows(rows, row.prefetch, 32);
   const V uv = interpolate<2>(rows, left, 4, shuffle8(quads.frac, x_pick), shuffle8(quads.frac, y_pick),
@@ -608,9 +606,8 @@ template <bool Reversed>
   const WindowRows luma_rows(src, l.w), chroma_rows(src, c.w);
   prefetch_windows(luma_rows, row.prefetch, 32);
   prefetch_windows(chroma_rows, row.prefetch, 32);
-  const V high = set16(-0x8000);
-  const V y = precise(interpolate_fine<2>(luma_rows, or_(shl16<1>(l.d), high), 2, l.fx, l.fy, l.two_rows, l.dy_one));
-  const V chroma_index = or_(shl16<2>(c.d), high);
+  const V y = precise(interpolate_fine<2>(luma_rows, shl16<1>(l.d), 2, l.fx, l.fy, l.two_rows, l.dy_one));
+  const V chroma_index = shl16<2>(c.d);
   const V cu = precise(interpolate_fine<2>(chroma_rows, add16(chroma_index, set16(1)), 4, c.fx, c.fy, c.two_rows, c.dy_one));
   const V cv = precise(interpolate_fine<2>(chroma_rows, add16(chroma_index, set16(3)), 4, c.fx, c.fy, c.two_rows, c.dy_one));
   V b, g, r;
@@ -694,11 +691,11 @@ void remap_blocks_nv12_chroma(const Plane& uv, const StoredRow& top, const Store
     return;
   }
   // Values U0 V0 U1 V1 U2 V2 U3 V3 per lane: sample p's D, fx (lane p), fy, DY (lane 4+p);
-  // byte indices 2 d (U) or 2 d + 1 (V), the right tap 2 further, high byte 0x80.
+  // byte indices 2 d (U) or 2 d + 1 (V), the right tap 2 further.
   const V x_pick = bytes(0, 1, 0, 1, 2, 3, 2, 3, 4, 5, 4, 5, 6, 7, 6, 7);
   const V y_pick = add8(x_pick, set8(8));
   const V left = add8(shuffle8(shl16<1>(quads.d), x_pick),
-                      bytes(0, -128, 1, -128, 0, -128, 1, -128, 0, -128, 1, -128, 0, -128, 1, -128));
+                      words(0, 1, 0, 1, 0, 1, 0, 1));
   const WindowRows rows(uv, quads.w);
   const V value = interpolate<1>(rows, left, 2, shuffle8(quads.frac, x_pick), shuffle8(quads.frac, y_pick),
                                  quads.two_rows, shuffle8(quads.dy_one, y_pick));
