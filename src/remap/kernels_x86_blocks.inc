@@ -81,6 +81,8 @@ struct Blocks {
   V fx;
   V fy;
   V q[4];  // the mirrored positions in the layout of load_step()
+  V x0;    // the whole pixels of x and the smallest of y (for decode_chroma())
+  V ymin;
 };
 
 // The smaller of the first and the last of the eight 16-bit lanes of each 128-bit lane,
@@ -117,6 +119,8 @@ struct Blocks {
 
   b.fx = shl16<7>(fx);
   b.fy = shl16<7>(fy);
+  b.x0 = x0;
+  b.ymin = ymin;
 }
 
 // The same from the stored entries of a step (lane k's block from p + 8k).
@@ -620,15 +624,31 @@ template <bool Reversed>
   store_bgr<Kind::yuyv_bgr, Reversed>(src, row, u, l.w, head, tail);
 }
 
+// The chroma blocks of luma blocks of YUYV (U at byte 4 D + 1 and V at 4 D + 3 of 32-byte
+// windows, D <= 6) from the luma's decoded fields instead of a second decode of halved
+// positions (at 1080p on AVX2 5.4 -> 5.2 ms): the chroma position (x + 1) / 2 (rounded
+// down) of x = 2^8 X + F has the whole pixel (X + [F = 255]) / 2 and the fraction
+// ((X & 1) 2^7 + (F + 1) / 2) mod 2^8; y, its rows and their checks are the luma's. Only
+// for steps whose luma blocks all fit (the checks of y are left to them).
+[[gnu::always_inline]] inline void decode_chroma(const Plane& src, const Blocks& luma, Blocks& chroma) {
+  const V f1 = add16(shr16<7>(luma.fx), set16(1));
+  const V x0 = shr16<1>(add16(luma.x0, shr16<8>(f1)));
+  chroma.fx = shl16<7>(and_(add16(shl16<7>(and_(luma.x0, set16(1))), shr16<1>(f1)), set16(0xFF)));
+  const V xmin = end_minimum(x0);
+  window_offsets(xmin, luma.ymin, src.stride, 4, chroma.w);
+  chroma.d = sub16(x0, xmin);
+  chroma.w.ok = zero_lanes(or_(subs_u16(chroma.d, set16(6)), subs_u16(xmin, set16(static_cast<short>(src.width / 2 - 8)))));
+  chroma.dy_one = luma.dy_one;
+  chroma.two_rows = luma.two_rows;
+  chroma.fy = luma.fy;
+}
+
 template <bool Reversed, int N>
 void remap_blocks_yuyv_bgr(const Plane& src, const StoredRowArgs& row, const Mirror& mirror, int u, int j) {
   Blocks luma[N], chroma[N];
   decode_group<Reversed>(row, j, mirror, src, 2, 14, src.width - 16, luma);
 #pragma GCC unroll kGroup
-  for (int n = 0; n < N; ++n) {
-    for (int k = 0; k < 4; ++k) chroma[n].q[k] = chroma_of(luma[n].q[k]);
-    decode_positions(src, 4, 6, src.width / 2 - 8, y_limit(src), chroma[n]);
-  }
+  for (int n = 0; n < N; ++n) decode_chroma(src, luma[n], chroma[n]);
 #pragma GCC unroll kGroup
   for (int n = 0; n < N; ++n, u += kStepPixels) {
     if (!luma[n].w.all() || !chroma[n].w.all())
