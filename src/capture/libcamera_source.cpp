@@ -24,6 +24,7 @@
 #include "divcam/capture/v4l2_mjpeg.hpp"
 #include "divcam/capture/live_uri.hpp"
 #include "divcam/core/error.hpp"
+#include "divcam/image/pixel_format.hpp"
 
 namespace divcam::capture {
 namespace {
@@ -129,7 +130,7 @@ class LibcameraSource::Impl {
     const auto format = from_libcamera_fourcc(stream.pixelFormat.fourcc());
     if (!format)
       throw Error("libcamera camera " + camera_->id() + " streams " + stream.pixelFormat.toString() +
-                  ", which divcam does not handle; ask for one of GREY, YUYV, UYVY, NV12, YUV420, BGR24, MJPEG");
+                  ", which divcam does not handle; ask for one of " + image::format_names());
     if (camera_->configure(config_.get()) != 0)
       throw Error("libcamera camera " + camera_->id() + " rejected the configuration " + stream.toString());
     format_ = *format;

@@ -5,6 +5,7 @@
 #include <tuple>
 
 #include "divcam/core/error.hpp"
+#include "divcam/image/pixel_format.hpp"
 
 namespace divcam::capture {
 namespace {
@@ -20,7 +21,7 @@ double parse_number(const std::string& uri, const std::string& key, const std::s
 image::PixelFormat parse_format(const std::string& uri, const std::string& value) {
   const auto format = image::parse_pixel_format(value);
   if (!format)
-    throw Error("'" + uri + "': unknown format '" + value + "'; allowed are GREY, YUYV, UYVY, NV12, YUV420, BGR24, MJPEG");
+    throw Error("'" + uri + "': unknown format '" + value + "'; allowed are " + image::format_names());
   return *format;
 }
 

@@ -18,6 +18,7 @@
 #include "divcam/capture/v4l2_formats.hpp"
 #include "divcam/capture/v4l2_mjpeg.hpp"
 #include "divcam/core/error.hpp"
+#include "divcam/image/pixel_format.hpp"
 
 namespace divcam::capture {
 namespace {
@@ -66,8 +67,8 @@ std::uint32_t choose_fourcc(const V4l2Options& options, std::uint32_t current,
   for (const bool emulated : {false, true})
     for (const auto& f : formats)
       if (f.format && f.emulated == emulated) return f.fourcc;
-  throw Error(options.path + " offers none of the formats divcam handles (GREY, YUYV, UYVY, NV12, "
-              "YUV420, BGR24, MJPEG); it offers " + list_formats(formats));
+  throw Error(options.path + " offers none of the formats divcam handles (" + image::format_names() + "); it offers " +
+              list_formats(formats));
 }
 
 // Puts a dequeued buffer back into the driver's queue when the scope ends, whatever

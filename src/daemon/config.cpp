@@ -16,6 +16,7 @@
 #include "divcam/core/error.hpp"
 #include "divcam/core/toml_reader.hpp"
 #include "divcam/remap/output_geometry.hpp"
+#include "divcam/remap/remap.hpp"
 
 namespace divcam::daemon {
 namespace {
@@ -59,7 +60,9 @@ void read_undistort(TomlTable& t, UndistortConfig& c) {
     }
     c.policy = *v;
   }
-  if (auto v = t.choice("format", {"GREY", "BGR24", "YUYV", "NV12"})) c.format = *v;
+  std::vector<std::string> formats;  // what the remap writes
+  for (const image::PixelFormat f : remap::output_formats()) formats.emplace_back(image::name(f));
+  if (auto v = t.choice("format", formats)) c.format = *v;
   if (auto v = t.integer_in("threads", 1, 64)) c.threads = static_cast<int>(*v);
 }
 

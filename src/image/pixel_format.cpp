@@ -30,8 +30,27 @@ constexpr std::array<FormatInfo, 7> kFormats{{
     {PixelFormat::MJPEG, "MJPEG", code('M', 'J', 'P', 'G')},
 }};
 
+constexpr bool in_enum_order() {
+  for (std::size_t i = 0; i < kFormats.size(); ++i)
+    if (static_cast<std::size_t>(kFormats[i].format) != i) return false;
+  return true;
+}
+static_assert(in_enum_order(), "info() indexes kFormats by the enum");
+
+constexpr std::array<PixelFormat, kFormats.size()> kAll = [] {
+  std::array<PixelFormat, kFormats.size()> all{};
+  for (std::size_t i = 0; i < kFormats.size(); ++i) all[i] = kFormats[i].format;
+  return all;
+}();
+
 const FormatInfo& info(PixelFormat format) {
   return kFormats[static_cast<std::size_t>(format)];
+}
+
+std::string fourcc_text(std::uint32_t code) {
+  std::string text(4, ' ');
+  for (int i = 0; i < 4; ++i) text[static_cast<std::size_t>(i)] = static_cast<char>((code >> (8 * i)) & 0xFF);
+  return text;
 }
 
 }  // namespace
@@ -53,6 +72,20 @@ std::optional<PixelFormat> parse_pixel_format(std::string_view text) {
   for (const auto& f : kFormats)
     if (f.name == upper) return f.format;
   return std::nullopt;
+}
+
+std::span<const PixelFormat> pixel_formats() { return kAll; }
+
+std::string format_names(std::span<const PixelFormat> formats) {
+  std::string out;
+  for (const PixelFormat f : formats) out += (out.empty() ? "" : ", ") + std::string(name(f));
+  return out;
+}
+
+std::string fourcc_names() {
+  std::string out;
+  for (const auto& f : kFormats) out += (out.empty() ? "" : ", ") + fourcc_text(f.fourcc);
+  return out;
 }
 
 bool is_compressed(PixelFormat format) { return format == PixelFormat::MJPEG; }

@@ -3,6 +3,7 @@
 #include <string>
 
 #include "divcam/core/error.hpp"
+#include "divcam/image/pixel_format.hpp"
 #include "wire.hpp"
 
 namespace divcam::record {
@@ -28,14 +29,16 @@ bool needs_even_width(image::PixelFormat f) {
 }  // namespace
 
 std::string_view frame_schema_text() {
-  return "divcam.RawFrame: one raw frame exactly as captured, little-endian.\n"
-         "uint32 fourcc      V4L2 pixel format code (GREY, YUYV, UYVY, NV12, YU12, BGR3, MJPG)\n"
-         "uint32 width       pixels\n"
-         "uint32 height      pixels\n"
-         "uint32 stride      bytes per row of plane 0 (0 for MJPG)\n"
-         "int64  timestamp   capture time, ns\n"
-         "uint64 sequence    source frame counter; gaps are dropped frames\n"
-         "bytes  data        the rest of the message: all planes (MJPG: one JPEG)\n";
+  static const std::string text =
+      "divcam.RawFrame: one raw frame exactly as captured, little-endian.\n"
+      "uint32 fourcc      V4L2 pixel format code (" + image::fourcc_names() + ")\n"
+      "uint32 width       pixels\n"
+      "uint32 height      pixels\n"
+      "uint32 stride      bytes per row of plane 0 (0 for MJPG)\n"
+      "int64  timestamp   capture time, ns\n"
+      "uint64 sequence    source frame counter; gaps are dropped frames\n"
+      "bytes  data        the rest of the message: all planes (MJPG: one JPEG)\n";
+  return text;
 }
 
 FrameHeaderBytes encode_frame_header(const image::FrameView& frame, const image::FrameInfo& info) {
@@ -68,7 +71,7 @@ FrameMessage decode_frame_message(std::span<const std::uint8_t> message) {
   const auto format = image::from_fourcc(code);
   if (!format)
     throw Error("frame message has pixel format '" + fourcc_text(code) +
-                "'; divcam knows GREY, YUYV, UYVY, NV12, YU12, BGR3 and MJPG");
+                "'; divcam knows " + image::fourcc_names());
   if (width == 0 || height == 0 || width > kMaxDimension || height > kMaxDimension)
     throw Error("frame message has size " + std::to_string(width) + "x" + std::to_string(height) +
                 "; each side must be 1.." + std::to_string(kMaxDimension));

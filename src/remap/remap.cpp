@@ -42,6 +42,14 @@ const Conversion* find_conversion(PixelFormat source, PixelFormat output) {
   return nullptr;
 }
 
+// "GREY->GREY, BGR24->BGR24, ...": every conversion of kConversions.
+std::string conversion_names() {
+  std::string out;
+  for (const auto& c : kConversions)
+    out += (out.empty() ? "" : ", ") + std::string(image::name(c.source)) + "->" + std::string(image::name(c.output));
+  return out;
+}
+
 std::string size_text(int width, int height) {
   return std::to_string(width) + "x" + std::to_string(height);
 }
@@ -50,8 +58,7 @@ void check(const UndistortMap& map, const image::FrameView& source, const Output
   if (!supported(source.format, output.format))
     throw Error("remap cannot convert " + std::string(image::name(source.format)) + " to " +
                 std::string(image::name(output.format)) +
-                " (supported: GREY->GREY, BGR24->BGR24, YUYV->YUYV, YUYV->GREY, YUYV->BGR24, "
-                "NV12->NV12)");
+                " (supported: " + conversion_names() + ")");
   if (source.width != map.source_width() || source.height != map.source_height())
     throw Error("the source frame is " + size_text(source.width, source.height) +
                 ", the undistortion map was built for " +
@@ -127,6 +134,13 @@ std::vector<SourcePosition>& scratch(int which, int width) {
 }  // namespace
 
 bool supported(PixelFormat source, PixelFormat output) { return find_conversion(source, output) != nullptr; }
+
+std::vector<PixelFormat> output_formats() {
+  std::vector<PixelFormat> out;
+  for (const auto& c : kConversions)
+    if (std::find(out.begin(), out.end(), c.output) == out.end()) out.push_back(c.output);
+  return out;
+}
 
 void remap(const UndistortMap& map, const image::FrameView& source, const OutputImage& output,
            const RemapOptions& options) {

@@ -10,6 +10,7 @@
 
 #include "divcam/core/error.hpp"
 #include "divcam/image/convert.hpp"
+#include "divcam/image/pixel_format.hpp"
 
 namespace divcam::synth {
 namespace {
@@ -75,7 +76,7 @@ FrameWriter::FrameWriter(std::string path, int frames, int width, int height, bo
       throw Error("cannot open the video '" + path_ + "' for writing (OpenCV has no writer for it)");
   } else if (ext == ".raw") {
     kind_ = Kind::raw;
-    if (!format_) throw Error("raw output '" + path_ + "' needs a pixel format (GREY, BGR24, YUYV, NV12, MJPEG)");
+    if (!format_) throw Error("raw output '" + path_ + "' needs a pixel format (" + image::format_names() + ")");
     video_->raw.open(path_, std::ios::binary);
     if (!video_->raw) throw Error("cannot open '" + path_ + "' for writing");
   } else if (cv::haveImageWriter(has_pattern(path_) ? expand(path_, 0) : path_)) {

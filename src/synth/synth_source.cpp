@@ -11,6 +11,7 @@
 
 #include "divcam/core/error.hpp"
 #include "divcam/image/convert.hpp"
+#include "divcam/image/pixel_format.hpp"
 #include "divcam/synth/sequence.hpp"
 
 namespace divcam::synth {
@@ -206,7 +207,7 @@ std::unique_ptr<capture::FrameSource> open_synth_source(const std::string& spec,
       const auto key = pair.substr(0, eq), value = pair.substr(eq + 1);
       if (key == "format") {
         const auto f = image::parse_pixel_format(value);
-        if (!f) throw Error("synth source format '" + std::string(value) + "': expected GREY, BGR24, YUYV, NV12 or MJPEG");
+        if (!f) throw Error("synth source format '" + std::string(value) + "': expected one of " + image::format_names());
         format = *f;
       } else if (key == "loop") {
         loop = positive(key, value, 10000);

@@ -12,6 +12,8 @@
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 
+#include "divcam/image/pixel_format.hpp"
+
 namespace {
 
 namespace fs = std::filesystem;
@@ -132,6 +134,22 @@ TEST_F(SynthCli, PhotoEffectsReachTheImageAndTheTruth) {
   for (const auto& tag : truth["tags"]) flagged += tag["occluded"].get<bool>();
   EXPECT_EQ(flagged, occlusion["tags_occluded"].get<int>());
   EXPECT_GE(flagged, 0.3 * occlusion["tags_in_image"].get<int>() - 0.5);
+}
+
+// --help and the error for an unknown --format name every format the tool accepts.
+TEST_F(SynthCli, HelpAndFormatErrorListEveryPixelFormat) {
+  const CommandResult help = run("synth --help");
+  EXPECT_EQ(help.status, 0) << help.output;
+  const CommandResult bad = run("synth board --format RGB565 -o " + (dir_ / "f.png").string());
+  EXPECT_EQ(bad.status, 1) << bad.output;
+  EXPECT_NE(bad.output.find("--format 'RGB565'"), std::string::npos) << bad.output;
+  for (const divcam::image::PixelFormat f : divcam::image::pixel_formats()) {
+    const std::string name(divcam::image::name(f));
+    EXPECT_NE(help.output.find(name), std::string::npos) << name << "\n" << help.output;
+    EXPECT_NE(bad.output.find(name), std::string::npos) << name << "\n" << bad.output;
+    const CommandResult ok = run("synth board --size 64x48 --format " + name + " -o " + (dir_ / "f.png").string());
+    EXPECT_EQ(ok.status, 0) << name << "\n" << ok.output;
+  }
 }
 
 TEST_F(SynthCli, BadOptionsNameTheProblem) {

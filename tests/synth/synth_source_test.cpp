@@ -93,6 +93,25 @@ TEST(SynthSource, TimesOutRatherThanBlocking) {
   EXPECT_EQ(source->stats().timeouts, 1u);
 }
 
+// Every pixel format is accepted, and the error for another names them all.
+TEST(SynthSource, TakesEveryPixelFormatAndListsThemWhenRefusing) {
+  for (const image::PixelFormat f : image::pixel_formats()) {
+    auto source = open_synth_source("rails?size=64x48&fps=200&loop=1&supersampling=1&format=" +
+                                    std::string(image::name(f)));
+    EXPECT_EQ(source->info().format, f) << image::name(f);
+    EXPECT_EQ(read_frames(*source, 1)[0].format(), f) << image::name(f);
+  }
+  try {
+    open_synth_source("rails?format=RGB565");
+    FAIL() << "RGB565 is no pixel format of divcam";
+  } catch (const Error& e) {
+    const std::string message = e.what();
+    EXPECT_NE(message.find("'RGB565'"), std::string::npos) << message;
+    for (const image::PixelFormat f : image::pixel_formats())
+      EXPECT_NE(message.find(std::string(image::name(f))), std::string::npos) << message;
+  }
+}
+
 TEST(SynthSource, RefusesUnknownScenesAndSettings) {
   EXPECT_THROW(open_synth_source("forest"), Error);
   EXPECT_THROW(open_synth_source("rails?zoom=3"), Error);

@@ -1,9 +1,14 @@
 // The pixel formats divcam handles, named and laid out as V4L2 defines them.
+//
+// A format is added here (the enum) and in the table of pixel_format.cpp (its name and
+// V4L2 code); every list of formats in help texts and errors is made from that table
+// (format_names, fourcc_names), so a new format appears in all of them.
 #pragma once
 
 #include <cstddef>
 #include <cstdint>
 #include <optional>
+#include <span>
 #include <string>
 #include <string_view>
 
@@ -26,6 +31,13 @@ std::optional<PixelFormat> from_fourcc(std::uint32_t code);
 // "GREY", "YUYV", ... and back (case-insensitive).
 std::string_view name(PixelFormat format);
 std::optional<PixelFormat> parse_pixel_format(std::string_view text);
+
+// Every format, in the table's order (GREY first).
+std::span<const PixelFormat> pixel_formats();
+// The names of `formats` joined by ", " ("GREY, YUYV, UYVY"), for help texts and errors.
+std::string format_names(std::span<const PixelFormat> formats = pixel_formats());
+// The V4L2 four-character codes of every format joined by ", " ("GREY, YUYV, ..., MJPG").
+std::string fourcc_names();
 
 bool is_compressed(PixelFormat format);
 

@@ -15,6 +15,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <span>
+#include <vector>
 
 #include "divcam/image/frame.hpp"
 #include "divcam/remap/undistort_map.hpp"
@@ -49,6 +50,9 @@ struct OutputImage {
 
 // True when remap() supports `source` -> `output`.
 bool supported(image::PixelFormat source, image::PixelFormat output);
+// The formats remap() writes, each once, in the order of its conversions (GREY, BGR24,
+// YUYV, NV12).
+std::vector<image::PixelFormat> output_formats();
 
 // Throws divcam::Error when the conversion is unsupported, when the source frame does
 // not match the map's source size or holds too few bytes, or when the output buffer is

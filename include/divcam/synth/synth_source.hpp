@@ -3,7 +3,7 @@
 //
 // spec: "board", "rails" or "demo" (board frames first, for calibration, then rails),
 // optionally followed by ?key=value&... with the keys of synth::apply_setting plus
-//   format   pixel format of the frames (GREY, BGR24, YUYV, NV12, MJPEG; default YUYV)
+//   format   pixel format of the frames, any of image::format_names() (default YUYV)
 //   loop     frames rendered once and then repeated (default 60; the motion is made
 //            periodic over them so the loop has no seam)
 //   board_frames   demo: how many board frames precede the rails (default 60)

@@ -169,7 +169,7 @@ int run_synth(const SynthOptions& o) {
   std::optional<image::PixelFormat> format;
   if (!o.format.empty()) {
     format = image::parse_pixel_format(o.format);
-    if (!format) throw Error("--format '" + o.format + "': expected GREY, BGR24, YUYV, UYVY, NV12, YUV420 or MJPEG");
+    if (!format) throw Error("--format '" + o.format + "': expected one of " + image::format_names());
   }
   synth::FrameWriter writer(o.output, o.frames, settings.camera.width, settings.camera.height, settings.render.colour,
                             settings.fps, format);
@@ -257,7 +257,7 @@ const CommandRegistration registration{
       app.add_option("--seed", o->effects.seed, "noise seed")->capture_default_str();
       app.add_option("--supersampling", o->supersampling, "N: N x N samples per pixel")->capture_default_str();
       app.add_flag("--colour,--color", o->colour, "BGR output instead of grey");
-      app.add_option("--format", o->format, "pixel format the frames pass through: GREY, BGR24, YUYV, NV12, MJPEG (raw output: required)");
+      app.add_option("--format", o->format, "pixel format the frames pass through: " + image::format_names() + " (raw output: required)");
       app.add_option("--frames", o->frames, "number of frames (a motion sequence when > 1)")->capture_default_str();
       app.add_option("--fps", o->fps, "frames per second of the sequence")->capture_default_str();
       app.add_option("--speed", o->speed, "rails: driving speed in m/s")->capture_default_str();
