@@ -96,7 +96,13 @@ using V = __m256i;
 constexpr int kLanes = 2;
 
 DIVCAM_COMMON_OPS(_mm256, si256)
-DIVCAM_OP V broadcast128(__m128i v) { return _mm256_broadcastsi128_si256(v); }
+// As a vector constructor rather than _mm256_broadcastsi128_si256, which GCC 12 leaves
+// as a load and a vinserti128 even for constants: the constructor folds into one
+// 32-byte constant (or a vbroadcasti128 of memory).
+DIVCAM_OP V broadcast128(__m128i v) {
+  const auto q = reinterpret_cast<__v2di>(v);
+  return reinterpret_cast<__m256i>(__v4di{q[0], q[1], q[0], q[1]});
+}
 template <int Imm> DIVCAM_OP V shuffle32(V a) { return _mm256_shuffle_epi32(a, Imm); }
 // Words of b where bit w of Imm is set (the same pattern in every lane).
 template <int Imm> DIVCAM_OP V blend16(V a, V b) { return _mm256_blend_epi16(a, b, Imm); }
