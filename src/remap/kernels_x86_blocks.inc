@@ -386,9 +386,9 @@ struct Quads {
 // the lane's q-th output pixel; the patterns spread each pixel's D, fractions and DY
 // (16-bit lane p of the decoded block) to its values.
 struct BgrPattern {
-  std::int8_t d[16];        // byte 2p, then -1 (zero)
+  std::int8_t d[16];        // byte 2p twice: 3 D in both bytes of the pair index
   std::int8_t pixel[16];    // bytes 2p, 2p + 1
-  std::int8_t channel[16];  // the channel's byte offset, then 0 (the index's high byte)
+  std::int8_t channel[16];  // the channel's byte offset, then 3 more (the right tap's)
 };
 
 constexpr BgrPattern bgr_pattern(int vector, bool reversed) {
@@ -396,11 +396,11 @@ constexpr BgrPattern bgr_pattern(int vector, bool reversed) {
   for (int s = 0; s < 8; ++s) {
     const int value = 8 * vector + s, q = value / 3, p = reversed ? 7 - q : q;
     pattern.d[2 * s] = static_cast<std::int8_t>(2 * p);
-    pattern.d[2 * s + 1] = -1;
+    pattern.d[2 * s + 1] = static_cast<std::int8_t>(2 * p);
     pattern.pixel[2 * s] = static_cast<std::int8_t>(2 * p);
     pattern.pixel[2 * s + 1] = static_cast<std::int8_t>(2 * p + 1);
     pattern.channel[2 * s] = static_cast<std::int8_t>(value % 3);
-    pattern.channel[2 * s + 1] = 0;
+    pattern.channel[2 * s + 1] = static_cast<std::int8_t>(value % 3 + 3);
   }
   return pattern;
 }
@@ -445,8 +445,8 @@ template <bool Reversed, bool ThreeRows>
   for (int v = 0; v < 3; ++v) {
     const BgrPattern& p = kBgrPatterns[Reversed][v];
     const V pixel = pattern(p.pixel);
-    // Byte indices into the window: 3 d + channel (left tap), + 3 (right tap).
-    index[v] = tap_index(pair_index(add8(shuffle8(d3, pattern(p.d)), pattern(p.channel)), 3));
+    // Pair indices into the window: 3 d + channel (left tap), + 3 (right tap).
+    index[v] = tap_index(add8(shuffle8(d3, pattern(p.d)), pattern(p.channel)));
     fx[v] = shuffle8(b.fx, pixel);
     fy[v] = shuffle8(b.fy, pixel);
     dy_one[v] = shuffle8(b.dy_one, pixel);
