@@ -70,6 +70,14 @@ void LatencyHistogram::render(std::string& out, const std::string& metric,
   out += '\n' + metric + "_count " + std::to_string(count_.load()) + '\n';
 }
 
+std::vector<std::pair<std::string, std::uint64_t>> Metrics::drop_counts() const {
+  std::vector<std::pair<std::string, std::uint64_t>> counts;
+  for (std::size_t i = 0; i < drops.size(); ++i) counts.emplace_back(name(static_cast<DropReason>(i)), drops[i].load());
+  counts.emplace_back("source_gap", source_sequence_gaps.load());
+  counts.emplace_back("source_corrupt", source_corrupt.load());
+  return counts;
+}
+
 std::string Metrics::prometheus_text() const {
   std::string out;
   single(out, "divcam_frames_captured_total", "counter", "Frames read from the source.",
@@ -81,15 +89,8 @@ std::string Metrics::prometheus_text() const {
   single(out, "divcam_measurements_ok_total", "counter", "Rail measurements with a trusted track distance.",
          static_cast<double>(measurements_ok.load()));
   gauge_header(out, "divcam_frames_dropped_total", "counter", "Frames dropped, by reason.");
-  for (std::size_t i = 0; i < drops.size(); ++i) {
-    out += "divcam_frames_dropped_total{reason=\"";
-    out += name(static_cast<DropReason>(i));
-    out += "\"} " + std::to_string(drops[i].load()) + '\n';
-  }
-  out += "divcam_frames_dropped_total{reason=\"source_gap\"} " +
-         std::to_string(source_sequence_gaps.load()) + '\n';
-  out += "divcam_frames_dropped_total{reason=\"source_corrupt\"} " +
-         std::to_string(source_corrupt.load()) + '\n';
+  for (const auto& [reason, count] : drop_counts())
+    out += "divcam_frames_dropped_total{reason=\"" + reason + "\"} " + std::to_string(count) + '\n';
   single(out, "divcam_source_timeouts_total", "counter", "Reads that timed out.",
          static_cast<double>(source_timeouts.load()));
   single(out, "divcam_source_reconnects_total", "counter", "Times the camera was reopened.",

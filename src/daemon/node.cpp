@@ -109,10 +109,13 @@ struct Node::Impl {
   std::atomic<bool> stop{false};
   std::atomic<bool> processing_done{false};
   std::atomic<std::uint64_t> frames_processed{0};
+  // Frames published per second over the last second: written by the caller's thread,
+  // read by /status on the HTTP thread.
+  std::atomic<double> fps{0.0};
 
-  std::mutex state_mutex;  // guards stop_reason, stop_failed, latest, calibration_status, live_*
+  std::mutex state_mutex;  // guards stop_cause, stop_reason, latest, calibration_status, live_*
+  std::optional<StopCause> stop_cause;  // the first cause wins
   std::string stop_reason;
-  bool stop_failed = false;
   RailSummary latest;
   std::string calibration_status;
 
@@ -149,12 +152,11 @@ struct Node::Impl {
   bool snapshot_wanted = false;
   std::vector<std::uint8_t> snapshot_jpeg;
 
-  // `failed`: the node stops because it cannot go on (a non-zero exit).
-  void set_stop_reason(const std::string& reason, bool failed = false) {
+  void set_stop_reason(StopCause cause, const std::string& reason) {
     std::lock_guard lock(state_mutex);
-    if (!stop_reason.empty()) return;
+    if (stop_cause) return;
+    stop_cause = cause;
     stop_reason = reason;
-    stop_failed = failed;
   }
 
   // -- lens ---------------------------------------------------------------------------
@@ -240,7 +242,7 @@ struct Node::Impl {
         metrics.source_reconnects = s.reconnects;
         if (status == capture::ReadStatus::timeout) continue;
         if (status == capture::ReadStatus::end_of_stream) {
-          set_stop_reason("the source ended");
+          set_stop_reason(StopCause::source_ended, "the source ended");
           break;
         }
         metrics.frames_captured++;
@@ -250,13 +252,13 @@ struct Node::Impl {
           metrics.drop(DropReason::queue_full);
         }
         if (config.source.max_frames != 0 && ++captured >= config.source.max_frames) {
-          set_stop_reason("source.max_frames reached");
+          set_stop_reason(StopCause::max_frames, "source.max_frames reached");
           break;
         }
       }
     } catch (const std::exception& e) {
       spdlog::error("capture: {}", e.what());
-      set_stop_reason(std::string("capture failed: ") + e.what(), true);
+      set_stop_reason(StopCause::capture_failed, std::string("capture failed: ") + e.what());
     }
     queue.close();
   }
@@ -287,7 +289,7 @@ struct Node::Impl {
         if (now - *failing_since >= fail_after) {
           spdlog::error("processing: every frame for {:.1f} s failed, the last with: {}", config.source.fail_after_s,
                         e.what());
-          set_stop_reason(std::string("processing failed: ") + e.what(), true);
+          set_stop_reason(StopCause::processing_failed, std::string("processing failed: ") + e.what());
           break;
         }
         if (now < next_log) {
@@ -456,12 +458,12 @@ struct Node::Impl {
     return snapshot_wanted ? std::vector<std::uint8_t>{} : snapshot_jpeg;
   }
 
-  std::string status_json(double fps) {
+  std::string status_json() {
     nlohmann::json j{{"source", info.uri},
                      {"backend", info.backend},
                      {"width", info.width},
                      {"height", info.height},
-                     {"fps", fps},
+                     {"fps", fps.load()},
                      {"frames_captured", metrics.frames_captured.load()},
                      {"frames_published", metrics.frames_published.load()},
                      {"shm", config.publish.shm_name}};
@@ -533,6 +535,17 @@ struct Node::Impl {
 
 };
 
+int exit_code(StopCause cause) {
+  switch (cause) {
+    case StopCause::capture_failed:
+    case StopCause::processing_failed: return 1;
+    case StopCause::source_ended:
+    case StopCause::max_frames:
+    case StopCause::signal: return 0;
+  }
+  return 1;
+}
+
 std::string NodeSummary::text() const {
   auto number = [](const std::optional<double>& v, const char* format) {
     if (!v) return std::string("none");
@@ -591,11 +604,10 @@ NodeSummary Node::run() {
   s.open_producer(s.info.width, s.info.height);
 
   std::unique_ptr<HttpEndpoint> http;
-  double fps = 0.0;
   if (s.config.http.enabled) {
     http = std::make_unique<HttpEndpoint>(
         s.config.http.bind, s.config.http.port,
-        HttpHandlers{[this] { return metrics_.prometheus_text(); }, [&] { return s.status_json(fps); },
+        HttpHandlers{[this] { return metrics_.prometheus_text(); }, [&] { return s.status_json(); },
                      [&] { return s.snapshot(); }});
     spdlog::info("HTTP on {}:{} (/metrics, /status, /snapshot.jpg)", s.config.http.bind, http->port());
   }
@@ -620,7 +632,7 @@ NodeSummary Node::run() {
     const int signal = sigtimedwait(&set, nullptr, &tick);
     if (signal == SIGTERM || signal == SIGINT) {
       s.notifier.stopping();
-      s.set_stop_reason(signal == SIGTERM ? "SIGTERM" : "SIGINT");
+      s.set_stop_reason(StopCause::signal, signal == SIGTERM ? "SIGTERM" : "SIGINT");
       break;
     }
     if (signal == SIGHUP) s.reload();
@@ -639,7 +651,8 @@ NodeSummary Node::run() {
     }
     if (now - last_status >= 1s) {
       const double seconds = std::chrono::duration<double>(now - last_status).count();
-      fps = static_cast<double>(metrics_.frames_published - status_published) / seconds;
+      const double fps = static_cast<double>(metrics_.frames_published - status_published) / seconds;
+      s.fps = fps;
       status_published = metrics_.frames_published;
       last_status = now;
       char status[256];
@@ -660,18 +673,15 @@ NodeSummary Node::run() {
   summary.frames_published = metrics_.frames_published;
   summary.measurements_ok = metrics_.measurements_ok;
   summary.rail_measurements = metrics_.rail_measurements;
-  for (std::size_t i = 0; i < metrics_.drops.size(); ++i)
-    summary.drops.emplace_back(name(static_cast<DropReason>(i)), metrics_.drops[i].load());
-  summary.drops.emplace_back("source_gap", metrics_.source_sequence_gaps.load());
-  summary.drops.emplace_back("source_corrupt", metrics_.source_corrupt.load());
+  summary.drops = metrics_.drop_counts();
   if (const auto l = s.lens.load()) {
     summary.alpha = l->alpha();
     summary.alpha_sigma = l->calibration.alpha_sigma;
   }
   {
     std::lock_guard lock(s.state_mutex);
+    summary.stop_cause = s.stop_cause.value_or(StopCause::signal);
     summary.stop_reason = s.stop_reason;
-    summary.failed = s.stop_failed;
     if (s.latest.ok || s.latest.filtered_distance_m) {
       summary.track_distance_m = s.latest.best_distance_m();
       summary.sigma_m = s.latest.sigma_m;

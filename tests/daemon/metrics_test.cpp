@@ -1,4 +1,4 @@
-// /metrics text: counters by reason and cumulative histogram buckets.
+// /metrics text: counters by reason, the drop counts by name and cumulative histogram buckets.
 #include <gtest/gtest.h>
 
 #include "divcam/daemon/metrics.hpp"
@@ -19,6 +19,22 @@ TEST(Metrics, RendersCountersDropsByReasonAndGauges) {
   EXPECT_NE(text.find("divcam_frames_dropped_total{reason=\"queue_full\"} 2\n"), std::string::npos);
   EXPECT_NE(text.find("divcam_frames_dropped_total{reason=\"not_calibrated\"} 0\n"), std::string::npos);
   EXPECT_NE(text.find("divcam_alpha -0.25\n"), std::string::npos);
+}
+
+// The node's summary and /metrics list the same drop counts under the same names.
+TEST(Metrics, DropCountsNameEveryReasonAndTheSourcesOwn) {
+  Metrics m;
+  m.drop(DropReason::processing_error);
+  m.source_sequence_gaps = 3;
+  m.source_corrupt = 4;
+  const std::vector<std::pair<std::string, std::uint64_t>> expected{
+      {"queue_full", 0}, {"not_calibrated", 0}, {"processing_error", 1}, {"source_gap", 3}, {"source_corrupt", 4}};
+  EXPECT_EQ(m.drop_counts(), expected);
+  const std::string text = m.prometheus_text();
+  for (const auto& [reason, count] : expected)
+    EXPECT_NE(text.find("divcam_frames_dropped_total{reason=\"" + reason + "\"} " + std::to_string(count) + "\n"),
+              std::string::npos)
+        << reason << "\n" << text;
 }
 
 TEST(Metrics, HistogramBucketsAreCumulative) {

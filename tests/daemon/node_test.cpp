@@ -94,7 +94,8 @@ TEST_F(NodeTest, AnUndecodableFrameIsDroppedAndTheNodeGoesOn) {
   Node node(replay(mjpeg_recording(6, {2})));
   const NodeSummary summary = node.run();
   EXPECT_EQ(summary.stop_reason, "the source ended");
-  EXPECT_FALSE(summary.failed);
+  EXPECT_EQ(summary.stop_cause, StopCause::source_ended);
+  EXPECT_EQ(exit_code(summary.stop_cause), 0);
   EXPECT_EQ(summary.frames_published, 5u);
   EXPECT_EQ(node.metrics().dropped(DropReason::processing_error), 1u);
 }
@@ -107,7 +108,8 @@ TEST_F(NodeTest, FramesThatFailForTheConfiguredTimeStopTheNodeAsAFailure) {
   const auto start = std::chrono::steady_clock::now();
   const NodeSummary summary = node.run();
   EXPECT_LT(std::chrono::steady_clock::now() - start, 5s);
-  EXPECT_TRUE(summary.failed);
+  EXPECT_EQ(summary.stop_cause, StopCause::processing_failed);
+  EXPECT_EQ(exit_code(summary.stop_cause), 1);
   EXPECT_NE(summary.stop_reason.find("processing failed: corrupt MJPEG frame"), std::string::npos)
       << summary.stop_reason;
   EXPECT_EQ(summary.frames_published, 0u);
@@ -120,7 +122,7 @@ TEST_F(NodeTest, AFrameSizeChangeRebuildsTheLutAndTheSegment) {
   Node node(replay(dir_.string()));
   const NodeSummary summary = node.run();
   EXPECT_EQ(summary.stop_reason, "the source ended");
-  EXPECT_FALSE(summary.failed);
+  EXPECT_EQ(summary.stop_cause, StopCause::source_ended);
   EXPECT_EQ(summary.frames_published, 5u);
   EXPECT_EQ(node.metrics().dropped(DropReason::processing_error), 0u);
   auto consumer = shm::Consumer::attach(shm_name_, 1s);
@@ -247,6 +249,8 @@ TEST_F(NodeTest, AReloadAppliesLiveKeysAndNamesTheOthers) {
   driver.join();
   spdlog::set_default_logger(previous);
   EXPECT_EQ(summary.stop_reason, "SIGTERM");
+  EXPECT_EQ(summary.stop_cause, StopCause::signal);
+  EXPECT_EQ(exit_code(summary.stop_cause), 0);
   EXPECT_EQ(summary.alpha, -0.1);
   std::string log;
   for (const auto& line : sink->last_formatted()) log += line;

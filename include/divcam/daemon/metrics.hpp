@@ -6,6 +6,8 @@
 #include <atomic>
 #include <cstdint>
 #include <string>
+#include <utility>
+#include <vector>
 
 namespace divcam::daemon {
 
@@ -52,6 +54,9 @@ struct Metrics {
   std::uint64_t dropped(DropReason reason) const {
     return drops[static_cast<std::size_t>(reason)].load();
   }
+  // Every count of dropped frames by its name: the DropReasons, then the source's own
+  // "source_gap" (frames it lost) and "source_corrupt"; /metrics and the summary list these.
+  std::vector<std::pair<std::string, std::uint64_t>> drop_counts() const;
   std::string prometheus_text() const;
 };
 

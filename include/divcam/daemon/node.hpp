@@ -31,6 +31,19 @@
 
 namespace divcam::daemon {
 
+// Why the node stopped.
+enum class StopCause {
+  source_ended,       // a finite source (a replay without loop) ended
+  max_frames,         // source.max_frames reached
+  signal,             // SIGTERM or SIGINT
+  capture_failed,     // the source threw
+  processing_failed,  // every frame failed for source.fail_after_s
+};
+
+// divcamd's exit code for a cause: 1 when the node stopped because it could not go on
+// (capture_failed, processing_failed), so that systemd restarts it; else 0.
+int exit_code(StopCause cause);
+
 struct NodeSummary {
   std::uint64_t frames_captured = 0;
   std::uint64_t frames_published = 0;
@@ -43,8 +56,8 @@ struct NodeSummary {
   std::optional<double> sigma_m;
   std::optional<double> truth_alpha;  // from a synthetic source's metadata
   std::optional<double> truth_track_distance_m;
-  std::string stop_reason;
-  bool failed = false;  // stopped because it could not go on: divcamd exits non-zero
+  StopCause stop_cause = StopCause::signal;
+  std::string stop_reason;  // for people: "the source ended", "SIGTERM", "processing failed: ..."
   // One line per item, for people.
   std::string text() const;
 };

@@ -39,7 +39,7 @@ int main(int argc, char** argv) {
     divcam::daemon::Node node(config, config_path);
     const divcam::daemon::NodeSummary summary = node.run();
     std::cout << summary.text() << std::flush;
-    return summary.failed ? 1 : 0;
+    return divcam::daemon::exit_code(summary.stop_cause);
   } catch (const std::exception& e) {
     std::cerr << "divcamd: error: " << e.what() << '\n';
     return 1;
