@@ -68,6 +68,7 @@ void mark_band(cv::Mat& mask, const std::vector<cv::Point>& polyline, double hal
 }
 
 constexpr double kMinTrackedSupport = 0.7;
+constexpr double kSleeperPeriodRatio = 1.5;
 
 }  // namespace
 
@@ -79,6 +80,7 @@ std::vector<std::string> flag_names(std::uint32_t flags) {
   if (flags & kSigmaTooLarge) names.emplace_back("sigma_too_large");
   if (flags & kOutOfRange) names.emplace_back("out_of_range");
   if (flags & kUnequalGauges) names.emplace_back("unequal_gauges");
+  if (flags & kNoSleepers) names.emplace_back("no_sleepers");
   return names;
 }
 
@@ -90,6 +92,7 @@ RailMeter::RailMeter(const model::Normalization& normalization, double alpha, co
       hough_(normalization_, alpha, options.hough),
       fitter_(normalization_, alpha, options.fit),
       tracker_(normalization_, alpha, widened(options.fit, options.track_band_px)),
+      sleepers_(normalization_, alpha, options.sleepers),
       filter_(options.filter_window),
       roll_(std::max<std::size_t>(options.roll_prior_frames, 1)) {
   const int width = normalization.width(), height = normalization.height();
@@ -165,13 +168,13 @@ void RailMeter::measure(const cv::Mat& grey, Measurement& out) {
     out.pairs[0].right_track = 1;
     out.measured_pair = 0;
     out.reference_track = tracked_reference_;
-    assess(measure_tracks(out.rails, {0, 1, 2, 3}, normalization_, alpha_, options_.selection.gauge_m), out);
+    assess(grey, measure_tracks(out.rails, {0, 1, 2, 3}, normalization_, alpha_, options_.selection.gauge_m), out);
     if (out.ok) return;
   }
   std::vector<Rail> candidates = search(grey);
-  const std::optional<TrackSelection> selection = pick(candidates, out);
+  const std::optional<TrackSelection> selection = pick(grey, candidates, out);
   out.tracked = false;
-  assess(selection, out);
+  assess(grey, selection, out);
 }
 
 void RailMeter::keep_ground(const model::Vec3& vanishing) {
@@ -279,7 +282,8 @@ bool RailMeter::follow(const cv::Mat& grey, std::vector<Rail>& rails) {
   return true;
 }
 
-std::uint32_t RailMeter::flags_of(std::span<const Rail> rails, const TrackSelection& selection) const {
+std::uint32_t RailMeter::flags_of(const cv::Mat& grey, std::span<const Rail> rails, const TrackSelection& selection,
+                                  int reference_side) {
   std::uint32_t flags = 0;
   const model::RailDistance& d = selection.distance;
   if (!d.ok()) {
@@ -289,8 +293,10 @@ std::uint32_t RailMeter::flags_of(std::span<const Rail> rails, const TrackSelect
     if (d.distance < options_.selection.min_distance_m || d.distance > options_.selection.max_distance_m) flags |= kOutOfRange;
   }
   if (selection.concurrency_deg > options_.selection.max_concurrency_deg) flags |= kNotConcurrent;
+  if (!options_.rails.empty()) return flags;  // the user's four rails
+  if (lacks_sleepers(grey, rails, selection, reference_side)) flags |= kNoSleepers;
   const std::optional<double> roll = roll_prior();
-  if (!roll || !options_.rails.empty()) return flags;
+  if (!roll) return flags;
   if (options_.track_width) {
     // Both tracks have the camera's track's width: the test find_tracks makes.
     const auto widths = track_widths(rails, selection, normalization_, alpha_, *roll);
@@ -303,8 +309,29 @@ std::uint32_t RailMeter::flags_of(std::span<const Rail> rails, const TrackSelect
   return flags;
 }
 
-void RailMeter::describe(std::span<const Rail> rails, const TrackSelection& selection, PairMeasurement& pair) const {
-  pair.flags = flags_of(rails, selection);
+bool RailMeter::lacks_sleepers(const cv::Mat& grey, std::span<const Rail> rails, const TrackSelection& selection,
+                               int reference_side) {
+  auto line = [&](int k) -> const model::Vec3& { return rails[static_cast<std::size_t>(selection.rails[static_cast<std::size_t>(k)])].line; };
+  const model::Vec3 vanishing = line(0).cross(line(3));
+  const double roll = roll_prior().value_or(0.0);
+  const int own = 2 * reference_side, other = 2 - own;
+  const double least = options_.sleepers.min_correlation;
+  if (!sleepers_.measure(grey, line(own), line(own + 1), vanishing, roll)) return false;
+  const std::optional<double> period = sleepers_.period_u();
+  if (!period || sleepers_.correlation_at(*period) < least) return false;
+  if (!sleepers_.measure(grey, line(other), line(other + 1), vanishing, roll)) return false;
+  // The same spacing: a repeat at the camera's track's period, or the neighbour's strongest
+  // within a factor of kSleeperPeriodRatio of it (a peak's lag drifts with uneven spacing and
+  // with the trend removal).
+  if (sleepers_.correlation_at(*period) >= least) return false;
+  const std::optional<double> theirs = sleepers_.period_u();
+  return !(theirs && sleepers_.correlation_at(*theirs) >= least && *theirs < kSleeperPeriodRatio * *period &&
+           *period < kSleeperPeriodRatio * *theirs);
+}
+
+void RailMeter::describe(const cv::Mat& grey, std::span<const Rail> rails, const TrackSelection& selection,
+                         int reference_side, PairMeasurement& pair) {
+  pair.flags = flags_of(grey, rails, selection, reference_side);
   pair.ok = pair.flags == 0;
   pair.distance_m = selection.distance.distance;
   pair.sigma_m = selection.distance.sigma;
@@ -319,7 +346,7 @@ std::optional<double> RailMeter::roll_prior() const {
   return std::nullopt;
 }
 
-std::optional<TrackSelection> RailMeter::pick(std::vector<Rail>& candidates, Measurement& out) {
+std::optional<TrackSelection> RailMeter::pick(const cv::Mat& grey, std::vector<Rail>& candidates, Measurement& out) {
   out.rails.clear();
   out.other_rails.clear();
   out.pairs.clear();
@@ -359,7 +386,7 @@ std::optional<TrackSelection> RailMeter::pick(std::vector<Rail>& candidates, Mea
     PairMeasurement& p = out.pairs.emplace_back();
     p.left_track = pair.left;
     p.right_track = pair.right;
-    describe(candidates, pair.selection, p);
+    describe(grey, candidates, pair.selection, layout->reference == pair.left ? 0 : 1, p);
   }
   std::vector<bool> usable;
   for (const PairMeasurement& pair : out.pairs) usable.push_back(pair.ok);
@@ -374,7 +401,7 @@ std::optional<TrackSelection> RailMeter::pick(std::vector<Rail>& candidates, Mea
   return take(chosen->selection);
 }
 
-void RailMeter::assess(const std::optional<TrackSelection>& selection, Measurement& out) {
+void RailMeter::assess(const cv::Mat& grey, const std::optional<TrackSelection>& selection, Measurement& out) {
   out.ok = false;
   out.flags = kFewerThanFourRails;
   out.distance_m = out.sigma_m = out.q = out.concurrency_deg = 0.0;
@@ -392,7 +419,7 @@ void RailMeter::assess(const std::optional<TrackSelection>& selection, Measureme
     PairMeasurement measured;
     TrackSelection ordered = *selection;
     ordered.rails = {0, 1, 2, 3};
-    describe(out.rails, ordered, measured);
+    describe(grey, out.rails, ordered, tracked_reference_, measured);
     out.ok = measured.ok;
     out.flags = measured.flags;
     out.q = measured.q;

@@ -40,7 +40,16 @@ rows = [json.loads(line) for line in open(sys.argv[1])]
 ok = [r for r in rows if r["ok"]]
 print(len(rows), "frames,", len(ok), "with a distance")
 assert len(rows) == 924, "every frame once"
-assert len(ok) >= 462, "a distance in at least half the frames"
+assert len(ok) >= 420, "a distance in at least 420 frames"
+# Frames 220-262 pass a wall on the left whose foot lies about a gauge beyond the left
+# track's outer rail, whose inner rail is hard to see: a "track" of that rail and the wall
+# shows no sleepers and must never be measured (it gives 5.0-5.9 m, the left track's two
+# rails 4.2 m).
+def side(r):
+    pair = r["pairs"][r["measured_pair"]]
+    return "left" if pair["right_track"] == r["reference_track"] else "right"
+walled = [r["frame"] for r in ok if 220 <= r["frame"] <= 262 and side(r) == "left" and r["track_distance_m"] > 4.8]
+assert not walled, f"frames {walled} measure the wall's foot as a rail"
 # Truth-free: both tracks of a measured pair are one gauge wide, so on an image row that
 # crosses all four rails their spacings agree (the camera's roll is a tenth of a degree).
 def x_at(points, row):

@@ -27,6 +27,7 @@
 #include "divcam/rails/centre_hough.hpp"
 #include "divcam/rails/rail_fit.hpp"
 #include "divcam/rails/ridge_detector.hpp"
+#include "divcam/rails/sleepers.hpp"
 #include "divcam/rails/temporal_filter.hpp"
 #include "divcam/rails/track_selection.hpp"
 #include "divcam/rails/vanishing_search.hpp"
@@ -41,6 +42,7 @@ enum MeasurementFlag : std::uint32_t {
   kSigmaTooLarge = 1u << 3,       // sigma above RailMeterOptions::max_sigma_m
   kOutOfRange = 1u << 4,          // distance outside [min_distance_m, max_distance_m]
   kUnequalGauges = 1u << 5,       // the gauges are equal only on a transversal off the camera's roll
+  kNoSleepers = 1u << 6,          // the camera's track shows sleepers, the neighbour none at their period
 };
 
 // The names of the set flags, e.g. {"fewer_than_four_rails"}.
@@ -58,6 +60,9 @@ struct RailMeterOptions {
   // The gauge (between the detected features: rail-head centre lines), the plausible
   // distances and the checks that make lines tracks.
   SelectionOptions selection;
+  // A neighbour must show the sleepers the camera's own track shows (sleepers.hpp); nothing
+  // is asked of it when the camera's track shows none (paved tram track, slab track, snow).
+  SleeperOptions sleepers;
   double max_sigma_m = 0.1;  // a distance less certain than this is flagged, not reported
   // Which neighbour of the camera's track is measured when several are in view.
   PairChoice pair = PairChoice::nearest;
@@ -157,13 +162,18 @@ class RailMeter {
 
   bool follow(const cv::Mat& grey, std::vector<Rail>& rails);
   // Flags, distance and filter for the rails in `out` ordered by `selection`.
-  void assess(const std::optional<TrackSelection>& selection, Measurement& out);
+  void assess(const cv::Mat& grey, const std::optional<TrackSelection>& selection, Measurement& out);
   // The rails of the pair to measure, moved from `candidates` into out.rails (the other
   // tracks' into out.other_rails, the pairs into out.pairs), in the order across.
-  std::optional<TrackSelection> pick(std::vector<Rail>& candidates, Measurement& out);
-  std::uint32_t flags_of(std::span<const Rail> rails, const TrackSelection& selection) const;
+  std::optional<TrackSelection> pick(const cv::Mat& grey, std::vector<Rail>& candidates, Measurement& out);
+  // `reference_side`: which of the selection's two tracks is the camera's, 0 left, 1 right.
+  std::uint32_t flags_of(const cv::Mat& grey, std::span<const Rail> rails, const TrackSelection& selection,
+                         int reference_side);
+  bool lacks_sleepers(const cv::Mat& grey, std::span<const Rail> rails, const TrackSelection& selection,
+                      int reference_side);
   // A pair's flags and numbers from its four rails (its track indices left alone).
-  void describe(std::span<const Rail> rails, const TrackSelection& selection, PairMeasurement& pair) const;
+  void describe(const cv::Mat& grey, std::span<const Rail> rails, const TrackSelection& selection, int reference_side,
+                PairMeasurement& pair);
   std::optional<double> roll_prior() const;
 
   model::Normalization normalization_;
@@ -173,6 +183,7 @@ class RailMeter {
   CentreHough hough_;
   RailFitter fitter_;
   RailFitter tracker_;  // the same fit with the gate widened to the tracking band
+  SleeperProbe sleepers_;
   MedianFilter filter_;
   MedianFilter roll_;  // gauge_tilt_deg of the measured frames
   cv::Mat region_mask_, band_mask_;

@@ -1,0 +1,126 @@
+// Sleepers (SleeperProbe and the meter's no_sleepers check) on rendered cab scenes: the
+// strip between a track's rails repeats at the sleeper spacing, the same period on every
+// track, and a neighbour whose strip does not repeat (a rail and a wall's foot, here a
+// track rendered without sleepers) gives no distance while the camera's track shows them.
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+#include <cmath>
+
+#include "divcam/rails/rail_meter.hpp"
+#include "divcam/rails/sleepers.hpp"
+#include "divcam/synth/rails_scene.hpp"
+
+namespace divcam::rails {
+namespace {
+
+using model::Vec2;
+using model::Vec3;
+
+constexpr double kAlpha = -0.2;
+
+synth::Camera camera() {
+  synth::Camera c;
+  c.width = 1280;
+  c.height = 720;
+  c.lens = synth::DivisionLens{kAlpha};
+  return c;
+}
+
+synth::RailsSpec two_tracks() {
+  synth::RailsSpec spec;
+  spec.tracks = {0.0, 4.5};
+  return spec;
+}
+
+synth::RailsRendering render(const synth::RailsLook& look = {}) {
+  synth::Effects effects;
+  effects.noise_sigma = 2.0;
+  effects.blur_sigma = 1.0;
+  effects.seed = 5;
+  return synth::render_rails(camera(), two_tracks(), synth::RailsView::cab(), effects, {}, look);
+}
+
+// The scene-plane line of a rail (Eq. 3 applied to its centre line).
+Vec3 line_of(const synth::RailTruth& rail) { return rail.centre.scene_line; }
+
+// `near` where the ground lies at x <= split, `far` beyond (both renders of one camera,
+// view and noise seed): one scene whose tracks beyond the split look like `far`'s.
+cv::Mat join(const cv::Mat& near, const cv::Mat& far, const synth::RailsTruth& truth, double split) {
+  const synth::Camera& cam = truth.camera;
+  const Vec3 eye = cam.centre();
+  const model::Normalization normalization = cam.normalization();
+  cv::Mat out = near.clone();
+  for (int v = 0; v < out.rows; ++v)
+    for (int u = 0; u < out.cols; ++u) {
+      const auto ray = cam.ray(Vec2(u, v), normalization);
+      if (!ray) continue;
+      const Vec3 d = cam.pose.R.transpose() * *ray;
+      if (!(d.z() < 0.0)) continue;
+      if (eye.x() + (-eye.z() / d.z()) * d.x() > split) out.at<unsigned char>(v, u) = far.at<unsigned char>(v, u);
+    }
+  return out;
+}
+
+// A ground row at camera depth Z lies c h / (Z cos p) below the horizon on the scene plane
+// (camera height h, pitch p), and a ground point y ahead has Z = y cos p + h sin p, so
+// u = 1/s grows by cos^2 p / (c h) per metre along the track.
+double true_period_u(const synth::RailsTruth& truth) {
+  const double p = truth.view.pitch;
+  return truth.spec.sleeper_spacing * std::cos(p) * std::cos(p) / (truth.camera.c * truth.view.height);
+}
+
+TEST(Sleepers, EveryTrackRepeatsAtTheSleeperSpacing) {
+  const synth::RailsRendering scene = render();
+  const synth::RailsTruth& truth = scene.truth;
+  ASSERT_TRUE(truth.vanishing_point_px);
+  const Vec3 vanishing = line_of(truth.tracks[0].rails[0]).cross(line_of(truth.tracks[0].rails[1]));
+  SleeperProbe probe(truth.camera.normalization(), kAlpha);
+  for (const synth::TrackTruth& track : truth.tracks) {
+    ASSERT_TRUE(probe.measure(scene.image, line_of(track.rails[0]), line_of(track.rails[1]), vanishing, 0.0));
+    const std::optional<double> period = probe.period_u();
+    ASSERT_TRUE(period) << "track at x = " << track.x;
+    EXPECT_NEAR(*period, true_period_u(truth), 0.05 * true_period_u(truth)) << "track at x = " << track.x;
+    EXPECT_GE(probe.correlation_at(*period), 0.5) << "track at x = " << track.x;
+  }
+}
+
+TEST(Sleepers, AStripWithoutSleepersDoesNotRepeat) {
+  synth::RailsLook plain;
+  plain.sleeper = plain.ballast;
+  const synth::RailsRendering scene = render(plain);
+  const synth::RailsTruth& truth = scene.truth;
+  const Vec3 vanishing = line_of(truth.tracks[0].rails[0]).cross(line_of(truth.tracks[0].rails[1]));
+  SleeperProbe probe(truth.camera.normalization(), kAlpha);
+  for (const synth::TrackTruth& track : truth.tracks) {
+    ASSERT_TRUE(probe.measure(scene.image, line_of(track.rails[0]), line_of(track.rails[1]), vanishing, 0.0));
+    const double at_spacing = probe.correlation_at(true_period_u(truth));
+    EXPECT_LT(at_spacing, probe.options().min_correlation) << "track at x = " << track.x;
+  }
+}
+
+TEST(Sleepers, ANeighbourWithoutSleepersGivesNoDistance) {
+  const synth::RailsRendering sleepered = render();
+  synth::RailsLook plain;
+  plain.sleeper = plain.ballast;
+  const synth::RailsRendering bare = render(plain);
+  const double truth_d = sleepered.truth.pairs[0].distance;
+
+  // Both tracks with sleepers, and both without: measured (nothing is asked of a
+  // neighbour when the camera's own track shows none).
+  for (const cv::Mat* image : {&sleepered.image, &bare.image}) {
+    RailMeter meter(camera().normalization(), kAlpha);
+    const Measurement m = meter.measure(*image);
+    ASSERT_TRUE(m.ok) << flag_names(m.flags).size();
+    EXPECT_NEAR(m.distance_m, truth_d, 0.01);
+  }
+  // The camera's track with sleepers, the neighbour (3.75 m to 5.25 m) without.
+  const cv::Mat joined = join(sleepered.image, bare.image, sleepered.truth, 2.25);
+  RailMeter meter(camera().normalization(), kAlpha);
+  const Measurement m = meter.measure(joined);
+  EXPECT_FALSE(m.ok) << "d = " << m.distance_m;
+  EXPECT_TRUE(m.flags & kNoSleepers) << "flags " << m.flags;
+}
+
+}  // namespace
+}  // namespace divcam::rails
