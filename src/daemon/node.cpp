@@ -6,11 +6,9 @@
 
 #include <algorithm>
 #include <chrono>
-#include <condition_variable>
 #include <cstdio>
 #include <ctime>
 #include <nlohmann/json.hpp>
-#include <opencv2/imgcodecs.hpp>
 #include <thread>
 
 #include "divcam/board/board_files.hpp"
@@ -24,6 +22,8 @@
 #include "divcam/daemon/http_endpoint.hpp"
 #include "divcam/daemon/rail_stage.hpp"
 #include "divcam/daemon/service_notifier.hpp"
+#include "frame_formats.hpp"
+#include "publisher.hpp"
 #include "divcam/image/convert.hpp"
 #include "divcam/remap/remap.hpp"
 #include "divcam/shm/producer.hpp"
@@ -133,7 +133,7 @@ struct Node::Impl {
   // After calibrating from a board: watches for it to leave the view. Until then the
   // rails are not measured, since the board's evenly spaced edges pass for four rails.
   std::optional<calib::TagDetector> board_watch;
-  std::optional<shm::Producer> producer;
+  std::optional<Publisher> publisher;  // from run(), which knows the output format
   std::unique_ptr<RailStage> rail_stage;
   RailsConfig rails_config;  // live_rails as of rails_seen
   std::uint64_t rails_seen = 0;
@@ -142,15 +142,7 @@ struct Node::Impl {
   std::atomic<std::uint64_t> lens_generations{0};  // install_lens only
   image::PixelFormat out_format = image::PixelFormat::GREY;
   remap::RemapOptions remap_options;
-  cv::Mat grey, converted;
-  bool grey_ready = false;  // grey holds this frame's (grey_of)
-  image::Frame decoded;
-
-  // /snapshot.jpg: the HTTP thread asks, the processing thread copies the next output.
-  std::mutex snapshot_mutex;
-  std::condition_variable snapshot_ready;
-  bool snapshot_wanted = false;
-  std::vector<std::uint8_t> snapshot_jpeg;
+  FrameFormats formats;
 
   void set_stop_reason(StopCause cause, const std::string& reason) {
     std::lock_guard lock(state_mutex);
@@ -276,7 +268,7 @@ struct Node::Impl {
       try {
         if (!queue.take(kReadTimeout)) {
           if (queue.closed()) break;
-          if (producer) producer->heartbeat();  // consumers can tell a stalled camera from a dead node
+          publisher->heartbeat();  // consumers can tell a stalled camera from a dead node
           continue;
         }
         process(queue.front());
@@ -310,21 +302,6 @@ struct Node::Impl {
     processing_done = true;
   }
 
-  // Creates the segment for frames of this size, replacing the node's own one.
-  void open_producer(int width, int height) {
-    producer.reset();  // marks the segment closed and frees the name for create()
-    shm::ProducerConfig pc;
-    pc.slots = static_cast<std::uint32_t>(config.publish.slots);
-    pc.width = width;
-    pc.height = height;
-    pc.format = out_format;
-    pc.mode = static_cast<mode_t>(config.publish.mode);
-    pc.group = config.publish.group;
-    producer.emplace(shm::Producer::create(config.publish.shm_name, pc));
-    spdlog::info("publishing {} {}x{} frames to /dev/shm/{} ({} slots)", config.undistort.format, width, height,
-                 config.publish.shm_name, pc.slots);
-  }
-
   // At a frame boundary, when the frame size changed (a reconnect granted another size)
   // or the lens was built for another one: the lens, the segment and the stages that
   // depend on the size are built again.
@@ -344,55 +321,25 @@ struct Node::Impl {
                              frame_height, current->policy, config.undistort.enabled));
   }
 
-  // The source frame in a format remap() takes to the configured output format.
-  image::FrameView remappable(const image::Frame& frame, image::PixelFormat out) {
-    if (remap::supported(frame.format(), out)) return frame.view();
-    if (out == image::PixelFormat::GREY) {
-      image::from_mat(grey_of(frame), image::PixelFormat::GREY, decoded);
-    } else {
-      image::to_bgr(frame.view(), converted);
-      image::from_mat(converted, image::PixelFormat::BGR24, decoded);
-    }
-    if (!remap::supported(decoded.format(), out))
-      throw Error("cannot produce " + std::string(image::name(out)) + " frames from a " +
-                  std::string(image::name(frame.format())) + " source; set [undistort] format to GREY or BGR24");
-    return decoded.view();
-  }
-
-  // The distorted frame in 8-bit grey, made at most once per frame and only when a stage
-  // needs it (calibration, the board watch, the rails, a source remap cannot read).
-  const cv::Mat& grey_of(const image::Frame& frame) {
-    if (!grey_ready) {
-      if (frame.format() == image::PixelFormat::GREY) {
-        grey = image::wrap(frame.view());
-      } else {
-        image::to_grey(frame.view(), grey);
-      }
-      grey_ready = true;
-    }
-    return grey;
-  }
-
   void process(const image::Frame& frame) {
-    grey_ready = false;
+    formats.next_frame();
     follow_frame_size(frame);
     const std::shared_ptr<const LensState> current = lens.load();
     if (!current) {
       metrics.drop(DropReason::not_calibrated);
-      if (producer) producer->heartbeat();  // the segment exists from the start: consumers see the node alive
-      calibrate_with(grey_of(frame));
+      publisher->heartbeat();  // the segment exists from the start: consumers see the node alive
+      calibrate_with(formats.grey(frame));
       return;
     }
-    if (!producer || current->map->width() != producer->width() || current->map->height() != producer->height())
-      open_producer(current->map->width(), current->map->height());
+    publisher->open_for(current->map->width(), current->map->height());
 
     const auto t0 = Clock::now();
-    const shm::SlotWriter slot = producer->begin_frame();
-    remap::remap(*current->map, remappable(frame, out_format),
+    const shm::SlotWriter slot = publisher->begin_frame();
+    remap::remap(*current->map, formats.remappable(frame, out_format),
                  {out_format, {slot.pixels, slot.capacity}, slot.stride}, remap_options);
     metrics.undistort.observe(std::chrono::duration<double>(Clock::now() - t0).count());
-    offer_snapshot(slot, out_format);
-    producer->commit_frame({frame.info.timestamp_ns, frame.info.sequence,
+    publisher->offer_snapshot(slot);
+    publisher->commit_frame({frame.info.timestamp_ns, frame.info.sequence,
                             config.undistort.enabled ? current->alpha() : 0.0, 0},
                            measure_rails(frame, *current));
     metrics.frames_published++;
@@ -403,7 +350,7 @@ struct Node::Impl {
   // (always, for lossless sources), else the newest one, flagged as from an earlier frame.
   divcam_shm_measurement measure_rails(const image::Frame& frame, const LensState& current) {
     divcam_shm_measurement none{};
-    if (board_watch && board_watch->detect(grey_of(frame)).empty()) {
+    if (board_watch && board_watch->detect(formats.grey(frame)).empty()) {
       spdlog::info("the calibration board has left the view: measuring the rails");
       board_watch.reset();
     }
@@ -425,7 +372,7 @@ struct Node::Impl {
       rail_stage = std::make_unique<RailStage>(frame.width(), frame.height(), rails_config, config.source.lossless,
                                                metrics);
     if (rail_stage->wants(frame.info.timestamp_ns))
-      rail_stage->offer(grey_of(frame), frame.info.sequence, frame.info.timestamp_ns,
+      rail_stage->offer(formats.grey(frame), frame.info.sequence, frame.info.timestamp_ns,
                         {current.generation, current.alpha(), current.calibration.center_px});
     const RailReading reading = rail_stage->latest();
     if (reading.count == 0) return none;  // nothing measured yet
@@ -437,25 +384,6 @@ struct Node::Impl {
     divcam_shm_measurement out = reading.shm;
     if (reading.source_sequence != frame.info.sequence) out.flags |= DIVCAM_SHM_MEAS_FROM_EARLIER_FRAME;
     return out;
-  }
-
-  void offer_snapshot(const shm::SlotWriter& slot, image::PixelFormat format) {
-    std::lock_guard lock(snapshot_mutex);
-    if (!snapshot_wanted) return;
-    const image::FrameView view{format, producer->width(), producer->height(), slot.stride,
-                                {slot.pixels, slot.capacity}};
-    cv::Mat bgr;
-    image::to_bgr(view, bgr);
-    cv::imencode(".jpg", bgr, snapshot_jpeg);
-    snapshot_wanted = false;
-    snapshot_ready.notify_all();
-  }
-
-  std::vector<std::uint8_t> snapshot() {
-    std::unique_lock lock(snapshot_mutex);
-    snapshot_wanted = true;
-    snapshot_ready.wait_for(lock, 2s, [&] { return !snapshot_wanted; });
-    return snapshot_wanted ? std::vector<std::uint8_t>{} : snapshot_jpeg;
   }
 
   std::string status_json() {
@@ -601,14 +529,15 @@ NodeSummary Node::run() {
                image::name(s.info.format), s.info.width, s.info.height, s.info.fps);
   if (auto l = s.configured_lens(s.config)) s.install_lens(std::move(l));
   // The name first: a second node with it fails here, not after calibrating.
-  s.open_producer(s.info.width, s.info.height);
+  s.publisher.emplace(s.config.publish, s.out_format);
+  s.publisher->open(s.info.width, s.info.height);
 
   std::unique_ptr<HttpEndpoint> http;
   if (s.config.http.enabled) {
     http = std::make_unique<HttpEndpoint>(
         s.config.http.bind, s.config.http.port,
         HttpHandlers{[this] { return metrics_.prometheus_text(); }, [&] { return s.status_json(); },
-                     [&] { return s.snapshot(); }});
+                     [&] { return s.publisher->snapshot(); }});
     spdlog::info("HTTP on {}:{} (/metrics, /status, /snapshot.jpg)", s.config.http.bind, http->port());
   }
 
@@ -666,7 +595,7 @@ NodeSummary Node::run() {
   capture.join();
   processing.join();
   http.reset();
-  if (s.producer) s.producer->heartbeat();
+  s.publisher->heartbeat();
 
   NodeSummary summary;
   summary.frames_captured = metrics_.frames_captured;
