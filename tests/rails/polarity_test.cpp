@@ -13,6 +13,7 @@
 #include "divcam/model/division.hpp"
 #include "divcam/rails/rail_meter.hpp"
 #include "divcam/synth/rails_scene.hpp"
+#include "joined_scene.hpp"
 
 namespace divcam::rails {
 namespace {
@@ -136,27 +137,6 @@ synth::RailsSpec two_tracks(double gauge = 1.5) {
   spec.gauge = gauge;
   spec.tracks = {0.0, 4.5};
   return spec;
-}
-
-// `near` where the pixel's ray meets the plane of the rail heads at x <= split, `far`
-// beyond: two renders of one camera, view and noise seed that differ only beyond the
-// split (the ballast, its texture and the noise are the same in both), so the join is
-// one scene whose tracks beyond the split look like `far`'s.
-cv::Mat join(const cv::Mat& near, const cv::Mat& far, const synth::RailsTruth& truth, double split) {
-  const synth::Camera& cam = truth.camera;
-  const Vec3 eye = cam.centre();
-  const model::Normalization normalization = cam.normalization();
-  cv::Mat out = near.clone();
-  for (int v = 0; v < out.rows; ++v)
-    for (int u = 0; u < out.cols; ++u) {
-      const auto ray = cam.ray(Vec2(u, v), normalization);
-      if (!ray) continue;
-      const Vec3 d = cam.pose.R.transpose() * *ray;
-      if (!(d.z() < 0.0)) continue;
-      const double t = (truth.spec.head_height - eye.z()) / d.z();
-      if (eye.x() + t * d.x() > split) out.at<unsigned char>(v, u) = far.at<unsigned char>(v, u);
-    }
-  return out;
 }
 
 // Track::width of every track for a camera at height h above the heads, pitch p and yaw

@@ -10,6 +10,7 @@
 #include "divcam/rails/rail_meter.hpp"
 #include "divcam/rails/sleepers.hpp"
 #include "divcam/synth/rails_scene.hpp"
+#include "joined_scene.hpp"
 
 namespace divcam::rails {
 namespace {
@@ -43,24 +44,6 @@ synth::RailsRendering render(const synth::RailsLook& look = {}) {
 
 // The scene-plane line of a rail (Eq. 3 applied to its centre line).
 Vec3 line_of(const synth::RailTruth& rail) { return rail.centre.scene_line; }
-
-// `near` where the ground lies at x <= split, `far` beyond (both renders of one camera,
-// view and noise seed): one scene whose tracks beyond the split look like `far`'s.
-cv::Mat join(const cv::Mat& near, const cv::Mat& far, const synth::RailsTruth& truth, double split) {
-  const synth::Camera& cam = truth.camera;
-  const Vec3 eye = cam.centre();
-  const model::Normalization normalization = cam.normalization();
-  cv::Mat out = near.clone();
-  for (int v = 0; v < out.rows; ++v)
-    for (int u = 0; u < out.cols; ++u) {
-      const auto ray = cam.ray(Vec2(u, v), normalization);
-      if (!ray) continue;
-      const Vec3 d = cam.pose.R.transpose() * *ray;
-      if (!(d.z() < 0.0)) continue;
-      if (eye.x() + (-eye.z() / d.z()) * d.x() > split) out.at<unsigned char>(v, u) = far.at<unsigned char>(v, u);
-    }
-  return out;
-}
 
 // A ground row at camera depth Z lies c h / (Z cos p) below the horizon on the scene plane
 // (camera height h, pitch p), and a ground point y ahead has Z = y cos p + h sin p, so
