@@ -11,22 +11,16 @@
 #include <nlohmann/json.hpp>
 #include <thread>
 
-#include "divcam/board/board_files.hpp"
-#include "divcam/calib/board_calibrator.hpp"
-#include "divcam/calib/calibration_file.hpp"
-#include "divcam/calib/lens.hpp"
-#include "divcam/calib/tag_detector.hpp"
 #include "divcam/capture/frame_source.hpp"
 #include "divcam/core/error.hpp"
 #include "divcam/daemon/frame_queue.hpp"
 #include "divcam/daemon/http_endpoint.hpp"
 #include "divcam/daemon/rail_stage.hpp"
 #include "divcam/daemon/service_notifier.hpp"
-#include "frame_formats.hpp"
-#include "publisher.hpp"
-#include "divcam/image/convert.hpp"
 #include "divcam/remap/remap.hpp"
-#include "divcam/shm/producer.hpp"
+#include "frame_formats.hpp"
+#include "lens_keeper.hpp"
+#include "publisher.hpp"
 
 namespace divcam::daemon {
 namespace {
@@ -53,35 +47,6 @@ std::optional<double> metadata_number(const capture::SourceInfo& info, const std
   }
 }
 
-// The lens the processing thread uses for one frame: immutable once published.
-struct LensState {
-  std::uint64_t generation = 0;  // RailLens::generation
-  calib::Calibration calibration;  // the lens (model, alpha, centre) for the map's source size
-  std::string policy;  // [undistort] policy the map was built for
-  // The LUT frames of the map's source size are published through: with [undistort]
-  // enabled = false the identity (alpha 0), so the frames go out as they came.
-  std::shared_ptr<const remap::UndistortMap> map;
-
-  double alpha() const { return calibration.alpha; }
-};
-
-// The lens of `calibration` for frames of `width` x `height` (calib::lens_of, which
-// refuses a calibration for another size, naming it by `what`).
-std::shared_ptr<LensState> make_lens(const calib::Calibration& calibration, int width, int height,
-                                     const std::string& policy, bool undistort,
-                                     std::string_view what = "the calibration") {
-  auto lens = std::make_shared<LensState>();
-  lens->calibration = calibration;
-  lens->policy = policy;
-  calib::Calibration identity = calibration;
-  identity.model = calib::LensModel::division;
-  identity.alpha = 0.0;
-  const calib::Lens l = calib::lens_of(undistort ? calibration : identity, width, height, what);
-  lens->map = std::make_shared<const remap::UndistortMap>(l.normalization, l.radial,
-                                                          remap::parse_output_geometry(undistort ? policy : "center"));
-  return lens;
-}
-
 std::string joined(const std::vector<std::string>& items) {
   std::string out;
   for (const auto& item : items) out += (out.empty() ? "" : ", ") + item;
@@ -96,7 +61,7 @@ void name_thread(const char* name) { pthread_setname_np(pthread_self(), name); }
 struct Node::Impl {
   Impl(Config c, std::string path, Metrics& m)
       : config(std::move(c)), config_path(std::move(path)), metrics(m), applied(config),
-        live_policy(config.undistort.policy), live_rails(config.rails), rails_config(config.rails) {}
+        live_rails(config.rails), lenses(config, config_path, metrics), rails_config(config.rails) {}
 
   Config config;  // as started; what a reload applies lives in the live_ fields
   std::string config_path;
@@ -113,33 +78,26 @@ struct Node::Impl {
   // read by /status on the HTTP thread.
   std::atomic<double> fps{0.0};
 
-  std::mutex state_mutex;  // guards stop_cause, stop_reason, latest, calibration_status, live_*
+  std::mutex state_mutex;  // guards stop_cause, stop_reason, latest, live_rails
   std::optional<StopCause> stop_cause;  // the first cause wins
   std::string stop_reason;
   RailSummary latest;
-  std::string calibration_status;
 
   // Reloads (the caller's thread): the config as applied so far, and the live settings
   // handed to the processing thread.
   Config applied;
-  std::string live_policy;
   RailsConfig live_rails;
   std::atomic<std::uint64_t> rails_generation{0};
 
-  std::atomic<std::shared_ptr<const LensState>> lens;
+  LensKeeper lenses;
 
   // Processing-thread state.
-  std::optional<calib::BoardCalibrator> calibrator;
-  // After calibrating from a board: watches for it to leave the view. Until then the
-  // rails are not measured, since the board's evenly spaced edges pass for four rails.
-  std::optional<calib::TagDetector> board_watch;
   std::optional<Publisher> publisher;  // from run(), which knows the output format
   std::unique_ptr<RailStage> rail_stage;
   RailsConfig rails_config;  // live_rails as of rails_seen
   std::uint64_t rails_seen = 0;
   std::uint64_t rail_readings_seen = 0;
   int frame_width = 0, frame_height = 0;  // of the frames processed last
-  std::atomic<std::uint64_t> lens_generations{0};  // install_lens only
   image::PixelFormat out_format = image::PixelFormat::GREY;
   remap::RemapOptions remap_options;
   FrameFormats formats;
@@ -149,73 +107,6 @@ struct Node::Impl {
     if (stop_cause) return;
     stop_cause = cause;
     stop_reason = reason;
-  }
-
-  // -- lens ---------------------------------------------------------------------------
-
-  // The lens from the configuration (fixed alpha or file); empty when it has to be
-  // calibrated from the board in view.
-  std::shared_ptr<LensState> configured_lens(const Config& c) const {
-    const auto& cal = c.calibration;
-    const bool undistort = config.undistort.enabled;  // a restart-only key
-    if (cal.alpha)
-      return make_lens(calib::division_calibration(*cal.alpha, info.width, info.height), info.width, info.height,
-                       c.undistort.policy, undistort);
-    if (!cal.file.empty())
-      return make_lens(calib::read_calibration(cal.file), info.width, info.height, c.undistort.policy, undistort,
-                       "calibration " + cal.file + " (source " + info.uri + ")");
-    if (!cal.board.empty()) return nullptr;
-    throw Error("no lens: set [calibration] alpha, file or board in " +
-                (config_path.empty() ? std::string("the config") : config_path));
-  }
-
-  void install_lens(std::shared_ptr<LensState> next) {
-    next->generation = ++lens_generations;
-    metrics.alpha = next->alpha();
-    spdlog::info("lens: {} alpha = {:.5f} (sigma {:.5f}), LUT {}x{}, {:.2f} bytes/px",
-                 calib::name(next->calibration.model), next->alpha(), next->calibration.alpha_sigma, next->map->width(), next->map->height(),
-                 next->map->bytes_per_pixel());
-    lens.store(std::move(next));
-  }
-
-  void calibrate_with(const cv::Mat& frame_grey) {
-    if (!calibrator) {
-      calibrator.emplace(board::load_board(config.calibration.board));
-      spdlog::info("calibrating alpha from the board {} ({} frames)", config.calibration.board,
-                   config.calibration.frames);
-    }
-    const calib::FrameObservation& seen = calibrator->add_frame(frame_grey);
-    int kept = 0;
-    for (const auto& f : calibrator->frames()) kept += f.kept ? 1 : 0;
-    {
-      std::lock_guard lock(state_mutex);
-      calibration_status = "calibrating from the board: " + std::to_string(kept) + "/" +
-                           std::to_string(config.calibration.frames) + " frames";
-    }
-    const bool board_left = kept > 0 && seen.tags.empty();
-    if (kept < config.calibration.frames && !board_left) return;
-    try {
-      const calib::BoardCalibration result = calibrator->solve();
-      const auto& c = result.calibration;
-      spdlog::info("calibrated: alpha = {:.5f} +- {:.5f} from {} lines in {} frames, rms {:.3f} px",
-                   c.alpha, c.alpha_sigma, c.lines, c.frames, c.rms_px);
-      std::string policy;
-      {
-        std::lock_guard lock(state_mutex);
-        policy = live_policy;
-      }
-      install_lens(make_lens(c, frame_grey.cols, frame_grey.rows, policy, config.undistort.enabled));
-      calib::TagDetectorOptions quick;
-      quick.threads = 1;
-      quick.quad_decimate = 2.0f;  // finding whether any tag is left needs no precision
-      quick.thorough = false;
-      board_watch.emplace(board::load_board(config.calibration.board), quick);
-    } catch (const Error& e) {
-      spdlog::warn("calibration failed, trying again on the next frames: {}", e.what());
-      std::lock_guard lock(state_mutex);
-      calibration_status = std::string("calibration failed: ") + e.what();
-    }
-    calibrator.reset();
   }
 
   // -- the threads ----------------------------------------------------------------------
@@ -306,29 +197,27 @@ struct Node::Impl {
   // or the lens was built for another one: the lens, the segment and the stages that
   // depend on the size are built again.
   void follow_frame_size(const image::Frame& frame) {
+    bool size_changed = false;
     if (frame.width() != frame_width || frame.height() != frame_height) {
       if (frame_width != 0)
         spdlog::warn("the frame size changed from {}x{} to {}x{}", frame_width, frame_height, frame.width(),
                      frame.height());
       frame_width = frame.width();
       frame_height = frame.height();
-      calibrator.reset();
       rail_stage.reset();
+      size_changed = true;
     }
-    const auto current = lens.load();
-    if (current && (current->map->source_width() != frame_width || current->map->source_height() != frame_height))
-      install_lens(make_lens(calib::resized(current->calibration, frame_width, frame_height), frame_width,
-                             frame_height, current->policy, config.undistort.enabled));
+    lenses.follow_frame_size(frame_width, frame_height, size_changed);
   }
 
   void process(const image::Frame& frame) {
     formats.next_frame();
     follow_frame_size(frame);
-    const std::shared_ptr<const LensState> current = lens.load();
+    const std::shared_ptr<const LensState> current = lenses.current();
     if (!current) {
       metrics.drop(DropReason::not_calibrated);
       publisher->heartbeat();  // the segment exists from the start: consumers see the node alive
-      calibrate_with(formats.grey(frame));
+      lenses.calibrate_with(formats.grey(frame));
       return;
     }
     publisher->open_for(current->map->width(), current->map->height());
@@ -350,11 +239,7 @@ struct Node::Impl {
   // (always, for lossless sources), else the newest one, flagged as from an earlier frame.
   divcam_shm_measurement measure_rails(const image::Frame& frame, const LensState& current) {
     divcam_shm_measurement none{};
-    if (board_watch && board_watch->detect(formats.grey(frame)).empty()) {
-      spdlog::info("the calibration board has left the view: measuring the rails");
-      board_watch.reset();
-    }
-    if (board_watch) {
+    if (lenses.board_in_view([&]() -> const cv::Mat& { return formats.grey(frame); })) {
       none.flags |= DIVCAM_SHM_MEAS_BOARD_IN_VIEW;
       return none;
     }
@@ -395,12 +280,14 @@ struct Node::Impl {
                      {"frames_captured", metrics.frames_captured.load()},
                      {"frames_published", metrics.frames_published.load()},
                      {"shm", config.publish.shm_name}};
-    if (const auto l = lens.load()) {
+    if (const auto l = lenses.current()) {
       j["alpha"] = l->alpha();
       j["alpha_sigma"] = l->calibration.alpha_sigma;
     }
+    lenses.with_calibration_status([&](const std::string& status) {
+      if (!status.empty() && !lenses.current()) j["calibration"] = status;
+    });
     std::lock_guard lock(state_mutex);
-    if (!calibration_status.empty() && !lens.load()) j["calibration"] = calibration_status;
     j["measurement"] = {{"ok", latest.ok},
                         {"track_distance_m", latest.distance_m},
                         {"sigma_m", latest.sigma_m},
@@ -410,7 +297,7 @@ struct Node::Impl {
 
   // STATUS= once a second, written into `text` (no allocation while running).
   void status_line(double fps, char (&text)[256]) {
-    const auto l = lens.load();
+    const auto l = lenses.current();
     std::lock_guard lock(state_mutex);
     if (l && latest.ok) {
       std::snprintf(text, sizeof text, "%.1f fps, alpha %.4f, track distance %.3f +- %.3f m", fps, l->alpha(),
@@ -418,8 +305,9 @@ struct Node::Impl {
     } else if (l) {
       std::snprintf(text, sizeof text, "%.1f fps, alpha %.4f, no trusted track distance", fps, l->alpha());
     } else {
-      std::snprintf(text, sizeof text, "%s",
-                    calibration_status.empty() ? "waiting for frames" : calibration_status.c_str());
+      lenses.with_calibration_status([&](const std::string& status) {
+        std::snprintf(text, sizeof text, "%s", status.empty() ? "waiting for frames" : status.c_str());
+      });
     }
   }
 
@@ -430,17 +318,12 @@ struct Node::Impl {
     try {
       const Config next = load_config(config_path);
       const ReloadPlan plan = plan_reload(applied, next);
-      auto next_lens = configured_lens(next);
-      if (!next_lens && next.undistort.policy != applied.undistort.policy)
-        if (const auto l = lens.load())
-          next_lens = make_lens(l->calibration, l->map->source_width(), l->map->source_height(), next.undistort.policy,
-                                config.undistort.enabled);
+      auto next_lens = lenses.reloaded(next);
       {
         std::lock_guard lock(state_mutex);
-        live_policy = next.undistort.policy;
         live_rails = next.rails;
       }
-      if (next_lens) install_lens(std::move(next_lens));
+      lenses.apply_reload(std::move(next_lens), next.undistort.policy);
       if (std::any_of(plan.live.begin(), plan.live.end(), [](const std::string& k) { return k.starts_with("rails."); }))
         rails_generation++;
       if (next.calibration.alpha || !next.calibration.file.empty()) {
@@ -527,7 +410,7 @@ NodeSummary Node::run() {
   s.remap_options.threads = s.config.undistort.threads;
   spdlog::info("source {} ({}): {} {}x{} at {:.1f} fps", s.info.uri, s.info.backend,
                image::name(s.info.format), s.info.width, s.info.height, s.info.fps);
-  if (auto l = s.configured_lens(s.config)) s.install_lens(std::move(l));
+  s.lenses.start(s.info);
   // The name first: a second node with it fails here, not after calibrating.
   s.publisher.emplace(s.config.publish, s.out_format);
   s.publisher->open(s.info.width, s.info.height);
@@ -603,7 +486,7 @@ NodeSummary Node::run() {
   summary.measurements_ok = metrics_.measurements_ok;
   summary.rail_measurements = metrics_.rail_measurements;
   summary.drops = metrics_.drop_counts();
-  if (const auto l = s.lens.load()) {
+  if (const auto l = s.lenses.current()) {
     summary.alpha = l->alpha();
     summary.alpha_sigma = l->calibration.alpha_sigma;
   }
