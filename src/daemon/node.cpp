@@ -8,7 +8,6 @@
 #include <chrono>
 #include <cstdio>
 #include <ctime>
-#include <nlohmann/json.hpp>
 #include <thread>
 
 #include "divcam/capture/frame_source.hpp"
@@ -20,6 +19,7 @@
 #include "divcam/remap/remap.hpp"
 #include "frame_formats.hpp"
 #include "lens_keeper.hpp"
+#include "node_status.hpp"
 #include "publisher.hpp"
 
 namespace divcam::daemon {
@@ -74,14 +74,10 @@ struct Node::Impl {
   std::atomic<bool> stop{false};
   std::atomic<bool> processing_done{false};
   std::atomic<std::uint64_t> frames_processed{0};
-  // Frames published per second over the last second: written by the caller's thread,
-  // read by /status on the HTTP thread.
-  std::atomic<double> fps{0.0};
 
-  std::mutex state_mutex;  // guards stop_cause, stop_reason, latest, live_rails
+  std::mutex state_mutex;  // guards stop_cause, stop_reason, live_rails
   std::optional<StopCause> stop_cause;  // the first cause wins
   std::string stop_reason;
-  RailSummary latest;
 
   // Reloads (the caller's thread): the config as applied so far, and the live settings
   // handed to the processing thread.
@@ -90,6 +86,7 @@ struct Node::Impl {
   std::atomic<std::uint64_t> rails_generation{0};
 
   LensKeeper lenses;
+  NodeStatus status{config.publish.shm_name, metrics, lenses};  // /status and STATUS=
 
   // Processing-thread state.
   std::optional<Publisher> publisher;  // from run(), which knows the output format
@@ -263,52 +260,11 @@ struct Node::Impl {
     if (reading.count == 0) return none;  // nothing measured yet
     if (reading.count != rail_readings_seen) {
       rail_readings_seen = reading.count;
-      std::lock_guard lock(state_mutex);
-      latest = reading.summary;
+      status.set_latest(reading.summary);
     }
     divcam_shm_measurement out = reading.shm;
     if (reading.source_sequence != frame.info.sequence) out.flags |= DIVCAM_SHM_MEAS_FROM_EARLIER_FRAME;
     return out;
-  }
-
-  std::string status_json() {
-    nlohmann::json j{{"source", info.uri},
-                     {"backend", info.backend},
-                     {"width", info.width},
-                     {"height", info.height},
-                     {"fps", fps.load()},
-                     {"frames_captured", metrics.frames_captured.load()},
-                     {"frames_published", metrics.frames_published.load()},
-                     {"shm", config.publish.shm_name}};
-    if (const auto l = lenses.current()) {
-      j["alpha"] = l->alpha();
-      j["alpha_sigma"] = l->calibration.alpha_sigma;
-    }
-    lenses.with_calibration_status([&](const std::string& status) {
-      if (!status.empty() && !lenses.current()) j["calibration"] = status;
-    });
-    std::lock_guard lock(state_mutex);
-    j["measurement"] = {{"ok", latest.ok},
-                        {"track_distance_m", latest.distance_m},
-                        {"sigma_m", latest.sigma_m},
-                        {"flags", rails::flag_names(latest.flags)}};
-    return j.dump();
-  }
-
-  // STATUS= once a second, written into `text` (no allocation while running).
-  void status_line(double fps, char (&text)[256]) {
-    const auto l = lenses.current();
-    std::lock_guard lock(state_mutex);
-    if (l && latest.ok) {
-      std::snprintf(text, sizeof text, "%.1f fps, alpha %.4f, track distance %.3f +- %.3f m", fps, l->alpha(),
-                    latest.best_distance_m(), latest.sigma_m);
-    } else if (l) {
-      std::snprintf(text, sizeof text, "%.1f fps, alpha %.4f, no trusted track distance", fps, l->alpha());
-    } else {
-      lenses.with_calibration_status([&](const std::string& status) {
-        std::snprintf(text, sizeof text, "%s", status.empty() ? "waiting for frames" : status.c_str());
-      });
-    }
   }
 
   // Applies the live keys of the file (plan_reload), warns about the others. The lens is
@@ -402,6 +358,7 @@ NodeSummary Node::run() {
   so.real_time = s.config.source.real_time;
   s.source = capture::open_source(s.config.source.uri, so);
   s.info = s.source->info();
+  s.status.set_source(s.info);
   if (const auto format = image::parse_pixel_format(s.config.undistort.format)) {
     s.out_format = *format;
   } else {
@@ -419,7 +376,7 @@ NodeSummary Node::run() {
   if (s.config.http.enabled) {
     http = std::make_unique<HttpEndpoint>(
         s.config.http.bind, s.config.http.port,
-        HttpHandlers{[this] { return metrics_.prometheus_text(); }, [&] { return s.status_json(); },
+        HttpHandlers{[this] { return metrics_.prometheus_text(); }, [&] { return s.status.json(); },
                      [&] { return s.publisher->snapshot(); }});
     spdlog::info("HTTP on {}:{} (/metrics, /status, /snapshot.jpg)", s.config.http.bind, http->port());
   }
@@ -464,11 +421,11 @@ NodeSummary Node::run() {
     if (now - last_status >= 1s) {
       const double seconds = std::chrono::duration<double>(now - last_status).count();
       const double fps = static_cast<double>(metrics_.frames_published - status_published) / seconds;
-      s.fps = fps;
+      s.status.set_fps(fps);
       status_published = metrics_.frames_published;
       last_status = now;
       char status[256];
-      s.status_line(fps, status);
+      s.status.line(status);
       s.notifier.status(status);
     }
   }
@@ -494,10 +451,10 @@ NodeSummary Node::run() {
     std::lock_guard lock(s.state_mutex);
     summary.stop_cause = s.stop_cause.value_or(StopCause::signal);
     summary.stop_reason = s.stop_reason;
-    if (s.latest.ok || s.latest.filtered_distance_m) {
-      summary.track_distance_m = s.latest.best_distance_m();
-      summary.sigma_m = s.latest.sigma_m;
-    }
+  }
+  if (const RailSummary latest = s.status.latest(); latest.ok || latest.filtered_distance_m) {
+    summary.track_distance_m = latest.best_distance_m();
+    summary.sigma_m = latest.sigma_m;
   }
   summary.truth_alpha = metadata_number(s.info, "truth.alpha");
   summary.truth_track_distance_m = metadata_number(s.info, "truth.track_distance_m");

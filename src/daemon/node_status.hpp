@@ -1,0 +1,43 @@
+// What the node says about itself: the /status JSON (HTTP thread) and the STATUS= line
+// (caller's thread), from the metrics, the lens, the calibration's progress, the newest
+// rail measurement and the frame rate, which the other threads hand in here.
+#pragma once
+
+#include <atomic>
+#include <mutex>
+#include <string>
+
+#include "divcam/capture/frame_source.hpp"
+#include "divcam/daemon/metrics.hpp"
+#include "divcam/daemon/rail_stage.hpp"
+#include "lens_keeper.hpp"
+
+namespace divcam::daemon {
+
+class NodeStatus {
+ public:
+  NodeStatus(const std::string& shm_name, const Metrics& metrics, const LensKeeper& lenses)
+      : shm_name_(shm_name), metrics_(metrics), lenses_(lenses) {}
+
+  void set_source(const capture::SourceInfo& info) { info_ = info; }  // before the HTTP thread starts
+  // Frames published per second over the last second (the caller's thread).
+  void set_fps(double fps) { fps_ = fps; }
+  // The newest finished rail measurement (the processing thread).
+  void set_latest(const RailSummary& summary);
+  RailSummary latest() const;
+
+  std::string json() const;
+  // STATUS=, written into `text` (no allocation).
+  void line(char (&text)[256]) const;
+
+ private:
+  const std::string& shm_name_;
+  const Metrics& metrics_;
+  const LensKeeper& lenses_;
+  capture::SourceInfo info_;
+  std::atomic<double> fps_{0.0};
+  mutable std::mutex mutex_;  // guards latest_
+  RailSummary latest_;
+};
+
+}  // namespace divcam::daemon
