@@ -86,6 +86,16 @@ class NodeTest : public ::testing::Test {
     return path;
   }
 
+  // Runs a node on `c`, a source of one frame, and returns the frame it published.
+  shm::ReceivedFrame the_published_frame(const Config& c) const {
+    Node node(c);
+    EXPECT_EQ(node.run().frames_published, 1u);
+    auto consumer = shm::Consumer::attach(shm_name_, 1s);
+    shm::ReceivedFrame frame;
+    EXPECT_TRUE(consumer.latest(frame, 1s));
+    return frame;
+  }
+
   fs::path dir_;
   std::string shm_name_;
 };
@@ -154,11 +164,8 @@ TEST_F(NodeTest, UndistortDisabledPublishesTheFramesAsTheyCame) {
   const std::string path = image("raw.png", 64, 48);
   Config c = replay(path);
   c.undistort.enabled = false;
-  Node node(c);
-  EXPECT_EQ(node.run().frames_published, 1u);
-  auto consumer = shm::Consumer::attach(shm_name_, 1s);
-  shm::ReceivedFrame frame;
-  ASSERT_TRUE(consumer.latest(frame, 1s));
+  const shm::ReceivedFrame frame = the_published_frame(c);
+  ASSERT_FALSE(frame.pixels.empty());
   EXPECT_EQ(frame.frame.alpha, 0.0);  // not undistorted
   const cv::Mat expected = cv::imread(path, cv::IMREAD_GRAYSCALE);
   const image::FrameView view = frame.view();
@@ -185,11 +192,8 @@ TEST_F(NodeTest, AnIteratedCalibrationFileUndistortsAsDivcamUndistortDoes) {
   Config c = replay(path);
   c.calibration.alpha.reset();
   c.calibration.file = calibration;
-  Node node(c);
-  EXPECT_EQ(node.run().frames_published, 1u);
-  auto consumer = shm::Consumer::attach(shm_name_, 1s);
-  shm::ReceivedFrame frame;
-  ASSERT_TRUE(consumer.latest(frame, 1s));
+  const shm::ReceivedFrame frame = the_published_frame(c);
+  ASSERT_FALSE(frame.pixels.empty());
   const image::FrameView published = frame.view();
 
   const cv::Mat source = cv::imread(path, cv::IMREAD_GRAYSCALE);
