@@ -2,6 +2,7 @@
 
 #include <Eigen/Geometry>
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <opencv2/core.hpp>
@@ -67,6 +68,29 @@ void mark_band(cv::Mat& mask, const std::vector<cv::Point>& polyline, double hal
   }
 }
 
+// The spread (2nd to 98th percentile, grey levels) of the lower half of the frame, where
+// the ground is for a camera looking along the track; every 4th pixel of every 4th row.
+int ground_grey_range(const cv::Mat& grey) {
+  std::array<int, 256> histogram{};
+  int count = 0;
+  for (int v = grey.rows / 2; v < grey.rows; v += 4) {
+    const unsigned char* row = grey.ptr<unsigned char>(v);
+    for (int u = 0; u < grey.cols; u += 4, ++count) ++histogram[row[u]];
+  }
+  auto percentile = [&](int rank) {
+    int level = 0;
+    for (int seen = histogram[0]; seen <= rank && level < 255; seen += histogram[++level]) {
+    }
+    return level;
+  };
+  return percentile(count * 98 / 100) - percentile(count * 2 / 100);
+}
+
+// Rail heads are found where their two edges each exceed the ridge detector's gradient;
+// a head a few pixels wide under the blur needs a contrast of about twice that, and the
+// ground's brightness must span twice that again to hold both the head and its ballast.
+constexpr float kLowContrastGradients = 4.0f;
+
 constexpr double kMinTrackedSupport = 0.7;
 constexpr double kSleeperPeriodRatio = 1.5;
 
@@ -81,6 +105,7 @@ std::vector<std::string> flag_names(std::uint32_t flags) {
   if (flags & kOutOfRange) names.emplace_back("out_of_range");
   if (flags & kUnequalGauges) names.emplace_back("unequal_gauges");
   if (flags & kNoSleepers) names.emplace_back("no_sleepers");
+  if (flags & kLowContrast) names.emplace_back("low_contrast");
   return names;
 }
 
@@ -175,6 +200,9 @@ void RailMeter::measure(const cv::Mat& grey, Measurement& out) {
   const std::optional<TrackSelection> selection = pick(grey, candidates, out);
   out.tracked = false;
   assess(grey, selection, out);
+  if ((out.flags & kFewerThanFourRails) &&
+      ground_grey_range(grey) < kLowContrastGradients * options_.ridges.min_gradient)
+    out.flags |= kLowContrast;
 }
 
 void RailMeter::keep_ground(const model::Vec3& vanishing) {

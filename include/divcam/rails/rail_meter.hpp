@@ -43,6 +43,9 @@ enum MeasurementFlag : std::uint32_t {
   kOutOfRange = 1u << 4,          // distance outside [min_distance_m, max_distance_m]
   kUnequalGauges = 1u << 5,       // the gauges are equal only on a transversal off the camera's roll
   kNoSleepers = 1u << 6,          // the camera's track shows sleepers, the neighbour none at their period
+  // With no four rails found: the lower half of the frame spans too few grey levels for a
+  // rail head to stand out against the ballast (night, underexposure, fog, a covered lens).
+  kLowContrast = 1u << 7,
 };
 
 // The names of the set flags, e.g. {"fewer_than_four_rails"}.
