@@ -27,8 +27,8 @@ struct SleeperOptions {
   // video; sleepers of a neighbour track seen obliquely reach 0.2-0.7.
   double min_correlation = 0.15;
   // The strip is sampled where the track is at least this wide: farther out the sleepers
-  // blur into one another.
-  double min_width_px = 8.0;
+  // (a tenth of the track's width apart at a focal length of 1) blur into one another.
+  double min_width_px = 20.0;
 };
 
 // The profile of the strip between two rails and its autocorrelation.
