@@ -4,8 +4,8 @@
 // needs heap memory for every fit. Here A^T A = V S^2 V^T is accumulated point by point
 // and decomposed as a fixed-size 3x3 matrix, which gives the same V and S and hence the
 // same constrained solution (Pratt's fit restricted to circles of scene lines) and the
-// same first-order covariance, with no allocation: the daemon fits every rail of every
-// frame this way. The squared singular values cost half the precision, which is far
+// same first-order covariance, with no allocation: the rail meter fits every rail of
+// every frame it measures this way. The squared singular values cost half the precision, which is far
 // below the noise (in normalised units a rail point's noise is ~1e-4, its relative
 // spread S_min / S_max then ~1e-4, against ~1e-8 of the double precision left).
 #pragma once

@@ -10,7 +10,7 @@
 // In a stream, the rails found in one frame seed the next: only bands around the previous
 // arcs are searched, and the full search runs again when tracking loses a rail. A median
 // over the last frames filters the distance. Once the rails are tracked, measuring into a
-// reused Measurement allocates nothing (a stream measures every frame).
+// reused Measurement allocates nothing (a live source's frames come for as long as it runs).
 #pragma once
 
 #include <array>
