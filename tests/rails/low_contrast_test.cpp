@@ -6,6 +6,7 @@
 
 #include "divcam/rails/rail_meter.hpp"
 #include "divcam/synth/rails_scene.hpp"
+#include "cab_scene.hpp"
 
 namespace divcam::rails {
 namespace {
@@ -13,10 +14,7 @@ namespace {
 constexpr double kAlpha = -0.2;
 
 synth::RailsRendering render() {
-  synth::Camera cam;
-  cam.width = 640;
-  cam.height = 368;
-  cam.lens = synth::DivisionLens{kAlpha};
+  const synth::Camera cam = cab_camera(640, 368, kAlpha);
   synth::RailsSpec spec;
   spec.tracks = {0.0, 4.5};
   synth::Effects effects;

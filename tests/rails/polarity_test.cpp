@@ -13,7 +13,7 @@
 #include "divcam/model/division.hpp"
 #include "divcam/rails/rail_meter.hpp"
 #include "divcam/synth/rails_scene.hpp"
-#include "joined_scene.hpp"
+#include "cab_scene.hpp"
 
 namespace divcam::rails {
 namespace {
@@ -115,13 +115,7 @@ TEST(Polarity, EitherFindsBrightAndDarkStripsOnTheirCentreLines) {
 // ---------------------------------------------------------------------------------------
 // Rendered cab scenes.
 
-synth::Camera camera(int width, int height) {
-  synth::Camera c;
-  c.width = width;
-  c.height = height;
-  c.lens = synth::DivisionLens{kAlpha};
-  return c;
-}
+synth::Camera camera(int width, int height) { return cab_camera(width, height, kAlpha); }
 
 synth::RailsRendering render(const synth::Camera& cam, const synth::RailsSpec& spec,
                              const synth::RailsView& view = synth::RailsView::cab(), const synth::RailsLook& look = {},

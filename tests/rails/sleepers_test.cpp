@@ -10,7 +10,7 @@
 #include "divcam/rails/rail_meter.hpp"
 #include "divcam/rails/sleepers.hpp"
 #include "divcam/synth/rails_scene.hpp"
-#include "joined_scene.hpp"
+#include "cab_scene.hpp"
 
 namespace divcam::rails {
 namespace {
@@ -20,13 +20,7 @@ using model::Vec3;
 
 constexpr double kAlpha = -0.2;
 
-synth::Camera camera() {
-  synth::Camera c;
-  c.width = 1280;
-  c.height = 720;
-  c.lens = synth::DivisionLens{kAlpha};
-  return c;
-}
+synth::Camera camera() { return cab_camera(1280, 720, kAlpha); }
 
 synth::RailsSpec two_tracks() {
   synth::RailsSpec spec;

@@ -1,5 +1,6 @@
-// Two renders of one cab scene joined across the tracks: a rendered scene whose tracks
-// beyond a lateral position look different (rusty heads, no sleepers) from those before it.
+// Rendered cab scenes for the rails tests: the camera, and two renders of one scene joined
+// across the tracks (tracks beyond a lateral position that look different: rusty heads, no
+// sleepers).
 #pragma once
 
 #include <opencv2/core.hpp>
@@ -7,6 +8,15 @@
 #include "divcam/synth/rails_scene.hpp"
 
 namespace divcam::rails {
+
+// A camera of `width` x `height` pixels with the division lens `alpha` (Eq. 3).
+inline synth::Camera cab_camera(int width, int height, double alpha) {
+  synth::Camera c;
+  c.width = width;
+  c.height = height;
+  c.lens = synth::DivisionLens{alpha};
+  return c;
+}
 
 // `near` where the pixel's ray meets the plane of the rail heads at x <= split, `far`
 // beyond: two renders of one camera, view and noise seed that differ only beyond the
