@@ -8,6 +8,7 @@
 
 #include "divcam/core/error.hpp"
 #include "divcam/model/division.hpp"
+#include "divcam/rails/vanishing_search.hpp"
 
 namespace divcam::rails {
 namespace {
@@ -45,8 +46,7 @@ bool SleeperProbe::measure(const cv::Mat& grey, const model::Vec3& left, const m
                            const model::Vec3& vanishing, double roll_deg) {
   profile_.clear();
   correlation_.clear();
-  // A vanishing point beyond ten sensor radii says nothing about the rows' depth.
-  if (!(std::abs(vanishing.z()) * 10.0 > vanishing.head<2>().norm())) return false;
+  if (!near_image(vanishing)) return false;
   const model::Vec2 apex = vanishing.head<2>() / vanishing.z();
   const double turn = roll_deg * M_PI / 180.0;
   const model::Vec2 level(std::cos(turn), std::sin(turn)), down(-level.y(), level.x());

@@ -8,6 +8,7 @@
 
 #include "divcam/model/cross_ratio.hpp"
 #include "divcam/model/homogeneous.hpp"
+#include "divcam/rails/vanishing_search.hpp"
 
 namespace divcam::rails {
 namespace {
@@ -127,9 +128,7 @@ bool passes(std::span<const Rail> candidates, const std::vector<model::Vec3>& ce
             const SelectionOptions& options, const model::Vec3& point, int k) {
   const model::Vec3& c = centroids[static_cast<std::size_t>(k)];
   if (angle_deg(candidates[static_cast<std::size_t>(k)].line, c.cross(point)) > options.max_concurrency_deg) return false;
-  // A vanishing point beyond ten sensor radii says nothing about up and down.
-  const bool near = std::abs(point.z()) * 10.0 > point.head<2>().norm();
-  return !options.ground_below_vanishing_point || !near || c.y() >= point.y() / point.z();
+  return !options.ground_below_vanishing_point || !near_image(point) || c.y() >= point.y() / point.z();
 }
 
 // Track::position of `line` for the vanishing point `apex` (finite) and the roll, taken on

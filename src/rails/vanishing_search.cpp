@@ -11,8 +11,7 @@ namespace divcam::rails {
 std::vector<model::Vec3> lines_through(const model::Vec3& vanishing, std::span<const RidgePoint> points,
                                        std::span<const model::Vec2> normalized, double alpha,
                                        const VanishingSearchOptions& options) {
-  // Beyond ten sensor radii the rails' angles about the point crowd into a few bins.
-  if (!(std::abs(vanishing.z()) * 10.0 > vanishing.head<2>().norm())) return {};
+  if (!near_image(vanishing)) return {};
   const model::Vec2 apex = vanishing.head<2>() / vanishing.z();
   const double bin = options.bin_deg * std::numbers::pi / 180.0;
   const int bins = static_cast<int>(std::ceil(std::numbers::pi / bin));

@@ -7,6 +7,7 @@
 // whose peaks the sky's and the buildings' edges compete for.
 #pragma once
 
+#include <cmath>
 #include <span>
 #include <vector>
 
@@ -15,6 +16,13 @@
 #include "divcam/rails/ridge_detector.hpp"
 
 namespace divcam::rails {
+
+// Whether a vanishing point (scene plane, homogeneous) lies within ten sensor radii of the
+// image centre. Beyond, it tells neither up from down nor a row's depth, and the rails'
+// angles about it crowd into a few bins.
+inline bool near_image(const model::Vec3& vanishing) {
+  return std::abs(vanishing.z()) * 10.0 > vanishing.head<2>().norm();
+}
 
 struct VanishingSearchOptions {
   double bin_deg = 0.2;        // of the angle about the vanishing point
