@@ -218,13 +218,12 @@ int run_measure(const MeasureOptions& o) {
                       learning.size());
       }
     }
-    if (learning.size() > 1) {
-      if (file) {
-        frames = std::make_unique<Frames>(o.input, o.max_frames);
-        frames->next(grey, t_ns);
-      } else if (!frames->next(grey, t_ns)) {
-        return 0;
-      }
+    // The learning read all of a file, even when it kept only the first frame.
+    if (file) {
+      frames = std::make_unique<Frames>(o.input, o.max_frames);
+      frames->next(grey, t_ns);
+    } else if (learning.size() > 1 && !frames->next(grey, t_ns)) {
+      return 0;
     }
   }
   rails::RailMeter meter(normalization, alpha, options);
