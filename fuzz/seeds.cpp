@@ -1,8 +1,9 @@
 // fuzz-seeds DIR: writes a small seed corpus for each fuzzer into DIR/<fuzzer>/: valid
 // recordings (several chunks, JSON messages, metadata, an empty one), a truncated one,
-// frame messages of every format, shared-memory headers (object size, then header), the
-// example daemon configs, calibration files, board specs, board TOML and Kalibr YAML (a
-// first byte choosing the reader), live-source URIs and HTTP request heads.
+// frame messages of every format (divcam.RawFrame, foxglove.RawImage, a
+// CompressedImage), shared-memory headers (object size, then header), the example daemon
+// configs, calibration files, board specs, board TOML and Kalibr YAML (a first byte
+// choosing the reader), live-source URIs and HTTP request heads.
 #include <cstddef>
 #include <cstring>
 #include <filesystem>
@@ -12,6 +13,7 @@
 #include <utility>
 
 #include "divcam/calib/calibration_file.hpp"
+#include "divcam/record/foxglove_image.hpp"
 #include "divcam/record/frame_message.hpp"
 #include "divcam/record/recording.hpp"
 #include "segment.hpp"
@@ -48,9 +50,10 @@ void write_recordings(const fs::path& dir) {
     divcam::record::RecordingWriter writer((dir / "frames.mcap").string(), options);
     const auto json = writer.add_json_channel("/m", {{"title", "M"}, {"type", "object"}});
     writer.write_calibration({{"alpha", "-0.2"}});
-    const PixelFormat formats[] = {PixelFormat::GREY, PixelFormat::YUYV, PixelFormat::NV12};
-    for (std::uint64_t i = 0; i < 6; ++i) {
-      const auto frame = pattern_frame(formats[i % 3], 8, 4, i);
+    // RawImage frames, and YUV420 ones on a divcam.RawFrame channel.
+    const PixelFormat formats[] = {PixelFormat::GREY, PixelFormat::YUYV, PixelFormat::NV12, PixelFormat::YUV420};
+    for (std::uint64_t i = 0; i < 8; ++i) {
+      const auto frame = pattern_frame(formats[i % 4], 8, 4, i);
       writer.write_frame(frame.view(), frame.info);
       writer.write_json(json, i, {{"i", i}});
     }
@@ -70,7 +73,21 @@ void write_frame_messages(const fs::path& dir) {
     std::vector<std::uint8_t> message(header.begin(), header.end());
     message.insert(message.end(), frame.view().data.begin(), frame.view().data.end());
     write_file(dir / (std::string(divcam::image::name(format)) + ".frame"), message);
+    if (const auto encoding = divcam::record::raw_image_encoding(frame.view())) {
+      divcam::record::encode_image_prefix(frame.view(), frame.info.timestamp_ns, "camera", message);
+      message.insert(message.end(), frame.view().data.begin(), frame.view().data.end());
+      write_file(dir / (std::string(*encoding) + ".rawimage"), message);
+    }
   }
+  // A CompressedImage: a JPEG's markers up to its frame header (SOF0, 6x4), as the
+  // decoder reads them.
+  const std::vector<std::uint8_t> jpeg = {0xFF, 0xD8, 0xFF, 0xE0, 0x00, 0x04, 0x4A, 0x46, 0xFF, 0xC0, 0x00, 0x0B,
+                                          0x08, 0x00, 0x04, 0x00, 0x06, 0x01, 0x01, 0x11, 0x00, 0xFF, 0xD9};
+  const divcam::image::FrameView mjpeg{PixelFormat::MJPEG, 6, 4, 0, jpeg};
+  std::vector<std::uint8_t> message;
+  divcam::record::encode_image_prefix(mjpeg, 1'000'000'000, "camera", message);
+  message.insert(message.end(), jpeg.begin(), jpeg.end());
+  write_file(dir / "jpeg.compressedimage", message);
 }
 
 // As fuzz_shm_header reads them: the object's size, then the header's constant part.

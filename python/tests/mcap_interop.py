@@ -1,21 +1,29 @@
 #!/usr/bin/env python3
-"""Interoperability of divcam's recordings with the independent `mcap` package (PyPI).
+"""Interoperability of divcam's recordings with independent PyPI packages: `mcap`, and
+`mcap-protobuf-support` with `foxglove-schemas-protobuf` for the Foxglove image schemas.
 
-  mcap_interop.py read FILE --frames N      check a divcam recording, print a JSON summary
-  mcap_interop.py write FILE [--zstd]       write a recording the way another tool would
+  mcap_interop.py read FILE --frames N     check a divcam recording, print its frames as JSON
+  mcap_interop.py write FILE [--zstd]      write divcam.RawFrame frames as an older divcam did
+  mcap_interop.py write-foxglove FILE --jpeg J [--bgr RAW --size WxH --count N] [--zstd]
+                                           write Foxglove image frames as another tool would
 
 `read` exits non-zero, naming the failed check, when the file is not what
 docs/recording-format.md promises; the C++ test (tests/record/python_interop_test.cpp)
-runs both directions.
+runs all three and checks what they print or write against the frames it knows.
 """
 import argparse
 import json
 import struct
 import sys
 
+from foxglove_schemas_protobuf.CompressedImage_pb2 import CompressedImage
+from foxglove_schemas_protobuf.RawImage_pb2 import RawImage
+from google.protobuf import descriptor_pb2
 from mcap.reader import make_reader
 from mcap.stream_reader import StreamReader
 from mcap.writer import CompressionType, Writer
+from mcap_protobuf.decoder import DecoderFactory
+from mcap_protobuf.writer import Writer as ProtobufWriter
 
 FRAME_ENCODING = "x-divcam-rawframe"
 FRAME_HEADER = struct.Struct("<4sIIIqQ")  # fourcc, width, height, stride, timestamp ns, sequence
@@ -33,46 +41,87 @@ def check(condition, what):
         sys.exit("mcap_interop: check failed: " + what)
 
 
+def check_descriptor(schema, message_class):
+    """The schema's FileDescriptorSet defines the message exactly as foxglove-schemas-protobuf does."""
+    check(schema.encoding == "protobuf", f"{schema.name} has schema encoding protobuf")
+    files = {f.name: f for f in descriptor_pb2.FileDescriptorSet.FromString(schema.data).file}
+    reference = descriptor_pb2.FileDescriptorProto()
+    message_class.DESCRIPTOR.file.CopyToProto(reference)
+    check(reference.name in files, f"{schema.name}'s descriptor set holds {reference.name}")
+    check("google/protobuf/timestamp.proto" in files, f"{schema.name}'s descriptor set holds its import")
+    ours = files[reference.name]
+    for message in (*ours.message_type, *reference.message_type):
+        for field in message.field:
+            field.ClearField("json_name")  # protoc fills in the derived JSON names, CopyToProto leaves them out
+    check(ours.package == reference.package and ours.syntax == reference.syntax and
+          list(ours.dependency) == list(reference.dependency), f"{schema.name}: package, syntax and imports")
+    check(list(ours.message_type) == list(reference.message_type),
+          f"{schema.name}: the message's fields are Foxglove's\n{ours.message_type}\n{reference.message_type}")
+
+
 def read(path, expected_frames):
     # 1. The stream reader with CRC validation: every chunk CRC and the data section CRC.
     with open(path, "rb") as f:
         records = sum(1 for _ in StreamReader(f, validate_crcs=True).records)
-    # 2. The seeking reader through the summary and the indexes.
+    # 2. The seeking reader through the summary and the indexes, decoding the protobuf
+    #    messages from the schemas in the file.
     with open(path, "rb") as f:
         reader = make_reader(f)
+        factory, decoders = DecoderFactory(), {}
         summary = reader.get_summary()
         check(summary is not None and summary.statistics is not None, "the file has a summary with statistics")
-        frame_channels = {cid for cid, ch in summary.channels.items() if ch.message_encoding == FRAME_ENCODING}
-        check(len(frame_channels) == 1, "one frame channel")
-        (frame_channel,) = frame_channels
-        schema = summary.schemas[summary.channels[frame_channel].schema_id]
-        check(schema.name == "divcam.RawFrame" and schema.encoding == FRAME_ENCODING, "the frame schema")
-        counted = summary.statistics.channel_message_counts[frame_channel]
+        counted = 0
+        for cid, channel in summary.channels.items():
+            schema = summary.schemas[channel.schema_id]
+            if schema.name == "foxglove.RawImage":
+                check_descriptor(schema, RawImage)
+            elif schema.name == "foxglove.CompressedImage":
+                check_descriptor(schema, CompressedImage)
+            elif channel.message_encoding != FRAME_ENCODING:
+                continue
+            counted += summary.statistics.channel_message_counts[cid]
         check(counted == expected_frames, f"statistics count {counted} frames, expected {expected_frames}")
 
-        frames, formats, json_messages = 0, set(), 0
+        frames, json_messages = [], 0
         for schema, channel, message in reader.iter_messages():
+            frame = {"topic": channel.topic, "schema": schema.name, "log_time": message.log_time,
+                     "publish_time": message.publish_time, "sequence": message.sequence}
             if channel.message_encoding == "json":
                 check(schema.encoding == "jsonschema", "JSON channels carry a JSON Schema")
                 json.loads(schema.data)
-                json.loads(message.data)
                 json_messages += 1
                 continue
-            fourcc, width, height, stride, timestamp, sequence = FRAME_HEADER.unpack_from(message.data)
-            payload = len(message.data) - FRAME_HEADER.size
-            if fourcc == b"MJPG":
-                check(message.data[FRAME_HEADER.size:FRAME_HEADER.size + 2] == b"\xff\xd8", "MJPEG frames are JPEGs")
+            if schema.name in ("foxglove.RawImage", "foxglove.CompressedImage"):
+                check(channel.message_encoding == "protobuf", "Foxglove images have message encoding protobuf")
+                if schema.id not in decoders:
+                    decoders[schema.id] = factory.decoder_for(channel.message_encoding, schema)
+                decoded = decoders[schema.id](message.data)
+                # The generated class of foxglove-schemas-protobuf reads the same message.
+                official = (RawImage if schema.name == "foxglove.RawImage" else CompressedImage).FromString(message.data)
+                check(decoded.DESCRIPTOR.full_name == schema.name and
+                      decoded.SerializeToString(deterministic=True) == official.SerializeToString(deterministic=True),
+                      "mcap-protobuf-support (from the file's schema) and foxglove-schemas-protobuf decode alike")
+                frame.update(timestamp_ns=official.timestamp.seconds * 1_000_000_000 + official.timestamp.nanos,
+                             frame_id=official.frame_id, data=official.data.hex())
+                if schema.name == "foxglove.RawImage":
+                    frame.update(width=official.width, height=official.height, encoding=official.encoding,
+                                 step=official.step)
+                else:
+                    frame.update(format=official.format)
             else:
-                check(payload == frame_bytes(fourcc, height, stride),
-                      f"{fourcc} {width}x{height} stride {stride} carries {payload} bytes")
-            check(message.log_time == timestamp, "log_time is the capture timestamp")
-            check(message.sequence == sequence & 0xFFFFFFFF, "the MCAP sequence is the frame's, mod 2^32")
-            formats.add(f"{fourcc.decode()} {width}x{height}")
-            frames += 1
-        check(frames == expected_frames, f"iterated {frames} frames, expected {expected_frames}")
+                check(channel.message_encoding == FRAME_ENCODING and schema.name == "divcam.RawFrame",
+                      f"channel {channel.topic} is a known frame channel")
+                fourcc, width, height, stride, timestamp, sequence = FRAME_HEADER.unpack_from(message.data)
+                payload = message.data[FRAME_HEADER.size:]
+                check(len(payload) == frame_bytes(fourcc, height, stride),
+                      f"{fourcc} {width}x{height} stride {stride} carries {len(payload)} bytes")
+                check(message.sequence == sequence & 0xFFFFFFFF, "the MCAP sequence is the frame's, mod 2^32")
+                frame.update(fourcc=fourcc.decode(), width=width, height=height, step=stride, timestamp_ns=timestamp,
+                             frame_sequence=sequence, data=payload.hex())
+            frames.append(frame)
+        check(len(frames) == expected_frames, f"iterated {len(frames)} frames, expected {expected_frames}")
         metadata = {m.name: dict(m.metadata) for m in reader.iter_metadata()}
-    print(json.dumps({"records": records, "frames": frames, "json_messages": json_messages,
-                      "formats": sorted(formats), "metadata": metadata}))
+    print(json.dumps({"records": records, "frames": frames, "json_messages": json_messages, "metadata": metadata}))
 
 
 def write(path, zstd):
@@ -98,6 +147,58 @@ def write(path, zstd):
         writer.finish()
 
 
+def write_foxglove(path, jpeg_path, bgr_path, size, count, zstd):
+    """Foxglove images the way another tool writes them (mcap-protobuf-support's writer,
+    foxglove-schemas-protobuf's classes), as tests/record/python_interop_test.cpp expects:
+
+    - /camera/image, RawImage: `count` bgr8 frames of the raw BGR bytes of --bgr; without it,
+      three mono8 16x8 frames with pixel (x, y) of frame i = (7 i + x + 3 y) mod 256, then one
+      rgb8 2x2 frame with a step of 8 whose pixel (x, y) is R = 10 x, G = 20 y, B = 99;
+    - /camera/image/compressed, CompressedImage: the JPEG of --jpeg, format "jpeg";
+    - /camera/depth, RawImage "mono16", an encoding divcam does not read.
+    Timestamps: frame k has log time 1.7e18 + 40 ms k and an image timestamp of 5 s + 40 ms k;
+    the writer leaves every sequence 0.
+    """
+    jpeg = open(jpeg_path, "rb").read()
+    with open(path, "wb") as f:
+        writer = ProtobufWriter(f, compression=CompressionType.ZSTD if zstd else CompressionType.NONE, chunk_size=4096)
+        k = 0
+
+        def stamp(message):
+            nonlocal k
+            message.timestamp.seconds = 5 + (40 * k) // 1000
+            message.timestamp.nanos = ((40 * k) % 1000) * 1_000_000
+            log_time = 1_700_000_000_000_000_000 + 40_000_000 * k
+            k += 1
+            return log_time
+
+        if bgr_path:
+            width, height = (int(v) for v in size.split("x"))
+            pixels = open(bgr_path, "rb").read()
+            check(len(pixels) == width * height * 3, "the --bgr file holds WxH BGR pixels")
+            images = [RawImage(frame_id="cam", width=width, height=height, encoding="bgr8", step=3 * width,
+                               data=pixels) for _ in range(count)]
+        else:
+            images = [RawImage(frame_id="cam", width=16, height=8, encoding="mono8", step=16,
+                               data=bytes((7 * i + x + 3 * y) % 256 for y in range(8) for x in range(16)))
+                      for i in range(3)]
+            rgb = bytearray(16)
+            for y in range(2):
+                for x in range(2):
+                    rgb[8 * y + 3 * x:8 * y + 3 * x + 3] = bytes((10 * x, 20 * y, 99))
+            images.append(RawImage(frame_id="cam", width=2, height=2, encoding="rgb8", step=8, data=bytes(rgb)))
+        for image in images:
+            log_time = stamp(image)
+            writer.write_message("/camera/image", image, log_time=log_time, publish_time=log_time)
+        compressed = CompressedImage(frame_id="cam", format="jpeg", data=jpeg)
+        log_time = stamp(compressed)
+        writer.write_message("/camera/image/compressed", compressed, log_time=log_time, publish_time=log_time)
+        depth = RawImage(frame_id="cam", width=2, height=2, encoding="mono16", step=4, data=bytes(8))
+        log_time = stamp(depth)
+        writer.write_message("/camera/depth", depth, log_time=log_time, publish_time=log_time)
+        writer.finish()
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = parser.add_subparsers(dest="command", required=True)
@@ -107,11 +208,20 @@ def main():
     w = sub.add_parser("write")
     w.add_argument("file")
     w.add_argument("--zstd", action="store_true")
+    fw = sub.add_parser("write-foxglove")
+    fw.add_argument("file")
+    fw.add_argument("--jpeg", required=True)
+    fw.add_argument("--bgr")
+    fw.add_argument("--size")
+    fw.add_argument("--count", type=int, default=1)
+    fw.add_argument("--zstd", action="store_true")
     args = parser.parse_args()
     if args.command == "read":
         read(args.file, args.frames)
-    else:
+    elif args.command == "write":
         write(args.file, args.zstd)
+    else:
+        write_foxglove(args.file, args.jpeg, args.bgr, args.size, args.count, args.zstd)
 
 
 if __name__ == "__main__":

@@ -1,8 +1,7 @@
-// Replay of divcam's MCAP recordings.
+// Replay of MCAP recordings: divcam's, and other tools' with Foxglove image frames.
 #include <spdlog/spdlog.h>
 
 #include "divcam/capture/replay_source.hpp"
-#include "divcam/record/frame_message.hpp"
 #include "divcam/record/recording.hpp"
 
 namespace divcam::capture {
@@ -34,7 +33,7 @@ class McapReplay final : public ReplaySource {
     std::uint64_t frames = 0;
     for (const auto& [id, count] : statistics.channel_message_counts) {
       const auto channel = summary->channels.find(id);
-      if (channel != summary->channels.end() && channel->second.message_encoding == record::kFrameEncoding)
+      if (channel != summary->channels.end() && record::frame_schema(channel->second, summary->schemas))
         frames += count;
     }
     const double span = static_cast<double>(statistics.message_end_time - statistics.message_start_time) * 1e-9;

@@ -1,1 +1,34 @@
 divcam_subsystem(record DEPS divcam_core divcam_image nlohmann_json::nlohmann_json PRIVATE_DEPS spdlog::spdlog)
+
+# The Foxglove image schemas' FileDescriptorSets, compiled by protoc (Debian's
+# protobuf-compiler; libprotobuf-dev ships google/protobuf/timestamp.proto) and embedded
+# as bytes: divcam writes and reads the protobuf wire format itself.
+find_program(DIVCAM_PROTOC protoc REQUIRED)
+find_path(DIVCAM_PROTOBUF_INCLUDE google/protobuf/timestamp.proto REQUIRED)
+set(proto_dir ${CMAKE_CURRENT_SOURCE_DIR}/proto)
+set(embedded ${CMAKE_CURRENT_BINARY_DIR}/foxglove_descriptors.cpp)
+set(inputs "")
+set(sets "")
+foreach(pair IN ITEMS raw_image_descriptor_set:RawImage compressed_image_descriptor_set:CompressedImage)
+  string(REPLACE ":" ";" pair ${pair})
+  list(GET pair 0 function)
+  list(GET pair 1 message)
+  set(set_file ${CMAKE_CURRENT_BINARY_DIR}/${message}.fds)
+  add_custom_command(
+    OUTPUT ${set_file}
+    COMMAND ${DIVCAM_PROTOC} --include_imports --descriptor_set_out=${set_file}
+            -I ${proto_dir} -I ${DIVCAM_PROTOBUF_INCLUDE} foxglove/${message}.proto
+    DEPENDS ${proto_dir}/foxglove/${message}.proto
+    COMMENT "protoc: the FileDescriptorSet of foxglove.${message}"
+    VERBATIM)
+  string(APPEND inputs "${function}=${set_file},")
+  list(APPEND sets ${set_file})
+endforeach()
+add_custom_command(
+  OUTPUT ${embedded}
+  COMMAND ${CMAKE_COMMAND} -DOUTPUT=${embedded} -DINPUTS=${inputs} -P ${CMAKE_CURRENT_SOURCE_DIR}/embed_descriptors.cmake
+  DEPENDS ${sets} ${CMAKE_CURRENT_SOURCE_DIR}/embed_descriptors.cmake
+  COMMENT "Embedding the Foxglove FileDescriptorSets"
+  VERBATIM)
+target_sources(divcam_record PRIVATE ${embedded})
+target_include_directories(divcam_record PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})

@@ -4,6 +4,7 @@
 
 #include "divcam/core/error.hpp"
 #include "divcam/image/pixel_format.hpp"
+#include "frame_check.hpp"
 #include "wire.hpp"
 
 namespace divcam::record {
@@ -56,6 +57,32 @@ FrameHeaderBytes encode_frame_header(const image::FrameView& frame, const image:
   return out;
 }
 
+image::FrameView checked_frame_view(image::PixelFormat format, std::uint32_t width, std::uint32_t height,
+                                    std::uint32_t stride, std::span<const std::uint8_t> data, std::string_view what) {
+  const std::string name(image::name(format));
+  if (width == 0 || height == 0 || width > kMaxDimension || height > kMaxDimension)
+    throw Error(std::string(what) + " has size " + std::to_string(width) + "x" + std::to_string(height) +
+                "; each side must be 1.." + std::to_string(kMaxDimension));
+  if (needs_even_width(format) && width % 2 != 0)
+    throw Error(name + " " + std::string(what) + " has odd width " + std::to_string(width));
+  if (image::is_compressed(format)) {
+    if (data.empty()) throw Error("MJPEG " + std::string(what) + " carries no JPEG bytes");
+  } else {
+    const auto w = static_cast<int>(width);
+    const auto h = static_cast<int>(height);
+    if (stride < image::min_stride(format, w) || stride > 8 * image::min_stride(format, w))
+      throw Error(name + " " + std::string(what) + " of width " + std::to_string(width) + " has stride " +
+                  std::to_string(stride) + "; expected " + std::to_string(image::min_stride(format, w)) +
+                  " or a little more");
+    const auto need = image::frame_bytes(format, w, h, stride);
+    if (data.size() != need)
+      throw Error(name + " " + std::to_string(width) + "x" + std::to_string(height) + " " + std::string(what) +
+                  " with stride " + std::to_string(stride) + " carries " + std::to_string(data.size()) +
+                  " bytes; expected " + std::to_string(need));
+  }
+  return {format, static_cast<int>(width), static_cast<int>(height), stride, data};
+}
+
 FrameMessage decode_frame_message(std::span<const std::uint8_t> message) {
   if (message.size() < kFrameHeaderBytes)
     throw Error("frame message of " + std::to_string(message.size()) + " bytes is shorter than its " +
@@ -72,28 +99,7 @@ FrameMessage decode_frame_message(std::span<const std::uint8_t> message) {
   if (!format)
     throw Error("frame message has pixel format '" + fourcc_text(code) +
                 "'; divcam knows " + image::fourcc_names());
-  if (width == 0 || height == 0 || width > kMaxDimension || height > kMaxDimension)
-    throw Error("frame message has size " + std::to_string(width) + "x" + std::to_string(height) +
-                "; each side must be 1.." + std::to_string(kMaxDimension));
-  if (needs_even_width(*format) && width % 2 != 0)
-    throw Error(std::string(image::name(*format)) + " frame message has odd width " + std::to_string(width));
-  const auto data = d.rest();
-  if (image::is_compressed(*format)) {
-    if (data.empty()) throw Error("MJPEG frame message carries no JPEG bytes");
-  } else {
-    const auto w = static_cast<int>(width);
-    const auto h = static_cast<int>(height);
-    if (stride < image::min_stride(*format, w) || stride > 8 * image::min_stride(*format, w))
-      throw Error(std::string(image::name(*format)) + " frame message of width " + std::to_string(width) +
-                  " has stride " + std::to_string(stride) + "; expected " +
-                  std::to_string(image::min_stride(*format, w)) + " or a little more");
-    const auto need = image::frame_bytes(*format, w, h, stride);
-    if (data.size() != need)
-      throw Error(std::string(image::name(*format)) + " " + std::to_string(width) + "x" + std::to_string(height) +
-                  " frame message with stride " + std::to_string(stride) + " carries " +
-                  std::to_string(data.size()) + " bytes; expected " + std::to_string(need));
-  }
-  out.view = {*format, static_cast<int>(width), static_cast<int>(height), stride, data};
+  out.view = checked_frame_view(*format, width, height, stride, d.rest(), "frame message");
   return out;
 }
 

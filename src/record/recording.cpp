@@ -1,9 +1,11 @@
 #include "divcam/record/recording.hpp"
 
 #include <algorithm>
+#include <charconv>
 #include <string>
 
 #include "divcam/core/error.hpp"
+#include "divcam/record/foxglove_image.hpp"
 #include "divcam/record/frame_message.hpp"
 
 namespace divcam::record {
@@ -19,7 +21,51 @@ std::string join(const std::set<std::string>& items) {
   return out;
 }
 
+std::string describe_channel(const Channel& channel, const std::map<std::uint16_t, Schema>& schemas) {
+  const auto schema = schemas.find(channel.schema_id);
+  return "channel " + std::to_string(channel.id) + " '" + channel.topic + "' (schema '" +
+         (schema == schemas.end() ? std::string("none") : schema->second.name) + "', message encoding '" +
+         channel.message_encoding + "')";
+}
+
 }  // namespace
+
+std::optional<FrameSchema> frame_schema(const Channel& channel, const std::map<std::uint16_t, Schema>& schemas) {
+  if (channel.message_encoding == kFrameEncoding) return FrameSchema::raw_frame;
+  if (channel.message_encoding != kProtobufEncoding) return std::nullopt;
+  const auto schema = schemas.find(channel.schema_id);
+  if (schema == schemas.end() || schema->second.encoding != kProtobufEncoding) return std::nullopt;
+  if (schema->second.name == kRawImageSchemaName) return FrameSchema::raw_image;
+  if (schema->second.name == kCompressedImageSchemaName) return FrameSchema::compressed_image;
+  return std::nullopt;
+}
+
+DecodedFrame decode_frame(FrameSchema schema, std::span<const std::uint8_t> message, const Channel& channel) {
+  switch (schema) {
+    case FrameSchema::raw_frame: {
+      const auto frame = decode_frame_message(message);
+      return {frame.view, false, frame.info.timestamp_ns, frame.info.sequence};
+    }
+    case FrameSchema::raw_image: {
+      const auto image = decode_raw_image(message);
+      return {image.view, image.red_blue_swapped, image.timestamp_ns, std::nullopt};
+    }
+    case FrameSchema::compressed_image: break;
+  }
+  std::optional<ImageSize> headerless;
+  const auto width = channel.metadata.find("width");
+  const auto height = channel.metadata.find("height");
+  if (width != channel.metadata.end() && height != channel.metadata.end()) {
+    ImageSize size;
+    const auto parse = [](const std::string& text, std::uint32_t& out) {
+      const auto [end, error] = std::from_chars(text.data(), text.data() + text.size(), out);
+      return error == std::errc{} && end == text.data() + text.size();
+    };
+    if (parse(width->second, size.width) && parse(height->second, size.height)) headerless = size;
+  }
+  const auto image = decode_compressed_image(message, headerless);
+  return {image.view, false, image.timestamp_ns, std::nullopt};
+}
 
 std::string describe_format(const image::FrameView& frame) {
   return std::string(image::name(frame.format)) + " " + std::to_string(frame.width) + "x" +
@@ -27,10 +73,33 @@ std::string describe_format(const image::FrameView& frame) {
 }
 
 RecordingWriter::RecordingWriter(const std::string& path, RecordingOptions options)
-    : mcap_(path, std::move(options.mcap)) {
-  const auto schema = mcap_.add_schema(std::string(kFrameSchemaName), std::string(kFrameEncoding),
-                                       as_bytes(frame_schema_text()));
-  frame_channel_ = mcap_.add_channel(options.frame_topic, std::string(kFrameEncoding), schema);
+    : mcap_(path, std::move(options.mcap)),
+      frame_topic_(std::move(options.frame_topic)),
+      frame_id_(std::move(options.frame_id)) {}
+
+std::uint16_t RecordingWriter::frame_channel(FrameSchema schema, const image::FrameView& first) {
+  if (const auto it = frame_channels_.find(schema); it != frame_channels_.end()) return it->second;
+  std::uint16_t channel = 0;
+  switch (schema) {
+    case FrameSchema::raw_image:
+      channel = mcap_.add_channel(frame_topic_, std::string(kProtobufEncoding),
+                                  mcap_.add_schema(std::string(kRawImageSchemaName), std::string(kProtobufEncoding),
+                                                   raw_image_schema()));
+      break;
+    case FrameSchema::compressed_image:
+      channel = mcap_.add_channel(frame_topic_ + "/compressed", std::string(kProtobufEncoding),
+                                  mcap_.add_schema(std::string(kCompressedImageSchemaName),
+                                                   std::string(kProtobufEncoding), compressed_image_schema()),
+                                  {{"width", std::to_string(first.width)}, {"height", std::to_string(first.height)}});
+      break;
+    case FrameSchema::raw_frame:
+      channel = mcap_.add_channel(frame_topic_ + "/rawframe", std::string(kFrameEncoding),
+                                  mcap_.add_schema(std::string(kFrameSchemaName), std::string(kFrameEncoding),
+                                                   as_bytes(frame_schema_text())));
+      break;
+  }
+  frame_channels_[schema] = channel;
+  return channel;
 }
 
 void RecordingWriter::write_frame(const image::FrameView& frame, const image::FrameInfo& info) {
@@ -38,11 +107,21 @@ void RecordingWriter::write_frame(const image::FrameView& frame, const image::Fr
     throw Error("cannot record a frame with the negative timestamp " + std::to_string(info.timestamp_ns) + " ns");
   if (frames_ > 0 && info.sequence > last_sequence_ + 1) sequence_gaps_ += info.sequence - last_sequence_ - 1;
   last_sequence_ = info.sequence;
-  const auto header = encode_frame_header(frame, info);
-  const std::span<const std::uint8_t> parts[] = {header, frame.data};
+  FrameSchema schema = FrameSchema::raw_frame;
+  if (image::is_compressed(frame.format)) {
+    schema = FrameSchema::compressed_image;
+    encode_image_prefix(frame, info.timestamp_ns, frame_id_, prefix_);
+  } else if (raw_image_encoding(frame)) {
+    schema = FrameSchema::raw_image;
+    encode_image_prefix(frame, info.timestamp_ns, frame_id_, prefix_);
+  } else {
+    const auto header = encode_frame_header(frame, info);
+    prefix_.assign(header.begin(), header.end());
+  }
+  const std::span<const std::uint8_t> parts[] = {prefix_, frame.data};
   const auto time = static_cast<std::uint64_t>(info.timestamp_ns);
-  // MCAP's sequence is 32 bits; the frame header keeps all 64.
-  mcap_.write_message(frame_channel_, static_cast<std::uint32_t>(info.sequence), time, time, parts);
+  // MCAP's sequence is 32 bits (a divcam.RawFrame header keeps all 64).
+  mcap_.write_message(frame_channel(schema, frame), static_cast<std::uint32_t>(info.sequence), time, time, parts);
   formats_.insert(describe_format(frame));
   ++frames_;
 }
@@ -77,30 +156,75 @@ RecordingReader::RecordingReader(const std::string& path, ProblemHandler on_prob
 RecordingReader::RecordingReader(std::vector<std::uint8_t> bytes, std::string name, ProblemHandler on_problem)
     : mcap_(std::move(bytes), std::move(name), on_problem), on_problem_(std::move(on_problem)) {}
 
-bool RecordingReader::is_frame_channel(std::uint16_t channel) const {
+std::optional<FrameSchema> RecordingReader::channel_schema(std::uint16_t channel) const {
   const auto it = mcap_.channels().find(channel);
-  return it != mcap_.channels().end() && it->second.message_encoding == kFrameEncoding;
+  if (it == mcap_.channels().end()) return std::nullopt;
+  return frame_schema(it->second, mcap_.schemas());
+}
+
+void RecordingReader::rewind() {
+  mcap_.rewind();
+  last_sequence_.reset();
+}
+
+std::uint64_t RecordingReader::unwrap_sequence(std::uint32_t sequence) {
+  if (!last_sequence_) return *(last_sequence_ = sequence);
+  const std::uint32_t step = sequence - static_cast<std::uint32_t>(*last_sequence_);
+  *last_sequence_ += step == 0 || step >= (std::uint32_t{1} << 31) ? 1 : step;
+  return *last_sequence_;
+}
+
+void RecordingReader::decode(FrameSchema schema, const MessageView& message, image::Frame& out) {
+  const auto frame = decode_frame(schema, message.data, mcap_.channels().at(message.channel_id));
+  if (!frame.timestamp_ns && message.log_time > static_cast<std::uint64_t>(INT64_MAX))
+    throw Error("the message has no timestamp and its log time " + std::to_string(message.log_time) +
+                " ns is beyond 2262");
+  out.assign(frame.view.format, frame.view.width, frame.view.height, frame.view.stride, frame.view.data);
+  if (frame.red_blue_swapped)
+    for (int y = 0; y < out.height(); ++y)
+      for (std::uint8_t *p = out.row(y), *end = p + 3 * out.width(); p < end; p += 3) std::swap(p[0], p[2]);
+  out.info.timestamp_ns = frame.timestamp_ns.value_or(static_cast<std::int64_t>(message.log_time));
+  out.info.sequence = frame.sequence ? *frame.sequence : unwrap_sequence(message.sequence);
+}
+
+void RecordingReader::report_frame_problem(ReadProblem problem) {
+  const bool known = std::any_of(frame_problems_.begin(), frame_problems_.end(), [&](const auto& p) {
+    return p.offset == problem.offset && p.message == problem.message;
+  });
+  if (known) return;  // met again on a later pass of a loop
+  frame_problems_.push_back(std::move(problem));
+  if (on_problem_) on_problem_(frame_problems_.back());
 }
 
 bool RecordingReader::next_frame(image::Frame& out) {
   MessageView message;
   while (mcap_.next(message)) {
-    if (!is_frame_channel(message.channel_id)) continue;
+    const auto schema = channel_schema(message.channel_id);
+    if (!schema) continue;
     try {
-      const auto frame = decode_frame_message(message.data);
-      out.assign(frame.view.format, frame.view.width, frame.view.height, frame.view.stride, frame.view.data);
-      out.info = frame.info;
+      decode(*schema, message, out);
+      delivered_ = true;
       return true;
     } catch (const Error& e) {
-      ReadProblem problem{message.offset, std::string("a frame message in the record at byte ") +
-                                              std::to_string(message.offset) + " is skipped: " + e.what()};
-      const bool known = std::any_of(frame_problems_.begin(), frame_problems_.end(), [&](const auto& p) {
-        return p.offset == problem.offset && p.message == problem.message;
-      });
-      if (known) continue;  // met again on a later pass of a loop
-      frame_problems_.push_back(std::move(problem));
-      if (on_problem_) on_problem_(frame_problems_.back());
+      report_frame_problem({message.offset, "a frame message on " +
+                                                describe_channel(mcap_.channels().at(message.channel_id),
+                                                                 mcap_.schemas()) +
+                                                " in the record at byte " + std::to_string(message.offset) +
+                                                " is skipped: " + e.what()});
     }
+  }
+  const auto& channels = mcap_.channels();
+  const bool any_frames = std::any_of(channels.begin(), channels.end(), [&](const auto& c) {
+    return frame_schema(c.second, mcap_.schemas()).has_value();
+  });
+  if (!delivered_ && !channels.empty() && !any_frames) {
+    std::string list;
+    for (const auto& [id, channel] : channels) list += (list.empty() ? "" : ", ") + describe_channel(channel, mcap_.schemas());
+    report_frame_problem({0,
+                          mcap_.name() + " has no frame channel divcam reads (foxglove.RawImage or "
+                                         "foxglove.CompressedImage with protobuf encoding, or divcam.RawFrame): " +
+                              list,
+                          ReadProblem::Kind::unsupported});
   }
   return false;
 }

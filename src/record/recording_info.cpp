@@ -5,7 +5,6 @@
 #include <sstream>
 
 #include "divcam/core/error.hpp"
-#include "divcam/record/frame_message.hpp"
 #include "divcam/record/recording.hpp"
 
 namespace divcam::record {
@@ -28,8 +27,6 @@ StreamInfo describe_channel(const McapReader& reader, const Channel& channel) {
   return stream;
 }
 
-bool is_frame_stream(const StreamInfo& stream) { return stream.message_encoding == kFrameEncoding; }
-
 void from_summary(McapReader& reader, RecordingInfo& info) {
   const Summary& summary = *reader.summary();
   const Statistics statistics = summary.statistics.value_or(Statistics{});
@@ -37,7 +34,7 @@ void from_summary(McapReader& reader, RecordingInfo& info) {
     auto stream = describe_channel(reader, channel);
     if (const auto count = statistics.channel_message_counts.find(id); count != statistics.channel_message_counts.end())
       stream.messages = count->second;
-    if (is_frame_stream(stream)) info.frames += stream.messages;
+    if (frame_schema(channel, reader.schemas())) info.frames += stream.messages;
     info.streams.push_back(std::move(stream));
   }
   info.messages = statistics.message_count;
@@ -58,9 +55,11 @@ void from_scan(McapReader& reader, RecordingInfo& info) {
     ++info.messages;
     ++counts[message.channel_id];
     const auto channel = reader.channels().find(message.channel_id);
-    if (channel == reader.channels().end() || channel->second.message_encoding != kFrameEncoding) continue;
+    if (channel == reader.channels().end()) continue;
+    const auto schema = frame_schema(channel->second, reader.schemas());
+    if (!schema) continue;
     try {
-      formats.insert(describe_format(decode_frame_message(message.data).view));
+      formats.insert(describe_format(decode_frame(*schema, message.data, channel->second).view));
       ++info.frames;
     } catch (const Error&) {  // an undecodable frame is not counted
     }

@@ -200,11 +200,11 @@ TEST(McapDamage, ADamagedSummaryIsIgnoredAndTheDataStillReplays) {
   EXPECT_EQ(replay(bytes).frames.size(), f.frames.size());
 }
 
-// A corrupt length in the first record after the Header (the frames' Schema; the
-// channel and the source's Metadata follow before the first chunk) made a scan skip or
-// stop over every chunk: the
-// reader resumes at the first chunk the summary indexes, and `divcam info`, which reads
-// the summary, reports the bytes a replay skips.
+// A corrupt length in the first record after the Header (the source's Metadata; the
+// frames' Schema and Channel follow before the first chunk) made a scan skip or stop over
+// every chunk: the reader resumes at the first chunk the summary indexes (whose schemas
+// and channels stand in for the skipped ones), and `divcam info`, which reads the
+// summary, reports the bytes a replay skips.
 TEST(McapDamage, ACorruptLengthBeforeTheFirstChunkResumesAtTheSummarysChunks) {
   const auto dir = test::scratch_dir();
   std::mt19937 rng(56);
@@ -226,7 +226,7 @@ TEST(McapDamage, ACorruptLengthBeforeTheFirstChunkResumesAtTheSummarysChunks) {
   const std::uint64_t first_chunk = summary.chunk_indexes.front().chunk_start_offset;
   const std::uint64_t at = header_end();
   ASSERT_LT(at, first_chunk) << "a record lies between the Header and the first chunk";
-  ASSERT_EQ(good[at], 0x03) << "the frames' Schema, which the writer puts before the chunks";
+  ASSERT_EQ(good[at], 0x0C) << "the source's Metadata, which the writer puts before the chunks";
   EXPECT_TRUE(inspect_recording((dir / "r.mcap").string()).problems.empty());
   // Past the end of the file; into the first chunk; across every chunk to the summary.
   for (const std::uint64_t length : {std::uint64_t{1} << 40, first_chunk - at, good.size() - at - 200}) {

@@ -1,12 +1,18 @@
-// Interoperability with the independent `mcap` package from PyPI, in both directions
-// (python/tests/mcap_interop.py). The package lives in the repository's .venv-test,
-// which scripts/install-deps creates; without it these tests fail, they never skip.
+// Interoperability with independent packages from PyPI, in both directions
+// (python/tests/mcap_interop.py): `mcap`, and `mcap-protobuf-support` with
+// `foxglove-schemas-protobuf`, which decode divcam's Foxglove image frames and write the
+// frames of another tool. The packages live in the repository's .venv-test, which
+// scripts/install-deps creates; without it these tests fail, they never skip.
 #include <gtest/gtest.h>
 
 #include <cstdlib>
 #include <fstream>
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
 #include <random>
+#include <sstream>
 
+#include "divcam/image/convert.hpp"
 #include "divcam/record/recording.hpp"
 #include "divcam/record/recording_info.hpp"
 #include "test_support.hpp"
@@ -37,11 +43,27 @@ class PythonInterop : public ::testing::Test {
   }
 };
 
-TEST_F(PythonInterop, ThePythonPackageReadsDivcamRecordingsAndTheirCrcs) {
+std::string hex(std::span<const std::uint8_t> bytes) {
+  static constexpr char kDigits[] = "0123456789abcdef";
+  std::string out;
+  for (const auto b : bytes) {
+    out += kDigits[b >> 4];
+    out += kDigits[b & 15];
+  }
+  return out;
+}
+
+std::vector<std::uint8_t> jpeg_of(const cv::Mat& bgr) {
+  std::vector<std::uint8_t> jpeg;
+  EXPECT_TRUE(cv::imencode(".jpg", bgr, jpeg));
+  return jpeg;
+}
+
+TEST_F(PythonInterop, ThePythonPackagesDecodeDivcamFramesAsFoxgloveImages) {
   const auto dir = test::scratch_dir();
   const auto path = dir / "divcam.mcap";
   std::mt19937 rng(12);
-  std::set<std::string> formats;
+  std::vector<image::Frame> frames;
   {
     RecordingOptions options;
     options.mcap.chunk_size = 5000;  // several chunks, some with many frames
@@ -49,28 +71,169 @@ TEST_F(PythonInterop, ThePythonPackageReadsDivcamRecordingsAndTheirCrcs) {
     const auto channel = writer.add_json_channel("/divcam/track_distance", {{"title", "divcam.TrackDistance"},
                                                                            {"type", "object"}});
     writer.write_calibration({{"alpha", "-0.2"}});
-    const image::PixelFormat kinds[] = {image::PixelFormat::GREY, image::PixelFormat::YUYV, image::PixelFormat::NV12,
-                                        image::PixelFormat::BGR24};
-    for (int i = 0; i < 30; ++i) {
-      const auto frame = test::random_frame(rng, kinds[i % 4], 24, 10, i % 2 == 0 ? 0 : 4,
-                                            (std::uint64_t{1} << 32) + i, 1'000'000LL * i);
+    const image::PixelFormat kinds[] = {image::PixelFormat::GREY,  image::PixelFormat::YUYV,
+                                        image::PixelFormat::UYVY,  image::PixelFormat::NV12,
+                                        image::PixelFormat::BGR24, image::PixelFormat::YUV420,
+                                        image::PixelFormat::MJPEG};
+    for (int i = 0; i < 28; ++i) {
+      const auto kind = kinds[i % 7];
+      // Sequences beyond 32 bits; times beyond one second, so the Timestamp has both fields.
+      const std::uint64_t sequence = (std::uint64_t{1} << 32) + i;
+      const std::int64_t time = 1'000'000'000LL * (i / 7) + 33'000'001LL * i;
+      image::Frame frame;
+      if (kind == image::PixelFormat::MJPEG) {
+        cv::Mat bgr(10, 24, CV_8UC3);
+        cv::randu(bgr, 0, 255);
+        const auto jpeg = jpeg_of(bgr);
+        frame.assign(image::PixelFormat::MJPEG, 24, 10, 0, jpeg);
+        frame.info = {time, sequence};
+      } else {
+        frame = test::random_frame(rng, kind, 24, 10, i % 2 == 0 ? 0 : 4, sequence, time);
+      }
       writer.write_frame(frame.view(), frame.info);
-      // The script names formats by their V4L2 fourcc ("BGR3" for BGR24).
-      const auto code = image::fourcc(frame.format());
-      const std::string fourcc{static_cast<char>(code), static_cast<char>(code >> 8), static_cast<char>(code >> 16),
-                               static_cast<char>(code >> 24)};
-      formats.insert(fourcc + " 24x10");
-      writer.write_json(channel, 1'000'000ULL * i, {{"distance_m", 4.5}});
+      frames.push_back(std::move(frame));
+      writer.write_json(channel, static_cast<std::uint64_t>(time), {{"distance_m", 4.5}});
     }
     writer.close();
   }
   std::string output;
-  ASSERT_EQ(run_script("read '" + path.string() + "' --frames 30", output, dir), 0) << output;
+  ASSERT_EQ(run_script("read '" + path.string() + "' --frames 28", output, dir), 0) << output;
   const auto summary = nlohmann::json::parse(output);
-  EXPECT_EQ(summary["frames"], 30);
-  EXPECT_EQ(summary["json_messages"], 30);
-  EXPECT_EQ(summary["formats"].get<std::set<std::string>>(), formats);
+  EXPECT_EQ(summary["json_messages"], 28);
   EXPECT_EQ(summary["metadata"]["divcam.calibration"]["alpha"], "-0.2");
+  ASSERT_EQ(summary["frames"].size(), frames.size());
+  const std::map<image::PixelFormat, std::string> encodings = {{image::PixelFormat::GREY, "mono8"},
+                                                               {image::PixelFormat::YUYV, "yuyv"},
+                                                               {image::PixelFormat::UYVY, "uyvy"},
+                                                               {image::PixelFormat::NV12, "nv12"},
+                                                               {image::PixelFormat::BGR24, "bgr8"}};
+  for (std::size_t i = 0; i < frames.size(); ++i) {
+    const auto& got = summary["frames"][i];
+    const auto view = frames[i].view();
+    SCOPED_TRACE("frame " + std::to_string(i) + ", " + describe_format(view));
+    EXPECT_EQ(got["timestamp_ns"], frames[i].info.timestamp_ns);
+    EXPECT_EQ(got["sequence"], frames[i].info.sequence & 0xFFFFFFFFu);
+    EXPECT_EQ(got["data"], hex(view.data));
+    if (view.format == image::PixelFormat::MJPEG) {
+      EXPECT_EQ(got["topic"], "/divcam/frames/compressed");
+      EXPECT_EQ(got["schema"], "foxglove.CompressedImage");
+      EXPECT_EQ(got["format"], "jpeg");
+      EXPECT_EQ(got["frame_id"], "camera");
+    } else if (view.format == image::PixelFormat::YUV420) {  // no Foxglove encoding: divcam's own
+      EXPECT_EQ(got["topic"], "/divcam/frames/rawframe");
+      EXPECT_EQ(got["schema"], "divcam.RawFrame");
+      EXPECT_EQ(got["fourcc"], "YU12");
+      EXPECT_EQ(got["frame_sequence"], frames[i].info.sequence);
+      EXPECT_EQ(got["step"], view.stride);
+    } else {
+      EXPECT_EQ(got["topic"], "/divcam/frames");
+      EXPECT_EQ(got["schema"], "foxglove.RawImage");
+      EXPECT_EQ(got["encoding"], encodings.at(view.format));
+      EXPECT_EQ(got["width"], view.width);
+      EXPECT_EQ(got["height"], view.height);
+      EXPECT_EQ(got["step"], view.stride);
+      EXPECT_EQ(got["frame_id"], "camera");
+    }
+  }
+}
+
+// Runs the divcam tool; returns its exit status and its stdout in `output`.
+int run_divcam(const std::string& arguments, std::string& output, const std::filesystem::path& dir) {
+  const auto out = dir / "divcam.out";
+  const auto tool = std::filesystem::path(DIVCAM_BINARY_DIR) / "bin" / "divcam";
+  const int status = std::system(("'" + tool.string() + "' " + arguments + " > '" + out.string() + "'").c_str());
+  const auto bytes = test::read_bytes(out);
+  output.assign(bytes.begin(), bytes.end());
+  return status;
+}
+
+TEST_F(PythonInterop, DivcamReadsFoxgloveImagesAnotherToolWrote) {
+  const auto dir = test::scratch_dir();
+  const auto path = dir / "foxglove.mcap";
+  cv::Mat bgr(24, 32, CV_8UC3);
+  cv::randu(bgr, 0, 255);
+  const auto jpeg = jpeg_of(bgr);
+  test::write_bytes(dir / "j.jpg", jpeg);
+  std::string output;
+  ASSERT_EQ(run_script("write-foxglove '" + path.string() + "' --jpeg '" + (dir / "j.jpg").string() + "'", output,
+                       dir),
+            0)
+      << output;
+
+  std::vector<ReadProblem> problems;
+  RecordingReader reader(path.string(), [&](const ReadProblem& p) { problems.push_back(p); });
+  image::Frame frame;
+  std::vector<image::Frame> read;
+  while (reader.next_frame(frame)) read.push_back(frame);
+  ASSERT_EQ(read.size(), 5u);
+  for (std::size_t k = 0; k < read.size(); ++k) {
+    EXPECT_EQ(read[k].info.timestamp_ns, 5'000'000'000LL + 40'000'000LL * static_cast<std::int64_t>(k)) << k;
+    EXPECT_EQ(read[k].info.sequence, k);  // the writer left every sequence 0: counted up
+  }
+  for (int i = 0; i < 3; ++i) {
+    ASSERT_EQ(read[i].format(), image::PixelFormat::GREY);
+    ASSERT_EQ(read[i].width(), 16);
+    ASSERT_EQ(read[i].height(), 8);
+    for (int y = 0; y < 8; ++y)
+      for (int x = 0; x < 16; ++x) ASSERT_EQ(read[i].row(y)[x], (7 * i + x + 3 * y) % 256);
+  }
+  // rgb8 arrives as BGR24: R = 10 x, G = 20 y, B = 99, in divcam's B, G, R order.
+  ASSERT_EQ(read[3].format(), image::PixelFormat::BGR24);
+  EXPECT_EQ(read[3].stride(), 8u);
+  for (int y = 0; y < 2; ++y)
+    for (int x = 0; x < 2; ++x) {
+      const std::uint8_t* p = read[3].row(y) + 3 * x;
+      EXPECT_EQ(p[0], 99);
+      EXPECT_EQ(p[1], 20 * y);
+      EXPECT_EQ(p[2], 10 * x);
+    }
+  ASSERT_EQ(read[4].format(), image::PixelFormat::MJPEG);
+  EXPECT_EQ(read[4].width(), 32);
+  EXPECT_EQ(read[4].height(), 24);
+  EXPECT_TRUE(std::ranges::equal(read[4].view().data, jpeg));
+  // The depth image's encoding is named, with its channel and schema; nothing else is wrong.
+  ASSERT_EQ(problems.size(), 1u);
+  for (const char* part : {"'/camera/depth'", "foxglove.RawImage", "'mono16'"})
+    EXPECT_NE(problems[0].message.find(part), std::string::npos) << problems[0].message;
+
+  const auto info = inspect_recording(path.string());
+  EXPECT_EQ(info.frames, 6u);  // the summary counts the depth channel's message too
+}
+
+TEST_F(PythonInterop, DivcamMeasuresRailFramesAnotherToolWrote) {
+  const auto dir = test::scratch_dir();
+  std::string output;
+  ASSERT_EQ(run_divcam("synth rails --alpha -0.2 --distance 4.5 -o '" + (dir / "r.png").string() + "'", output, dir),
+            0);
+  const cv::Mat bgr = cv::imread((dir / "r.png").string(), cv::IMREAD_COLOR);
+  ASSERT_FALSE(bgr.empty());
+  ASSERT_TRUE(bgr.isContinuous());
+  test::write_bytes(dir / "r.bgr", {bgr.data, bgr.data + bgr.total() * 3});
+  test::write_bytes(dir / "r.jpg", jpeg_of(bgr));
+  const auto path = dir / "rails.mcap";
+  ASSERT_EQ(run_script("write-foxglove '" + path.string() + "' --bgr '" + (dir / "r.bgr").string() + "' --size " +
+                           std::to_string(bgr.cols) + "x" + std::to_string(bgr.rows) + " --count 3 --jpeg '" +
+                           (dir / "r.jpg").string() + "'",
+                       output, dir),
+            0)
+      << output;
+
+  ASSERT_EQ(run_divcam("measure '" + (dir / "r.png").string() + "' --alpha -0.2 --json", output, dir), 0);
+  const auto png = nlohmann::json::parse(output);
+  ASSERT_TRUE(png["ok"]) << output;
+  EXPECT_NEAR(png["track_distance_m"].get<double>(), 4.5, 0.05);
+  ASSERT_EQ(run_divcam("measure '" + path.string() + "' --alpha -0.2 --json", output, dir), 0);
+  std::istringstream lines(output);
+  std::vector<nlohmann::json> measured;
+  for (std::string line; std::getline(lines, line);) measured.push_back(nlohmann::json::parse(line));
+  ASSERT_EQ(measured.size(), 4u) << output;  // three bgr8 frames and the JPEG; the depth image is skipped
+  for (std::size_t k = 0; k < measured.size(); ++k) {
+    ASSERT_TRUE(measured[k]["ok"]) << k;
+    if (k < 3)  // the same pixels as the PNG: the same distance
+      EXPECT_DOUBLE_EQ(measured[k]["track_distance_m"].get<double>(), png["track_distance_m"].get<double>()) << k;
+    else
+      EXPECT_NEAR(measured[k]["track_distance_m"].get<double>(), 4.5, 0.05);
+  }
 }
 
 TEST_F(PythonInterop, DivcamReadsAFileThePythonPackageWrote) {

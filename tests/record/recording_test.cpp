@@ -106,11 +106,18 @@ TEST(Recording, InfoFromTheSummaryNamesStreamsFramesFormatsAndCalibration) {
   EXPECT_EQ(info.messages, 25u + w.measurements.size());
   EXPECT_DOUBLE_EQ(info.duration_seconds(), 24 * 33'333'333LL * 1e-9);
   EXPECT_EQ(std::set<std::string>(info.formats.begin(), info.formats.end()), w.formats);
-  ASSERT_EQ(info.streams.size(), 2u);
-  EXPECT_EQ(info.streams[0].topic, std::string(kDefaultFrameTopic));
-  EXPECT_EQ(info.streams[0].schema_name, "divcam.RawFrame");
-  EXPECT_EQ(info.streams[0].messages, 25u);
-  EXPECT_EQ(info.streams[1].messages, w.measurements.size());
+  // The measurements' channel came first; each frame channel with its first frame.
+  ASSERT_EQ(info.streams.size(), 3u);
+  EXPECT_EQ(info.streams[0].topic, "/divcam/track_distance");
+  EXPECT_EQ(info.streams[0].messages, w.measurements.size());
+  EXPECT_EQ(info.streams[1].topic, std::string(kDefaultFrameTopic));
+  EXPECT_EQ(info.streams[1].schema_name, "foxglove.RawImage");
+  EXPECT_EQ(info.streams[1].schema_encoding, "protobuf");
+  EXPECT_EQ(info.streams[1].message_encoding, "protobuf");
+  EXPECT_EQ(info.streams[1].messages, 20u);
+  EXPECT_EQ(info.streams[2].topic, std::string(kDefaultFrameTopic) + "/compressed");
+  EXPECT_EQ(info.streams[2].schema_name, "foxglove.CompressedImage");
+  EXPECT_EQ(info.streams[2].messages, 5u);
   const auto calibration = std::find_if(info.metadata.begin(), info.metadata.end(),
                                         [](const Metadata& m) { return m.name == kCalibrationMetadata; });
   ASSERT_NE(calibration, info.metadata.end());

@@ -11,6 +11,7 @@
 #include <random>
 
 #include "divcam/image/convert.hpp"
+#include "divcam/record/foxglove_image.hpp"
 #include "divcam/record/recording.hpp"
 #include "test_support.hpp"
 
@@ -118,7 +119,15 @@ TEST(ReplaySource, ADamagedRecordingReplaysItsIntactFramesAndCountsTheDamage) {
   EXPECT_THROW(open_source((dir / "corrupt.mcap").string()), Error);  // its only chunk is gone
   // Truncation keeps the frames before the cut.
   bytes = test::read_bytes(dir / "rec.mcap");
-  bytes.resize(chunks[0].chunk_start_offset + 9 + 40 + 4 * (9 + 22 + 32 + 256) + 10);
+  // The chunk's prefix and header, four Message records (prefix, header, RawImage fields
+  // and pixels), and 10 bytes of the fifth.
+  std::size_t cut = chunks[0].chunk_start_offset + 9 + 40 + 10;
+  std::vector<std::uint8_t> fields;
+  for (int i = 0; i < 4; ++i) {
+    record::encode_image_prefix(frames[i].view(), frames[i].info.timestamp_ns, "camera", fields);
+    cut += 9 + 22 + fields.size() + frames[i].view().data.size();
+  }
+  bytes.resize(cut);
   test::write_bytes(dir / "cut.mcap", bytes);
   auto source = open_source((dir / "cut.mcap").string());
   const auto read = read_all(*source);

@@ -1,10 +1,12 @@
-// divcam recordings: MCAP files holding raw frames (frame_message.hpp), measurement
-// messages as JSON with a JSON Schema, and the calibration as a Metadata record.
-// docs/recording-format.md describes the layout.
+// divcam recordings: MCAP files holding frames as Foxglove's image schemas
+// (foxglove_image.hpp; divcam.RawFrame, frame_message.hpp, for formats Foxglove has no
+// encoding for), measurement messages as JSON with a JSON Schema, and the calibration as
+// a Metadata record. docs/recording-format.md describes the layout.
 #pragma once
 
 #include <cstdint>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <set>
 #include <string>
 #include <string_view>
@@ -24,8 +26,38 @@ inline constexpr std::string_view kSourceMetadata = "divcam.source";
 // the sequence gaps seen, so that `divcam info` need not read a single frame.
 inline constexpr std::string_view kFramesMetadata = "divcam.frames";
 
+// The schemas a frame channel can carry.
+enum class FrameSchema : std::uint8_t {
+  raw_image,         // foxglove.RawImage, protobuf
+  compressed_image,  // foxglove.CompressedImage, protobuf
+  raw_frame,         // divcam.RawFrame, message encoding x-divcam-rawframe
+};
+
+// The frame schema of a channel: divcam.RawFrame by its message encoding, the Foxglove
+// images by a "protobuf" message encoding and a schema of that name and encoding;
+// nullopt for any other channel.
+std::optional<FrameSchema> frame_schema(const Channel& channel, const std::map<std::uint16_t, Schema>& schemas);
+
+// A frame message of any frame schema, decoded in place: `view` points into the message.
+struct DecodedFrame {
+  image::FrameView view;
+  bool red_blue_swapped = false;             // an rgb8 RawImage, read as BGR24 (see ImageMessage)
+  std::optional<std::int64_t> timestamp_ns;  // the capture time the message carries
+  std::optional<std::uint64_t> sequence;     // divcam.RawFrame's 64-bit sequence
+};
+// Throws divcam::Error when the message does not decode (frame_message.hpp,
+// foxglove_image.hpp say what is checked). `channel` is the message's: a divcam
+// CompressedImage channel's metadata `width` and `height` (its first frame's size) are
+// the size of a JPEG without a frame header.
+DecodedFrame decode_frame(FrameSchema schema, std::span<const std::uint8_t> message, const Channel& channel);
+
 struct RecordingOptions {
+  // RawImage frames go to this topic, CompressedImage (MJPEG) frames to
+  // "<frame_topic>/compressed" (with metadata `width` and `height`: its first frame's
+  // size), divcam.RawFrame frames to "<frame_topic>/rawframe"; each channel is added
+  // with its first frame.
   std::string frame_topic{kDefaultFrameTopic};
+  std::string frame_id = "camera";  // the Foxglove messages' frame of reference
   McapWriterOptions mcap;
 };
 
@@ -33,7 +65,8 @@ class RecordingWriter {
  public:
   explicit RecordingWriter(const std::string& path, RecordingOptions options = {});
 
-  // Stores the frame's bytes exactly as they are (stride padding included).
+  // Stores the frame's bytes exactly as they are (stride padding included), with the
+  // capture time info.timestamp_ns in the message and as the MCAP log and publish time.
   void write_frame(const image::FrameView& frame, const image::FrameInfo& info);
 
   // A channel of JSON messages validated by `json_schema` (a JSON Schema document; its
@@ -51,8 +84,13 @@ class RecordingWriter {
   std::uint64_t bytes_written() const { return mcap_.bytes_written(); }
 
  private:
+  std::uint16_t frame_channel(FrameSchema schema, const image::FrameView& first);
+
   McapWriter mcap_;
-  std::uint16_t frame_channel_ = 0;
+  std::string frame_topic_;
+  std::string frame_id_;
+  std::map<FrameSchema, std::uint16_t> frame_channels_;
+  std::vector<std::uint8_t> prefix_;  // the frame message before the pixels
   std::map<std::uint16_t, std::uint32_t> json_sequences_;
   std::uint64_t frames_ = 0;
   std::uint64_t sequence_gaps_ = 0;
@@ -63,9 +101,13 @@ class RecordingWriter {
 // "YUYV 1920x1080"
 std::string describe_format(const image::FrameView& frame);
 
-// Reads the frames of a recording in file order, from every channel whose message
-// encoding is kFrameEncoding. Damage is reported through the handler (see McapReader);
-// a frame message that does not decode is skipped and reported the same way.
+// Reads the frames of a recording in file order, from every channel with a
+// frame_schema. Damage is reported through the handler (see McapReader); a frame message
+// that does not decode is skipped and reported the same way, naming its channel and
+// schema. The Foxglove images carry no 64-bit sequence: theirs is the MCAP Message's
+// 32-bit sequence, unwrapped; one that does not advance (a writer that leaves it 0)
+// counts up by one. Their capture time is the message's timestamp (the log time when it
+// has none).
 class RecordingReader {
  public:
   explicit RecordingReader(const std::string& path, ProblemHandler on_problem = {});
@@ -74,7 +116,7 @@ class RecordingReader {
   // Copies the next frame into `out` (reusing its storage) and sets out.info; false at
   // the end of the recording's intact data.
   bool next_frame(image::Frame& out);
-  void rewind() { mcap_.rewind(); }
+  void rewind();
 
   McapReader& mcap() { return mcap_; }
   const McapReader& mcap() const { return mcap_; }
@@ -82,10 +124,16 @@ class RecordingReader {
   std::vector<ReadProblem> problems() const;
 
  private:
-  bool is_frame_channel(std::uint16_t channel) const;
+  std::optional<FrameSchema> channel_schema(std::uint16_t channel) const;
+  void decode(FrameSchema schema, const MessageView& message, image::Frame& out);
+  void report_frame_problem(ReadProblem problem);
+  std::uint64_t unwrap_sequence(std::uint32_t sequence);
+
   McapReader mcap_;
   ProblemHandler on_problem_;
   std::vector<ReadProblem> frame_problems_;
+  std::optional<std::uint64_t> last_sequence_;  // of the Foxglove images, unwrapped
+  bool delivered_ = false;                      // a frame came out of this reader
 };
 
 }  // namespace divcam::record

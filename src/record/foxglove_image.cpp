@@ -1,0 +1,196 @@
+#include "divcam/record/foxglove_image.hpp"
+
+#include <array>
+#include <string>
+
+#include "divcam/core/error.hpp"
+#include "foxglove_descriptors.hpp"
+#include "frame_check.hpp"
+#include "protobuf_wire.hpp"
+#include "wire.hpp"
+
+namespace divcam::record {
+namespace {
+
+using image::PixelFormat;
+
+constexpr std::int64_t kNsPerSecond = 1'000'000'000;
+
+struct Encoding {
+  std::string_view name;
+  PixelFormat format;
+  bool red_blue_swapped;
+};
+// The first name of each format is the one divcam writes.
+constexpr std::array<Encoding, 10> kEncodings{{{"mono8", PixelFormat::GREY, false},
+                                               {"8UC1", PixelFormat::GREY, false},
+                                               {"yuyv", PixelFormat::YUYV, false},
+                                               {"yuv422_yuy2", PixelFormat::YUYV, false},
+                                               {"uyvy", PixelFormat::UYVY, false},
+                                               {"yuv422", PixelFormat::UYVY, false},
+                                               {"nv12", PixelFormat::NV12, false},
+                                               {"bgr8", PixelFormat::BGR24, false},
+                                               {"8UC3", PixelFormat::BGR24, false},
+                                               {"rgb8", PixelFormat::BGR24, true}}};
+
+std::string encoding_names() {
+  std::string out;
+  for (const auto& e : kEncodings) out += (out.empty() ? "" : ", ") + std::string(e.name);
+  return out;
+}
+
+void encode_timestamp(protobuf::Encoder& e, std::int64_t ns) {
+  // google.protobuf.Timestamp: seconds 1 (int64), nanos 2 (int32, 0..999999999).
+  std::vector<std::uint8_t> timestamp;
+  protobuf::Encoder t(timestamp);
+  t.varint_field(1, static_cast<std::uint64_t>(ns / kNsPerSecond));
+  t.varint_field(2, static_cast<std::uint64_t>(ns % kNsPerSecond));
+  e.bytes_field(1, timestamp);
+}
+
+std::int64_t decode_timestamp(std::span<const std::uint8_t> bytes) {
+  std::int64_t seconds = 0;
+  std::int64_t nanos = 0;
+  protobuf::Decoder d(bytes);
+  for (protobuf::Field f; d.next(f);) {
+    if (f.type != protobuf::varint) continue;
+    if (f.number == 1) seconds = static_cast<std::int64_t>(f.value);
+    if (f.number == 2) nanos = static_cast<std::int32_t>(f.value);
+  }
+  constexpr std::int64_t kMaxSeconds = INT64_MAX / kNsPerSecond - 1;
+  if (seconds < 0 || seconds > kMaxSeconds || nanos < 0 || nanos >= kNsPerSecond)
+    throw Error("timestamp " + std::to_string(seconds) + " s " + std::to_string(nanos) +
+                " ns is outside 1970..2262 or has nanos outside 0..999999999");
+  return seconds * kNsPerSecond + nanos;
+}
+
+std::string text(std::span<const std::uint8_t> bytes) { return {bytes.begin(), bytes.end()}; }
+
+// The field (name, number) when it has the wrong wire type: a schema that is not Foxglove's.
+void expect_type(const protobuf::Field& f, protobuf::WireType type, std::string_view message, std::string_view name) {
+  if (f.type != type)
+    throw Error(std::string(message) + " field " + std::string(name) + " (" + std::to_string(f.number) +
+                ") has wire type " + std::to_string(f.type) + ", expected " + std::to_string(type));
+}
+
+// Width and height from a JPEG's frame header: the first SOFn marker (ITU T.81, B.2.2).
+std::optional<ImageSize> jpeg_size(std::span<const std::uint8_t> jpeg) {
+  if (jpeg.size() < 4 || jpeg[0] != 0xFF || jpeg[1] != 0xD8) return std::nullopt;
+  std::size_t pos = 2;
+  while (pos + 4 <= jpeg.size()) {
+    if (jpeg[pos] != 0xFF) return std::nullopt;
+    const std::uint8_t marker = jpeg[pos + 1];
+    if (marker == 0xFF) {  // fill byte
+      ++pos;
+      continue;
+    }
+    const std::size_t length = (std::size_t{jpeg[pos + 2]} << 8) | jpeg[pos + 3];
+    const bool sof = marker >= 0xC0 && marker <= 0xCF && marker != 0xC4 && marker != 0xC8 && marker != 0xCC;
+    if (sof) {
+      if (length < 7 || pos + 2 + length > jpeg.size()) return std::nullopt;
+      const std::uint32_t height = (std::uint32_t{jpeg[pos + 5]} << 8) | jpeg[pos + 6];
+      const std::uint32_t width = (std::uint32_t{jpeg[pos + 7]} << 8) | jpeg[pos + 8];
+      return ImageSize{width, height};
+    }
+    if (marker == 0xD9 || marker == 0xDA || length < 2) return std::nullopt;  // EOI or scan before a frame header
+    pos += 2 + length;
+  }
+  return std::nullopt;
+}
+
+}  // namespace
+
+std::span<const std::uint8_t> raw_image_schema() { return raw_image_descriptor_set(); }
+std::span<const std::uint8_t> compressed_image_schema() { return compressed_image_descriptor_set(); }
+
+std::optional<std::string_view> raw_image_encoding(const image::FrameView& frame) {
+  if (frame.format == PixelFormat::NV12 && frame.height % 2 != 0) return std::nullopt;
+  for (const auto& e : kEncodings)
+    if (e.format == frame.format && !e.red_blue_swapped) return e.name;
+  return std::nullopt;
+}
+
+void encode_image_prefix(const image::FrameView& frame, std::int64_t timestamp_ns, std::string_view frame_id,
+                         std::vector<std::uint8_t>& out) {
+  out.clear();
+  protobuf::Encoder e(out);
+  encode_timestamp(e, timestamp_ns);
+  if (image::is_compressed(frame.format)) {
+    e.string_field(4, frame_id);
+    e.string_field(3, "jpeg");
+    e.length_prefix(2, frame.data.size());
+    return;
+  }
+  const auto encoding = raw_image_encoding(frame);
+  if (!encoding)
+    throw Error(std::string(image::name(frame.format)) + " has no foxglove.RawImage encoding");
+  e.string_field(7, frame_id);
+  e.fixed32_field(2, static_cast<std::uint32_t>(frame.width));
+  e.fixed32_field(3, static_cast<std::uint32_t>(frame.height));
+  e.string_field(4, *encoding);
+  e.fixed32_field(5, static_cast<std::uint32_t>(frame.stride));
+  e.length_prefix(6, frame.data.size());
+}
+
+ImageMessage decode_raw_image(std::span<const std::uint8_t> message) {
+  std::uint32_t width = 0, height = 0, step = 0;
+  std::string encoding;
+  std::span<const std::uint8_t> data;
+  ImageMessage out;
+  try {
+    protobuf::Decoder d(message);
+    for (protobuf::Field f; d.next(f);) {
+      switch (f.number) {
+        case 1: expect_type(f, protobuf::length_delimited, "RawImage", "timestamp");
+                out.timestamp_ns = decode_timestamp(f.bytes); break;
+        case 2: expect_type(f, protobuf::fixed32, "RawImage", "width"); width = static_cast<std::uint32_t>(f.value); break;
+        case 3: expect_type(f, protobuf::fixed32, "RawImage", "height"); height = static_cast<std::uint32_t>(f.value); break;
+        case 4: expect_type(f, protobuf::length_delimited, "RawImage", "encoding"); encoding = text(f.bytes); break;
+        case 5: expect_type(f, protobuf::fixed32, "RawImage", "step"); step = static_cast<std::uint32_t>(f.value); break;
+        case 6: expect_type(f, protobuf::length_delimited, "RawImage", "data"); data = f.bytes; break;
+        default: break;  // frame_id and fields of later schema versions
+      }
+    }
+  } catch (const wire::Malformed& e) {
+    throw Error(std::string("RawImage message is malformed: ") + e.what());
+  }
+  const Encoding* known = nullptr;
+  for (const auto& e : kEncodings)
+    if (e.name == encoding) known = &e;
+  if (known == nullptr)
+    throw Error("RawImage encoding '" + encoding + "' is not one divcam reads (" + encoding_names() + ")");
+  out.view = checked_frame_view(known->format, width, height, step, data, "RawImage '" + encoding + "'");
+  out.red_blue_swapped = known->red_blue_swapped;
+  return out;
+}
+
+ImageMessage decode_compressed_image(std::span<const std::uint8_t> message, std::optional<ImageSize> headerless_size) {
+  std::string format;
+  std::span<const std::uint8_t> data;
+  ImageMessage out;
+  try {
+    protobuf::Decoder d(message);
+    for (protobuf::Field f; d.next(f);) {
+      switch (f.number) {
+        case 1: expect_type(f, protobuf::length_delimited, "CompressedImage", "timestamp");
+                out.timestamp_ns = decode_timestamp(f.bytes); break;
+        case 2: expect_type(f, protobuf::length_delimited, "CompressedImage", "data"); data = f.bytes; break;
+        case 3: expect_type(f, protobuf::length_delimited, "CompressedImage", "format"); format = text(f.bytes); break;
+        default: break;
+      }
+    }
+  } catch (const wire::Malformed& e) {
+    throw Error(std::string("CompressedImage message is malformed: ") + e.what());
+  }
+  const bool jpeg = format == "jpeg" || format == "jpg" || format.find("; jpeg compressed") != std::string::npos;
+  if (!jpeg)
+    throw Error("CompressedImage format '" + format + "' is not one divcam reads (jpeg, jpg)");
+  auto size = jpeg_size(data);
+  if (!size && !(size = headerless_size))
+    throw Error("CompressedImage of " + std::to_string(data.size()) +
+                " bytes is not a JPEG with a frame header (no SOI and SOFn markers)");
+  out.view = checked_frame_view(PixelFormat::MJPEG, size->width, size->height, 0, data, "CompressedImage");
+  return out;
+}
+
+}  // namespace divcam::record
