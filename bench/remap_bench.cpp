@@ -125,7 +125,8 @@ void run_case(benchmark::State& state, const std::string& impl, const Format& f,
     }
   } else if (impl.starts_with("divcam")) {
     const remap::UndistortMap map(divcam::model::Normalization(width, height), divcam::model::DivisionModel(kAlpha));
-    const remap::RemapOptions options{remap::Interpolation::bilinear, threads, 0, kernels_of(impl)};
+    remap::ThreadPool pool(threads);
+    const remap::RemapOptions options{remap::Interpolation::bilinear, &pool, 0, kernels_of(impl)};
     const remap::OutputImage target{f.output, {dst.data, dst.step * dst.rows}, dst.step};
     for (auto _ : state) {
       remap::remap(map, view_of(src, f.source), target, options);
@@ -169,12 +170,15 @@ void lut_build(benchmark::State& state, int width, int height, divcam::model::Ve
 }
 
 const bool registered = [] {
-  const int all = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  // One thread, two (the scaling the remap's pool must show) and all hardware threads.
+  std::vector<int> thread_counts{1, 2};
+  const int all = static_cast<int>(std::thread::hardware_concurrency());
+  if (all > 2) thread_counts.push_back(all);
   const std::pair<int, int> sizes[] = {{1280, 720}, {1920, 1080}};
   for (auto [w, h] : sizes) {
     const std::string size = std::to_string(w) + "x" + std::to_string(h);
     for (const Format& f : kFormats)
-      for (int threads : {1, all}) {
+      for (int threads : thread_counts) {
         for (const std::string impl : {"divcam", "divcam_avx2", "divcam_portable", "cv_fixed", "cv_float", "memcpy"}) {
           const std::string name =
               "Remap/" + impl + "/" + f.name + "/" + size + "/threads:" + std::to_string(threads);
@@ -184,7 +188,6 @@ const bool registered = [] {
           // One thread: its CPU time (the machine may be shared); more: wall time.
           if (threads > 1) b->UseRealTime();
         }
-        if (all == 1) break;
       }
     benchmark::RegisterBenchmark(("RemapLut/quadrant/" + size).c_str(),
                                  [=](benchmark::State& s) { lut_build(s, w, h, {0, 0}); })

@@ -319,8 +319,9 @@ std::map<long, ThreadCpu> thread_cpu_ns(const std::vector<std::string>& names) {
 // once and repeated at 60 fps), undistorted straight into the shared-memory slot, the rails
 // measured on the distorted frame, with 4 consumer threads copying every frame. The
 // daemon's cost is the CPU time of the node's threads (capture, processing and the thread
-// that runs it) over 5 s of steady state, in cores. Args: output format (0 GREY, 1 BGR24),
-// rails (0 off, 1 on).
+// that runs it, and the remap's workers) over 5 s of steady state, in cores. Args: output
+// format (0 GREY, 1 BGR24), rails (0 off, 1 on), rails.max_rate_hz (0: as often as they keep
+// up), undistort.threads (the processing thread and threads - 1 remap workers).
 void BM_Daemon1080p60fps4Consumers(benchmark::State& state) {
   const bool bgr = state.range(0) != 0;
   const bool rails = state.range(1) != 0;
@@ -329,13 +330,14 @@ void BM_Daemon1080p60fps4Consumers(benchmark::State& state) {
   config.source.uri = "synth:rails?size=1920x1080&fps=60&loop=20&motion=0";
   config.calibration.alpha = -0.2;
   config.undistort.format = bgr ? "BGR24" : "GREY";
-  config.undistort.threads = 1;
+  config.undistort.threads = static_cast<int>(state.range(3));
   config.rails.enabled = rails;
   config.rails.max_rate_hz = rails_max_hz;
   config.publish.shm_name = bench_name("daemon");
   config.http.enabled = false;
   config.logging.level = "warn";
-  const std::vector<std::string> node_threads{"divcam-capture", "divcam-process", "divcam-rails", "node-run"};
+  const std::vector<std::string> node_threads{"divcam-capture", "divcam-process", "divcam-rails", "divcam-remap",
+                                              "node-run"};
 
   for (auto _ : state) {
     divcam::daemon::Node node(config);
@@ -387,6 +389,7 @@ void BM_Daemon1080p60fps4Consumers(benchmark::State& state) {
       state.counters["daemon_cpu_ms_per_frame"] = 1e-6 * static_cast<double>(cpu_ns) / frames;
       state.counters["capture_ms_per_frame"] = 1e-6 * static_cast<double>(by_thread["divcam-capture"]) / frames;
       state.counters["processing_ms_per_frame"] = 1e-6 * static_cast<double>(by_thread["divcam-process"]) / frames;
+      state.counters["remap_workers_ms_per_frame"] = 1e-6 * static_cast<double>(by_thread["divcam-remap"]) / frames;
       state.counters["rail_measurements_per_s"] = static_cast<double>(m.rail_measurements - measured0) / wall_s;
       state.counters["rails_ms_per_frame"] = 1e-6 * static_cast<double>(by_thread["divcam-rails"]) / frames;
       state.counters["dropped"] = static_cast<double>(m.dropped(divcam::daemon::DropReason::queue_full) - dropped0);
@@ -401,11 +404,12 @@ void BM_Daemon1080p60fps4Consumers(benchmark::State& state) {
   Producer::remove(config.publish.shm_name);
 }
 BENCHMARK(BM_Daemon1080p60fps4Consumers)
-    ->ArgNames({"bgr", "rails", "rails_max_hz"})
-    ->Args({0, 0, 0})
-    ->Args({0, 1, 0})
-    ->Args({0, 1, 15})
-    ->Args({1, 1, 15})
+    ->ArgNames({"bgr", "rails", "rails_max_hz", "remap_threads"})
+    ->Args({0, 0, 0, 1})
+    ->Args({0, 1, 0, 1})
+    ->Args({0, 1, 15, 1})
+    ->Args({1, 1, 15, 1})
+    ->Args({1, 1, 15, 2})
     ->Iterations(1)
     ->UseRealTime()
     ->Unit(benchmark::kSecond);

@@ -96,6 +96,7 @@ struct Node::Impl {
   std::uint64_t rail_readings_seen = 0;
   int frame_width = 0, frame_height = 0;  // of the frames processed last
   image::PixelFormat out_format = image::PixelFormat::GREY;
+  std::unique_ptr<remap::ThreadPool> remap_pool;  // undistort.threads, made once in run()
   remap::RemapOptions remap_options;
   FrameFormats formats;
 
@@ -364,7 +365,10 @@ NodeSummary Node::run() {
   } else {
     throw Error("[undistort] format '" + s.config.undistort.format + "' is not a pixel format");
   }
-  s.remap_options.threads = s.config.undistort.threads;
+  if (s.config.undistort.threads > 1) {
+    s.remap_pool = std::make_unique<remap::ThreadPool>(s.config.undistort.threads);
+    s.remap_options.pool = s.remap_pool.get();
+  }
   spdlog::info("source {} ({}): {} {}x{} at {:.1f} fps", s.info.uri, s.info.backend,
                image::name(s.info.format), s.info.width, s.info.height, s.info.fps);
   s.lenses.start(s.info);

@@ -1,7 +1,6 @@
 #include "divcam/remap/remap.hpp"
 
 #include <algorithm>
-#include <opencv2/core/utility.hpp>
 #include <string>
 #include <vector>
 
@@ -103,25 +102,21 @@ void check(const UndistortMap& map, const image::FrameView& source, const Output
 int mirror_pair_order(int k, int units) { return k % 2 == 0 ? k / 2 : units - 1 - k / 2; }
 
 template <class UnitFn>
-void for_each_unit(int units, int threads, const UnitFn& fn) {
+void for_each_unit(int units, ThreadPool* pool, const UnitFn& fn) {
   const auto band = [&](int k0, int k1) {
     for (int k = k0; k < k1; ++k) fn(mirror_pair_order(k, units));
   };
-  const int workers = threads == 0 ? std::max(1, cv::getNumThreads()) : threads;
+  const int workers = pool ? pool->threads() : 1;
   if (workers == 1 || units < 2) {
     band(0, units);
     return;
   }
   // Several bands per worker balance uneven rows (e.g. the invalid border of `fit`).
   const int bands = std::min(units, 4 * workers);
-  cv::parallel_for_(
-      cv::Range(0, bands),
-      [&](const cv::Range& r) {
-        for (int b = r.start; b < r.end; ++b)
-          band(static_cast<int>(static_cast<long>(units) * b / bands),
-               static_cast<int>(static_cast<long>(units) * (b + 1) / bands));
-      },
-      bands);
+  pool->run(bands, [&](int b) {
+    band(static_cast<int>(static_cast<long>(units) * b / bands),
+         static_cast<int>(static_cast<long>(units) * (b + 1) / bands));
+  });
 }
 
 std::vector<SourcePosition>& scratch(int which, int width) {
@@ -145,8 +140,6 @@ std::vector<PixelFormat> output_formats() {
 void remap(const UndistortMap& map, const image::FrameView& source, const OutputImage& output,
            const RemapOptions& options) {
   check(map, source, output);
-  if (options.threads < 0)
-    throw Error("remap threads must be 0 (all) or positive, got " + std::to_string(options.threads));
   const Conversion& conversion = *find_conversion(source.format, output.format);
   const bool nearest = options.interpolation == Interpolation::nearest;
   const Plane src{source.data.data(), source.stride, source.width, source.height};
@@ -172,7 +165,7 @@ void remap(const UndistortMap& map, const image::FrameView& source, const Output
     const Plane uv{source.data.data() + source.stride * source.height, source.stride, source.width / 2,
                    source.height / 2};
     std::uint8_t* uv_out = output.data.data() + output.stride * map.height();
-    for_each_unit(map.height() / 2, options.threads, [&](int j) {
+    for_each_unit(map.height() / 2, options.pool, [&](int j) {
       std::uint8_t* y_out = output.data.data() + output.stride * (2 * j);
       write_row(luma, 2 * j, y_out, 0);
       write_row(luma, 2 * j + 1, y_out + output.stride, 0);
@@ -189,7 +182,7 @@ void remap(const UndistortMap& map, const image::FrameView& source, const Output
 
   const RowKernel kernel = nearest ? conversion.nearest : conversion.bilinear;
   const auto stride = static_cast<std::ptrdiff_t>(source.stride);
-  for_each_unit(map.height(), options.threads, [&](int v) {
+  for_each_unit(map.height(), options.pool, [&](int v) {
     // Mirror-pair order: the next top-half row is v+1 (one source row down), the next
     // bottom-half row H-2-v (one up); prefetch beyond the lower tap row.
     const std::ptrdiff_t ahead = 2 * v < map.height() ? 2 * stride : -stride;

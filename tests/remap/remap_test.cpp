@@ -8,7 +8,7 @@
 #include <random>
 
 #include "divcam/core/error.hpp"
-#include "divcam/image/convert.hpp"
+#include "divcam/image/frame.hpp"
 #include "divcam/model/division.hpp"
 #include "divcam/remap/remap.hpp"
 #include "kernels.hpp"  // src/remap: which kernels a Kernels value selects
@@ -28,11 +28,18 @@ image::FrameView view_of(const cv::Mat& m, PixelFormat format) {
   return {format, m.cols, height, m.step, {m.data, m.step * m.rows}};
 }
 
+// The inverse of view_of(), copied.
+cv::Mat mat_of(const image::FrameView& v) {
+  const int rows = v.format == PixelFormat::NV12 ? v.height * 3 / 2 : v.height;
+  const int channels = v.format == PixelFormat::BGR24 ? 3 : v.format == PixelFormat::YUYV ? 2 : 1;
+  return cv::Mat(rows, v.width, CV_8UC(channels), const_cast<std::uint8_t*>(v.data.data()), v.stride).clone();
+}
+
 cv::Mat run(const UndistortMap& map, const cv::Mat& src, PixelFormat in, PixelFormat out,
             RemapOptions options = {}) {
   image::Frame frame;
   remap(map, view_of(src, in), out, frame, options);
-  return image::wrap(frame.view()).clone();
+  return mat_of(frame.view());
 }
 
 struct Case {
@@ -264,7 +271,7 @@ TEST(Remap, NearestPicksTheSourcePixelAtTheRoundedExactPosition) {
   for (int trial = 0; trial < 6; ++trial) {
     const Trial t(random_case(rng));
     const cv::Mat src = test::random_image(t.c.width, t.c.height, 3, 10 + trial);
-    const cv::Mat result = run(t.map, src, PixelFormat::BGR24, PixelFormat::BGR24, {Interpolation::nearest, 0, 0});
+    const cv::Mat result = run(t.map, src, PixelFormat::BGR24, PixelFormat::BGR24, {Interpolation::nearest, nullptr, 0});
     long compared = 0;
     for (int v = 0; v < t.map.height(); ++v)
       for (int u = 0; u < t.map.width(); ++u) {
@@ -284,7 +291,7 @@ TEST(Remap, NearestPicksTheSourcePixelAtTheRoundedExactPosition) {
 // odd sizes included.
 TEST(Remap, AlphaZeroCenterReproducesTheInputExactly) {
   for (Interpolation interpolation : {Interpolation::bilinear, Interpolation::nearest}) {
-    const RemapOptions options{interpolation, 0, 0};
+    const RemapOptions options{interpolation, nullptr, 0};
     for (auto [w, h] : {std::pair{33, 17}, {64, 48}}) {
       const UndistortMap map(model::Normalization(w, h), model::DivisionModel(0.0));
       const cv::Mat grey = test::random_image(w, h, 1, 1), bgr = test::random_image(w, h, 3, 2);
@@ -308,19 +315,26 @@ TEST(Remap, AlphaZeroCenterReproducesTheInputExactly) {
   }
 }
 
+// Row bands on a ThreadPool of 2, 3 and 7 threads give one thread's output, for every
+// conversion and kernel family (the invalid border of `fit` makes the bands uneven).
 TEST(Remap, OutputIsTheSameForEveryThreadCount) {
   const UndistortMap map(model::Normalization(320, 240), model::DivisionModel(-0.35), {Policy::fit});
-  const cv::Mat bgr = test::random_image(320, 240, 3, 5), yuyv = test::random_image(320, 240, 2, 6),
-                nv12 = test::random_image(320, 360, 1, 7);
-  for (auto [src, in, out] : {std::tuple{bgr, PixelFormat::BGR24, PixelFormat::BGR24},
-                              {yuyv, PixelFormat::YUYV, PixelFormat::YUYV},
-                              {yuyv, PixelFormat::YUYV, PixelFormat::BGR24},
-                              {nv12, PixelFormat::NV12, PixelFormat::NV12}}) {
-    const cv::Mat one = run(map, src, in, out, {Interpolation::bilinear, 1, 0});
-    for (int threads : {0, 2, 3, 7})
-      EXPECT_EQ(cv::norm(run(map, src, in, out, {Interpolation::bilinear, threads, 0}), one, cv::NORM_INF), 0)
-          << threads << " threads, " << image::name(out);
-  }
+  const cv::Mat grey = test::random_image(320, 240, 1, 4), bgr = test::random_image(320, 240, 3, 5),
+                yuyv = test::random_image(320, 240, 2, 6), nv12 = test::random_image(320, 360, 1, 7);
+  ThreadPool pools[] = {ThreadPool(2), ThreadPool(3), ThreadPool(7)};
+  for (Kernels kernels : {Kernels::fastest, Kernels::portable})
+    for (auto [src, in, out] : {std::tuple{grey, PixelFormat::GREY, PixelFormat::GREY},
+                                {bgr, PixelFormat::BGR24, PixelFormat::BGR24},
+                                {yuyv, PixelFormat::YUYV, PixelFormat::YUYV},
+                                {yuyv, PixelFormat::YUYV, PixelFormat::GREY},
+                                {yuyv, PixelFormat::YUYV, PixelFormat::BGR24},
+                                {nv12, PixelFormat::NV12, PixelFormat::NV12}}) {
+      const cv::Mat one = run(map, src, in, out, {Interpolation::bilinear, nullptr, 0, kernels});
+      ASSERT_GT(cv::norm(one, cv::NORM_INF), 0);
+      for (ThreadPool& pool : pools)
+        EXPECT_EQ(cv::norm(run(map, src, in, out, {Interpolation::bilinear, &pool, 0, kernels}), one, cv::NORM_INF), 0)
+            << pool.threads() << " threads, " << image::name(in) << " -> " << image::name(out);
+    }
 }
 
 // A caller's buffer with a padded stride (a shared-memory slot): the pixels are those of
@@ -354,8 +368,8 @@ TEST(Remap, FillsInvalidPixelsWithTheFillValue) {
   const cv::Mat mask = map.validity_mask();
   ASSERT_GT(cv::countNonZero(mask == 0), 0);
   const cv::Mat yuyv = test::random_image(80, 60, 2, 10);
-  const cv::Mat grey = run(map, yuyv, PixelFormat::YUYV, PixelFormat::GREY, {Interpolation::bilinear, 0, 40});
-  const cv::Mat out = run(map, yuyv, PixelFormat::YUYV, PixelFormat::YUYV, {Interpolation::bilinear, 0, 40});
+  const cv::Mat grey = run(map, yuyv, PixelFormat::YUYV, PixelFormat::GREY, {Interpolation::bilinear, nullptr, 40});
+  const cv::Mat out = run(map, yuyv, PixelFormat::YUYV, PixelFormat::YUYV, {Interpolation::bilinear, nullptr, 40});
   for (int v = 0; v < 60; ++v)
     for (int u = 0; u < 80; ++u) {
       if (mask.at<std::uint8_t>(v, u)) continue;
@@ -442,9 +456,9 @@ TEST(Remap, AcceleratedKernelsAreBitIdenticalToThePortableOnes) {
                                 {yuyv, PixelFormat::YUYV, PixelFormat::BGR24},
                                 {nv12, PixelFormat::NV12, PixelFormat::NV12}}) {
       if (in == PixelFormat::NV12 && height < 4) continue;  // NV12 needs 4 rows
-      const cv::Mat expected = run(map, src, in, out, {Interpolation::bilinear, 1, 17, Kernels::portable});
+      const cv::Mat expected = run(map, src, in, out, {Interpolation::bilinear, nullptr, 17, Kernels::portable});
       for (Kernels kernels : {Kernels::fastest, Kernels::avx2}) {
-        const cv::Mat actual = run(map, src, in, out, {Interpolation::bilinear, 1, 17, kernels});
+        const cv::Mat actual = run(map, src, in, out, {Interpolation::bilinear, nullptr, 17, kernels});
         ASSERT_EQ(cv::norm(actual, expected, cv::NORM_INF), 0)
             << image::name(in) << "->" << image::name(out) << " alpha " << a << " " << width << "x" << height << " "
             << to_string(geometry) << (kernels == Kernels::avx2 ? " (at most AVX2)" : " (fastest)");
@@ -491,9 +505,9 @@ TEST(Remap, EveryKernelFamilyIsBitIdenticalAt1080p) {
   for (const Conversion& c : kConversions) {
     const int rows = c.in == PixelFormat::NV12 ? 1080 * 3 / 2 : 1080;
     const cv::Mat src = test::random_image(1920, rows, c.channels, 500 + static_cast<int>(c.out));
-    const cv::Mat expected = run(map, src, c.in, c.out, {Interpolation::bilinear, 1, 9, Kernels::portable});
+    const cv::Mat expected = run(map, src, c.in, c.out, {Interpolation::bilinear, nullptr, 9, Kernels::portable});
     for (Kernels kernels : {Kernels::fastest, Kernels::avx2})
-      EXPECT_EQ(cv::norm(run(map, src, c.in, c.out, {Interpolation::bilinear, 1, 9, kernels}), expected, cv::NORM_INF), 0)
+      EXPECT_EQ(cv::norm(run(map, src, c.in, c.out, {Interpolation::bilinear, nullptr, 9, kernels}), expected, cv::NORM_INF), 0)
           << image::name(c.in) << "->" << image::name(c.out) << (kernels == Kernels::avx2 ? " (at most AVX2)" : " (fastest)");
   }
 }
@@ -523,9 +537,9 @@ TEST(Remap, AcceleratedKernelsHandleALensThatFoldsBack) {
                                    {2, PixelFormat::YUYV, PixelFormat::GREY},
                                    {2, PixelFormat::YUYV, PixelFormat::BGR24}}) {
     const cv::Mat src = test::random_image(240, 160, channels, 31 + channels);
-    const cv::Mat expected = run(map, src, in, out, {Interpolation::bilinear, 1, 0, Kernels::portable});
+    const cv::Mat expected = run(map, src, in, out, {Interpolation::bilinear, nullptr, 0, Kernels::portable});
     for (Kernels kernels : {Kernels::fastest, Kernels::avx2})
-      EXPECT_EQ(cv::norm(run(map, src, in, out, {Interpolation::bilinear, 1, 0, kernels}), expected, cv::NORM_INF), 0)
+      EXPECT_EQ(cv::norm(run(map, src, in, out, {Interpolation::bilinear, nullptr, 0, kernels}), expected, cv::NORM_INF), 0)
           << image::name(in) << "->" << image::name(out) << (kernels == Kernels::avx2 ? " (at most AVX2)" : " (fastest)");
   }
 }
@@ -541,7 +555,7 @@ TEST(Remap, AcceleratedKernelsHandleHugeSourceStrides) {
     const cv::Mat padded = wide(cv::Rect(0, 0, 96, 40));
     ASSERT_GT(padded.step, 32767u);
     EXPECT_EQ(cv::norm(run(map, padded, format, format),
-                       run(map, compact, format, format, {Interpolation::bilinear, 1, 0, Kernels::portable}), cv::NORM_INF),
+                       run(map, compact, format, format, {Interpolation::bilinear, nullptr, 0, Kernels::portable}), cv::NORM_INF),
               0)
         << image::name(format);
   }
@@ -561,7 +575,6 @@ TEST(Remap, RejectsMismatchedOrUnsupportedInput) {
   EXPECT_THROW(remap(map, view_of(grey, PixelFormat::GREY), {PixelFormat::GREY, buffer, 64}), Error);
   buffer.resize(64 * 48 * 2);
   EXPECT_THROW(remap(map, view_of(grey, PixelFormat::GREY), {PixelFormat::GREY, buffer, 63}), Error);
-  EXPECT_THROW(remap(map, view_of(grey, PixelFormat::GREY), PixelFormat::GREY, out, {Interpolation::bilinear, -1, 0}), Error);
   const UndistortMap odd(model::Normalization(63, 48), model::DivisionModel(-0.2));
   const cv::Mat yuyv = test::random_image(63, 48, 2, 13);
   EXPECT_THROW(remap(odd, view_of(yuyv, PixelFormat::YUYV), PixelFormat::YUYV, out), Error);

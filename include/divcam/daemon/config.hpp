@@ -37,7 +37,7 @@ struct UndistortConfig {
   bool enabled = true;            // false: the source frames are published as they come
   std::string policy = "center";  // center | fit | crop | scale:S
   std::string format = "GREY";    // output pixel format in shared memory
-  int threads = 1;
+  int threads = 1;                // remap threads: the processing thread and threads - 1 workers
 };
 
 struct RailsConfig {

@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "divcam/image/frame.hpp"
+#include "divcam/remap/thread_pool.hpp"
 #include "divcam/remap/undistort_map.hpp"
 
 namespace divcam::remap {
@@ -31,9 +32,9 @@ enum class Kernels { fastest, avx2, portable };
 
 struct RemapOptions {
   Interpolation interpolation = Interpolation::bilinear;
-  // Row-band threads: 1 runs on the calling thread, 0 uses OpenCV's thread pool with all
-  // its threads.
-  int threads = 0;
+  // Row bands shared by the calling thread and the pool's workers; nullptr: the calling
+  // thread alone.
+  ThreadPool* pool = nullptr;
   // Written where the map is invalid: the grey level (GREY, and B = G = R for BGR24);
   // for YUV outputs the luma, with neutral chroma 128.
   std::uint8_t fill = 0;

@@ -116,8 +116,9 @@ int run_undistort(const UndistortOptions& o) {
   if (o.fill < 0 || o.fill > 255) throw Error("--fill must be a grey level 0..255, got " + std::to_string(o.fill));
   if (o.threads < 0) throw Error("--threads must be 0 (all) or positive, got " + std::to_string(o.threads));
   const remap::OutputGeometry geometry = remap::parse_output_geometry(o.policy);
+  remap::ThreadPool pool(o.threads);
   const remap::RemapOptions options{o.nearest ? remap::Interpolation::nearest : remap::Interpolation::bilinear,
-                                    o.threads, static_cast<std::uint8_t>(o.fill)};
+                                    &pool, static_cast<std::uint8_t>(o.fill)};
 
   auto source = capture::open_source(o.input);
   Writer writer(o.output, source->info().fps);

@@ -5,7 +5,8 @@
 // counting versions that forward to glibc's own. Counting malloc sees everything: C++'s
 // operator new calls it, and so does cv::Mat (cv::fastMalloc). Each allocation is charged
 // to the thread that made it, by the thread's name: the node names its pipeline threads
-// divcam-capture, divcam-process and divcam-rails. After warm-up frames the test counts
+// divcam-capture, divcam-process and divcam-rails, and the remap's pool its workers
+// divcam-remap. After warm-up frames the test counts
 // over the next frames and expects zero in each; the first allocations found are printed with their
 // call stacks (symbolize with addr2line -e BINARY when names are missing).
 //
@@ -24,6 +25,8 @@
 #include <cstdint>
 #include <cstdio>
 #include <cstring>
+#include <filesystem>
+#include <fstream>
 #include <string>
 #include <thread>
 
@@ -71,7 +74,7 @@ thread_local bool t_inside = false;  // backtrace() and prctl() must not count t
 
 bool traced_thread(const char* name) {
   return std::strcmp(name, "divcam-capture") == 0 || std::strcmp(name, "divcam-process") == 0 ||
-         std::strcmp(name, "divcam-rails") == 0;
+         std::strcmp(name, "divcam-rails") == 0 || std::strcmp(name, "divcam-remap") == 0;
 }
 
 void count_allocation() {
@@ -123,6 +126,17 @@ std::string report() {
     if (t.used.load() && t.count.load() > 0)
       out += std::string("  ") + t.name + ": " + std::to_string(t.count.load()) + "\n";
   return out.empty() ? "  none\n" : out;
+}
+
+// Threads of this process named `name` now (/proc/self/task/*/comm).
+int threads_named(const std::string& name) {
+  int n = 0;
+  for (const auto& task : std::filesystem::directory_iterator("/proc/self/task")) {
+    std::ifstream comm(task.path() / "comm");
+    std::string line;
+    if (std::getline(comm, line) && line == name) ++n;
+  }
+  return n;
 }
 
 void print_stacks() {
@@ -184,6 +198,7 @@ struct Case {
   const char* format;  // [undistort] format
   bool rails;
   bool lossless = false;  // replays: the capture side waits for processing instead of dropping
+  int threads = 1;        // [undistort] threads
 };
 
 void PrintTo(const Case& c, std::ostream* os) { *os << c.name; }
@@ -240,7 +255,7 @@ TEST_P(SteadyStateAllocation, NoAllocationPerFrameInThePipelineThreads) {
   config.source.lossless = c.lossless;
   config.calibration.alpha = -0.2;  // the synthetic lens
   config.undistort.format = c.format;
-  config.undistort.threads = 1;  // more: cv::parallel_for_ allocates its job on every call
+  config.undistort.threads = c.threads;
   config.rails.enabled = c.rails;
   config.publish.shm_name = "divcam-alloc-test-" + std::to_string(getpid());
   config.http.enabled = false;  // its server thread is not part of the pipeline
@@ -269,6 +284,7 @@ TEST_P(SteadyStateAllocation, NoAllocationPerFrameInThePipelineThreads) {
   g_counting = false;
   const std::uint64_t frames = published() - first;
   const std::uint64_t measured = node.metrics().rail_measurements.load() - measured_before;
+  const int remap_threads = threads_named("divcam-remap");
   kill(getpid(), SIGTERM);  // blocked everywhere: Node::run takes it with sigtimedwait
   runner.join();
   shm::Producer::remove(config.publish.shm_name);
@@ -278,12 +294,15 @@ TEST_P(SteadyStateAllocation, NoAllocationPerFrameInThePipelineThreads) {
   const std::uint64_t capture = allocations_in("divcam-capture");
   const std::uint64_t processing = allocations_in("divcam-process");
   const std::uint64_t rails = allocations_in("divcam-rails");
+  const std::uint64_t remap_workers = allocations_in("divcam-remap");
   std::printf("%s: allocations over %llu frames, by thread:\n%s", c.name, static_cast<unsigned long long>(frames),
               report().c_str());
-  if (capture + processing + rails > 0) print_stacks();
+  if (capture + processing + rails + remap_workers > 0) print_stacks();
   EXPECT_EQ(processing, 0u) << "allocations in the processing thread over " << frames << " frames";
   EXPECT_EQ(capture, 0u) << "allocations in the capture thread over " << frames << " frames";
   EXPECT_EQ(rails, 0u) << "allocations in the rails thread over " << measured << " measurements";
+  EXPECT_EQ(remap_workers, 0u) << "allocations in the remap's workers over " << frames << " frames";
+  EXPECT_EQ(remap_threads, c.threads - 1) << "the remap's workers while the node ran";
   if (c.rails) {
     EXPECT_GT(measured, 0u) << "no rail measurement while counting: the rails thread was not exercised";
     EXPECT_GT(summary.measurements_ok, 0u) << "the rails were never measured: the rails path was not exercised";
@@ -300,7 +319,11 @@ INSTANTIATE_TEST_SUITE_P(
                       Case{"YuyvToYuyvNoRails", "synth:rails?size=640x360&fps=60&loop=30&motion=0", "YUYV", false},
                       Case{"YuyvToGreyWithRails", "synth:rails?size=640x360&fps=60&loop=30&motion=0", "GREY", true},
                       Case{"MovingYuyvToGreyWithRails", "synth:rails?size=640x360&fps=60&loop=30", "GREY", true},
-                      Case{"LosslessYuyvToGreyWithRails", "synth:rails?size=640x360&fps=60&loop=30", "GREY", true, true}),
+                      Case{"LosslessYuyvToGreyWithRails", "synth:rails?size=640x360&fps=60&loop=30", "GREY", true, true},
+                      Case{"TwoRemapThreadsYuyvToGrey", "synth:rails?size=640x360&fps=60&loop=30&motion=0", "GREY", false,
+                           false, 2},
+                      Case{"TwoRemapThreadsYuyvToBgrWithRails", "synth:rails?size=640x360&fps=60&loop=30", "BGR24", true,
+                           false, 2}),
     [](const auto& info) { return std::string(info.param.name); });
 
 }  // namespace
