@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <charconv>
+#include <ctime>
 #include <string>
 
 #include "divcam/core/error.hpp"
@@ -102,7 +103,18 @@ std::uint16_t RecordingWriter::frame_channel(FrameSchema schema, const image::Fr
   return channel;
 }
 
-void RecordingWriter::write_frame(const image::FrameView& frame, const image::FrameInfo& info) {
+std::uint64_t realtime_at(std::int64_t monotonic_ns) {
+  const auto ns = [](clockid_t clock) {
+    timespec t{};
+    clock_gettime(clock, &t);
+    return static_cast<std::int64_t>(t.tv_sec) * 1'000'000'000 + t.tv_nsec;
+  };
+  const std::int64_t realtime = ns(CLOCK_REALTIME);
+  return static_cast<std::uint64_t>(std::max<std::int64_t>(realtime - (ns(CLOCK_MONOTONIC) - monotonic_ns), 0));
+}
+
+void RecordingWriter::write_frame(const image::FrameView& frame, const image::FrameInfo& info,
+                                  std::optional<std::uint64_t> log_time_ns) {
   if (info.timestamp_ns < 0)
     throw Error("cannot record a frame with the negative timestamp " + std::to_string(info.timestamp_ns) + " ns");
   if (frames_ > 0 && info.sequence > last_sequence_ + 1) sequence_gaps_ += info.sequence - last_sequence_ - 1;
@@ -119,7 +131,7 @@ void RecordingWriter::write_frame(const image::FrameView& frame, const image::Fr
     prefix_.assign(header.begin(), header.end());
   }
   const std::span<const std::uint8_t> parts[] = {prefix_, frame.data};
-  const auto time = static_cast<std::uint64_t>(info.timestamp_ns);
+  const auto time = log_time_ns.value_or(static_cast<std::uint64_t>(info.timestamp_ns));
   // MCAP's sequence is 32 bits (a divcam.RawFrame header keeps all 64).
   mcap_.write_message(frame_channel(schema, frame), static_cast<std::uint32_t>(info.sequence), time, time, parts);
   formats_.insert(describe_format(frame));

@@ -6,9 +6,11 @@
 #include <gtest/gtest.h>
 
 #include <cstdlib>
+#include <ctime>
 #include <fstream>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 #include <random>
 #include <sstream>
 
@@ -59,6 +61,9 @@ std::vector<std::uint8_t> jpeg_of(const cv::Mat& bgr) {
   return jpeg;
 }
 
+// A log time in 2023, as the realtime clock gives.
+constexpr std::uint64_t kRealtime = 1'700'000'000'000'000'000;
+
 TEST_F(PythonInterop, ThePythonPackagesDecodeDivcamFramesAsFoxgloveImages) {
   const auto dir = test::scratch_dir();
   const auto path = dir / "divcam.mcap";
@@ -90,9 +95,9 @@ TEST_F(PythonInterop, ThePythonPackagesDecodeDivcamFramesAsFoxgloveImages) {
       } else {
         frame = test::random_frame(rng, kind, 24, 10, i % 2 == 0 ? 0 : 4, sequence, time);
       }
-      writer.write_frame(frame.view(), frame.info);
+      writer.write_frame(frame.view(), frame.info, kRealtime + static_cast<std::uint64_t>(time));
       frames.push_back(std::move(frame));
-      writer.write_json(channel, static_cast<std::uint64_t>(time), {{"distance_m", 4.5}});
+      writer.write_json(channel, kRealtime + static_cast<std::uint64_t>(time), {{"distance_m", 4.5}});
     }
     writer.close();
   }
@@ -111,7 +116,9 @@ TEST_F(PythonInterop, ThePythonPackagesDecodeDivcamFramesAsFoxgloveImages) {
     const auto& got = summary["frames"][i];
     const auto view = frames[i].view();
     SCOPED_TRACE("frame " + std::to_string(i) + ", " + describe_format(view));
-    EXPECT_EQ(got["timestamp_ns"], frames[i].info.timestamp_ns);
+    EXPECT_EQ(got["timestamp_ns"], frames[i].info.timestamp_ns);  // the capture time in the message
+    EXPECT_EQ(got["log_time"], kRealtime + static_cast<std::uint64_t>(frames[i].info.timestamp_ns));
+    EXPECT_EQ(got["publish_time"], got["log_time"]);
     EXPECT_EQ(got["sequence"], frames[i].info.sequence & 0xFFFFFFFFu);
     EXPECT_EQ(got["data"], hex(view.data));
     if (view.format == image::PixelFormat::MJPEG) {
@@ -145,6 +152,70 @@ int run_divcam(const std::string& arguments, std::string& output, const std::fil
   const auto bytes = test::read_bytes(out);
   output.assign(bytes.begin(), bytes.end());
   return status;
+}
+
+std::int64_t now_ns(clockid_t clock) {
+  timespec t{};
+  clock_gettime(clock, &t);
+  return static_cast<std::int64_t>(t.tv_sec) * 1'000'000'000 + t.tv_nsec;
+}
+
+// The tool end to end: `divcam record` of an image decodes with the PyPI packages as a
+// RawImage of the image's pixels; of the synthetic camera (a live source), with log times
+// on the realtime clock and capture times on the monotonic clock of the recording's span.
+TEST_F(PythonInterop, ARecordingOfTheToolDecodesAsRawImagesOnTheRealtimeTimeline) {
+  const auto dir = test::scratch_dir();
+  cv::Mat grey(10, 14, CV_8UC1);
+  cv::randu(grey, 0, 255);
+  ASSERT_TRUE(cv::imwrite((dir / "g.png").string(), grey));
+  std::string output;
+  ASSERT_EQ(run_divcam("record '" + (dir / "g.png").string() + "' -o '" + (dir / "g.mcap").string() + "'", output, dir),
+            0);
+  ASSERT_EQ(run_script("read '" + (dir / "g.mcap").string() + "' --frames 1", output, dir), 0) << output;
+  const auto image = nlohmann::json::parse(output)["frames"][0];
+  EXPECT_EQ(image["schema"], "foxglove.RawImage");
+  EXPECT_EQ(image["width"], 14);
+  EXPECT_EQ(image["height"], 10);
+  if (image["encoding"] == "mono8") {
+    EXPECT_EQ(image["step"], 14);
+    EXPECT_EQ(image["data"], hex({grey.data, grey.total()}));
+  } else {  // an image replays as BGR24: three equal channels
+    ASSERT_EQ(image["encoding"], "bgr8");
+    cv::Mat bgr;
+    cv::cvtColor(grey, bgr, cv::COLOR_GRAY2BGR);
+    EXPECT_EQ(image["step"], 42);
+    EXPECT_EQ(image["data"], hex({bgr.data, bgr.total() * 3}));
+  }
+
+  const std::int64_t realtime_before = now_ns(CLOCK_REALTIME), monotonic_before = now_ns(CLOCK_MONOTONIC);
+  ASSERT_EQ(run_divcam("record synth:rails --frames 3 -o '" + (dir / "s.mcap").string() + "'", output, dir), 0);
+  const std::int64_t realtime_after = now_ns(CLOCK_REALTIME), monotonic_after = now_ns(CLOCK_MONOTONIC);
+  ASSERT_EQ(run_script("read '" + (dir / "s.mcap").string() + "' --frames 3", output, dir), 0) << output;
+  for (const auto& frame : nlohmann::json::parse(output)["frames"]) {
+    EXPECT_EQ(frame["schema"], "foxglove.RawImage");
+    const auto log_time = frame["log_time"].get<std::int64_t>();
+    const auto capture = frame["timestamp_ns"].get<std::int64_t>();
+    EXPECT_TRUE(log_time >= realtime_before && log_time <= realtime_after) << log_time;
+    EXPECT_TRUE(capture >= monotonic_before && capture <= monotonic_after) << capture;
+    // Both clocks ran alike over the recording (no step in between): the same instant.
+    EXPECT_NEAR(static_cast<double>(log_time - realtime_before), static_cast<double>(capture - monotonic_before), 5e6);
+  }
+  // A recording of that recording (a replay): logged from when it is made, spaced as the
+  // capture times, which stay.
+  const auto first = nlohmann::json::parse(output)["frames"];
+  const std::int64_t again = now_ns(CLOCK_REALTIME);
+  ASSERT_EQ(run_divcam("record '" + (dir / "s.mcap").string() + "' -o '" + (dir / "r.mcap").string() + "'", output,
+                       dir),
+            0);
+  ASSERT_EQ(run_script("read '" + (dir / "r.mcap").string() + "' --frames 3", output, dir), 0) << output;
+  const auto second = nlohmann::json::parse(output)["frames"];
+  ASSERT_EQ(second.size(), 3u);
+  EXPECT_GE(second[0]["log_time"].get<std::int64_t>(), again);
+  for (std::size_t i = 0; i < 3; ++i) {
+    EXPECT_EQ(second[i]["timestamp_ns"], first[i]["timestamp_ns"]);
+    EXPECT_EQ(second[i]["log_time"].get<std::int64_t>() - second[0]["log_time"].get<std::int64_t>(),
+              first[i]["timestamp_ns"].get<std::int64_t>() - first[0]["timestamp_ns"].get<std::int64_t>());
+  }
 }
 
 TEST_F(PythonInterop, DivcamReadsFoxgloveImagesAnotherToolWrote) {

@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <ctime>
 #include <opencv2/core.hpp>
 #include <random>
 #include <set>
@@ -143,6 +144,48 @@ TEST(Recording, InfoOfATruncatedFileScansAndSaysSo) {
   EXPECT_EQ(info.problems.back().kind, ReadProblem::Kind::truncated);
   // The frames found are the first ones written, so their formats are among them.
   for (const auto& format : info.formats) EXPECT_TRUE(w.formats.contains(format)) << format;
+}
+
+// The MCAP log time is the one given (the realtime clock at capture), the message keeps
+// the capture time, and a replay paces by the capture time.
+TEST(Recording, TheLogTimeIsGivenAndTheMessageKeepsTheCaptureTime) {
+  const auto path = test::scratch_dir() / "times.mcap";
+  std::mt19937 rng(3);
+  std::vector<image::Frame> frames;
+  {
+    RecordingWriter writer(path.string());
+    for (int i = 0; i < 3; ++i) {
+      frames.push_back(test::random_frame(rng, PixelFormat::GREY, 8, 4, 0, i, 7'000'000 + 40'000'000LL * i));
+      writer.write_frame(frames.back().view(), frames.back().info, 1'700'000'000'000'000'000ULL + 1000 * i);
+    }
+    writer.close();
+  }
+  McapReader mcap(path.string());
+  MessageView message;
+  for (int i = 0; mcap.next(message); ++i) {
+    EXPECT_EQ(message.log_time, 1'700'000'000'000'000'000ULL + 1000 * i);
+    EXPECT_EQ(message.publish_time, message.log_time);
+  }
+  RecordingReader reader(path.string());
+  image::Frame frame;
+  for (const auto& written : frames) {
+    ASSERT_TRUE(reader.next_frame(frame));
+    EXPECT_TRUE(test::same_frame(frame, written));
+  }
+}
+
+TEST(Recording, RealtimeAtIsTheRealtimeClockOfAMonotonicInstant) {
+  const auto now = [](clockid_t clock) {
+    timespec t{};
+    clock_gettime(clock, &t);
+    return static_cast<std::int64_t>(t.tv_sec) * 1'000'000'000 + t.tv_nsec;
+  };
+  const std::int64_t monotonic = now(CLOCK_MONOTONIC);
+  const std::int64_t realtime = now(CLOCK_REALTIME);
+  for (const std::int64_t ago : {std::int64_t{0}, std::int64_t{5'000'000'000}}) {
+    const auto at = static_cast<std::int64_t>(realtime_at(monotonic - ago));
+    EXPECT_NEAR(static_cast<double>(at - (realtime - ago)), 0.0, 20e6) << ago;  // within 20 ms
+  }
 }
 
 TEST(Recording, BadInputIsRefusedWithTheReason) {

@@ -66,8 +66,11 @@ class RecordingWriter {
   explicit RecordingWriter(const std::string& path, RecordingOptions options = {});
 
   // Stores the frame's bytes exactly as they are (stride padding included), with the
-  // capture time info.timestamp_ns in the message and as the MCAP log and publish time.
-  void write_frame(const image::FrameView& frame, const image::FrameInfo& info);
+  // capture time info.timestamp_ns (CLOCK_MONOTONIC for live sources) in the message.
+  // `log_time_ns` is the MCAP log and publish time: the capture's CLOCK_REALTIME
+  // (realtime_at), so that viewers' timelines show the date; without it, the capture time.
+  void write_frame(const image::FrameView& frame, const image::FrameInfo& info,
+                   std::optional<std::uint64_t> log_time_ns = std::nullopt);
 
   // A channel of JSON messages validated by `json_schema` (a JSON Schema document; its
   // "title" names the MCAP schema). Returns the channel for write_json.
@@ -100,6 +103,10 @@ class RecordingWriter {
 
 // "YUYV 1920x1080"
 std::string describe_format(const image::FrameView& frame);
+
+// CLOCK_REALTIME in ns at the CLOCK_MONOTONIC instant `monotonic_ns` (a live source's
+// capture time): the realtime clock now, less the monotonic time since.
+std::uint64_t realtime_at(std::int64_t monotonic_ns);
 
 // Reads the frames of a recording in file order, from every channel with a
 // frame_schema. Damage is reported through the handler (see McapReader); a frame message

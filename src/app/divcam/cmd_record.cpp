@@ -64,6 +64,7 @@ int run_record(const RecordOptions& o) {
   auto source = capture::open_source(o.source, source_options);
   const auto info = source->info();
 
+  const bool live = info.backend != "replay";
   record::RecordingWriter writer(o.output);
   auto source_metadata = info.metadata;
   source_metadata["source.uri"] = info.uri;
@@ -79,6 +80,7 @@ int run_record(const RecordOptions& o) {
   const auto previous_term = std::signal(SIGTERM, on_signal);
   image::Frame frame;
   std::int64_t first_ns = 0;
+  std::int64_t replay_offset_ns = 0;  // log time - timestamp of a replayed file's frames
   double span_s = 0.0;
   auto last_frame_time = std::chrono::steady_clock::now();
   auto last_progress = last_frame_time;
@@ -95,7 +97,18 @@ int run_record(const RecordOptions& o) {
     if (writer.frames() == 0) first_ns = frame.info.timestamp_ns;
     const double t = static_cast<double>(frame.info.timestamp_ns - first_ns) * 1e-9;
     if (o.seconds > 0.0 && t >= o.seconds) break;  // --seconds counts capture time
-    writer.write_frame(frame.view(), frame.info);
+    // The MCAP log time is the realtime clock at capture: a live source's timestamps are
+    // CLOCK_MONOTONIC; a replayed file's are its own, so it is logged from when its first
+    // frame is recorded on, spaced as its timestamps are (which the recording's rate
+    // in the summary then reflects).
+    if (writer.frames() == 0 && !live)
+      replay_offset_ns = std::chrono::duration_cast<std::chrono::nanoseconds>(
+                             std::chrono::system_clock::now().time_since_epoch())  // CLOCK_REALTIME
+                             .count() -
+                         first_ns;
+    writer.write_frame(frame.view(), frame.info,
+                       live ? record::realtime_at(frame.info.timestamp_ns)
+                            : static_cast<std::uint64_t>(frame.info.timestamp_ns + replay_offset_ns));
     span_s = t;
     if (now - last_progress > std::chrono::milliseconds(250)) {
       print_progress(writer.frames(), span_s, writer.bytes_written(), false);
