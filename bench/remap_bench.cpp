@@ -3,7 +3,8 @@
 // same frame (the floor), on the same random frame in the same run. Names:
 //   Remap/<impl>/<format>/<W>x<H>/threads:<n>   (scripts/bench-ratios reads them)
 //   RemapLut/<build>/<W>x<H>                    (LUT build time)
-// The counter lut_bytes_per_px is the map memory per output pixel. threads:1 cases report
+// The counter lut_bytes_per_px is the map memory per output pixel (RemapLut rows also give
+// the whole map's, lut_mib). threads:1 cases report
 // the thread's CPU time, the others wall time (UseRealTime).
 #include <benchmark/benchmark.h>
 
@@ -77,19 +78,30 @@ int output_type(PixelFormat output) {
   }
 }
 
-// Float maps of the division model's inverse (Eq. 1, Eq. 6) for policy center.
-void float_maps(int width, int height, cv::Mat& map_x, cv::Mat& map_y) {
+// cv::remap's maps of the division model's inverse (Eq. 1, Eq. 6) for policy center: two
+// CV_32FC1 maps (fixed = false) or CV_16SC2 + CV_16UC1 from cv::convertMaps, made once
+// per size and shared by the cases (at 4K they take a second to make).
+const std::pair<cv::Mat, cv::Mat>& cv_maps(int width, int height, bool fixed) {
+  static std::map<std::tuple<int, int, bool>, std::pair<cv::Mat, cv::Mat>> maps;
+  auto& m = maps[{width, height, fixed}];
+  if (!m.first.empty()) return m;
+  if (fixed) {
+    const auto& f = cv_maps(width, height, false);
+    cv::convertMaps(f.first, f.second, m.first, m.second, CV_16SC2);
+    return m;
+  }
   const divcam::model::Normalization norm(width, height);
   const divcam::model::DivisionModel lens(kAlpha);
-  map_x.create(height, width, CV_32FC1);
-  map_y.create(height, width, CV_32FC1);
+  m.first.create(height, width, CV_32FC1);
+  m.second.create(height, width, CV_32FC1);
   for (int v = 0; v < height; ++v)
     for (int u = 0; u < width; ++u) {
       const auto x = lens.distort(norm.to_normalized({u, v}));
       const auto p = x ? norm.to_pixel(*x) : divcam::model::Vec2(-10, -10);
-      map_x.at<float>(v, u) = static_cast<float>(p.x());
-      map_y.at<float>(v, u) = static_cast<float>(p.y());
+      m.first.at<float>(v, u) = static_cast<float>(p.x());
+      m.second.at<float>(v, u) = static_cast<float>(p.y());
     }
+  return m;
 }
 
 divcam::image::FrameView view_of(const cv::Mat& m, PixelFormat format) {
@@ -134,12 +146,8 @@ void run_case(benchmark::State& state, const std::string& impl, const Format& f,
     }
     state.counters["lut_bytes_per_px"] = map.bytes_per_pixel();
   } else {
-    cv::Mat map_x, map_y, map1, map2;
-    float_maps(width, height, map_x, map_y);
     const bool fixed = impl == "cv_fixed";
-    if (fixed) cv::convertMaps(map_x, map_y, map1, map2, CV_16SC2);
-    const cv::Mat& m1 = fixed ? map1 : map_x;
-    const cv::Mat& m2 = fixed ? map2 : map_y;
+    const auto& [m1, m2] = cv_maps(width, height, fixed);
     const bool convert = f.source == PixelFormat::YUYV && f.output != PixelFormat::YUYV;
     cv::Mat converted;
     for (auto _ : state) {
@@ -163,10 +171,11 @@ void lut_build(benchmark::State& state, int width, int height, divcam::model::Ve
   double bytes = 0;
   for (auto _ : state) {
     const remap::UndistortMap map(norm, lens);
-    bytes = map.bytes_per_pixel();
+    bytes = static_cast<double>(map.lut_bytes());
     benchmark::DoNotOptimize(&map);
   }
-  state.counters["lut_bytes_per_px"] = bytes;
+  state.counters["lut_bytes_per_px"] = bytes / (static_cast<double>(width) * height);
+  state.counters["lut_mib"] = bytes / (1 << 20);
 }
 
 const bool registered = [] {
@@ -174,7 +183,7 @@ const bool registered = [] {
   std::vector<int> thread_counts{1, 2};
   const int all = static_cast<int>(std::thread::hardware_concurrency());
   if (all > 2) thread_counts.push_back(all);
-  const std::pair<int, int> sizes[] = {{1280, 720}, {1920, 1080}};
+  const std::pair<int, int> sizes[] = {{1280, 720}, {1920, 1080}, {3840, 2160}};
   for (auto [w, h] : sizes) {
     const std::string size = std::to_string(w) + "x" + std::to_string(h);
     for (const Format& f : kFormats)
