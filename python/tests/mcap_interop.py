@@ -3,8 +3,9 @@
 `mcap-protobuf-support` with `foxglove-schemas-protobuf` for the Foxglove image schemas.
 
   mcap_interop.py read FILE --frames N     check a divcam recording, print its frames as JSON
-  mcap_interop.py write FILE [--zstd]      write divcam.RawFrame frames as an older divcam did
-  mcap_interop.py write-foxglove FILE --jpeg J [--bgr RAW --size WxH --count N] [--zstd]
+  mcap_interop.py write FILE [--compression none|zstd|lz4]
+                                           write divcam.RawFrame frames as an older divcam did
+  mcap_interop.py write-foxglove FILE --jpeg J [--bgr RAW --size WxH --count N] [--compression C]
                                            write Foxglove image frames as another tool would
 
 `read` exits non-zero, naming the failed check, when the file is not what
@@ -124,12 +125,11 @@ def read(path, expected_frames):
     print(json.dumps({"records": records, "frames": frames, "json_messages": json_messages, "metadata": metadata}))
 
 
-def write(path, zstd):
+def write(path, compression):
     """Seven 16x8 GREY frames with pixel (x, y) of frame i = (7 i + x + 3 y) mod 256, a
     JSON channel and the calibration, as tests/record/python_interop_test.cpp expects."""
     with open(path, "wb") as f:
-        writer = Writer(f, compression=CompressionType.ZSTD if zstd else CompressionType.NONE,
-                        enable_data_crcs=True, chunk_size=300)
+        writer = Writer(f, compression=compression, enable_data_crcs=True, chunk_size=300)
         writer.start(profile="", library="python mcap interop test")
         frame_schema = writer.register_schema("divcam.RawFrame", FRAME_ENCODING, b"raw frame")
         frames = writer.register_channel("/python/frames", FRAME_ENCODING, frame_schema)
@@ -147,7 +147,7 @@ def write(path, zstd):
         writer.finish()
 
 
-def write_foxglove(path, jpeg_path, bgr_path, size, count, zstd):
+def write_foxglove(path, jpeg_path, bgr_path, size, count, compression):
     """Foxglove images the way another tool writes them (mcap-protobuf-support's writer,
     foxglove-schemas-protobuf's classes), as tests/record/python_interop_test.cpp expects:
 
@@ -161,7 +161,7 @@ def write_foxglove(path, jpeg_path, bgr_path, size, count, zstd):
     """
     jpeg = open(jpeg_path, "rb").read()
     with open(path, "wb") as f:
-        writer = ProtobufWriter(f, compression=CompressionType.ZSTD if zstd else CompressionType.NONE, chunk_size=4096)
+        writer = ProtobufWriter(f, compression=compression, chunk_size=4096)
         k = 0
 
         def stamp(message):
@@ -207,21 +207,22 @@ def main():
     r.add_argument("--frames", type=int, required=True)
     w = sub.add_parser("write")
     w.add_argument("file")
-    w.add_argument("--zstd", action="store_true")
+    w.add_argument("--compression", choices=("none", "zstd", "lz4"), default="none")
     fw = sub.add_parser("write-foxglove")
     fw.add_argument("file")
     fw.add_argument("--jpeg", required=True)
     fw.add_argument("--bgr")
     fw.add_argument("--size")
     fw.add_argument("--count", type=int, default=1)
-    fw.add_argument("--zstd", action="store_true")
+    fw.add_argument("--compression", choices=("none", "zstd", "lz4"), default="none")
     args = parser.parse_args()
     if args.command == "read":
         read(args.file, args.frames)
     elif args.command == "write":
-        write(args.file, args.zstd)
+        write(args.file, CompressionType[args.compression.upper()])
     else:
-        write_foxglove(args.file, args.jpeg, args.bgr, args.size, args.count, args.zstd)
+        write_foxglove(args.file, args.jpeg, args.bgr, args.size, args.count,
+                       CompressionType[args.compression.upper()])
 
 
 if __name__ == "__main__":

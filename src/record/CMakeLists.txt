@@ -32,3 +32,8 @@ add_custom_command(
   VERBATIM)
 target_sources(divcam_record PRIVATE ${embedded})
 target_include_directories(divcam_record PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+
+# Compressed chunks of other writers: zstd (libzstd-dev) and lz4 (liblz4-dev).
+pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)
+pkg_check_modules(LZ4 REQUIRED IMPORTED_TARGET liblz4)
+target_link_libraries(divcam_record PRIVATE PkgConfig::ZSTD PkgConfig::LZ4)

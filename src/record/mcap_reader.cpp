@@ -4,6 +4,7 @@
 #include <cstdio>
 
 #include "byte_source.hpp"
+#include "chunk_compression.hpp"
 #include "divcam/core/error.hpp"
 #include "mcap_codec.hpp"
 
@@ -341,19 +342,29 @@ void McapReader::handle_definition(std::uint8_t opcode, std::span<const std::uin
 void McapReader::enter_chunk() {
   wire::Decoder d(record_, "Chunk");
   const auto header = codec::decode_chunk_header(d);
-  const auto records = chunk_truncated_ ? d.raw(std::min<std::uint64_t>(header.records_size, d.remaining()))
-                                        : d.raw(header.records_size);
+  const auto stored = chunk_truncated_ ? d.raw(std::min<std::uint64_t>(header.records_size, d.remaining()))
+                                       : d.raw(header.records_size);
   const std::string where = "Chunk" + at(record_offset_);
+  std::span<const std::uint8_t> records = stored;
   if (!header.compression.empty()) {
-    report(record_offset_, where + " is compressed with '" + header.compression +
-                               "', which divcam does not decompress (it reads uncompressed chunks); "
-                               "its messages are skipped",
-           ReadProblem::Kind::unsupported);
-    return;
-  }
-  if (header.uncompressed_size != header.records_size)
+    if (!is_supported_compression(header.compression)) {
+      report(record_offset_, where + " is compressed with '" + header.compression +
+                                 "', which divcam does not decompress (it reads zstd, lz4 and uncompressed "
+                                 "chunks); its messages are skipped",
+             ReadProblem::Kind::unsupported);
+      return;
+    }
+    if (chunk_truncated_) return;  // a cut-off compressed chunk has no complete records; reported at the end
+    if (header.uncompressed_size > kMaxRecordBytes)
+      throw wire::Malformed("compressed chunk claims an uncompressed size of " +
+                            std::to_string(header.uncompressed_size) + " bytes, more than the " +
+                            std::to_string(kMaxRecordBytes) + " divcam accepts");
+    decompress_chunk(header.compression, stored, header.uncompressed_size, decompressed_);
+    records = decompressed_;
+  } else if (header.uncompressed_size != header.records_size) {
     throw wire::Malformed("uncompressed chunk of " + std::to_string(header.records_size) +
                           " bytes claims an uncompressed size of " + std::to_string(header.uncompressed_size));
+  }
   if (!chunk_truncated_ && header.uncompressed_crc != 0) {
     const auto crc = crc32(records);
     if (crc != header.uncompressed_crc) {

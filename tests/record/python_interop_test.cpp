@@ -218,19 +218,8 @@ TEST_F(PythonInterop, ARecordingOfTheToolDecodesAsRawImagesOnTheRealtimeTimeline
   }
 }
 
-TEST_F(PythonInterop, DivcamReadsFoxgloveImagesAnotherToolWrote) {
-  const auto dir = test::scratch_dir();
-  const auto path = dir / "foxglove.mcap";
-  cv::Mat bgr(24, 32, CV_8UC3);
-  cv::randu(bgr, 0, 255);
-  const auto jpeg = jpeg_of(bgr);
-  test::write_bytes(dir / "j.jpg", jpeg);
-  std::string output;
-  ASSERT_EQ(run_script("write-foxglove '" + path.string() + "' --jpeg '" + (dir / "j.jpg").string() + "'", output,
-                       dir),
-            0)
-      << output;
-
+// The file of `mcap_interop.py write-foxglove` without --bgr; `jpeg` is its CompressedImage.
+void check_foxglove_file(const std::filesystem::path& path, const std::vector<std::uint8_t>& jpeg) {
   std::vector<ReadProblem> problems;
   RecordingReader reader(path.string(), [&](const ReadProblem& p) { problems.push_back(p); });
   image::Frame frame;
@@ -271,6 +260,25 @@ TEST_F(PythonInterop, DivcamReadsFoxgloveImagesAnotherToolWrote) {
   EXPECT_EQ(info.frames, 6u);  // the summary counts the depth channel's message too
 }
 
+TEST_F(PythonInterop, DivcamReadsFoxgloveImagesAnotherToolWrote) {
+  const auto dir = test::scratch_dir();
+  const auto path = dir / "foxglove.mcap";
+  cv::Mat bgr(24, 32, CV_8UC3);
+  cv::randu(bgr, 0, 255);
+  const auto jpeg = jpeg_of(bgr);
+  test::write_bytes(dir / "j.jpg", jpeg);
+  for (const std::string compression : {"none", "zstd", "lz4"}) {
+    SCOPED_TRACE(compression);
+    std::string output;
+    ASSERT_EQ(run_script("write-foxglove '" + path.string() + "' --jpeg '" + (dir / "j.jpg").string() +
+                             "' --compression " + compression,
+                         output, dir),
+              0)
+        << output;
+    check_foxglove_file(path, jpeg);
+  }
+}
+
 TEST_F(PythonInterop, DivcamMeasuresRailFramesAnotherToolWrote) {
   const auto dir = test::scratch_dir();
   std::string output;
@@ -284,7 +292,7 @@ TEST_F(PythonInterop, DivcamMeasuresRailFramesAnotherToolWrote) {
   const auto path = dir / "rails.mcap";
   ASSERT_EQ(run_script("write-foxglove '" + path.string() + "' --bgr '" + (dir / "r.bgr").string() + "' --size " +
                            std::to_string(bgr.cols) + "x" + std::to_string(bgr.rows) + " --count 3 --jpeg '" +
-                           (dir / "r.jpg").string() + "'",
+                           (dir / "r.jpg").string() + "' --compression zstd",
                        output, dir),
             0)
       << output;
@@ -307,12 +315,8 @@ TEST_F(PythonInterop, DivcamMeasuresRailFramesAnotherToolWrote) {
   }
 }
 
-TEST_F(PythonInterop, DivcamReadsAFileThePythonPackageWrote) {
-  const auto dir = test::scratch_dir();
-  const auto path = dir / "python.mcap";
-  std::string output;
-  ASSERT_EQ(run_script("write '" + path.string() + "'", output, dir), 0) << output;
-
+// The divcam.RawFrame file of `mcap_interop.py write`, as an older divcam wrote it.
+void check_python_rawframe_file(const std::filesystem::path& path) {
   std::vector<ReadProblem> problems;
   RecordingReader reader(path.string(), [&](const ReadProblem& p) { problems.push_back(p); });
   ASSERT_TRUE(reader.mcap().summary().has_value());
@@ -338,18 +342,54 @@ TEST_F(PythonInterop, DivcamReadsAFileThePythonPackageWrote) {
   EXPECT_EQ(info.metadata[0].entries.at("alpha"), "-0.1");
 }
 
-TEST_F(PythonInterop, ZstdChunksAreReportedAsUnsupportedNotMisread) {
+TEST_F(PythonInterop, DivcamReadsAFileThePythonPackageWroteUncompressedOrWithZstdOrLz4Chunks) {
   const auto dir = test::scratch_dir();
-  const auto path = dir / "zstd.mcap";
+  for (const std::string compression : {"none", "zstd", "lz4"}) {
+    SCOPED_TRACE(compression);
+    const auto path = dir / (compression + ".mcap");
+    std::string output;
+    ASSERT_EQ(run_script("write '" + path.string() + "' --compression " + compression, output, dir), 0) << output;
+    check_python_rawframe_file(path);
+    if (compression == "none") continue;
+    // A changed byte in the middle of a compressed chunk: that chunk is skipped, named by
+    // its offset, and the other chunks' frames still come.
+    auto bytes = test::read_bytes(path);
+    const auto chunks = McapReader(bytes, "c.mcap").summary()->chunk_indexes;
+    ASSERT_GE(chunks.size(), 3u);
+    const auto& second = chunks[1];
+    bytes[second.chunk_start_offset + second.chunk_length - second.compressed_size / 2] ^= 0x5A;
+    std::vector<ReadProblem> problems;
+    RecordingReader reader(std::move(bytes), "c.mcap", [&](const ReadProblem& p) { problems.push_back(p); });
+    image::Frame frame;
+    int frames = 0;
+    while (reader.next_frame(frame)) ++frames;
+    EXPECT_GT(frames, 0);
+    EXPECT_LT(frames, 7);
+    ASSERT_FALSE(problems.empty());
+    EXPECT_EQ(problems.front().offset, second.chunk_start_offset) << problems.front().message;
+    EXPECT_EQ(problems.front().kind, ReadProblem::Kind::corrupt);
+  }
+}
+
+TEST_F(PythonInterop, AnotherChunkCompressionIsReportedAsUnsupportedNotMisread) {
+  const auto dir = test::scratch_dir();
   std::string output;
-  ASSERT_EQ(run_script("write '" + path.string() + "' --zstd", output, dir), 0) << output;
+  ASSERT_EQ(run_script("write '" + (dir / "zstd.mcap").string() + "' --compression zstd", output, dir), 0) << output;
+  // "zstd" becomes "zstx" in every Chunk and Chunk Index (the summary's CRC then fails too).
+  auto bytes = test::read_bytes(dir / "zstd.mcap");
+  const std::string_view name = "zstd";
+  int renamed = 0;
+  for (auto at = bytes.begin(); (at = std::search(at, bytes.end(), name.begin(), name.end())) != bytes.end(); ++renamed)
+    at[3] = 'x';
+  ASSERT_GT(renamed, 2);
   std::vector<ReadProblem> problems;
-  RecordingReader reader(path.string(), [&](const ReadProblem& p) { problems.push_back(p); });
+  RecordingReader reader(std::move(bytes), "zstx.mcap", [&](const ReadProblem& p) { problems.push_back(p); });
   image::Frame frame;
   EXPECT_FALSE(reader.next_frame(frame));
-  ASSERT_FALSE(problems.empty());
-  EXPECT_EQ(problems.front().kind, ReadProblem::Kind::unsupported);
-  EXPECT_NE(problems.front().message.find("compressed with 'zstd'"), std::string::npos) << problems.front().message;
+  const auto unsupported = std::find_if(problems.begin(), problems.end(), [](const ReadProblem& p) {
+    return p.kind == ReadProblem::Kind::unsupported && p.message.find("compressed with 'zstx'") != std::string::npos;
+  });
+  ASSERT_NE(unsupported, problems.end()) << problems.size() << " problems";
 }
 
 }  // namespace

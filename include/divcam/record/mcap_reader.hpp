@@ -5,8 +5,9 @@
 // section from the start in file order and yields every intact message, which also
 // works for files without a summary (a recording cut off by a crash or a full disk).
 //
-// Damage is reported, never fatal once the file is known to be MCAP: a chunk whose CRC
-// does not match is skipped, a truncated file yields every complete message and then
+// Chunks may be uncompressed or compressed with zstd or lz4. Damage is reported, never
+// fatal once the file is known to be MCAP: a chunk whose CRC does not match (or whose
+// compressed data does not decode) is skipped, a truncated file yields every complete message and then
 // reports where it ends. Each report is a ReadProblem naming the byte offset; they are
 // collected in problems() and passed to the handler as they are found. Input that is
 // not MCAP at all (wrong magic, no Header record) throws divcam::Error.
@@ -30,7 +31,7 @@ struct ReadProblem {
   enum class Kind {
     corrupt,      // damaged bytes: a CRC mismatch or a malformed record; its data is skipped
     truncated,    // the file stops before its end; everything before was read
-    unsupported,  // valid MCAP that divcam does not decode (a compressed chunk)
+    unsupported,  // valid MCAP that divcam does not decode (a chunk compressed other than zstd or lz4)
   };
   std::uint64_t offset = 0;  // byte offset in the file where the damage was found
   std::string message;       // what was found there and what happens to the data
@@ -110,6 +111,7 @@ class McapReader {
   std::uint64_t position_ = 0;     // next top-level record
   std::uint64_t record_offset_ = 0;
   std::vector<std::uint8_t> record_;  // content of the current top-level record
+  std::vector<std::uint8_t> decompressed_;  // records of the current compressed chunk
   Crc32 data_crc_;             // of every byte scanned so far (the Data End CRC)
   Crc32 header_crc_;           // of the magic and the Header, where a rewind restarts
   Crc32 crc_before_record_;    // data_crc_ before the current record
