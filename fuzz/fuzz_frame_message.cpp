@@ -29,7 +29,8 @@ void read_every_row(const divcam::image::FrameView& view) {
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   using divcam::record::FrameSchema;
   // As divcam writes a CompressedImage channel: the size of a JPEG without a frame header.
-  const divcam::record::Channel channel{0, 1, "/divcam/frames/compressed", "protobuf", {{"width", "6"}, {"height", "4"}}};
+  const divcam::record::Channel channel{
+      0, 1, "/divcam/frames/compressed", "protobuf", {{"width", "6"}, {"height", "4"}}};
   for (const auto schema : {FrameSchema::raw_frame, FrameSchema::raw_image, FrameSchema::compressed_image}) {
     try {
       read_every_row(divcam::record::decode_frame(schema, {data, size}, channel).view);

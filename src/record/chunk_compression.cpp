@@ -50,8 +50,9 @@ void decompress_lz4(std::span<const std::uint8_t> in, std::uint64_t size, std::v
     written += out_size;
     if (hint == 0) break;  // the frame is complete
     if (in_size == 0 && out_size == 0)
-      fail("lz4", written == out.size() ? "holds more than the " + std::to_string(out.size()) + " bytes the chunk states"
-                                        : "ends before its frame does");
+      fail("lz4", written == out.size()
+                      ? "holds more than the " + std::to_string(out.size()) + " bytes the chunk states"
+                      : "ends before its frame does");
   }
   if (written != out.size())
     fail("lz4", "decodes to " + std::to_string(written) + " bytes, not the " + std::to_string(out.size()) +

@@ -4,6 +4,7 @@
 #include <string>
 
 #include "divcam/core/error.hpp"
+#include "divcam/image/decode.hpp"
 #include "foxglove_descriptors.hpp"
 #include "frame_check.hpp"
 #include "protobuf_wire.hpp"
@@ -73,29 +74,16 @@ void expect_type(const protobuf::Field& f, protobuf::WireType type, std::string_
                 ") has wire type " + std::to_string(f.type) + ", expected " + std::to_string(type));
 }
 
-// Width and height from a JPEG's frame header: the first SOFn marker (ITU T.81, B.2.2).
-std::optional<ImageSize> jpeg_size(std::span<const std::uint8_t> jpeg) {
-  if (jpeg.size() < 4 || jpeg[0] != 0xFF || jpeg[1] != 0xD8) return std::nullopt;
-  std::size_t pos = 2;
-  while (pos + 4 <= jpeg.size()) {
-    if (jpeg[pos] != 0xFF) return std::nullopt;
-    const std::uint8_t marker = jpeg[pos + 1];
-    if (marker == 0xFF) {  // fill byte
-      ++pos;
-      continue;
-    }
-    const std::size_t length = (std::size_t{jpeg[pos + 2]} << 8) | jpeg[pos + 3];
-    const bool sof = marker >= 0xC0 && marker <= 0xCF && marker != 0xC4 && marker != 0xC8 && marker != 0xCC;
-    if (sof) {
-      if (length < 7 || pos + 2 + length > jpeg.size()) return std::nullopt;
-      const std::uint32_t height = (std::uint32_t{jpeg[pos + 5]} << 8) | jpeg[pos + 6];
-      const std::uint32_t width = (std::uint32_t{jpeg[pos + 7]} << 8) | jpeg[pos + 8];
-      return ImageSize{width, height};
-    }
-    if (marker == 0xD9 || marker == 0xDA || length < 2) return std::nullopt;  // EOI or scan before a frame header
-    pos += 2 + length;
+// Calls on_field for every field of `message` in wire order; throws divcam::Error naming
+// the message when the wire format is malformed.
+template <typename OnField>
+void read_fields(std::span<const std::uint8_t> message, std::string_view name, OnField on_field) {
+  try {
+    protobuf::Decoder d(message);
+    for (protobuf::Field f; d.next(f);) on_field(f);
+  } catch (const wire::Malformed& e) {
+    throw Error(std::string(name) + " message is malformed: " + e.what());
   }
-  return std::nullopt;
 }
 
 }  // namespace
@@ -137,23 +125,21 @@ ImageMessage decode_raw_image(std::span<const std::uint8_t> message) {
   std::string encoding;
   std::span<const std::uint8_t> data;
   ImageMessage out;
-  try {
-    protobuf::Decoder d(message);
-    for (protobuf::Field f; d.next(f);) {
-      switch (f.number) {
-        case 1: expect_type(f, protobuf::length_delimited, "RawImage", "timestamp");
-                out.timestamp_ns = decode_timestamp(f.bytes); break;
-        case 2: expect_type(f, protobuf::fixed32, "RawImage", "width"); width = static_cast<std::uint32_t>(f.value); break;
-        case 3: expect_type(f, protobuf::fixed32, "RawImage", "height"); height = static_cast<std::uint32_t>(f.value); break;
-        case 4: expect_type(f, protobuf::length_delimited, "RawImage", "encoding"); encoding = text(f.bytes); break;
-        case 5: expect_type(f, protobuf::fixed32, "RawImage", "step"); step = static_cast<std::uint32_t>(f.value); break;
-        case 6: expect_type(f, protobuf::length_delimited, "RawImage", "data"); data = f.bytes; break;
-        default: break;  // frame_id and fields of later schema versions
-      }
+  read_fields(message, "RawImage", [&](const protobuf::Field& f) {
+    using enum protobuf::WireType;
+    switch (f.number) {
+      case 1:
+        expect_type(f, length_delimited, "RawImage", "timestamp");
+        out.timestamp_ns = decode_timestamp(f.bytes);
+        break;
+      case 2: expect_type(f, fixed32, "RawImage", "width"); width = static_cast<std::uint32_t>(f.value); break;
+      case 3: expect_type(f, fixed32, "RawImage", "height"); height = static_cast<std::uint32_t>(f.value); break;
+      case 4: expect_type(f, length_delimited, "RawImage", "encoding"); encoding = text(f.bytes); break;
+      case 5: expect_type(f, fixed32, "RawImage", "step"); step = static_cast<std::uint32_t>(f.value); break;
+      case 6: expect_type(f, length_delimited, "RawImage", "data"); data = f.bytes; break;
+      default: break;  // frame_id and fields of later schema versions
     }
-  } catch (const wire::Malformed& e) {
-    throw Error(std::string("RawImage message is malformed: ") + e.what());
-  }
+  });
   const Encoding* known = nullptr;
   for (const auto& e : kEncodings)
     if (e.name == encoding) known = &e;
@@ -164,29 +150,30 @@ ImageMessage decode_raw_image(std::span<const std::uint8_t> message) {
   return out;
 }
 
-ImageMessage decode_compressed_image(std::span<const std::uint8_t> message, std::optional<ImageSize> headerless_size) {
+ImageMessage decode_compressed_image(std::span<const std::uint8_t> message,
+                                     std::optional<ImageSize> headerless_size) {
   std::string format;
   std::span<const std::uint8_t> data;
   ImageMessage out;
-  try {
-    protobuf::Decoder d(message);
-    for (protobuf::Field f; d.next(f);) {
-      switch (f.number) {
-        case 1: expect_type(f, protobuf::length_delimited, "CompressedImage", "timestamp");
-                out.timestamp_ns = decode_timestamp(f.bytes); break;
-        case 2: expect_type(f, protobuf::length_delimited, "CompressedImage", "data"); data = f.bytes; break;
-        case 3: expect_type(f, protobuf::length_delimited, "CompressedImage", "format"); format = text(f.bytes); break;
-        default: break;
-      }
+  read_fields(message, "CompressedImage", [&](const protobuf::Field& f) {
+    using enum protobuf::WireType;
+    switch (f.number) {
+      case 1:
+        expect_type(f, length_delimited, "CompressedImage", "timestamp");
+        out.timestamp_ns = decode_timestamp(f.bytes);
+        break;
+      case 2: expect_type(f, length_delimited, "CompressedImage", "data"); data = f.bytes; break;
+      case 3: expect_type(f, length_delimited, "CompressedImage", "format"); format = text(f.bytes); break;
+      default: break;  // frame_id and fields of later schema versions
     }
-  } catch (const wire::Malformed& e) {
-    throw Error(std::string("CompressedImage message is malformed: ") + e.what());
-  }
+  });
   const bool jpeg = format == "jpeg" || format == "jpg" || format.find("; jpeg compressed") != std::string::npos;
   if (!jpeg)
     throw Error("CompressedImage format '" + format + "' is not one divcam reads (jpeg, jpg)");
-  auto size = jpeg_size(data);
-  if (!size && !(size = headerless_size))
+  std::optional<ImageSize> size = headerless_size;
+  if (const auto header = image::encoded_size(data); header && std::string_view(header->format) == "JPEG")
+    size = ImageSize{header->width, header->height};
+  if (!size)
     throw Error("CompressedImage of " + std::to_string(data.size()) +
                 " bytes is not a JPEG with a frame header (no SOI and SOFn markers)");
   out.view = checked_frame_view(PixelFormat::MJPEG, size->width, size->height, 0, data, "CompressedImage");

@@ -231,7 +231,8 @@ bool RecordingReader::next_frame(image::Frame& out) {
   });
   if (!delivered_ && !channels.empty() && !any_frames) {
     std::string list;
-    for (const auto& [id, channel] : channels) list += (list.empty() ? "" : ", ") + describe_channel(channel, mcap_.schemas());
+    for (const auto& [id, channel] : channels)
+      list += (list.empty() ? "" : ", ") + describe_channel(channel, mcap_.schemas());
     report_frame_problem({0,
                           mcap_.name() + " has no frame channel divcam reads (foxglove.RawImage or "
                                          "foxglove.CompressedImage with protobuf encoding, or divcam.RawFrame): " +
