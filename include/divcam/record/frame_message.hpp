@@ -1,4 +1,6 @@
-// The message that carries one raw frame in a divcam recording, exactly as captured.
+// divcam's own frame message: one raw frame exactly as captured. Recordings use it for
+// the formats Foxglove's image schemas have no encoding for (YUV420; foxglove_image.hpp
+// carries the others), and older recordings for every frame.
 //
 // Schema name "divcam.RawFrame", schema and message encoding "x-divcam-rawframe"
 // (a custom encoding, hence the "x-" prefix the MCAP spec asks for). Little-endian:
