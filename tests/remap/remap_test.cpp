@@ -6,6 +6,8 @@
 #include <opencv2/imgproc.hpp>
 #include <optional>
 #include <random>
+#include <tuple>
+#include <vector>
 
 #include "divcam/core/error.hpp"
 #include "divcam/image/frame.hpp"
@@ -40,6 +42,14 @@ cv::Mat run(const UndistortMap& map, const cv::Mat& src, PixelFormat in, PixelFo
   image::Frame frame;
   remap(map, view_of(src, in), out, frame, options);
   return mat_of(frame.view());
+}
+
+// Every conversion of remap() with its source image: (source, source format, output format).
+std::vector<std::tuple<cv::Mat, PixelFormat, PixelFormat>> every_conversion(const cv::Mat& grey, const cv::Mat& bgr,
+                                                                           const cv::Mat& yuyv, const cv::Mat& nv12) {
+  return {{grey, PixelFormat::GREY, PixelFormat::GREY},  {bgr, PixelFormat::BGR24, PixelFormat::BGR24},
+          {yuyv, PixelFormat::YUYV, PixelFormat::YUYV},  {yuyv, PixelFormat::YUYV, PixelFormat::GREY},
+          {yuyv, PixelFormat::YUYV, PixelFormat::BGR24}, {nv12, PixelFormat::NV12, PixelFormat::NV12}};
 }
 
 struct Case {
@@ -323,12 +333,7 @@ TEST(Remap, OutputIsTheSameForEveryThreadCount) {
                 yuyv = test::random_image(320, 240, 2, 6), nv12 = test::random_image(320, 360, 1, 7);
   ThreadPool pools[] = {ThreadPool(2), ThreadPool(3), ThreadPool(7)};
   for (Kernels kernels : {Kernels::fastest, Kernels::portable})
-    for (auto [src, in, out] : {std::tuple{grey, PixelFormat::GREY, PixelFormat::GREY},
-                                {bgr, PixelFormat::BGR24, PixelFormat::BGR24},
-                                {yuyv, PixelFormat::YUYV, PixelFormat::YUYV},
-                                {yuyv, PixelFormat::YUYV, PixelFormat::GREY},
-                                {yuyv, PixelFormat::YUYV, PixelFormat::BGR24},
-                                {nv12, PixelFormat::NV12, PixelFormat::NV12}}) {
+    for (auto [src, in, out] : every_conversion(grey, bgr, yuyv, nv12)) {
       const cv::Mat one = run(map, src, in, out, {Interpolation::bilinear, nullptr, 0, kernels});
       ASSERT_GT(cv::norm(one, cv::NORM_INF), 0);
       for (ThreadPool& pool : pools)
@@ -449,12 +454,7 @@ TEST(Remap, AcceleratedKernelsAreBitIdenticalToThePortableOnes) {
     const Scene kind = trial % 2 ? Scene::random : Scene::rendered;
     const cv::Mat grey = scene(kind, width, height, 1, 40 + trial), yuyv = scene(kind, width, height, 2, 80 + trial),
                   nv12 = scene(kind, width, height * 3 / 2, 1, 120 + trial), bgr = scene(kind, width, height, 3, 160 + trial);
-    for (auto [src, in, out] : {std::tuple{grey, PixelFormat::GREY, PixelFormat::GREY},
-                                {bgr, PixelFormat::BGR24, PixelFormat::BGR24},
-                                {yuyv, PixelFormat::YUYV, PixelFormat::YUYV},
-                                {yuyv, PixelFormat::YUYV, PixelFormat::GREY},
-                                {yuyv, PixelFormat::YUYV, PixelFormat::BGR24},
-                                {nv12, PixelFormat::NV12, PixelFormat::NV12}}) {
+    for (auto [src, in, out] : every_conversion(grey, bgr, yuyv, nv12)) {
       if (in == PixelFormat::NV12 && height < 4) continue;  // NV12 needs 4 rows
       const cv::Mat expected = run(map, src, in, out, {Interpolation::bilinear, nullptr, 17, Kernels::portable});
       for (Kernels kernels : {Kernels::fastest, Kernels::avx2}) {
