@@ -193,21 +193,25 @@ void RailMeter::measure(const cv::Mat& grey, Measurement& out) {
     out.pairs[0].right_track = 1;
     out.measured_pair = 0;
     out.reference_track = tracked_reference_;
-    assess(grey, measure_tracks(out.rails, {0, 1, 2, 3}, normalization_, alpha_, options_.selection.gauge_m), out);
+    const TrackSelection selection = measure_tracks(out.rails, {0, 1, 2, 3}, normalization_, alpha_, options_.selection.gauge_m);
+    const int own = 2 * tracked_reference_;
+    const OwnSleepers sleepers =
+        own_sleepers(grey, out.rails[own].line, out.rails[own + 1].line, out.rails[0].line.cross(out.rails[3].line));
+    describe(grey, out.rails, selection, tracked_reference_, sleepers, out.pairs[0]);
+    assess(selection, out);
     if (out.ok) return;
   }
   std::vector<Rail> candidates = search(grey);
   const std::optional<TrackSelection> selection = pick(grey, candidates, out);
   out.tracked = false;
-  assess(grey, selection, out);
+  assess(selection, out);
   if ((out.flags & kFewerThanFourRails) &&
       ground_grey_range(grey) < kLowContrastGradients * options_.ridges.min_gradient)
     out.flags |= kLowContrast;
 }
 
 void RailMeter::keep_ground(const model::Vec3& vanishing) {
-  // A vanishing point beyond ten sensor radii says nothing about up and down.
-  const bool near = std::abs(vanishing.z()) * 10.0 > vanishing.head<2>().norm();
+  const bool near = near_image(vanishing);
   const double horizon = near ? vanishing.y() / vanishing.z() : 0.0;
   for (std::size_t k = 0; k < points_.size(); ++k) {
     const Points& all = points_[k];
@@ -266,9 +270,9 @@ std::vector<Rail> RailMeter::search(const cv::Mat& grey) {
 }
 
 // Several seeds may refine to the same rail: the stronger arc of those whose points lie
-// within `widths` head widths of each other. Four take the two bright strips of a grooved tram rail for one line (one line's
-// evidence of alpha); two keep apart the two rails of a far track, which converge to
-// within four widths over much of their length.
+// within `widths` head widths of each other. Four take the two bright strips of a grooved
+// tram rail for one line (one line's evidence of alpha); two keep apart the two rails of a
+// far track, which converge to within four widths over much of their length.
 std::vector<Rail> RailMeter::keep_distinct(std::vector<Rail> found, double widths) const {
   std::stable_sort(found.begin(), found.end(), stronger);
   std::vector<Rail> distinct;
@@ -311,7 +315,7 @@ bool RailMeter::follow(const cv::Mat& grey, std::vector<Rail>& rails) {
 }
 
 std::uint32_t RailMeter::flags_of(const cv::Mat& grey, std::span<const Rail> rails, const TrackSelection& selection,
-                                  int reference_side) {
+                                  int reference_side, const OwnSleepers& own) {
   std::uint32_t flags = 0;
   const model::RailDistance& d = selection.distance;
   if (!d.ok()) {
@@ -322,7 +326,7 @@ std::uint32_t RailMeter::flags_of(const cv::Mat& grey, std::span<const Rail> rai
   }
   if (selection.concurrency_deg > options_.selection.max_concurrency_deg) flags |= kNotConcurrent;
   if (!options_.rails.empty()) return flags;  // the user's four rails
-  if (lacks_sleepers(grey, rails, selection, reference_side)) flags |= kNoSleepers;
+  if (lacks_sleepers(grey, rails, selection, reference_side, own)) flags |= kNoSleepers;
   const std::optional<double> roll = roll_prior();
   if (!roll) return flags;
   if (options_.track_width) {
@@ -337,29 +341,36 @@ std::uint32_t RailMeter::flags_of(const cv::Mat& grey, std::span<const Rail> rai
   return flags;
 }
 
-bool RailMeter::lacks_sleepers(const cv::Mat& grey, std::span<const Rail> rails, const TrackSelection& selection,
-                               int reference_side) {
-  auto line = [&](int k) -> const model::Vec3& { return rails[static_cast<std::size_t>(selection.rails[static_cast<std::size_t>(k)])].line; };
-  const model::Vec3 vanishing = line(0).cross(line(3));
-  const double roll = roll_prior().value_or(0.0);
-  const int own = 2 * reference_side, other = 2 - own;
-  const double least = options_.sleepers.min_correlation;
-  if (!sleepers_.measure(grey, line(own), line(own + 1), vanishing, roll)) return false;
+RailMeter::OwnSleepers RailMeter::own_sleepers(const cv::Mat& grey, const model::Vec3& left, const model::Vec3& right,
+                                               const model::Vec3& vanishing) {
+  OwnSleepers own{vanishing, std::nullopt};
+  if (!options_.rails.empty()) return own;  // the user's four rails are not checked
+  if (!sleepers_.measure(grey, left, right, vanishing, roll_prior().value_or(0.0))) return own;
   const std::optional<double> period = sleepers_.period_u();
-  if (!period || sleepers_.correlation_at(*period) < least) return false;
-  if (!sleepers_.measure(grey, line(other), line(other + 1), vanishing, roll)) return false;
+  if (period && sleepers_.correlation_at(*period) >= options_.sleepers.min_correlation) own.period = period;
+  return own;
+}
+
+bool RailMeter::lacks_sleepers(const cv::Mat& grey, std::span<const Rail> rails, const TrackSelection& selection,
+                               int reference_side, const OwnSleepers& own) {
+  if (!own.period) return false;
+  auto line = [&](int k) -> const model::Vec3& { return rails[static_cast<std::size_t>(selection.rails[static_cast<std::size_t>(k)])].line; };
+  const int other = 2 - 2 * reference_side;
+  const double least = options_.sleepers.min_correlation;
+  if (!sleepers_.measure(grey, line(other), line(other + 1), own.vanishing, roll_prior().value_or(0.0))) return false;
   // The same spacing: a repeat at the camera's track's period, or the neighbour's strongest
   // within a factor of kSleeperPeriodRatio of it (a peak's lag drifts with uneven spacing and
   // with the trend removal).
-  if (sleepers_.correlation_at(*period) >= least) return false;
+  const double period = *own.period;
+  if (sleepers_.correlation_at(period) >= least) return false;
   const std::optional<double> theirs = sleepers_.period_u();
-  return !(theirs && sleepers_.correlation_at(*theirs) >= least && *theirs < kSleeperPeriodRatio * *period &&
-           *period < kSleeperPeriodRatio * *theirs);
+  return !(theirs && sleepers_.correlation_at(*theirs) >= least && *theirs < kSleeperPeriodRatio * period &&
+           period < kSleeperPeriodRatio * *theirs);
 }
 
 void RailMeter::describe(const cv::Mat& grey, std::span<const Rail> rails, const TrackSelection& selection,
-                         int reference_side, PairMeasurement& pair) {
-  pair.flags = flags_of(grey, rails, selection, reference_side);
+                         int reference_side, const OwnSleepers& own, PairMeasurement& pair) {
+  pair.flags = flags_of(grey, rails, selection, reference_side, own);
   pair.ok = pair.flags == 0;
   pair.distance_m = selection.distance.distance;
   pair.sigma_m = selection.distance.sigma;
@@ -402,7 +413,9 @@ std::optional<TrackSelection> RailMeter::pick(const cv::Mat& grey, std::vector<R
     out.pairs.assign(1, PairMeasurement{});
     out.pairs[0].right_track = 1;
     out.measured_pair = 0;
-    return take(measure_tracks(candidates, chosen, normalization_, alpha_, options_.selection.gauge_m));
+    const TrackSelection selection = measure_tracks(candidates, chosen, normalization_, alpha_, options_.selection.gauge_m);
+    describe(grey, candidates, selection, 0, OwnSleepers{}, out.pairs[0]);
+    return take(selection);
   }
 
   LayoutPrior prior{roll_prior(), options_.roll_tolerance_deg, std::nullopt, options_.track_width_tolerance};
@@ -410,11 +423,15 @@ std::optional<TrackSelection> RailMeter::pick(const cv::Mat& grey, std::vector<R
   const std::optional<TrackLayout> layout = find_tracks(candidates, normalization_, alpha_, options_.selection, prior);
   if (!layout) return std::nullopt;
   out.reference_track = layout->reference;
+  // The camera's track is measured once, about the common vanishing point, for every pair.
+  const std::array<int, 2> own = layout->tracks[static_cast<std::size_t>(layout->reference)].rails;
+  const OwnSleepers sleepers = own_sleepers(grey, candidates[static_cast<std::size_t>(own[0])].line,
+                                            candidates[static_cast<std::size_t>(own[1])].line, layout->vanishing_point);
   for (const TrackPair& pair : layout->pairs) {
     PairMeasurement& p = out.pairs.emplace_back();
     p.left_track = pair.left;
     p.right_track = pair.right;
-    describe(grey, candidates, pair.selection, layout->reference == pair.left ? 0 : 1, p);
+    describe(grey, candidates, pair.selection, layout->reference == pair.left ? 0 : 1, sleepers, p);
   }
   std::vector<bool> usable;
   for (const PairMeasurement& pair : out.pairs) usable.push_back(pair.ok);
@@ -429,7 +446,7 @@ std::optional<TrackSelection> RailMeter::pick(const cv::Mat& grey, std::vector<R
   return take(chosen->selection);
 }
 
-void RailMeter::assess(const cv::Mat& grey, const std::optional<TrackSelection>& selection, Measurement& out) {
+void RailMeter::assess(const std::optional<TrackSelection>& selection, Measurement& out) {
   out.ok = false;
   out.flags = kFewerThanFourRails;
   out.distance_m = out.sigma_m = out.q = out.concurrency_deg = 0.0;
@@ -443,11 +460,9 @@ void RailMeter::assess(const cv::Mat& grey, const std::optional<TrackSelection>&
       std::swap(out.rails[static_cast<std::size_t>(k)], out.rails[static_cast<std::size_t>(p)]);
       std::swap(at[k], at[p]);
     }
-    // The pair's numbers, and the measurement's the same (a distance only where q gives one).
-    PairMeasurement measured;
-    TrackSelection ordered = *selection;
-    ordered.rails = {0, 1, 2, 3};
-    describe(grey, out.rails, ordered, tracked_reference_, measured);
+    // The measured pair's numbers, as described when it was picked (a distance only where q
+    // gives one).
+    const PairMeasurement& measured = out.pairs[static_cast<std::size_t>(out.measured_pair)];
     out.ok = measured.ok;
     out.flags = measured.flags;
     out.q = measured.q;
@@ -456,12 +471,6 @@ void RailMeter::assess(const cv::Mat& grey, const std::optional<TrackSelection>&
     if (selection->distance.ok()) {
       out.distance_m = measured.distance_m;
       out.sigma_m = measured.sigma_m;
-    }
-    if (out.measured_pair >= 0) {
-      PairMeasurement& p = out.pairs[static_cast<std::size_t>(out.measured_pair)];
-      measured.left_track = p.left_track;
-      measured.right_track = p.right_track;
-      p = measured;
     }
   }
   if (out.ok) {

@@ -164,19 +164,28 @@ class RailMeter {
   std::vector<Rail> keep_distinct(std::vector<Rail> found, double widths) const;
 
   bool follow(const cv::Mat& grey, std::vector<Rail>& rails);
-  // Flags, distance and filter for the rails in `out` ordered by `selection`.
-  void assess(const cv::Mat& grey, const std::optional<TrackSelection>& selection, Measurement& out);
+  // The measurement's flags and distance, those of its measured pair (described when it was
+  // picked), for the rails in `out` ordered by `selection`; the filter and the tracking.
+  void assess(const std::optional<TrackSelection>& selection, Measurement& out);
   // The rails of the pair to measure, moved from `candidates` into out.rails (the other
-  // tracks' into out.other_rails, the pairs into out.pairs), in the order across.
+  // tracks' into out.other_rails, the pairs, described, into out.pairs), in the order across.
   std::optional<TrackSelection> pick(const cv::Mat& grey, std::vector<Rail>& candidates, Measurement& out);
+  // The sleepers of the camera's track, measured once a frame: the repeat every neighbour
+  // must show (no period: nothing is asked of them).
+  struct OwnSleepers {
+    model::Vec3 vanishing = model::Vec3::Zero();  // every strip's rows are taken about it
+    std::optional<double> period;                 // in u (sleepers.hpp)
+  };
+  OwnSleepers own_sleepers(const cv::Mat& grey, const model::Vec3& left, const model::Vec3& right,
+                           const model::Vec3& vanishing);
   // `reference_side`: which of the selection's two tracks is the camera's, 0 left, 1 right.
   std::uint32_t flags_of(const cv::Mat& grey, std::span<const Rail> rails, const TrackSelection& selection,
-                         int reference_side);
+                         int reference_side, const OwnSleepers& own);
   bool lacks_sleepers(const cv::Mat& grey, std::span<const Rail> rails, const TrackSelection& selection,
-                      int reference_side);
+                      int reference_side, const OwnSleepers& own);
   // A pair's flags and numbers from its four rails (its track indices left alone).
   void describe(const cv::Mat& grey, std::span<const Rail> rails, const TrackSelection& selection, int reference_side,
-                PairMeasurement& pair);
+                const OwnSleepers& own, PairMeasurement& pair);
   std::optional<double> roll_prior() const;
 
   model::Normalization normalization_;
