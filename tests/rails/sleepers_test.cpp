@@ -28,12 +28,22 @@ synth::RailsSpec two_tracks() {
   return spec;
 }
 
-synth::RailsRendering render(const synth::RailsLook& look = {}) {
+synth::Effects mild() {
   synth::Effects effects;
   effects.noise_sigma = 2.0;
   effects.blur_sigma = 1.0;
   effects.seed = 5;
+  return effects;
+}
+
+synth::RailsRendering render(const synth::RailsLook& look = {}, const synth::Effects& effects = mild()) {
   return synth::render_rails(camera(), two_tracks(), synth::RailsView::cab(), effects, {}, look);
+}
+
+synth::RailsLook without_sleepers() {
+  synth::RailsLook plain;
+  plain.sleeper = plain.ballast;
+  return plain;
 }
 
 // The scene-plane line of a rail (Eq. 3 applied to its centre line).
@@ -63,9 +73,7 @@ TEST(Sleepers, EveryTrackRepeatsAtTheSleeperSpacing) {
 }
 
 TEST(Sleepers, AStripWithoutSleepersDoesNotRepeat) {
-  synth::RailsLook plain;
-  plain.sleeper = plain.ballast;
-  const synth::RailsRendering scene = render(plain);
+  const synth::RailsRendering scene = render(without_sleepers());
   const synth::RailsTruth& truth = scene.truth;
   const Vec3 vanishing = line_of(truth.tracks[0].rails[0]).cross(line_of(truth.tracks[0].rails[1]));
   SleeperProbe probe(truth.camera.normalization(), kAlpha);
@@ -78,9 +86,7 @@ TEST(Sleepers, AStripWithoutSleepersDoesNotRepeat) {
 
 TEST(Sleepers, ANeighbourWithoutSleepersGivesNoDistance) {
   const synth::RailsRendering sleepered = render();
-  synth::RailsLook plain;
-  plain.sleeper = plain.ballast;
-  const synth::RailsRendering bare = render(plain);
+  const synth::RailsRendering bare = render(without_sleepers());
   const double truth_d = sleepered.truth.pairs[0].distance;
 
   // Both tracks with sleepers, and both without: measured (nothing is asked of a
@@ -98,6 +104,58 @@ TEST(Sleepers, ANeighbourWithoutSleepersGivesNoDistance) {
   EXPECT_FALSE(m.ok) << "d = " << m.distance_m;
   EXPECT_TRUE(m.flags & kNoSleepers) << "flags " << m.flags;
 }
+
+// What real cameras add: the repeat keeps its period on both tracks, strong enough for the
+// meter's check, and the check still tells a neighbour without sleepers.
+struct Impairment {
+  const char* name;
+  synth::Effects effects;
+};
+
+class SleepersUnder : public ::testing::TestWithParam<Impairment> {};
+
+TEST_P(SleepersUnder, TheRepeatKeepsItsPeriodAndTellsABareNeighbour) {
+  const synth::Effects& effects = GetParam().effects;
+  const synth::RailsRendering sleepered = render({}, effects);
+  const synth::RailsTruth& truth = sleepered.truth;
+  const Vec3 vanishing = line_of(truth.tracks[0].rails[0]).cross(line_of(truth.tracks[0].rails[1]));
+  SleeperProbe probe(truth.camera.normalization(), kAlpha);
+  for (const synth::TrackTruth& track : truth.tracks) {
+    ASSERT_TRUE(probe.measure(sleepered.image, line_of(track.rails[0]), line_of(track.rails[1]), vanishing, 0.0));
+    const std::optional<double> period = probe.period_u();
+    ASSERT_TRUE(period) << "track at x = " << track.x;
+    EXPECT_NEAR(*period, true_period_u(truth), 0.05 * true_period_u(truth)) << "track at x = " << track.x;
+    EXPECT_GE(probe.correlation_at(*period), probe.options().min_correlation) << "track at x = " << track.x;
+  }
+  RailMeter both(camera().normalization(), kAlpha);
+  const Measurement measured = both.measure(sleepered.image);
+  ASSERT_TRUE(measured.ok) << "flags " << measured.flags;
+  EXPECT_NEAR(measured.distance_m, truth.pairs[0].distance, 0.01);
+
+  const synth::RailsRendering bare = render(without_sleepers(), effects);
+  RailMeter one(camera().normalization(), kAlpha);
+  const Measurement m = one.measure(join(sleepered.image, bare.image, truth, 2.25));
+  EXPECT_FALSE(m.ok) << "d = " << m.distance_m;
+  EXPECT_TRUE(m.flags & kNoSleepers) << "flags " << m.flags;
+}
+
+synth::Effects with(void (*change)(synth::Effects&)) {
+  synth::Effects effects = mild();
+  change(effects);
+  return effects;
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    RealCameras, SleepersUnder,
+    ::testing::Values(Impairment{"blur_2px", with([](synth::Effects& e) { e.blur_sigma = 2.0; })},
+                      Impairment{"jpeg_q50", with([](synth::Effects& e) { e.jpeg_quality = 50; })},
+                      // Darker towards the horizon by a factor of 4: the strip's trend.
+                      Impairment{"uneven_light", with([](synth::Effects& e) {
+                                   e.light_ramp = 4.0;
+                                   e.light_ramp_angle = M_PI / 2;
+                                 })},
+                      Impairment{"noise_6", with([](synth::Effects& e) { e.noise_sigma = 6.0; })}),
+    [](const ::testing::TestParamInfo<Impairment>& info) { return std::string(info.param.name); });
 
 }  // namespace
 }  // namespace divcam::rails
