@@ -393,4 +393,11 @@ DIVCAM_REMAP_INSTANTIATE(false)
 DIVCAM_REMAP_INSTANTIATE(true)
 #undef DIVCAM_REMAP_INSTANTIATE
 
+#if !defined(__x86_64__) && !defined(__aarch64__)
+// The block kernels exist for x86-64 (kernels_x86.cpp) and aarch64 (kernels_neon.cpp);
+// elsewhere every choice runs the portable kernels.
+StoredRowKernel accelerated_bilinear(image::PixelFormat, image::PixelFormat, Kernels) { return nullptr; }
+Nv12ChromaKernel accelerated_nv12_chroma(Kernels) { return nullptr; }
+#endif
+
 }  // namespace divcam::remap::detail

@@ -62,7 +62,7 @@ struct StoredRowArgs {
 using StoredRowKernel = void (*)(const Plane& src, const StoredRowArgs& row);
 
 // A faster bilinear kernel for this CPU within `kernels`, bit-identical to the portable
-// one (kernels_x86.cpp); nullptr where there is none.
+// one (kernels_x86.cpp on x86-64, kernels_neon.cpp on aarch64); nullptr where there is none.
 StoredRowKernel accelerated_bilinear(image::PixelFormat source, image::PixelFormat output, Kernels kernels);
 
 // One NV12 UV row (top.width / 2 samples) from the stored rows of its two luma rows.

@@ -1,9 +1,12 @@
-// The block kernels of kernels_x86.cpp, written once over the vector operations of one
-// instruction set: kernels_x86.cpp includes this file in a namespace per instruction set
-// (AVX2, AVX-512), under its `#pragma GCC target`, after defining there:
+// The block kernels, written once over the vector operations of one instruction set:
+// kernels_x86.cpp includes this file in a namespace per instruction set (AVX2, AVX-512),
+// under its `#pragma GCC target`, and kernels_neon.cpp once for NEON, after defining there:
 //   V, kLanes        the vector and its number of 128-bit lanes (each holds one block)
-//   the operations   add16 .. store_lanes (see the AVX2 ones in kernels_x86.cpp)
-// Everything here works per 128-bit lane, the way the byte shuffle (pshufb) does.
+//   the operations   add16 .. store_lanes with the x86 meaning of their names (see the
+//                    AVX2 ones in kernels_x86.cpp), and lane_bytes, lane_words, lane_ints,
+//                    lane_load: one 128-bit lane from its values or from memory
+// Everything here works per 128-bit lane, the way the byte shuffle (pshufb, tbl) does; the
+// byte indices of shuffle8() are below 16 or have bit 7 set, where pshufb and tbl agree.
 
 constexpr int kBits = UndistortMap::kFractionBits;
 static_assert(kBits == 8, "the fractions below are 8-bit");
@@ -12,12 +15,12 @@ static_assert(kBits == 8, "the fractions below are 8-bit");
 template <class... Bytes>
 [[gnu::always_inline]] inline V bytes(Bytes... b) {
   static_assert(sizeof...(b) == 16);
-  return broadcast128(_mm_setr_epi8(static_cast<char>(b)...));
+  return broadcast128(lane_bytes(b...));
 }
 template <class... Words>
 [[gnu::always_inline]] inline V words(Words... w) {
   static_assert(sizeof...(w) == 8);
-  return broadcast128(_mm_setr_epi16(static_cast<short>(w)...));
+  return broadcast128(lane_words(w...));
 }
 
 // The mirroring of a stored row (StoredRow) per 32-bit lane of interleaved (x, y):
@@ -31,7 +34,7 @@ struct Mirror {
 
 inline Mirror mirror_of(const StoredRow& r, bool flip_x) {
   const int ox = flip_x ? r.mirror_x : 0, oy = r.flip_y ? r.mirror_y : 0, sx = flip_x ? -1 : 0, sy = r.flip_y ? -1 : 0;
-  return {broadcast128(_mm_setr_epi32(sx, sy, sx, sy)), broadcast128(_mm_setr_epi32(ox - sx, oy - sy, ox - sx, oy - sy))};
+  return {broadcast128(lane_ints(sx, sy, sx, sy)), broadcast128(lane_ints(ox - sx, oy - sy, ox - sx, oy - sy))};
 }
 
 // The unsigned minimum of the eight 16-bit lanes of each 128-bit lane, in all of them.
@@ -169,12 +172,12 @@ inline void prefetch_windows(const WindowRows& rows, std::ptrdiff_t ahead, int w
 // The portable lerp() in 16-bit lanes: a row is 2^7 a + ((b - a) fx + 1) / 2 (pmulhrsw of
 // (b - a) 2^7 and fx 2^7), the rows combine as top + ((bottom - top) fy + 2^7) / 2^8,
 // then round to a level; every step is exact in 16 bits. From a pair of taps a (low byte)
-// and b (high byte), b - a is one pmaddubsw with the weights (-1, 1).
+// and b (high byte), b - a is high_minus_low() (pmaddubsw with the weights (-1, 1) on x86).
 [[gnu::always_inline]] inline V lerp_row_of(V left, V difference, V fx) {
   return add16(shl16<7>(left), mulhrs(shl16<7>(difference), fx));
 }
 [[gnu::always_inline]] inline V lerp_row(V pairs, V fx) {
-  return lerp_row_of(and_(pairs, set16(0xFF)), maddubs(pairs, set16(0x01FF)), fx);
+  return lerp_row_of(and_(pairs, set16(0xFF)), high_minus_low(pairs), fx);
 }
 // The same from the taps a and b zero-extended to 16-bit lanes.
 [[gnu::always_inline]] inline V lerp_row(V left, V right, V fx) { return lerp_row_of(left, sub16(right, left), fx); }
@@ -409,7 +412,7 @@ constexpr BgrPattern kBgrPatterns[2][3] = {{bgr_pattern(0, false), bgr_pattern(1
                                            {bgr_pattern(0, true), bgr_pattern(1, true), bgr_pattern(2, true)}};
 
 [[gnu::always_inline]] inline V pattern(const std::int8_t* p) {
-  return broadcast128(_mm_loadu_si128(reinterpret_cast<const __m128i*>(p)));
+  return broadcast128(lane_load(p));
 }
 
 // Stores the 24 bytes of BGR24 of each fitting lane, its first 16 in `head` and the last 8
@@ -686,12 +689,12 @@ template <bool Reversed>
 void remap_blocks_nv12_chroma(const Plane& uv, const StoredRow& top, const StoredRow& bottom, const Mirror& top_mirror,
                               const Mirror& bottom_mirror, std::uint8_t* dst, std::uint8_t fill, int u, int j) {
   // x: (a + b + 2) / 4, y: (a + b - 2^8 + 2) / 4, rounded half up.
-  const V offset = broadcast128(_mm_setr_epi32(2, 2 - (1 << kBits), 2, 2 - (1 << kBits)));
+  const V offset = broadcast128(lane_ints(2, 2 - (1 << kBits), 2, 2 - (1 << kBits)));
   // Both luma positions must lie inside the luma plane (kernels.cpp): one just outside,
   // which a decentred map's mirror can give, would average with the other into an inside
   // chroma position.
   const int lx = (2 * uv.width - 1) << kBits, ly = (2 * uv.height - 1) << kBits;
-  const V limit = broadcast128(_mm_setr_epi32(lx, ly, lx, ly));
+  const V limit = broadcast128(lane_ints(lx, ly, lx, ly));
   V a_half[2], b_half[2], c[2], outside = set32(0);
   even_positions<Reversed>(top.entries + j, top_mirror, a_half);
   even_positions<Reversed>(bottom.entries + j, bottom_mirror, b_half);

@@ -14,7 +14,7 @@
 // all decoded before any is interpolated: a step is a long dependent chain (positions,
 // windows, taps), and a group lets the CPU overlap several of them.
 //
-// The blocks are written once (kernels_x86_blocks.inc) over a small set of vector
+// The blocks are written once (kernels_blocks.inc) over a small set of vector
 // operations, defined here per instruction set (the few that differ in more than their
 // prefix in full: loading and splitting a step's positions, 32-byte-window taps); each
 // copy is compiled under its own
@@ -68,7 +68,8 @@ namespace {
   DIVCAM_OP V mulhi16(V a, V b) { return P##_mulhi_epi16(a, b); }                        \
   DIVCAM_OP V mulhi_u16(V a, V b) { return P##_mulhi_epu16(a, b); }                      \
   DIVCAM_OP V madd(V a, V b) { return P##_madd_epi16(a, b); }                            \
-  DIVCAM_OP V maddubs(V a, V b) { return P##_maddubs_epi16(a, b); }                      \
+  /* b - a of each 16-bit lane's bytes a (low) and b (high): pmaddubsw with (-1, 1) */   \
+  DIVCAM_OP V high_minus_low(V a) { return P##_maddubs_epi16(a, P##_set1_epi16(0x01FF)); } \
   DIVCAM_OP V packs32(V a, V b) { return P##_packs_epi32(a, b); }                        \
   DIVCAM_OP V packus16(V a, V b) { return P##_packus_epi16(a, b); }                      \
   DIVCAM_OP V shuffle8(V a, V index) { return P##_shuffle_epi8(a, index); }              \
@@ -88,6 +89,21 @@ namespace {
   DIVCAM_OP V shufflelo16(V a) { return P##_shufflelo_epi16(a, Imm); }                   \
   template <int Imm>                                                                     \
   DIVCAM_OP V shufflehi16(V a) { return P##_shufflehi_epi16(a, Imm); }
+
+// One 128-bit lane from its 16 bytes, 8 words or 4 ints, or from memory (the constants of
+// kernels_blocks.inc, which broadcast128() spreads to every lane).
+template <class... Bytes>
+[[gnu::always_inline]] inline __m128i lane_bytes(Bytes... b) {
+  return _mm_setr_epi8(static_cast<char>(b)...);
+}
+template <class... Words>
+[[gnu::always_inline]] inline __m128i lane_words(Words... w) {
+  return _mm_setr_epi16(static_cast<short>(w)...);
+}
+[[gnu::always_inline]] inline __m128i lane_ints(int a, int b, int c, int d) { return _mm_setr_epi32(a, b, c, d); }
+[[gnu::always_inline]] inline __m128i lane_load(const std::int8_t* p) {
+  return _mm_loadu_si128(reinterpret_cast<const __m128i*>(p));
+}
 
 DIVCAM_TARGET_BEGIN("avx2")
 namespace avx2 {
@@ -187,7 +203,7 @@ struct Window32 {
 DIVCAM_OP Window32 load_window32(const std::uint8_t* const* rows, std::size_t offset) {
   return {load_lanes(rows, offset), load_lanes(rows, offset + 16)};
 }
-// Byte indices into the lanes' windows (pair indices, kernels_x86_blocks.inc), as taps32()
+// Byte indices into the lanes' windows (pair indices, kernels_blocks.inc), as taps32()
 // takes them: pshufb yields 0 for an index with bit 7 set, so indices >= 16 pick nothing
 // from `low` (saturating add) and indices < 16 nothing from `high` (they wrap to >= 0xF0).
 struct TapIndex {
@@ -199,7 +215,7 @@ DIVCAM_OP TapIndex tap_index(V index) { return {adds_u8(index, set8(0x70)), add8
 DIVCAM_OP V taps32(const TapIndex& index, const Window32& w) {
   return or_(shuffle8(w.low, index.low), shuffle8(w.high, index.high));
 }
-#include "kernels_x86_blocks.inc"
+#include "kernels_blocks.inc"
 
 }  // namespace avx2
 DIVCAM_TARGET_END
@@ -353,7 +369,7 @@ DIVCAM_OP TapIndex tap_index(V index) {
 DIVCAM_OP V taps32(const TapIndex& index, const Window32& w) {
   return _mm512_permutex2var_epi8(w.lanes01, index.index, w.lanes23);
 }
-#include "kernels_x86_blocks.inc"
+#include "kernels_blocks.inc"
 
 }  // namespace avx512
 #if !defined(__clang__)
@@ -383,10 +399,11 @@ Cpu detect() {
 
 namespace {
 
-// The instruction set `kernels` allows on this CPU: 512, 256, or 0 for the portable kernels.
+// The instruction set `kernels` allows on this CPU: 512, 256, or 0 for the portable kernels
+// (also for Kernels::neon, which names the kernels of another architecture).
 int vector_bits(Kernels kernels) {
   static const Cpu cpu = detect();
-  if (kernels == Kernels::portable) return 0;
+  if (kernels == Kernels::portable || kernels == Kernels::neon) return 0;
   if (cpu.avx512 && kernels == Kernels::fastest) return 512;
   return cpu.avx2 ? 256 : 0;
 }
@@ -409,13 +426,6 @@ Nv12ChromaKernel accelerated_nv12_chroma(Kernels kernels) {
   }
 }
 
-}  // namespace divcam::remap::detail
-
-#else
-
-namespace divcam::remap::detail {
-StoredRowKernel accelerated_bilinear(image::PixelFormat, image::PixelFormat, Kernels) { return nullptr; }
-Nv12ChromaKernel accelerated_nv12_chroma(Kernels) { return nullptr; }
 }  // namespace divcam::remap::detail
 
 #endif

@@ -430,7 +430,7 @@ TEST(Remap, AgreesWithCvRemapFloatMapsUpToOpenCvsQuantisation) {
 }
 
 // The kernels chosen for this CPU (kernels_x86.cpp: AVX-512 or AVX2 where the CPU has
-// them) must give the portable kernels' output bit for bit: random and rendered frames,
+// them; kernels_neon.cpp on aarch64) must give the portable kernels' output bit for bit: random and rendered frames,
 // sizes with ragged row ends, centred and decentred maps, every policy, and strong
 // barrel and pincushion lenses (rows that curve across many source rows, invalid
 // borders).
@@ -477,23 +477,43 @@ constexpr Conversion kConversions[] = {{PixelFormat::GREY, PixelFormat::GREY, 1}
                                        {PixelFormat::YUYV, PixelFormat::YUYV, 2},   {PixelFormat::YUYV, PixelFormat::GREY, 2},
                                        {PixelFormat::YUYV, PixelFormat::BGR24, 2}, {PixelFormat::NV12, PixelFormat::NV12, 1}};
 
+// `kernels` has an accelerated kernel for every conversion (NV12's luma runs the GREY
+// kernel, its chroma a kernel of its own), and Kernels::portable none.
+void expect_accelerated_for_every_format(Kernels kernels, const char* what) {
+  for (const Conversion& c : kConversions) {
+    const bool nv12 = c.in == PixelFormat::NV12;
+    EXPECT_NE(detail::accelerated_bilinear(nv12 ? PixelFormat::GREY : c.in, nv12 ? PixelFormat::GREY : c.out, kernels),
+              nullptr)
+        << what << ": " << image::name(c.in) << "->" << image::name(c.out);
+  }
+  EXPECT_NE(detail::accelerated_nv12_chroma(kernels), nullptr) << what;
+  EXPECT_EQ(detail::accelerated_bilinear(PixelFormat::GREY, PixelFormat::GREY, Kernels::portable), nullptr);
+}
+
 // Kernels::avx2 must run the AVX2 block kernels wherever the CPU has AVX2, also on an
 // AVX-512 CPU whose `fastest` kernels are others: otherwise the bit-identity tests above
 // would compare the portable kernels with themselves and pass with a wrong AVX2 kernel.
 TEST(Remap, ForcedAvx2RunsTheAvx2KernelsForEveryFormat) {
 #if defined(__x86_64__)
   if (!__builtin_cpu_supports("avx2")) GTEST_SKIP() << "this CPU has no AVX2";
-  for (const Conversion& c : kConversions) {
-    const bool nv12 = c.in == PixelFormat::NV12;
-    // NV12's luma runs the GREY kernel, its chroma a kernel of its own.
-    EXPECT_NE(detail::accelerated_bilinear(nv12 ? PixelFormat::GREY : c.in, nv12 ? PixelFormat::GREY : c.out, Kernels::avx2),
-              nullptr)
-        << image::name(c.in) << "->" << image::name(c.out);
-  }
-  EXPECT_NE(detail::accelerated_nv12_chroma(Kernels::avx2), nullptr);
-  EXPECT_EQ(detail::accelerated_bilinear(PixelFormat::GREY, PixelFormat::GREY, Kernels::portable), nullptr);
+  expect_accelerated_for_every_format(Kernels::avx2, "avx2");
+  EXPECT_EQ(detail::accelerated_bilinear(PixelFormat::GREY, PixelFormat::GREY, Kernels::neon), nullptr);
 #else
   GTEST_SKIP() << "no x86-64 kernels on this architecture";
+#endif
+}
+
+// On aarch64 (NEON is part of every aarch64 CPU) the fastest kernels are the NEON block
+// kernels (kernels_neon.cpp, the only accelerated ones built there), and so are the forced
+// NEON ones: the bit-identity tests then compare them with the portable kernels.
+// scripts/test-aarch64 fails when this test did not run and pass.
+TEST(Remap, Aarch64RunsTheNeonKernelsForEveryFormat) {
+#if defined(__aarch64__)
+  expect_accelerated_for_every_format(Kernels::fastest, "fastest");
+  expect_accelerated_for_every_format(Kernels::neon, "neon");
+  EXPECT_EQ(detail::accelerated_bilinear(PixelFormat::GREY, PixelFormat::GREY, Kernels::avx2), nullptr);
+#else
+  GTEST_SKIP() << "no NEON kernels on this architecture";
 #endif
 }
 

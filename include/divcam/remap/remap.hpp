@@ -26,9 +26,11 @@ namespace divcam::remap {
 enum class Interpolation { bilinear, nearest };
 
 // Which bilinear kernels run: the fastest this CPU has (x86-64: AVX-512 with VBMI, else
-// AVX2, else the portable ones), at most AVX2, or the portable (universal-intrinsics)
-// ones. All give the same output bit for bit; the choice exists for tests and benchmarks.
-enum class Kernels { fastest, avx2, portable };
+// AVX2, else the portable ones; aarch64: NEON), at most AVX2, the NEON ones, or the
+// portable (universal-intrinsics) ones. A choice this CPU lacks (avx2 on aarch64, neon
+// on x86-64) runs the portable kernels. All give the same output bit for bit; the choice
+// exists for tests and benchmarks.
+enum class Kernels { fastest, avx2, neon, portable };
 
 struct RemapOptions {
   Interpolation interpolation = Interpolation::bilinear;
