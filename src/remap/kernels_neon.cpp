@@ -84,7 +84,9 @@ DIVCAM_OP V madd(V a, V b) {
   return v8(vpaddq_s32(vmull_s16(vget_low_s16(s16(a)), vget_low_s16(s16(b))), vmull_high_s16(s16(a), s16(b))));
 }
 // b - a of each 16-bit lane's bytes a (low) and b (high).
-DIVCAM_OP V high_minus_low(V a) { return v8(vsubq_s16(vreinterpretq_s16_u16(vshrq_n_u16(u16(a), 8)), vreinterpretq_s16_u16(vandq_u16(u16(a), vdupq_n_u16(0xFF))))); }
+DIVCAM_OP V high_minus_low(V a) {
+  return v8(vsubq_u16(vshrq_n_u16(u16(a), 8), vandq_u16(u16(a), vdupq_n_u16(0xFF))));
+}
 DIVCAM_OP V packs32(V a, V b) { return v8(vqmovn_high_s32(vqmovn_s32(s32(a)), s32(b))); }
 DIVCAM_OP V packus16(V a, V b) { return vqmovun_high_s16(vqmovun_s16(s16(a)), s16(b)); }
 // pshufb for indices below 16 or with bit 7 set (0), the only ones the blocks use.
