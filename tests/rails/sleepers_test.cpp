@@ -57,8 +57,8 @@ double true_period_u(const synth::RailsTruth& truth) {
   return truth.spec.sleeper_spacing * std::cos(p) * std::cos(p) / (truth.camera.c * truth.view.height);
 }
 
-TEST(Sleepers, EveryTrackRepeatsAtTheSleeperSpacing) {
-  const synth::RailsRendering scene = render();
+// Every track's strip repeats at the sleeper spacing (within 5 %), at least this strongly.
+void expect_repeat_at_spacing(const synth::RailsRendering& scene, double least_correlation) {
   const synth::RailsTruth& truth = scene.truth;
   ASSERT_TRUE(truth.vanishing_point_px);
   const Vec3 vanishing = line_of(truth.tracks[0].rails[0]).cross(line_of(truth.tracks[0].rails[1]));
@@ -68,9 +68,11 @@ TEST(Sleepers, EveryTrackRepeatsAtTheSleeperSpacing) {
     const std::optional<double> period = probe.period_u();
     ASSERT_TRUE(period) << "track at x = " << track.x;
     EXPECT_NEAR(*period, true_period_u(truth), 0.05 * true_period_u(truth)) << "track at x = " << track.x;
-    EXPECT_GE(probe.correlation_at(*period), 0.5) << "track at x = " << track.x;
+    EXPECT_GE(probe.correlation_at(*period), least_correlation) << "track at x = " << track.x;
   }
 }
+
+TEST(Sleepers, EveryTrackRepeatsAtTheSleeperSpacing) { expect_repeat_at_spacing(render(), 0.5); }
 
 TEST(Sleepers, AStripWithoutSleepersDoesNotRepeat) {
   const synth::RailsRendering scene = render(without_sleepers());
@@ -118,15 +120,7 @@ TEST_P(SleepersUnder, TheRepeatKeepsItsPeriodAndTellsABareNeighbour) {
   const synth::Effects& effects = GetParam().effects;
   const synth::RailsRendering sleepered = render({}, effects);
   const synth::RailsTruth& truth = sleepered.truth;
-  const Vec3 vanishing = line_of(truth.tracks[0].rails[0]).cross(line_of(truth.tracks[0].rails[1]));
-  SleeperProbe probe(truth.camera.normalization(), kAlpha);
-  for (const synth::TrackTruth& track : truth.tracks) {
-    ASSERT_TRUE(probe.measure(sleepered.image, line_of(track.rails[0]), line_of(track.rails[1]), vanishing, 0.0));
-    const std::optional<double> period = probe.period_u();
-    ASSERT_TRUE(period) << "track at x = " << track.x;
-    EXPECT_NEAR(*period, true_period_u(truth), 0.05 * true_period_u(truth)) << "track at x = " << track.x;
-    EXPECT_GE(probe.correlation_at(*period), probe.options().min_correlation) << "track at x = " << track.x;
-  }
+  expect_repeat_at_spacing(sleepered, SleeperOptions{}.min_correlation);
   RailMeter both(camera().normalization(), kAlpha);
   const Measurement measured = both.measure(sleepered.image);
   ASSERT_TRUE(measured.ok) << "flags " << measured.flags;
