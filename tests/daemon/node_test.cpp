@@ -176,7 +176,8 @@ TEST_F(NodeTest, UndistortDisabledPublishesTheFramesAsTheyCame) {
 
 // An iterated2 file: the node undistorts with Eq. 35 and its two alphas, building the map
 // the way `divcam undistort --calib` does (calib::lens_of), not with the file's
-// one-parameter alpha.
+// one-parameter alpha. The node runs three remap threads (its remap::ThreadPool), the
+// references one.
 TEST_F(NodeTest, AnIteratedCalibrationFileUndistortsAsDivcamUndistortDoes) {
   const std::string path = image("iterated.png", 64, 48);
   calib::Calibration file;
@@ -192,6 +193,7 @@ TEST_F(NodeTest, AnIteratedCalibrationFileUndistortsAsDivcamUndistortDoes) {
   Config c = replay(path);
   c.calibration.alpha.reset();
   c.calibration.file = calibration;
+  c.undistort.threads = 3;
   const shm::ReceivedFrame frame = the_published_frame(c);
   ASSERT_FALSE(frame.pixels.empty());
   const image::FrameView published = frame.view();
