@@ -14,7 +14,7 @@
 #include "divcam/capture/v4l2_source.hpp"
 #include "divcam/core/error.hpp"
 #include "divcam/record/mcap_records.hpp"
-#include "divcam/synth/synth_source.hpp"
+#include "divcam/capture/synth_source.hpp"
 
 namespace divcam::capture {
 namespace {
@@ -46,7 +46,7 @@ std::unique_ptr<FrameSource> open_file(const std::string& path, const SourceOpti
 }
 
 std::unique_ptr<FrameSource> open_synth(const std::string& spec, const SourceOptions& options) {
-  return synth::open_synth_source(spec, options);
+  return open_synth_source(spec, options);
 }
 
 struct Scheme {

@@ -4,20 +4,20 @@
 #include <time.h>
 
 #include "divcam/core/error.hpp"
-#include "divcam/synth/synth_source.hpp"
+#include "divcam/capture/synth_source.hpp"
 
-namespace divcam::synth {
+namespace divcam::capture {
 namespace {
 
 using namespace std::chrono_literals;
 
-std::vector<image::Frame> read_frames(capture::FrameSource& source, int count) {
+std::vector<image::Frame> read_frames(FrameSource& source, int count) {
   std::vector<image::Frame> frames(static_cast<std::size_t>(count));
   for (auto& frame : frames) {
-    capture::ReadStatus status;
-    while ((status = source.read(frame, 5000ms)) == capture::ReadStatus::timeout) {
+    ReadStatus status;
+    while ((status = source.read(frame, 5000ms)) == ReadStatus::timeout) {
     }
-    EXPECT_EQ(status, capture::ReadStatus::frame);
+    EXPECT_EQ(status, ReadStatus::frame);
   }
   return frames;
 }
@@ -30,7 +30,7 @@ bool same_pixels(const image::Frame& a, const image::Frame& b) {
 TEST(SynthSource, DeliversPacedNumberedFramesThatLoop) {
   const double fps = 50.0;
   auto source = open_synth_source("rails?size=160x90&fps=50&loop=4&supersampling=1&format=GREY&distance=5");
-  const capture::SourceInfo info = source->info();
+  const SourceInfo info = source->info();
   EXPECT_EQ(info.backend, "synth");
   EXPECT_EQ(info.width, 160);
   EXPECT_EQ(info.format, image::PixelFormat::GREY);
@@ -76,12 +76,12 @@ TEST(SynthSource, DemoShowsTheBoardFirstThenLoopsTheRails) {
 }
 
 TEST(SynthSource, StopsAfterMaxFrames) {
-  capture::SourceOptions options;
+  SourceOptions options;
   options.max_frames = 2;
   auto source = open_synth_source("board?size=96x64&fps=500&loop=3&supersampling=1", options);
   image::Frame frame;
   read_frames(*source, 2);
-  EXPECT_EQ(source->read(frame, 100ms), capture::ReadStatus::end_of_stream);
+  EXPECT_EQ(source->read(frame, 100ms), ReadStatus::end_of_stream);
 }
 
 TEST(SynthSource, TimesOutRatherThanBlocking) {
@@ -89,7 +89,7 @@ TEST(SynthSource, TimesOutRatherThanBlocking) {
   auto source = open_synth_source("board?size=96x64&fps=0.5&loop=2&supersampling=1");
   read_frames(*source, 1);
   image::Frame frame;
-  EXPECT_EQ(source->read(frame, 20ms), capture::ReadStatus::timeout);
+  EXPECT_EQ(source->read(frame, 20ms), ReadStatus::timeout);
   EXPECT_EQ(source->stats().timeouts, 1u);
 }
 
@@ -122,4 +122,4 @@ TEST(SynthSource, RefusesUnknownScenesAndSettings) {
 }
 
 }  // namespace
-}  // namespace divcam::synth
+}  // namespace divcam::capture

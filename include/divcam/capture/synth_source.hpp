@@ -1,4 +1,4 @@
-// The live synthetic camera: a capture::FrameSource that delivers rendered frames at a set
+// The live synthetic camera: a FrameSource that delivers rendered frames at a set
 // rate (the embedded default when no camera exists).
 //
 // spec: "board", "rails" or "demo" (board frames first, for calibration, then rails),
@@ -19,10 +19,9 @@
 
 #include "divcam/capture/frame_source.hpp"
 
-namespace divcam::synth {
+namespace divcam::capture {
 
 // Throws divcam::Error for an unknown scene or setting.
-std::unique_ptr<capture::FrameSource> open_synth_source(const std::string& spec,
-                                                        const capture::SourceOptions& options = {});
+std::unique_ptr<FrameSource> open_synth_source(const std::string& spec, const SourceOptions& options = {});
 
-}  // namespace divcam::synth
+}  // namespace divcam::capture

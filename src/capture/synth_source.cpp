@@ -1,4 +1,4 @@
-#include "divcam/synth/synth_source.hpp"
+#include "divcam/capture/synth_source.hpp"
 
 #include <time.h>
 
@@ -14,7 +14,7 @@
 #include "divcam/image/pixel_format.hpp"
 #include "divcam/synth/sequence.hpp"
 
-namespace divcam::synth {
+namespace divcam::capture {
 namespace {
 
 std::int64_t monotonic_ns() {
@@ -40,14 +40,14 @@ int positive(std::string_view key, std::string_view text, int max) {
 
 // One run of frames: `count` frames of `settings`, looping if `loops`.
 struct Segment {
-  SynthSettings settings;
+  synth::SynthSettings settings;
   int count = 0;
 };
 
-class SynthSource final : public capture::FrameSource {
+class SynthSource final : public FrameSource {
  public:
   SynthSource(std::string uri, std::vector<Segment> segments, image::PixelFormat format,
-              const capture::SourceOptions& options)
+              const SourceOptions& options)
       : uri_(std::move(uri)), segments_(std::move(segments)), format_(format), options_(options) {
     for (const Segment& s : segments_) total_ += s.count;
     frames_.resize(static_cast<std::size_t>(total_));
@@ -60,9 +60,9 @@ class SynthSource final : public capture::FrameSource {
     renderer_.join();
   }
 
-  capture::SourceInfo info() const override {
-    const SynthSettings& first = segments_.front().settings;
-    capture::SourceInfo info;
+  SourceInfo info() const override {
+    const synth::SynthSettings& first = segments_.front().settings;
+    SourceInfo info;
     info.uri = uri_;
     info.backend = "synth";
     info.format = format_;
@@ -70,22 +70,22 @@ class SynthSource final : public capture::FrameSource {
     info.height = first.camera.height;
     info.fps = first.fps;
     // The truth every frame shares (per-frame poses move with the motion).
-    const SynthSettings& last = segments_.back().settings;
-    info.metadata["truth.lens"] = lens_name(first.camera.lens);
-    if (const auto* division = std::get_if<DivisionLens>(&first.camera.lens))
+    const synth::SynthSettings& last = segments_.back().settings;
+    info.metadata["truth.lens"] = synth::lens_name(first.camera.lens);
+    if (const auto* division = std::get_if<synth::DivisionLens>(&first.camera.lens))
       info.metadata["truth.alpha"] = exact(division->alpha);
     info.metadata["truth.c"] = exact(first.camera.c);
-    info.metadata["truth.scene"] = segments_.size() > 1 ? "demo" : (last.scene == SceneKind::board ? "board" : "rails");
-    if (last.scene == SceneKind::rails) {
+    info.metadata["truth.scene"] = segments_.size() > 1 ? "demo" : (last.scene == synth::SceneKind::board ? "board" : "rails");
+    if (last.scene == synth::SceneKind::rails) {
       info.metadata["truth.track_distance_m"] = exact(last.rails.track_distance);
       info.metadata["truth.gauge_m"] = exact(last.rails.gauge);
     }
-    if (first.scene == SceneKind::board) info.metadata["truth.board"] = board::format_board_spec(first.board);
+    if (first.scene == synth::SceneKind::board) info.metadata["truth.board"] = board::format_board_spec(first.board);
     return info;
   }
 
-  capture::ReadStatus read(image::Frame& out, std::chrono::milliseconds timeout) override {
-    if (options_.max_frames && delivered_ >= options_.max_frames) return capture::ReadStatus::end_of_stream;
+  ReadStatus read(image::Frame& out, std::chrono::milliseconds timeout) override {
+    if (options_.max_frames && delivered_ >= options_.max_frames) return ReadStatus::end_of_stream;
     const auto deadline = std::chrono::steady_clock::now() + timeout;
     const std::size_t slot = slot_of(delivered_);
     bool rendered_in_time = true;
@@ -94,7 +94,7 @@ class SynthSource final : public capture::FrameSource {
       rendered_in_time = ready_ > slot;
       if (!ready_changed_.wait_until(lock, deadline, [&] { return ready_ > slot || failure_; })) {
         ++stats_.timeouts;
-        return capture::ReadStatus::timeout;
+        return ReadStatus::timeout;
       }
       if (failure_) throw Error("synth source '" + uri_ + "': " + *failure_);
     }
@@ -115,7 +115,7 @@ class SynthSource final : public capture::FrameSource {
       if (std::chrono::steady_clock::now() + wait > deadline) {
         std::this_thread::sleep_until(deadline);
         ++stats_.timeouts;
-        return capture::ReadStatus::timeout;
+        return ReadStatus::timeout;
       }
       std::this_thread::sleep_for(wait);
     }
@@ -124,10 +124,10 @@ class SynthSource final : public capture::FrameSource {
     out.info.timestamp_ns = std::max(due, now);
     out.info.sequence = delivered_++;
     ++stats_.frames;
-    return capture::ReadStatus::frame;
+    return ReadStatus::frame;
   }
 
-  capture::SourceStats stats() const override { return stats_; }
+  SourceStats stats() const override { return stats_; }
 
  private:
   // Frame n's slot: segments play in order and the last one loops.
@@ -143,7 +143,7 @@ class SynthSource final : public capture::FrameSource {
     try {
       for (const Segment& segment : segments_)
         for (int i = 0; i < segment.count && !stop_; ++i, ++slot) {
-          const SynthFrame frame = render_frame(segment.settings, i);
+          const synth::SynthFrame frame = synth::render_frame(segment.settings, i);
           const int quality = segment.settings.effects.jpeg_quality > 0 ? segment.settings.effects.jpeg_quality : 90;
           image::from_mat(frame.image, format_, frames_[slot], quality);
           std::lock_guard lock(mutex_);
@@ -160,7 +160,7 @@ class SynthSource final : public capture::FrameSource {
   std::string uri_;
   std::vector<Segment> segments_;
   image::PixelFormat format_;
-  capture::SourceOptions options_;
+  SourceOptions options_;
   int total_ = 0;
   std::vector<image::Frame> frames_;  // slot i is written once, before ready_ passes it
   std::mutex mutex_;
@@ -171,21 +171,21 @@ class SynthSource final : public capture::FrameSource {
   std::thread renderer_;
   std::uint64_t delivered_ = 0;
   std::int64_t start_ns_ = 0;
-  capture::SourceStats stats_;
+  SourceStats stats_;
 };
 
 }  // namespace
 
-std::unique_ptr<capture::FrameSource> open_synth_source(const std::string& spec,
-                                                        const capture::SourceOptions& options) {
+std::unique_ptr<FrameSource> open_synth_source(const std::string& spec,
+                                                        const SourceOptions& options) {
   const auto question = spec.find('?');
   const std::string scene = spec.substr(0, question);
   if (scene != "board" && scene != "rails" && scene != "demo")
     throw Error("synth source '" + spec + "': unknown scene '" + scene + "' (allowed: board, rails, demo)");
-  SynthSettings board, rails;
-  board.scene = SceneKind::board;
-  rails.scene = SceneKind::rails;
-  for (SynthSettings* s : {&board, &rails}) {
+  synth::SynthSettings board, rails;
+  board.scene = synth::SceneKind::board;
+  rails.scene = synth::SceneKind::rails;
+  for (synth::SynthSettings* s : {&board, &rails}) {
     s->camera.width = 640;
     s->camera.height = 360;
     s->fps = 15.0;
@@ -214,8 +214,8 @@ std::unique_ptr<capture::FrameSource> open_synth_source(const std::string& spec,
       } else if (key == "board_frames") {
         board_frames = positive(key, value, 10000);
       } else {
-        apply_setting(board, key, value);
-        apply_setting(rails, key, value);
+        synth::apply_setting(board, key, value);
+        synth::apply_setting(rails, key, value);
       }
     }
   }
@@ -224,11 +224,11 @@ std::unique_ptr<capture::FrameSource> open_synth_source(const std::string& spec,
     board.motion_period = board_frames / board.fps;
     segments.push_back({board, board_frames});
   }
-  SynthSettings& looping = scene == "board" ? board : rails;
+  synth::SynthSettings& looping = scene == "board" ? board : rails;
   looping.motion_period = loop / looping.fps;
   segments.push_back({looping, loop});
   for (const Segment& s : segments) s.settings.validate();
   return std::make_unique<SynthSource>("synth:" + spec, std::move(segments), format, options);
 }
 
-}  // namespace divcam::synth
+}  // namespace divcam::capture
