@@ -81,8 +81,9 @@ foreach(sub IN LISTS DIVCAM_PRESENT)
     add_subdirectory(tests/${sub})
   endif()
 endforeach()
-# Tests of the front ends as processes: the tool's CLI, the unit file, divcamd end to end.
-foreach(dir cli systemd e2e)
+# Tests of the front ends as processes (the tool's CLI, the unit file, divcamd end to end)
+# and of the include layering.
+foreach(dir cli systemd e2e layering)
   if(EXISTS ${CMAKE_SOURCE_DIR}/tests/${dir}/CMakeLists.txt)
     add_subdirectory(tests/${dir})
   endif()
