@@ -45,10 +45,6 @@ std::unique_ptr<FrameSource> open_file(const std::string& path, const SourceOpti
   return open_video_replay(path, options);
 }
 
-std::unique_ptr<FrameSource> open_synth(const std::string& spec, const SourceOptions& options) {
-  return open_synth_source(spec, options);
-}
-
 struct Scheme {
   std::string_view prefix;
   Opener open;
@@ -58,7 +54,7 @@ constexpr std::array kSchemes{
     Scheme{"file:", open_file},
     Scheme{"v4l2:", open_v4l2_source},
     Scheme{"libcamera:", open_libcamera_source},
-    Scheme{"synth:", open_synth},
+    Scheme{"synth:", open_synth_source},
 };
 
 std::string known_schemes() {
