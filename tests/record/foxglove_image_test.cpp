@@ -77,7 +77,8 @@ TEST(FoxgloveImage, CompressedImageCarriesTheJpegAndItsSizeComesFromTheFrameHead
   EXPECT_EQ(prefix, cat({kTimestamp, {0x22, 0x00}, {0x1A, 0x04}, text("jpeg"),
                          {0x12, static_cast<std::uint8_t>((jpeg.size() & 0x7F) | 0x80),
                           static_cast<std::uint8_t>(jpeg.size() >> 7)}}));
-  const auto image = decode_compressed_image(cat({prefix, jpeg}));
+  const Bytes message = cat({prefix, jpeg});  // the decoded view points into it
+  const auto image = decode_compressed_image(message);
   EXPECT_EQ(image.view.format, image::PixelFormat::MJPEG);
   EXPECT_EQ(image.view.width, 20);
   EXPECT_EQ(image.view.height, 12);

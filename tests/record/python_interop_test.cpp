@@ -191,7 +191,8 @@ TEST_F(PythonInterop, ARecordingOfTheToolDecodesAsRawImagesOnTheRealtimeTimeline
   ASSERT_EQ(run_divcam("record synth:rails --frames 3 -o '" + (dir / "s.mcap").string() + "'", output, dir), 0);
   const std::int64_t realtime_after = now_ns(CLOCK_REALTIME), monotonic_after = now_ns(CLOCK_MONOTONIC);
   ASSERT_EQ(run_script("read '" + (dir / "s.mcap").string() + "' --frames 3", output, dir), 0) << output;
-  for (const auto& frame : nlohmann::json::parse(output)["frames"]) {
+  const nlohmann::json decoded = nlohmann::json::parse(output);  // outlives the loop over its frames
+  for (const auto& frame : decoded["frames"]) {
     EXPECT_EQ(frame["schema"], "foxglove.RawImage");
     const auto log_time = frame["log_time"].get<std::int64_t>();
     const auto capture = frame["timestamp_ns"].get<std::int64_t>();
