@@ -1,4 +1,4 @@
-// `divcam synth`: the "Must show" commands write images with truth JSON, and bad
+// `divcam synth`: the README's example commands write images with truth JSON, and bad
 // options fail with a specific message and exit code 1. Runs the built tool; skipped when
 // the tool has not been built in this build tree.
 #include <gtest/gtest.h>

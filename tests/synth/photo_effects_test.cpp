@@ -1,4 +1,4 @@
-// What real photographs have and the first renders lacked (issue 14): motion blur, uneven
+// What real photographs have beyond a sharp, evenly lit render: motion blur, uneven
 // light, a hand in front of the board, 16-bit samples. Each is measured in the image
 // against its own definition: edge profiles against the average along the path, column
 // levels against the gain plane, covered pixels against the occlusion flags and the

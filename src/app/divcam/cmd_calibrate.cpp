@@ -1,5 +1,5 @@
 // `divcam calibrate`: alpha (Eq. 3) from the straight edges of an AprilTag board in one
-// or more frames (issue 5; calib/board_calibrator.hpp).
+// or more frames (calib/board_calibrator.hpp).
 #include <cstdio>
 #include <iostream>
 #include <memory>
