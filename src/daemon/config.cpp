@@ -126,6 +126,11 @@ void read_http(TomlTable& t, HttpConfig& c) {
     c.bind = *v;
   }
   if (auto v = t.integer_in("port", 0, 65535)) c.port = static_cast<int>(*v);
+  if (auto v = t.number_in("stream_fps", 0.1, 60.0)) c.stream_fps = *v;
+  if (auto v = t.integer_in("stream_width", 0, 16384)) {
+    if (*v > 0 && *v < 16) t.fail("stream_width", "allowed: 0 (the frames' own width) or 16 to 16384 pixels");
+    c.stream_width = static_cast<int>(*v);
+  }
 }
 
 void read_logging(TomlTable& t, LoggingConfig& c) {
@@ -208,6 +213,8 @@ std::vector<std::pair<std::string, std::string>> key_values(const Config& c) {
   add("http.bind", c.http.bind);
   add("http.expose", c.http.expose);
   add("http.port", c.http.port);
+  add("http.stream_fps", c.http.stream_fps);
+  add("http.stream_width", c.http.stream_width);
   add("logging.level", c.logging.level);
   return out;
 }

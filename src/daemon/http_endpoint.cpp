@@ -9,6 +9,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <cctype>
 #include <cerrno>
@@ -20,6 +21,7 @@
 #include <utility>
 
 #include "divcam/core/error.hpp"
+#include "live_page.hpp"
 
 namespace divcam::daemon {
 namespace {
@@ -95,6 +97,22 @@ std::size_t head_end(const std::string& in) {
   return crlf < lf ? crlf + 4 : lf + 2;
 }
 
+// The boundary between the parts of /stream: a string no JPEG part is read for.
+constexpr std::string_view kStreamBoundary = "divcam-frame";
+
+std::string stream_head() {
+  return "HTTP/1.1 200 OK\r\nContent-Type: multipart/x-mixed-replace; boundary=" + std::string(kStreamBoundary) +
+         "\r\nCache-Control: no-store\r\nConnection: close\r\n\r\n";
+}
+
+std::string stream_part(const std::vector<std::uint8_t>& jpeg) {
+  std::string part = "--" + std::string(kStreamBoundary) +
+                     "\r\nContent-Type: image/jpeg\r\nContent-Length: " + std::to_string(jpeg.size()) + "\r\n\r\n";
+  part.append(reinterpret_cast<const char*>(jpeg.data()), jpeg.size());
+  part += "\r\n";
+  return part;
+}
+
 }  // namespace
 
 HttpRequest parse_http_request(std::string_view head) {
@@ -138,7 +156,7 @@ HttpRequest parse_http_request(std::string_view head) {
 }
 
 struct HttpEndpoint::Server {
-  enum class Phase { reading, snapshot, writing, draining };
+  enum class Phase { reading, snapshot, writing, draining, streaming };
   struct Connection {
     Fd fd;
     Phase phase = Phase::reading;
@@ -149,47 +167,78 @@ struct HttpEndpoint::Server {
     bool head = false;
   };
 
+  // A JPEG the fetch thread waits for (the handler blocks until the next frame).
+  struct Fetch {
+    std::function<std::vector<std::uint8_t>()> handler;
+    bool wanted = false, in_flight = false, fetched = false;
+    std::optional<std::vector<std::uint8_t>> jpeg;  // empty optional: the handler threw
+  };
+  enum FetchKind { kSnapshot, kStream };
+
   HttpHandlers handlers;
   HttpLimits limits;
   Fd listener;
-  Fd wake{eventfd(0, EFD_NONBLOCK | EFD_CLOEXEC)};  // stop, or a snapshot is ready
+  Fd wake{eventfd(0, EFD_NONBLOCK | EFD_CLOEXEC)};  // stop, or a JPEG is ready
   std::atomic<bool> stopping{false};
   std::list<Connection> connections;  // oldest first
+  Clock::time_point next_stream_frame;
 
-  // The snapshot thread's hand-off.
+  // The fetch thread's hand-off.
   std::mutex mutex;
   std::condition_variable wanted_changed;
-  bool wanted = false, in_flight = false, fetched = false;
-  std::optional<std::vector<std::uint8_t>> jpeg;  // empty optional: the handler threw
-  std::thread snapshot_thread;
+  std::array<Fetch, 2> fetches;
+  std::thread fetch_thread;
 
   void signal_wake() {
     const std::uint64_t one = 1;
     [[maybe_unused]] const auto n = ::write(wake.get(), &one, sizeof one);
   }
 
-  void snapshot_loop() {
+  void fetch_loop() {
     std::unique_lock lock(mutex);
     for (;;) {
-      wanted_changed.wait(lock, [&] { return wanted || stopping; });
+      wanted_changed.wait(lock, [&] { return stopping || fetches[kSnapshot].wanted || fetches[kStream].wanted; });
       if (stopping) return;
-      wanted = false;
+      Fetch& f = fetches[kSnapshot].wanted ? fetches[kSnapshot] : fetches[kStream];
+      f.wanted = false;
       lock.unlock();
       std::optional<std::vector<std::uint8_t>> result;
       try {
-        result = handlers.snapshot();
+        result = f.handler();
       } catch (const std::exception&) {
       }
       lock.lock();
-      jpeg = std::move(result);
-      fetched = true;
+      f.jpeg = std::move(result);
+      f.fetched = true;
       signal_wake();
     }
+  }
+
+  void request(FetchKind kind) {
+    std::lock_guard lock(mutex);
+    Fetch& f = fetches[kind];
+    if (f.in_flight) return;
+    f.in_flight = f.wanted = true;
+    wanted_changed.notify_one();
+  }
+
+  // The fetched JPEG, or nothing while it is still on its way.
+  std::optional<std::optional<std::vector<std::uint8_t>>> take(FetchKind kind) {
+    std::lock_guard lock(mutex);
+    Fetch& f = fetches[kind];
+    if (!f.fetched) return std::nullopt;
+    f.fetched = f.in_flight = false;
+    return std::move(f.jpeg);
   }
 
   void start_writing(Connection& c, std::string text) {
     c.out = std::move(text);
     c.phase = Phase::writing;
+  }
+
+  std::size_t stream_clients() const {
+    return static_cast<std::size_t>(std::count_if(connections.begin(), connections.end(),
+                                                  [](const Connection& c) { return c.phase == Phase::streaming; }));
   }
 
   void answer(Connection& c, std::size_t end) {
@@ -198,38 +247,60 @@ struct HttpEndpoint::Server {
     c.deadline = Clock::now() + limits.response_timeout;
     if (r.status != 200) return start_writing(c, error_response(r.status, r.head));
     try {
-      if (r.path == "/metrics") return start_writing(c, response(200, "text/plain; version=0.0.4", handlers.metrics(), r.head));
-      if (r.path == "/status") return start_writing(c, response(200, "application/json", handlers.status(), r.head));
-      if (r.path != "/snapshot.jpg") return start_writing(c, error_response(404, r.head));
+      if (r.path == "/metrics" && handlers.metrics)
+        return start_writing(c, response(200, "text/plain; version=0.0.4", handlers.metrics(), r.head));
+      if (r.path == "/status" && handlers.status)
+        return start_writing(c, response(200, "application/json", handlers.status(), r.head));
+      if (r.path == "/healthz" && handlers.health) {
+        const std::optional<std::string> unwell = handlers.health();
+        return start_writing(c, unwell ? error_response(503, r.head, *unwell + "\n")
+                                       : response(200, "text/plain", "ok\n", r.head));
+      }
+      if (r.path == "/") return start_writing(c, response(200, "text/html; charset=utf-8", live_page(), r.head));
     } catch (const std::exception&) {
       return start_writing(c, error_response(500, r.head));
     }
-    c.phase = Phase::snapshot;
-    std::lock_guard lock(mutex);
-    if (!in_flight) {
-      in_flight = wanted = true;
-      wanted_changed.notify_one();
+    if (r.path == "/stream" && handlers.stream_frame) {
+      if (r.head) return start_writing(c, stream_head());
+      if (stream_clients() >= limits.max_stream_clients)
+        return start_writing(c, error_response(503, false, "every stream slot is taken\n"));
+      c.phase = Phase::streaming;
+      c.out = stream_head();
+      c.sent = 0;
+      c.in.clear();
+      return;
     }
+    if (r.path != "/snapshot.jpg" || !handlers.snapshot) return start_writing(c, error_response(404, r.head));
+    c.phase = Phase::snapshot;
+    request(kSnapshot);
   }
 
   void deliver_snapshot() {
-    std::optional<std::vector<std::uint8_t>> result;
-    {
-      std::lock_guard lock(mutex);
-      if (!fetched) return;
-      fetched = in_flight = false;
-      result = std::move(jpeg);
-    }
+    const auto result = take(kSnapshot);
+    if (!result) return;
     for (auto& c : connections) {
       if (c.phase != Phase::snapshot) continue;
-      if (!result) {
+      if (!*result) {
         start_writing(c, error_response(500, c.head));
-      } else if (result->empty()) {
+      } else if ((*result)->empty()) {
         start_writing(c, error_response(503, c.head, "no frame has been published yet\n"));
       } else {
         start_writing(c, response(200, "image/jpeg",
-                                  {reinterpret_cast<const char*>(result->data()), result->size()}, c.head));
+                                  {reinterpret_cast<const char*>((*result)->data()), (*result)->size()}, c.head));
       }
+    }
+  }
+
+  // The new part to every stream client that has taken the last one; the others skip it.
+  void deliver_stream_frame() {
+    const auto result = take(kStream);
+    if (!result || !*result || (*result)->empty()) return;
+    const std::string part = stream_part(**result);
+    for (auto& c : connections) {
+      if (c.phase != Phase::streaming || c.sent < c.out.size()) continue;
+      c.out = part;
+      c.sent = 0;
+      c.deadline = Clock::now() + limits.response_timeout;
     }
   }
 
@@ -261,6 +332,22 @@ struct HttpEndpoint::Server {
       }
       return true;
     }
+    if (c.phase == Phase::streaming) {
+      if (events & (POLLHUP | POLLERR)) return false;
+      if (events & POLLIN) {  // the client has nothing to say: its bytes are counted and dropped
+        const ssize_t n = recv(c.fd.get(), buffer, sizeof buffer, 0);
+        if (n == 0 || (n < 0 && errno != EAGAIN && errno != EINTR)) return false;
+        if (n > 0) c.drained += static_cast<std::size_t>(n);
+        if (c.drained > kMaxDrainBytes) return false;
+      }
+      if ((events & POLLOUT) && c.sent < c.out.size()) {
+        const ssize_t n = send(c.fd.get(), c.out.data() + c.sent, c.out.size() - c.sent, MSG_NOSIGNAL);
+        if (n < 0 && errno != EAGAIN && errno != EINTR) return false;
+        if (n > 0) c.sent += static_cast<std::size_t>(n);
+        if (c.sent == c.out.size()) c.deadline = Clock::time_point::max();  // waits for the next frame
+      }
+      return true;
+    }
     if (c.phase == Phase::draining && (events & (POLLIN | POLLHUP | POLLERR))) {
       const ssize_t n = recv(c.fd.get(), buffer, sizeof buffer, 0);
       if (n == 0 || (n < 0 && errno != EAGAIN && errno != EINTR)) return false;
@@ -287,14 +374,29 @@ struct HttpEndpoint::Server {
     }
   }
 
+  static short events_of(const Connection& c) {
+    switch (c.phase) {
+      case Phase::writing: return POLLOUT;
+      case Phase::snapshot: return 0;
+      case Phase::streaming: return static_cast<short>(POLLIN | (c.sent < c.out.size() ? POLLOUT : 0));
+      default: return POLLIN;
+    }
+  }
+
   void run() {
     std::vector<pollfd> fds;
     while (!stopping) {
       fds.assign({{listener.get(), POLLIN, 0}, {wake.get(), POLLIN, 0}});
       auto next = Clock::now() + 1s;
+      if (stream_clients() > 0) {
+        if (Clock::now() >= next_stream_frame) {
+          request(kStream);
+          next_stream_frame = Clock::now() + limits.stream_period;
+        }
+        next = std::min(next, next_stream_frame);
+      }
       for (const auto& c : connections) {
-        const short events = c.phase == Phase::writing ? POLLOUT : c.phase == Phase::snapshot ? 0 : POLLIN;
-        fds.push_back({c.fd.get(), events, 0});
+        fds.push_back({c.fd.get(), events_of(c), 0});
         next = std::min(next, c.deadline);
       }
       const auto wait = std::chrono::ceil<std::chrono::milliseconds>(next - Clock::now());
@@ -307,6 +409,7 @@ struct HttpEndpoint::Server {
         std::uint64_t count = 0;
         [[maybe_unused]] const auto n = ::read(wake.get(), &count, sizeof count);
         deliver_snapshot();
+        deliver_stream_frame();
       }
       const auto now = Clock::now();
       std::size_t i = 2;
@@ -345,7 +448,9 @@ HttpEndpoint::HttpEndpoint(const std::string& address, int port, HttpHandlers ha
   port_ = ntohs(bound.ss_family == AF_INET6 ? reinterpret_cast<sockaddr_in6*>(&bound)->sin6_port
                                              : reinterpret_cast<sockaddr_in*>(&bound)->sin_port);
   server_->listener = std::move(fd);
-  server_->snapshot_thread = std::thread([s = server_.get()] { s->snapshot_loop(); });
+  server_->fetches[Server::kSnapshot].handler = server_->handlers.snapshot;
+  server_->fetches[Server::kStream].handler = server_->handlers.stream_frame;
+  server_->fetch_thread = std::thread([s = server_.get()] { s->fetch_loop(); });
   thread_ = std::thread([s = server_.get()] { s->run(); });
 }
 
@@ -357,7 +462,7 @@ HttpEndpoint::~HttpEndpoint() {
   }
   server_->signal_wake();
   thread_.join();
-  server_->snapshot_thread.join();
+  server_->fetch_thread.join();
 }
 
 }  // namespace divcam::daemon

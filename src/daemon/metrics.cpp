@@ -5,9 +5,10 @@
 namespace divcam::daemon {
 namespace {
 
+// 15 significant digits: a Unix time to the microsecond, and 0.1 still reads 0.1.
 void append_number(std::string& out, double value) {
   char buffer[64];
-  std::snprintf(buffer, sizeof buffer, "%.9g", value);
+  std::snprintf(buffer, sizeof buffer, "%.15g", value);
   out += buffer;
 }
 
@@ -80,6 +81,8 @@ std::vector<std::pair<std::string, std::uint64_t>> Metrics::drop_counts() const 
 
 std::string Metrics::prometheus_text() const {
   std::string out;
+  gauge_header(out, "divcam_build_info", "gauge", "The divcamd build that answers; always 1.");
+  out += "divcam_build_info{version=\"" DIVCAM_VERSION "\"} 1\n";
   single(out, "divcam_frames_captured_total", "counter", "Frames read from the source.",
          static_cast<double>(frames_captured.load()));
   single(out, "divcam_frames_published_total", "counter", "Frames published to shared memory.",
@@ -95,6 +98,9 @@ std::string Metrics::prometheus_text() const {
          static_cast<double>(source_timeouts.load()));
   single(out, "divcam_source_reconnects_total", "counter", "Times the camera was reopened.",
          static_cast<double>(source_reconnects.load()));
+  single(out, "divcam_last_frame_timestamp_seconds", "gauge",
+         "When the newest frame was published (Unix time; 0: none yet).",
+         static_cast<double>(last_frame_unix_ns.load()) * 1e-9);
   single(out, "divcam_alpha", "gauge", "The division model's alpha in use (Eq. 3).", alpha.load());
   single(out, "divcam_track_distance_meters", "gauge", "Latest track distance (Eq. 28).",
          track_distance_m.load());

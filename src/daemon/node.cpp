@@ -31,11 +31,13 @@ using namespace std::chrono_literals;
 constexpr auto kReadTimeout = 100ms;  // bounds how long a stop waits for the capture thread
 constexpr auto kFailureLogInterval = 5s;  // a frame failure is logged at most this often
 
-std::int64_t monotonic_ns() {
+std::int64_t clock_ns(clockid_t clock) {
   timespec ts{};
-  clock_gettime(CLOCK_MONOTONIC, &ts);
+  clock_gettime(clock, &ts);
   return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
 }
+
+std::int64_t monotonic_ns() { return clock_ns(CLOCK_MONOTONIC); }
 
 std::optional<double> metadata_number(const capture::SourceInfo& info, const std::string& key) {
   const auto it = info.metadata.find(key);
@@ -225,11 +227,13 @@ struct Node::Impl {
     remap::remap(*current->map, formats.remappable(frame, out_format),
                  {out_format, {slot.pixels, slot.capacity}, slot.stride}, remap_options);
     metrics.undistort.observe(std::chrono::duration<double>(Clock::now() - t0).count());
-    publisher->offer_snapshot(slot);
+    publisher->offer_frame(slot);
     publisher->commit_frame({frame.info.timestamp_ns, frame.info.sequence,
                             config.undistort.enabled ? current->alpha() : 0.0, 0},
                            measure_rails(frame, *current));
     metrics.frames_published++;
+    metrics.last_frame_monotonic_ns = monotonic_ns();
+    metrics.last_frame_unix_ns = clock_ns(CLOCK_REALTIME);
     metrics.capture_to_publish.observe(static_cast<double>(monotonic_ns() - frame.info.timestamp_ns) * 1e-9);
   }
 
@@ -373,16 +377,23 @@ NodeSummary Node::run() {
                image::name(s.info.format), s.info.width, s.info.height, s.info.fps);
   s.lenses.start(s.info);
   // The name first: a second node with it fails here, not after calibrating.
-  s.publisher.emplace(s.config.publish, s.out_format);
+  s.publisher.emplace(s.config.publish, s.out_format, s.config.http.stream_width);
   s.publisher->open(s.info.width, s.info.height);
 
   std::unique_ptr<HttpEndpoint> http;
   if (s.config.http.enabled) {
+    HttpLimits limits;
+    limits.stream_period = std::chrono::milliseconds(static_cast<long>(std::lround(1000.0 / s.config.http.stream_fps)));
     http = std::make_unique<HttpEndpoint>(
         s.config.http.bind, s.config.http.port,
-        HttpHandlers{[this] { return metrics_.prometheus_text(); }, [&] { return s.status.json(); },
-                     [&] { return s.publisher->snapshot(); }});
-    spdlog::info("HTTP on {}:{} (/metrics, /status, /snapshot.jpg)", s.config.http.bind, http->port());
+        HttpHandlers{.metrics = [this] { return metrics_.prometheus_text(); },
+                     .status = [&] { return s.status.json(); },
+                     .snapshot = [&] { return s.publisher->snapshot(); },
+                     .stream_frame = [&] { return s.publisher->stream_frame(); },
+                     .health = [&] { return s.status.unwell(monotonic_ns()); }},
+        limits);
+    spdlog::info("HTTP on {}:{} (/, /stream, /status, /healthz, /metrics, /snapshot.jpg)", s.config.http.bind,
+                 http->port());
   }
 
   std::thread capture([&] { s.capture_loop(); });

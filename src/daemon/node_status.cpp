@@ -1,5 +1,6 @@
 #include "node_status.hpp"
 
+#include <algorithm>
 #include <cstdio>
 #include <nlohmann/json.hpp>
 
@@ -26,6 +27,7 @@ std::string NodeStatus::json() const {
                    {"frames_captured", metrics_.frames_captured.load()},
                    {"frames_published", metrics_.frames_published.load()},
                    {"shm", shm_name_}};
+  for (const auto& [reason, count] : metrics_.drop_counts()) j["drops"][reason] = count;
   if (const auto l = lenses_.current()) {
     j["alpha"] = l->alpha();
     j["alpha_sigma"] = l->calibration.alpha_sigma;
@@ -39,6 +41,23 @@ std::string NodeStatus::json() const {
                       {"sigma_m", m.sigma_m},
                       {"flags", rails::flag_names(m.flags)}};
   return j.dump();
+}
+
+std::optional<std::string> NodeStatus::unwell(std::int64_t now_ns) const {
+  const std::int64_t last = metrics_.last_frame_monotonic_ns.load();
+  if (last == 0) {
+    std::string why = "no frame published yet";
+    lenses_.with_calibration_status([&](const std::string& status) {
+      if (!status.empty() && !lenses_.current()) why += ": " + status;
+    });
+    return why;
+  }
+  const double quiet_s = static_cast<double>(now_ns - last) * 1e-9;
+  const double allowed_s = std::max(2.0, info_.fps > 0 ? 3.0 / info_.fps : 0.0);
+  if (quiet_s <= allowed_s) return std::nullopt;
+  char text[96];
+  std::snprintf(text, sizeof text, "no frame published for %.1f s", quiet_s);
+  return text;
 }
 
 void NodeStatus::line(char (&text)[256]) const {

@@ -4,7 +4,9 @@
 #pragma once
 
 #include <atomic>
+#include <cstdint>
 #include <mutex>
+#include <optional>
 #include <string>
 
 #include "divcam/capture/frame_source.hpp"
@@ -27,6 +29,9 @@ class NodeStatus {
   RailSummary latest() const;
 
   std::string json() const;
+  // /healthz: why the node is unwell (no frame published for three frame periods, and at
+  // least 2 s), or nothing. `now_ns` and the metrics' last frame on CLOCK_MONOTONIC.
+  std::optional<std::string> unwell(std::int64_t now_ns) const;
   // STATUS=, written into `text` (no allocation).
   void line(char (&text)[256]) const;
 

@@ -3,14 +3,20 @@
 #include <spdlog/spdlog.h>
 #include <sys/types.h>
 
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "divcam/image/convert.hpp"
 
 namespace divcam::daemon {
 
-Publisher::Publisher(const PublishConfig& config, image::PixelFormat format) : config_(config), format_(format) {}
+Publisher::Publisher(const PublishConfig& config, image::PixelFormat format, int stream_width)
+    : config_(config), format_(format) {
+  stream_.width = stream_width;
+}
 
 void Publisher::open(int width, int height) {
   producer_.reset();  // marks the segment closed and frees the name for create()
@@ -34,23 +40,33 @@ void Publisher::heartbeat() {
   if (producer_) producer_->heartbeat();
 }
 
-void Publisher::offer_snapshot(const shm::SlotWriter& slot) {
-  std::lock_guard lock(snapshot_mutex_);
-  if (!snapshot_wanted_) return;
+void Publisher::offer_frame(const shm::SlotWriter& slot) {
+  std::lock_guard lock(jpeg_mutex_);
+  if (!snapshot_.wanted && !stream_.wanted) return;
   const image::FrameView view{format_, producer_->width(), producer_->height(), slot.stride,
                               {slot.pixels, slot.capacity}};
   cv::Mat bgr;
   image::to_bgr(view, bgr);
-  cv::imencode(".jpg", bgr, snapshot_jpeg_);
-  snapshot_wanted_ = false;
-  snapshot_ready_.notify_all();
+  for (JpegWanted* request : {&snapshot_, &stream_}) {
+    if (!request->wanted) continue;
+    if (request->width > 0 && request->width < bgr.cols) {
+      const int height = std::max(1, static_cast<int>(std::lround(double(bgr.rows) * request->width / bgr.cols)));
+      cv::Mat smaller;
+      cv::resize(bgr, smaller, {request->width, height}, 0, 0, cv::INTER_AREA);
+      cv::imencode(".jpg", smaller, request->jpeg);
+    } else {
+      cv::imencode(".jpg", bgr, request->jpeg);
+    }
+    request->wanted = false;
+  }
+  jpeg_ready_.notify_all();
 }
 
-std::vector<std::uint8_t> Publisher::snapshot() {
-  std::unique_lock lock(snapshot_mutex_);
-  snapshot_wanted_ = true;
-  snapshot_ready_.wait_for(lock, std::chrono::seconds(2), [&] { return !snapshot_wanted_; });
-  return snapshot_wanted_ ? std::vector<std::uint8_t>{} : snapshot_jpeg_;
+std::vector<std::uint8_t> Publisher::next_jpeg(JpegWanted& request) {
+  std::unique_lock lock(jpeg_mutex_);
+  request.wanted = true;
+  jpeg_ready_.wait_for(lock, std::chrono::seconds(2), [&] { return !request.wanted; });
+  return request.wanted ? std::vector<std::uint8_t>{} : request.jpeg;
 }
 
 }  // namespace divcam::daemon

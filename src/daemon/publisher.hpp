@@ -1,7 +1,7 @@
 // The node's shared-memory side: the producer of its segment (made again for frames of
-// another size) and /snapshot.jpg, which the HTTP thread asks for and the processing
-// thread fills from the next frame it writes. No frame is copied or encoded while nobody
-// asks.
+// another size), and the JPEGs of /snapshot.jpg and /stream, which the HTTP thread asks
+// for and the processing thread encodes from the next frame it writes. No frame is
+// converted or encoded while nobody asks.
 #pragma once
 
 #include <condition_variable>
@@ -19,8 +19,9 @@ namespace divcam::daemon {
 
 class Publisher {
  public:
-  // Frames in `format` (the [undistort] format) to the segment of `config`.
-  Publisher(const PublishConfig& config, image::PixelFormat format);
+  // Frames in `format` (the [undistort] format) to the segment of `config`; the stream's
+  // JPEGs `stream_width` wide (0: as wide as the frames).
+  Publisher(const PublishConfig& config, image::PixelFormat format, int stream_width);
 
   // Creates the segment for frames of this size, replacing the node's own one.
   void open(int width, int height);
@@ -32,24 +33,32 @@ class Publisher {
   void heartbeat();
   // The next slot to write a frame into (open() first).
   shm::SlotWriter begin_frame() { return producer_->begin_frame(); }
-  // Encodes the frame written into `slot` when a snapshot is wanted.
-  void offer_snapshot(const shm::SlotWriter& slot);
+  // Encodes the frame written into `slot` for the snapshot and the stream, when wanted.
+  void offer_frame(const shm::SlotWriter& slot);
   void commit_frame(const shm::FrameMeta& meta, const shm::Measurement& measurement) {
     producer_->commit_frame(meta, measurement);
   }
 
   // The HTTP thread: the JPEG of the next frame published, or nothing after 2 s.
-  std::vector<std::uint8_t> snapshot();
+  std::vector<std::uint8_t> snapshot() { return next_jpeg(snapshot_); }
+  // The same, `stream_width` wide.
+  std::vector<std::uint8_t> stream_frame() { return next_jpeg(stream_); }
 
  private:
+  struct JpegWanted {
+    int width = 0;  // 0: the frame's
+    bool wanted = false;
+    std::vector<std::uint8_t> jpeg;
+  };
+  std::vector<std::uint8_t> next_jpeg(JpegWanted& request);
+
   const PublishConfig& config_;
   image::PixelFormat format_;
   std::optional<shm::Producer> producer_;
 
-  std::mutex snapshot_mutex_;
-  std::condition_variable snapshot_ready_;
-  bool snapshot_wanted_ = false;
-  std::vector<std::uint8_t> snapshot_jpeg_;
+  std::mutex jpeg_mutex_;
+  std::condition_variable jpeg_ready_;
+  JpegWanted snapshot_, stream_;
 };
 
 }  // namespace divcam::daemon

@@ -81,6 +81,65 @@ for r in ok:
 PY
     rm -rf "$dir"
     ;;
+  live_view_over_http)
+    # divcamd on a looped image, HTTP on a free port: what curl gets from /healthz, / and
+    # /stream (multipart JPEG frames, scaled to stream_width).
+    dir=$(mktemp -d)
+    "$divcam" synth board --alpha -0.2 --size 640x360 -o "$dir/b.png" >"$out" 2>"$err" || fail "synth board"
+    port=$(python3 -c 'import socket; s = socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')
+    cat >"$dir/live.toml" <<EOF
+[source]
+uri = "$dir/b.png"
+loop = true
+[calibration]
+alpha = -0.2
+[rails]
+enabled = false
+[publish]
+shm_name = "divcam-cli-live-$$"
+[http]
+port = $port
+stream_fps = 10
+stream_width = 320
+EOF
+    "$divcamd" --config "$dir/live.toml" >"$dir/d.out" 2>"$err" &
+    pid=$!
+    trap 'kill "$pid" 2>/dev/null || true; rm -f "$out" "$err"' EXIT
+    for _ in $(seq 100); do curl -sf -o "$dir/health" "127.0.0.1:$port/healthz" && break; sleep 0.1; done
+    [ "$(cat "$dir/health" 2>/dev/null)" = ok ] || fail "/healthz never said ok"
+    curl -sf "127.0.0.1:$port/" -o "$dir/page.html" || fail "GET /"
+    grep -q '<img id="stream" src="/stream"' "$dir/page.html" || fail "the page does not show the stream"
+    curl -s --max-time 2 -D "$dir/head" "127.0.0.1:$port/stream" -o "$dir/stream" || [ $? -eq 28 ] || fail "GET /stream"
+    kill -TERM "$pid"
+    wait "$pid" || fail "divcamd exited $? on SIGTERM"
+    python3 - "$dir/head" "$dir/stream" >"$out" <<'PY' || fail "the stream"
+import re, struct, sys
+head = open(sys.argv[1], "rb").read().decode()
+boundary = re.search(r"Content-Type: multipart/x-mixed-replace; boundary=(\S+)", head).group(1)
+body = open(sys.argv[2], "rb").read()
+parts = []
+for chunk in body.split(b"--" + boundary.encode() + b"\r\n")[1:]:
+    headers, _, rest = chunk.partition(b"\r\n\r\n")
+    size = int(re.search(rb"Content-Length: (\d+)", headers).group(1))
+    assert b"Content-Type: image/jpeg" in headers
+    if len(rest) >= size:
+        parts.append(rest[:size])
+assert len(parts) >= 5, f"{len(parts)} frames in 2 s at 10 a second"
+def size_of(jpeg):  # from the frame header (SOF0..SOF2)
+    at = 2
+    while at < len(jpeg):
+        marker, length = jpeg[at + 1], struct.unpack(">H", jpeg[at + 2:at + 4])[0]
+        if marker in (0xC0, 0xC1, 0xC2):
+            height, width = struct.unpack(">HH", jpeg[at + 5:at + 9])
+            return width, height
+        at += 2 + length
+for jpeg in parts:
+    assert jpeg[:2] == b"\xff\xd8" and jpeg[-2:] == b"\xff\xd9", "a whole JPEG"
+    assert size_of(jpeg) == (320, 180), size_of(jpeg)
+print(len(parts), "frames of 320x180")
+PY
+    rm -rf "$dir"
+    ;;
   refused_calibration_still_reports)
     # A board too small and central to constrain alpha: refused, non-zero, the reason on
     # stderr, and the report picture written to show what was found.

@@ -165,6 +165,17 @@ TEST(DaemonConfig, ANonLoopbackBindIsAnExplicitOptIn) {
   EXPECT_TRUE(exposed.http.expose);
 }
 
+TEST(DaemonConfig, TheStreamsRateAndWidthAreBounded) {
+  for (const char* bad : {"stream_fps = 0", "stream_fps = 61", "stream_width = -1", "stream_width = 8"}) {
+    const auto e = load_error(std::string("[http]\n") + bad + "\n");
+    EXPECT_NE(e.find(":2: key 'http.stream_"), std::string::npos) << bad << ": " << e;
+  }
+  EXPECT_NE(load_error("[http]\nstream_width = 8\n").find("0 (the frames' own width) or 16 to 16384"), std::string::npos);
+  const Config c = load_config(write_config("stream", "[http]\nstream_fps = 2.5\nstream_width = 0\n"));
+  EXPECT_EQ(c.http.stream_fps, 2.5);
+  EXPECT_EQ(c.http.stream_width, 0);
+}
+
 TEST(DaemonConfig, ShmNamesAreOnePlainFileName) {
   for (const char* name : {"..", ".", ".hidden", "a b", "x/y", ""})
     EXPECT_NE(load_error(std::string("[publish]\nshm_name = \"") + name + "\"\n").find("key 'publish.shm_name'"),

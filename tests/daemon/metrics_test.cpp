@@ -21,6 +21,16 @@ TEST(Metrics, RendersCountersDropsByReasonAndGauges) {
   EXPECT_NE(text.find("divcam_alpha -0.25\n"), std::string::npos);
 }
 
+// What a scraper needs to tell which build answers and whether frames still come.
+TEST(Metrics, NameTheBuildAndWhenTheLastFrameWasPublished) {
+  Metrics m;
+  EXPECT_NE(m.prometheus_text().find("divcam_last_frame_timestamp_seconds 0\n"), std::string::npos);
+  m.last_frame_unix_ns = 1'766'500'000'250'000'000;
+  const std::string text = m.prometheus_text();
+  EXPECT_NE(text.find("divcam_build_info{version=\"" DIVCAM_VERSION "\"} 1\n"), std::string::npos) << text;
+  EXPECT_NE(text.find("divcam_last_frame_timestamp_seconds 1766500000.25\n"), std::string::npos) << text;
+}
+
 // The node's summary and /metrics list the same drop counts under the same names.
 TEST(Metrics, DropCountsNameEveryReasonAndTheSourcesOwn) {
   Metrics m;

@@ -10,18 +10,22 @@
 #include <filesystem>
 #include <fstream>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 #include <thread>
 
 #include "divcam/calib/calibration_file.hpp"
 #include "divcam/calib/lens.hpp"
 #include "divcam/core/error.hpp"
 #include "divcam/daemon/node.hpp"
+#include "divcam/model/division.hpp"
 #include "divcam/model/iterated.hpp"
+#include "divcam/model/normalization.hpp"
 #include "divcam/remap/remap.hpp"
 #include "divcam/record/recording.hpp"
 #include "divcam/shm/consumer.hpp"
 #include "divcam/shm/producer.hpp"
 #include "notify_socket.hpp"
+#include "raw_client.hpp"
 
 namespace divcam::daemon {
 namespace {
@@ -223,6 +227,77 @@ TEST_F(NodeTest, AnIteratedCalibrationFileUndistortsAsDivcamUndistortDoes) {
     differs_from_division |= std::memcmp(row, division.view().data.data() + v * division.view().stride, 64) != 0;
   }
   EXPECT_TRUE(differs_from_division) << "the two alphas must give another image than alpha alone";
+}
+
+// The live view of a running node: /stream's frames are the undistorted frames scaled to
+// stream_width, /healthz is well while frames flow, / is the page.
+TEST_F(NodeTest, TheLiveViewStreamsTheUndistortedFrames) {
+  cv::Mat board(240, 320, CV_8UC1);  // squares whose edges the undistortion moves
+  for (int v = 0; v < board.rows; ++v)
+    for (int u = 0; u < board.cols; ++u) board.at<std::uint8_t>(v, u) = (u / 40 + v / 40) % 2 ? 220 : 30;
+  const std::string path = (dir_ / "board.png").string();
+  ASSERT_TRUE(cv::imwrite(path, board));
+  Config c = replay(path);
+  c.source.loop = true;
+  c.http.enabled = true;
+  c.http.port = 0;
+  c.http.stream_width = 160;
+  c.http.stream_fps = 20;
+  auto sink = std::make_shared<spdlog::sinks::ringbuffer_sink_mt>(64);
+  const auto previous = spdlog::default_logger();
+  spdlog::set_default_logger(std::make_shared<spdlog::logger>("test", sink));
+  Node node(c);
+  std::string health, page, stream;
+  std::thread viewer([&] {
+    const auto deadline = std::chrono::steady_clock::now() + 20s;
+    int port = 0;
+    while (port == 0 && std::chrono::steady_clock::now() < deadline) {
+      for (const auto& line : sink->last_formatted())
+        if (const auto at = line.find("HTTP on 127.0.0.1:"); at != std::string::npos) port = std::stoi(line.substr(at + 18));
+      std::this_thread::sleep_for(5ms);
+    }
+    while (node.metrics().frames_published == 0 && std::chrono::steady_clock::now() < deadline)
+      std::this_thread::sleep_for(5ms);
+    health = RawClient::exchange(port, "GET /healthz HTTP/1.1\r\n\r\n", 2s);
+    page = RawClient::exchange(port, "GET / HTTP/1.1\r\n\r\n", 2s);
+    RawClient viewer_client(port);
+    viewer_client.send_text("GET /stream HTTP/1.1\r\n\r\n");
+    const auto boundaries = [&] {
+      std::size_t n = 0;
+      for (auto at = stream.find("--divcam-frame"); at != std::string::npos; at = stream.find("--divcam-frame", at + 1)) ++n;
+      return n;
+    };
+    while (boundaries() < 3 && std::chrono::steady_clock::now() < deadline) stream += viewer_client.receive(100ms);
+    kill(getpid(), SIGTERM);
+  });
+  node.run();
+  viewer.join();
+  spdlog::set_default_logger(previous);
+  EXPECT_EQ(health.rfind("HTTP/1.1 200 OK\r\n", 0), 0u) << health;
+  EXPECT_EQ(page.rfind("HTTP/1.1 200 OK\r\n", 0), 0u) << page.substr(0, 200);
+  // The first whole part: the JPEG between its head and the next boundary.
+  const std::size_t body = stream.find("\r\n\r\n", stream.find("--divcam-frame"));
+  const std::size_t next = stream.find("\r\n--divcam-frame", body);
+  ASSERT_NE(next, std::string::npos) << "two parts of /stream";
+  const std::vector<std::uint8_t> jpeg(stream.begin() + static_cast<long>(body) + 4, stream.begin() + static_cast<long>(next));
+  const cv::Mat shown = cv::imdecode(jpeg, cv::IMREAD_GRAYSCALE);
+  ASSERT_EQ(shown.cols, 160);
+  ASSERT_EQ(shown.rows, 120);
+
+  const image::FrameView view{image::PixelFormat::GREY, board.cols, board.rows, board.step,
+                              {board.data, board.step * board.rows}};
+  image::Frame undistorted;
+  remap::remap(remap::UndistortMap(model::Normalization(320, 240), model::DivisionModel(-0.2)), view,
+               image::PixelFormat::GREY, undistorted);
+  const cv::Mat full(240, 320, CV_8UC1, const_cast<std::uint8_t*>(undistorted.view().data.data()),
+                     undistorted.view().stride);
+  cv::Mat expected, raw;
+  cv::resize(full, expected, {160, 120}, 0, 0, cv::INTER_AREA);
+  cv::resize(board, raw, {160, 120}, 0, 0, cv::INTER_AREA);
+  const double to_undistorted = cv::norm(shown, expected, cv::NORM_L1) / shown.total();
+  const double to_raw = cv::norm(shown, raw, cv::NORM_L1) / shown.total();
+  EXPECT_LT(to_undistorted, 4.0) << "mean grey-level difference to the undistorted frame";
+  EXPECT_GT(to_raw, 3 * to_undistorted) << "the stream is not the raw frame";
 }
 
 // SIGHUP: the live keys are applied and said so, every other changed key is named in a

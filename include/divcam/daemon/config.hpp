@@ -67,6 +67,8 @@ struct HttpConfig {
   std::string bind = "127.0.0.1";  // a non-loopback address needs expose = true
   bool expose = false;
   int port = 8081;
+  double stream_fps = 5.0;  // frames a second of /stream
+  int stream_width = 640;   // /stream's frames, scaled to this width (0: the frames' own)
 };
 
 struct LoggingConfig {

@@ -1,14 +1,18 @@
-// The daemon's HTTP endpoints: /metrics (Prometheus text), /status (JSON) and
-// /snapshot.jpg (the latest undistorted frame), bound to the configured address
-// (127.0.0.1 by default: nothing is exposed unasked).
+// The daemon's HTTP endpoints, bound to the configured address (127.0.0.1 by default:
+// nothing is exposed unasked): /metrics (Prometheus text), /status (JSON), /healthz,
+// /snapshot.jpg (the next undistorted frame), /stream (the undistorted frames as a
+// multipart MJPEG stream) and / (a page showing the stream beside the status).
 //
 // One thread serves every connection with poll(), so a slow or hostile client costs a
 // connection slot and a bounded buffer, never a thread: a request is one GET or HEAD
 // without a body and its head must fit `max_request_bytes` and arrive within
-// `request_timeout`; every response closes the connection. When all slots are taken, a
-// new connection pushes out the oldest one still sending its request, so a scraper gets
-// through a flood of slow clients. The snapshot, which waits for the next frame, is
-// fetched on a second thread, once for all requests waiting for it.
+// `request_timeout`; every response but the stream's closes the connection. When all
+// slots are taken, a new connection pushes out the oldest one still sending its request,
+// so a scraper gets through a flood of slow clients. A stream client gets the newest frame
+// when it has taken the last one, so a slow viewer skips frames and never queues them, and
+// one that takes no frame for `response_timeout` is closed. JPEGs, which wait for the next
+// frame, are fetched on a second thread: once for all requests waiting for a snapshot,
+// once per `stream_period` for all stream clients.
 #pragma once
 
 #include <chrono>
@@ -16,6 +20,7 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <thread>
@@ -23,10 +28,14 @@
 
 namespace divcam::daemon {
 
+// Each is called on the endpoint's threads; an exception answers 500. A missing handler's
+// path is not served (404).
 struct HttpHandlers {
-  std::function<std::string()> metrics;                 // Prometheus text
-  std::function<std::string()> status;                  // a JSON object
-  std::function<std::vector<std::uint8_t>()> snapshot;  // JPEG bytes; empty: no frame yet
+  std::function<std::string()> metrics;                     // Prometheus text
+  std::function<std::string()> status;                      // a JSON object
+  std::function<std::vector<std::uint8_t>()> snapshot;      // JPEG bytes; empty: no frame yet
+  std::function<std::vector<std::uint8_t>()> stream_frame;  // the same at the stream's size
+  std::function<std::optional<std::string>()> health;       // why the node is unwell, or nothing
 };
 
 // What the endpoint reads of a request head (the bytes up to the empty line): the
@@ -43,6 +52,8 @@ struct HttpLimits {
   std::size_t max_connections = 32;
   std::chrono::milliseconds request_timeout{2000};   // from accepting to the request's end
   std::chrono::milliseconds response_timeout{5000};  // from the request's end to the response's
+  std::size_t max_stream_clients = 4;
+  std::chrono::milliseconds stream_period{200};  // between two frames of /stream
 };
 
 class HttpEndpoint {

@@ -43,6 +43,10 @@ struct Metrics {
   std::atomic<std::uint64_t> source_corrupt{0};
   std::atomic<std::uint64_t> source_timeouts{0};
   std::atomic<std::uint64_t> source_reconnects{0};
+  // When the newest frame was published: Unix time for /metrics, the monotonic clock for
+  // /healthz (0: none yet).
+  std::atomic<std::int64_t> last_frame_unix_ns{0};
+  std::atomic<std::int64_t> last_frame_monotonic_ns{0};
   std::atomic<double> alpha{0.0};
   std::atomic<double> track_distance_m{0.0};
   std::atomic<double> track_distance_sigma_m{0.0};
