@@ -74,8 +74,8 @@ struct Windows {
 }
 
 // Blocks of eight output pixels, one per lane, in 16-bit lanes. Lane k reads its window:
-// D = x0 - xmin in [0, 14] and DY = y0 - ymin in {0, 1}; the fractions are scaled by 2^7
-// for pmulhrsw (f 2^7 * v 2^7 / 2^15 = f v / 2).
+// D = x0 - xmin in [0, 14] and DY = y0 - ymin in {0, 1}; fx as it is (the 16-bit
+// product of lerp_row()), fy scaled by 2^7 for pmulhrsw (f 2^7 * v 2^7 / 2^15 = f v / 2).
 struct Blocks {
   Windows w;
   bool two_rows;  // some DY == 1: three source rows are read
@@ -120,7 +120,7 @@ struct Blocks {
   b.w.settle(b.d, b.dy_one);
   b.two_rows = any(b.dy_one);
 
-  b.fx = shl16<7>(fx);
+  b.fx = fx;
   b.fy = shl16<7>(fy);
   b.x0 = x0;
   b.ymin = ymin;
@@ -169,32 +169,35 @@ inline void prefetch_windows(const WindowRows& rows, std::ptrdiff_t ahead, int w
   return add16(or_(left, shl16<8>(left)), set16(static_cast<short>(right_offset << 8)));
 }
 
-// The portable lerp() in 16-bit lanes: a row is 2^7 a + ((b - a) fx + 1) / 2 (pmulhrsw of
-// (b - a) 2^7 and fx 2^7), the rows combine as top + ((bottom - top) fy + 2^7) / 2^8,
-// then round to a level; every step is exact in 16 bits. From a pair of taps a (low byte)
-// and b (high byte), b - a is high_minus_low() (pmaddubsw with the weights (-1, 1) on x86).
-[[gnu::always_inline]] inline V lerp_row_of(V left, V difference, V fx) {
-  return add16(shl16<7>(left), mulhrs(shl16<7>(difference), fx));
+// The portable lerp() in 16-bit lanes: a row is (2^8 a + (b - a) fx + 1) / 2, whose sum
+// lies in [0, 2^16) so that the wrapping 16-bit product and sum are exact and pavgw with
+// 0 halves it; the rows combine as top + ((bottom - top) fy + 2^7) / 2^8 (pmulhrsw of
+// bottom - top and fy 2^7), then round to a level. From a pair of taps a (low byte) and
+// b (high byte), 2^8 a is the pair shifted left and b - a is high_minus_low() (pmaddubsw
+// with the weights (-1, 1) on x86).
+[[gnu::always_inline]] inline V lerp_row_of(V left_high, V difference, V fx) {
+  return avg_u16(add16(left_high, mullo16(difference, fx)), set16(0));
 }
-[[gnu::always_inline]] inline V lerp_row(V pairs, V fx) {
-  return lerp_row_of(and_(pairs, set16(0xFF)), high_minus_low(pairs), fx);
-}
+[[gnu::always_inline]] inline V lerp_row(V pairs, V fx) { return lerp_row_of(shl16<8>(pairs), high_minus_low(pairs), fx); }
 // The same from the taps a and b zero-extended to 16-bit lanes.
-[[gnu::always_inline]] inline V lerp_row(V left, V right, V fx) { return lerp_row_of(left, sub16(right, left), fx); }
+[[gnu::always_inline]] inline V lerp_row(V left, V right, V fx) {
+  return lerp_row_of(shl16<8>(left), sub16(right, left), fx);
+}
+[[gnu::always_inline]] inline V lerp_rows(V top, V bottom, V fy) { return add16(top, mulhrs(sub16(bottom, top), fy)); }
 
-// The vertical step of lerp_rows_fine() between the two rows a lane interpolates between,
-// picked from the values of up to three rows.
-[[gnu::always_inline]] inline V lerp_rows(const V* value, bool two_rows, V dy_one, V fy) {
-  V top = value[0], bottom = value[1];
-  if (two_rows) {
-    top = select(dy_one, value[0], value[1]);
-    bottom = select(dy_one, value[1], value[2]);
+// The taps of the two rows a lane interpolates between, picked from those of up to three
+// rows (before the interpolation, which then runs on two rows only).
+[[gnu::always_inline]] inline void pick_rows(const V* taps, bool three_rows, V dy_one, V& top, V& bottom) {
+  top = taps[0];
+  bottom = taps[1];
+  if (three_rows) {
+    top = select(dy_one, taps[0], taps[1]);
+    bottom = select(dy_one, taps[1], taps[2]);
   }
-  return add16(top, mulhrs(sub16(bottom, top), fy));
 }
 
 // 2^-7 levels rounded to levels.
-[[gnu::always_inline]] inline V round_fine(V fine) { return shr16<7>(add16(fine, set16(1 << 6))); }
+[[gnu::always_inline]] inline V round_fine(V fine) { return rounding_shr16<7>(fine); }
 
 // Interpolated values of the left tap indices (byte indices in 16-bit lanes) and the right
 // ones right_offset bytes further per row of the windows, in 2^-7 levels (the portable
@@ -203,22 +206,33 @@ inline void prefetch_windows(const WindowRows& rows, std::ptrdiff_t ahead, int w
 template <int Step, bool ThreeRows>
 [[gnu::always_inline]] inline V interpolate_rows(const WindowRows& rows, V left_index, int right_offset, V fx, V fy,
                                                  V dy_one) {
-  V value[3];
+  constexpr int kRows = ThreeRows ? 3 : 2;
+  V top, bottom;
   if constexpr (Step == 1) {
     // One shuffle per tap: fewer instructions than a shuffle of pairs and their split
     // (at 1080p on AVX2 GREY took 1.59 ms so and 1.66 ms with pairs).
     const V left = or_(left_index, set16(-0x8000)), right = add16(left, set16(static_cast<short>(right_offset)));
+    V lefts[kRows], rights[kRows], left_top, left_bottom, right_top, right_bottom;
 #pragma GCC unroll 3
-    for (int r = 0; r < (ThreeRows ? 3 : 2); ++r) {
+    for (int r = 0; r < kRows; ++r) {
       const V window = rows.load(r);
-      value[r] = lerp_row(shuffle8(window, left), shuffle8(window, right), fx);
+      lefts[r] = shuffle8(window, left);
+      rights[r] = shuffle8(window, right);
     }
+    pick_rows(lefts, ThreeRows, dy_one, left_top, left_bottom);
+    pick_rows(rights, ThreeRows, dy_one, right_top, right_bottom);
+    top = lerp_row(left_top, right_top, fx);
+    bottom = lerp_row(left_bottom, right_bottom, fx);
   } else {
     const TapIndex index = tap_index(pair_index(left_index, right_offset));
+    V pairs[kRows];
 #pragma GCC unroll 3
-    for (int r = 0; r < (ThreeRows ? 3 : 2); ++r) value[r] = lerp_row(taps32(index, rows.load32(r)), fx);
+    for (int r = 0; r < kRows; ++r) pairs[r] = taps32(index, rows.load32(r));
+    pick_rows(pairs, ThreeRows, dy_one, top, bottom);
+    top = lerp_row(top, fx);
+    bottom = lerp_row(bottom, fx);
   }
-  return lerp_rows(value, ThreeRows, dy_one, fy);
+  return lerp_rows(top, bottom, fy);
 }
 
 template <int Step>
@@ -358,7 +372,7 @@ struct Quads {
   bool two_rows;
   V d;       // D in lanes 0-3
   V dy_one;  // DY == 1 in lanes 4-7
-  V frac;    // fx in lanes 0-3, fy in 4-7
+  V frac;    // fx in lanes 0-3, fy in 4-7, as they are
 };
 
 [[gnu::always_inline]] inline void decode_quads(V c0, V c1, const Plane& src, int step, int max_d, int x_limit,
@@ -366,7 +380,7 @@ struct Quads {
   const V split = bytes(0, 1, 4, 5, 8, 9, 12, 13, 2, 3, 6, 7, 10, 11, 14, 15);
   const V whole = shuffle8(packs32(sar32<kBits>(c0), sar32<kBits>(c1)), split);
   const V mask = set32((1 << kBits) - 1);
-  quads.frac = shl16<7>(shuffle8(packs32(and_(c0, mask), and_(c1, mask)), split));
+  quads.frac = shuffle8(packs32(and_(c0, mask), and_(c1, mask)), split);
   const V y_lanes = words(0, 0, 0, 0, -1, -1, -1, -1);
   const V xs = or_(whole, y_lanes), ys = or_(whole, xor_(y_lanes, set8(-1)));
   const V xmin = lane_minimum(xs), ymin = lane_minimum(ys);
@@ -443,7 +457,7 @@ template <bool Reversed, bool ThreeRows>
   constexpr int kRows = ThreeRows ? 3 : 2;
   const V d3 = add16(b.d, add16(b.d, b.d));  // below 2^8: a zero high byte
   TapIndex index[3];
-  V fx[3], fy[3], dy_one[3], fine[3][kRows];
+  V fx[3], fy[3], dy_one[3], pairs[3][kRows];
 #pragma GCC unroll 3
   for (int v = 0; v < 3; ++v) {
     const BgrPattern& p = kBgrPatterns[Reversed][v];
@@ -458,10 +472,14 @@ template <bool Reversed, bool ThreeRows>
   for (int r = 0; r < kRows; ++r) {
     const Window32 window = rows.load32(r);
 #pragma GCC unroll 3
-    for (int v = 0; v < 3; ++v) fine[v][r] = lerp_row(taps32(index[v], window), fx[v]);
+    for (int v = 0; v < 3; ++v) pairs[v][r] = taps32(index[v], window);
   }
 #pragma GCC unroll 3
-  for (int v = 0; v < 3; ++v) value[v] = round_fine(lerp_rows(fine[v], ThreeRows, dy_one[v], fy[v]));
+  for (int v = 0; v < 3; ++v) {
+    V top, bottom;
+    pick_rows(pairs[v], ThreeRows, dy_one[v], top, bottom);
+    value[v] = round_fine(lerp_rows(lerp_row(top, fx[v]), lerp_row(bottom, fx[v]), fy[v]));
+  }
 }
 
 template <bool Reversed, int N>
@@ -502,7 +520,7 @@ template <bool Reversed>
   const V left = add8(shuffle8(shl16<2>(quads.d), x_pick), words(1, 3, 1, 3, 1, 3, 1, 3));
   const WindowRows rows(src, quads.w);
   prefetch_windows(rows, row.prefetch, 32);
-  const V uv = interpolate<2>(rows, left, 4, shuffle8(quads.frac, x_pick), shuffle8(quads.frac, y_pick),
+  const V uv = interpolate<2>(rows, left, 4, shuffle8(quads.frac, x_pick), shl16<7>(shuffle8(quads.frac, y_pick)),
                               quads.two_rows, shuffle8(quads.dy_one, y_pick));
   V chroma = packus16(uv, uv);
   if constexpr (Reversed) chroma = shuffle8(chroma, bytes(6, 7, 4, 5, 2, 3, 0, 1, 8, 9, 10, 11, 12, 13, 14, 15));
@@ -604,7 +622,7 @@ constexpr BgrInterleave bgr_interleave(bool reversed) {
 constexpr BgrInterleave kBgrInterleave[2] = {bgr_interleave(false), bgr_interleave(true)};
 
 // 2^-7 levels rounded to 2^-6 (the portable sample_precise()).
-[[gnu::always_inline]] inline V precise(V fine) { return shr16<1>(add16(fine, set16(1))); }
+[[gnu::always_inline]] inline V precise(V fine) { return rounding_shr16<1>(fine); }
 
 // One step of remap_blocks_yuyv_bgr() whose luma and chroma blocks all fit.
 template <bool Reversed>
@@ -634,9 +652,9 @@ template <bool Reversed>
 // ((X & 1) 2^7 + (F + 1) / 2) mod 2^8; y, its rows and their checks are the luma's. Only
 // for steps whose luma blocks all fit (the checks of y are left to them).
 [[gnu::always_inline]] inline void decode_chroma(const Plane& src, const Blocks& luma, Blocks& chroma) {
-  const V f1 = add16(shr16<7>(luma.fx), set16(1));
+  const V f1 = add16(luma.fx, set16(1));
   const V x0 = shr16<1>(add16(luma.x0, shr16<8>(f1)));
-  chroma.fx = shl16<7>(and_(add16(shl16<7>(and_(luma.x0, set16(1))), shr16<1>(f1)), set16(0xFF)));
+  chroma.fx = and_(add16(shl16<7>(and_(luma.x0, set16(1))), shr16<1>(f1)), set16(0xFF));
   const V xmin = end_minimum(x0);
   window_offsets(xmin, luma.ymin, src.stride, 4, chroma.w);
   chroma.d = sub16(x0, xmin);
@@ -720,7 +738,7 @@ void remap_blocks_nv12_chroma(const Plane& uv, const StoredRow& top, const Store
   const V left = add8(shuffle8(shl16<1>(quads.d), x_pick),
                       words(0, 1, 0, 1, 0, 1, 0, 1));
   const WindowRows rows(uv, quads.w);
-  const V value = interpolate<1>(rows, left, 2, shuffle8(quads.frac, x_pick), shuffle8(quads.frac, y_pick),
+  const V value = interpolate<1>(rows, left, 2, shuffle8(quads.frac, x_pick), shl16<7>(shuffle8(quads.frac, y_pick)),
                                  quads.two_rows, shuffle8(quads.dy_one, y_pick));
   V out = packus16(value, value);
   if constexpr (Reversed) out = shuffle8(out, bytes(6, 7, 4, 5, 2, 3, 0, 1, 8, 9, 10, 11, 12, 13, 14, 15));

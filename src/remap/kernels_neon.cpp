@@ -70,6 +70,14 @@ DIVCAM_OP V min_u16(V a, V b) { return v8(vminq_u16(u16(a), u16(b))); }
 // pmulhrsw, (a b + 2^14) >> 15: sqrdmulh is the same but for -2^15 * -2^15, which the
 // kernels never multiply (their weights are at most 255 * 2^7).
 DIVCAM_OP V mulhrs(V a, V b) { return v8(vqrdmulhq_s16(s16(a), s16(b))); }
+DIVCAM_OP V mullo16(V a, V b) { return v8(vmulq_u16(u16(a), u16(b))); }
+// pavgw: (a + b + 1) >> 1 unsigned, without overflow.
+DIVCAM_OP V avg_u16(V a, V b) { return v8(vrhaddq_u16(u16(a), u16(b))); }
+// (a + 2^(N-1)) >> N.
+template <int N>
+DIVCAM_OP V rounding_shr16(V a) {
+  return v8(vrshrq_n_u16(u16(a), N));
+}
 // The high 16 bits of the 32-bit products.
 DIVCAM_OP V mulhi16(V a, V b) {
   return v8(vuzp2q_s16(vreinterpretq_s16_s32(vmull_s16(vget_low_s16(s16(a)), vget_low_s16(s16(b)))),

@@ -65,6 +65,11 @@ namespace {
   DIVCAM_OP V subs_u16(V a, V b) { return P##_subs_epu16(a, b); }                        \
   DIVCAM_OP V min_u16(V a, V b) { return P##_min_epu16(a, b); }                          \
   DIVCAM_OP V mulhrs(V a, V b) { return P##_mulhrs_epi16(a, b); }                        \
+  DIVCAM_OP V mullo16(V a, V b) { return P##_mullo_epi16(a, b); }                        \
+  DIVCAM_OP V avg_u16(V a, V b) { return P##_avg_epu16(a, b); }                          \
+  /* (a + 2^(N-1)) >> N for a below 2^15: pmulhrsw by 2^(15-N) */                        \
+  template <int N>                                                                       \
+  DIVCAM_OP V rounding_shr16(V a) { return P##_mulhrs_epi16(a, P##_set1_epi16(1 << (15 - N))); } \
   DIVCAM_OP V mulhi16(V a, V b) { return P##_mulhi_epi16(a, b); }                        \
   DIVCAM_OP V mulhi_u16(V a, V b) { return P##_mulhi_epu16(a, b); }                      \
   DIVCAM_OP V madd(V a, V b) { return P##_madd_epi16(a, b); }                            \
@@ -203,17 +208,18 @@ struct Window32 {
 DIVCAM_OP Window32 load_window32(const std::uint8_t* const* rows, std::size_t offset) {
   return {load_lanes(rows, offset), load_lanes(rows, offset + 16)};
 }
-// Byte indices into the lanes' windows (pair indices, kernels_blocks.inc), as taps32()
-// takes them: pshufb yields 0 for an index with bit 7 set, so indices >= 16 pick nothing
-// from `low` (saturating add) and indices < 16 nothing from `high` (they wrap to >= 0xF0).
+// Byte indices into the lanes' windows (pair indices, kernels_blocks.inc, below 32), as
+// taps32() takes them: pshufb reads the low 4 bits of an index in both halves, and bit 4
+// of each byte, moved to bit 7 (the 16-bit shift moves the low byte's bits into the high
+// byte's bits 0-2 only), picks the half for pblendvb.
 struct TapIndex {
-  V low;
-  V high;
+  V index;
+  V high;  // bit 7 of a byte: the tap lies in `high`
 };
-DIVCAM_OP TapIndex tap_index(V index) { return {adds_u8(index, set8(0x70)), add8(index, set8(-16))}; }
+DIVCAM_OP TapIndex tap_index(V index) { return {index, shl16<3>(index)}; }
 // The tap bytes the indices name.
 DIVCAM_OP V taps32(const TapIndex& index, const Window32& w) {
-  return or_(shuffle8(w.low, index.low), shuffle8(w.high, index.high));
+  return _mm256_blendv_epi8(shuffle8(w.low, index.index), shuffle8(w.high, index.index), index.high);
 }
 #include "kernels_blocks.inc"
 
