@@ -629,8 +629,9 @@ template <bool Reversed>
 [[gnu::always_inline]] inline void yuyv_bgr_step(const Plane& src, const StoredRowArgs& row, const Blocks& l,
                                                  const Blocks& c, int u) {
   const WindowRows luma_rows(src, l.w), chroma_rows(src, c.w);
+  // The chroma windows lie in the bytes of the luma ones (a chroma sample per two pixels),
+  // so that the luma's prefetches bring both.
   prefetch_windows(luma_rows, row.prefetch, 32);
-  prefetch_windows(chroma_rows, row.prefetch, 32);
   const V y = precise(interpolate_fine<2>(luma_rows, shl16<1>(l.d), 2, l.fx, l.fy, l.two_rows, l.dy_one));
   const V chroma_index = shl16<2>(c.d);
   const V cu = precise(interpolate_fine<2>(chroma_rows, add16(chroma_index, set16(1)), 4, c.fx, c.fy, c.two_rows, c.dy_one));

@@ -132,10 +132,12 @@ DIVCAM_OP V eq16(V a, V b) { return _mm256_cmpeq_epi16(a, b); }
 // b where the 16-bit lanes of `mask` are all ones, a where zero.
 DIVCAM_OP V select(V mask, V a, V b) { return _mm256_blendv_epi8(a, b, mask); }
 DIVCAM_OP bool any(V mask) { return !_mm256_testz_si256(mask, mask); }
-// Bit k: every 16-bit lane of 128-bit lane k is zero.
+// Bit k: every 16-bit lane of 128-bit lane k is zero. From the zero 64-bit halves (bits
+// 2k, 2k + 1 of vmovmskpd), looked up: fewer instructions than tests of a byte mask.
+constexpr std::uint8_t kZeroLanesOfHalves[16] = {0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 1, 2, 2, 2, 3};
 DIVCAM_OP unsigned zero_lanes(V v) {
-  const auto m = static_cast<unsigned>(_mm256_movemask_epi8(_mm256_cmpeq_epi16(v, _mm256_setzero_si256())));
-  return ((m & 0xFFFFu) == 0xFFFFu ? 1u : 0u) | ((m >> 16) == 0xFFFFu ? 2u : 0u);
+  const V zero_halves = _mm256_cmpeq_epi64(v, _mm256_setzero_si256());
+  return kZeroLanesOfHalves[_mm256_movemask_pd(_mm256_castsi256_pd(zero_halves))];
 }
 // All ones in the 128-bit lanes whose bit is set.
 DIVCAM_OP V lane_mask(unsigned lanes) {
