@@ -114,9 +114,11 @@ int cv_conversion(const Format& f) {
 }
 
 // divcam: the fastest kernels of this CPU; divcam_avx2: at most AVX2 (what an AVX2-only
-// CPU runs, measured on any x86-64 with AVX2); divcam_portable: the portable kernels.
+// CPU runs, measured on any x86-64 with AVX2); divcam_neon: the NEON block kernels
+// (aarch64 only); divcam_portable: the portable kernels.
 remap::Kernels kernels_of(const std::string& impl) {
   if (impl == "divcam_avx2") return remap::Kernels::avx2;
+  if (impl == "divcam_neon") return remap::Kernels::neon;
   if (impl == "divcam_portable") return remap::Kernels::portable;
   return remap::Kernels::fastest;
 }
@@ -184,11 +186,17 @@ const bool registered = [] {
   const int all = static_cast<int>(std::thread::hardware_concurrency());
   if (all > 2) thread_counts.push_back(all);
   const std::pair<int, int> sizes[] = {{1280, 720}, {1920, 1080}, {3840, 2160}};
+  // Kernels::neon names the kernels of aarch64 (elsewhere it runs the portable ones).
+#if defined(__aarch64__)
+  const std::vector<std::string> impls{"divcam", "divcam_neon", "divcam_portable", "cv_fixed", "cv_float", "memcpy"};
+#else
+  const std::vector<std::string> impls{"divcam", "divcam_avx2", "divcam_portable", "cv_fixed", "cv_float", "memcpy"};
+#endif
   for (auto [w, h] : sizes) {
     const std::string size = std::to_string(w) + "x" + std::to_string(h);
     for (const Format& f : kFormats)
       for (int threads : thread_counts) {
-        for (const std::string impl : {"divcam", "divcam_avx2", "divcam_portable", "cv_fixed", "cv_float", "memcpy"}) {
+        for (const std::string& impl : impls) {
           const std::string name =
               "Remap/" + impl + "/" + f.name + "/" + size + "/threads:" + std::to_string(threads);
           auto* b = benchmark::RegisterBenchmark(name.c_str(),
