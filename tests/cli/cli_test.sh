@@ -154,8 +154,14 @@ PY
     rm -rf "$dir"
     ;;
   bad_usage_fails)
-    if "$divcam" no-such-command >"$out" 2>"$err"; then fail "an unknown command succeeded"; fi
+    # A usage error exits 2, as the README says, for divcam and divcamd.
+    status=0; "$divcam" no-such-command >"$out" 2>"$err" || status=$?
+    [ "$status" -eq 2 ] || fail "an unknown command exited $status, not 2"
     [ -s "$err" ] || fail "no message on stderr for an unknown command"
+    status=0; "$divcam" measure --no-such-option x.png >"$out" 2>"$err" || status=$?
+    [ "$status" -eq 2 ] || fail "an unknown option exited $status, not 2"
+    status=0; "$divcamd" --no-such-option >"$out" 2>"$err" || status=$?
+    [ "$status" -eq 2 ] || fail "divcamd's unknown option exited $status, not 2"
     if "$divcam" point --alpha -0.2 --size 12x 1 2 >"$out" 2>"$err"; then fail "a bad --size succeeded"; fi
     grep -q "size must be WxH" "$err" || fail "the bad --size message does not say what is allowed"
     [ ! -s "$out" ] || fail "errors must not go to stdout"
@@ -172,11 +178,19 @@ PY
     done
     "$divcam" record synth:rails -o "$dir/r.mcap" --json >"$out" 2>"$err" &
     pid=$!
-    for _ in $(seq 200); do grep -qE "record: [1-9]" "$err" && break; sleep 0.05; done
-    grep -qE "record: [1-9]" "$err" || { kill -KILL "$pid"; fail "no frame recorded within 10 s"; }
+    # Frames are on disk when the first 1 MiB chunk is.
+    recorded() { [ "$(stat -c %s "$dir/r.mcap" 2>/dev/null || echo 0)" -gt 1048576 ]; }
+    for _ in $(seq 200); do recorded && break; sleep 0.05; done
+    recorded || { kill -KILL "$pid"; fail "no frame recorded within 10 s"; }
     kill -TERM "$pid"
     wait "$pid" || fail "record exited non-zero after SIGTERM"
     grep -q '"interrupted":true' "$out" || fail "record did not report the interruption"
+    # stderr is a file: the summary line alone, no progress rewritten in place.
+    grep -qE '^record: [1-9][0-9]* frames' "$err" || fail "no summary line on stderr"
+    if grep -q $'\r' "$err"; then fail "progress lines (\\r) in a file"; fi
+    # On a terminal the progress line is rewritten in place.
+    script -qec "'$divcam' synth rails --frames 3 --size 320x180 -o '$dir/s_%02d.png'" /dev/null >"$out" 2>&1 || fail "synth under a terminal"
+    grep -q $'\r''synth: frame' "$out" || fail "no progress on a terminal: $(cat -v "$out")"
     "$divcam" info "$dir/r.mcap" --json >"$out" 2>"$err" || fail "info of the SIGTERMed recording"
     python3 - "$out" "$dir/r.mcap" <<'PY' || fail "the SIGTERMed recording is not complete"
 import json, sys

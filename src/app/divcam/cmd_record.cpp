@@ -9,6 +9,7 @@
 #include <optional>
 
 #include "command.hpp"
+#include "progress.hpp"
 #include "divcam/calib/calibration_file.hpp"
 #include "divcam/capture/frame_source.hpp"
 #include "divcam/core/error.hpp"
@@ -48,10 +49,11 @@ record::StringMap calibration_entries(const std::string& path) {
           {"toml", calib::format_calibration(c)}};
 }
 
-void print_progress(std::uint64_t frames, double span_s, std::uint64_t bytes, bool final_line) {
-  std::fprintf(stderr, "\rrecord: %llu frames, %.2f s, %.1f MB%s", static_cast<unsigned long long>(frames), span_s,
-               static_cast<double>(bytes) / 1e6, final_line ? "\n" : "");
-  std::fflush(stderr);
+std::string recorded(std::uint64_t frames, double span_s, std::uint64_t bytes) {
+  char text[96];
+  std::snprintf(text, sizeof text, "record: %llu frames, %.2f s, %.1f MB", static_cast<unsigned long long>(frames),
+                span_s, static_cast<double>(bytes) / 1e6);
+  return text;
 }
 
 int run_record(const RecordOptions& o) {
@@ -83,7 +85,7 @@ int run_record(const RecordOptions& o) {
   std::int64_t replay_offset_ns = 0;  // log time - timestamp of a replayed file's frames
   double span_s = 0.0;
   auto last_frame_time = std::chrono::steady_clock::now();
-  auto last_progress = last_frame_time;
+  Progress progress;
   while (!g_interrupted && (o.frames == 0 || writer.frames() < o.frames)) {
     const auto status = source->read(frame, std::chrono::milliseconds(500));
     const auto now = std::chrono::steady_clock::now();
@@ -110,15 +112,13 @@ int run_record(const RecordOptions& o) {
                        live ? record::realtime_at(frame.info.timestamp_ns)
                             : static_cast<std::uint64_t>(frame.info.timestamp_ns + replay_offset_ns));
     span_s = t;
-    if (now - last_progress > std::chrono::milliseconds(250)) {
-      print_progress(writer.frames(), span_s, writer.bytes_written(), false);
-      last_progress = now;
-    }
+    progress.update([&] { return recorded(writer.frames(), span_s, writer.bytes_written()); });
   }
   std::signal(SIGINT, previous_int);
   std::signal(SIGTERM, previous_term);
   writer.close();
-  print_progress(writer.frames(), span_s, writer.bytes_written(), true);
+  progress.end();
+  std::fprintf(stderr, "%s\n", recorded(writer.frames(), span_s, writer.bytes_written()).c_str());
 
   const auto stats = source->stats();
   if (o.json) {

@@ -7,6 +7,7 @@
 #include <numbers>
 
 #include "command.hpp"
+#include "progress.hpp"
 #include "divcam/board/board.hpp"
 #include "divcam/core/error.hpp"
 #include "divcam/image/pixel_format.hpp"
@@ -173,11 +174,12 @@ int run_synth(const SynthOptions& o) {
   }
   synth::FrameWriter writer(o.output, o.frames, settings.camera.width, settings.camera.height, settings.render.colour,
                             settings.fps, format);
+  Progress progress;
   for (int i = 0; i < o.frames; ++i) {
     writer.write(synth::render_frame(settings, i));
-    if (o.frames > 1) std::cerr << "\rframe " << i + 1 << "/" << o.frames << std::flush;
+    progress.update([&] { return "synth: frame " + std::to_string(i + 1) + "/" + std::to_string(o.frames); });
   }
-  if (o.frames > 1) std::cerr << '\n';
+  progress.end();
   writer.close();
   if (o.json) {
     print_json_line({{"scene", o.scene}, {"frames", o.frames}, {"files", writer.files()}});

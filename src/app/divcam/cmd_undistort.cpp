@@ -14,6 +14,7 @@
 #include <optional>
 
 #include "command.hpp"
+#include "progress.hpp"
 #include "divcam/calib/calibration_file.hpp"
 #include "divcam/calib/lens.hpp"
 #include "divcam/capture/frame_source.hpp"
@@ -127,6 +128,7 @@ int run_undistort(const UndistortOptions& o) {
   image::Frame frame, undistorted;
   cv::Mat bgr;
   double build_ms = 0;
+  Progress progress;
   for (;;) {
     const auto status = source->read(frame, std::chrono::milliseconds(5000));
     if (status == capture::ReadStatus::end_of_stream) break;
@@ -145,8 +147,9 @@ int run_undistort(const UndistortOptions& o) {
     }
     remap::remap(*map, view, output_format(view.format), undistorted, options);
     writer.write(image::wrap(undistorted.view()));
-    if (writer.frames() % 100 == 0) std::cerr << "frame " << writer.frames() << '\n';
+    progress.update([&] { return "undistort: frame " + std::to_string(writer.frames()); });
   }
+  progress.end();
   if (writer.frames() == 0) throw Error(o.input + " holds no frames");
 
   const double valid = cv::countNonZero(map->validity_mask()) / (double(map->width()) * map->height());

@@ -42,7 +42,8 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e);
+    // --help and --version exit 0; every usage error 2 (README: exit codes).
+    return app.exit(e) == 0 ? 0 : 2;
   }
 
   for (auto& [sub, run] : runners) {

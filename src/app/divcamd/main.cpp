@@ -20,7 +20,7 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e);
+    return app.exit(e) == 0 ? 0 : 2;  // --help and --version 0, a usage error 2
   }
   if (config_path.empty() && check_path.empty()) {
     std::cerr << "divcamd: give --config FILE (or --check-config FILE); see --help\n";
