@@ -91,6 +91,28 @@ TEST(UndistortMap, DecentredModelMirrorsAboutItsCentreAndFollowsEq6) {
   }
 }
 
+// The principal point is the output pixel that shows xi = 0: the output pixels on either
+// side of it (point-mirrored about it) sample source positions whose mean is the
+// distortion centre, and it lies where the formula of output_geometry.hpp puts xi = 0.
+TEST(UndistortMap, PrincipalPointShowsTheDistortionCentre) {
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> alpha(-0.5, 0.3), offset(-6, 6), scale(0.6, 1.5);
+  for (int trial = 0; trial < 12; ++trial) {
+    const model::Vec2 c(offset(rng), offset(rng));
+    const UndistortMap map(model::Normalization(120, 90, c), model::DivisionModel(alpha(rng)),
+                           {Policy::scale, scale(rng)});
+    const model::Vec2 pp = map.principal_point();
+    EXPECT_DOUBLE_EQ(pp.x(), 59.5 + std::round(2 * c.x()) / 2);
+    EXPECT_DOUBLE_EQ(pp.y(), 44.5 + std::round(2 * c.y()) / 2);
+    const int u0 = static_cast<int>(std::floor(pp.x())), v0 = static_cast<int>(std::floor(pp.y()));
+    const int u1 = static_cast<int>(2 * pp.x()) - u0, v1 = static_cast<int>(2 * pp.y()) - v0;
+    std::vector<SourcePosition> scratch0(map.width()), scratch1(map.width());
+    const SourcePosition a = map.row(v0, scratch0.data())[u0], b = map.row(v1, scratch1.data())[u1];
+    EXPECT_NEAR((a.x + b.x) * kStep / 2, 59.5 + c.x(), kStep) << "centre offset " << c.transpose();
+    EXPECT_NEAR((a.y + b.y) * kStep / 2, 44.5 + c.y(), kStep) << "centre offset " << c.transpose();
+  }
+}
+
 // A centre less than 1/4 px off the middle leaves the output centred, while the source's
 // centre is off: a stored position just outside the source must still mirror to one
 // outside, and one inside to one inside.

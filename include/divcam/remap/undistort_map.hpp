@@ -82,6 +82,9 @@ class UndistortMap {
   int source_width() const { return source_width_; }
   int source_height() const { return source_height_; }
   double scale() const { return scale_; }  // the solved scale of output_geometry.hpp
+  // The output pixel that shows the distortion centre (xi = 0), about which the output
+  // mirrors: the principal point of the undistorted image.
+  model::Vec2 principal_point() const { return {mirror_u_ / 2.0, mirror_v_ / 2.0}; }
   bool symmetric() const { return lut_width_ < width_ || lut_height_ < height_; }  // mirrored storage
 
   // The largest valid fixed-point coordinates.
