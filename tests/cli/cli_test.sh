@@ -274,6 +274,110 @@ PY
     grep -q "$bad:2: unknown key 'rails.gauge'" "$err" || fail "the error does not name file, line and key"
     rm -f "$bad"
     ;;
+  export_camera_files)
+    # `divcam export`: the ROS camera_info read back by PyYAML (K, D, size, the stated
+    # residual, which a pure-Python plumb_bob of OpenCV's formula against Eq. 3 reproduces),
+    # the other formats, and the errors.
+    dir=$(mktemp -d)
+    for lens in barrel:-0.2 pincushion:0.15; do
+      name=${lens%%:*} alpha=${lens#*:}
+      cat >"$dir/$name.toml" <<TOML
+format = "divcam-calibration"
+version = 1
+[image]
+width = 640
+height = 480
+[lens]
+model = "division"
+alpha = $alpha
+alpha_sigma = 0.001
+c = 1.1
+alpha_hat = 0.0
+center_px = [3.0, -2.0]
+[fit]
+lines = 10
+points = 1000
+frames = 1
+rms_px = 0.1
+p95_px = 0.2
+coverage = 0.5
+TOML
+      "$divcam" export "$dir/$name.toml" --format ros --model plumb_bob >"$dir/$name.yaml" 2>"$err" || fail "export $name"
+      grep -q "^ros camera_info of the raw camera, plumb_bob: worst residual .* px over the image$" "$err" \
+        || fail "no residual on stderr"
+      python3 - "$dir/$name.yaml" "$alpha" >"$out" <<'PY' || fail "the $name camera_info"
+import math, re, sys, yaml
+text = open(sys.argv[1]).read()
+alpha, c, w, h, du, dv = float(sys.argv[2]), 1.1, 640, 480, 3.0, -2.0
+info = yaml.safe_load(text)
+assert (info["image_width"], info["image_height"]) == (w, h)
+assert info["distortion_model"] == "plumb_bob"
+f = c * math.hypot(w, h) / 2
+K = info["camera_matrix"]["data"]
+assert info["camera_matrix"]["rows"] == 3 and info["camera_matrix"]["cols"] == 3
+cx, cy = (w - 1) / 2 + du, (h - 1) / 2 + dv
+for got, want in zip(K, [f, 0, cx, 0, f, cy, 0, 0, 1]):
+    assert abs(got - want) < 1e-6, (K, f, cx, cy)
+k1, k2, p1, p2, k3 = info["distortion_coefficients"]["data"]
+assert p1 == 0 and p2 == 0
+assert info["projection_matrix"]["data"] == [K[0], 0, K[2], 0, 0, K[4], K[5], 0, 0, 0, 1, 0]
+stated = float(re.search(r"# worst residual of the approximation over the image: (\S+) px", text).group(1))
+worst = 0.0
+diag = math.hypot(w, h)
+for v in list(range(0, h - 1, 3)) + [h - 1]:      # the last row and column hold corners
+    for u in list(range(0, w - 1, 3)) + [w - 1]:
+        x, y = (2 * (u - du) + 1 - w) / diag, (2 * (v - dv) + 1 - h) / diag
+        d = 1 + alpha * (x * x + y * y)                     # Eq. 3
+        X, Y = x / d / c, y / d / c                         # the ray, Eq. 2
+        r2 = X * X + Y * Y
+        radial = 1 + k1 * r2 + k2 * r2 * r2 + k3 * r2 ** 3  # OpenCV's plumb_bob
+        pu, pv = f * X * radial + cx, f * Y * radial + cy
+        worst = max(worst, math.hypot(pu - u, pv - v))
+print("stated", stated, "measured", worst)
+assert 0 < stated < 1.0 and abs(worst - stated) <= 0.03 * stated, (stated, worst)
+PY
+    done
+    "$divcam" export "$dir/barrel.toml" --format opencv -o "$dir/cv.yaml" --json \
+      >"$out" 2>"$err" || fail "export opencv"
+    head -1 "$dir/cv.yaml" | grep -q '^%YAML:1.0' || fail "not a FileStorage YAML"
+    python3 - "$out" "$dir/cv.yaml" <<'PY' || fail "the --json summary"
+import json, re, sys
+j = json.loads(open(sys.argv[1]).read())
+stated = float(re.search(r"worst residual of the approximation over the image: (\S+) px", open(sys.argv[2]).read()).group(1))
+assert j["format"] == "opencv" and j["distortion_model"] == "rational_polynomial" and len(j["distortion_coefficients"]) == 8
+assert abs(j["worst_residual_px"] - stated) <= 1e-9 * max(1, stated), (j, stated)
+PY
+    "$divcam" export "$dir/pincushion.toml" --format kalibr --model radtan --camera undistorted --policy fit >"$out" 2>"$err" \
+      || fail "export kalibr undistorted"
+    grep -q "^  distortion_coeffs: \[0, 0, 0, 0\]$" "$out" || fail "the undistorted camera has distortion"
+    # Errors: a broken file, a model of another format, a policy for the raw camera, no c.
+    printf 'format = "divcam-calibration"\nversion = 1\n[lens]\nalpha = "x"\n' >"$dir/bad.toml"
+    if "$divcam" export "$dir/bad.toml" --format ros >"$out" 2>"$err"; then fail "a bad file exported"; fi
+    grep -q "$dir/bad.toml" "$err" || fail "the error does not name the file"
+    if "$divcam" export "$dir/missing.toml" --format ros >"$out" 2>"$err"; then fail "a missing file exported"; fi
+    grep -q "missing.toml" "$err" || fail "the error does not name the missing file"
+    if "$divcam" export "$dir/barrel.toml" --format kalibr --model plumb_bob >"$out" 2>"$err"; then fail "kalibr plumb_bob"; fi
+    grep -q "the kalibr format takes the distortion model equidistant, radtan, not plumb_bob" "$err" || fail "model error"
+    if "$divcam" export "$dir/barrel.toml" --format ros --policy fit >"$out" 2>"$err"; then fail "policy of raw"; fi
+    grep -q "give --camera undistorted" "$err" || fail "policy error"
+    sed 's/^c = 1.1$/c = 0.0/' "$dir/barrel.toml" >"$dir/nofocal.toml"
+    if "$divcam" export "$dir/nofocal.toml" --format ros >"$out" 2>"$err"; then fail "no c exported"; fi
+    grep -q "no adjusted focal length c.*give it with --focal C" "$err" || fail "focal error"
+    "$divcam" export "$dir/nofocal.toml" --format ros --focal 1.1 >"$out" 2>"$err" || fail "--focal"
+    # calibrate --export writes the same file as export does from the calibration it wrote.
+    "$divcam" synth board --alpha -0.3 --style kalibr -o "$dir/k.png" >"$out" 2>"$err" || fail "synth board"
+    "$divcam" calibrate "$dir/k.png" --board kalibr:6x6:0.088:0.3 -o "$dir/k.toml" --export "ros:$dir/k.yaml" \
+      --json >"$out" 2>"$err" || fail "calibrate --export"
+    "$divcam" export "$dir/k.toml" --format ros >"$dir/again.yaml" 2>"$err" || fail "export the calibration"
+    cmp -s "$dir/k.yaml" "$dir/again.yaml" || fail "calibrate --export and export differ"
+    python3 -c 'import json, sys; e = json.load(sys.stdin)["exports"]; assert len(e) == 1 and e[0]["format"] == "ros"' \
+      <"$out" || fail "no exports in calibrate's --json"
+    if "$divcam" calibrate "$dir/k.png" --board kalibr:6x6:0.088:0.3 --export "matlab:$dir/m" >"$out" 2>"$err"; then
+      fail "an unknown --export format"
+    fi
+    grep -q "export format must be ros, opencv or kalibr, got 'matlab'" "$err" || fail "--export format error"
+    rm -rf "$dir"
+    ;;
   *) fail "unknown case $case_name" ;;
 esac
 echo "ok: $case_name"

@@ -10,11 +10,13 @@
 #include "divcam/board/board_files.hpp"
 #include "divcam/calib/board_calibrator.hpp"
 #include "divcam/calib/calibration_file.hpp"
+#include "divcam/calib/export.hpp"
 #include "divcam/calib/opencv_reference.hpp"
 #include "divcam/calib/report.hpp"
 #include "divcam/capture/frame_source.hpp"
 #include "divcam/core/error.hpp"
 #include "divcam/image/convert.hpp"
+#include "export_file.hpp"
 #include "output.hpp"
 
 namespace divcam::cli {
@@ -34,7 +36,25 @@ struct CalibrateOptions {
   int threads = 1;
   bool compare_opencv = false;
   std::string compare_fisheye;
+  std::vector<std::string> exports;  // FORMAT:FILE
 };
+
+// --export FORMAT:FILE, checked before any frame is read.
+struct ExportRequest {
+  calib::ExportFormat format;
+  std::string path;
+};
+
+std::vector<ExportRequest> export_requests(const std::vector<std::string>& specs) {
+  std::vector<ExportRequest> requests;
+  for (const auto& spec : specs) {
+    const auto colon = spec.find(':');
+    if (colon == std::string::npos || colon + 1 == spec.size())
+      throw Error("--export takes FORMAT:FILE (FORMAT ros, opencv or kalibr), got '" + spec + "'");
+    requests.push_back({calib::parse_export_format(spec.substr(0, colon)), spec.substr(colon + 1)});
+  }
+  return requests;
+}
 
 nlohmann::json to_json(const calib::BoardCalibration& r, const std::string& focal_note) {
   const calib::Calibration& c = r.calibration;
@@ -69,6 +89,7 @@ nlohmann::json to_json(const calib::BoardCalibration& r, const std::string& foca
 
 int run_calibrate(const CalibrateOptions& o) {
   const board::BoardSpec spec = board::load_board(o.board);
+  const std::vector<ExportRequest> exports = export_requests(o.exports);
   calib::CalibratorOptions options;
   options.estimate_center = o.center;
   options.iterated = o.model == "iterated2";
@@ -146,6 +167,21 @@ int run_calibrate(const CalibrateOptions& o) {
   }
   if (!o.report.empty()) write_report(result, "");
   nlohmann::json json = to_json(result, result.focal_note);
+  for (const auto& request : exports) {
+    // The raw camera in the format's default model, as `divcam export` writes it.
+    const calib::Export exported = [&] {
+      try {
+        calib::ExportOptions options;
+        options.format = request.format;
+        return calib::export_calibration(c, options);
+      } catch (const Error& e) {
+        throw Error("--export " + request.path + ": " + e.what());
+      }
+    }();
+    write_export_file(exported.text, request.path);
+    std::fprintf(stderr, "wrote %s: %s\n", request.path.c_str(), calib::summary(exported, request.format).c_str());
+    json["exports"].push_back(export_json(exported, request.format, request.path));
+  }
   if (o.compare_opencv) {
     const auto reference = calib::calibrate_opencv_k1(board::Board(spec), calibrator.frames(), result.lines,
                                                       c.width, c.height);
@@ -245,6 +281,9 @@ const CommandRegistration registration{
       app.add_option("--compare-fisheye", o->compare_fisheye,
                      "also measure the straightness of a published fisheye calibration (Kalibr camchain YAML, "
                      "pinhole + equidistant; FILE or FILE:camN) on the same edge points, per band of image radius");
+      app.add_option("--export", o->exports,
+                     "also write the calibrated raw camera as FORMAT:FILE, FORMAT ros, opencv or kalibr (as "
+                     "`divcam export` with its default model; repeatable)");
       app.add_option("--threads", o->threads, "apriltag detector threads (more than 1 risks apriltag's worker-pool races)")->check(CLI::Range(1, 64));
       return [o] { return run_calibrate(*o); };
     }};
