@@ -34,7 +34,7 @@ extern "C" {
 
 /* "DIVCSHM1" as bytes in memory order. */
 #define DIVCAM_SHM_MAGIC UINT64_C(0x314D485343564944)
-#define DIVCAM_SHM_ABI_VERSION 1u
+#define DIVCAM_SHM_ABI_VERSION 2u
 #define DIVCAM_SHM_HEADER_SIZE 4096u
 #define DIVCAM_SHM_SLOT_HEADER_SIZE 256u
 #define DIVCAM_SHM_SLOT_ALIGN 4096u
@@ -64,6 +64,27 @@ typedef struct divcam_shm_measurement {
                                              coordinates (Eq. 1); w = 0 for a straight line */
 } divcam_shm_measurement;
 
+/* Where the frame's pixels are in the lens's coordinates (docs/shm-protocol.md, "Using the
+ * frames metrically"). Output pixel (u, v), pixel centres at whole numbers, shows the
+ * undistorted point of Eq. 1's normalised coordinates
+ *   xi = ((u - principal_x) / pixels_per_unit, (v - principal_y) / pixels_per_unit),
+ * whose ray in the camera frame is (xi, focal_c) when focal_c > 0. The rails' circle centres
+ * (divcam_shm_measurement) are in the same coordinates of the distorted source image of
+ * source_width x source_height pixels, its distortion centre source_center_x/y pixels off
+ * the image centre. */
+typedef struct divcam_shm_geometry {
+  double scale;            /* the output policy's scale (1: one output pixel is one source pixel
+                              at the distortion centre) */
+  double pixels_per_unit;  /* output pixels per normalised unit: half the source diagonal / scale */
+  double principal_x;      /* the output pixel showing the distortion centre (xi = 0) */
+  double principal_y;
+  double focal_c;          /* the adjusted focal length c (Sec. 3.2) in normalised units; 0: unknown */
+  double source_center_x;  /* distortion centre minus source image centre, source pixels */
+  double source_center_y;
+  uint32_t source_width;   /* the distorted image the normalisation of Eq. 1 is of */
+  uint32_t source_height;
+} divcam_shm_geometry;
+
 /* Everything a slot says about its frame, copied out under the slot's seqlock. */
 typedef struct divcam_shm_frame {
   uint64_t sequence;        /* frame sequence of this epoch, 1, 2, ...; 0 = never written */
@@ -77,12 +98,12 @@ typedef struct divcam_shm_frame {
   uint64_t pixel_bytes;     /* bytes of pixels in this slot (<= header pixel_capacity) */
   double alpha;             /* the division model's alpha the frame was undistorted with (Eq. 3) */
   divcam_shm_measurement measurement;
+  divcam_shm_geometry geometry; /* all zero when the producer knows no lens geometry */
 } divcam_shm_frame;
 
 typedef struct divcam_shm_slot {
   uint64_t seqlock; /* even: stable; odd: being written. Changes by 1 at begin and at commit */
   divcam_shm_frame frame;
-  uint8_t reserved[64]; /* zero */
   /* pixels follow at offset DIVCAM_SHM_SLOT_HEADER_SIZE */
 } divcam_shm_slot;
 
@@ -119,13 +140,16 @@ DIVCAM_SHM_STATIC_ASSERT(sizeof(double) == 8, double_is_binary64);
 DIVCAM_SHM_STATIC_ASSERT(sizeof(divcam_shm_measurement) == 120, measurement_size);
 DIVCAM_SHM_STATIC_ASSERT(offsetof(divcam_shm_measurement, flags) == 16, meas_flags);
 DIVCAM_SHM_STATIC_ASSERT(offsetof(divcam_shm_measurement, rails) == 24, meas_rails);
-DIVCAM_SHM_STATIC_ASSERT(sizeof(divcam_shm_frame) == 184, frame_size);
+DIVCAM_SHM_STATIC_ASSERT(sizeof(divcam_shm_geometry) == 64, geometry_size);
+DIVCAM_SHM_STATIC_ASSERT(offsetof(divcam_shm_geometry, source_width) == 56, geometry_source);
+DIVCAM_SHM_STATIC_ASSERT(sizeof(divcam_shm_frame) == 248, frame_size);
 DIVCAM_SHM_STATIC_ASSERT(offsetof(divcam_shm_frame, capture_ns) == 8, frame_capture);
 DIVCAM_SHM_STATIC_ASSERT(offsetof(divcam_shm_frame, source_sequence) == 24, frame_source_seq);
 DIVCAM_SHM_STATIC_ASSERT(offsetof(divcam_shm_frame, fourcc) == 32, frame_fourcc);
 DIVCAM_SHM_STATIC_ASSERT(offsetof(divcam_shm_frame, pixel_bytes) == 48, frame_pixel_bytes);
 DIVCAM_SHM_STATIC_ASSERT(offsetof(divcam_shm_frame, alpha) == 56, frame_alpha);
 DIVCAM_SHM_STATIC_ASSERT(offsetof(divcam_shm_frame, measurement) == 64, frame_measurement);
+DIVCAM_SHM_STATIC_ASSERT(offsetof(divcam_shm_frame, geometry) == 184, frame_geometry);
 DIVCAM_SHM_STATIC_ASSERT(sizeof(divcam_shm_slot) == DIVCAM_SHM_SLOT_HEADER_SIZE, slot_size);
 DIVCAM_SHM_STATIC_ASSERT(offsetof(divcam_shm_slot, frame) == 8, slot_frame);
 DIVCAM_SHM_STATIC_ASSERT(sizeof(divcam_shm_header) == DIVCAM_SHM_HEADER_SIZE, header_size);

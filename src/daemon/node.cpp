@@ -229,7 +229,7 @@ struct Node::Impl {
     metrics.undistort.observe(std::chrono::duration<double>(Clock::now() - t0).count());
     publisher->offer_frame(slot);
     publisher->commit_frame({frame.info.timestamp_ns, frame.info.sequence,
-                            config.undistort.enabled ? current->alpha() : 0.0, 0},
+                            config.undistort.enabled ? current->alpha() : 0.0, 0, Publisher::geometry_of(*current)},
                            measure_rails(frame, *current));
     metrics.frames_published++;
     metrics.last_frame_monotonic_ns = monotonic_ns();

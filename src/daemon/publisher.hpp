@@ -14,6 +14,7 @@
 #include "divcam/daemon/config.hpp"
 #include "divcam/image/pixel_format.hpp"
 #include "divcam/shm/producer.hpp"
+#include "lens_keeper.hpp"
 
 namespace divcam::daemon {
 
@@ -38,6 +39,9 @@ class Publisher {
   void commit_frame(const shm::FrameMeta& meta, const shm::Measurement& measurement) {
     producer_->commit_frame(meta, measurement);
   }
+
+  // Where the frames undistorted through `lens` are in its coordinates (shm_abi.h).
+  static divcam_shm_geometry geometry_of(const LensState& lens);
 
   // The HTTP thread: the JPEG of the next frame published, or nothing after 2 s.
   std::vector<std::uint8_t> snapshot() { return next_jpeg(snapshot_); }

@@ -309,6 +309,7 @@ std::uint64_t Producer::commit_frame(const FrameMeta& meta, const Measurement& m
   frame.pixel_bytes = bytes;
   frame.alpha = meta.alpha;
   frame.measurement = measurement;
+  frame.geometry = meta.geometry;
   std::memcpy(&slot.frame, &frame, sizeof frame);
   // Even again: the frame is complete.
   detail::store(slot.seqlock, ++s_->seqlocks[s_->index(sequence)]);

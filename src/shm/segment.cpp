@@ -44,10 +44,13 @@ std::string check_header(const divcam_shm_header& h, std::uint64_t object_size) 
   if (object_size < sizeof(divcam_shm_header) || h.magic == 0) return std::string(kNotReady);
   if (h.magic != DIVCAM_SHM_MAGIC) return "it is not a divcam segment (wrong magic)";
   if (h.abi_version != DIVCAM_SHM_ABI_VERSION)
-    return "its ABI version is " + std::to_string(h.abi_version) + ", this reader knows " +
-           std::to_string(DIVCAM_SHM_ABI_VERSION);
+    return "its producer writes ABI version " + std::to_string(h.abi_version) +
+           ", this reader reads version " + std::to_string(DIVCAM_SHM_ABI_VERSION) +
+           (h.abi_version < DIVCAM_SHM_ABI_VERSION ? " (update the producer, divcamd)"
+                                                   : " (update the consumer, libdivcam-shm)");
   if (h.header_size != DIVCAM_SHM_HEADER_SIZE || h.slot_header_size != DIVCAM_SHM_SLOT_HEADER_SIZE)
-    return "its header or slot header size differs from ABI version 1";
+    return "its header or slot header size differs from ABI version " +
+           std::to_string(DIVCAM_SHM_ABI_VERSION);
   if (h.slot_count < kMinSlots || h.slot_count > kMaxSlots)
     return "it has " + std::to_string(h.slot_count) + " slots, allowed " +
            std::to_string(kMinSlots) + " to " + std::to_string(kMaxSlots);

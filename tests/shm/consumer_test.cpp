@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <random>
 #include <thread>
+#include <utility>
 
 #include "divcam/core/error.hpp"
 #include "divcam/image/pixel_format.hpp"
@@ -109,7 +110,7 @@ TEST(ShmConsumer, ASlotBeingWrittenIsNeverReturned) {
   EXPECT_EQ(f.missed, 1u);
   EXPECT_FALSE(consumer.next(f, 0ns));  // frame 3 is not committed
   fill_pattern(open.pixels, open.capacity, 3);
-  p.commit_frame({pattern_capture_ns(3), 1003, pattern_alpha(3), 0}, pattern_measurement(3));
+  p.commit_frame({pattern_capture_ns(3), 1003, pattern_alpha(3), 0, pattern_geometry(3)}, pattern_measurement(3));
   ASSERT_TRUE(consumer.next(f, 0ns));
   EXPECT_EQ(f.frame.sequence, 3u);
   EXPECT_TRUE(is_pattern_frame(f.frame, f.pixels));
@@ -157,21 +158,24 @@ TEST(ShmConsumer, AttachNamesWhatIsWrong) {
               std::string::npos)
         << e.what();
   }
-  // A header of another ABI version.
-  const int fd = shm_open(("/" + segment.name()).c_str(), O_RDWR | O_CREAT | O_EXCL, 0600);
-  ASSERT_GE(fd, 0);
-  divcam_shm_header h{};
-  h.magic = DIVCAM_SHM_MAGIC;
-  h.abi_version = 2;
-  ASSERT_EQ(write(fd, &h, sizeof h), static_cast<ssize_t>(sizeof h));
-  close(fd);
-  try {
-    Consumer::attach(segment.name());
-    FAIL();
-  } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("ABI version is 2, this reader knows 1"),
-              std::string::npos)
-        << e.what();
+  // Headers of an older and a newer ABI version: both versions named, and which side to update.
+  const std::pair<std::uint32_t, std::string> versions[] = {
+      {DIVCAM_SHM_ABI_VERSION - 1, "writes ABI version 1, this reader reads version 2 (update the producer"},
+      {DIVCAM_SHM_ABI_VERSION + 1, "writes ABI version 3, this reader reads version 2 (update the consumer"}};
+  for (const auto& [version, message] : versions) {
+    const int fd = shm_open(("/" + segment.name()).c_str(), O_RDWR | O_CREAT | O_TRUNC, 0600);
+    ASSERT_GE(fd, 0);
+    divcam_shm_header h{};
+    h.magic = DIVCAM_SHM_MAGIC;
+    h.abi_version = version;
+    ASSERT_EQ(write(fd, &h, sizeof h), static_cast<ssize_t>(sizeof h));
+    close(fd);
+    try {
+      Consumer::attach(segment.name());
+      FAIL();
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find(message), std::string::npos) << e.what();
+    }
   }
 }
 

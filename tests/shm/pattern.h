@@ -46,6 +46,22 @@ static inline divcam_shm_measurement pattern_measurement(uint64_t sequence) {
   return m;
 }
 
+/* The output geometry the helper publishes with frame `sequence`: every field distinct. */
+static inline divcam_shm_geometry pattern_geometry(uint64_t sequence) {
+  divcam_shm_geometry g;
+  memset(&g, 0, sizeof g);
+  g.scale = 1.0 + (double)sequence / 512.0;
+  g.pixels_per_unit = 700.0 + (double)sequence;
+  g.principal_x = 319.5 + (double)sequence / 8.0;
+  g.principal_y = 239.5 - (double)sequence / 8.0;
+  g.focal_c = 1.25 + (double)sequence / 256.0;
+  g.source_center_x = (double)sequence / 4.0;
+  g.source_center_y = -(double)sequence / 4.0;
+  g.source_width = 640u + (uint32_t)(sequence % 7);
+  g.source_height = 480u + (uint32_t)(sequence % 11);
+  return g;
+}
+
 static inline double pattern_alpha(uint64_t sequence) { return -0.25 + (double)sequence / 1048576.0; }
 static inline int64_t pattern_capture_ns(uint64_t sequence) { return (int64_t)(sequence * 1000); }
 

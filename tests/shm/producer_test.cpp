@@ -42,7 +42,7 @@ TEST(ShmProducer, HeaderDescribesTheLayoutForRandomConfigs) {
 
     EXPECT_EQ(h.magic, DIVCAM_SHM_MAGIC);
     EXPECT_EQ(std::memcmp(&h.magic, "DIVCSHM1", 8), 0);  // little-endian bytes
-    EXPECT_EQ(h.abi_version, 1u);
+    EXPECT_EQ(h.abi_version, 2u);
     EXPECT_EQ(h.header_size, 4096u);
     EXPECT_EQ(h.slot_header_size, 256u);
     EXPECT_EQ(h.slot_count, c.slots);
@@ -196,7 +196,7 @@ TEST(ShmProducer, TakeoverRefusesWhatIsNotAVerifiablyDeadSegmentOfItsOwn) {
     return bytes;
   };
   divcam_shm_header other_abi = crafted_header(2, 64);
-  other_abi.abi_version = 2;
+  other_abi.abi_version = 1;
   divcam_shm_header squatted = crafted_header(2, 64);
   squatted.producer_pid = 4242;
   const std::vector<Case> cases = {
@@ -204,7 +204,7 @@ TEST(ShmProducer, TakeoverRefusesWhatIsNotAVerifiablyDeadSegmentOfItsOwn) {
       {"small", std::vector<std::uint8_t>(100, 'x'), 0600, false, "(100 bytes, less than a header)"},
       {"zeros", std::vector<std::uint8_t>(8192, 0), 0600, false, "is not a divcam segment (no magic"},
       {"junk", std::vector<std::uint8_t>(8192, 'x'), 0600, false, "is not a divcam segment (wrong magic)"},
-      {"abi", header_bytes(other_abi), 0600, false, "is a divcam segment of ABI version 2, not 1"},
+      {"abi", header_bytes(other_abi), 0600, false, "is a divcam segment of ABI version 1, not 2"},
       // Anyone may have written a world-writable object, its pid and its lock included.
       {"squat", header_bytes(squatted), 0666, true, "is writable by group or others (mode 0666)"},
   };

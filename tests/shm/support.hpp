@@ -73,7 +73,7 @@ inline std::uint64_t publish_pattern(Producer& producer) {
   const SlotWriter slot = producer.begin_frame();
   fill_pattern(slot.pixels, slot.capacity, slot.sequence);
   const std::uint64_t s = slot.sequence;
-  return producer.commit_frame({pattern_capture_ns(s), s + 1000, pattern_alpha(s), 0},
+  return producer.commit_frame({pattern_capture_ns(s), s + 1000, pattern_alpha(s), 0, pattern_geometry(s)},
                                pattern_measurement(s));
 }
 
@@ -84,6 +84,9 @@ inline ::testing::AssertionResult is_pattern_frame(const divcam_shm_frame& f,
   const divcam_shm_measurement m = pattern_measurement(s);
   if (std::memcmp(&m, &f.measurement, sizeof m) != 0)
     return ::testing::AssertionFailure() << "measurement of frame " << s << " differs";
+  const divcam_shm_geometry g = pattern_geometry(s);
+  if (std::memcmp(&g, &f.geometry, sizeof g) != 0)
+    return ::testing::AssertionFailure() << "geometry of frame " << s << " differs";
   if (f.alpha != pattern_alpha(s) || f.capture_ns != pattern_capture_ns(s) ||
       f.source_sequence != s + 1000)
     return ::testing::AssertionFailure() << "metadata of frame " << s << " differs";

@@ -48,6 +48,7 @@ struct FrameMeta {
   std::uint64_t source_sequence = 0;
   double alpha = 0.0;              // the alpha the frame was undistorted with (Eq. 3)
   std::size_t pixel_bytes = 0;     // bytes written; 0: the whole frame (uncompressed formats)
+  divcam_shm_geometry geometry{};  // where the pixels are in the lens's coordinates
 };
 
 using Measurement = divcam_shm_measurement;

@@ -1,7 +1,8 @@
 /* A consumer written in C99 against include/divcam/shm/consumer.h.
  * Usage: shm_c_consumer NAME FRAMES TIMEOUT_MS
- * Prints "attached", then per frame "SEQUENCE MISSED PIXEL_ERRORS MEASUREMENT_OK", and
- * exits 0 after FRAMES frames, 2 on a timeout, 1 on an error. */
+ * Prints "attached", then per frame "SEQUENCE MISSED PIXEL_ERRORS RECORD_OK" (1: measurement
+ * and geometry are the pattern's), and exits 0 after FRAMES frames, 2 on a timeout, 1 on
+ * an error. */
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -34,6 +35,7 @@ int main(int argc, char** argv) {
   for (i = 0; i < frames; ++i) {
     divcam_shm_read r;
     divcam_shm_measurement expected;
+    divcam_shm_geometry expected_geometry;
     const int status = divcam_shm_next(consumer, timeout_ns, &r, pixels, header->pixel_capacity);
     if (status == DIVCAM_SHM_TIMEOUT) {
       printf("timeout\n");
@@ -48,10 +50,12 @@ int main(int argc, char** argv) {
       return 1;
     }
     expected = pattern_measurement(r.frame.sequence);
+    expected_geometry = pattern_geometry(r.frame.sequence);
     printf("%llu %llu %lu %d\n", (unsigned long long)r.frame.sequence,
            (unsigned long long)r.missed,
            (unsigned long)pattern_errors(pixels, r.frame.pixel_bytes, r.frame.sequence),
-           memcmp(&expected, &r.frame.measurement, sizeof expected) == 0);
+           memcmp(&expected, &r.frame.measurement, sizeof expected) == 0 &&
+               memcmp(&expected_geometry, &r.frame.geometry, sizeof expected_geometry) == 0);
     fflush(stdout);
   }
   free(pixels);

@@ -37,7 +37,7 @@ int main(int argc, char** argv) {
       const auto slot = producer.begin_frame();
       const std::uint64_t s = slot.sequence;
       fill_pattern(slot.pixels, slot.capacity, s);
-      producer.commit_frame({pattern_capture_ns(s), s + 1000, pattern_alpha(s), 0},
+      producer.commit_frame({pattern_capture_ns(s), s + 1000, pattern_alpha(s), 0, pattern_geometry(s)},
                             pattern_measurement(s));
       std::this_thread::sleep_for(period);
     }
