@@ -94,7 +94,7 @@ endif()
 
 # FHS places: binaries, the service unit (ExecStart pointing at the installed divcamd), its
 # user (sysusers.d) and config folder (tmpfiles.d),
-# example configs, the consumers' C header and the Python consumer.
+# example configs and the Python consumer (the consumers' library installs from src/shm).
 include(GNUInstallDirs)
 install(TARGETS divcam-tool divcamd RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 file(READ ${CMAKE_SOURCE_DIR}/systemd/divcam@.service unit)
@@ -105,6 +105,7 @@ install(FILES systemd/sysusers.d/divcam.conf DESTINATION lib/sysusers.d)
 install(FILES systemd/tmpfiles.d/divcam.conf DESTINATION lib/tmpfiles.d)
 file(GLOB example_configs ${CMAKE_SOURCE_DIR}/config/*.toml)
 install(FILES ${example_configs} DESTINATION ${CMAKE_INSTALL_DOCDIR}/examples)
-install(FILES include/divcam/shm_abi.h DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/divcam)
-install(FILES include/divcam/shm/consumer.h DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/divcam/shm)
-install(FILES python/divcam_shm.py DESTINATION ${CMAKE_INSTALL_DATADIR}/divcam/python)
+# The Python package's source, for `pip install --no-build-isolation share/divcam/python`.
+install(DIRECTORY python/divcam_shm DESTINATION ${CMAKE_INSTALL_DATADIR}/divcam/python
+        PATTERN __pycache__ EXCLUDE)
+install(FILES python/pyproject.toml python/README.md DESTINATION ${CMAKE_INSTALL_DATADIR}/divcam/python)

@@ -1,62 +1,23 @@
-"""Reader of divcam's shared-memory frames (docs/shm-protocol.md); no build step.
+"""The pure-Python reader: the segment mapped read-only through libc's mmap, frames copied out
+under each slot's seqlock (docs/shm-protocol.md), waiting on the header's futex word.
 
-    import divcam_shm
-    with divcam_shm.Reader("cam0", timeout=5.0) as reader:
-        frame = reader.next(timeout=1.0)          # None on timeout
-        print(frame.sequence, frame.missed, frame.measurement.distance_m)
-        image = frame.image()                     # numpy array, e.g. (H, W) for GREY
-
-The segment is mapped read-only (PROT_READ), frames are copied out under each slot's
-seqlock and the copy retried when the producer rewrote the slot meanwhile, `missed`
-counts the frames of the epoch that went by unread, waiting sleeps on the header's
-futex word, and a replaced segment (producer restart) is re-attached. Only a segment
-owned by this user, root or `producer_uid`, and writable by its owner only, is trusted;
-its header must describe the object it is in, and every read ends at its timeout.
-
-Also a command line consumer: python3 -m divcam_shm NAME [--frames N] [--json]
-[--timeout S] [--producer-uid UID].
-
-Memory ordering: the reader's loads are plain loads from Python. That is enough on x86
-(loads are not reordered with loads); on weakly ordered CPUs (ARM) a torn copy could in
-rare cases go undetected, so use the C or C++ consumer there when that matters.
+Memory ordering: its loads are plain loads from Python. That is enough on x86 (loads are
+not reordered with loads); on weakly ordered CPUs (ARM) a torn copy could in rare cases go
+undetected, which is why divcam_shm.Reader is the NativeReader whenever libdivcam-shm is
+installed.
 """
 
-import argparse
 import ctypes
 import ctypes.util
 import errno
-import json
 import os
 import platform
 import struct
-import sys
 import time
-from collections import namedtuple
 
-MAGIC = 0x314D485343564944  # "DIVCSHM1"
-ABI_VERSION = 1
-HEADER_SIZE = 4096
-SLOT_HEADER_SIZE = 256
-SLOT_ALIGN = 4096
-MIN_SLOTS, MAX_SLOTS = 2, 1024
-
-STATE_INIT, STATE_LIVE, STATE_CLOSED, STATE_REPLACED = 0, 1, 2, 3
-MEAS_DISTANCE_VALID = 1 << 0
-MEAS_RAILS_DISABLED = 1 << 1
-MEAS_FROM_EARLIER_FRAME = 1 << 2
-MEAS_BOARD_IN_VIEW = 1 << 3
-
-# Offsets in divcam_shm_header and divcam_shm_slot (include/divcam/shm_abi.h).
-_HEADER = struct.Struct("<QIIIIQQQQIIIIQiIq")  # magic ... created_realtime_ns, 96 bytes
-_WAKE_FUTEX, _HEAD_SEQUENCE, _HEARTBEAT = 128, 136, 144
-_STATE = 84
-_FRAME = struct.Struct("<QqqQIIIIQdddII12d")   # divcam_shm_frame, 184 bytes at slot + 8
-assert _HEADER.size == 96 and _FRAME.size == 184
-
-Header = namedtuple("Header", "magic abi_version header_size slot_header_size slot_count "
-                    "slot_size slots_offset segment_size pixel_capacity fourcc width height "
-                    "stride epoch producer_pid state created_realtime_ns")
-Measurement = namedtuple("Measurement", "distance_m sigma_m flags rails_valid rails")
+from .abi import (FRAME, HEAD_SEQUENCE, HEADER, HEADER_SIZE, HEARTBEAT, MAGIC, ABI_VERSION,
+                  MAX_SLOTS, MIN_SLOTS, SLOT_ALIGN, SLOT_HEADER_SIZE, STATE, STATE_LIVE,
+                  WAKE_FUTEX, Error, Frame, Header, version_mismatch)
 
 _BYTES_PER_PIXEL = {"GREY": 1, "YUYV": 2, "UYVY": 2, "BGR3": 3, "NV12": 1, "YU12": 1}  # plane 0
 _PROT_READ, _MAP_SHARED, _FUTEX_WAIT = 1, 1, 0
@@ -72,43 +33,6 @@ _libc.syscall.restype = ctypes.c_long
 
 class _Timespec(ctypes.Structure):
     _fields_ = [("tv_sec", ctypes.c_long), ("tv_nsec", ctypes.c_long)]
-
-
-class Error(Exception):
-    """A segment that does not exist or cannot be read."""
-
-
-class Frame:
-    """One frame copied out of the segment."""
-
-    def __init__(self, fields, pixels, missed, epoch, reattached):
-        (self.sequence, self.capture_ns, self.publish_ns, self.source_sequence, self.fourcc,
-         self.width, self.height, self.stride, self.pixel_bytes, self.alpha,
-         distance_m, sigma_m, flags, rails_valid, *rails) = fields
-        self.measurement = Measurement(distance_m, sigma_m, flags, rails_valid,
-                                       [tuple(rails[3 * i:3 * i + 3]) for i in range(4)])
-        self.pixels = pixels
-        self.missed = missed
-        self.epoch = epoch
-        self.reattached = reattached
-
-    @property
-    def format(self):
-        return struct.pack("<I", self.fourcc).decode("ascii", "replace")
-
-    def image(self):
-        """The pixels as a numpy array: (H, W) GREY, (H, W, 3) BGR24, (H, W, 2) YUYV/UYVY,
-        (H*3/2, W) NV12 and YU12 (the layout OpenCV's cvtColor takes)."""
-        import numpy as np
-        rows_of = {"GREY": (self.height, 1), "BGR3": (self.height, 3), "YUYV": (self.height, 2),
-                   "UYVY": (self.height, 2), "NV12": (self.height * 3 // 2, 1),
-                   "YU12": (self.height * 3 // 2, 1)}
-        if self.format not in rows_of:
-            raise ValueError("pixel format %r has no array layout here" % self.format)
-        rows, channels = rows_of[self.format]
-        plane = np.frombuffer(self.pixels, dtype=np.uint8)[:rows * self.stride]
-        plane = plane.reshape(rows, self.stride)[:, :self.width * channels]
-        return plane.reshape(rows, self.width, channels) if channels > 1 else plane
 
 
 class _Segment:
@@ -128,7 +52,7 @@ class _Segment:
             if address in (None, ctypes.c_void_p(-1).value):
                 raise Error("%s: mmap: %s" % (path, os.strerror(ctypes.get_errno())))
             self.address = address
-            self.header = Header(*_HEADER.unpack(self.read(0, _HEADER.size)))
+            self.header = Header(*HEADER.unpack(self.read(0, HEADER.size)))
             self._check(path)
         except BaseException:
             self.close()
@@ -141,10 +65,10 @@ class _Segment:
         if h.magic != MAGIC:
             raise Error("%s is not a divcam segment (wrong magic)" % path)
         if h.abi_version != ABI_VERSION:
-            raise Error("%s: its ABI version is %d, this reader knows %d"
-                        % (path, h.abi_version, ABI_VERSION))
+            raise Error(version_mismatch(path, h.abi_version))
         if h.header_size != HEADER_SIZE or h.slot_header_size != SLOT_HEADER_SIZE:
-            raise Error("%s: its header or slot header size differs from ABI version 1" % path)
+            raise Error("%s: its header or slot header size differs from ABI version %d"
+                        % (path, ABI_VERSION))
         if not MIN_SLOTS <= h.slot_count <= MAX_SLOTS:
             raise Error("%s: it has %d slots, allowed %d to %d"
                         % (path, h.slot_count, MIN_SLOTS, MAX_SLOTS))
@@ -203,7 +127,7 @@ def _check_owner(path, st, producer_uid):
                     % (path, st.st_mode & 0o7777))
 
 
-class Reader:
+class PythonReader:
     """A consumer of the segment NAME (without the leading '/'). Trusted are segments of
     this user, root and, if given, producer_uid (the user the producer runs as)."""
 
@@ -228,7 +152,7 @@ class Reader:
                     raise Error("shared memory /%s does not exist or is still being created"
                                 % name) from None
                 time.sleep(0.01)
-        head = self._segment.u64(_HEAD_SEQUENCE)
+        head = self._segment.u64(HEAD_SEQUENCE)
         self._last = head - 1 if head > 0 else 0  # history before attaching is not missed
 
     @property
@@ -241,7 +165,7 @@ class Reader:
 
     def heartbeat_age(self):
         """Seconds since the producer's last heartbeat (CLOCK_MONOTONIC)."""
-        stamp = struct.unpack("<q", self._segment.read(_HEARTBEAT, 8))[0]
+        stamp = struct.unpack("<q", self._segment.read(HEARTBEAT, 8))[0]
         return time.clock_gettime(time.CLOCK_MONOTONIC) - stamp * 1e-9
 
     def next(self, timeout=None):
@@ -266,15 +190,15 @@ class Reader:
         deadline = None if timeout is None else time.monotonic() + timeout
         while True:
             s = self._segment
-            wake = s.u32(_WAKE_FUTEX)  # before the head: a commit in between ends the wait
-            head = s.u64(_HEAD_SEQUENCE)
+            wake = s.u32(WAKE_FUTEX)  # before the head: a commit in between ends the wait
+            head = s.u64(HEAD_SEQUENCE)
             # Wanted frames that are all being rewritten (a producer that died mid-frame
             # leaves its slot odd) are waited for like new ones: next commit or deadline.
             if head > self._last:
                 frame = self._copy(head, latest, deadline)
                 if frame is not None:
                     return frame
-            if s.u32(_STATE) != STATE_LIVE and self._reattach():
+            if s.u32(STATE) != STATE_LIVE and self._reattach():
                 continue
             remaining = None
             if deadline is not None:
@@ -296,7 +220,7 @@ class Reader:
             if before & 1:
                 want += 1
                 continue
-            fields = _FRAME.unpack(s.read(slot + 8, _FRAME.size))
+            fields = FRAME.unpack(s.read(slot + 8, FRAME.size))
             pixels = s.read(slot + SLOT_HEADER_SIZE, min(fields[8], h.pixel_capacity))
             if s.u64(slot) != before:
                 self.torn_reads += 1
@@ -336,61 +260,8 @@ class Reader:
         ts = None
         if remaining is not None:
             ts = _Timespec(int(remaining), int((remaining % 1) * 1e9))
-        r = _libc.syscall(ctypes.c_long(number), ctypes.c_void_p(segment.address + _WAKE_FUTEX),
+        r = _libc.syscall(ctypes.c_long(number), ctypes.c_void_p(segment.address + WAKE_FUTEX),
                           ctypes.c_int(_FUTEX_WAIT), ctypes.c_uint32(expected),
                           ctypes.byref(ts) if ts is not None else None, None, ctypes.c_int(0))
         if r == -1 and ctypes.get_errno() not in (errno.EAGAIN, errno.EINTR, errno.ETIMEDOUT):
             raise Error("futex wait: %s" % os.strerror(ctypes.get_errno()))
-
-
-def _frame_record(frame):
-    m = frame.measurement
-    valid = bool(m.flags & MEAS_DISTANCE_VALID)
-    now = time.clock_gettime_ns(time.CLOCK_MONOTONIC)
-    return {"sequence": frame.sequence, "missed": frame.missed, "epoch": frame.epoch,
-            "reattached": frame.reattached, "source_sequence": frame.source_sequence,
-            "capture_ns": frame.capture_ns, "publish_ns": frame.publish_ns,
-            "latency_ms": (now - frame.publish_ns) * 1e-6, "format": frame.format,
-            "width": frame.width, "height": frame.height, "alpha": frame.alpha,
-            "distance_m": m.distance_m if valid else None,
-            "sigma_m": m.sigma_m if valid else None, "flags": m.flags,
-            "rails": [list(r) for r in m.rails[:m.rails_valid]]}
-
-
-def main(argv=None):
-    parser = argparse.ArgumentParser(prog="python3 -m divcam_shm",
-                                     description="Print the frames of a divcam segment.")
-    parser.add_argument("name", help="shared-memory name (the daemon's publish.shm_name)")
-    parser.add_argument("--frames", type=int, default=0, help="stop after N frames (0: never)")
-    parser.add_argument("--json", action="store_true", help="one JSON object per frame")
-    parser.add_argument("--timeout", type=float, default=10.0,
-                        help="seconds to wait for the segment and each frame (0: no limit)")
-    parser.add_argument("--producer-uid", type=int, default=None,
-                        help="also trust a segment owned by this uid (the producer's user)")
-    args = parser.parse_args(argv)
-    limit = None if args.timeout == 0 else args.timeout
-    try:
-        reader = Reader(args.name, timeout=limit if limit is not None else 1e9,
-                        producer_uid=args.producer_uid)
-        count = 0
-        while args.frames == 0 or count < args.frames:
-            frame = reader.next(timeout=limit)
-            if frame is None:
-                raise Error("no frame from /%s within %g s" % (args.name, args.timeout))
-            record = _frame_record(frame)
-            if args.json:
-                print(json.dumps(record), flush=True)
-            else:
-                distance = ("%.4f m" % record["distance_m"]) if record["distance_m"] is not None \
-                    else "-"
-                print("seq %d missed %d latency %.3f ms distance %s"
-                      % (frame.sequence, frame.missed, record["latency_ms"], distance), flush=True)
-            count += 1
-    except Error as e:
-        print("divcam_shm: error: %s" % e, file=sys.stderr)
-        return 1
-    return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())

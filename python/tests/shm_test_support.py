@@ -23,6 +23,12 @@ def pattern_measurement(sequence):
     return (1.5 + sequence / 1024.0, (sequence % 100) / 4096.0, 1, sequence % 5, rails)
 
 
+def pattern_geometry(sequence):
+    return (1.0 + sequence / 512.0, 700.0 + sequence, 319.5 + sequence / 8.0,
+            239.5 - sequence / 8.0, 1.25 + sequence / 256.0, sequence / 4.0, -sequence / 4.0,
+            640 + sequence % 7, 480 + sequence % 11)
+
+
 _counter = [0]
 
 

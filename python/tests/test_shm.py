@@ -1,5 +1,6 @@
-"""The Python consumer (python/divcam_shm.py) on segments of the C++ producer.
-Run by ctest with PYTHONPATH=python and SHM_TEST_PRODUCER set."""
+"""The Python consumer (python/divcam_shm) on segments of the C++ producer: its pure-Python
+reader, and its reader over libdivcam-shm (ctypes) when DIVCAM_SHM_LIBRARY names the
+library. Run by ctest with PYTHONPATH=python and SHM_TEST_PRODUCER set."""
 
 import json
 import os
@@ -12,10 +13,13 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
 import divcam_shm  # noqa: E402
 from shm_test_support import (PatternProducer, pattern_alpha, pattern_errors,  # noqa: E402
-                              pattern_measurement, remove, unique_name)
+                              pattern_geometry, pattern_measurement, remove, unique_name)
 
 
 class PythonConsumer(unittest.TestCase):
+    Reader = divcam_shm.PythonReader
+    backend = "python"  # what divcam_shm.Reader is in the command line test
+
     def setUp(self):
         self.name = unique_name(self.id().split(".")[-1])
         self.producers = []
@@ -34,10 +38,10 @@ class PythonConsumer(unittest.TestCase):
 
     def test_header_fields_match_the_abi(self):
         p = self.producer(0, 0, 24, 6, 5)
-        with divcam_shm.Reader(self.name) as r:
+        with self.Reader(self.name) as r:
             h = r.header
             self.assertEqual(h.magic, divcam_shm.MAGIC)
-            self.assertEqual(h.abi_version, 1)
+            self.assertEqual(h.abi_version, 2)
             self.assertEqual((h.width, h.height, h.stride, h.slot_count), (24, 6, 24, 5))
             self.assertEqual(h.pixel_capacity, 24 * 6)
             self.assertEqual(h.fourcc, int.from_bytes(b"GREY", "little"))
@@ -50,7 +54,7 @@ class PythonConsumer(unittest.TestCase):
 
     def test_every_frame_in_order_with_its_pixels_and_measurement(self):
         p = self.producer(40, 2000, 64, 8, 64)
-        with divcam_shm.Reader(self.name) as r:
+        with self.Reader(self.name) as r:
             p.start()
             for sequence in range(1, 41):
                 f = r.next(timeout=10.0)
@@ -62,6 +66,7 @@ class PythonConsumer(unittest.TestCase):
                 self.assertEqual(len(f.pixels), 64 * 8)
                 self.assertEqual(pattern_errors(f.pixels, sequence), 0)
                 self.assertEqual(tuple(f.measurement), pattern_measurement(sequence))
+                self.assertEqual(tuple(f.geometry), pattern_geometry(sequence))
                 self.assertEqual(f.alpha, pattern_alpha(sequence))
                 self.assertEqual(f.source_sequence, sequence + 1000)
             self.assertEqual(p.process.stdout.readline().strip(), "done")
@@ -70,7 +75,7 @@ class PythonConsumer(unittest.TestCase):
 
     def test_missed_frames_are_counted_exactly(self):
         p = self.producer(20, 0, 32, 4, 4)
-        with divcam_shm.Reader(self.name) as r:
+        with self.Reader(self.name) as r:
             p.publish()  # 1..20 while nobody reads: the ring keeps 17..20
             f = r.next(timeout=5.0)
             self.assertEqual((f.sequence, f.missed), (17, 16))
@@ -83,7 +88,7 @@ class PythonConsumer(unittest.TestCase):
 
     def test_latest_skips_to_the_newest(self):
         p = self.producer(9, 0, 32, 4, 16)
-        with divcam_shm.Reader(self.name) as r:
+        with self.Reader(self.name) as r:
             p.publish()
             f = r.latest(timeout=5.0)
             self.assertEqual((f.sequence, f.missed), (9, 8))
@@ -91,7 +96,7 @@ class PythonConsumer(unittest.TestCase):
 
     def test_a_producer_restart_is_noticed_and_reattached(self):
         first = self.producer(3, 0, 32, 4, 8)
-        with divcam_shm.Reader(self.name) as r:
+        with self.Reader(self.name) as r:
             first.publish()
             first.finish()  # exits: CLOSED, the segment stays
             second = self.producer(2, 0, 48, 4, 8)
@@ -111,30 +116,30 @@ class PythonConsumer(unittest.TestCase):
             self.assertEqual(r.reattaches, 1)
             second.finish()
 
-    def test_the_mapping_is_read_only(self):
+    def test_the_mapping_is_read_only(self):  # of the pure-Python reader
         p = self.producer(1, 0, 32, 4, 2)
-        code = ("import ctypes, divcam_shm, sys; r = divcam_shm.Reader(sys.argv[1]); "
+        code = ("import ctypes, divcam_shm, sys; r = divcam_shm.PythonReader(sys.argv[1]); "
                 "ctypes.memset(r._segment.address, 0, 1)")
         child = subprocess.run([sys.executable, "-c", code, self.name], capture_output=True)
         self.assertEqual(child.returncode, -signal.SIGSEGV, child.stderr)
-        with divcam_shm.Reader(self.name) as r:
+        with self.Reader(self.name) as r:
             self.assertEqual(r.header.magic, divcam_shm.MAGIC)
         p.publish()
         p.finish()
 
     def test_errors_name_the_problem(self):
         with self.assertRaisesRegex(divcam_shm.Error, "does not exist"):
-            divcam_shm.Reader(self.name)
+            self.Reader(self.name)
         with self.assertRaisesRegex(divcam_shm.Error, "invalid"):
-            divcam_shm.Reader("a/b")
+            self.Reader("a/b")
         with open("/dev/shm/" + self.name, "wb") as f:
             f.write(b"x" * 8192)
         with self.assertRaisesRegex(divcam_shm.Error, "not a divcam segment"):
-            divcam_shm.Reader(self.name)
+            self.Reader(self.name)
 
     def test_command_line_prints_one_json_object_per_frame(self):
         p = self.producer(300, 20000, 32, 4, 64)  # 6 s of frames: ample for the start-up
-        env = dict(os.environ)
+        env = dict(os.environ, DIVCAM_SHM_BACKEND=self.backend)
         cli = subprocess.Popen([sys.executable, "-m", "divcam_shm", self.name, "--frames", "3",
                                 "--json", "--timeout", "10"], stdout=subprocess.PIPE, text=True,
                                env=env)
@@ -153,6 +158,14 @@ class PythonConsumer(unittest.TestCase):
             self.assertGreaterEqual(r["latency_ms"], 0.0)
         p.process.kill()
         p.process.wait()
+
+
+@unittest.skipUnless(os.environ.get("DIVCAM_SHM_LIBRARY"), "DIVCAM_SHM_LIBRARY names no library")
+class NativeConsumer(PythonConsumer):
+    """The same reads through libdivcam-shm; the C++ consumer's own tests look at its mapping."""
+    Reader = divcam_shm.NativeReader
+    backend = "native"
+    test_the_mapping_is_read_only = None
 
 
 if __name__ == "__main__":

@@ -69,7 +69,7 @@ class RandomHeaders(unittest.TestCase):
                 remove(self.name)
                 write_segment(self.name, header, size=size, words=words)
                 try:
-                    reader = divcam_shm.Reader(self.name)
+                    reader = divcam_shm.PythonReader(self.name)
                 except divcam_shm.Error as e:
                     self.assertTrue(str(e), "case %d: an empty message" % case)
                     continue

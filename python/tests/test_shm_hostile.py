@@ -24,7 +24,7 @@ def crafted(slots=2, capacity=64, **fields):
     """A header (as a dict of shm_abi.h fields) a producer of `slots` one-row GREY slots of
     `capacity` bytes would write, with `fields` changed."""
     slot_size = (256 + capacity + 4095) // 4096 * 4096
-    h = dict(magic=divcam_shm.MAGIC, abi_version=1, header_size=4096, slot_header_size=256,
+    h = dict(magic=divcam_shm.MAGIC, abi_version=2, header_size=4096, slot_header_size=256,
              slot_count=slots, slot_size=slot_size, slots_offset=4096,
              segment_size=4096 + slots * slot_size, pixel_capacity=capacity, fourcc=GREY,
              width=capacity, height=1, stride=capacity, epoch=1, producer_pid=0,
@@ -76,7 +76,7 @@ class HostileSegments(unittest.TestCase):
         previous = signal.signal(signal.SIGALRM, spinning)
         signal.alarm(10)
         try:
-            with divcam_shm.Reader(self.name) as r:
+            with divcam_shm.PythonReader(self.name) as r:
                 for timeout in (0.0, 0.1):
                     for read in (r.next, r.latest):
                         wall, cpu = time.monotonic(), time.process_time()
@@ -102,6 +102,12 @@ class HostileSegments(unittest.TestCase):
     def test_headers_that_do_not_describe_their_object_are_refused(self):
         size = crafted()["segment_size"]
         cases = [  # the file has the header's segment_size, or `size`
+            ("older ABI", crafted(abi_version=1), None,
+             "its producer writes ABI version 1, this reader reads version 2 (update the "
+             "producer, divcamd)"),
+            ("newer ABI", crafted(abi_version=3), None,
+             "its producer writes ABI version 3, this reader reads version 2 (update the "
+             "consumer, divcam_shm)"),
             ("one slot", crafted(slots=1), None, "it has 1 slots, allowed 2 to 1024"),
             ("many slots", crafted(slot_count=2000), size, "it has 2000 slots, allowed 2 to 1024"),
             ("wrapping", crafted(pixel_capacity=2**64 - 255), size,
@@ -117,27 +123,27 @@ class HostileSegments(unittest.TestCase):
                 remove(self.name)
                 write_segment(self.name, header, size=file_size)
                 with self.assertRaises(divcam_shm.Error) as raised:
-                    divcam_shm.Reader(self.name)
+                    divcam_shm.PythonReader(self.name)
                 self.assertIn(message, str(raised.exception))
 
     def test_a_segment_others_may_write_is_refused(self):
         write_segment(self.name, crafted(), mode=0o660)
         with self.assertRaises(divcam_shm.Error) as raised:
-            divcam_shm.Reader(self.name, producer_uid=os.geteuid())
+            divcam_shm.PythonReader(self.name, producer_uid=os.geteuid())
         self.assertIn("is not trusted: others than its owner may write it (mode 0660)",
                       str(raised.exception))
         os.chmod("/dev/shm/" + self.name, 0o640)
-        divcam_shm.Reader(self.name).close()
+        divcam_shm.PythonReader(self.name).close()
 
     @unittest.skipUnless(os.geteuid() == 0, "needs root to give a segment to another uid")
     def test_only_this_user_root_or_the_producer_uid_is_trusted(self):
         path = write_segment(self.name, crafted())
         os.chown(path, 12345, -1)
         with self.assertRaises(divcam_shm.Error) as raised:
-            divcam_shm.Reader(self.name)
+            divcam_shm.PythonReader(self.name)
         self.assertIn("is not trusted: it is owned by uid 12345, not by this user (uid 0), root "
                       "or a configured producer uid", str(raised.exception))
-        with divcam_shm.Reader(self.name, producer_uid=12345) as r:
+        with divcam_shm.PythonReader(self.name, producer_uid=12345) as r:
             self.assertEqual(r.header.slot_count, 2)
         run = subprocess.run([sys.executable, "-m", "divcam_shm", self.name, "--timeout", "0.1",
                               "--producer-uid", "12345"], capture_output=True, text=True, timeout=10)

@@ -22,7 +22,7 @@ class NumpyImage(unittest.TestCase):
         name = unique_name("numpy-" + fmt)
         p = PatternProducer(name, 1, 0, width, height, 2, fmt)
         try:
-            with divcam_shm.Reader(name) as r:
+            with divcam_shm.PythonReader(name) as r:
                 p.publish()
                 return r.next(timeout=5.0)
         finally:

@@ -14,11 +14,31 @@
 struct divcam_shm_consumer {
   divcam::shm::Consumer consumer;
   std::string error;
+  divcam::shm::ReceivedFrame received;  // the pixels of divcam_shm_*_frame
 };
 
 namespace {
 
 using std::chrono::nanoseconds;
+
+void copy_record(const divcam::shm::FrameRecord& record, divcam_shm_read* out) {
+  out->frame = record.frame;
+  out->missed = record.missed;
+  out->epoch = record.epoch;
+  out->reattached = record.reattached ? 1 : 0;
+}
+
+// Runs one read: DIVCAM_SHM_OK when `read_frame` returned true, DIVCAM_SHM_TIMEOUT when
+// false, DIVCAM_SHM_ERROR with the message kept when it threw.
+template <class Read>
+int guarded(divcam_shm_consumer* c, Read read_frame) {
+  try {
+    return read_frame() ? DIVCAM_SHM_OK : DIVCAM_SHM_TIMEOUT;
+  } catch (const std::exception& e) {
+    c->error = e.what();
+    return DIVCAM_SHM_ERROR;
+  }
+}
 
 int read(divcam_shm_consumer* c, divcam::shm::ReadMode mode, std::int64_t timeout_ns,
          divcam_shm_read* out, void* pixels, std::size_t pixels_size) {
@@ -27,20 +47,28 @@ int read(divcam_shm_consumer* c, divcam::shm::ReadMode mode, std::int64_t timeou
     c->error = "pixels is NULL but pixels_size is " + std::to_string(pixels_size);
     return DIVCAM_SHM_ERROR;
   }
-  try {
+  return guarded(c, [&] {
     divcam::shm::FrameRecord record;
     const std::span<std::uint8_t> destination(static_cast<std::uint8_t*>(pixels), pixels_size);
-    if (!c->consumer.read(mode, nanoseconds(timeout_ns), record, destination))
-      return DIVCAM_SHM_TIMEOUT;
-    out->frame = record.frame;
-    out->missed = record.missed;
-    out->epoch = record.epoch;
-    out->reattached = record.reattached ? 1 : 0;
-    return DIVCAM_SHM_OK;
-  } catch (const std::exception& e) {
-    c->error = e.what();
-    return DIVCAM_SHM_ERROR;
-  }
+    if (!c->consumer.read(mode, nanoseconds(timeout_ns), record, destination)) return false;
+    copy_record(record, out);
+    return true;
+  });
+}
+
+int read_frame(divcam_shm_consumer* c, divcam::shm::ReadMode mode, std::int64_t timeout_ns,
+               divcam_shm_read* out, const std::uint8_t** pixels) {
+  if (c == nullptr || out == nullptr || pixels == nullptr) return DIVCAM_SHM_ERROR;
+  return guarded(c, [&] {
+    const nanoseconds timeout(timeout_ns);
+    divcam::shm::ReceivedFrame& f = c->received;
+    if (!(mode == divcam::shm::ReadMode::Next ? c->consumer.next(f, timeout)
+                                              : c->consumer.latest(f, timeout)))
+      return false;
+    copy_record(f, out);
+    *pixels = f.pixels.data();
+    return true;
+  });
 }
 
 }  // namespace
@@ -62,7 +90,7 @@ divcam_shm_consumer* divcam_shm_attach_with_owner(const char* name, std::int64_t
     divcam::shm::ConsumerOptions options;
     if (producer_uid >= 0) options.producer_uid = static_cast<uid_t>(producer_uid);
     return new divcam_shm_consumer{
-        divcam::shm::Consumer::attach(name, nanoseconds(timeout_ns), options), {}};
+        divcam::shm::Consumer::attach(name, nanoseconds(timeout_ns), options), {}, {}};
   } catch (const std::exception& e) {
     if (error != nullptr && error_size > 0) std::snprintf(error, error_size, "%s", e.what());
     return nullptr;
@@ -81,6 +109,16 @@ int divcam_shm_latest(divcam_shm_consumer* consumer, std::int64_t timeout_ns,
   return read(consumer, divcam::shm::ReadMode::Latest, timeout_ns, out, pixels, pixels_size);
 }
 
+int divcam_shm_next_frame(divcam_shm_consumer* consumer, std::int64_t timeout_ns,
+                          divcam_shm_read* out, const std::uint8_t** pixels) {
+  return read_frame(consumer, divcam::shm::ReadMode::Next, timeout_ns, out, pixels);
+}
+
+int divcam_shm_latest_frame(divcam_shm_consumer* consumer, std::int64_t timeout_ns,
+                            divcam_shm_read* out, const std::uint8_t** pixels) {
+  return read_frame(consumer, divcam::shm::ReadMode::Latest, timeout_ns, out, pixels);
+}
+
 const divcam_shm_header* divcam_shm_header_of(const divcam_shm_consumer* consumer) {
   return consumer ? &consumer->consumer.header() : nullptr;
 }
@@ -93,6 +131,8 @@ int divcam_shm_producer_alive(const divcam_shm_consumer* consumer) {
     return -1;
   }
 }
+
+std::uint32_t divcam_shm_library_abi_version(void) { return DIVCAM_SHM_ABI_VERSION; }
 
 const char* divcam_shm_error(const divcam_shm_consumer* consumer) {
   return consumer ? consumer->error.c_str() : "";

@@ -8,3 +8,10 @@ add_test(NAME e2e.DaemonOnReplayedRecording
          COMMAND ${DIVCAM_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/daemon_e2e_test.py
                  $<TARGET_FILE:divcam-tool> $<TARGET_FILE:divcamd> ${CMAKE_CURRENT_BINARY_DIR}/daemon)
 set_tests_properties(e2e.DaemonOnReplayedRecording PROPERTIES LABELS e2e TIMEOUT 900)
+# The consumer SDK installed (cmake --install into a temporary prefix), the example
+# consumers built against it and the Python package in a venv, reading a running divcamd.
+add_test(NAME e2e.ConsumerSdk
+         COMMAND ${DIVCAM_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/consumer_sdk_test.py
+                 ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR} $<TARGET_FILE:divcamd>
+                 ${CMAKE_CURRENT_BINARY_DIR}/sdk ${CMAKE_C_COMPILER} $<BOOL:${DIVCAM_SANITIZE}>)
+set_tests_properties(e2e.ConsumerSdk PROPERTIES LABELS e2e TIMEOUT 300)

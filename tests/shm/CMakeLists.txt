@@ -13,7 +13,7 @@ add_executable(shm_test_producer helper/test_producer.cpp)
 set_target_properties(shm_test_producer PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
 target_link_libraries(shm_test_producer PRIVATE divcam_shm)
 
-add_dependencies(test_shm shm_c_consumer shm_test_producer)
+add_dependencies(test_shm shm_c_consumer shm_test_producer divcam-shm)
 target_compile_definitions(test_shm PRIVATE SHM_C_CONSUMER="$<TARGET_FILE:shm_c_consumer>")
 
 # `divcam shm-dump` as a consumer: a binary of its own, as it needs the whole tool built.
@@ -25,8 +25,14 @@ target_compile_definitions(test_shm_dump PRIVATE DIVCAM_TOOL="$<TARGET_FILE:divc
 add_dependencies(test_shm_dump divcam-tool)
 gtest_discover_tests(test_shm_dump DISCOVERY_TIMEOUT 60 PROPERTIES LABELS shm)
 
+# divcam_shm.Reader is the pure-Python reader here; test_shm.py reads through
+# libdivcam-shm too, except in the sanitizer build, whose library an uninstrumented python
+# cannot load (tests/e2e/consumer_sdk_test.py preloads the runtime for it).
 set(python_env "PYTHONPATH=${PROJECT_SOURCE_DIR}/python"
-                 "SHM_TEST_PRODUCER=$<TARGET_FILE:shm_test_producer>")
+                 "SHM_TEST_PRODUCER=$<TARGET_FILE:shm_test_producer>" "DIVCAM_SHM_BACKEND=python")
+if(NOT DIVCAM_SANITIZE)
+  list(APPEND python_env "DIVCAM_SHM_LIBRARY=$<TARGET_FILE:divcam-shm>")
+endif()
 add_test(NAME shm_python_consumer
          COMMAND ${DIVCAM_SYSTEM_PYTHON} ${PROJECT_SOURCE_DIR}/python/tests/test_shm.py -v)
 # python3-numpy comes with scripts/install-deps: a missing numpy is a failure, not a skip.

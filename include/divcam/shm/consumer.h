@@ -1,5 +1,10 @@
 /* The C consumer of a camera's shared-memory segment (docs/shm-protocol.md): the same
- * reader as divcam::shm::Consumer, for C programs. Link with divcam_shm (C++ inside).
+ * reader as divcam::shm::Consumer, for C programs, in the shared library libdivcam-shm
+ * (installed by `cmake --install`):
+ *   cc app.c $(pkg-config --cflags --libs divcam-shm)
+ * or in CMake: find_package(divcam-shm 2 REQUIRED) and
+ *   target_link_libraries(app PRIVATE divcam::shm)
+ * Inside this source tree, link the target divcam-shm (or the static divcam_shm).
  *
  *   char error[256];
  *   divcam_shm_consumer* c = divcam_shm_attach("cam0", 2000000000, error, sizeof error);
@@ -54,10 +59,22 @@ int divcam_shm_next(divcam_shm_consumer* consumer, int64_t timeout_ns, divcam_sh
 int divcam_shm_latest(divcam_shm_consumer* consumer, int64_t timeout_ns, divcam_shm_read* out,
                       void* pixels, size_t pixels_size);
 
+/* The same, with the pixels in the consumer's own buffer, which grows to each frame (so
+ * the first frame of a re-attached segment of larger frames is whole): *pixels points to
+ * out->frame.pixel_bytes bytes, valid until the next read or divcam_shm_detach. */
+int divcam_shm_next_frame(divcam_shm_consumer* consumer, int64_t timeout_ns, divcam_shm_read* out,
+                          const uint8_t** pixels);
+int divcam_shm_latest_frame(divcam_shm_consumer* consumer, int64_t timeout_ns,
+                            divcam_shm_read* out, const uint8_t** pixels);
+
 /* The current segment's header (read-only mapping; changes after a re-attach). */
 const divcam_shm_header* divcam_shm_header_of(const divcam_shm_consumer* consumer);
 /* 1 if a producer holds the segment, 0 if it exited or died, -1 on error. */
 int divcam_shm_producer_alive(const divcam_shm_consumer* consumer);
+/* DIVCAM_SHM_ABI_VERSION of the library itself: a program that loads it at run time
+ * (Python's ctypes) checks that it lays out the structs as the program expects. */
+uint32_t divcam_shm_library_abi_version(void);
+
 /* The message of the last DIVCAM_SHM_ERROR ("" if none). */
 const char* divcam_shm_error(const divcam_shm_consumer* consumer);
 

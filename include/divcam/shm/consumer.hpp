@@ -1,4 +1,6 @@
-// The C++ consumer of a camera's shared-memory segment (docs/shm-protocol.md).
+// The C++ consumer of a camera's shared-memory segment (docs/shm-protocol.md), C++20, in
+// the shared library libdivcam-shm (pkg-config divcam-shm; CMake find_package(divcam-shm),
+// target divcam::shm).
 //
 // It maps the segment read-only, so it cannot disturb the producer or other consumers.
 // Reads copy a frame out of its slot under the slot's seqlock and retry on a torn copy;
