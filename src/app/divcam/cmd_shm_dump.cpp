@@ -44,6 +44,7 @@ std::string fourcc_text(std::uint32_t code) {
 nlohmann::json frame_json(const shm::ReceivedFrame& f, std::int64_t read_ns) {
   const divcam_shm_frame& r = f.frame;
   const divcam_shm_measurement& m = r.measurement;
+  const divcam_shm_geometry& g = r.geometry;
   const bool valid = (m.flags & DIVCAM_SHM_MEAS_DISTANCE_VALID) != 0;
   nlohmann::json rails = nlohmann::json::array();
   for (std::uint32_t i = 0; i < m.rails_valid && i < DIVCAM_SHM_RAIL_COUNT; ++i)
@@ -62,6 +63,16 @@ nlohmann::json frame_json(const shm::ReceivedFrame& f, std::int64_t read_ns) {
           {"width", r.width},
           {"height", r.height},
           {"alpha", r.alpha},
+          {"geometry",
+           {{"scale", g.scale},
+            {"pixels_per_unit", g.pixels_per_unit},
+            {"principal_x", g.principal_x},
+            {"principal_y", g.principal_y},
+            {"focal_c", g.focal_c},
+            {"source_center_x", g.source_center_x},
+            {"source_center_y", g.source_center_y},
+            {"source_width", g.source_width},
+            {"source_height", g.source_height}}},
           {"distance_m", valid ? nlohmann::json(m.distance_m) : nlohmann::json()},
           {"sigma_m", valid ? nlohmann::json(m.sigma_m) : nlohmann::json()},
           {"flags", m.flags},

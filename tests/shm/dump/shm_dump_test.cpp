@@ -31,6 +31,11 @@ TEST(ShmDump, PrintsEveryFrameAsJsonAndSavesItsPixels) {
     EXPECT_EQ(line["distance_m"].get<double>(), pattern_measurement(s).distance_m);
     EXPECT_EQ(line["sigma_m"].get<double>(), pattern_measurement(s).sigma_m);
     EXPECT_EQ(line["alpha"].get<double>(), pattern_alpha(s));
+    const divcam_shm_geometry g = pattern_geometry(s);
+    EXPECT_EQ(line["geometry"]["pixels_per_unit"].get<double>(), g.pixels_per_unit);
+    EXPECT_EQ(line["geometry"]["principal_x"].get<double>(), g.principal_x);
+    EXPECT_EQ(line["geometry"]["principal_y"].get<double>(), g.principal_y);
+    EXPECT_EQ(line["geometry"]["source_height"], g.source_height);
     EXPECT_EQ(line["capture_ns"], pattern_capture_ns(s));
     EXPECT_EQ(line["rails"].size(), s % 5);
     EXPECT_GE(line["read_ns"].get<std::int64_t>(), line["publish_ns"].get<std::int64_t>());
