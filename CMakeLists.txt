@@ -76,6 +76,7 @@ if(DIVCAM_BENCH)
   add_subdirectory(bench)
 endif()
 
+add_subdirectory(tests/support)
 foreach(sub IN LISTS DIVCAM_PRESENT)
   if(EXISTS ${CMAKE_SOURCE_DIR}/tests/${sub}/CMakeLists.txt)
     add_subdirectory(tests/${sub})

@@ -1,1 +1,2 @@
 divcam_tests(rails DEPS divcam_synth)
+target_link_libraries(test_rails PRIVATE divcam_test_allocation_counter)  # allocation_test.cpp

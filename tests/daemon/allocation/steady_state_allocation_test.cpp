@@ -1,30 +1,20 @@
-// "No allocation per frame in steady state" (issue 8), checked on the running Node.
-//
-// This binary replaces the C allocator (glibc documents malloc, free, calloc, realloc,
-// memalign, posix_memalign, aligned_alloc, valloc and pvalloc as the set to replace) with
-// counting versions that forward to glibc's own. Counting malloc sees everything: C++'s
-// operator new calls it, and so does cv::Mat (cv::fastMalloc). Each allocation is charged
-// to the thread that made it, by the thread's name: the node names its pipeline threads
+// No allocation per frame in steady state, checked on the running Node: every heap
+// allocation of the process is counted and charged to the thread that made it, by the
+// thread's name (support/allocation_counter.hpp). The node names its pipeline threads
 // divcam-capture, divcam-process and divcam-rails, and the remap's pool its workers
-// divcam-remap. After warm-up frames the test counts
-// over the next frames and expects zero in each; the first allocations found are printed with their
-// call stacks (symbolize with addr2line -e BINARY when names are missing).
+// divcam-remap. After warm-up frames the test counts over the next frames and expects zero
+// in each; the first allocations found are printed with their call stacks.
 //
 // A binary of its own, as the replaced allocator is process-wide; not built under the
 // sanitizers, which bring their own allocator.
-#include <execinfo.h>
 #include <gtest/gtest.h>
 #include <pthread.h>
 #include <signal.h>
-#include <sys/prctl.h>
 #include <unistd.h>
 
-#include <atomic>
-#include <cerrno>
 #include <chrono>
 #include <cstdint>
 #include <cstdio>
-#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <string>
@@ -34,99 +24,9 @@
 
 #include "divcam/daemon/node.hpp"
 #include "divcam/shm/producer.hpp"
-
-extern "C" {
-void* __libc_malloc(std::size_t);
-void* __libc_calloc(std::size_t, std::size_t);
-void* __libc_realloc(void*, std::size_t);
-void* __libc_memalign(std::size_t, std::size_t);
-void* __libc_valloc(std::size_t);
-void* __libc_pvalloc(std::size_t);
-void __libc_free(void*);
-}
+#include "support/allocation_counter.hpp"
 
 namespace {
-
-// -- the counting allocator ---------------------------------------------------------------
-
-constexpr int kThreads = 64;
-constexpr int kStacks = 8;
-constexpr int kDepth = 24;
-
-struct ThreadCount {
-  std::atomic<bool> used{false};
-  char name[16]{};
-  std::atomic<std::uint64_t> count{0};
-};
-
-struct Stack {
-  char thread[16]{};
-  void* frames[kDepth]{};
-  int depth = 0;
-};
-
-std::atomic<bool> g_counting{false};
-ThreadCount g_threads[kThreads];
-std::atomic_flag g_table_lock = ATOMIC_FLAG_INIT;
-Stack g_stacks[kStacks];
-std::atomic<int> g_stack_count{0};
-thread_local bool t_inside = false;  // backtrace() and prctl() must not count themselves
-
-bool traced_thread(const char* name) {
-  return std::strcmp(name, "divcam-capture") == 0 || std::strcmp(name, "divcam-process") == 0 ||
-         std::strcmp(name, "divcam-rails") == 0 || std::strcmp(name, "divcam-remap") == 0;
-}
-
-void count_allocation() {
-  if (!g_counting.load(std::memory_order_relaxed) || t_inside) return;
-  t_inside = true;
-  char name[16]{};
-  prctl(PR_GET_NAME, name);
-  ThreadCount* entry = nullptr;
-  while (g_table_lock.test_and_set(std::memory_order_acquire)) {
-  }
-  for (auto& t : g_threads) {
-    if (!t.used.load(std::memory_order_relaxed)) {
-      std::memcpy(t.name, name, sizeof name);
-      t.used.store(true, std::memory_order_relaxed);
-      entry = &t;
-      break;
-    }
-    if (std::strcmp(t.name, name) == 0) {
-      entry = &t;
-      break;
-    }
-  }
-  g_table_lock.clear(std::memory_order_release);
-  if (entry) entry->count.fetch_add(1, std::memory_order_relaxed);
-  if (traced_thread(name)) {
-    const int i = g_stack_count.fetch_add(1);
-    if (i < kStacks) {
-      std::memcpy(g_stacks[i].thread, name, sizeof name);
-      g_stacks[i].depth = backtrace(g_stacks[i].frames, kDepth);
-    }
-  }
-  t_inside = false;
-}
-
-std::uint64_t allocations_in(const char* thread) {
-  for (const auto& t : g_threads)
-    if (t.used.load() && std::strcmp(t.name, thread) == 0) return t.count.load();
-  return 0;
-}
-
-void reset_counts() {
-  for (auto& t : g_threads) t.count = 0;
-  g_stack_count = 0;
-}
-
-std::string report() {
-  std::string out;
-  for (const auto& t : g_threads)
-    if (t.used.load() && t.count.load() > 0)
-      out += std::string("  ") + t.name + ": " + std::to_string(t.count.load()) + "\n";
-  return out.empty() ? "  none\n" : out;
-}
 
 // Threads of this process named `name` now (/proc/self/task/*/comm).
 int threads_named(const std::string& name) {
@@ -139,58 +39,15 @@ int threads_named(const std::string& name) {
   return n;
 }
 
-void print_stacks() {
-  const int n = std::min(g_stack_count.load(), kStacks);
-  for (int i = 0; i < n; ++i) {
-    std::fprintf(stderr, "allocation %d in %s:\n", i + 1, g_stacks[i].thread);
-    backtrace_symbols_fd(g_stacks[i].frames, g_stacks[i].depth, STDERR_FILENO);
-  }
-}
-
 }  // namespace
-
-extern "C" {
-void* malloc(std::size_t size) {
-  count_allocation();
-  return __libc_malloc(size);
-}
-void* calloc(std::size_t n, std::size_t size) {
-  count_allocation();
-  return __libc_calloc(n, size);
-}
-void* realloc(void* p, std::size_t size) {
-  count_allocation();
-  return __libc_realloc(p, size);
-}
-void* memalign(std::size_t alignment, std::size_t size) {
-  count_allocation();
-  return __libc_memalign(alignment, size);
-}
-void* aligned_alloc(std::size_t alignment, std::size_t size) {
-  count_allocation();
-  return __libc_memalign(alignment, size);
-}
-int posix_memalign(void** out, std::size_t alignment, std::size_t size) {
-  if (alignment % sizeof(void*) != 0 || (alignment & (alignment - 1)) != 0) return EINVAL;
-  count_allocation();
-  void* p = __libc_memalign(alignment, size);
-  if (!p) return ENOMEM;
-  *out = p;
-  return 0;
-}
-void* valloc(std::size_t size) {
-  count_allocation();
-  return __libc_valloc(size);
-}
-void* pvalloc(std::size_t size) {
-  count_allocation();
-  return __libc_pvalloc(size);
-}
-void free(void* p) { __libc_free(p); }
-}
 
 namespace divcam::daemon {
 namespace {
+
+using test_support::allocations_by_thread;
+using test_support::allocations_in;
+using test_support::start_counting;
+using test_support::stop_counting;
 
 struct Case {
   const char* name;
@@ -211,10 +68,9 @@ TEST(AllocationCounter, SeesNewMallocAndOpenCvInANamedThread) {
   std::thread([&] {
     pthread_setname_np(pthread_self(), "divcam-process");
     const auto counted = [](auto allocate) {
-      reset_counts();
-      g_counting = true;
+      start_counting();
       allocate();
-      g_counting = false;
+      stop_counting();
       return allocations_in("divcam-process");
     };
     const auto mat = [] { cv::Mat m(64, 64, CV_8UC1); };
@@ -229,7 +85,8 @@ TEST(AllocationCounter, SeesNewMallocAndOpenCvInANamedThread) {
       (void)text;
     });
     by_mat = counted(mat);
-    reset_counts();
+    start_counting();
+    stop_counting();
     mat();
     while_off = allocations_in("divcam-process");
   }).join();
@@ -237,7 +94,6 @@ TEST(AllocationCounter, SeesNewMallocAndOpenCvInANamedThread) {
   EXPECT_EQ(by_string, 1u);
   EXPECT_GE(by_mat, 1u);  // the pixels, and OpenCV's bookkeeping of them
   EXPECT_EQ(while_off, 0u);
-  reset_counts();
 }
 
 class SteadyStateAllocation : public ::testing::TestWithParam<Case> {};
@@ -246,8 +102,7 @@ class SteadyStateAllocation : public ::testing::TestWithParam<Case> {};
 // itself allocates nothing once they are rendered.
 TEST_P(SteadyStateAllocation, NoAllocationPerFrameInThePipelineThreads) {
   const Case& c = GetParam();
-  void* prime[1];
-  backtrace(prime, 1);  // loads libgcc's unwinder now, not inside the allocator
+  test_support::keep_stacks_of_threads("divcam-");
 
   constexpr std::uint64_t kWarmup = 45, kCounted = 60;
   Config config;
@@ -276,12 +131,11 @@ TEST_P(SteadyStateAllocation, NoAllocationPerFrameInThePipelineThreads) {
     return published() >= frames;
   };
   const bool warmed = wait_for(kWarmup);
-  reset_counts();
   const std::uint64_t first = published();
   const std::uint64_t measured_before = node.metrics().rail_measurements.load();
-  g_counting = true;
+  start_counting();
   const bool counted = wait_for(first + kCounted);
-  g_counting = false;
+  stop_counting();
   const std::uint64_t frames = published() - first;
   const std::uint64_t measured = node.metrics().rail_measurements.load() - measured_before;
   const int remap_threads = threads_named("divcam-remap");
@@ -296,8 +150,8 @@ TEST_P(SteadyStateAllocation, NoAllocationPerFrameInThePipelineThreads) {
   const std::uint64_t rails = allocations_in("divcam-rails");
   const std::uint64_t remap_workers = allocations_in("divcam-remap");
   std::printf("%s: allocations over %llu frames, by thread:\n%s", c.name, static_cast<unsigned long long>(frames),
-              report().c_str());
-  if (capture + processing + rails + remap_workers > 0) print_stacks();
+              allocations_by_thread().c_str());
+  if (capture + processing + rails + remap_workers > 0) test_support::print_stacks();
   EXPECT_EQ(processing, 0u) << "allocations in the processing thread over " << frames << " frames";
   EXPECT_EQ(capture, 0u) << "allocations in the capture thread over " << frames << " frames";
   EXPECT_EQ(rails, 0u) << "allocations in the rails thread over " << measured << " measurements";
