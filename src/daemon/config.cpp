@@ -66,17 +66,30 @@ void read_undistort(TomlTable& t, UndistortConfig& c) {
   if (auto v = t.integer_in("threads", 1, 64)) c.threads = static_cast<int>(*v);
 }
 
+template <std::size_t N>
+std::vector<std::string> strings(const std::array<std::string_view, N>& names) {
+  return {names.begin(), names.end()};
+}
+
+// The meter's options are checked where the meter checks them (rails::check_options),
+// after the values of the table are read.
 void read_rails(TomlTable& t, RailsConfig& c) {
+  rails::RailMeterOptions& meter = c.meter;
   if (auto v = t.boolean("enabled")) c.enabled = *v;
-  if (auto v = t.number_in("gauge_m", 0.3, 3.0)) c.gauge_m = *v;
+  if (auto v = t.number_in("gauge_m", 0.3, 3.0)) meter.selection.gauge_m = *v;  // railway gauges, as measured
+  if (auto v = t.number("min_distance_m")) meter.selection.min_distance_m = *v;
+  if (auto v = t.number("max_distance_m")) meter.selection.max_distance_m = *v;
+  if (auto v = t.number("max_roll_deg")) meter.selection.max_roll_deg = *v;
+  if (auto v = t.number("max_sigma_m")) meter.max_sigma_m = *v;
   if (auto v = t.number_in("max_rate_hz", 0.0, 1000.0)) c.max_rate_hz = *v;
-  if (auto v = t.choice("pair", {"nearest", "left", "right"})) c.pair = *v;
-  if (auto v = t.choice("polarity", {"bright", "dark", "either"})) c.polarity = *v;
-  if (auto v = t.number_in("roll_deg", -45.0, 45.0)) c.roll_deg = *v;
-  if (auto v = t.number_in("track_width", 1e-6, 100.0)) {
-    if (!c.roll_deg) t.fail("track_width", "holds only with the roll it was learnt at: set roll_deg too");
-    c.track_width = *v;
+  if (auto v = t.choice("pair", strings(rails::kPairChoiceNames))) meter.pair = *rails::parse_pair_choice(*v);
+  if (auto v = t.choice("polarity", strings(rails::kPolarityNames))) meter.ridges.polarity = *rails::parse_polarity(*v);
+  if (auto v = t.number("roll_deg")) meter.roll_deg = *v;
+  if (auto v = t.number("track_width")) {
+    if (!meter.roll_deg) t.fail("track_width", "holds only with the roll it was learnt at: set roll_deg too");
+    meter.track_width = *v;
   }
+  if (const auto problem = rails::check_options(meter)) t.fail(problem->option, problem->message);
 }
 
 void read_publish(TomlTable& t, PublishConfig& c) {
@@ -178,6 +191,8 @@ std::vector<std::pair<std::string, std::string>> key_values(const Config& c) {
     using T = std::decay_t<decltype(value)>;
     if constexpr (std::is_same_v<T, std::optional<double>>) {
       if (value) text << *value;
+    } else if constexpr (std::is_enum_v<T>) {
+      text << rails::name(value);
     } else {
       text << value;
     }
@@ -199,11 +214,16 @@ std::vector<std::pair<std::string, std::string>> key_values(const Config& c) {
   add("undistort.format", c.undistort.format);
   add("undistort.threads", c.undistort.threads);
   add("rails.enabled", c.rails.enabled);
-  add("rails.gauge_m", c.rails.gauge_m);
-  add("rails.pair", c.rails.pair);
-  add("rails.polarity", c.rails.polarity);
-  add("rails.roll_deg", c.rails.roll_deg);
-  add("rails.track_width", c.rails.track_width);
+  const rails::RailMeterOptions& meter = c.rails.meter;
+  add("rails.gauge_m", meter.selection.gauge_m);
+  add("rails.min_distance_m", meter.selection.min_distance_m);
+  add("rails.max_distance_m", meter.selection.max_distance_m);
+  add("rails.max_roll_deg", meter.selection.max_roll_deg);
+  add("rails.max_sigma_m", meter.max_sigma_m);
+  add("rails.pair", meter.pair);
+  add("rails.polarity", meter.ridges.polarity);
+  add("rails.roll_deg", meter.roll_deg);
+  add("rails.track_width", meter.track_width);
   add("rails.max_rate_hz", c.rails.max_rate_hz);
   add("publish.shm_name", c.publish.shm_name);
   add("publish.slots", c.publish.slots);

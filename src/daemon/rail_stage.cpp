@@ -86,14 +86,8 @@ RailReading RailStage::latest() const {
 void RailStage::measure(const cv::Mat& grey, const Job& job) {
   // A new lens needs a new meter: tracked rails and the filter belong to the old alpha.
   if (!meter_ || meter_generation_ != job.lens.generation) {
-    rails::RailMeterOptions options;
-    options.selection.gauge_m = config_.gauge_m;
-    options.pair = rails::parse_pair_choice(config_.pair).value_or(rails::PairChoice::nearest);
-    options.ridges.polarity = rails::parse_polarity(config_.polarity).value_or(rails::Polarity::either);
-    options.roll_deg = config_.roll_deg;
-    options.track_width = config_.track_width;
     meter_ = std::make_unique<rails::RailMeter>(model::Normalization(width_, height_, job.lens.center_px),
-                                                job.lens.alpha, options);
+                                                job.lens.alpha, config_.meter);
     meter_generation_ = job.lens.generation;
   }
   const auto t0 = std::chrono::steady_clock::now();

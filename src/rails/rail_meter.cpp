@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <opencv2/core.hpp>
 
@@ -109,6 +110,42 @@ std::vector<std::string> flag_names(std::uint32_t flags) {
   return names;
 }
 
+std::optional<OptionProblem> check_options(const RailMeterOptions& options) {
+  const SelectionOptions& s = options.selection;
+  const auto text = [](double value) {
+    char out[32];
+    std::snprintf(out, sizeof out, "%g", value);
+    return std::string(out);
+  };
+  const auto problem = [&](std::string option, std::string message, double got) {
+    return OptionProblem{std::move(option), std::move(message) + ", got " + text(got)};
+  };
+  if (!(s.gauge_m > 0.0) || !std::isfinite(s.gauge_m))
+    return problem("gauge_m", "must be a positive length", s.gauge_m);
+  if (!(s.min_distance_m > s.gauge_m))
+    return problem("min_distance_m", "must exceed the gauge (" + text(s.gauge_m) + ")", s.min_distance_m);
+  if (!(s.max_distance_m > s.min_distance_m))
+    return problem("max_distance_m", "must exceed min_distance_m (" + text(s.min_distance_m) + ")",
+                   s.max_distance_m);
+  if (!(s.max_roll_deg >= 0.0 && s.max_roll_deg <= 90.0))
+    return problem("max_roll_deg", "must be in [0, 90] degrees (90: no equal-gauge check)", s.max_roll_deg);
+  if (!(options.max_sigma_m >= 0.0))
+    return problem("max_sigma_m", "must be a length >= 0", options.max_sigma_m);
+  if (options.roll_deg && !(std::abs(*options.roll_deg) <= 45.0))
+    return problem("roll_deg", "must be within [-45, 45] degrees", *options.roll_deg);
+  if (options.track_width && !(*options.track_width > 0.0 && std::isfinite(*options.track_width)))
+    return problem("track_width", "must be a positive number", *options.track_width);
+  if (!(options.track_width_tolerance > 0.0))
+    return problem("track_width_tolerance", "must be > 0", options.track_width_tolerance);
+  if (!(options.roll_tolerance_deg > 0.0))
+    return problem("roll_tolerance_deg", "must be > 0", options.roll_tolerance_deg);
+  if (!options.rails.empty() && options.rails.size() != 4)
+    return OptionProblem{"rails", "(hints) must name all four rails, got " + std::to_string(options.rails.size())};
+  for (const RailHint& hint : options.rails)
+    if (hint.points.empty()) return OptionProblem{"rails", "(hints) need at least one pixel position each"};
+  return std::nullopt;
+}
+
 RailMeter::RailMeter(const model::Normalization& normalization, double alpha, const RailMeterOptions& options)
     : normalization_(normalization),
       alpha_(alpha),
@@ -125,25 +162,7 @@ RailMeter::RailMeter(const model::Normalization& normalization, double alpha, co
     throw Error("rail measurement needs frames of at least 8x8 pixels, got " + std::to_string(width) + "x" +
                 std::to_string(height));
   if (!std::isfinite(alpha)) throw Error("alpha must be a finite number");
-  if (!(options.selection.gauge_m > 0.0) || !std::isfinite(options.selection.gauge_m))
-    throw Error("the gauge must be a positive length, got " + std::to_string(options.selection.gauge_m));
-  if (!(options.selection.min_distance_m > options.selection.gauge_m) || !(options.selection.max_distance_m > options.selection.min_distance_m))
-    throw Error("the plausible track distances must satisfy gauge < min_distance_m < max_distance_m");
-  if (!(options.selection.max_roll_deg >= 0.0 && options.selection.max_roll_deg <= 90.0))
-    throw Error("max_roll_deg must be in [0, 90] degrees (90: no equal-gauge check), got " +
-                std::to_string(options.selection.max_roll_deg));
-  if (options.roll_deg && !(std::abs(*options.roll_deg) <= 45.0))
-    throw Error("roll_deg must be within [-45, 45] degrees, got " + std::to_string(*options.roll_deg));
-  if (options.track_width && !(*options.track_width > 0.0 && std::isfinite(*options.track_width)))
-    throw Error("track_width must be a positive number, got " + std::to_string(*options.track_width));
-  if (!(options.track_width_tolerance > 0.0))
-    throw Error("track_width_tolerance must be > 0, got " + std::to_string(options.track_width_tolerance));
-  if (!(options.roll_tolerance_deg > 0.0))
-    throw Error("roll_tolerance_deg must be > 0, got " + std::to_string(options.roll_tolerance_deg));
-  if (!options.rails.empty() && options.rails.size() != 4)
-    throw Error("rail hints must name all four rails, got " + std::to_string(options.rails.size()));
-  for (const RailHint& hint : options.rails)
-    if (hint.points.empty()) throw Error("a rail hint needs at least one pixel position");
+  if (const auto problem = check_options(options)) throw Error(problem->option + " " + problem->message);
   if (!options.regions.empty()) {
     region_mask_ = cv::Mat::zeros(height, width, CV_8UC1);
     for (const cv::Rect& region : options.regions) {

@@ -26,10 +26,11 @@ int reflect(int i, int n) {
 
 }  // namespace
 
+std::string_view name(Polarity polarity) { return kPolarityNames[static_cast<std::size_t>(polarity)]; }
+
 std::optional<Polarity> parse_polarity(std::string_view text) {
-  if (text == "bright") return Polarity::bright;
-  if (text == "dark") return Polarity::dark;
-  if (text == "either") return Polarity::either;
+  for (std::size_t i = 0; i < kPolarityNames.size(); ++i)
+    if (text == kPolarityNames[i]) return static_cast<Polarity>(i);
   return std::nullopt;
 }
 

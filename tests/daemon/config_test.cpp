@@ -34,7 +34,7 @@ std::string load_error(const std::string& text) {
 TEST(DaemonConfig, EmptyFileGivesTheDemoDefaults) {
   const Config c = load_config(write_config("empty", ""));
   EXPECT_EQ(c.source.uri, "synth:demo");
-  EXPECT_DOUBLE_EQ(c.rails.gauge_m, 1.5);
+  EXPECT_DOUBLE_EQ(c.rails.meter.selection.gauge_m, 1.5);
   EXPECT_EQ(c.publish.mode, 0640u);
   EXPECT_EQ(c.http.bind, "127.0.0.1");
 }
@@ -54,6 +54,10 @@ format = "BGR24"
 threads = 2
 [rails]
 gauge_m = 1.435
+min_distance_m = 3.0
+max_distance_m = 8
+max_roll_deg = 3.5
+max_sigma_m = 0.05
 max_rate_hz = 12.5
 pair = "left"
 polarity = "bright"
@@ -77,12 +81,16 @@ level = "debug"
   EXPECT_EQ(c.undistort.policy, "scale:0.8");
   EXPECT_EQ(c.undistort.format, "BGR24");
   EXPECT_EQ(c.undistort.threads, 2);
-  EXPECT_DOUBLE_EQ(c.rails.gauge_m, 1.435);
+  EXPECT_DOUBLE_EQ(c.rails.meter.selection.gauge_m, 1.435);
+  EXPECT_DOUBLE_EQ(c.rails.meter.selection.min_distance_m, 3.0);
+  EXPECT_DOUBLE_EQ(c.rails.meter.selection.max_distance_m, 8.0);
+  EXPECT_DOUBLE_EQ(c.rails.meter.selection.max_roll_deg, 3.5);
+  EXPECT_DOUBLE_EQ(c.rails.meter.max_sigma_m, 0.05);
   EXPECT_DOUBLE_EQ(c.rails.max_rate_hz, 12.5);
-  EXPECT_EQ(c.rails.pair, "left");
-  EXPECT_EQ(c.rails.polarity, "bright");
-  EXPECT_EQ(c.rails.roll_deg, 0.9);
-  EXPECT_EQ(c.rails.track_width, 0.51);
+  EXPECT_EQ(c.rails.meter.pair, rails::PairChoice::left);
+  EXPECT_EQ(c.rails.meter.ridges.polarity, rails::Polarity::bright);
+  EXPECT_EQ(c.rails.meter.roll_deg, 0.9);
+  EXPECT_EQ(c.rails.meter.track_width, 0.51);
   EXPECT_EQ(c.publish.slots, 8);
   EXPECT_EQ(c.publish.group, "video");
   EXPECT_EQ(c.publish.mode, 0600u);
@@ -101,6 +109,28 @@ TEST(DaemonConfig, ATrackWidthNeedsItsRoll) {
   EXPECT_NE(e.find("set roll_deg too"), std::string::npos) << e;
   EXPECT_NE(load_error("[rails]\npair = \"middle\"\n").find("rails.pair"), std::string::npos);
   EXPECT_NE(load_error("[rails]\npolarity = \"grey\"\n").find("rails.polarity"), std::string::npos);
+}
+
+// The meter's options are refused as the meter refuses them, at their key and line, with
+// what is allowed; a pair of keys that disagree names the one out of order.
+TEST(DaemonConfig, TheMetersOptionsOutOfRangeNameKeyLineAndTheRule) {
+  struct Bad {
+    const char* file;
+    const char* key;
+    const char* rule;
+  };
+  for (const Bad& bad : {Bad{"[rails]\nmax_roll_deg = 95\n", ":2: key 'rails.max_roll_deg' = 95", "[0, 90]"},
+                         Bad{"[rails]\nmax_sigma_m = -0.1\n", ":2: key 'rails.max_sigma_m' = -0.1", ">= 0"},
+                         Bad{"[rails]\nroll_deg = 50\n", ":2: key 'rails.roll_deg' = 50", "[-45, 45]"},
+                         Bad{"[rails]\ngauge_m = 1.5\nmin_distance_m = 1.2\n", ":3: key 'rails.min_distance_m' = 1.2",
+                             "must exceed the gauge"},
+                         Bad{"[rails]\nmin_distance_m = 4\nmax_distance_m = 3\n",
+                             ":3: key 'rails.max_distance_m' = 3", "must exceed min_distance_m"},
+                         Bad{"[rails]\nmax_distance_m = \"far\"\n", "key 'rails.max_distance_m'", "expected a number"}}) {
+    const std::string e = load_error(bad.file);
+    EXPECT_NE(e.find(bad.key), std::string::npos) << e;
+    EXPECT_NE(e.find(bad.rule), std::string::npos) << e;
+  }
 }
 
 TEST(DaemonConfig, UnknownSectionIsAnError) {
@@ -234,7 +264,7 @@ TEST(DaemonConfig, AReloadPlanSplitsLiveKeysFromRestartKeys) {
   Config next = running;
   next.calibration.alpha = -0.1;
   next.undistort.policy = "fit";
-  next.rails.gauge_m = 1.435;
+  next.rails.meter.selection.gauge_m = 1.435;
   next.publish.slots = 8;
   next.source.uri = "synth:rails";
   const ReloadPlan plan = plan_reload(running, next);

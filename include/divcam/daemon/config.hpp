@@ -7,6 +7,8 @@
 #include <string>
 #include <vector>
 
+#include "divcam/rails/rail_meter.hpp"
+
 namespace divcam::daemon {
 
 struct SourceConfig {
@@ -42,14 +44,12 @@ struct UndistortConfig {
 
 struct RailsConfig {
   bool enabled = true;
-  double gauge_m = 1.5;           // between the detected rail features (Eq. 28)
-  std::string pair = "nearest";   // the camera track's neighbour measured: nearest | left | right
-  std::string polarity = "either";  // rail heads looked for: bright | dark | either (polished and rusty)
-  // The camera's roll and its track's width (RailMeterOptions::roll_deg, track_width), as
-  // `divcam measure --json` learns them from a recording of this camera; without them the
-  // stage learns the roll from the frames it measures.
-  std::optional<double> roll_deg;
-  std::optional<double> track_width;
+  // The meter's options the [rails] keys set (rails/rail_meter.hpp), the others at their
+  // defaults: gauge_m, min_distance_m, max_distance_m, max_roll_deg (SelectionOptions),
+  // max_sigma_m, pair, polarity (RidgeOptions), and roll_deg and track_width, as `divcam
+  // measure --json` learns them from a recording of this camera (without them the stage
+  // learns the roll from the frames it measures).
+  rails::RailMeterOptions meter;
   // Measurements per second at most (0: as often as the rails stage keeps up). Live
   // sources measure beside the stream, so a slow measurement never costs frames.
   double max_rate_hz = 0.0;

@@ -94,6 +94,16 @@ struct RailMeterOptions {
   std::size_t filter_window = 9;
 };
 
+// An option out of range: its field's name (divcamd's [rails] key) and why.
+struct OptionProblem {
+  std::string option;
+  std::string message;
+};
+// The first option out of range; std::nullopt when all are in range. The one check of the
+// options: RailMeter's constructor throws what it finds, divcamd's config reports it at
+// the key.
+std::optional<OptionProblem> check_options(const RailMeterOptions& options);
+
 // One pair of neighbouring tracks.
 struct PairMeasurement {
   int left_track = 0, right_track = 0;  // indices into the tracks found, left to right

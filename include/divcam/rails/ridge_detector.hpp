@@ -9,6 +9,7 @@
 // costs neither allocation nor work away from the rails.
 #pragma once
 
+#include <array>
 #include <opencv2/core.hpp>
 #include <optional>
 #include <string_view>
@@ -21,7 +22,10 @@ namespace divcam::rails {
 // Which strips are rail heads: polished heads are brighter than the ballast, rusty heads
 // of a little-used track often darker; `either` finds both kinds (each point says which).
 enum class Polarity { bright, dark, either };
-// "bright", "dark" or "either"; std::nullopt for anything else.
+// The polarities' names, in the enum's order: what options and config files say.
+inline constexpr std::array<std::string_view, 3> kPolarityNames{"bright", "dark", "either"};
+std::string_view name(Polarity polarity);
+// One of kPolarityNames; std::nullopt for anything else.
 std::optional<Polarity> parse_polarity(std::string_view text);
 
 struct RidgeOptions {

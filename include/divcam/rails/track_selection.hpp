@@ -72,7 +72,10 @@ struct TrackSelection {
 
 // Which of the tracks in view a measurement reports (RailMeterOptions::pair).
 enum class PairChoice { nearest, left, right };
-// "nearest", "left" or "right"; std::nullopt for anything else.
+// The choices' names, in the enum's order: what options and config files say.
+inline constexpr std::array<std::string_view, 3> kPairChoiceNames{"nearest", "left", "right"};
+std::string_view name(PairChoice choice);
+// One of kPairChoiceNames; std::nullopt for anything else.
 std::optional<PairChoice> parse_pair_choice(std::string_view text);
 
 // A track: two concurrent candidates one gauge apart (checked against its neighbours).

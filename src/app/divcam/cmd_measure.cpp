@@ -1,5 +1,6 @@
 // `divcam measure`: the distance between two parallel tracks, measured on the distorted
 // frames of INPUT (paper, Sec. 4.9-4.11, Eq. 28).
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -31,19 +32,15 @@ struct MeasureOptions {
   std::optional<double> alpha;
   std::string calib;
   bool estimate_alpha = false;
-  double gauge = rails::SelectionOptions{}.gauge_m;
+  // The meter's options the command line sets directly, at their defaults; the polarity,
+  // the pair and the hints are parsed into it from the text below.
+  rails::RailMeterOptions meter;
   bool json = false;
   std::string overlay;
-  std::string polarity = "either";
+  std::string polarity{rails::name(meter.ridges.polarity)};
   std::vector<std::string> regions;
   std::vector<std::string> rails;
-  double min_distance = rails::SelectionOptions{}.min_distance_m;
-  double max_distance = rails::SelectionOptions{}.max_distance_m;
-  double max_roll = rails::SelectionOptions{}.max_roll_deg;
-  double max_sigma = rails::RailMeterOptions{}.max_sigma_m;
-  std::optional<double> roll;
-  std::optional<double> track_width;
-  std::string pair = "nearest";
+  std::string pair{rails::name(meter.pair)};
   std::size_t learn_frames = 24;
   std::size_t json_points = 200;
   std::uint64_t max_frames = 0;
@@ -122,6 +119,15 @@ rails::RailHint parse_rail_hint(const std::string& text) {
   return hint;
 }
 
+// "'a', 'b' or 'c'".
+template <std::size_t N>
+std::string one_of(const std::array<std::string_view, N>& names) {
+  std::string out;
+  for (std::size_t i = 0; i < N; ++i)
+    out += (i == 0 ? "" : i + 1 == N ? " or " : ", ") + ("'" + std::string(names[i]) + "'");
+  return out;
+}
+
 double alpha_of(const MeasureOptions& o, int width, int height, model::Vec2& centre_px) {
   if (o.alpha) return *o.alpha;
   if (o.estimate_alpha) return 0.0;  // estimated once the options are set
@@ -157,30 +163,23 @@ std::vector<cv::Mat> learning_frames(Frames& frames, cv::Mat& grey, std::int64_t
 int run_measure(const MeasureOptions& o) {
   if (int(o.alpha.has_value()) + int(!o.calib.empty()) + int(o.estimate_alpha) != 1)
     throw Error("give exactly one of --alpha A, --calib FILE and --estimate-alpha");
-  if (o.track_width && !o.roll) throw Error("--track-width holds only with the roll it was learnt at: give --roll too");
+  if (o.meter.track_width && !o.meter.roll_deg) throw Error("--track-width holds only with the roll it was learnt at: give --roll too");
   auto frames = std::make_unique<Frames>(o.input, o.max_frames);
   cv::Mat grey;
   std::int64_t t_ns = 0;
   if (!frames->next(grey, t_ns)) throw Error("'" + o.input + "' holds no frame");
 
-  rails::RailMeterOptions options;
-  options.selection.gauge_m = o.gauge;
+  rails::RailMeterOptions options = o.meter;
   if (const auto polarity = rails::parse_polarity(o.polarity))
     options.ridges.polarity = *polarity;
   else
-    throw Error("--polarity is 'bright', 'dark' or 'either', got '" + o.polarity + "'");
+    throw Error("--polarity is " + one_of(rails::kPolarityNames) + ", got '" + o.polarity + "'");
   if (const auto pair = rails::parse_pair_choice(o.pair))
     options.pair = *pair;
   else
-    throw Error("--pair is 'nearest', 'left' or 'right', got '" + o.pair + "'");
+    throw Error("--pair is " + one_of(rails::kPairChoiceNames) + ", got '" + o.pair + "'");
   for (const std::string& region : o.regions) options.regions.push_back(parse_region(region));
   for (const std::string& rail : o.rails) options.rails.push_back(parse_rail_hint(rail));
-  options.selection.min_distance_m = o.min_distance;
-  options.selection.max_distance_m = o.max_distance;
-  options.selection.max_roll_deg = o.max_roll;
-  options.max_sigma_m = o.max_sigma;
-  options.roll_deg = o.roll;
-  options.track_width = o.track_width;
 
   model::Vec2 centre_px = model::Vec2::Zero();
   double alpha = alpha_of(o, grey.cols, grey.rows, centre_px);
@@ -189,7 +188,7 @@ int run_measure(const MeasureOptions& o) {
   // The lens and the roll, learnt once from frames spread over the input (a file's whole
   // length, a live source's first frames). A file is then measured from its first frame;
   // a live source goes on from where it is.
-  const bool learn_roll = !o.roll && o.rails.empty() && o.learn_frames > 1;
+  const bool learn_roll = !options.roll_deg && o.rails.empty() && o.learn_frames > 1;
   std::optional<rails::AlphaEstimate> estimate;
   if (o.estimate_alpha || learn_roll) {
     const bool file = std::filesystem::exists(o.input);
@@ -246,7 +245,8 @@ int run_measure(const MeasureOptions& o) {
     meter.measure(grey, m);
     // An estimated alpha's uncertainty, carried into sigma_d.
     std::optional<double> alpha_part;
-    if (estimate && (alpha_part = rails::distance_sigma_from_alpha(m, normalization, alpha, estimate->sigma, o.gauge)))
+    if (estimate && (alpha_part = rails::distance_sigma_from_alpha(m, normalization, alpha, estimate->sigma,
+                                                                    options.selection.gauge_m)))
       m.sigma_m = std::hypot(m.sigma_m, *alpha_part);
     if (o.json) {
       nlohmann::json line = rails::to_json(m, frame, t_ns, o.json_points);
@@ -295,7 +295,7 @@ const CommandRegistration registration{
       app.add_option("--calib", o->calib, "calibration file (TOML) that holds alpha");
       app.add_flag("--estimate-alpha", o->estimate_alpha,
                    "no calibration: estimate alpha from the straight lines (rails, sleepers) of the first frames");
-      app.add_option("--gauge", o->gauge, "distance between the detected rail features in metres "
+      app.add_option("--gauge", o->meter.selection.gauge_m, "distance between the detected rail features in metres "
                                           "(rail-head centre lines: 1.5 for standard gauge)")
           ->capture_default_str();
       app.add_flag("--json", o->json, "one JSON object per frame on stdout");
@@ -305,20 +305,20 @@ const CommandRegistration registration{
       app.add_option("--polarity", o->polarity, "rail heads brighter ('bright') or darker ('dark') than their surround, or look for both ('either': polished and rusty rails)");
       app.add_option("--region", o->regions, "search only in X,Y,W,H (pixels; repeatable)");
       app.add_option("--rail", o->rails, "approximate rail position U,V[;U,V...] (pixels; give all four)");
-      app.add_option("--min-distance", o->min_distance, "smallest plausible track distance in metres")
+      app.add_option("--min-distance", o->meter.selection.min_distance_m, "smallest plausible track distance in metres")
           ->capture_default_str();
-      app.add_option("--max-distance", o->max_distance, "largest plausible track distance in metres")
+      app.add_option("--max-distance", o->meter.selection.max_distance_m, "largest plausible track distance in metres")
           ->capture_default_str();
-      app.add_option("--max-roll", o->max_roll,
+      app.add_option("--max-roll", o->meter.selection.max_roll_deg,
                      "largest camera roll in degrees: without hints, four rails must have equal gauges on "
                      "a transversal at most this far from the image rows (90: no check)")
           ->capture_default_str();
-      app.add_option("--max-sigma", o->max_sigma, "report no distance whose sigma exceeds this (metres)")
+      app.add_option("--max-sigma", o->meter.max_sigma_m, "report no distance whose sigma exceeds this (metres)")
           ->capture_default_str();
-      app.add_option("--roll", o->roll,
+      app.add_option("--roll", o->meter.roll_deg,
                      "the camera's roll in degrees, when known (the tilt of the transversal on which both "
                      "tracks' gauges are equal); otherwise learnt from the first frames");
-      app.add_option("--track-width", o->track_width,
+      app.add_option("--track-width", o->meter.track_width,
                      "with --roll: the width of the camera's track in lateral units (track_width in --json), "
                      "when known; otherwise learnt with the roll");
       app.add_option("--pair", o->pair,
