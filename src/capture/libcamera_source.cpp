@@ -343,8 +343,8 @@ LibcameraOptions parse_libcamera_uri(const std::string& uri) {
   return options;
 }
 
-std::unique_ptr<FrameSource> open_libcamera_source(const std::string& rest, const SourceOptions& options) {
-  auto libcamera = parse_libcamera_uri("libcamera:" + rest);
+std::unique_ptr<FrameSource> open_libcamera_source(const std::string& uri, const SourceOptions& options) {
+  auto libcamera = parse_libcamera_uri(uri);
   libcamera.max_frames = options.max_frames;
   return std::make_unique<LibcameraSource>(std::move(libcamera));
 }

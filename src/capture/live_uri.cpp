@@ -4,6 +4,7 @@
 #include <cmath>
 #include <tuple>
 
+#include "divcam/capture/frame_source.hpp"
 #include "divcam/core/error.hpp"
 #include "divcam/image/pixel_format.hpp"
 
@@ -65,10 +66,11 @@ void apply_option(LiveUri& parts, const std::string& uri, const std::string& key
 }  // namespace
 
 LiveUri parse_live_uri(const std::string& uri, std::string_view scheme) {
-  if (!uri.starts_with(scheme)) throw Error("'" + uri + "' does not start with " + std::string(scheme));
+  const SourceUri split = split_source_uri(uri);
+  if (split.scheme != scheme) throw Error("'" + uri + "' does not start with " + std::string(scheme));
   const auto query = uri.find('?');
   LiveUri parts;
-  parts.target = uri.substr(scheme.size(), query == std::string::npos ? std::string::npos : query - scheme.size());
+  parts.target = split.rest.substr(0, split.rest.find('?'));
   if (query == std::string::npos) return parts;
   for (std::size_t begin = query + 1; begin <= uri.size();) {
     const auto end = std::min(uri.find('&', begin), uri.size());

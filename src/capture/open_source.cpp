@@ -19,7 +19,8 @@
 namespace divcam::capture {
 namespace {
 
-using Opener = std::unique_ptr<FrameSource> (*)(const std::string& rest, const SourceOptions& options);
+// A backend is handed the whole URI.
+using Opener = std::unique_ptr<FrameSource> (*)(const std::string& uri, const SourceOptions& options);
 
 bool starts_with_mcap_magic(const std::string& path) {
   std::array<char, record::kMcapMagic.size()> head{};
@@ -45,16 +46,23 @@ std::unique_ptr<FrameSource> open_file(const std::string& path, const SourceOpti
   return open_video_replay(path, options);
 }
 
+// The opener of a backend that takes what follows the scheme (a path, a synth spec); the
+// live backends parse the whole URI, which their messages name.
+template <auto open>
+std::unique_ptr<FrameSource> after_scheme(const std::string& uri, const SourceOptions& options) {
+  return open(std::string(split_source_uri(uri).rest), options);
+}
+
 struct Scheme {
   std::string_view prefix;
   Opener open;
 };
 
 constexpr std::array kSchemes{
-    Scheme{"file:", open_file},
+    Scheme{"file:", after_scheme<open_file>},
     Scheme{"v4l2:", open_v4l2_source},
     Scheme{"libcamera:", open_libcamera_source},
-    Scheme{"synth:", open_synth_source},
+    Scheme{"synth:", after_scheme<open_synth_source>},
 };
 
 std::string known_schemes() {
@@ -63,21 +71,23 @@ std::string known_schemes() {
   return out;
 }
 
-// "name:" at the start, as in "v4l2:/dev/video0" (a path like "./a:b" has a '/' first).
-std::string_view scheme_of(std::string_view uri) {
-  const auto colon = uri.find(':');
-  if (colon == std::string_view::npos || colon == 0) return {};
-  const auto name = uri.substr(0, colon);
-  const bool word = std::all_of(name.begin(), name.end(), [](unsigned char c) { return std::isalnum(c) || c == '_'; });
-  return word ? uri.substr(0, colon + 1) : std::string_view{};
-}
-
 }  // namespace
 
+// "name:" at the start, as in "v4l2:/dev/video0" (a path like "./a:b" has a '/' first).
+SourceUri split_source_uri(std::string_view uri) {
+  const auto colon = uri.find(':');
+  if (colon == std::string_view::npos || colon == 0) return {{}, uri};
+  const auto name = uri.substr(0, colon);
+  const bool word = std::all_of(name.begin(), name.end(), [](unsigned char c) { return std::isalnum(c) || c == '_'; });
+  if (!word) return {{}, uri};
+  return {uri.substr(0, colon + 1), uri.substr(colon + 1)};
+}
+
 std::unique_ptr<FrameSource> open_source(const std::string& uri, const SourceOptions& options) {
+  const SourceUri parts = split_source_uri(uri);
   for (const auto& scheme : kSchemes)
-    if (uri.starts_with(scheme.prefix)) return scheme.open(uri.substr(scheme.prefix.size()), options);
-  const auto scheme = scheme_of(uri);
+    if (parts.scheme == scheme.prefix) return scheme.open(uri, options);
+  const auto scheme = parts.scheme;
   std::error_code ec;
   if (!scheme.empty() && !std::filesystem::exists(uri, ec))
     throw Error("unknown source scheme '" + std::string(scheme) + "' in " + uri + "; known schemes: " +

@@ -28,8 +28,8 @@ V4l2Options parse_v4l2_uri(const std::string& uri) {
   return options;
 }
 
-std::unique_ptr<FrameSource> open_v4l2_source(const std::string& rest, const SourceOptions& options) {
-  auto v4l2 = parse_v4l2_uri("v4l2:" + rest);
+std::unique_ptr<FrameSource> open_v4l2_source(const std::string& uri, const SourceOptions& options) {
+  auto v4l2 = parse_v4l2_uri(uri);
   v4l2.max_frames = options.max_frames;
   return std::make_unique<V4l2Source>(std::move(v4l2));
 }

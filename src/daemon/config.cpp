@@ -257,9 +257,10 @@ void check_config(const Config& config, const std::string& path) {
   const std::string& uri = config.source.uri;
   std::optional<capture::SourceInfo> info;  // of a source that is not a camera
   try {
-    if (uri.starts_with("v4l2:")) {
+    const std::string_view scheme = capture::split_source_uri(uri).scheme;
+    if (scheme == "v4l2:") {
       capture::parse_v4l2_uri(uri);
-    } else if (uri.starts_with("libcamera:")) {
+    } else if (scheme == "libcamera:") {
       capture::parse_libcamera_uri(uri);
     } else {
       info = capture::open_source(uri)->info();

@@ -36,12 +36,12 @@ TEST(Libcamera, OpeningAMissingCameraSaysSo) {
   }
   options.camera = "no-such-camera";
   EXPECT_THROW(LibcameraSource{options}, Error);
-  EXPECT_THROW(open_libcamera_source("no-such-camera", {}), Error);
+  EXPECT_THROW(open_libcamera_source("libcamera:no-such-camera", {}), Error);
 }
 
 TEST(Libcamera, StreamsFromTheFirstCameraWhenThereIsOne) {
   if (list_libcamera_cameras().empty()) GTEST_SKIP() << "libcamera finds no camera on this machine";
-  auto source = open_libcamera_source("0", {});
+  auto source = open_libcamera_source("libcamera:0", {});
   image::Frame frame;
   int frames = 0;
   for (int i = 0; i < 50 && frames < 5; ++i)

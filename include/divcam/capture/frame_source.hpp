@@ -62,4 +62,13 @@ struct SourceOptions {
 // Unknown schemes and unopenable inputs throw divcam::Error naming the URI.
 std::unique_ptr<FrameSource> open_source(const std::string& uri, const SourceOptions& options = {});
 
+// A URI's scheme with its colon (`v4l2:`; empty for a path: "clip.mp4", "./a:b") and what
+// follows it: the one place a source URI is split (open_source, the backends, the config
+// check).
+struct SourceUri {
+  std::string_view scheme;
+  std::string_view rest;
+};
+SourceUri split_source_uri(std::string_view uri);
+
 }  // namespace divcam::capture

@@ -65,7 +65,7 @@ class LibcameraSource final : public FrameSource {
   std::unique_ptr<Impl> impl_;
 };
 
-// open_source's entry for `libcamera:REST`.
-std::unique_ptr<FrameSource> open_libcamera_source(const std::string& rest, const SourceOptions& options);
+// open_source's entry for a `libcamera:` URI (as parse_libcamera_uri takes it).
+std::unique_ptr<FrameSource> open_libcamera_source(const std::string& uri, const SourceOptions& options);
 
 }  // namespace divcam::capture

@@ -42,8 +42,8 @@ struct V4l2Options {
 // naming the problem.
 V4l2Options parse_v4l2_uri(const std::string& uri);
 
-// open_source's entry for `v4l2:REST` (REST as parse_v4l2_uri takes it after "v4l2:").
-std::unique_ptr<FrameSource> open_v4l2_source(const std::string& rest, const SourceOptions& options);
+// open_source's entry for a `v4l2:` URI (as parse_v4l2_uri takes it).
+std::unique_ptr<FrameSource> open_v4l2_source(const std::string& uri, const SourceOptions& options);
 
 // What the driver granted (VIDIOC_G_FMT, G_PARM, REQBUFS after negotiation).
 struct V4l2Granted {
