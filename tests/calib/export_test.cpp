@@ -11,7 +11,6 @@
 #include <fstream>
 #include <opencv2/calib3d.hpp>
 #include <optional>
-#include <regex>
 #include <string>
 #include <vector>
 
@@ -66,10 +65,12 @@ struct ReadCamera {
 };
 
 double stated_residual(const std::string& text) {
-  std::smatch m;
-  static const std::regex statement("# worst residual of the approximation over the image: ([-+0-9.eE]+) px");
-  if (!std::regex_search(text, m, statement)) return -1;
-  return std::stod(m[1]);
+  const std::string statement = "# worst residual of the approximation over the image: ";
+  const auto at = text.find(statement);
+  if (at == std::string::npos) return -1;
+  std::size_t length = 0;
+  const double value = std::stod(text.substr(at + statement.size()), &length);
+  return text.compare(at + statement.size() + length, 3, " px") == 0 ? value : -1;
 }
 
 std::vector<double> sequence(const YAML::Node& node) { return node.as<std::vector<double>>(); }
