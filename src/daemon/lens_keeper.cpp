@@ -7,9 +7,28 @@
 #include "divcam/board/board_files.hpp"
 #include "divcam/calib/lens.hpp"
 #include "divcam/core/error.hpp"
+#include "divcam/model/normalization.hpp"
 
 namespace divcam::daemon {
 namespace {
+
+// Where the frames undistorted through `lens.map` are in the lens's coordinates.
+divcam_shm_geometry geometry_of(const LensState& lens) {
+  const remap::UndistortMap& map = *lens.map;
+  const model::Normalization source(map.source_width(), map.source_height(), lens.calibration.center_px);
+  const model::Vec2 principal = map.principal_point();  // where xi = 0
+  divcam_shm_geometry g{};
+  g.scale = map.scale();
+  g.pixels_per_unit = source.pixels_per_unit() / map.scale();
+  g.principal_x = principal.x();
+  g.principal_y = principal.y();
+  g.focal_c = lens.calibration.c;
+  g.source_center_x = source.center_offset_px().x();
+  g.source_center_y = source.center_offset_px().y();
+  g.source_width = static_cast<std::uint32_t>(map.source_width());
+  g.source_height = static_cast<std::uint32_t>(map.source_height());
+  return g;
+}
 
 // The lens of `calibration` for frames of `width` x `height` (calib::lens_of, which
 // refuses a calibration for another size, naming it by `what`).
@@ -25,6 +44,7 @@ std::shared_ptr<LensState> make_lens(const calib::Calibration& calibration, int 
   const calib::Lens l = calib::lens_of(undistort ? calibration : identity, width, height, what);
   lens->map = std::make_shared<const remap::UndistortMap>(l.normalization, l.radial,
                                                           remap::parse_output_geometry(undistort ? policy : "center"));
+  lens->geometry = geometry_of(*lens);
   return lens;
 }
 

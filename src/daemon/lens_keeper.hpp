@@ -20,6 +20,7 @@
 #include "divcam/daemon/config.hpp"
 #include "divcam/daemon/metrics.hpp"
 #include "divcam/remap/undistort_map.hpp"
+#include "divcam/shm_abi.h"
 
 namespace divcam::daemon {
 
@@ -31,6 +32,9 @@ struct LensState {
   // The LUT frames of the map's source size are published through: with [undistort]
   // enabled = false the identity (alpha 0), so the frames go out as they came.
   std::shared_ptr<const remap::UndistortMap> map;
+  // Where the frames undistorted through `map` are in the lens's coordinates, as every
+  // published frame carries it (shm_abi.h).
+  divcam_shm_geometry geometry{};
 
   double alpha() const { return calibration.alpha; }
 };

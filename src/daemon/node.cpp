@@ -229,12 +229,13 @@ struct Node::Impl {
     metrics.undistort.observe(std::chrono::duration<double>(Clock::now() - t0).count());
     publisher->offer_frame(slot);
     publisher->commit_frame({frame.info.timestamp_ns, frame.info.sequence,
-                            config.undistort.enabled ? current->alpha() : 0.0, 0, Publisher::geometry_of(*current)},
+                            config.undistort.enabled ? current->alpha() : 0.0, 0, current->geometry},
                            measure_rails(frame, *current));
     metrics.frames_published++;
-    metrics.last_frame_monotonic_ns = monotonic_ns();
+    const std::int64_t published_ns = monotonic_ns();
+    metrics.last_frame_monotonic_ns = published_ns;
     metrics.last_frame_unix_ns = clock_ns(CLOCK_REALTIME);
-    metrics.capture_to_publish.observe(static_cast<double>(monotonic_ns() - frame.info.timestamp_ns) * 1e-9);
+    metrics.capture_to_publish.observe(static_cast<double>(published_ns - frame.info.timestamp_ns) * 1e-9);
   }
 
   // The measurement published with `frame`: its own when the rails stage measured it

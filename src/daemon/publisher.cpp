@@ -40,23 +40,6 @@ void Publisher::heartbeat() {
   if (producer_) producer_->heartbeat();
 }
 
-divcam_shm_geometry Publisher::geometry_of(const LensState& lens) {
-  const remap::UndistortMap& map = *lens.map;
-  const model::Normalization source(map.source_width(), map.source_height(), lens.calibration.center_px);
-  const model::Vec2 principal = map.principal_point();  // where xi = 0
-  divcam_shm_geometry g{};
-  g.scale = map.scale();
-  g.pixels_per_unit = source.pixels_per_unit() / map.scale();
-  g.principal_x = principal.x();
-  g.principal_y = principal.y();
-  g.focal_c = lens.calibration.c;
-  g.source_center_x = source.center_offset_px().x();
-  g.source_center_y = source.center_offset_px().y();
-  g.source_width = static_cast<std::uint32_t>(map.source_width());
-  g.source_height = static_cast<std::uint32_t>(map.source_height());
-  return g;
-}
-
 void Publisher::offer_frame(const shm::SlotWriter& slot) {
   std::lock_guard lock(jpeg_mutex_);
   if (!snapshot_.wanted && !stream_.wanted) return;

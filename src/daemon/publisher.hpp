@@ -40,9 +40,6 @@ class Publisher {
     producer_->commit_frame(meta, measurement);
   }
 
-  // Where the frames undistorted through `lens` are in its coordinates (shm_abi.h).
-  static divcam_shm_geometry geometry_of(const LensState& lens);
-
   // The HTTP thread: the JPEG of the next frame published, or nothing after 2 s.
   std::vector<std::uint8_t> snapshot() { return next_jpeg(snapshot_); }
   // The same, `stream_width` wide.
