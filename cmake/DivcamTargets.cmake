@@ -1,9 +1,9 @@
 # divcam_subsystem(NAME [DEPS target...])
-# Builds src/NAME/*.cpp into the static library divcam_NAME with the public headers in
-# include/divcam/NAME/.
+# Builds every .cpp under src/NAME/ (its subfolders too: capture has a folder per backend)
+# into the static library divcam_NAME with the public headers in include/divcam/NAME/.
 function(divcam_subsystem name)
   cmake_parse_arguments(ARG "" "" "DEPS;PRIVATE_DEPS" ${ARGN})
-  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+  file(GLOB_RECURSE sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
   if(sources)
     add_library(divcam_${name} STATIC ${sources})
     set(scope PUBLIC)

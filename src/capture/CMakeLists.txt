@@ -1,3 +1,5 @@
+# A folder per backend (v4l2/, libcamera/, replay/, synth/); what they share (the source
+# interface, open_source's URI dispatch, the live URI grammar, the device list) is here.
 # Replay (MCAP, video, images) needs the recordings and OpenCV's codecs, synth: the
 # renderer; the live backends need libcamera and libv4l2.
 divcam_subsystem(capture

@@ -1,5 +1,5 @@
 // capture::open_source: one table from URI scheme to backend. A backend is added with
-// one line in kSchemes (and its library in CMakeLists.txt).
+// one line in kSchemes (its sources in a folder of their own, its library in CMakeLists.txt).
 #include <algorithm>
 #include <array>
 #include <cctype>
