@@ -1,6 +1,9 @@
-# divcam_subsystem(NAME [DEPS target...])
+# divcam_subsystem(NAME [DEPS target...] [PRIVATE_DEPS target...])
 # Builds every .cpp under src/NAME/ (its subfolders too: capture has a folder per backend)
-# into the static library divcam_NAME with the public headers in include/divcam/NAME/.
+# into the static library divcam_NAME. What other subsystems and users call is in
+# include/divcam/NAME/; headers used only inside the subsystem lie beside its sources and
+# are included by their path under src/NAME/ ("v4l2/v4l2_device.hpp"), seen by the
+# subsystem and its own tests only.
 function(divcam_subsystem name)
   cmake_parse_arguments(ARG "" "" "DEPS;PRIVATE_DEPS" ${ARGN})
   file(GLOB_RECURSE sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
@@ -12,6 +15,9 @@ function(divcam_subsystem name)
     set(scope INTERFACE)
   endif()
   target_include_directories(divcam_${name} ${scope} ${PROJECT_SOURCE_DIR}/include)
+  if(sources)
+    target_include_directories(divcam_${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  endif()
   target_link_libraries(divcam_${name} ${scope} ${ARG_DEPS})
   if(ARG_PRIVATE_DEPS)
     target_link_libraries(divcam_${name} PRIVATE ${ARG_PRIVATE_DEPS})
@@ -26,6 +32,7 @@ set(DIVCAM_REAL_DATA_DIR "${PROJECT_SOURCE_DIR}/../shared/data/real" CACHE PATH 
 
 # divcam_tests(NAME [DEPS target...])
 # Builds tests/NAME/*.cpp into test_NAME and registers every GoogleTest case with ctest.
+# The tests of a subsystem also see its private headers (src/NAME/).
 function(divcam_tests name)
   cmake_parse_arguments(ARG "" "" "DEPS" ${ARGN})
   file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
@@ -36,6 +43,7 @@ function(divcam_tests name)
   add_executable(test_${name} ${sources})
   set_target_properties(test_${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
   target_link_libraries(test_${name} PRIVATE divcam_${name} ${ARG_DEPS} GTest::gtest GTest::gtest_main)
+  target_include_directories(test_${name} PRIVATE ${PROJECT_SOURCE_DIR}/src/${name})
   target_compile_definitions(test_${name} PRIVATE
     DIVCAM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     DIVCAM_BINARY_DIR="${CMAKE_BINARY_DIR}"

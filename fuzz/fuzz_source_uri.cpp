@@ -8,7 +8,7 @@
 
 #include "divcam/capture/libcamera_source.hpp"
 #include "divcam/capture/live_uri.hpp"
-#include "divcam/capture/v4l2_source.hpp"
+#include "divcam/capture/v4l2_options.hpp"
 #include "divcam/core/error.hpp"
 
 namespace {

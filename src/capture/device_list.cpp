@@ -7,6 +7,7 @@
 #include <filesystem>
 
 #include "divcam/core/error.hpp"
+#include "v4l2/v4l2_formats.hpp"
 
 namespace divcam::capture {
 namespace {

@@ -11,10 +11,10 @@
 #include "divcam/capture/frame_source.hpp"
 #include "divcam/capture/libcamera_source.hpp"
 #include "divcam/capture/replay_source.hpp"
-#include "divcam/capture/v4l2_source.hpp"
+#include "v4l2/v4l2_source.hpp"
 #include "divcam/core/error.hpp"
 #include "divcam/record/mcap_records.hpp"
-#include "divcam/capture/synth_source.hpp"
+#include "synth/synth_source.hpp"
 
 namespace divcam::capture {
 namespace {

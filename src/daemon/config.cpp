@@ -12,7 +12,7 @@
 #include "divcam/calib/lens.hpp"
 #include "divcam/capture/frame_source.hpp"
 #include "divcam/capture/libcamera_source.hpp"
-#include "divcam/capture/v4l2_source.hpp"
+#include "divcam/capture/v4l2_options.hpp"
 #include "divcam/core/error.hpp"
 #include "divcam/core/toml_reader.hpp"
 #include "divcam/remap/output_geometry.hpp"

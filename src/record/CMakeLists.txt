@@ -31,7 +31,6 @@ add_custom_command(
   COMMENT "Embedding the Foxglove FileDescriptorSets"
   VERBATIM)
 target_sources(divcam_record PRIVATE ${embedded})
-target_include_directories(divcam_record PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 
 # Compressed chunks of other writers: zstd (libzstd-dev) and lz4 (liblz4-dev).
 pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)

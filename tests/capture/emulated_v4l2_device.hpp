@@ -18,7 +18,7 @@
 #include <string>
 #include <vector>
 
-#include "divcam/capture/v4l2_device.hpp"
+#include "v4l2/v4l2_device.hpp"
 #include "divcam/image/pixel_format.hpp"
 
 namespace divcam::capture::testing {

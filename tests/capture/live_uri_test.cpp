@@ -3,7 +3,7 @@
 #include <gtest/gtest.h>
 
 #include "divcam/capture/libcamera_source.hpp"
-#include "divcam/capture/v4l2_source.hpp"
+#include "divcam/capture/v4l2_options.hpp"
 #include "divcam/core/error.hpp"
 
 namespace divcam::capture {

@@ -4,7 +4,7 @@
 #include <time.h>
 
 #include "divcam/core/error.hpp"
-#include "divcam/capture/synth_source.hpp"
+#include "synth/synth_source.hpp"
 
 namespace divcam::capture {
 namespace {

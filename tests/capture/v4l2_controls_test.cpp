@@ -5,7 +5,7 @@
 
 #include <fcntl.h>
 
-#include "divcam/capture/v4l2_controls.hpp"
+#include "v4l2/v4l2_controls.hpp"
 #include "divcam/core/error.hpp"
 #include "emulated_v4l2_device.hpp"
 

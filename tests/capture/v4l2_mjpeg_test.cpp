@@ -5,7 +5,7 @@
 #include <opencv2/imgproc.hpp>
 #include <random>
 
-#include "divcam/capture/v4l2_mjpeg.hpp"
+#include "v4l2/v4l2_mjpeg.hpp"
 #include "divcam/image/convert.hpp"
 
 namespace divcam::capture {

@@ -4,7 +4,7 @@
 #include <gtest/gtest.h>
 
 #include "divcam/capture/device_list.hpp"
-#include "divcam/capture/v4l2_source.hpp"
+#include "v4l2/v4l2_source.hpp"
 
 namespace divcam::capture {
 namespace {

@@ -6,7 +6,7 @@
 #include <opencv2/imgproc.hpp>
 #include <random>
 
-#include "divcam/capture/v4l2_source.hpp"
+#include "v4l2/v4l2_source.hpp"
 #include "divcam/core/error.hpp"
 #include "divcam/image/convert.hpp"
 #include "emulated_v4l2_device.hpp"

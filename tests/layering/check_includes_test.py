@@ -35,6 +35,13 @@ LAYERS = {
     "src/mid/mid.cpp": '#include "divcam/mid/mid.hpp"\n#include "divcam/side/side.hpp"\n',
     "include/divcam/top/top.hpp": '#pragma once\n#include "divcam/low/low.hpp"  // through mid\n',
     "tests/low/low_test.cpp": '#include "divcam/low/low.hpp"\n#include "divcam/side/side.hpp"\n',
+    # mid's private header, beside its sources, included by its path under src/mid/.
+    "src/mid/part/inner.hpp": "#pragma once\n",
+    "src/mid/part/inner.cpp": '#include "part/inner.hpp"\n',
+    "src/mid/outer.cpp": '#include "part/inner.hpp"\n',
+    "tests/mid/CMakeLists.txt": "divcam_tests(mid)\n",
+    "tests/mid/inner_test.cpp": '#include "part/inner.hpp"\n#include "helper.hpp"\n',
+    "tests/mid/helper.hpp": "#pragma once\n",
 }
 
 
@@ -62,6 +69,19 @@ class CheckIncludes(unittest.TestCase):
         problems = self.problems({"tests/low/low_test.cpp": '#include "divcam/mid/mid.hpp"\n'})
         self.assertEqual(len(problems), 1)
         self.assertIn("tests/low/low_test.cpp:1", problems[0])
+
+    def test_a_private_header_reached_from_another_subsystem_fails(self):
+        problems = self.problems({
+            "src/top/top.cpp": '#include "../mid/part/inner.hpp"\n',
+            "tests/low/low_test.cpp": '#include "../../src/mid/part/inner.hpp"\n',
+        })
+        self.assertEqual(sorted(p.split(":")[0] for p in problems), ["src/top/top.cpp", "tests/low/low_test.cpp"])
+        self.assertIn("a private header of mid", problems[0])
+
+    def test_a_public_header_including_a_private_one_fails(self):
+        problems = self.problems({"include/divcam/mid/mid.hpp": '#pragma once\n#include "part/inner.hpp"\n'})
+        self.assertEqual(len(problems), 1)
+        self.assertTrue(problems[0].startswith("include/divcam/mid/mid.hpp:2: a public header includes"), problems[0])
 
     def test_a_cycle_of_deps_is_an_error(self):
         with self.assertRaises(SystemExit):

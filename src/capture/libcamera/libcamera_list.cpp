@@ -4,7 +4,7 @@
 #include <libcamera/property_ids.h>
 #include <libcamera/stream.h>
 
-#include "divcam/capture/libcamera_manager.hpp"
+#include "libcamera/libcamera_manager.hpp"
 #include "divcam/capture/libcamera_source.hpp"
 
 namespace divcam::capture {

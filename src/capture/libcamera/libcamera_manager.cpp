@@ -1,4 +1,4 @@
-#include "divcam/capture/libcamera_manager.hpp"
+#include "libcamera/libcamera_manager.hpp"
 
 #include <libcamera/camera_manager.h>
 #include <libcamera/formats.h>

@@ -20,8 +20,8 @@
 #include <deque>
 #include <mutex>
 
-#include "divcam/capture/libcamera_manager.hpp"
-#include "divcam/capture/v4l2_mjpeg.hpp"
+#include "libcamera/libcamera_manager.hpp"
+#include "v4l2/v4l2_mjpeg.hpp"
 #include "divcam/capture/live_uri.hpp"
 #include "divcam/core/error.hpp"
 #include "divcam/image/pixel_format.hpp"

@@ -1,4 +1,4 @@
-#include "divcam/capture/synth_source.hpp"
+#include "synth/synth_source.hpp"
 
 #include <time.h>
 

@@ -1,4 +1,4 @@
-#include "divcam/capture/v4l2_controls.hpp"
+#include "v4l2/v4l2_controls.hpp"
 
 #include <linux/videodev2.h>
 #include <spdlog/spdlog.h>

@@ -1,4 +1,4 @@
-#include "divcam/capture/v4l2_device.hpp"
+#include "v4l2/v4l2_device.hpp"
 
 #include <libv4l2.h>
 

@@ -1,4 +1,4 @@
-#include "divcam/capture/v4l2_mjpeg.hpp"
+#include "v4l2/v4l2_mjpeg.hpp"
 
 #include "divcam/core/error.hpp"
 #include "divcam/image/convert.hpp"

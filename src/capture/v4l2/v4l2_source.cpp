@@ -1,4 +1,4 @@
-#include "divcam/capture/v4l2_source.hpp"
+#include "v4l2/v4l2_source.hpp"
 
 #include <fcntl.h>
 #include <linux/videodev2.h>
@@ -14,9 +14,9 @@
 #include <functional>
 #include <thread>
 
-#include "divcam/capture/v4l2_controls.hpp"
-#include "divcam/capture/v4l2_formats.hpp"
-#include "divcam/capture/v4l2_mjpeg.hpp"
+#include "v4l2/v4l2_controls.hpp"
+#include "v4l2/v4l2_formats.hpp"
+#include "v4l2/v4l2_mjpeg.hpp"
 #include "divcam/core/error.hpp"
 #include "divcam/image/pixel_format.hpp"
 

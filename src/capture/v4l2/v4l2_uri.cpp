@@ -2,7 +2,7 @@
 #include <cmath>
 
 #include "divcam/capture/live_uri.hpp"
-#include "divcam/capture/v4l2_source.hpp"
+#include "v4l2/v4l2_source.hpp"
 #include "divcam/core/error.hpp"
 
 namespace divcam::capture {

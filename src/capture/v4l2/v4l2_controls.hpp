@@ -10,7 +10,7 @@
 #include <string_view>
 #include <vector>
 
-#include "divcam/capture/v4l2_device.hpp"
+#include "v4l2/v4l2_device.hpp"
 
 namespace divcam::capture {
 
