@@ -84,8 +84,10 @@ struct Blocks {
   V fx;
   V fy;
   V q[4];  // the mirrored positions in the layout of load_step()
-  V x0;    // the whole pixels of x and the smallest of y (for decode_chroma())
-  V ymin;
+  // YUYV -> BGR24 (decode_positions() with_chroma): D and the fraction of every pixel's
+  // chroma position in the same window.
+  V chroma_d;
+  V chroma_fx;
 };
 
 // The smaller of the first and the last of the eight 16-bit lanes of each 128-bit lane,
@@ -98,23 +100,37 @@ struct Blocks {
 // Decodes the mirrored positions in b.q, 8 per lane. A block fails when some D > max_d,
 // some DY > 1, or its window or the row below leaves the plane (`x_limit`: the largest
 // xmin). Unsigned minima make every invalid position (far outside the source, see
-// UndistortMap) fail the same checks.
+// UndistortMap) fail the same checks. With `with_chroma` (YUYV -> BGR24) the windows
+// start at even pixels, where a YUYV pair starts, so that they also hold the U and V
+// samples of their pixels' chroma positions (b.chroma_d, b.chroma_fx), and a block also
+// fails when a chroma D exceeds 6.
 [[gnu::always_inline]] inline void decode_positions(const Plane& src, int step, int max_d, int x_limit, int y_limit,
-                                                    Blocks& b) {
+                                                    bool with_chroma, Blocks& b) {
   V x0, y0, fx, fy;
   split_step(b.q, x0, y0, fx, fy);
   // A block's window starts at its smallest x and y, which lie at one of its ends: the
   // steps of a row part stay on one side of the distortion centre, where the radial map
   // moves x and y monotonically along the row. A block where they do not (a lens folding
   // back near its domain's edge) fails the checks of D and DY below.
-  const V xmin = end_minimum(x0), ymin = end_minimum(y0);
+  V xmin = end_minimum(x0);
+  const V ymin = end_minimum(y0);
+  if (with_chroma) xmin = and_(xmin, set16(-2));
   window_offsets(xmin, ymin, src.stride, step, b.w);
   b.d = sub16(x0, xmin);
   const V dy = sub16(y0, ymin);
   // Unsigned saturating excesses over the limits; the rows read end at max y0 + 1.
-  const V excess = or_(or_(subs_u16(b.d, set16(static_cast<short>(max_d))), subs_u16(dy, set16(1))),
-                       or_(subs_u16(xmin, set16(static_cast<short>(x_limit))),
-                           subs_u16(y0, set16(static_cast<short>(y_limit)))));
+  V excess = or_(or_(subs_u16(b.d, set16(static_cast<short>(max_d))), subs_u16(dy, set16(1))),
+                 or_(subs_u16(xmin, set16(static_cast<short>(x_limit))),
+                     subs_u16(y0, set16(static_cast<short>(y_limit)))));
+  if (with_chroma) {
+    // The chroma position (x + 1) / 2 (rounded down) of x = 2^8 X + F has the whole pixel
+    // (X + [F = 255]) / 2, which lies (D + [F = 255]) / 2 chroma samples into the window
+    // of even xmin, and the fraction ((X & 1) 2^7 + (F + 1) / 2) mod 2^8.
+    const V f1 = add16(fx, set16(1));
+    b.chroma_d = shr16<1>(add16(b.d, shr16<8>(f1)));
+    b.chroma_fx = and_(add16(shl16<7>(and_(x0, set16(1))), shr16<1>(f1)), set16(0xFF));
+    excess = or_(excess, subs_u16(b.chroma_d, set16(6)));
+  }
   b.w.ok = zero_lanes(excess);
   b.dy_one = eq16(dy, set16(1));
   b.w.settle(b.d, b.dy_one);
@@ -122,16 +138,14 @@ struct Blocks {
 
   b.fx = fx;
   b.fy = shl16<7>(fy);
-  b.x0 = x0;
-  b.ymin = ymin;
 }
 
 // The same from the stored entries of a step (lane k's block from p + 8k).
 [[gnu::always_inline]] inline void decode(const SourcePosition* p, const Mirror& m, const Plane& src, int step,
-                                          int max_d, int x_limit, int y_limit, Blocks& b) {
+                                          int max_d, int x_limit, int y_limit, bool with_chroma, Blocks& b) {
   load_step(p, b.q);
   for (V& q : b.q) q = m(q);
-  decode_positions(src, step, max_d, x_limit, y_limit, b);
+  decode_positions(src, step, max_d, x_limit, y_limit, with_chroma, b);
 }
 
 // The source rows of the lanes' windows.
@@ -199,6 +213,30 @@ inline void prefetch_windows(const WindowRows& rows, std::ptrdiff_t ahead, int w
 // 2^-7 levels rounded to levels.
 [[gnu::always_inline]] inline V round_fine(V fine) { return rounding_shr16<7>(fine); }
 
+// Interpolated values in 2^-7 levels of N vectors of taps in the same 32-byte windows,
+// from their tap indices (tap_index() of pair indices) and weights, with every source row
+// loaded once for all of them and the row count known, so that everything stays in
+// registers.
+template <bool ThreeRows, int N>
+[[gnu::always_inline]] inline void interpolate_pairs(const WindowRows& rows, const TapIndex (&index)[N],
+                                                     const V (&fx)[N], const V (&fy)[N], const V (&dy_one)[N],
+                                                     V (&fine)[N]) {
+  constexpr int kRows = ThreeRows ? 3 : 2;
+  V pairs[N][kRows];
+#pragma GCC unroll 3
+  for (int r = 0; r < kRows; ++r) {
+    const Window32 window = rows.load32(r);
+#pragma GCC unroll 3
+    for (int v = 0; v < N; ++v) pairs[v][r] = taps32(index[v], window);
+  }
+#pragma GCC unroll 3
+  for (int v = 0; v < N; ++v) {
+    V top, bottom;
+    pick_rows(pairs[v], ThreeRows, dy_one[v], top, bottom);
+    fine[v] = lerp_rows(lerp_row(top, fx[v]), lerp_row(bottom, fx[v]), fy[v]);
+  }
+}
+
 // Interpolated values of the left tap indices (byte indices in 16-bit lanes) and the right
 // ones right_offset bytes further per row of the windows, in 2^-7 levels (the portable
 // lerp_fine()) or rounded to levels.
@@ -206,9 +244,8 @@ inline void prefetch_windows(const WindowRows& rows, std::ptrdiff_t ahead, int w
 template <int Step, bool ThreeRows>
 [[gnu::always_inline]] inline V interpolate_rows(const WindowRows& rows, V left_index, int right_offset, V fx, V fy,
                                                  V dy_one) {
-  constexpr int kRows = ThreeRows ? 3 : 2;
-  V top, bottom;
   if constexpr (Step == 1) {
+    constexpr int kRows = ThreeRows ? 3 : 2;
     // One shuffle per tap: fewer instructions than a shuffle of pairs and their split
     // (at 1080p on AVX2 GREY took 1.59 ms so and 1.66 ms with pairs).
     const V left = or_(left_index, set16(-0x8000)), right = add16(left, set16(static_cast<short>(right_offset)));
@@ -221,31 +258,21 @@ template <int Step, bool ThreeRows>
     }
     pick_rows(lefts, ThreeRows, dy_one, left_top, left_bottom);
     pick_rows(rights, ThreeRows, dy_one, right_top, right_bottom);
-    top = lerp_row(left_top, right_top, fx);
-    bottom = lerp_row(left_bottom, right_bottom, fx);
+    return lerp_rows(lerp_row(left_top, right_top, fx), lerp_row(left_bottom, right_bottom, fx), fy);
   } else {
-    const TapIndex index = tap_index(pair_index(left_index, right_offset));
-    V pairs[kRows];
-#pragma GCC unroll 3
-    for (int r = 0; r < kRows; ++r) pairs[r] = taps32(index, rows.load32(r));
-    pick_rows(pairs, ThreeRows, dy_one, top, bottom);
-    top = lerp_row(top, fx);
-    bottom = lerp_row(bottom, fx);
+    const TapIndex index[1] = {tap_index(pair_index(left_index, right_offset))};
+    const V fxs[1] = {fx}, fys[1] = {fy}, dy_ones[1] = {dy_one};
+    V fine[1];
+    interpolate_pairs<ThreeRows>(rows, index, fxs, fys, dy_ones, fine);
+    return fine[0];
   }
-  return lerp_rows(top, bottom, fy);
-}
-
-template <int Step>
-[[gnu::always_inline]] inline V interpolate_fine(const WindowRows& rows, V left_index, int right_offset, V fx, V fy,
-                                                 bool two_rows, V dy_one) {
-  if (two_rows) return interpolate_rows<Step, true>(rows, left_index, right_offset, fx, fy, dy_one);
-  return interpolate_rows<Step, false>(rows, left_index, right_offset, fx, fy, dy_one);
 }
 
 template <int Step>
 [[gnu::always_inline]] inline V interpolate(const WindowRows& rows, V left_index, int right_offset, V fx, V fy,
                                             bool two_rows, V dy_one) {
-  return round_fine(interpolate_fine<Step>(rows, left_index, right_offset, fx, fy, two_rows, dy_one));
+  if (two_rows) return round_fine(interpolate_rows<Step, true>(rows, left_index, right_offset, fx, fy, dy_one));
+  return round_fine(interpolate_rows<Step, false>(rows, left_index, right_offset, fx, fy, dy_one));
 }
 
 // The largest y0 of a block: a step reads three rows (ymin .. ymin + 2) for all its lanes
@@ -335,12 +362,13 @@ constexpr int group_entry(int j, int n) {
 
 template <bool Reversed, int N>
 [[gnu::always_inline]] inline void decode_group(const StoredRowArgs& row, int j, const Mirror& mirror,
-                                                const Plane& src, int step, int max_d, int x_limit, Blocks (&b)[N]) {
+                                                const Plane& src, int step, int max_d, int x_limit, Blocks (&b)[N],
+                                                bool with_chroma = false) {
 #pragma GCC unroll kGroup
   for (int n = 0; n < N; ++n) {
     const SourcePosition* entries = row.row.entries + group_entry<Reversed>(j, n);
     prefetch_entries<Reversed>(entries);
-    decode(entries, mirror, src, step, max_d, x_limit, y_limit(src), b[n]);
+    decode(entries, mirror, src, step, max_d, x_limit, y_limit(src), with_chroma, b[n]);
   }
 }
 
@@ -449,15 +477,12 @@ template <Kind K, bool Reversed>
   }
 }
 
-// The three value vectors of a BGR24 step, interpolate<2>() of each with every source row
-// loaded once for all of them and the row count known, so that everything stays in
-// registers.
+// The three value vectors of a BGR24 step, in levels.
 template <bool Reversed, bool ThreeRows>
 [[gnu::always_inline]] inline void bgr_values(const WindowRows& rows, const Blocks& b, V (&value)[3]) {
-  constexpr int kRows = ThreeRows ? 3 : 2;
   const V d3 = add16(b.d, add16(b.d, b.d));  // below 2^8: a zero high byte
   TapIndex index[3];
-  V fx[3], fy[3], dy_one[3], pairs[3][kRows];
+  V fx[3], fy[3], dy_one[3];
 #pragma GCC unroll 3
   for (int v = 0; v < 3; ++v) {
     const BgrPattern& p = kBgrPatterns[Reversed][v];
@@ -468,18 +493,8 @@ template <bool Reversed, bool ThreeRows>
     fy[v] = shuffle8(b.fy, pixel);
     dy_one[v] = shuffle8(b.dy_one, pixel);
   }
-#pragma GCC unroll 3
-  for (int r = 0; r < kRows; ++r) {
-    const Window32 window = rows.load32(r);
-#pragma GCC unroll 3
-    for (int v = 0; v < 3; ++v) pairs[v][r] = taps32(index[v], window);
-  }
-#pragma GCC unroll 3
-  for (int v = 0; v < 3; ++v) {
-    V top, bottom;
-    pick_rows(pairs[v], ThreeRows, dy_one[v], top, bottom);
-    value[v] = round_fine(lerp_rows(lerp_row(top, fx[v]), lerp_row(bottom, fx[v]), fy[v]));
-  }
+  interpolate_pairs<ThreeRows>(rows, index, fx, fy, dy_one, value);
+  for (V& v : value) v = round_fine(v);
 }
 
 template <bool Reversed, int N>
@@ -552,9 +567,9 @@ void remap_blocks_yuyv(const Plane& src, const StoredRowArgs& row, const Mirror&
   }
 }
 
-// YUYV -> BGR24 fused: Y at each pixel's position (the luma blocks), U and V at each
-// pixel's chroma position (a second decode of the same positions, halved), all three
-// with kPreciseBits = 6 fractional bits, then OpenCV's BT.601 the way kernels.cpp's
+// YUYV -> BGR24 fused: Y at each pixel's position, U and V at each pixel's chroma
+// position (decoded with the luma's, in the same windows), all three with kPreciseBits = 6
+// fractional bits, then OpenCV's BT.601 the way kernels.cpp's
 // yuv_to_bgr() computes it, its 32-bit products as 16-bit multiplies and pmaddwd (at
 // 1080p on AVX2 7.0 -> 6.4 ms against two pmulld per product).
 constexpr int kCY = 1220542, kCUB = 2116026, kCUG = -409993, kCVG = -852492, kCVR = 1673527;
@@ -624,59 +639,49 @@ constexpr BgrInterleave kBgrInterleave[2] = {bgr_interleave(false), bgr_interlea
 // 2^-7 levels rounded to 2^-6 (the portable sample_precise()).
 [[gnu::always_inline]] inline V precise(V fine) { return rounding_shr16<1>(fine); }
 
-// One step of remap_blocks_yuyv_bgr() whose luma and chroma blocks all fit.
+// Y, U and V of a YUYV -> BGR24 step in 2^-7 levels, all from the luma's windows: the pair
+// indices of Y at byte 2 D (the right tap 2 further), of U at 4 D' + 1 and V at 4 D' + 3
+// for the chroma D' (4 further, D' <= 6), V's derived from U's.
+template <bool ThreeRows>
+[[gnu::always_inline]] inline void yuyv_values(const WindowRows& rows, const Blocks& b, V (&fine)[3]) {
+  const V u = pair_index(add16(shl16<2>(b.chroma_d), set16(1)), 4);
+  const TapIndex index[3] = {tap_index(pair_index(shl16<1>(b.d), 2)), tap_index(u), tap_index(add16(u, set16(0x0202)))};
+  const V fx[3] = {b.fx, b.chroma_fx, b.chroma_fx}, fy[3] = {b.fy, b.fy, b.fy};
+  const V dy_one[3] = {b.dy_one, b.dy_one, b.dy_one};
+  interpolate_pairs<ThreeRows>(rows, index, fx, fy, dy_one, fine);
+}
+
+// One step of remap_blocks_yuyv_bgr() whose blocks all fit.
 template <bool Reversed>
-[[gnu::always_inline]] inline void yuyv_bgr_step(const Plane& src, const StoredRowArgs& row, const Blocks& l,
-                                                 const Blocks& c, int u) {
-  const WindowRows luma_rows(src, l.w), chroma_rows(src, c.w);
-  // The chroma windows lie in the bytes of the luma ones (a chroma sample per two pixels),
-  // so that the luma's prefetches bring both.
-  prefetch_windows(luma_rows, row.prefetch, 32);
-  const V y = precise(interpolate_fine<2>(luma_rows, shl16<1>(l.d), 2, l.fx, l.fy, l.two_rows, l.dy_one));
-  const V chroma_index = shl16<2>(c.d);
-  const V cu = precise(interpolate_fine<2>(chroma_rows, add16(chroma_index, set16(1)), 4, c.fx, c.fy, c.two_rows, c.dy_one));
-  const V cv = precise(interpolate_fine<2>(chroma_rows, add16(chroma_index, set16(3)), 4, c.fx, c.fy, c.two_rows, c.dy_one));
+[[gnu::always_inline]] inline void yuyv_bgr_step(const Plane& src, const StoredRowArgs& row, const Blocks& blocks,
+                                                 int u) {
+  const WindowRows rows(src, blocks.w);
+  prefetch_windows(rows, row.prefetch, 32);
+  V yuv[3];
+  if (blocks.two_rows)
+    yuyv_values<true>(rows, blocks, yuv);
+  else
+    yuyv_values<false>(rows, blocks, yuv);
   V b, g, r;
-  bt601(y, cu, cv, b, g, r);
+  bt601(precise(yuv[0]), precise(yuv[1]), precise(yuv[2]), b, g, r);
   const V bg = packus16(b, g);
   const V red = packus16(r, r);
   const BgrInterleave& order = kBgrInterleave[Reversed];
   const V head = or_(shuffle8(bg, pattern(order.head_bg)), shuffle8(red, pattern(order.head_r)));
   const V tail = or_(shuffle8(bg, pattern(order.tail_bg)), shuffle8(red, pattern(order.tail_r)));
-  store_bgr<Kind::yuyv_bgr, Reversed>(src, row, u, l.w, head, tail);
-}
-
-// The chroma blocks of luma blocks of YUYV (U at byte 4 D + 1 and V at 4 D + 3 of 32-byte
-// windows, D <= 6) from the luma's decoded fields instead of a second decode of halved
-// positions (at 1080p on AVX2 5.4 -> 5.2 ms): the chroma position (x + 1) / 2 (rounded
-// down) of x = 2^8 X + F has the whole pixel (X + [F = 255]) / 2 and the fraction
-// ((X & 1) 2^7 + (F + 1) / 2) mod 2^8; y, its rows and their checks are the luma's. Only
-// for steps whose luma blocks all fit (the checks of y are left to them).
-[[gnu::always_inline]] inline void decode_chroma(const Plane& src, const Blocks& luma, Blocks& chroma) {
-  const V f1 = add16(luma.fx, set16(1));
-  const V x0 = shr16<1>(add16(luma.x0, shr16<8>(f1)));
-  chroma.fx = and_(add16(shl16<7>(and_(luma.x0, set16(1))), shr16<1>(f1)), set16(0xFF));
-  const V xmin = end_minimum(x0);
-  window_offsets(xmin, luma.ymin, src.stride, 4, chroma.w);
-  chroma.d = sub16(x0, xmin);
-  chroma.w.ok = zero_lanes(or_(subs_u16(chroma.d, set16(6)), subs_u16(xmin, set16(static_cast<short>(src.width / 2 - 8)))));
-  chroma.dy_one = luma.dy_one;
-  chroma.two_rows = luma.two_rows;
-  chroma.fy = luma.fy;
+  store_bgr<Kind::yuyv_bgr, Reversed>(src, row, u, blocks.w, head, tail);
 }
 
 template <bool Reversed, int N>
 void remap_blocks_yuyv_bgr(const Plane& src, const StoredRowArgs& row, const Mirror& mirror, int u, int j) {
-  Blocks luma[N], chroma[N];
-  decode_group<Reversed>(row, j, mirror, src, 2, 14, src.width - 16, luma);
-#pragma GCC unroll kGroup
-  for (int n = 0; n < N; ++n) decode_chroma(src, luma[n], chroma[n]);
+  Blocks b[N];
+  decode_group<Reversed>(row, j, mirror, src, 2, 14, src.width - 16, b, true);
 #pragma GCC unroll kGroup
   for (int n = 0; n < N; ++n, u += kStepPixels) {
-    if (!luma[n].w.all() || !chroma[n].w.all())
+    if (!b[n].w.all())
       portable_span<Kind::yuyv_bgr>(src, row, u, u + kStepPixels);
     else
-      yuyv_bgr_step<Reversed>(src, row, luma[n], chroma[n], u);
+      yuyv_bgr_step<Reversed>(src, row, b[n], u);
   }
 }
 
