@@ -129,8 +129,16 @@ template <int Imm> DIVCAM_OP V shuffle32(V a) { return _mm256_shuffle_epi32(a, I
 template <int Imm> DIVCAM_OP V blend16(V a, V b) { return _mm256_blend_epi16(a, b, Imm); }
 DIVCAM_OP V blend32_odd(V a, V b) { return _mm256_blend_epi32(a, b, 0xAA); }
 DIVCAM_OP V eq16(V a, V b) { return _mm256_cmpeq_epi16(a, b); }
+// pblendvb: the bytes of b where bit 7 of `mask`'s byte is set, of a elsewhere. In inline
+// assembly because GCC 12 turns _mm256_blendv_epi8 into a select on mask < 0 and computes
+// that with one more instruction (vpcmpgtb) when the mask is not a comparison's.
+DIVCAM_OP V blend_by_bit7(V a, V b, V mask) {
+  V r;
+  __asm__("vpblendvb %3, %2, %1, %0" : "=x"(r) : "x"(a), "x"(b), "x"(mask));
+  return r;
+}
 // b where the 16-bit lanes of `mask` are all ones, a where zero.
-DIVCAM_OP V select(V mask, V a, V b) { return _mm256_blendv_epi8(a, b, mask); }
+DIVCAM_OP V select(V mask, V a, V b) { return blend_by_bit7(a, b, mask); }
 DIVCAM_OP bool any(V mask) { return !_mm256_testz_si256(mask, mask); }
 // Bit k: every 16-bit lane of 128-bit lane k is zero. From the zero 64-bit halves (bits
 // 2k, 2k + 1 of vmovmskpd), looked up: fewer instructions than tests of a byte mask.
@@ -221,7 +229,7 @@ struct TapIndex {
 DIVCAM_OP TapIndex tap_index(V index) { return {index, shl16<3>(index)}; }
 // The tap bytes the indices name.
 DIVCAM_OP V taps32(const TapIndex& index, const Window32& w) {
-  return _mm256_blendv_epi8(shuffle8(w.low, index.index), shuffle8(w.high, index.index), index.high);
+  return blend_by_bit7(shuffle8(w.low, index.index), shuffle8(w.high, index.index), index.high);
 }
 #include "kernels_blocks.inc"
 
