@@ -213,7 +213,20 @@ inline void prefetch_windows(const WindowRows& rows, std::ptrdiff_t ahead, int w
 // 2^-7 levels rounded to levels.
 [[gnu::always_inline]] inline V round_fine(V fine) { return rounding_shr16<7>(fine); }
 
-// Interpolated values in 2^-7 levels of N vectors of taps in the same 32-byte windows,
+// Interpolated values in 2^-7 levels of N vectors of tap pairs (the left tap in the low
+// byte of a 16-bit lane, the right one in the high byte) per source row.
+template <bool ThreeRows, int N>
+[[gnu::always_inline]] inline void lerp_pairs(const V (&pairs)[N][ThreeRows ? 3 : 2], const V (&fx)[N],
+                                              const V (&fy)[N], const V (&dy_one)[N], V (&fine)[N]) {
+#pragma GCC unroll 3
+  for (int v = 0; v < N; ++v) {
+    V top, bottom;
+    pick_rows(pairs[v], ThreeRows, dy_one[v], top, bottom);
+    fine[v] = lerp_rows(lerp_row(top, fx[v]), lerp_row(bottom, fx[v]), fy[v]);
+  }
+}
+
+// The same of N vectors of taps in the same 32-byte windows,
 // from their tap indices (tap_index() of pair indices) and weights, with every source row
 // loaded once for all of them and the row count known, so that everything stays in
 // registers.
@@ -229,12 +242,7 @@ template <bool ThreeRows, int N>
 #pragma GCC unroll 3
     for (int v = 0; v < N; ++v) pairs[v][r] = taps32(index[v], window);
   }
-#pragma GCC unroll 3
-  for (int v = 0; v < N; ++v) {
-    V top, bottom;
-    pick_rows(pairs[v], ThreeRows, dy_one[v], top, bottom);
-    fine[v] = lerp_rows(lerp_row(top, fx[v]), lerp_row(bottom, fx[v]), fy[v]);
-  }
+  lerp_pairs<ThreeRows>(pairs, fx, fy, dy_one, fine);
 }
 
 // Interpolated values of the left tap indices (byte indices in 16-bit lanes) and the right
@@ -639,16 +647,36 @@ constexpr BgrInterleave kBgrInterleave[2] = {bgr_interleave(false), bgr_interlea
 // 2^-7 levels rounded to 2^-6 (the portable sample_precise()).
 [[gnu::always_inline]] inline V precise(V fine) { return rounding_shr16<1>(fine); }
 
-// Y, U and V of a YUYV -> BGR24 step in 2^-7 levels, all from the luma's windows: the pair
-// indices of Y at byte 2 D (the right tap 2 further), of U at 4 D' + 1 and V at 4 D' + 3
-// for the chroma D' (4 further, D' <= 6), V's derived from U's.
+// Y, U and V of a YUYV -> BGR24 step in 2^-7 levels, all from the luma's windows, V's pair
+// indices derived from U's (for the chroma D' <= 6 the chroma taps lie within the
+// window's samples 0-7).
 template <bool ThreeRows>
 [[gnu::always_inline]] inline void yuyv_values(const WindowRows& rows, const Blocks& b, V (&fine)[3]) {
-  const V u = pair_index(add16(shl16<2>(b.chroma_d), set16(1)), 4);
-  const TapIndex index[3] = {tap_index(pair_index(shl16<1>(b.d), 2)), tap_index(u), tap_index(add16(u, set16(0x0202)))};
   const V fx[3] = {b.fx, b.chroma_fx, b.chroma_fx}, fy[3] = {b.fy, b.fy, b.fy};
   const V dy_one[3] = {b.dy_one, b.dy_one, b.dy_one};
+#if defined(DIVCAM_SPLIT_YUYV_WINDOWS)
+  // From each window's Y bytes and its U, V bytes split apart (split_yuyv()): one shuffle
+  // of 16 bytes per tap vector instead of taps32(). Y at byte D (the right tap 1 further),
+  // U at 2 D' and V at 2 D' + 1 of the chroma bytes (2 further).
+  constexpr int kRows = ThreeRows ? 3 : 2;
+  const V y = pair_index(b.d, 1), u = pair_index(shl16<1>(b.chroma_d), 2), v = add16(u, set16(0x0101));
+  V pairs[3][kRows];
+#pragma GCC unroll 3
+  for (int r = 0; r < kRows; ++r) {
+    V luma, chroma;
+    split_yuyv(rows.load32(r), luma, chroma);
+    pairs[0][r] = shuffle8(luma, y);
+    pairs[1][r] = shuffle8(chroma, u);
+    pairs[2][r] = shuffle8(chroma, v);
+  }
+  lerp_pairs<ThreeRows>(pairs, fx, fy, dy_one, fine);
+#else
+  // Y at byte 2 D of the window (the right tap 2 further), U at 4 D' + 1 and V at
+  // 4 D' + 3 (4 further).
+  const V u = pair_index(add16(shl16<2>(b.chroma_d), set16(1)), 4);
+  const TapIndex index[3] = {tap_index(pair_index(shl16<1>(b.d), 2)), tap_index(u), tap_index(add16(u, set16(0x0202)))};
   interpolate_pairs<ThreeRows>(rows, index, fx, fy, dy_one, fine);
+#endif
 }
 
 // One step of remap_blocks_yuyv_bgr() whose blocks all fit.

@@ -231,7 +231,18 @@ DIVCAM_OP TapIndex tap_index(V index) { return {index, shl16<3>(index)}; }
 DIVCAM_OP V taps32(const TapIndex& index, const Window32& w) {
   return blend_by_bit7(shuffle8(w.low, index.index), shuffle8(w.high, index.index), index.high);
 }
+// The windows of YUYV split into their 16 Y bytes per lane (`luma`) and their 16 U, V
+// bytes (`chroma`: U0 V0 U1 V1 ...), which YUYV -> BGR24 picks its taps from with one
+// pshufb per tap vector instead of the two and the pblendvb of taps32().
+DIVCAM_OP void split_yuyv(const Window32& w, V& luma, V& chroma) {
+  const V split = broadcast128(_mm_setr_epi8(0, 2, 4, 6, 8, 10, 12, 14, 1, 3, 5, 7, 9, 11, 13, 15));
+  const V low = shuffle8(w.low, split), high = shuffle8(w.high, split);
+  luma = unpacklo64(low, high);
+  chroma = unpackhi64(low, high);
+}
+#define DIVCAM_SPLIT_YUYV_WINDOWS
 #include "kernels_blocks.inc"
+#undef DIVCAM_SPLIT_YUYV_WINDOWS
 
 }  // namespace avx2
 DIVCAM_TARGET_END
