@@ -586,8 +586,10 @@ constexpr int kCY = 1220542, kCUB = 2116026, kCUG = -409993, kCVG = -852492, kCV
 // c (x >> 6) + (c (x & 63)) >> 6, which is floor(c x / 64). With c = 2^7 c1 + c0, c0 in
 // [0, 127], that is 2 c1 x + floor(c0 x / 64): the second term is the high half of
 // (4 x) (c0 2^8) (pmulhw, or pmulhuw for the luma, whose 4 x reaches 61184), and one
-// pmaddwd of the pairs (2 x, that term) with (c1, 1) gives the sum in 32 bits, exactly:
+// pmaddwd of the pairs (x, that term) with (2 c1, 1) gives the sum in 32 bits, exactly:
 // |2 x| < 2^15 and both factors of the high half fit 16 bits for x in [-2^13, 2^14).
+// Where 2 c1 does not fit 16 bits (the U term of B) the pairs are (2 x, that term) and
+// the weights (c1, 1).
 // Pixels 0-3 of each lane (`low`) and 4-7 (`high`) as 32-bit lanes.
 struct Wide {
   V low;
@@ -597,10 +599,11 @@ template <int C, bool Unsigned = false>
 [[gnu::always_inline]] inline Wide scaled(V x) {
   constexpr int c1 = C >> 7, c0 = C & 127;  // C >> 7 rounds down (C++20)
   static_assert(c1 >= -0x8000 && c1 < 0x8000);
+  constexpr bool kDoubledFits = 2 * c1 >= -0x8000 && 2 * c1 < 0x8000;
   const V x4 = shl16<2>(x), c0_8 = set16(static_cast<short>(c0 << 8));
   const V small = Unsigned ? mulhi_u16(x4, c0_8) : mulhi16(x4, c0_8);
-  const V twice = add16(x, x), k = set32((c1 & 0xFFFF) | 1 << 16);
-  return {madd(unpacklo16(twice, small), k), madd(unpackhi16(twice, small), k)};
+  const V a = kDoubledFits ? x : add16(x, x), k = set32(((kDoubledFits ? 2 * c1 : c1) & 0xFFFF) | 1 << 16);
+  return {madd(unpacklo16(a, small), k), madd(unpackhi16(a, small), k)};
 }
 
 [[gnu::always_inline]] inline Wide operator+(const Wide& a, const Wide& b) {
