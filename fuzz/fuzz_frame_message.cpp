@@ -1,5 +1,5 @@
 // Feeds arbitrary bytes to each frame message decoder (divcam.RawFrame, foxglove.RawImage,
-// foxglove.CompressedImage), then reads every byte of every plane row through the
+// foxglove.CompressedImage, the CDR of sensor_msgs/msg/Image and CompressedImage), then reads every byte of every plane row through the
 // decoded view, as the image conversions do: a view a decoder accepts must never reach
 // past the message.
 #include <cstddef>
@@ -31,7 +31,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   // As divcam writes a CompressedImage channel: the size of a JPEG without a frame header.
   const divcam::record::Channel channel{
       0, 1, "/divcam/frames/compressed", "protobuf", {{"width", "6"}, {"height", "4"}}};
-  for (const auto schema : {FrameSchema::raw_frame, FrameSchema::raw_image, FrameSchema::compressed_image}) {
+  for (const auto schema : {FrameSchema::raw_frame, FrameSchema::raw_image, FrameSchema::compressed_image,
+                            FrameSchema::ros2_image, FrameSchema::ros2_compressed_image}) {
     try {
       read_every_row(divcam::record::decode_frame(schema, {data, size}, channel).view);
     } catch (const divcam::Error&) {

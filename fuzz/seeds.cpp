@@ -16,6 +16,7 @@
 #include "divcam/record/foxglove_image.hpp"
 #include "divcam/record/frame_message.hpp"
 #include "divcam/record/recording.hpp"
+#include "divcam/record/ros2_image.hpp"
 #include "segment.hpp"
 
 namespace {
@@ -46,6 +47,16 @@ void write_file(const fs::path& path, std::span<const std::uint8_t> bytes) {
 void write_recordings(const fs::path& dir) {
   divcam::record::RecordingOptions options;
   options.mcap.chunk_size = 200;
+  {
+    auto ros2 = options;
+    ros2.image_schemas = divcam::record::ImageSchemas::ros2;
+    divcam::record::RecordingWriter writer((dir / "ros2.mcap").string(), ros2);
+    for (std::uint64_t i = 0; i < 4; ++i) {
+      const auto frame = pattern_frame(i % 2 == 0 ? PixelFormat::GREY : PixelFormat::YUYV, 8, 4, i);
+      writer.write_frame(frame.view(), frame.info);
+    }
+    writer.close();
+  }
   {
     divcam::record::RecordingWriter writer((dir / "frames.mcap").string(), options);
     const auto json = writer.add_json_channel("/m", {{"title", "M"}, {"type", "object"}});
@@ -78,6 +89,11 @@ void write_frame_messages(const fs::path& dir) {
       message.insert(message.end(), frame.view().data.begin(), frame.view().data.end());
       write_file(dir / (std::string(*encoding) + ".rawimage"), message);
     }
+    if (const auto encoding = divcam::record::ros2_image_encoding(frame.view())) {
+      divcam::record::encode_ros2_image_prefix(frame.view(), frame.info.timestamp_ns, "camera", message);
+      message.insert(message.end(), frame.view().data.begin(), frame.view().data.end());
+      write_file(dir / (std::string(*encoding) + ".ros2image"), message);
+    }
   }
   // A CompressedImage: a JPEG's markers up to its frame header (SOF0, 6x4), as the
   // decoder reads them.
@@ -88,6 +104,9 @@ void write_frame_messages(const fs::path& dir) {
   divcam::record::encode_image_prefix(mjpeg, 1'000'000'000, "camera", message);
   message.insert(message.end(), jpeg.begin(), jpeg.end());
   write_file(dir / "jpeg.compressedimage", message);
+  divcam::record::encode_ros2_image_prefix(mjpeg, 1'000'000'000, "camera", message);
+  message.insert(message.end(), jpeg.begin(), jpeg.end());
+  write_file(dir / "jpeg.ros2compressedimage", message);
 }
 
 // As fuzz_shm_header reads them: the object's size, then the header's constant part.

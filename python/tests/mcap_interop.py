@@ -1,12 +1,13 @@
 #!/usr/bin/env python3
-"""Interoperability of divcam's recordings with independent PyPI packages: `mcap`, and
-`mcap-protobuf-support` with `foxglove-schemas-protobuf` for the Foxglove image schemas.
+"""Interoperability of divcam's recordings with independent PyPI packages: `mcap`,
+`mcap-protobuf-support` with `foxglove-schemas-protobuf` for the Foxglove image schemas,
+and `mcap-ros2-support` for ROS 2's sensor_msgs/msg/Image and CompressedImage.
 
   mcap_interop.py read FILE --frames N     check a divcam recording, print its frames as JSON
   mcap_interop.py write FILE [--compression none|zstd|lz4]
                                            write divcam.RawFrame frames as an older divcam did
-  mcap_interop.py write-foxglove FILE --jpeg J [--bgr RAW --size WxH --count N] [--compression C]
-                                           write Foxglove image frames as another tool would
+  mcap_interop.py write-images FILE --schemas foxglove|ros2 --jpeg J [--bgr RAW --size WxH --count N]
+                 [--compression C]        write Foxglove or ROS 2 image frames as another tool would
 
 `read` exits non-zero, naming the failed check, when the file is not what
 docs/recording-format.md promises; the C++ test (tests/record/python_interop_test.cpp)
@@ -25,9 +26,34 @@ from mcap.stream_reader import StreamReader
 from mcap.writer import CompressionType, Writer
 from mcap_protobuf.decoder import DecoderFactory
 from mcap_protobuf.writer import Writer as ProtobufWriter
+from mcap_ros2.decoder import DecoderFactory as Ros2DecoderFactory
+from mcap_ros2.writer import Writer as Ros2Writer
 
 FRAME_ENCODING = "x-divcam-rawframe"
 FRAME_HEADER = struct.Struct("<4sIIIqQ")  # fourcc, width, height, stride, timestamp ns, sequence
+ROS2_IMAGES = ("sensor_msgs/msg/Image", "sensor_msgs/msg/CompressedImage")
+# The ROS 2 definitions as rosbag2 stores them (ros2msg: the type's .msg, then each
+# dependency after a line of '=' and "MSG: <type>"), written here independently of divcam.
+ROS2_HEADER = """
+================================================================================
+MSG: std_msgs/msg/Header
+builtin_interfaces/Time stamp
+string frame_id
+================================================================================
+MSG: builtin_interfaces/msg/Time
+int32 sec
+uint32 nanosec
+"""
+ROS2_IMAGE = """std_msgs/Header header
+uint32 height
+uint32 width
+string encoding
+uint8 is_bigendian
+uint32 step
+uint8[] data""" + ROS2_HEADER
+ROS2_COMPRESSED_IMAGE = """std_msgs/Header header
+string format
+uint8[] data""" + ROS2_HEADER
 
 
 def frame_bytes(fourcc, height, stride):
@@ -68,7 +94,7 @@ def read(path, expected_frames):
     #    messages from the schemas in the file.
     with open(path, "rb") as f:
         reader = make_reader(f)
-        factory, decoders = DecoderFactory(), {}
+        factory, ros2_factory, decoders = DecoderFactory(), Ros2DecoderFactory(), {}
         summary = reader.get_summary()
         check(summary is not None and summary.statistics is not None, "the file has a summary with statistics")
         counted = 0
@@ -78,6 +104,9 @@ def read(path, expected_frames):
                 check_descriptor(schema, RawImage)
             elif schema.name == "foxglove.CompressedImage":
                 check_descriptor(schema, CompressedImage)
+            elif schema.name in ROS2_IMAGES:
+                check(schema.encoding == "ros2msg" and channel.message_encoding == "cdr",
+                      f"{schema.name} has schema encoding ros2msg and message encoding cdr")
             elif channel.message_encoding != FRAME_ENCODING:
                 continue
             counted += summary.statistics.channel_message_counts[cid]
@@ -109,6 +138,18 @@ def read(path, expected_frames):
                                  step=official.step)
                 else:
                     frame.update(format=official.format)
+            elif schema.name in ROS2_IMAGES:
+                if schema.id not in decoders:
+                    decoders[schema.id] = ros2_factory.decoder_for(channel.message_encoding, schema)
+                check(message.data[:4] == b"\x00\x01\x00\x00", "CDR little-endian encapsulation 00 01 00 00")
+                decoded = decoders[schema.id](message.data)
+                frame.update(timestamp_ns=decoded.header.stamp.sec * 1_000_000_000 + decoded.header.stamp.nanosec,
+                             frame_id=decoded.header.frame_id, data=bytes(decoded.data).hex())
+                if schema.name == "sensor_msgs/msg/Image":
+                    frame.update(width=decoded.width, height=decoded.height, encoding=decoded.encoding,
+                                 step=decoded.step, is_bigendian=decoded.is_bigendian)
+                else:
+                    frame.update(format=decoded.format)
             else:
                 check(channel.message_encoding == FRAME_ENCODING and schema.name == "divcam.RawFrame",
                       f"channel {channel.topic} is a known frame channel")
@@ -147,9 +188,37 @@ def write(path, compression):
         writer.finish()
 
 
-def write_foxglove(path, jpeg_path, bgr_path, size, count, compression):
-    """Foxglove images the way another tool writes them (mcap-protobuf-support's writer,
-    foxglove-schemas-protobuf's classes), as tests/record/python_interop_test.cpp expects:
+class Ros2ImageWriter:
+    """mcap-ros2-support's writer behind the calls write_images makes of the protobuf one."""
+
+    def __init__(self, f, compression):
+        self.writer = Ros2Writer(f, compression=compression, chunk_size=4096)
+        self.schemas = {"Image": self.writer.register_msgdef("sensor_msgs/msg/Image", ROS2_IMAGE),
+                        "CompressedImage": self.writer.register_msgdef("sensor_msgs/msg/CompressedImage",
+                                                                       ROS2_COMPRESSED_IMAGE)}
+
+    def write_message(self, topic, image, log_time, publish_time):
+        fields = {"header": {"stamp": {"sec": image.timestamp.seconds, "nanosec": image.timestamp.nanos},
+                             "frame_id": image.frame_id},
+                  "data": image.data}
+        if isinstance(image, RawImage):
+            fields.update(height=image.height, width=image.width, encoding=image.encoding, is_bigendian=0,
+                          step=image.step)
+            schema = self.schemas["Image"]
+        else:
+            fields.update(format=image.format)
+            schema = self.schemas["CompressedImage"]
+        self.writer.write_message(topic, schema, fields, log_time=log_time, publish_time=publish_time)
+
+    def finish(self):
+        self.writer.finish()
+
+
+def write_images(path, schemas, jpeg_path, bgr_path, size, count, compression):
+    """Images the way another tool writes them: Foxglove's (mcap-protobuf-support's writer,
+    foxglove-schemas-protobuf's classes) or ROS 2's (mcap-ros2-support's writer, the same
+    fields as sensor_msgs/msg/Image and CompressedImage), as
+    tests/record/python_interop_test.cpp expects:
 
     - /camera/image, RawImage: `count` bgr8 frames of the raw BGR bytes of --bgr; without it,
       three mono8 16x8 frames with pixel (x, y) of frame i = (7 i + x + 3 y) mod 256, then one
@@ -161,7 +230,10 @@ def write_foxglove(path, jpeg_path, bgr_path, size, count, compression):
     """
     jpeg = open(jpeg_path, "rb").read()
     with open(path, "wb") as f:
-        writer = ProtobufWriter(f, compression=compression, chunk_size=4096)
+        if schemas == "ros2":
+            writer = Ros2ImageWriter(f, compression)
+        else:
+            writer = ProtobufWriter(f, compression=compression, chunk_size=4096)
         k = 0
 
         def stamp(message):
@@ -208,8 +280,9 @@ def main():
     w = sub.add_parser("write")
     w.add_argument("file")
     w.add_argument("--compression", choices=("none", "zstd", "lz4"), default="none")
-    fw = sub.add_parser("write-foxglove")
+    fw = sub.add_parser("write-images")
     fw.add_argument("file")
+    fw.add_argument("--schemas", choices=("foxglove", "ros2"), required=True)
     fw.add_argument("--jpeg", required=True)
     fw.add_argument("--bgr")
     fw.add_argument("--size")
@@ -221,8 +294,8 @@ def main():
     elif args.command == "write":
         write(args.file, CompressionType[args.compression.upper()])
     else:
-        write_foxglove(args.file, args.jpeg, args.bgr, args.size, args.count,
-                       CompressionType[args.compression.upper()])
+        write_images(args.file, args.schemas, args.jpeg, args.bgr, args.size, args.count,
+                     CompressionType[args.compression.upper()])
 
 
 if __name__ == "__main__":

@@ -1,44 +1,18 @@
 #include "divcam/record/foxglove_image.hpp"
 
-#include <array>
 #include <string>
 
 #include "divcam/core/error.hpp"
-#include "divcam/image/decode.hpp"
 #include "foxglove_descriptors.hpp"
 #include "frame_check.hpp"
+#include "image_encodings.hpp"
 #include "protobuf_wire.hpp"
 #include "wire.hpp"
 
 namespace divcam::record {
 namespace {
 
-using image::PixelFormat;
-
 constexpr std::int64_t kNsPerSecond = 1'000'000'000;
-
-struct Encoding {
-  std::string_view name;
-  PixelFormat format;
-  bool red_blue_swapped;
-};
-// The first name of each format is the one divcam writes.
-constexpr std::array<Encoding, 10> kEncodings{{{"mono8", PixelFormat::GREY, false},
-                                               {"8UC1", PixelFormat::GREY, false},
-                                               {"yuyv", PixelFormat::YUYV, false},
-                                               {"yuv422_yuy2", PixelFormat::YUYV, false},
-                                               {"uyvy", PixelFormat::UYVY, false},
-                                               {"yuv422", PixelFormat::UYVY, false},
-                                               {"nv12", PixelFormat::NV12, false},
-                                               {"bgr8", PixelFormat::BGR24, false},
-                                               {"8UC3", PixelFormat::BGR24, false},
-                                               {"rgb8", PixelFormat::BGR24, true}}};
-
-std::string encoding_names() {
-  std::string out;
-  for (const auto& e : kEncodings) out += (out.empty() ? "" : ", ") + std::string(e.name);
-  return out;
-}
 
 void encode_timestamp(protobuf::Encoder& e, std::int64_t ns) {
   // google.protobuf.Timestamp: seconds 1 (int64), nanos 2 (int32, 0..999999999).
@@ -92,10 +66,7 @@ std::span<const std::uint8_t> raw_image_schema() { return raw_image_descriptor_s
 std::span<const std::uint8_t> compressed_image_schema() { return compressed_image_descriptor_set(); }
 
 std::optional<std::string_view> raw_image_encoding(const image::FrameView& frame) {
-  if (frame.format == PixelFormat::NV12 && frame.height % 2 != 0) return std::nullopt;
-  for (const auto& e : kEncodings)
-    if (e.format == frame.format && !e.red_blue_swapped) return e.name;
-  return std::nullopt;
+  return written_encoding(frame, EncodingNames::foxglove);
 }
 
 void encode_image_prefix(const image::FrameView& frame, std::int64_t timestamp_ns, std::string_view frame_id,
@@ -140,13 +111,9 @@ ImageMessage decode_raw_image(std::span<const std::uint8_t> message) {
       default: break;  // frame_id and fields of later schema versions
     }
   });
-  const Encoding* known = nullptr;
-  for (const auto& e : kEncodings)
-    if (e.name == encoding) known = &e;
-  if (known == nullptr)
-    throw Error("RawImage encoding '" + encoding + "' is not one divcam reads (" + encoding_names() + ")");
-  out.view = checked_frame_view(known->format, width, height, step, data, "RawImage '" + encoding + "'");
-  out.red_blue_swapped = known->red_blue_swapped;
+  const auto& known = image_encoding(encoding, "RawImage");
+  out.view = checked_frame_view(known.format, width, height, step, data, "RawImage '" + encoding + "'");
+  out.red_blue_swapped = known.red_blue_swapped;
   return out;
 }
 
@@ -167,16 +134,7 @@ ImageMessage decode_compressed_image(std::span<const std::uint8_t> message,
       default: break;  // frame_id and fields of later schema versions
     }
   });
-  const bool jpeg = format == "jpeg" || format == "jpg" || format.find("; jpeg compressed") != std::string::npos;
-  if (!jpeg)
-    throw Error("CompressedImage format '" + format + "' is not one divcam reads (jpeg, jpg)");
-  std::optional<ImageSize> size = headerless_size;
-  if (const auto header = image::encoded_size(data); header && std::string_view(header->format) == "JPEG")
-    size = ImageSize{header->width, header->height};
-  if (!size)
-    throw Error("CompressedImage of " + std::to_string(data.size()) +
-                " bytes is not a JPEG with a frame header (no SOI and SOFn markers)");
-  out.view = checked_frame_view(PixelFormat::MJPEG, size->width, size->height, 0, data, "CompressedImage");
+  out.view = jpeg_view(format, data, headerless_size, "CompressedImage");
   return out;
 }
 

@@ -8,6 +8,7 @@
 #include "divcam/core/error.hpp"
 #include "divcam/record/foxglove_image.hpp"
 #include "divcam/record/frame_message.hpp"
+#include "divcam/record/ros2_image.hpp"
 
 namespace divcam::record {
 namespace {
@@ -33,8 +34,18 @@ std::string describe_channel(const Channel& channel, const std::map<std::uint16_
 
 std::optional<FrameSchema> frame_schema(const Channel& channel, const std::map<std::uint16_t, Schema>& schemas) {
   if (channel.message_encoding == kFrameEncoding) return FrameSchema::raw_frame;
-  if (channel.message_encoding != kProtobufEncoding) return std::nullopt;
   const auto schema = schemas.find(channel.schema_id);
+  if (channel.message_encoding == kCdrEncoding) {
+    // rosbag2 writes the schema as ros2msg, or as ros2idl for types defined in IDL: the
+    // same CDR on the wire.
+    if (schema == schemas.end() ||
+        (schema->second.encoding != kRos2MsgEncoding && schema->second.encoding != "ros2idl"))
+      return std::nullopt;
+    if (schema->second.name == kRos2ImageSchemaName) return FrameSchema::ros2_image;
+    if (schema->second.name == kRos2CompressedImageSchemaName) return FrameSchema::ros2_compressed_image;
+    return std::nullopt;
+  }
+  if (channel.message_encoding != kProtobufEncoding) return std::nullopt;
   if (schema == schemas.end() || schema->second.encoding != kProtobufEncoding) return std::nullopt;
   if (schema->second.name == kRawImageSchemaName) return FrameSchema::raw_image;
   if (schema->second.name == kCompressedImageSchemaName) return FrameSchema::compressed_image;
@@ -51,7 +62,12 @@ DecodedFrame decode_frame(FrameSchema schema, std::span<const std::uint8_t> mess
       const auto image = decode_raw_image(message);
       return {image.view, image.red_blue_swapped, image.timestamp_ns, std::nullopt};
     }
-    case FrameSchema::compressed_image: break;
+    case FrameSchema::ros2_image: {
+      const auto image = decode_ros2_image(message);
+      return {image.view, image.red_blue_swapped, image.timestamp_ns, std::nullopt};
+    }
+    case FrameSchema::compressed_image:
+    case FrameSchema::ros2_compressed_image: break;
   }
   std::optional<ImageSize> headerless;
   const auto width = channel.metadata.find("width");
@@ -64,7 +80,8 @@ DecodedFrame decode_frame(FrameSchema schema, std::span<const std::uint8_t> mess
     };
     if (parse(width->second, size.width) && parse(height->second, size.height)) headerless = size;
   }
-  const auto image = decode_compressed_image(message, headerless);
+  const auto image = schema == FrameSchema::compressed_image ? decode_compressed_image(message, headerless)
+                                                             : decode_ros2_compressed_image(message, headerless);
   return {image.view, false, image.timestamp_ns, std::nullopt};
 }
 
@@ -76,7 +93,8 @@ std::string describe_format(const image::FrameView& frame) {
 RecordingWriter::RecordingWriter(const std::string& path, RecordingOptions options)
     : mcap_(path, std::move(options.mcap)),
       frame_topic_(std::move(options.frame_topic)),
-      frame_id_(std::move(options.frame_id)) {}
+      frame_id_(std::move(options.frame_id)),
+      image_schemas_(options.image_schemas) {}
 
 std::uint16_t RecordingWriter::frame_channel(FrameSchema schema, const image::FrameView& first) {
   if (const auto it = frame_channels_.find(schema); it != frame_channels_.end()) return it->second;
@@ -87,12 +105,24 @@ std::uint16_t RecordingWriter::frame_channel(FrameSchema schema, const image::Fr
                                   mcap_.add_schema(std::string(kRawImageSchemaName), std::string(kProtobufEncoding),
                                                    raw_image_schema()));
       break;
+    case FrameSchema::ros2_image:
+      channel = mcap_.add_channel(frame_topic_, std::string(kCdrEncoding),
+                                  mcap_.add_schema(std::string(kRos2ImageSchemaName), std::string(kRos2MsgEncoding),
+                                                   as_bytes(ros2_image_schema())));
+      break;
     case FrameSchema::compressed_image:
-      channel = mcap_.add_channel(frame_topic_ + "/compressed", std::string(kProtobufEncoding),
-                                  mcap_.add_schema(std::string(kCompressedImageSchemaName),
-                                                   std::string(kProtobufEncoding), compressed_image_schema()),
+    case FrameSchema::ros2_compressed_image: {
+      const bool ros2 = schema == FrameSchema::ros2_compressed_image;
+      const auto schema_id =
+          ros2 ? mcap_.add_schema(std::string(kRos2CompressedImageSchemaName), std::string(kRos2MsgEncoding),
+                                  as_bytes(ros2_compressed_image_schema()))
+               : mcap_.add_schema(std::string(kCompressedImageSchemaName), std::string(kProtobufEncoding),
+                                  compressed_image_schema());
+      channel = mcap_.add_channel(frame_topic_ + "/compressed",
+                                  std::string(ros2 ? kCdrEncoding : kProtobufEncoding), schema_id,
                                   {{"width", std::to_string(first.width)}, {"height", std::to_string(first.height)}});
       break;
+    }
     case FrameSchema::raw_frame:
       channel = mcap_.add_channel(frame_topic_ + "/rawframe", std::string(kFrameEncoding),
                                   mcap_.add_schema(std::string(kFrameSchemaName), std::string(kFrameEncoding),
@@ -120,10 +150,16 @@ void RecordingWriter::write_frame(const image::FrameView& frame, const image::Fr
   if (frames_ > 0 && info.sequence > last_sequence_ + 1) sequence_gaps_ += info.sequence - last_sequence_ - 1;
   last_sequence_ = info.sequence;
   FrameSchema schema = FrameSchema::raw_frame;
-  if (image::is_compressed(frame.format)) {
+  if (image::is_compressed(frame.format) && image_schemas_ == ImageSchemas::ros2) {
+    schema = FrameSchema::ros2_compressed_image;
+    encode_ros2_image_prefix(frame, info.timestamp_ns, frame_id_, prefix_);
+  } else if (image::is_compressed(frame.format)) {
     schema = FrameSchema::compressed_image;
     encode_image_prefix(frame, info.timestamp_ns, frame_id_, prefix_);
-  } else if (raw_image_encoding(frame)) {
+  } else if (image_schemas_ == ImageSchemas::ros2 && ros2_image_encoding(frame)) {
+    schema = FrameSchema::ros2_image;
+    encode_ros2_image_prefix(frame, info.timestamp_ns, frame_id_, prefix_);
+  } else if (image_schemas_ == ImageSchemas::foxglove && raw_image_encoding(frame)) {
     schema = FrameSchema::raw_image;
     encode_image_prefix(frame, info.timestamp_ns, frame_id_, prefix_);
   } else {
@@ -235,7 +271,8 @@ bool RecordingReader::next_frame(image::Frame& out) {
       list += (list.empty() ? "" : ", ") + describe_channel(channel, mcap_.schemas());
     report_frame_problem({0,
                           mcap_.name() + " has no frame channel divcam reads (foxglove.RawImage or "
-                                         "foxglove.CompressedImage with protobuf encoding, or divcam.RawFrame): " +
+                                         "foxglove.CompressedImage with protobuf encoding, sensor_msgs/msg/Image "
+                                         "or CompressedImage with cdr encoding, or divcam.RawFrame): " +
                               list,
                           ReadProblem::Kind::unsupported});
   }

@@ -1,7 +1,7 @@
 // Interoperability with independent packages from PyPI, in both directions
-// (python/tests/mcap_interop.py): `mcap`, and `mcap-protobuf-support` with
-// `foxglove-schemas-protobuf`, which decode divcam's Foxglove image frames and write the
-// frames of another tool. The packages live in the repository's .venv-test, which
+// (python/tests/mcap_interop.py): `mcap`, `mcap-protobuf-support` with
+// `foxglove-schemas-protobuf`, and `mcap-ros2-support`, which decode divcam's Foxglove and
+// ROS 2 image frames and write the frames of another tool. The packages live in the repository's .venv-test, which
 // scripts/install-deps creates; without it these tests fail, they never skip.
 #include <gtest/gtest.h>
 
@@ -64,13 +64,43 @@ std::vector<std::uint8_t> jpeg_of(const cv::Mat& bgr) {
 // A log time in 2023, as the realtime clock gives.
 constexpr std::uint64_t kRealtime = 1'700'000'000'000'000'000;
 
-TEST_F(PythonInterop, ThePythonPackagesDecodeDivcamFramesAsFoxgloveImages) {
+// What divcam writes frames as with each RecordingOptions::image_schemas: the
+// uncompressed and the compressed frames' schema names, the encodings of the
+// uncompressed ones.
+struct WrittenSchemas {
+  ImageSchemas schemas;
+  std::string raw, compressed;
+  std::map<image::PixelFormat, std::string> encodings;
+};
+
+const WrittenSchemas kWrittenSchemas[] = {
+    {ImageSchemas::foxglove,
+     "foxglove.RawImage",
+     "foxglove.CompressedImage",
+     {{image::PixelFormat::GREY, "mono8"},
+      {image::PixelFormat::YUYV, "yuyv"},
+      {image::PixelFormat::UYVY, "uyvy"},
+      {image::PixelFormat::NV12, "nv12"},
+      {image::PixelFormat::BGR24, "bgr8"}}},
+    {ImageSchemas::ros2,
+     "sensor_msgs/msg/Image",
+     "sensor_msgs/msg/CompressedImage",
+     {{image::PixelFormat::GREY, "mono8"},
+      {image::PixelFormat::YUYV, "yuv422_yuy2"},
+      {image::PixelFormat::UYVY, "yuv422"},
+      {image::PixelFormat::NV12, "nv12"},
+      {image::PixelFormat::BGR24, "bgr8"}}}};
+
+TEST_F(PythonInterop, ThePythonPackagesDecodeDivcamFramesAsFoxgloveAndRos2Images) {
+  for (const auto& written : kWrittenSchemas) {
+  SCOPED_TRACE(written.raw);
   const auto dir = test::scratch_dir();
   const auto path = dir / "divcam.mcap";
   std::mt19937 rng(12);
   std::vector<image::Frame> frames;
   {
     RecordingOptions options;
+    options.image_schemas = written.schemas;
     options.mcap.chunk_size = 5000;  // several chunks, some with many frames
     RecordingWriter writer(path.string(), options);
     const auto channel = writer.add_json_channel("/divcam/track_distance", {{"title", "divcam.TrackDistance"},
@@ -107,11 +137,6 @@ TEST_F(PythonInterop, ThePythonPackagesDecodeDivcamFramesAsFoxgloveImages) {
   EXPECT_EQ(summary["json_messages"], 28);
   EXPECT_EQ(summary["metadata"]["divcam.calibration"]["alpha"], "-0.2");
   ASSERT_EQ(summary["frames"].size(), frames.size());
-  const std::map<image::PixelFormat, std::string> encodings = {{image::PixelFormat::GREY, "mono8"},
-                                                               {image::PixelFormat::YUYV, "yuyv"},
-                                                               {image::PixelFormat::UYVY, "uyvy"},
-                                                               {image::PixelFormat::NV12, "nv12"},
-                                                               {image::PixelFormat::BGR24, "bgr8"}};
   for (std::size_t i = 0; i < frames.size(); ++i) {
     const auto& got = summary["frames"][i];
     const auto view = frames[i].view();
@@ -123,7 +148,7 @@ TEST_F(PythonInterop, ThePythonPackagesDecodeDivcamFramesAsFoxgloveImages) {
     EXPECT_EQ(got["data"], hex(view.data));
     if (view.format == image::PixelFormat::MJPEG) {
       EXPECT_EQ(got["topic"], "/divcam/frames/compressed");
-      EXPECT_EQ(got["schema"], "foxglove.CompressedImage");
+      EXPECT_EQ(got["schema"], written.compressed);
       EXPECT_EQ(got["format"], "jpeg");
       EXPECT_EQ(got["frame_id"], "camera");
     } else if (view.format == image::PixelFormat::YUV420) {  // no Foxglove encoding: divcam's own
@@ -134,14 +159,15 @@ TEST_F(PythonInterop, ThePythonPackagesDecodeDivcamFramesAsFoxgloveImages) {
       EXPECT_EQ(got["step"], view.stride);
     } else {
       EXPECT_EQ(got["topic"], "/divcam/frames");
-      EXPECT_EQ(got["schema"], "foxglove.RawImage");
-      EXPECT_EQ(got["encoding"], encodings.at(view.format));
+      EXPECT_EQ(got["schema"], written.raw);
+      EXPECT_EQ(got["encoding"], written.encodings.at(view.format));
       EXPECT_EQ(got["width"], view.width);
       EXPECT_EQ(got["height"], view.height);
       EXPECT_EQ(got["step"], view.stride);
       EXPECT_EQ(got["frame_id"], "camera");
     }
   }
+}
 }
 
 // Runs the divcam tool; returns its exit status and its stdout in `output`.
@@ -219,8 +245,10 @@ TEST_F(PythonInterop, ARecordingOfTheToolDecodesAsRawImagesOnTheRealtimeTimeline
   }
 }
 
-// The file of `mcap_interop.py write-foxglove` without --bgr; `jpeg` is its CompressedImage.
-void check_foxglove_file(const std::filesystem::path& path, const std::vector<std::uint8_t>& jpeg) {
+// The file of `mcap_interop.py write-images` without --bgr; `jpeg` is its CompressedImage,
+// `image_schema` the schema name of its RawImage or sensor_msgs/msg/Image frames.
+void check_images_file(const std::filesystem::path& path, const std::vector<std::uint8_t>& jpeg,
+                       const std::string& image_schema) {
   std::vector<ReadProblem> problems;
   RecordingReader reader(path.string(), [&](const ReadProblem& p) { problems.push_back(p); });
   image::Frame frame;
@@ -254,30 +282,36 @@ void check_foxglove_file(const std::filesystem::path& path, const std::vector<st
   EXPECT_TRUE(std::ranges::equal(read[4].view().data, jpeg));
   // The depth image's encoding is named, with its channel and schema; nothing else is wrong.
   ASSERT_EQ(problems.size(), 1u);
-  for (const char* part : {"'/camera/depth'", "foxglove.RawImage", "'mono16'"})
+  for (const auto& part : {std::string("'/camera/depth'"), image_schema, std::string("'mono16'")})
     EXPECT_NE(problems[0].message.find(part), std::string::npos) << problems[0].message;
 
   const auto info = inspect_recording(path.string());
   EXPECT_EQ(info.frames, 6u);  // the summary counts the depth channel's message too
 }
 
-TEST_F(PythonInterop, DivcamReadsFoxgloveImagesAnotherToolWrote) {
+// The image schemas another tool writes: `mcap_interop.py write-images --schemas` and
+// the schema name of their uncompressed frames.
+const std::pair<std::string, std::string> kImageSchemas[] = {{"foxglove", "foxglove.RawImage"},
+                                                              {"ros2", "sensor_msgs/msg/Image"}};
+
+TEST_F(PythonInterop, DivcamReadsFoxgloveAndRos2ImagesAnotherToolWrote) {
   const auto dir = test::scratch_dir();
-  const auto path = dir / "foxglove.mcap";
+  const auto path = dir / "images.mcap";
   cv::Mat bgr(24, 32, CV_8UC3);
   cv::randu(bgr, 0, 255);
   const auto jpeg = jpeg_of(bgr);
   test::write_bytes(dir / "j.jpg", jpeg);
-  for (const std::string compression : {"none", "zstd", "lz4"}) {
-    SCOPED_TRACE(compression);
-    std::string output;
-    ASSERT_EQ(run_script("write-foxglove '" + path.string() + "' --jpeg '" + (dir / "j.jpg").string() +
-                             "' --compression " + compression,
-                         output, dir),
-              0)
-        << output;
-    check_foxglove_file(path, jpeg);
-  }
+  for (const auto& [schemas, image_schema] : kImageSchemas)
+    for (const std::string compression : {"none", "zstd", "lz4"}) {
+      SCOPED_TRACE(schemas + ", " + compression);
+      std::string output;
+      ASSERT_EQ(run_script("write-images '" + path.string() + "' --schemas " + schemas + " --jpeg '" +
+                               (dir / "j.jpg").string() + "' --compression " + compression,
+                           output, dir),
+                0)
+          << output;
+      check_images_file(path, jpeg, image_schema);
+    }
 }
 
 TEST_F(PythonInterop, DivcamMeasuresRailFramesAnotherToolWrote) {
@@ -290,29 +324,33 @@ TEST_F(PythonInterop, DivcamMeasuresRailFramesAnotherToolWrote) {
   ASSERT_TRUE(bgr.isContinuous());
   test::write_bytes(dir / "r.bgr", {bgr.data, bgr.data + bgr.total() * 3});
   test::write_bytes(dir / "r.jpg", jpeg_of(bgr));
-  const auto path = dir / "rails.mcap";
-  ASSERT_EQ(run_script("write-foxglove '" + path.string() + "' --bgr '" + (dir / "r.bgr").string() + "' --size " +
-                           std::to_string(bgr.cols) + "x" + std::to_string(bgr.rows) + " --count 3 --jpeg '" +
-                           (dir / "r.jpg").string() + "' --compression zstd",
-                       output, dir),
-            0)
-      << output;
 
   ASSERT_EQ(run_divcam("measure '" + (dir / "r.png").string() + "' --alpha -0.2 --json", output, dir), 0);
   const auto png = nlohmann::json::parse(output);
   ASSERT_TRUE(png["ok"]) << output;
   EXPECT_NEAR(png["track_distance_m"].get<double>(), 4.5, 0.05);
-  ASSERT_EQ(run_divcam("measure '" + path.string() + "' --alpha -0.2 --json", output, dir), 0);
-  std::istringstream lines(output);
-  std::vector<nlohmann::json> measured;
-  for (std::string line; std::getline(lines, line);) measured.push_back(nlohmann::json::parse(line));
-  ASSERT_EQ(measured.size(), 4u) << output;  // three bgr8 frames and the JPEG; the depth image is skipped
-  for (std::size_t k = 0; k < measured.size(); ++k) {
-    ASSERT_TRUE(measured[k]["ok"]) << k;
-    if (k < 3)  // the same pixels as the PNG: the same distance
-      EXPECT_DOUBLE_EQ(measured[k]["track_distance_m"].get<double>(), png["track_distance_m"].get<double>()) << k;
-    else
-      EXPECT_NEAR(measured[k]["track_distance_m"].get<double>(), 4.5, 0.05);
+  for (const auto& [schemas, image_schema] : kImageSchemas) {
+    SCOPED_TRACE(schemas);
+    const auto path = dir / (schemas + ".mcap");
+    ASSERT_EQ(run_script("write-images '" + path.string() + "' --schemas " + schemas + " --bgr '" +
+                             (dir / "r.bgr").string() + "' --size " + std::to_string(bgr.cols) + "x" +
+                             std::to_string(bgr.rows) + " --count 3 --jpeg '" + (dir / "r.jpg").string() +
+                             "' --compression zstd",
+                         output, dir),
+              0)
+        << output;
+    ASSERT_EQ(run_divcam("measure '" + path.string() + "' --alpha -0.2 --json", output, dir), 0);
+    std::istringstream lines(output);
+    std::vector<nlohmann::json> measured;
+    for (std::string line; std::getline(lines, line);) measured.push_back(nlohmann::json::parse(line));
+    ASSERT_EQ(measured.size(), 4u) << output;  // three bgr8 frames and the JPEG; the depth image is skipped
+    for (std::size_t k = 0; k < measured.size(); ++k) {
+      ASSERT_TRUE(measured[k]["ok"]) << k;
+      if (k < 3)  // the same pixels as the PNG: the same distance
+        EXPECT_DOUBLE_EQ(measured[k]["track_distance_m"].get<double>(), png["track_distance_m"].get<double>()) << k;
+      else
+        EXPECT_NEAR(measured[k]["track_distance_m"].get<double>(), 4.5, 0.05);
+    }
   }
 }
 

@@ -1,6 +1,6 @@
 // divcam recordings: MCAP files holding frames as Foxglove's image schemas
-// (foxglove_image.hpp; divcam.RawFrame, frame_message.hpp, for formats Foxglove has no
-// encoding for), measurement messages as JSON with a JSON Schema, and the calibration as
+// (foxglove_image.hpp) or ROS 2's sensor_msgs/msg/Image (ros2_image.hpp; divcam.RawFrame,
+// frame_message.hpp, for formats neither has an encoding for), measurement messages as JSON with a JSON Schema, and the calibration as
 // a Metadata record. docs/recording-format.md describes the layout.
 #pragma once
 
@@ -31,11 +31,14 @@ enum class FrameSchema : std::uint8_t {
   raw_image,         // foxglove.RawImage, protobuf
   compressed_image,  // foxglove.CompressedImage, protobuf
   raw_frame,         // divcam.RawFrame, message encoding x-divcam-rawframe
+  ros2_image,        // sensor_msgs/msg/Image, cdr
+  ros2_compressed_image,  // sensor_msgs/msg/CompressedImage, cdr
 };
 
 // The frame schema of a channel: divcam.RawFrame by its message encoding, the Foxglove
-// images by a "protobuf" message encoding and a schema of that name and encoding;
-// nullopt for any other channel.
+// images by a "protobuf" message encoding and a schema of that name and encoding,
+// sensor_msgs/msg/Image and CompressedImage by a "cdr" message encoding and a schema of
+// that name encoded "ros2msg" or "ros2idl"; nullopt for any other channel.
 std::optional<FrameSchema> frame_schema(const Channel& channel, const std::map<std::uint16_t, Schema>& schemas);
 
 // A frame message of any frame schema, decoded in place: `view` points into the message.
@@ -48,11 +51,18 @@ struct DecodedFrame {
 // Throws divcam::Error when the message does not decode (frame_message.hpp,
 // foxglove_image.hpp say what is checked). `channel` is the message's: a divcam
 // CompressedImage channel's metadata `width` and `height` (its first frame's size) are
-// the size of a JPEG without a frame header.
+// the size of a JPEG without a frame header (of a ROS 2 CompressedImage channel's too).
 DecodedFrame decode_frame(FrameSchema schema, std::span<const std::uint8_t> message, const Channel& channel);
 
+// The schemas frames are written as (divcam.RawFrame for what neither has an encoding for).
+enum class ImageSchemas : std::uint8_t {
+  foxglove,  // foxglove.RawImage, foxglove.CompressedImage (MJPEG)
+  ros2,      // sensor_msgs/msg/Image, sensor_msgs/msg/CompressedImage (MJPEG)
+};
+
 struct RecordingOptions {
-  // RawImage frames go to this topic, CompressedImage (MJPEG) frames to
+  ImageSchemas image_schemas = ImageSchemas::foxglove;
+  // Uncompressed frames go to this topic, compressed (MJPEG) frames to
   // "<frame_topic>/compressed" (with metadata `width` and `height`: its first frame's
   // size), divcam.RawFrame frames to "<frame_topic>/rawframe"; each channel is added
   // with its first frame.
@@ -92,6 +102,7 @@ class RecordingWriter {
   McapWriter mcap_;
   std::string frame_topic_;
   std::string frame_id_;
+  ImageSchemas image_schemas_;
   std::map<FrameSchema, std::uint16_t> frame_channels_;
   std::vector<std::uint8_t> prefix_;  // the frame message before the pixels
   std::map<std::uint16_t, std::uint32_t> json_sequences_;
@@ -111,10 +122,10 @@ std::uint64_t realtime_at(std::int64_t monotonic_ns);
 // Reads the frames of a recording in file order, from every channel with a
 // frame_schema. Damage is reported through the handler (see McapReader); a frame message
 // that does not decode is skipped and reported the same way, naming its channel and
-// schema. The Foxglove images carry no 64-bit sequence: theirs is the MCAP Message's
-// 32-bit sequence, unwrapped; one that does not advance (a writer that leaves it 0)
-// counts up by one. Their capture time is the message's timestamp (the log time when it
-// has none).
+// schema. The Foxglove and ROS 2 images carry no 64-bit sequence: theirs is the MCAP
+// Message's 32-bit sequence, unwrapped; one that does not advance (a writer that leaves
+// it 0) counts up by one. Their capture time is the message's timestamp (the log time
+// when it has none).
 class RecordingReader {
  public:
   explicit RecordingReader(const std::string& path, ProblemHandler on_problem = {});

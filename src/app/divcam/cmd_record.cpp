@@ -25,6 +25,7 @@ struct RecordOptions {
   std::uint64_t frames = 0;  // 0: until the source ends or SIGINT/SIGTERM
   double seconds = 0.0;      // 0: no limit
   std::string calibration;
+  std::string schema = "foxglove";
   bool real_time = false;
   bool loop = false;
   bool json = false;
@@ -67,7 +68,9 @@ int run_record(const RecordOptions& o) {
   const auto info = source->info();
 
   const bool live = info.backend != "replay";
-  record::RecordingWriter writer(o.output);
+  record::RecordingOptions recording;
+  recording.image_schemas = o.schema == "ros2" ? record::ImageSchemas::ros2 : record::ImageSchemas::foxglove;
+  record::RecordingWriter writer(o.output, recording);
   auto source_metadata = info.metadata;
   source_metadata["source.uri"] = info.uri;
   source_metadata["source.backend"] = info.backend;
@@ -170,6 +173,11 @@ const CommandRegistration registration{
           ->excludes(frames);
       app.add_option("--calibration", o->calibration, "a calibration file to store as metadata")
           ->check(CLI::ExistingFile);
+      app.add_option("--schema", o->schema,
+                     "frames as Foxglove's foxglove.RawImage / CompressedImage (protobuf) or ROS 2's "
+                     "sensor_msgs/msg/Image / CompressedImage (cdr)")
+          ->capture_default_str()
+          ->check(CLI::IsMember({"foxglove", "ros2"}));
       app.add_flag("--real-time", o->real_time, "replay file sources at their recorded rate");
       app.add_flag("--loop", o->loop, "replay file sources in a loop (needs --frames or --seconds)");
       app.add_flag("--json", o->json, "print the result as one JSON object");
