@@ -3,7 +3,8 @@
 `mcap-protobuf-support` with `foxglove-schemas-protobuf` for the Foxglove image schemas,
 and `mcap-ros2-support` for ROS 2's sensor_msgs/msg/Image and CompressedImage.
 
-  mcap_interop.py read FILE --frames N     check a divcam recording, print its frames as JSON
+  mcap_interop.py read FILE --frames N     check a divcam recording, print its frames and
+                                           camera calibrations as JSON
   mcap_interop.py write FILE [--compression none|zstd|lz4]
                                            write divcam.RawFrame frames as an older divcam did
   mcap_interop.py write-images FILE --schemas foxglove|ros2 --jpeg J [--bgr RAW --size WxH --count N]
@@ -18,6 +19,7 @@ import json
 import struct
 import sys
 
+from foxglove_schemas_protobuf.CameraCalibration_pb2 import CameraCalibration
 from foxglove_schemas_protobuf.CompressedImage_pb2 import CompressedImage
 from foxglove_schemas_protobuf.RawImage_pb2 import RawImage
 from google.protobuf import descriptor_pb2
@@ -112,7 +114,7 @@ def read(path, expected_frames):
             counted += summary.statistics.channel_message_counts[cid]
         check(counted == expected_frames, f"statistics count {counted} frames, expected {expected_frames}")
 
-        frames, json_messages = [], 0
+        frames, calibrations, json_messages = [], [], 0
         for schema, channel, message in reader.iter_messages():
             frame = {"topic": channel.topic, "schema": schema.name, "log_time": message.log_time,
                      "publish_time": message.publish_time, "sequence": message.sequence}
@@ -120,6 +122,20 @@ def read(path, expected_frames):
                 check(schema.encoding == "jsonschema", "JSON channels carry a JSON Schema")
                 json.loads(schema.data)
                 json_messages += 1
+                continue
+            if schema.name == "foxglove.CameraCalibration":
+                check_descriptor(schema, CameraCalibration)
+                check(channel.message_encoding == "protobuf", "the calibration has message encoding protobuf")
+                decoded = factory.decoder_for(channel.message_encoding, schema)(message.data)
+                official = CameraCalibration.FromString(message.data)
+                check(decoded.SerializeToString(deterministic=True) == official.SerializeToString(deterministic=True),
+                      "mcap-protobuf-support and foxglove-schemas-protobuf decode the calibration alike")
+                calibrations.append({"topic": channel.topic, "log_time": message.log_time,
+                                     "timestamp_ns": official.timestamp.seconds * 1_000_000_000 +
+                                     official.timestamp.nanos, "frame_id": official.frame_id,
+                                     "width": official.width, "height": official.height,
+                                     "distortion_model": official.distortion_model, "D": list(official.D),
+                                     "K": list(official.K), "R": list(official.R), "P": list(official.P)})
                 continue
             if schema.name in ("foxglove.RawImage", "foxglove.CompressedImage"):
                 check(channel.message_encoding == "protobuf", "Foxglove images have message encoding protobuf")
@@ -163,7 +179,8 @@ def read(path, expected_frames):
             frames.append(frame)
         check(len(frames) == expected_frames, f"iterated {len(frames)} frames, expected {expected_frames}")
         metadata = {m.name: dict(m.metadata) for m in reader.iter_metadata()}
-    print(json.dumps({"records": records, "frames": frames, "json_messages": json_messages, "metadata": metadata}))
+    print(json.dumps({"records": records, "frames": frames, "calibrations": calibrations,
+                      "json_messages": json_messages, "metadata": metadata}))
 
 
 def write(path, compression):

@@ -1,6 +1,6 @@
 divcam_subsystem(record DEPS divcam_core divcam_image nlohmann_json::nlohmann_json PRIVATE_DEPS spdlog::spdlog)
 
-# The Foxglove image schemas' FileDescriptorSets, compiled by protoc (Debian's
+# The Foxglove schemas' FileDescriptorSets (the images and the camera calibration), compiled by protoc (Debian's
 # protobuf-compiler; libprotobuf-dev ships google/protobuf/timestamp.proto) and embedded
 # as bytes: divcam writes and reads the protobuf wire format itself.
 find_program(DIVCAM_PROTOC protoc REQUIRED)
@@ -9,7 +9,8 @@ set(proto_dir ${CMAKE_CURRENT_SOURCE_DIR}/proto)
 set(embedded ${CMAKE_CURRENT_BINARY_DIR}/foxglove_descriptors.cpp)
 set(inputs "")
 set(sets "")
-foreach(pair IN ITEMS raw_image_descriptor_set:RawImage compressed_image_descriptor_set:CompressedImage)
+foreach(pair IN ITEMS raw_image_descriptor_set:RawImage compressed_image_descriptor_set:CompressedImage
+                      camera_calibration_descriptor_set:CameraCalibration)
   string(REPLACE ":" ";" pair ${pair})
   list(GET pair 0 function)
   list(GET pair 1 message)

@@ -14,15 +14,6 @@ namespace {
 
 constexpr std::int64_t kNsPerSecond = 1'000'000'000;
 
-void encode_timestamp(protobuf::Encoder& e, std::int64_t ns) {
-  // google.protobuf.Timestamp: seconds 1 (int64), nanos 2 (int32, 0..999999999).
-  std::vector<std::uint8_t> timestamp;
-  protobuf::Encoder t(timestamp);
-  t.varint_field(1, static_cast<std::uint64_t>(ns / kNsPerSecond));
-  t.varint_field(2, static_cast<std::uint64_t>(ns % kNsPerSecond));
-  e.bytes_field(1, timestamp);
-}
-
 std::int64_t decode_timestamp(std::span<const std::uint8_t> bytes) {
   std::int64_t seconds = 0;
   std::int64_t nanos = 0;
@@ -73,7 +64,7 @@ void encode_image_prefix(const image::FrameView& frame, std::int64_t timestamp_n
                          std::vector<std::uint8_t>& out) {
   out.clear();
   protobuf::Encoder e(out);
-  encode_timestamp(e, timestamp_ns);
+  e.timestamp_field(1, timestamp_ns);
   if (image::is_compressed(frame.format)) {
     e.string_field(4, frame_id);
     e.string_field(3, "jpeg");

@@ -1,5 +1,6 @@
 #include "protobuf_wire.hpp"
 
+#include <bit>
 #include <string>
 
 #include "wire.hpp"
@@ -32,6 +33,23 @@ void Encoder::length_prefix(std::uint32_t field, std::uint64_t length) {
 void Encoder::bytes_field(std::uint32_t field, std::span<const std::uint8_t> bytes) {
   length_prefix(field, bytes.size());
   out_.insert(out_.end(), bytes.begin(), bytes.end());
+}
+
+void Encoder::packed_doubles_field(std::uint32_t field, std::span<const double> values) {
+  length_prefix(field, 8 * values.size());
+  for (const double v : values) {
+    const auto bits = std::bit_cast<std::uint64_t>(v);
+    for (int i = 0; i < 8; ++i) out_.push_back(static_cast<std::uint8_t>(bits >> (8 * i)));
+  }
+}
+
+void Encoder::timestamp_field(std::uint32_t field, std::int64_t ns) {
+  constexpr std::int64_t kNsPerSecond = 1'000'000'000;
+  std::vector<std::uint8_t> timestamp;
+  Encoder t(timestamp);
+  t.varint_field(1, static_cast<std::uint64_t>(ns / kNsPerSecond));
+  t.varint_field(2, static_cast<std::uint64_t>(ns % kNsPerSecond));
+  bytes_field(field, timestamp);
 }
 
 void Encoder::string_field(std::uint32_t field, std::string_view text) {

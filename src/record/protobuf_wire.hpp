@@ -1,5 +1,5 @@
 // The protobuf wire format (protobuf.dev/programming-guides/encoding), as much of it as
-// the Foxglove image messages use: varints, fixed32 and length-delimited fields. Written
+// the Foxglove messages use: varints, fixed32 and length-delimited fields, packed doubles. Written
 // by hand because a message is a few fields around one large byte string (the pixels),
 // which the writer emits straight from the frame's buffer.
 #pragma once
@@ -21,6 +21,10 @@ class Encoder {
   void fixed32_field(std::uint32_t field, std::uint32_t value);
   void bytes_field(std::uint32_t field, std::span<const std::uint8_t> bytes);
   void string_field(std::uint32_t field, std::string_view text);
+  // A repeated double, packed (proto3's default): the length, then 8 bytes each.
+  void packed_doubles_field(std::uint32_t field, std::span<const double> values);
+  // A google.protobuf.Timestamp (seconds 1, nanos 2) of `ns` >= 0.
+  void timestamp_field(std::uint32_t field, std::int64_t ns);
   // The tag and length of a length-delimited field whose `length` bytes follow elsewhere.
   void length_prefix(std::uint32_t field, std::uint64_t length);
   void raw_varint(std::uint64_t value);

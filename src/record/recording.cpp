@@ -192,6 +192,20 @@ void RecordingWriter::write_json(std::uint16_t channel, std::uint64_t time_ns, c
   mcap_.write_message(channel, sequence->second++, time_ns, time_ns, as_bytes(text));
 }
 
+void RecordingWriter::write_camera_calibration(const CameraCalibration& calibration, std::int64_t timestamp_ns,
+                                               std::uint64_t log_time_ns) {
+  if (timestamp_ns < 0)
+    throw Error("cannot record a camera calibration at the negative time " + std::to_string(timestamp_ns) + " ns");
+  if (!camera_info_channel_)
+    camera_info_channel_ = mcap_.add_channel(
+        std::string(kCameraInfoTopic), std::string(kProtobufEncoding),
+        mcap_.add_schema(std::string(kCameraCalibrationSchemaName), std::string(kProtobufEncoding),
+                         camera_calibration_schema()));
+  std::vector<std::uint8_t> message;
+  encode_camera_calibration(calibration, timestamp_ns, frame_id_, message);
+  mcap_.write_message(*camera_info_channel_, camera_info_sequence_++, log_time_ns, log_time_ns, message);
+}
+
 void RecordingWriter::close() {
   mcap_.write_metadata({std::string(kFramesMetadata),
                         {{"formats", join(formats_)}, {"sequence_gaps", std::to_string(sequence_gaps_)}}});

@@ -5,6 +5,7 @@
 // scripts/install-deps creates; without it these tests fail, they never skip.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstdlib>
 #include <ctime>
 #include <fstream>
@@ -243,6 +244,68 @@ TEST_F(PythonInterop, ARecordingOfTheToolDecodesAsRawImagesOnTheRealtimeTimeline
     EXPECT_EQ(second[i]["log_time"].get<std::int64_t>() - second[0]["log_time"].get<std::int64_t>(),
               first[i]["timestamp_ns"].get<std::int64_t>() - first[0]["timestamp_ns"].get<std::int64_t>());
   }
+}
+
+// `divcam record --calibration`: the lens decodes with the PyPI packages as a
+// foxglove.CameraCalibration of the frames' size, K the pinhole camera of Eq. 2 (f = c
+// half diagonals, the principal point at the distortion centre, pixel centres at
+// integers), D the rational polynomial `divcam export --format ros` fits, held from the
+// first frame on.
+TEST_F(PythonInterop, TheLensOfARecordingDecodesAsAFoxgloveCameraCalibration) {
+  const auto dir = test::scratch_dir();
+  std::string output;
+  ASSERT_EQ(run_divcam("synth rails --alpha -0.2 -o '" + (dir / "r.png").string() + "'", output, dir), 0);
+  const cv::Mat image = cv::imread((dir / "r.png").string(), cv::IMREAD_UNCHANGED);
+  ASSERT_FALSE(image.empty());
+  const auto calibration = [&](int width, int height) {
+    return "format = \"divcam-calibration\"\nversion = 1\n[image]\nwidth = " + std::to_string(width) +
+           "\nheight = " + std::to_string(height) +
+           "\n[lens]\nmodel = \"division\"\nalpha = -0.2\nalpha_sigma = 0.001\nc = 1.2\nalpha_hat = -0.288\n"
+           "center_px = [3.0, -2.0]\n[fit]\nlines = 10\npoints = 1000\nframes = 1\nrms_px = 0.1\n"
+           "p95_px = 0.2\ncoverage = 0.5\n";
+  };
+  const auto toml = calibration(image.cols, image.rows);
+  test::write_bytes(dir / "c.toml", {toml.begin(), toml.end()});
+  ASSERT_EQ(run_divcam("record '" + (dir / "r.png").string() + "' --calibration '" + (dir / "c.toml").string() +
+                           "' -o '" + (dir / "r.mcap").string() + "'",
+                       output, dir),
+            0);
+  ASSERT_EQ(run_divcam("export '" + (dir / "c.toml").string() + "' --format ros --json -o '" +
+                           (dir / "c.yaml").string() + "'",
+                       output, dir),
+            0);
+  const auto exported = nlohmann::json::parse(output);
+  ASSERT_EQ(run_script("read '" + (dir / "r.mcap").string() + "' --frames 1", output, dir), 0) << output;
+  const auto decoded = nlohmann::json::parse(output);
+  ASSERT_EQ(decoded["calibrations"].size(), 1u) << output;
+  const auto& got = decoded["calibrations"][0];
+  EXPECT_EQ(got["topic"], "/divcam/camera_info");
+  EXPECT_EQ(got["frame_id"], "camera");
+  EXPECT_EQ(got["width"], image.cols);
+  EXPECT_EQ(got["height"], image.rows);
+  EXPECT_EQ(got["timestamp_ns"], decoded["frames"][0]["timestamp_ns"]);
+  EXPECT_EQ(got["log_time"], decoded["frames"][0]["log_time"]);
+  const double f = 1.2 * std::hypot(image.cols, image.rows) / 2;
+  const double cx = (image.cols - 1) / 2.0 + 3.0, cy = (image.rows - 1) / 2.0 - 2.0;
+  const std::vector<double> k = got["K"];
+  const std::vector<double> expected_k = {f, 0, cx, 0, f, cy, 0, 0, 1};
+  ASSERT_EQ(k.size(), 9u);
+  for (std::size_t i = 0; i < 9; ++i) EXPECT_NEAR(k[i], expected_k[i], 1e-9 * f) << i;
+  EXPECT_EQ(got["P"], nlohmann::json({k[0], 0.0, k[2], 0.0, 0.0, k[4], k[5], 0.0, 0.0, 0.0, 1.0, 0.0}));
+  EXPECT_EQ(got["R"], nlohmann::json({1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0}));
+  EXPECT_EQ(got["distortion_model"], "rational_polynomial");
+  EXPECT_EQ(got["D"], exported["distortion_coefficients"]);
+  EXPECT_EQ(got["D"].size(), 8u);
+
+  // A calibration of another frame size holds for no frame of the recording: no channel.
+  const auto other = calibration(image.cols * 2, image.rows * 2);
+  test::write_bytes(dir / "other.toml", {other.begin(), other.end()});
+  ASSERT_EQ(run_divcam("record '" + (dir / "r.png").string() + "' --calibration '" +
+                           (dir / "other.toml").string() + "' -o '" + (dir / "o.mcap").string() + "' 2>/dev/null",
+                       output, dir),
+            0);
+  ASSERT_EQ(run_script("read '" + (dir / "o.mcap").string() + "' --frames 1", output, dir), 0) << output;
+  EXPECT_TRUE(nlohmann::json::parse(output)["calibrations"].empty());
 }
 
 // The file of `mcap_interop.py write-images` without --bgr; `jpeg` is its CompressedImage,

@@ -1,7 +1,9 @@
 // divcam recordings: MCAP files holding frames as Foxglove's image schemas
 // (foxglove_image.hpp) or ROS 2's sensor_msgs/msg/Image (ros2_image.hpp; divcam.RawFrame,
-// frame_message.hpp, for formats neither has an encoding for), measurement messages as JSON with a JSON Schema, and the calibration as
-// a Metadata record. docs/recording-format.md describes the layout.
+// frame_message.hpp, for formats neither has an encoding for), measurement messages as
+// JSON with a JSON Schema, and the calibration as a Metadata record and as
+// foxglove.CameraCalibration (foxglove_calibration.hpp). docs/recording-format.md
+// describes the layout.
 #pragma once
 
 #include <cstdint>
@@ -12,6 +14,7 @@
 #include <string_view>
 
 #include "divcam/image/frame.hpp"
+#include "divcam/record/foxglove_calibration.hpp"
 #include "divcam/record/mcap_reader.hpp"
 #include "divcam/record/mcap_writer.hpp"
 
@@ -87,6 +90,11 @@ class RecordingWriter {
   std::uint16_t add_json_channel(const std::string& topic, const nlohmann::json& json_schema);
   void write_json(std::uint16_t channel, std::uint64_t time_ns, const nlohmann::json& message);
 
+  // The lens on kCameraInfoTopic (added with its first message), holding from the
+  // capture time `timestamp_ns`, logged at `log_time_ns` (as a frame's).
+  void write_camera_calibration(const CameraCalibration& calibration, std::int64_t timestamp_ns,
+                                std::uint64_t log_time_ns);
+
   void write_calibration(const StringMap& entries) { write_metadata({std::string(kCalibrationMetadata), entries}); }
   void write_metadata(const Metadata& metadata) { mcap_.write_metadata(metadata); }
 
@@ -106,6 +114,8 @@ class RecordingWriter {
   std::map<FrameSchema, std::uint16_t> frame_channels_;
   std::vector<std::uint8_t> prefix_;  // the frame message before the pixels
   std::map<std::uint16_t, std::uint32_t> json_sequences_;
+  std::optional<std::uint16_t> camera_info_channel_;
+  std::uint32_t camera_info_sequence_ = 0;
   std::uint64_t frames_ = 0;
   std::uint64_t sequence_gaps_ = 0;
   std::uint64_t last_sequence_ = 0;

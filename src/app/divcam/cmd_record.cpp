@@ -11,6 +11,7 @@
 #include "command.hpp"
 #include "progress.hpp"
 #include "divcam/calib/calibration_file.hpp"
+#include "divcam/calib/export.hpp"
 #include "divcam/capture/frame_source.hpp"
 #include "divcam/core/error.hpp"
 #include "divcam/record/recording.hpp"
@@ -37,8 +38,7 @@ constexpr auto kStallLimit = std::chrono::seconds(10);
 std::atomic<bool> g_interrupted{false};
 
 // The calibration as Metadata entries: the values a consumer needs, plus the file itself.
-record::StringMap calibration_entries(const std::string& path) {
-  const auto c = calib::read_calibration(path);
+record::StringMap calibration_entries(const calib::Calibration& c, const std::string& path) {
   return {{"model", std::string(calib::name(c.model))},
           {"alpha", std::to_string(c.alpha)},
           {"alpha_sigma", std::to_string(c.alpha_sigma)},
@@ -48,6 +48,29 @@ record::StringMap calibration_entries(const std::string& path) {
           {"center_dv", std::to_string(c.center_px.y())},
           {"file", path},
           {"toml", calib::format_calibration(c)}};
+}
+
+// The raw frames' camera for /divcam/camera_info: the pinhole camera with the rational
+// polynomial fitted to the lens (calib/export.hpp; within 2e-4 px for alpha = -0.3 over
+// 1280x720), as `divcam export --format ros` writes it; nullopt, with the reason on
+// stderr, for a calibration without a focal length or beyond the model's reach.
+std::optional<record::CameraCalibration> camera_calibration(const calib::Calibration& c, const std::string& path) {
+  calib::PinholeCamera camera;
+  try {
+    camera = calib::fit_raw_camera(c, calib::DistortionModel::rational_polynomial);
+  } catch (const Error& e) {
+    std::fprintf(stderr, "record: %s: no %s: %s\n", path.c_str(), std::string(record::kCameraInfoTopic).c_str(),
+                 e.what());
+    return std::nullopt;
+  }
+  record::CameraCalibration out;
+  out.width = static_cast<std::uint32_t>(camera.width);
+  out.height = static_cast<std::uint32_t>(camera.height);
+  out.distortion_model = std::string(calib::name(camera.model));
+  out.D = camera.coefficients;
+  out.K = {camera.fx, 0, camera.cx, 0, camera.fy, camera.cy, 0, 0, 1};
+  out.P = {camera.fx, 0, camera.cx, 0, 0, camera.fy, camera.cy, 0, 0, 0, 1, 0};
+  return out;
 }
 
 std::string recorded(std::uint64_t frames, double span_s, std::uint64_t bytes) {
@@ -75,7 +98,12 @@ int run_record(const RecordOptions& o) {
   source_metadata["source.uri"] = info.uri;
   source_metadata["source.backend"] = info.backend;
   writer.write_metadata({std::string(record::kSourceMetadata), source_metadata});
-  if (!o.calibration.empty()) writer.write_calibration(calibration_entries(o.calibration));
+  std::optional<record::CameraCalibration> camera;
+  if (!o.calibration.empty()) {
+    const auto c = calib::read_calibration(o.calibration);
+    writer.write_calibration(calibration_entries(c, o.calibration));
+    camera = camera_calibration(c, o.calibration);
+  }
 
   // SIGINT (Ctrl-C) and SIGTERM (kill, systemd, a container's stop) both end the
   // recording at a frame boundary, so the file gets its summary and footer.
@@ -111,9 +139,19 @@ int run_record(const RecordOptions& o) {
                              std::chrono::system_clock::now().time_since_epoch())  // CLOCK_REALTIME
                              .count() -
                          first_ns;
-    writer.write_frame(frame.view(), frame.info,
-                       live ? record::realtime_at(frame.info.timestamp_ns)
-                            : static_cast<std::uint64_t>(frame.info.timestamp_ns + replay_offset_ns));
+    const auto log_time = live ? record::realtime_at(frame.info.timestamp_ns)
+                               : static_cast<std::uint64_t>(frame.info.timestamp_ns + replay_offset_ns);
+    if (camera && writer.frames() == 0) {
+      // The lens holds for the frames of its size (Eq. 1 normalises by the frame).
+      if (camera->width == static_cast<std::uint32_t>(frame.width()) &&
+          camera->height == static_cast<std::uint32_t>(frame.height()))
+        writer.write_camera_calibration(*camera, frame.info.timestamp_ns, log_time);
+      else
+        std::fprintf(stderr, "record: %s is for %ux%u frames, the source's are %dx%d: no %s\n",
+                     o.calibration.c_str(), camera->width, camera->height, frame.width(), frame.height(),
+                     std::string(record::kCameraInfoTopic).c_str());
+    }
+    writer.write_frame(frame.view(), frame.info, log_time);
     span_s = t;
     progress.update([&] { return recorded(writer.frames(), span_s, writer.bytes_written()); });
   }
@@ -171,7 +209,9 @@ const CommandRegistration registration{
               },
               "S>0"))
           ->excludes(frames);
-      app.add_option("--calibration", o->calibration, "a calibration file to store as metadata")
+      app.add_option("--calibration", o->calibration,
+                     "a calibration file to store as metadata and, for frames of its size, as the "
+                     "foxglove.CameraCalibration of /divcam/camera_info")
           ->check(CLI::ExistingFile);
       app.add_option("--schema", o->schema,
                      "frames as Foxglove's foxglove.RawImage / CompressedImage (protobuf) or ROS 2's "
