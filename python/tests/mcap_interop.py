@@ -1,10 +1,12 @@
 #!/usr/bin/env python3
 """Interoperability of divcam's recordings with independent PyPI packages: `mcap`,
-`mcap-protobuf-support` with `foxglove-schemas-protobuf` for the Foxglove image schemas,
-and `mcap-ros2-support` for ROS 2's sensor_msgs/msg/Image and CompressedImage.
+`mcap-protobuf-support` with `foxglove-schemas-protobuf` for the Foxglove schemas,
+`mcap-ros2-support` for ROS 2's sensor_msgs/msg/Image and CompressedImage, and
+`jsonschema` for the JSON channels.
 
-  mcap_interop.py read FILE --frames N     check a divcam recording, print its frames and
-                                           camera calibrations as JSON
+  mcap_interop.py read FILE --frames N     check a divcam recording (JSON messages validated
+                                           against their channel's JSON Schema), print its
+                                           frames, camera calibrations and JSON messages
   mcap_interop.py write FILE [--compression none|zstd|lz4]
                                            write divcam.RawFrame frames as an older divcam did
   mcap_interop.py write-images FILE --schemas foxglove|ros2 --jpeg J [--bgr RAW --size WxH --count N]
@@ -18,6 +20,8 @@ import argparse
 import json
 import struct
 import sys
+
+import jsonschema
 
 from foxglove_schemas_protobuf.CameraCalibration_pb2 import CameraCalibration
 from foxglove_schemas_protobuf.CompressedImage_pb2 import CompressedImage
@@ -114,14 +118,18 @@ def read(path, expected_frames):
             counted += summary.statistics.channel_message_counts[cid]
         check(counted == expected_frames, f"statistics count {counted} frames, expected {expected_frames}")
 
-        frames, calibrations, json_messages = [], [], 0
+        frames, calibrations, json_messages = [], [], []
         for schema, channel, message in reader.iter_messages():
             frame = {"topic": channel.topic, "schema": schema.name, "log_time": message.log_time,
                      "publish_time": message.publish_time, "sequence": message.sequence}
             if channel.message_encoding == "json":
                 check(schema.encoding == "jsonschema", "JSON channels carry a JSON Schema")
-                json.loads(schema.data)
-                json_messages += 1
+                document = json.loads(message.data)
+                # The message follows its channel's schema (a valid schema of its draft).
+                jsonschema.validators.validator_for(json.loads(schema.data)).check_schema(json.loads(schema.data))
+                jsonschema.validate(document, json.loads(schema.data))
+                json_messages.append({"topic": channel.topic, "schema": schema.name, "log_time": message.log_time,
+                                      "message": document})
                 continue
             if schema.name == "foxglove.CameraCalibration":
                 check_descriptor(schema, CameraCalibration)

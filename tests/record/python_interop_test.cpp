@@ -135,7 +135,7 @@ TEST_F(PythonInterop, ThePythonPackagesDecodeDivcamFramesAsFoxgloveAndRos2Images
   std::string output;
   ASSERT_EQ(run_script("read '" + path.string() + "' --frames 28", output, dir), 0) << output;
   const auto summary = nlohmann::json::parse(output);
-  EXPECT_EQ(summary["json_messages"], 28);
+  EXPECT_EQ(summary["json_messages"].size(), 28u);
   EXPECT_EQ(summary["metadata"]["divcam.calibration"]["alpha"], "-0.2");
   ASSERT_EQ(summary["frames"].size(), frames.size());
   for (std::size_t i = 0; i < frames.size(); ++i) {
@@ -306,6 +306,54 @@ TEST_F(PythonInterop, TheLensOfARecordingDecodesAsAFoxgloveCameraCalibration) {
             0);
   ASSERT_EQ(run_script("read '" + (dir / "o.mcap").string() + "' --frames 1", output, dir), 0) << output;
   EXPECT_TRUE(nlohmann::json::parse(output)["calibrations"].empty());
+}
+
+// `divcam measure --record`: the frames measured and, on /divcam/track_distance, one JSON
+// message per frame that the PyPI `jsonschema` validates against the channel's schema
+// (mcap_interop.py checks every JSON message so), holding what --json prints.
+TEST_F(PythonInterop, AMeasurementRecordingHoldsEachFrameAndItsDistanceAsJson) {
+  const auto dir = test::scratch_dir();
+  std::string output;
+  ASSERT_EQ(run_divcam("record synth:rails --frames 3 -o '" + (dir / "s.mcap").string() + "'", output, dir), 0);
+  const std::int64_t before = now_ns(CLOCK_REALTIME);
+  ASSERT_EQ(run_divcam("measure '" + (dir / "s.mcap").string() + "' --alpha 0 --json --record '" +
+                           (dir / "m.mcap").string() + "'",
+                       output, dir),
+            0);
+  const std::int64_t after = now_ns(CLOCK_REALTIME);
+  std::istringstream lines(output);
+  std::vector<nlohmann::json> printed;
+  for (std::string line; std::getline(lines, line);) printed.push_back(nlohmann::json::parse(line));
+  ASSERT_EQ(printed.size(), 3u) << output;
+  ASSERT_EQ(run_script("read '" + (dir / "m.mcap").string() + "' --frames 3", output, dir), 0) << output;
+  const auto decoded = nlohmann::json::parse(output);
+  const auto& messages = decoded["json_messages"];
+  const auto& frames = decoded["frames"];
+  ASSERT_EQ(messages.size(), 3u);
+  ASSERT_EQ(frames.size(), 3u);
+  for (std::size_t k = 0; k < 3; ++k) {
+    SCOPED_TRACE(k);
+    const auto& m = messages[k];
+    EXPECT_EQ(m["topic"], "/divcam/track_distance");
+    EXPECT_EQ(m["schema"], "divcam.TrackDistance");
+    const auto t_ns = printed[k]["t_ns"].get<std::int64_t>();
+    EXPECT_EQ(m["message"]["timestamp"]["sec"], t_ns / 1'000'000'000);
+    EXPECT_EQ(m["message"]["timestamp"]["nsec"], t_ns % 1'000'000'000);
+    for (const char* key : {"frame", "ok", "flags", "track_distance_m", "sigma_m", "filtered_distance_m", "q", "tracked"})
+      EXPECT_EQ(m["message"][key], printed[k][key]) << key;
+    EXPECT_TRUE(printed[k]["ok"].get<bool>());
+    EXPECT_NEAR(m["message"]["track_distance_m"].get<double>(), 4.5, 0.05);  // the synthetic scene's truth
+    // The frame measured: grey, at the same capture and log time.
+    EXPECT_EQ(frames[k]["encoding"], "mono8");
+    EXPECT_EQ(frames[k]["timestamp_ns"], t_ns);
+    EXPECT_EQ(frames[k]["log_time"], m["log_time"]);
+    // The realtime clock from when the first frame was recorded, spaced as the capture times.
+    const auto log_time = m["log_time"].get<std::int64_t>();
+    EXPECT_EQ(log_time - messages[0]["log_time"].get<std::int64_t>(), t_ns - printed[0]["t_ns"].get<std::int64_t>());
+    if (k == 0) {
+      EXPECT_TRUE(log_time >= before && log_time <= after) << log_time;
+    }
+  }
 }
 
 // The file of `mcap_interop.py write-images` without --bgr; `jpeg` is its CompressedImage,

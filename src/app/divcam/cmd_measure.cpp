@@ -22,6 +22,7 @@
 #include "divcam/rails/measurement_json.hpp"
 #include "divcam/rails/overlay.hpp"
 #include "divcam/rails/rail_meter.hpp"
+#include "measure_recording.hpp"
 #include "output.hpp"
 
 namespace divcam::cli {
@@ -37,6 +38,7 @@ struct MeasureOptions {
   rails::RailMeterOptions meter;
   bool json = false;
   std::string overlay;
+  std::string record;
   std::string polarity{rails::name(meter.ridges.polarity)};
   std::vector<std::string> regions;
   std::vector<std::string> rails;
@@ -240,6 +242,8 @@ int run_measure(const MeasureOptions& o) {
       throw Error("cannot write the overlay video '" + o.overlay + "' (OpenCV has no encoder for it)");
     video.write(first_overlay);
   };
+  std::optional<MeasureRecording> recording;
+  if (!o.record.empty()) recording.emplace(o.record);
   std::uint64_t frame = 0;
   do {
     meter.measure(grey, m);
@@ -248,6 +252,7 @@ int run_measure(const MeasureOptions& o) {
     if (estimate && (alpha_part = rails::distance_sigma_from_alpha(m, normalization, alpha, estimate->sigma,
                                                                     options.selection.gauge_m)))
       m.sigma_m = std::hypot(m.sigma_m, *alpha_part);
+    if (recording) recording->write(grey, frame, t_ns, m);
     if (o.json) {
       nlohmann::json line = rails::to_json(m, frame, t_ns, o.json_points);
       line["alpha"] = alpha;
@@ -278,6 +283,7 @@ int run_measure(const MeasureOptions& o) {
     }
     ++frame;
   } while ((o.max_frames == 0 || frame < o.max_frames) && frames->next(grey, t_ns));
+  if (recording) recording->close();
   if (overlay_video && frame == 1) open_video(25.0);
   if (!o.overlay.empty() && !overlay_video && !cv::imwrite(o.overlay, rails::draw_overlay(last, m, normalization, alpha)))
     throw Error("cannot write the overlay to '" + o.overlay + "'");
@@ -302,6 +308,9 @@ const CommandRegistration registration{
       app.add_option("--overlay", o->overlay,
                      "write a picture of what was found (the tracks, the measured pair's arcs, d +- sigma or why "
                      "none): a PNG of the last frame, or with .mp4/.avi/.mkv a video of every frame");
+      app.add_option("--record", o->record,
+                     "an MCAP file of the frames measured (grey) and each frame's measurement on "
+                     "/divcam/track_distance (JSON)");
       app.add_option("--polarity", o->polarity, "rail heads brighter ('bright') or darker ('dark') than their surround, or look for both ('either': polished and rusty rails)");
       app.add_option("--region", o->regions, "search only in X,Y,W,H (pixels; repeatable)");
       app.add_option("--rail", o->rails, "approximate rail position U,V[;U,V...] (pixels; give all four)");
