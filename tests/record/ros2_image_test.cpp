@@ -99,7 +99,8 @@ TEST(Ros2Image, CompressedImageBytesAreTheCdrOfItsFields) {
                           0x00, 0x00, 0x00,                                // 25 padding
                           0x11, 0x00, 0x00, 0x00};                         // 28 data: the count
   EXPECT_EQ(prefix, expected);
-  const auto image = decode_ros2_compressed_image(with_pixels(prefix, jpeg));
+  const auto message = with_pixels(prefix, jpeg);  // the view points into it
+  const auto image = decode_ros2_compressed_image(message);
   EXPECT_EQ(image.view.format, image::PixelFormat::MJPEG);
   EXPECT_EQ(image.view.width, 6);
   EXPECT_EQ(image.view.height, 4);
