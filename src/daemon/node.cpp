@@ -6,7 +6,6 @@
 
 #include <algorithm>
 #include <chrono>
-#include <cstdio>
 #include <ctime>
 #include <thread>
 
@@ -15,12 +14,12 @@
 #include "divcam/daemon/frame_queue.hpp"
 #include "divcam/daemon/http_endpoint.hpp"
 #include "divcam/daemon/rail_stage.hpp"
-#include "divcam/daemon/service_notifier.hpp"
 #include "divcam/remap/remap.hpp"
 #include "frame_formats.hpp"
 #include "lens_keeper.hpp"
 #include "node_status.hpp"
 #include "publisher.hpp"
+#include "service_loop.hpp"
 
 namespace divcam::daemon {
 namespace {
@@ -38,16 +37,6 @@ std::int64_t clock_ns(clockid_t clock) {
 }
 
 std::int64_t monotonic_ns() { return clock_ns(CLOCK_MONOTONIC); }
-
-std::optional<double> metadata_number(const capture::SourceInfo& info, const std::string& key) {
-  const auto it = info.metadata.find(key);
-  if (it == info.metadata.end()) return std::nullopt;
-  try {
-    return std::stod(it->second);
-  } catch (const std::exception&) {
-    return std::nullopt;
-  }
-}
 
 std::string joined(const std::vector<std::string>& items) {
   std::string out;
@@ -68,14 +57,12 @@ struct Node::Impl {
   Config config;  // as started; what a reload applies lives in the live_ fields
   std::string config_path;
   Metrics& metrics;
-  ServiceNotifier notifier;
 
   std::unique_ptr<capture::FrameSource> source;
   capture::SourceInfo info;
   FrameQueue queue{static_cast<std::size_t>(config.source.queue_frames)};
   std::atomic<bool> stop{false};
   std::atomic<bool> processing_done{false};
-  std::atomic<std::uint64_t> frames_processed{0};
 
   std::mutex state_mutex;  // guards stop_cause, stop_reason, live_rails
   std::optional<StopCause> stop_cause;  // the first cause wins
@@ -89,6 +76,7 @@ struct Node::Impl {
 
   LensKeeper lenses;
   NodeStatus status{config.publish.shm_name, metrics, lenses};  // /status and STATUS=
+  ServiceLoop service{metrics, status};  // made with the node: it reads $WATCHDOG_USEC then
 
   // Processing-thread state.
   std::optional<Publisher> publisher;  // from run(), which knows the output format
@@ -163,7 +151,7 @@ struct Node::Impl {
           continue;
         }
         process(queue.front());
-        frames_processed++;
+        metrics.frames_processed++;
         failing_since.reset();
       } catch (const std::exception& e) {
         metrics.drop(DropReason::processing_error);
@@ -276,7 +264,6 @@ struct Node::Impl {
   // Applies the live keys of the file (plan_reload), warns about the others. The lens is
   // read again even when its keys did not change: a calibration file may have.
   void reload() {
-    notifier.reloading();
     try {
       const Config next = load_config(config_path);
       const ReloadPlan plan = plan_reload(applied, next);
@@ -303,9 +290,7 @@ struct Node::Impl {
     } catch (const std::exception& e) {
       spdlog::error("reload failed, keeping the running configuration: {}", e.what());
     }
-    notifier.ready();
   }
-
 };
 
 int exit_code(StopCause cause) {
@@ -319,43 +304,10 @@ int exit_code(StopCause cause) {
   return 1;
 }
 
-std::string NodeSummary::text() const {
-  auto number = [](const std::optional<double>& v, const char* format) {
-    if (!v) return std::string("none");
-    char buffer[64];
-    std::snprintf(buffer, sizeof buffer, format, *v);
-    return std::string(buffer);
-  };
-  std::string out;
-  out += "stopped: " + stop_reason + "\n";
-  out += "frames: " + std::to_string(frames_captured) + " captured, " + std::to_string(frames_published) +
-         " published\n";
-  out += "rails: " + std::to_string(rail_measurements) + " measured, " + std::to_string(measurements_ok) +
-         " with a trusted distance\n";
-  out += "drops:";
-  for (const auto& [reason, count] : drops) out += " " + reason + "=" + std::to_string(count);
-  out += "\nalpha: " + number(alpha, "%.5f");
-  if (alpha_sigma) out += " +- " + number(alpha_sigma, "%.5f");
-  if (truth_alpha) out += " (truth " + number(truth_alpha, "%.5f") + ")";
-  out += "\ntrack distance: " + number(track_distance_m, "%.4f m");
-  if (sigma_m) out += " +- " + number(sigma_m, "%.4f m");
-  if (truth_track_distance_m) out += " (truth " + number(truth_track_distance_m, "%.4f m") + ")";
-  return out + "\n";
-}
-
 Node::Node(Config config, std::string config_path)
     : impl_(std::make_unique<Impl>(std::move(config), std::move(config_path), metrics_)) {}
 
 Node::~Node() = default;
-
-void block_signals() {
-  sigset_t set;
-  sigemptyset(&set);
-  sigaddset(&set, SIGTERM);
-  sigaddset(&set, SIGINT);
-  sigaddset(&set, SIGHUP);
-  pthread_sigmask(SIG_BLOCK, &set, nullptr);
-}
 
 NodeSummary Node::run() {
   Impl& s = *impl_;
@@ -400,51 +352,8 @@ NodeSummary Node::run() {
   std::thread capture([&] { s.capture_loop(); });
   std::thread processing([&] { s.processing_loop(); });
 
-  sigset_t set;
-  sigemptyset(&set);
-  sigaddset(&set, SIGTERM);
-  sigaddset(&set, SIGINT);
-  sigaddset(&set, SIGHUP);
-  const timespec tick{0, 100'000'000};
-  bool ready = false;
-  const auto watchdog_every = s.notifier.watchdog_interval() / 2;
-  auto last_watchdog = Clock::now();
-  std::uint64_t watchdog_progress = 0;
-  auto last_status = Clock::now();
-  std::uint64_t status_published = 0;
-
-  while (!s.processing_done) {
-    const int signal = sigtimedwait(&set, nullptr, &tick);
-    if (signal == SIGTERM || signal == SIGINT) {
-      s.notifier.stopping();
-      s.set_stop_reason(StopCause::signal, signal == SIGTERM ? "SIGTERM" : "SIGINT");
-      break;
-    }
-    if (signal == SIGHUP) s.reload();
-
-    const auto now = Clock::now();
-    if (!ready && metrics_.frames_published > 0) {
-      s.notifier.ready();  // only once the first frame is out
-      ready = true;
-    }
-    // WATCHDOG=1 only while frames move through the pipeline: a stalled camera or a hung
-    // stage stops the pings and systemd restarts the service.
-    if (watchdog_every.count() > 0 && now - last_watchdog >= watchdog_every) {
-      if (s.frames_processed > watchdog_progress) s.notifier.watchdog();
-      watchdog_progress = s.frames_processed;
-      last_watchdog = now;
-    }
-    if (now - last_status >= 1s) {
-      const double seconds = std::chrono::duration<double>(now - last_status).count();
-      const double fps = static_cast<double>(metrics_.frames_published - status_published) / seconds;
-      s.status.set_fps(fps);
-      status_published = metrics_.frames_published;
-      last_status = now;
-      char status[256];
-      s.status.line(status);
-      s.notifier.status(status);
-    }
-  }
+  const int signal = s.service.run([&] { return s.processing_done.load(); }, [&] { s.reload(); });
+  if (signal != 0) s.set_stop_reason(StopCause::signal, signal == SIGTERM ? "SIGTERM" : "SIGINT");
 
   s.stop = true;
   s.queue.close();
@@ -453,27 +362,10 @@ NodeSummary Node::run() {
   http.reset();
   s.publisher->heartbeat();
 
-  NodeSummary summary;
-  summary.frames_captured = metrics_.frames_captured;
-  summary.frames_published = metrics_.frames_published;
-  summary.measurements_ok = metrics_.measurements_ok;
-  summary.rail_measurements = metrics_.rail_measurements;
-  summary.drops = metrics_.drop_counts();
-  if (const auto l = s.lenses.current()) {
-    summary.alpha = l->alpha();
-    summary.alpha_sigma = l->calibration.alpha_sigma;
-  }
-  {
-    std::lock_guard lock(s.state_mutex);
-    summary.stop_cause = s.stop_cause.value_or(StopCause::signal);
-    summary.stop_reason = s.stop_reason;
-  }
-  if (const RailSummary latest = s.status.latest(); latest.ok || latest.filtered_distance_m) {
-    summary.track_distance_m = latest.best_distance_m();
-    summary.sigma_m = latest.sigma_m;
-  }
-  summary.truth_alpha = metadata_number(s.info, "truth.alpha");
-  summary.truth_track_distance_m = metadata_number(s.info, "truth.track_distance_m");
+  NodeSummary summary = s.status.summary();
+  std::lock_guard lock(s.state_mutex);
+  summary.stop_cause = s.stop_cause.value_or(StopCause::signal);
+  summary.stop_reason = s.stop_reason;
   return summary;
 }
 

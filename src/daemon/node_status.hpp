@@ -1,9 +1,9 @@
-// What the node says about itself: the /status JSON (HTTP thread) and the STATUS= line
-// (caller's thread), from the metrics, the lens, the calibration's progress, the newest
-// rail measurement and the frame rate, which the other threads hand in here.
+// What the node says about itself: the /status JSON (HTTP thread), the STATUS= line
+// (caller's thread) and the summary when it stops, from the metrics (the frame rate
+// among them), the lens, the calibration's progress and the newest rail measurement,
+// which the processing thread hands in here.
 #pragma once
 
-#include <atomic>
 #include <cstdint>
 #include <mutex>
 #include <optional>
@@ -11,6 +11,7 @@
 
 #include "divcam/capture/frame_source.hpp"
 #include "divcam/daemon/metrics.hpp"
+#include "divcam/daemon/node.hpp"
 #include "divcam/daemon/rail_stage.hpp"
 #include "lens_keeper.hpp"
 
@@ -22,8 +23,6 @@ class NodeStatus {
       : shm_name_(shm_name), metrics_(metrics), lenses_(lenses) {}
 
   void set_source(const capture::SourceInfo& info) { info_ = info; }  // before the HTTP thread starts
-  // Frames published per second over the last second (the caller's thread).
-  void set_fps(double fps) { fps_ = fps; }
   // The newest finished rail measurement (the processing thread).
   void set_latest(const RailSummary& summary);
   RailSummary latest() const;
@@ -34,13 +33,14 @@ class NodeStatus {
   std::optional<std::string> unwell(std::int64_t now_ns) const;
   // STATUS=, written into `text` (no allocation).
   void line(char (&text)[256]) const;
+  // The summary divcamd prints when it stops, but for why it stopped (the node's).
+  NodeSummary summary() const;
 
  private:
   const std::string& shm_name_;
   const Metrics& metrics_;
   const LensKeeper& lenses_;
   capture::SourceInfo info_;
-  std::atomic<double> fps_{0.0};
   mutable std::mutex mutex_;  // guards latest_
   RailSummary latest_;
 };

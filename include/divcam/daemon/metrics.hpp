@@ -1,5 +1,6 @@
 // The daemon's counters and latency histograms, written by the pipeline threads without
-// locks and rendered as Prometheus text for /metrics.
+// locks and rendered as Prometheus text for /metrics; every figure one thread writes and
+// another reads is here, as an atomic.
 #pragma once
 
 #include <array>
@@ -35,6 +36,11 @@ enum class DropReason {
 struct Metrics {
   std::atomic<std::uint64_t> frames_captured{0};
   std::atomic<std::uint64_t> frames_published{0};
+  // Frames the processing thread finished (published, or kept back while calibrating):
+  // the watchdog's sign of progress.
+  std::atomic<std::uint64_t> frames_processed{0};
+  // Frames published per second over the last second (the caller's thread, ServiceLoop).
+  std::atomic<double> fps{0.0};
   std::atomic<std::uint64_t> rail_measurements{0};  // finished, trusted or not
   std::atomic<std::uint64_t> measurements_ok{0};
   std::array<std::atomic<std::uint64_t>, static_cast<std::size_t>(DropReason::kCount)> drops{};

@@ -8,8 +8,10 @@
 //                         measures on a thread of its own ("divcam-rails"), or in line for
 //                         lossless sources
 //                      -> commit the slot with the newest measurement
-//   caller's thread:   signals (SIGTERM/SIGINT stop, SIGHUP reload), sd_notify READY /
-//                      WATCHDOG / STATUS, the HTTP endpoints
+//   caller's thread:   the service loop (src/daemon/service_loop.hpp): signals
+//                      (SIGTERM/SIGINT stop, SIGHUP reload), sd_notify READY / WATCHDOG /
+//                      STATUS
+//   HTTP thread:       the endpoints (HttpEndpoint)
 //
 // A new lens (reload, calibration) builds its LUT off the hot path and is swapped in as
 // one immutable LensState between two frames, so no frame is undistorted with half of
