@@ -85,10 +85,7 @@ void read_rails(TomlTable& t, RailsConfig& c) {
   if (auto v = t.choice("pair", strings(rails::kPairChoiceNames))) meter.pair = *rails::parse_pair_choice(*v);
   if (auto v = t.choice("polarity", strings(rails::kPolarityNames))) meter.ridges.polarity = *rails::parse_polarity(*v);
   if (auto v = t.number("roll_deg")) meter.roll_deg = *v;
-  if (auto v = t.number("track_width")) {
-    if (!meter.roll_deg) t.fail("track_width", "holds only with the roll it was learnt at: set roll_deg too");
-    meter.track_width = *v;
-  }
+  if (auto v = t.number("track_width")) meter.track_width = *v;
   if (const auto problem = rails::check_options(meter)) t.fail(problem->option, problem->message);
 }
 

@@ -135,6 +135,8 @@ std::optional<OptionProblem> check_options(const RailMeterOptions& options) {
     return problem("roll_deg", "must be within [-45, 45] degrees", *options.roll_deg);
   if (options.track_width && !(*options.track_width > 0.0 && std::isfinite(*options.track_width)))
     return problem("track_width", "must be a positive number", *options.track_width);
+  if (options.track_width && !options.roll_deg)  // a width is measured along the transversal of one roll
+    return OptionProblem{"track_width", "holds only with the roll it was learnt at: set roll_deg too"};
   if (!(options.track_width_tolerance > 0.0))
     return problem("track_width_tolerance", "must be > 0", options.track_width_tolerance);
   if (!(options.roll_tolerance_deg > 0.0))

@@ -158,6 +158,14 @@ TEST(RailMeter, RejectsBadFramesAndOptionsWithAClearError) {
   RailMeterOptions bad_gauge;
   bad_gauge.selection.gauge_m = 0.0;
   EXPECT_THROW(RailMeter(model::Normalization(640, 360), -0.2, bad_gauge), Error);
+  RailMeterOptions width_without_roll;  // a width is measured on the transversal of one roll
+  width_without_roll.track_width = 0.5;
+  const auto problem = check_options(width_without_roll);
+  ASSERT_TRUE(problem);
+  EXPECT_EQ(problem->option, "track_width");
+  EXPECT_THROW(RailMeter(model::Normalization(640, 360), -0.2, width_without_roll), Error);
+  width_without_roll.roll_deg = 0.0;
+  EXPECT_FALSE(check_options(width_without_roll));
   try {
     meter.measure(cv::Mat(100, 100, CV_8UC1));
   } catch (const Error& e) {

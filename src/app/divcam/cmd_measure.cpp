@@ -165,7 +165,8 @@ std::vector<cv::Mat> learning_frames(Frames& frames, cv::Mat& grey, std::int64_t
 int run_measure(const MeasureOptions& o) {
   if (int(o.alpha.has_value()) + int(!o.calib.empty()) + int(o.estimate_alpha) != 1)
     throw Error("give exactly one of --alpha A, --calib FILE and --estimate-alpha");
-  if (o.meter.track_width && !o.meter.roll_deg) throw Error("--track-width holds only with the roll it was learnt at: give --roll too");
+  // Before any frame is read: learning the roll would replace a --track-width given without --roll.
+  if (const auto problem = rails::check_options(o.meter)) throw Error(problem->option + " " + problem->message);
   auto frames = std::make_unique<Frames>(o.input, o.max_frames);
   cv::Mat grey;
   std::int64_t t_ns = 0;
