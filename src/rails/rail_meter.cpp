@@ -309,7 +309,11 @@ std::vector<Rail> RailMeter::keep_distinct(std::vector<Rail> found, double width
 
 // Only bands around the tracked arcs are searched; a rail missing from its band, or left
 // with less than kMinTrackedSupport of the ridge points the full search found on it (the
-// rail moved out of its band: a fit to what remains is biased), ends the tracking.
+// rail moved out of its band: a fit to what remains is biased), ends the tracking. Each
+// rail is first fitted with the full search's gate about its last arc: the tracker's gate,
+// as wide as the band, lets a companion line a few pixels away (a head's shadow, a guard
+// rail, a platform's edge) into its first iterations, which then settle between the two
+// with part of the rail's points. The wide gate is for a rail that moved farther.
 bool RailMeter::follow(const cv::Mat& grey, std::vector<Rail>& rails) {
   band_mask_.create(grey.size(), CV_8UC1);  // continuous; Mat::setTo would allocate
   std::fill(band_mask_.data, band_mask_.data + band_mask_.total(), 0);
@@ -327,9 +331,10 @@ bool RailMeter::follow(const cv::Mat& grey, std::vector<Rail>& rails) {
   rails.resize(4);
   for (std::size_t k = 0; k < 4; ++k) {
     const Points& set = ground_[tracked_[k].polarity == Polarity::dark];
-    if (!tracker_.refine(tracked_[k].line, set.ridges, set.normalized, rails[k]) ||
-        static_cast<double>(rails[k].points_px.size()) < kMinTrackedSupport * static_cast<double>(tracked_[k].support))
-      return false;
+    const double needed = kMinTrackedSupport * static_cast<double>(tracked_[k].support);
+    const auto supported = [&] { return static_cast<double>(rails[k].points_px.size()) >= needed; };
+    const bool near = fitter_.refine(tracked_[k].line, set.ridges, set.normalized, rails[k]) && supported();
+    if (!near && !(tracker_.refine(tracked_[k].line, set.ridges, set.normalized, rails[k]) && supported())) return false;
     rails[k].polarity = set.polarity;
   }
   return true;

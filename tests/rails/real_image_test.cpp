@@ -8,6 +8,8 @@
 #include <cmath>
 #include <filesystem>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <opencv2/videoio.hpp>
 #include <string>
 
 #include "divcam/model/circle.hpp"
@@ -95,6 +97,40 @@ TEST(RailMeterReal, PilsenWithAlphaFromTheFrame) {
       EXPECT_LT(gap_px(m.rails[k], p, norm, estimate.alpha), 16.0) << "rail " << k << " at (" << p.x << ", " << p.y << ")";
   EXPECT_GT(m.distance_m, 3.0);
   EXPECT_LT(m.distance_m, 5.0);
+}
+
+// The Norway cab video (../shared/data/real/cab_video_norway): frames 452-479 run along a
+// straight double track, the neighbour's outer rail with a second, fainter line a few
+// pixels beside it. Tracking a frame's rails into the same frame must find the rails the
+// full search found, with their points, and a distance within the full search's sigma
+// (the band and its vanishing point take a slightly different set of points).
+TEST(RailMeterReal, NorwayTrackingFindsTheRailsTheFullSearchFound) {
+  const std::string video = std::string(DIVCAM_REAL_DATA_DIR) + "/cab_video_norway/double_track_station.mp4";
+  if (!std::filesystem::exists(video)) GTEST_SKIP() << video << " is not there";
+  cv::VideoCapture capture(video);
+  ASSERT_TRUE(capture.isOpened()) << "cannot open " << video;
+  cv::Mat frame, grey;
+  int checked = 0;
+  for (int index = 0; index <= 479 && capture.read(frame); ++index) {
+    if (index < 452 || index % 9 != 2) continue;  // 452, 461, 470, 479
+    cv::cvtColor(frame, grey, cv::COLOR_BGR2GRAY);
+    // The lens, roll and track width `divcam measure --estimate-alpha` learns from the video.
+    RailMeterOptions options;
+    options.roll_deg = 0.086;
+    options.track_width = 0.506;
+    RailMeter meter(model::Normalization(grey.cols, grey.rows), 0.078, options);
+    const Measurement searched = meter.measure(grey);
+    ASSERT_TRUE(searched.ok) << "frame " << index << ": flags " << searched.flags;
+    const Measurement tracked = meter.measure(grey);
+    ASSERT_TRUE(tracked.ok) << "frame " << index << ": flags " << tracked.flags;
+    EXPECT_TRUE(tracked.tracked) << "frame " << index;
+    EXPECT_LT(std::abs(tracked.distance_m - searched.distance_m), searched.sigma_m) << "frame " << index;
+    for (std::size_t k = 0; k < 4; ++k)
+      EXPECT_GE(tracked.rails[k].points_px.size(), searched.rails[k].points_px.size() * 9 / 10)
+          << "frame " << index << ", rail " << k;
+    ++checked;
+  }
+  EXPECT_EQ(checked, 4) << "the video ends early";
 }
 
 }  // namespace

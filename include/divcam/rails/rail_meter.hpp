@@ -204,7 +204,7 @@ class RailMeter {
   RidgeDetector ridges_;
   CentreHough hough_;
   RailFitter fitter_;
-  RailFitter tracker_;  // the same fit with the gate widened to the tracking band
+  RailFitter tracker_;  // the same fit with the gate widened to the tracking band (follow)
   SleeperProbe sleepers_;
   MedianFilter filter_;
   MedianFilter roll_;  // gauge_tilt_deg of the measured frames
