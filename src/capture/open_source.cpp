@@ -11,6 +11,7 @@
 #include "divcam/capture/frame_source.hpp"
 #include "divcam/capture/libcamera_source.hpp"
 #include "divcam/capture/replay_source.hpp"
+#include "divcam/capture/shm_source.hpp"
 #include "v4l2/v4l2_source.hpp"
 #include "divcam/core/error.hpp"
 #include "divcam/record/mcap_records.hpp"
@@ -63,6 +64,7 @@ constexpr std::array kSchemes{
     Scheme{"v4l2:", open_v4l2_source},
     Scheme{"libcamera:", open_libcamera_source},
     Scheme{"synth:", after_scheme<open_synth_source>},
+    Scheme{"shm:", open_shm_source},
 };
 
 std::string known_schemes() {

@@ -15,3 +15,10 @@ add_test(NAME e2e.ConsumerSdk
                  ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR} $<TARGET_FILE:divcamd>
                  ${CMAKE_CURRENT_BINARY_DIR}/sdk ${CMAKE_C_COMPILER} $<BOOL:${DIVCAM_SANITIZE}>)
 set_tests_properties(e2e.ConsumerSdk PROPERTIES LABELS e2e TIMEOUT 300)
+# `divcam record shm:NAME` on a running divcamd, read back with PyPI's mcap, and its
+# failures (no segment, divcamd stopping mid-recording).
+add_test(NAME e2e.RecordSharedMemory
+         COMMAND ${DIVCAM_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/shm_record_test.py
+                 $<TARGET_FILE:divcam-tool> $<TARGET_FILE:divcamd> ${CMAKE_CURRENT_BINARY_DIR}/shm-record
+                 ${PROJECT_SOURCE_DIR})
+set_tests_properties(e2e.RecordSharedMemory PROPERTIES LABELS e2e TIMEOUT 300)

@@ -15,7 +15,7 @@ namespace divcam::capture {
 
 struct SourceInfo {
   std::string uri;        // as given by the user
-  std::string backend;    // "v4l2", "libcamera", "replay", "synth"
+  std::string backend;    // "v4l2", "libcamera", "replay", "synth", "shm"
   image::PixelFormat format = image::PixelFormat::GREY;
   int width = 0;
   int height = 0;
@@ -58,7 +58,8 @@ struct SourceOptions {
 };
 
 // Opens a source from a URI: `synth:rails`, `synth:board`, `file:rec.mcap`, `rec.mcap`,
-// `video.mp4`, `image.png`, `frames/*.png`, `v4l2:/dev/video0`, `libcamera:0`.
+// `video.mp4`, `image.png`, `frames/*.png`, `v4l2:/dev/video0`, `libcamera:0`, `shm:cam0`
+// (a running divcamd's published frames).
 // Unknown schemes and unopenable inputs throw divcam::Error naming the URI.
 std::unique_ptr<FrameSource> open_source(const std::string& uri, const SourceOptions& options = {});
 

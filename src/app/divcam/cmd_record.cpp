@@ -5,6 +5,7 @@
 #include <cmath>
 #include <csignal>
 #include <cstdio>
+#include <exception>
 #include <memory>
 #include <optional>
 
@@ -117,49 +118,57 @@ int run_record(const RecordOptions& o) {
   double span_s = 0.0;
   auto last_frame_time = std::chrono::steady_clock::now();
   Progress progress;
-  while (!g_interrupted && (o.frames == 0 || writer.frames() < o.frames)) {
-    const auto status = source->read(frame, std::chrono::milliseconds(500));
-    const auto now = std::chrono::steady_clock::now();
-    if (status == capture::ReadStatus::end_of_stream) break;
-    if (status == capture::ReadStatus::timeout) {
-      if (now - last_frame_time > kStallLimit)
-        throw Error(o.source + " delivered no frame for " + std::to_string(kStallLimit.count()) + " s");
-      continue;
+  // A source that fails mid-recording (a camera unplugged, divcamd stopped) still leaves a
+  // complete file with everything recorded before the failure, which is then reported.
+  std::exception_ptr failure;
+  try {
+    while (!g_interrupted && (o.frames == 0 || writer.frames() < o.frames)) {
+      const auto status = source->read(frame, std::chrono::milliseconds(500));
+      const auto now = std::chrono::steady_clock::now();
+      if (status == capture::ReadStatus::end_of_stream) break;
+      if (status == capture::ReadStatus::timeout) {
+        if (now - last_frame_time > kStallLimit)
+          throw Error(o.source + " delivered no frame for " + std::to_string(kStallLimit.count()) + " s");
+        continue;
+      }
+      last_frame_time = now;
+      if (writer.frames() == 0) first_ns = frame.info.timestamp_ns;
+      const double t = static_cast<double>(frame.info.timestamp_ns - first_ns) * 1e-9;
+      if (o.seconds > 0.0 && t >= o.seconds) break;  // --seconds counts capture time
+      // The MCAP log time is the realtime clock at capture: a live source's timestamps are
+      // CLOCK_MONOTONIC; a replayed file's are its own, so it is logged from when its first
+      // frame is recorded on, spaced as its timestamps are (which the recording's rate
+      // in the summary then reflects).
+      if (writer.frames() == 0 && !live)
+        replay_offset_ns = std::chrono::duration_cast<std::chrono::nanoseconds>(
+                               std::chrono::system_clock::now().time_since_epoch())  // CLOCK_REALTIME
+                               .count() -
+                           first_ns;
+      const auto log_time = live ? record::realtime_at(frame.info.timestamp_ns)
+                                 : static_cast<std::uint64_t>(frame.info.timestamp_ns + replay_offset_ns);
+      if (camera && writer.frames() == 0) {
+        // The lens holds for the frames of its size (Eq. 1 normalises by the frame).
+        if (camera->width == static_cast<std::uint32_t>(frame.width()) &&
+            camera->height == static_cast<std::uint32_t>(frame.height()))
+          writer.write_camera_calibration(*camera, frame.info.timestamp_ns, log_time);
+        else
+          std::fprintf(stderr, "record: %s is for %ux%u frames, the source's are %dx%d: no %s\n",
+                       o.calibration.c_str(), camera->width, camera->height, frame.width(), frame.height(),
+                       std::string(record::kCameraInfoTopic).c_str());
+      }
+      writer.write_frame(frame.view(), frame.info, log_time);
+      span_s = t;
+      progress.update([&] { return recorded(writer.frames(), span_s, writer.bytes_written()); });
     }
-    last_frame_time = now;
-    if (writer.frames() == 0) first_ns = frame.info.timestamp_ns;
-    const double t = static_cast<double>(frame.info.timestamp_ns - first_ns) * 1e-9;
-    if (o.seconds > 0.0 && t >= o.seconds) break;  // --seconds counts capture time
-    // The MCAP log time is the realtime clock at capture: a live source's timestamps are
-    // CLOCK_MONOTONIC; a replayed file's are its own, so it is logged from when its first
-    // frame is recorded on, spaced as its timestamps are (which the recording's rate
-    // in the summary then reflects).
-    if (writer.frames() == 0 && !live)
-      replay_offset_ns = std::chrono::duration_cast<std::chrono::nanoseconds>(
-                             std::chrono::system_clock::now().time_since_epoch())  // CLOCK_REALTIME
-                             .count() -
-                         first_ns;
-    const auto log_time = live ? record::realtime_at(frame.info.timestamp_ns)
-                               : static_cast<std::uint64_t>(frame.info.timestamp_ns + replay_offset_ns);
-    if (camera && writer.frames() == 0) {
-      // The lens holds for the frames of its size (Eq. 1 normalises by the frame).
-      if (camera->width == static_cast<std::uint32_t>(frame.width()) &&
-          camera->height == static_cast<std::uint32_t>(frame.height()))
-        writer.write_camera_calibration(*camera, frame.info.timestamp_ns, log_time);
-      else
-        std::fprintf(stderr, "record: %s is for %ux%u frames, the source's are %dx%d: no %s\n",
-                     o.calibration.c_str(), camera->width, camera->height, frame.width(), frame.height(),
-                     std::string(record::kCameraInfoTopic).c_str());
-    }
-    writer.write_frame(frame.view(), frame.info, log_time);
-    span_s = t;
-    progress.update([&] { return recorded(writer.frames(), span_s, writer.bytes_written()); });
+  } catch (const Error&) {
+    failure = std::current_exception();
   }
   std::signal(SIGINT, previous_int);
   std::signal(SIGTERM, previous_term);
   writer.close();
   progress.end();
   std::fprintf(stderr, "%s\n", recorded(writer.frames(), span_s, writer.bytes_written()).c_str());
+  if (failure) std::rethrow_exception(failure);
 
   const auto stats = source->stats();
   if (o.json) {
