@@ -1,6 +1,6 @@
 // Feeds arbitrary bytes to the live-source URI parsers (the shared option parser, then
-// the V4L2 and libcamera ones), which divcamd --check-config runs without opening the
-// camera. Each returns options or throws divcam::Error; options it returns are in range.
+// the V4L2, libcamera and shm: ones), which divcamd --check-config runs without opening
+// the camera. Each returns options or throws divcam::Error; options it returns are in range.
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
@@ -8,6 +8,7 @@
 
 #include "divcam/capture/libcamera_source.hpp"
 #include "divcam/capture/live_uri.hpp"
+#include "divcam/capture/shm_source.hpp"
 #include "divcam/capture/v4l2_options.hpp"
 #include "divcam/core/error.hpp"
 
@@ -45,6 +46,10 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   }
   try {
     (void)capture::parse_libcamera_uri("libcamera:" + text);
+  } catch (const divcam::Error&) {
+  }
+  try {
+    if (capture::parse_shm_uri("shm:" + text).name.empty()) __builtin_trap();
   } catch (const divcam::Error&) {
   }
   return 0;

@@ -1,4 +1,4 @@
-# A folder per backend (v4l2/, libcamera/, replay/, synth/); what they share (the source
+# A folder per backend (v4l2/, libcamera/, replay/, synth/, shm/); what they share (the source
 # interface, open_source's URI dispatch, the live URI grammar, the device list) is here.
 # Replay (MCAP, video, images) needs the recordings and OpenCV's codecs, synth: the
 # renderer, shm: the consumer of a running divcamd's segment; the live backends need

@@ -192,7 +192,8 @@ const CommandRegistration registration{
     [](CLI::App& app) {
       auto o = std::make_shared<RecordOptions>();
       app.add_option("SOURCE", o->source,
-                     "synth:rails, v4l2:/dev/video0, libcamera:0, rec.mcap, video.mp4, image.png, 'frames/*.png'")
+                     "synth:rails, v4l2:/dev/video0, libcamera:0, shm:cam0 (a running divcamd), rec.mcap, video.mp4, "
+                     "image.png, 'frames/*.png'")
           ->required();
       app.add_option("-o,--output", o->output, "the MCAP file to write")->required();
       // Given explicitly, a limit must be one: 0, a negative or a non-finite count would
