@@ -16,11 +16,12 @@ usage: consumer_sdk_test.py SOURCE_DIR BUILD_DIR DIVCAMD WORKDIR CC SANITIZE(0|1
 """
 import glob
 import json
-import math
 import os
 import shutil
 import subprocess
 import sys
+
+import synth_daemon
 
 WIDTH, HEIGHT = 320, 240
 ALPHA = -0.2
@@ -48,34 +49,9 @@ def check_sequences(who, records):
 
 
 def check_geometry(who, g):
-    expected = {"scale": SCALE, "pixels_per_unit": 0.5 * math.hypot(WIDTH, HEIGHT) / SCALE,
-                "principal_x": (WIDTH - 1) / 2, "principal_y": (HEIGHT - 1) / 2, "focal_c": 0.0,
-                "source_width": WIDTH, "source_height": HEIGHT}
-    for key, value in expected.items():
+    for key, value in synth_daemon.expected_geometry(WIDTH, HEIGHT, SCALE).items():
         assert abs(float(g[key]) - value) <= 1e-9 * max(1.0, abs(value)), \
             f"{who}: geometry {key} = {g[key]}, truth {value}"
-
-
-def daemon_config(shm_name):
-    """divcamd on the synthetic rails camera with a fixed lens, stopping by itself."""
-    return f"""[source]
-uri = "synth:rails?size={WIDTH}x{HEIGHT}&fps=30"
-real_time = true
-max_frames = {DAEMON_FRAMES}
-[calibration]
-alpha = {ALPHA}
-[undistort]
-policy = "scale:{SCALE}"
-format = "GREY"
-threads = 1
-[rails]
-enabled = false
-[publish]
-shm_name = "{shm_name}"
-slots = 8
-[http]
-enabled = false
-"""
 
 
 def main():
@@ -130,7 +106,8 @@ def main():
     shm_name = "divcam-sdk-%d" % os.getpid()
     config = os.path.join(workdir, "sdk.toml")
     with open(config, "w") as f:
-        f.write(daemon_config(shm_name))
+        f.write(synth_daemon.config(shm_name, f"synth:rails?size={WIDTH}x{HEIGHT}&fps=30", DAEMON_FRAMES, ALPHA,
+                                    SCALE))
     lib_env = dict(os.environ, LD_LIBRARY_PATH=libdir)
     if sanitize:
         lib_env["ASAN_OPTIONS"] = "detect_leaks=1"
@@ -161,10 +138,7 @@ def main():
             if process.poll() is None:
                 process.kill()
                 process.wait()
-        try:
-            os.unlink("/dev/shm/" + shm_name)
-        except FileNotFoundError:
-            pass
+        synth_daemon.remove_segment(shm_name)
 
     for who, out in outputs.items():
         lines = [line for line in out.splitlines() if line.strip()]

@@ -25,6 +25,8 @@ import sys
 import threading
 import time
 
+import synth_daemon
+
 WIDTH, HEIGHT = 320, 240
 ALPHA = -0.2
 SCALE = 0.8
@@ -32,32 +34,11 @@ SCENE = f"synth:rails?size={WIDTH}x{HEIGHT}&fps=30&motion=0&format=GREY"
 FRAMES = 15
 
 
-def daemon_config(shm_name, max_frames):
-    return f"""[source]
-uri = "{SCENE}"
-real_time = true
-max_frames = {max_frames}
-[calibration]
-alpha = {ALPHA}
-[undistort]
-policy = "scale:{SCALE}"
-format = "GREY"
-threads = 1
-[rails]
-enabled = false
-[publish]
-shm_name = "{shm_name}"
-slots = 8
-[http]
-enabled = false
-"""
-
-
 def start_daemon(divcamd, workdir, shm_name, max_frames):
     """divcamd running, once its segment exists."""
     config = os.path.join(workdir, shm_name + ".toml")
     with open(config, "w") as f:
-        f.write(daemon_config(shm_name, max_frames))
+        f.write(synth_daemon.config(shm_name, SCENE, max_frames, ALPHA, SCALE))
     daemon = subprocess.Popen([divcamd, "--config", config], stdout=subprocess.PIPE,
                               stderr=subprocess.PIPE, text=True)
     deadline = time.monotonic() + 60
@@ -72,10 +53,7 @@ def stop_daemon(daemon, shm_name):
     if daemon.poll() is None:
         daemon.terminate()
     out, err = daemon.communicate(timeout=60)
-    try:
-        os.unlink("/dev/shm/" + shm_name)
-    except FileNotFoundError:
-        pass
+    synth_daemon.remove_segment(shm_name)
     return out, err
 
 
@@ -127,10 +105,8 @@ def check_metadata(recording, shm_name):
                 "frames.undistorted": "true"}
     for key, value in expected.items():
         assert source.get(key) == value, f"divcam.source {key} = {source.get(key)}, wanted {value}"
-    numbers = {"frames.alpha": ALPHA, "frames.geometry.scale": SCALE,
-               "frames.geometry.pixels_per_unit": 0.5 * (WIDTH ** 2 + HEIGHT ** 2) ** 0.5 / SCALE,
-               "frames.geometry.principal_x": (WIDTH - 1) / 2, "frames.geometry.principal_y": (HEIGHT - 1) / 2,
-               "frames.geometry.source_width": WIDTH, "frames.geometry.source_height": HEIGHT}
+    numbers = {"frames.alpha": ALPHA, **{"frames.geometry." + key: value
+                                         for key, value in synth_daemon.expected_geometry(WIDTH, HEIGHT, SCALE).items()}}
     for key, value in numbers.items():
         assert abs(float(source[key]) - value) <= 1e-9 * max(1.0, abs(value)), f"{key} = {source[key]}, truth {value}"
 
