@@ -22,3 +22,9 @@ add_test(NAME e2e.RecordSharedMemory
                  $<TARGET_FILE:divcam-tool> $<TARGET_FILE:divcamd> ${CMAKE_CURRENT_BINARY_DIR}/shm-record
                  ${PROJECT_SOURCE_DIR})
 set_tests_properties(e2e.RecordSharedMemory PROPERTIES LABELS e2e TIMEOUT 300)
+# divcamd's live page in headless chromium: the screenshot shows the undistorted stream
+# (skipped when chromium is not installed).
+add_test(NAME e2e.LivePageInBrowser
+         COMMAND ${DIVCAM_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/browser_view_test.py
+                 $<TARGET_FILE:divcam-tool> $<TARGET_FILE:divcamd> ${CMAKE_CURRENT_BINARY_DIR}/browser)
+set_tests_properties(e2e.LivePageInBrowser PROPERTIES LABELS e2e TIMEOUT 300 SKIP_RETURN_CODE 77)
