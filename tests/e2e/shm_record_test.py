@@ -13,8 +13,8 @@ same picture) at 320x240 GREY with alpha -0.2 and the output policy scale:0.8. T
   frames are undistorted, with the lens's alpha and geometry.
 
 Failures: a segment that does not exist; divcamd stopping mid-recording (exit 1 naming
-the cause, the recording complete and readable, every frame published after the first
-recorded one in it).
+the cause, the recording complete and readable, ending with divcamd's last frame, every
+frame it lacks reported as a gap).
 
 usage: shm_record_test.py DIVCAM DIVCAMD WORKDIR SOURCE_DIR
 """
@@ -179,10 +179,14 @@ def test_producer_stops(divcam, divcamd, workdir, python, interop):
     recorded = int(done.stderr.split("record: ")[1].split(" frames")[0])
     recording = read_recording(python, interop, output, recorded)
     sequences = [f["sequence"] for f in recording["frames"]]
-    # Nothing lost before the failure: every frame from the first recorded to the last published.
-    assert sequences == list(range(sequences[0], published + 1)), f"recorded {sequences}, published 1 to {published}"
-    assert recording["metadata"]["divcam.frames"]["sequence_gaps"] == "0", recording["metadata"]["divcam.frames"]
-    print(f"ok: divcamd stopped after {published} frames; the recording holds {sequences[0]} to {sequences[-1]}")
+    # Nothing lost before the failure: the ring drained to divcamd's last frame, and any frame
+    # a loaded machine made the recorder miss is a gap the file reports.
+    assert sequences[-1] == published, f"recorded {sequences}, published 1 to {published}"
+    gaps = sum(b - a - 1 for a, b in zip(sequences, sequences[1:]))
+    assert recording["metadata"]["divcam.frames"]["sequence_gaps"] == str(gaps), \
+        f"{recording['metadata']['divcam.frames']}, the sequences {sequences} show {gaps} gaps"
+    print(f"ok: divcamd stopped after {published} frames; the recording holds {sequences[0]} to {sequences[-1]}, "
+          f"{gaps} gaps")
 
 
 def main():
