@@ -29,7 +29,8 @@ import synth_daemon
 
 WIDTH, HEIGHT = 640, 360
 ALPHA = -0.2
-SCENE = f"synth:rails?size={WIDTH}x{HEIGHT}&fps=15&motion=0&format=GREY"
+# loop=1: the one picture is rendered once, so frames flow at once also in a slow build.
+SCENE = f"synth:rails?size={WIDTH}x{HEIGHT}&fps=15&motion=0&loop=1&format=GREY"
 MIN_CORRELATION = 0.95
 
 
@@ -141,12 +142,13 @@ def main():
         deadline = time.monotonic() + 60
         while True:
             assert daemon.poll() is None, f"divcamd exited {daemon.returncode}:\n{daemon.stderr.read()}"
-            try:
-                if urllib.request.urlopen(f"http://127.0.0.1:{port}/healthz", timeout=1).read().strip() == b"ok":
+            try:  # frames published and one encoded as the stream's would be
+                if urllib.request.urlopen(f"http://127.0.0.1:{port}/healthz", timeout=1).read().strip() == b"ok" and \
+                        urllib.request.urlopen(f"http://127.0.0.1:{port}/snapshot.jpg", timeout=10).status == 200:
                     break
             except OSError:
                 pass
-            assert time.monotonic() < deadline, "divcamd's /healthz never said ok within 60 s"
+            assert time.monotonic() < deadline, "divcamd served no /healthz ok and /snapshot.jpg within 60 s"
             time.sleep(0.2)
         started = time.monotonic()
         # The stream never ends, so the page never finishes loading: --timeout takes the
