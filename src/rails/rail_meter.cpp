@@ -219,6 +219,7 @@ void RailMeter::measure(const cv::Mat& grey, Measurement& out) {
     const OwnSleepers sleepers =
         own_sleepers(grey, out.rails[own].line, out.rails[own + 1].line, out.rails[0].line.cross(out.rails[3].line));
     describe(grey, out.rails, selection, tracked_reference_, sleepers, out.pairs[0]);
+    forgive_sleeper_gap(out.pairs[0]);
     assess(selection, out);
     if (out.ok) return;
   }
@@ -377,6 +378,15 @@ RailMeter::OwnSleepers RailMeter::own_sleepers(const cv::Mat& grey, const model:
   return own;
 }
 
+void RailMeter::forgive_sleeper_gap(PairMeasurement& pair) {
+  if (!(pair.flags & kNoSleepers)) {
+    frames_without_sleepers_ = 0;
+  } else if (++frames_without_sleepers_ <= options_.sleeper_gap_frames) {
+    pair.flags &= ~kNoSleepers;
+    pair.ok = pair.flags == 0;
+  }
+}
+
 bool RailMeter::lacks_sleepers(const cv::Mat& grey, std::span<const Rail> rails, const TrackSelection& selection,
                                int reference_side, const OwnSleepers& own) {
   if (!own.period) return false;
@@ -511,6 +521,7 @@ void RailMeter::assess(const std::optional<TrackSelection>& selection, Measureme
       tracked_[k] = {out.rails[k].line, low, high, support, out.rails[k].polarity};
     }
     tracking_ = true;
+    if (!out.tracked) frames_without_sleepers_ = 0;
   }
   out.filtered_distance_m = filter_.value();
 }

@@ -107,6 +107,28 @@ TEST(Sleepers, ANeighbourWithoutSleepersGivesNoDistance) {
   EXPECT_TRUE(m.flags & kNoSleepers) << "flags " << m.flags;
 }
 
+// In a stream, a tracked pair that showed its sleepers keeps them over a gap of up to
+// sleeper_gap_frames frames in a row (motion blur, compression); a longer gap flags the
+// frame and ends the tracking, and a full search never forgives a bare neighbour.
+TEST(Sleepers, ATrackedPairBridgesAShortGapInItsSleepers) {
+  const synth::RailsRendering sleepered = render();
+  const synth::RailsRendering bare = render(without_sleepers());
+  const cv::Mat joined = join(sleepered.image, bare.image, sleepered.truth, 2.25);
+  RailMeterOptions options;
+  options.sleeper_gap_frames = 2;
+  RailMeter meter(camera().normalization(), kAlpha, options);
+  for (int round = 0; round < 2; ++round) {
+    ASSERT_TRUE(meter.measure(sleepered.image).ok) << "round " << round;
+    for (std::size_t gap = 1; gap <= options.sleeper_gap_frames; ++gap) {
+      const Measurement m = meter.measure(joined);
+      EXPECT_TRUE(m.ok && m.tracked) << "round " << round << ", frame " << gap << " of the gap: flags " << m.flags;
+    }
+    const Measurement after = meter.measure(joined);
+    EXPECT_FALSE(after.ok) << "round " << round << ": a gap longer than sleeper_gap_frames";
+    EXPECT_TRUE(after.flags & kNoSleepers) << "round " << round << ": flags " << after.flags;
+  }
+}
+
 // What real cameras add: the repeat keeps its period on both tracks, strong enough for the
 // meter's check, and the check still tells a neighbour without sleepers.
 struct Impairment {

@@ -92,6 +92,11 @@ struct RailMeterOptions {
   // neighbouring rail into the first gate of the fit (15 px does at 640x360).
   double track_band_px = 10.0;
   std::size_t filter_window = 9;
+  // A tracked pair showed the sleepers when the full search found it; motion blur and
+  // compression wipe their texture from a frame now and then, and the rails are the same
+  // rails: up to this many tracked frames in a row may lack them (kNoSleepers) before the
+  // flag holds again.
+  std::size_t sleeper_gap_frames = 2;
 };
 
 // An option out of range: its field's name (divcamd's [rails] key) and why.
@@ -191,6 +196,8 @@ class RailMeter {
   // `reference_side`: which of the selection's two tracks is the camera's, 0 left, 1 right.
   std::uint32_t flags_of(const cv::Mat& grey, std::span<const Rail> rails, const TrackSelection& selection,
                          int reference_side, const OwnSleepers& own);
+  // A tracked pair's kNoSleepers, cleared for up to sleeper_gap_frames frames in a row.
+  void forgive_sleeper_gap(PairMeasurement& pair);
   bool lacks_sleepers(const cv::Mat& grey, std::span<const Rail> rails, const TrackSelection& selection,
                       int reference_side, const OwnSleepers& own);
   // A pair's flags and numbers from its four rails (its track indices left alone).
@@ -228,6 +235,7 @@ class RailMeter {
   std::array<Tracked, 4> tracked_;  // the four rails of the last good frame, in order
   bool tracking_ = false;
   int tracked_reference_ = 0;  // the camera's track in the tracked pair: 0 left, 1 right
+  std::size_t frames_without_sleepers_ = 0;  // tracked frames in a row flagged kNoSleepers
 };
 
 // What a fixed camera keeps from frame to frame, from frames of one stream (a meter with
