@@ -117,14 +117,14 @@ TEST(ShmSourceTest, AVanishedProducerEndsTheReadWithItsReason) {
   expect_frame(*source, frame);
   producer.reset();  // CLOSED, as divcamd leaves its segment when it stops
   std::string message;
-  for (int i = 0; i < 20 && message.empty(); ++i) {  // 2 s of 500 ms reads, with margin
+  for (int i = 0; i < 30 && message.empty(); ++i) {  // 10 s of 500 ms reads, with margin
     try {
       EXPECT_EQ(source->read(frame, 500ms), ReadStatus::timeout);
     } catch (const Error& e) {
       message = e.what();
     }
   }
-  EXPECT_NE(message.find("shm:" + segment.name() + ": no frame for 2 s; is divcamd running? (its producer, pid " +
+  EXPECT_NE(message.find("shm:" + segment.name() + ": no frame for 10 s; is divcamd running? (its producer, pid " +
                          std::to_string(getpid()) + ", has exited)"),
             std::string::npos)
       << message;
@@ -143,7 +143,7 @@ TEST(ShmSourceTest, RefusesASegmentWithoutProducerOrFrames) {
     (void)open_source("shm:" + segment.name());  // alive, but it publishes nothing
     ADD_FAILURE() << "a segment without frames was opened";
   } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("no frame for 2 s; is divcamd running? (its producer, pid " +
+    EXPECT_NE(std::string(e.what()).find("no frame for 10 s; is divcamd running? (its producer, pid " +
                                          std::to_string(getpid()) + ", is running but publishes nothing)"),
               std::string::npos)
         << e.what();

@@ -10,7 +10,7 @@
 // Frames carry the producer's capture time (frame.capture_ns, CLOCK_MONOTONIC) and its
 // sequence; frames published while the reader was behind count as sequence gaps. When a
 // new producer replaces the segment (a restart), reading goes on in its frames with
-// sequences continuing from the last one delivered. When no frame comes for 2 s and no
+// sequences continuing from the last one delivered. When no frame comes for 10 s and no
 // producer holds the segment (divcamd stopped or died), read() throws saying so.
 #pragma once
 
@@ -32,7 +32,7 @@ struct ShmUri {
 // Throws divcam::Error naming the URI: no name, an option that is not producer_uid=UID.
 ShmUri parse_shm_uri(const std::string& uri);
 
-// Attaches to the segment and waits for its first frame, each up to 2 s; throws
+// Attaches to the segment and waits for its first frame, each up to 10 s; throws
 // divcam::Error for a missing segment, one without a running producer or without
 // frames, one the consumer refuses (an untrusted owner, another ABI version: the
 // consumer library's message).

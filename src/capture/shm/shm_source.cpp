@@ -16,8 +16,9 @@ namespace {
 using Clock = std::chrono::steady_clock;
 
 // How long a segment may stay without a frame and without a producer before the source
-// gives up: a restarting divcamd replaces its segment well within it.
-constexpr auto kNoFrameLimit = std::chrono::seconds(2);
+// gives up: longer than a restart of divcamd takes (systemd waits RestartSec = 2 s, then
+// the camera opens and the first frame comes).
+constexpr auto kNoFrameLimit = std::chrono::seconds(10);
 
 Error no_frame(const std::string& uri, const shm::Consumer& consumer) {
   return Error(uri + ": no frame for " + std::to_string(kNoFrameLimit.count()) +
