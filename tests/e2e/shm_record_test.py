@@ -132,10 +132,21 @@ def test_records_what_divcamd_publishes(divcam, divcamd, workdir, python, intero
     try:
         done = subprocess.run([divcam, "record", f"shm:{shm_name}", "--frames", str(FRAMES), "-o", output,
                                "--json"], capture_output=True, text=True, timeout=120)
+        # A calibration describes the distorted camera: refused for divcamd's undistorted frames.
+        with open(os.path.join(workdir, "lens.toml"), "w") as f:
+            f.write(f'format = "divcam-calibration"\nversion = 1\n[image]\nwidth = {WIDTH}\nheight = {HEIGHT}\n'
+                    f'[lens]\nmodel = "division"\nalpha = {ALPHA}\nalpha_sigma = 0.001\nc = 1.1\nalpha_hat = 0.0\n'
+                    'center_px = [0.0, 0.0]\n[fit]\nlines = 10\npoints = 1000\nframes = 1\nrms_px = 0.1\n'
+                    'p95_px = 0.2\ncoverage = 0.5\n')
+        lens = subprocess.run([divcam, "record", f"shm:{shm_name}", "--frames", "1", "--calibration",
+                               os.path.join(workdir, "lens.toml"), "-o", os.path.join(workdir, "lens.mcap")],
+                              capture_output=True, text=True, timeout=60)
     finally:
         stop.set()
         reader.join()
         stop_daemon(daemon, shm_name)
+    assert lens.returncode == 1 and "--calibration describes a distorted camera" in lens.stderr, \
+        f"record --calibration of undistorted frames exited {lens.returncode}:\n{lens.stderr}"
     assert done.returncode == 0, f"divcam record exited {done.returncode}:\n{done.stderr}"
     summary = json.loads(done.stdout)
     recording = read_recording(python, interop, output, FRAMES)
@@ -173,7 +184,7 @@ def test_producer_stops(divcam, divcamd, workdir, python, interop):
         summary, err = stop_daemon(daemon, shm_name)
     assert daemon.returncode == 0, f"divcamd exited {daemon.returncode}:\n{err}"
     assert done.returncode == 1, f"divcam record exited {done.returncode}:\n{done.stderr}"
-    assert f"shm:{shm_name}: no frame for 2 s; is divcamd running? (its producer, pid {daemon.pid}, has exited)" \
+    assert f"shm:{shm_name}: no frame for 10 s; is divcamd running? (its producer, pid {daemon.pid}, has exited)" \
         in done.stderr, done.stderr
     published = int(summary.split(" captured, ")[1].split(" published")[0])
     recorded = int(done.stderr.split("record: ")[1].split(" frames")[0])

@@ -101,6 +101,12 @@ int run_record(const RecordOptions& o) {
   writer.write_metadata({std::string(record::kSourceMetadata), source_metadata});
   std::optional<record::CameraCalibration> camera;
   if (!o.calibration.empty()) {
+    // The calibration describes the raw camera; a source of undistorted frames (a running
+    // divcamd's shm:) would get a distortion model its frames no longer have.
+    if (const auto it = info.metadata.find("frames.undistorted"); it != info.metadata.end() && it->second == "true")
+      throw Error("--calibration describes a distorted camera, and " + o.source +
+                  " delivers undistorted frames: record without --calibration (the recording's divcam.source "
+                  "metadata holds the frames' output geometry)");
     const auto c = calib::read_calibration(o.calibration);
     writer.write_calibration(calibration_entries(c, o.calibration));
     camera = camera_calibration(c, o.calibration);
@@ -160,12 +166,16 @@ int run_record(const RecordOptions& o) {
       span_s = t;
       progress.update([&] { return recorded(writer.frames(), span_s, writer.bytes_written()); });
     }
-  } catch (const Error&) {
+  } catch (const std::exception&) {
     failure = std::current_exception();
   }
   std::signal(SIGINT, previous_int);
   std::signal(SIGTERM, previous_term);
-  writer.close();
+  try {
+    writer.close();
+  } catch (const std::exception&) {
+    if (!failure) throw;  // the source's failure is the one to report
+  }
   progress.end();
   std::fprintf(stderr, "%s\n", recorded(writer.frames(), span_s, writer.bytes_written()).c_str());
   if (failure) std::rethrow_exception(failure);
