@@ -182,6 +182,10 @@ PY
     [ "$status" -eq 2 ] || fail "an unknown option exited $status, not 2"
     status=0; "$divcamd" --no-such-option >"$out" 2>"$err" || status=$?
     [ "$status" -eq 2 ] || fail "divcamd's unknown option exited $status, not 2"
+    # The meter's option errors name this command's flags, not divcamd's [rails] keys.
+    if "$divcam" measure x.png --alpha 0 --track-width 0.5 >"$out" 2>"$err"; then fail "--track-width without --roll succeeded"; fi
+    grep -q -- "--track-width holds only with the roll it was learnt at: set --roll too" "$err" ||
+      fail "the --track-width message names no flags: $(cat "$err")"
     if "$divcam" point --alpha -0.2 --size 12x 1 2 >"$out" 2>"$err"; then fail "a bad --size succeeded"; fi
     grep -q "size must be WxH" "$err" || fail "the bad --size message does not say what is allowed"
     [ ! -s "$out" ] || fail "errors must not go to stdout"

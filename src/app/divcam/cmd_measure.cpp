@@ -1,6 +1,7 @@
 // `divcam measure`: the distance between two parallel tracks, measured on the distorted
 // frames of INPUT (paper, Sec. 4.9-4.11, Eq. 28).
 #include <array>
+#include <cctype>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -10,6 +11,8 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/videoio.hpp>
 #include <sstream>
+#include <string_view>
+#include <utility>
 
 #include "command.hpp"
 #include "divcam/calib/calibration_file.hpp"
@@ -162,11 +165,36 @@ std::vector<cv::Mat> learning_frames(Frames& frames, cv::Mat& grey, std::int64_t
   return kept;
 }
 
+// rails::check_options names the meter's options as divcamd's [rails] keys; here they are
+// this command's flags, in the option and wherever its message names one.
+std::string with_flag_names(const rails::OptionProblem& problem) {
+  static constexpr std::pair<std::string_view, std::string_view> kFlags[] = {
+      {"gauge_m", "--gauge"},           {"min_distance_m", "--min-distance"}, {"max_distance_m", "--max-distance"},
+      {"max_roll_deg", "--max-roll"},   {"max_sigma_m", "--max-sigma"},       {"roll_deg", "--roll"},
+      {"track_width", "--track-width"}, {"rails", "--rail"}};
+  const auto is_name = [](char c) { return std::isalnum(static_cast<unsigned char>(c)) || c == '_'; };
+  std::string option = problem.option, message = problem.message;
+  for (const auto& [key, flag] : kFlags) {
+    if (option == key) option = flag;
+    if (key.find('_') == std::string_view::npos) continue;  // a plain word ("rails") is prose in a message
+    for (std::size_t at = 0; (at = message.find(key, at)) != std::string::npos;) {
+      const std::size_t end = at + key.size();
+      if ((at == 0 || !is_name(message[at - 1])) && (end == message.size() || !is_name(message[end]))) {
+        message.replace(at, key.size(), flag);
+        at += flag.size();
+      } else {
+        at = end;
+      }
+    }
+  }
+  return option + " " + message;
+}
+
 int run_measure(const MeasureOptions& o) {
   if (int(o.alpha.has_value()) + int(!o.calib.empty()) + int(o.estimate_alpha) != 1)
     throw Error("give exactly one of --alpha A, --calib FILE and --estimate-alpha");
   // Before any frame is read: learning the roll would replace a --track-width given without --roll.
-  if (const auto problem = rails::check_options(o.meter)) throw Error(problem->option + " " + problem->message);
+  if (const auto problem = rails::check_options(o.meter)) throw Error(with_flag_names(*problem));
   auto frames = std::make_unique<Frames>(o.input, o.max_frames);
   cv::Mat grey;
   std::int64_t t_ns = 0;
@@ -246,44 +274,55 @@ int run_measure(const MeasureOptions& o) {
   std::optional<MeasureRecording> recording;
   if (!o.record.empty()) recording.emplace(o.record);
   std::uint64_t frame = 0;
-  do {
-    meter.measure(grey, m);
-    // An estimated alpha's uncertainty, carried into sigma_d.
-    std::optional<double> alpha_part;
-    if (estimate && (alpha_part = rails::distance_sigma_from_alpha(m, normalization, alpha, estimate->sigma,
-                                                                    options.selection.gauge_m)))
-      m.sigma_m = std::hypot(m.sigma_m, *alpha_part);
-    if (recording) recording->write(grey, frame, t_ns, m);
-    if (o.json) {
-      nlohmann::json line = rails::to_json(m, frame, t_ns, o.json_points);
-      line["alpha"] = alpha;
-      line["alpha_sigma"] = estimate ? nlohmann::json(estimate->sigma) : nlohmann::json(nullptr);
-      line["sigma_from_alpha_m"] = alpha_part ? nlohmann::json(*alpha_part) : nlohmann::json(nullptr);
-      line["roll_deg"] = options.roll_deg ? nlohmann::json(*options.roll_deg) : nlohmann::json(nullptr);
-      line["track_width"] = options.track_width ? nlohmann::json(*options.track_width) : nlohmann::json(nullptr);
-      print_json_line(line);
-    } else if (m.ok) {
-      std::printf("frame %llu: track distance %.4f m +- %.4f m (q = %.5f, filtered %.4f m)\n",
-                  static_cast<unsigned long long>(frame), m.distance_m, m.sigma_m, m.q, m.filtered_distance_m.value_or(0.0));
-    } else {
-      std::string flags;
-      for (const std::string& name : rails::flag_names(m.flags)) flags += (flags.empty() ? "" : ", ") + name;
-      std::printf("frame %llu: no distance: %s\n", static_cast<unsigned long long>(frame), flags.c_str());
-    }
-    if (overlay_video) {
-      // Opened at the second frame, at the rate of the first two frames' times.
-      cv::Mat picture = rails::draw_overlay(grey, m, normalization, alpha);
-      if (frame == 0) {
-        first_overlay = std::move(picture);
+  // A frame that fails to decode ends the run; the recording keeps what came before it.
+  try {
+    do {
+      meter.measure(grey, m);
+      // An estimated alpha's uncertainty, carried into sigma_d.
+      std::optional<double> alpha_part;
+      if (estimate && (alpha_part = rails::distance_sigma_from_alpha(m, normalization, alpha, estimate->sigma,
+                                                                      options.selection.gauge_m)))
+        m.sigma_m = std::hypot(m.sigma_m, *alpha_part);
+      if (recording) recording->write(grey, frame, t_ns, m);
+      if (o.json) {
+        nlohmann::json line = rails::to_json(m, frame, t_ns, o.json_points);
+        line["alpha"] = alpha;
+        line["alpha_sigma"] = estimate ? nlohmann::json(estimate->sigma) : nlohmann::json(nullptr);
+        line["sigma_from_alpha_m"] = alpha_part ? nlohmann::json(*alpha_part) : nlohmann::json(nullptr);
+        line["roll_deg"] = options.roll_deg ? nlohmann::json(*options.roll_deg) : nlohmann::json(nullptr);
+        line["track_width"] = options.track_width ? nlohmann::json(*options.track_width) : nlohmann::json(nullptr);
+        print_json_line(line);
+      } else if (m.ok) {
+        std::printf("frame %llu: track distance %.4f m +- %.4f m (q = %.5f, filtered %.4f m)\n",
+                    static_cast<unsigned long long>(frame), m.distance_m, m.sigma_m, m.q, m.filtered_distance_m.value_or(0.0));
       } else {
-        if (frame == 1) open_video(t_ns > first_t_ns ? 1e9 / static_cast<double>(t_ns - first_t_ns) : 25.0);
-        video.write(picture);
+        std::string flags;
+        for (const std::string& name : rails::flag_names(m.flags)) flags += (flags.empty() ? "" : ", ") + name;
+        std::printf("frame %llu: no distance: %s\n", static_cast<unsigned long long>(frame), flags.c_str());
       }
-    } else {
-      last = grey.clone();
+      if (overlay_video) {
+        // Opened at the second frame, at the rate of the first two frames' times.
+        cv::Mat picture = rails::draw_overlay(grey, m, normalization, alpha);
+        if (frame == 0) {
+          first_overlay = std::move(picture);
+        } else {
+          if (frame == 1) open_video(t_ns > first_t_ns ? 1e9 / static_cast<double>(t_ns - first_t_ns) : 25.0);
+          video.write(picture);
+        }
+      } else {
+        last = grey.clone();
+      }
+      ++frame;
+    } while ((o.max_frames == 0 || frame < o.max_frames) && frames->next(grey, t_ns));
+  } catch (const std::exception&) {
+    if (recording) {
+      try {
+        recording->close();
+      } catch (const std::exception&) {
+      }  // the frame's failure is the one to report
     }
-    ++frame;
-  } while ((o.max_frames == 0 || frame < o.max_frames) && frames->next(grey, t_ns));
+    throw;
+  }
   if (recording) recording->close();
   if (overlay_video && frame == 1) open_video(25.0);
   if (!o.overlay.empty() && !overlay_video && !cv::imwrite(o.overlay, rails::draw_overlay(last, m, normalization, alpha)))

@@ -1,6 +1,6 @@
 // `divcam measure --record FILE`: the frames measured (grey, as the meter saw them) and
 // one measurement per frame on /divcam/track_distance, a JSON channel whose JSON Schema
-// (kTrackDistanceSchema) every message follows. docs/recording-format.md describes it.
+// (track_distance_schema()) every message follows. docs/recording-format.md describes it.
 #pragma once
 
 #include <cstdint>
