@@ -47,7 +47,7 @@ int ServiceLoop::run(const std::function<bool()>& finished, const std::function<
     if (signal == SIGHUP) {
       notifier_.reloading();
       reload();
-      notifier_.ready();
+      if (ready) notifier_.ready();  // before the first frame, READY=1 waits for it
     }
 
     const auto now = Clock::now();
