@@ -1,5 +1,6 @@
-// The geometry check every frame decoder applies (divcam.RawFrame, foxglove.RawImage,
-// foxglove.CompressedImage), so a view it returns never reaches past its message.
+// The geometry check every frame decoder applies (divcam.RawFrame, foxglove.RawImage and
+// CompressedImage, sensor_msgs/msg/Image and CompressedImage), so a view it returns never
+// reaches past its message.
 #pragma once
 
 #include <cstdint>

@@ -51,7 +51,7 @@ image::FrameView jpeg_view(const std::string& format, std::span<const std::uint8
                            std::optional<ImageSize> headerless, std::string_view what) {
   const bool jpeg = format == "jpeg" || format == "jpg" || format.find("; jpeg compressed") != std::string::npos;
   if (!jpeg)
-    throw Error(std::string(what) + " format '" + format + "' is not one divcam reads (jpeg, jpg)");
+    throw Error(std::string(what) + " format '" + format + "' is not one divcam reads (jpeg, jpg, or ROS's '<fmt>; jpeg compressed <fmt>')");
   std::optional<ImageSize> size = headerless;
   if (const auto header = image::encoded_size(data); header && std::string_view(header->format) == "JPEG")
     size = ImageSize{header->width, header->height};

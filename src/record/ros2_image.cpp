@@ -38,9 +38,9 @@ std::optional<std::int64_t> decode_header(cdr::Decoder& d, std::string_view what
   const std::int32_t sec = d.i32();
   const std::uint32_t nanosec = d.u32();
   d.string();  // frame_id
-  if (sec < 0 || nanosec >= kNsPerSecond)
-    throw Error(std::string(what) + " stamp " + std::to_string(sec) + " s " + std::to_string(nanosec) +
-                " ns is before 1970 or has nanosec outside 0..999999999");
+  if (sec < 0) throw Error(std::string(what) + " stamp.sec " + std::to_string(sec) + " is negative");
+  if (nanosec >= kNsPerSecond)
+    throw Error(std::string(what) + " stamp.nanosec " + std::to_string(nanosec) + " is not below 1000000000");
   if (sec == 0 && nanosec == 0) return std::nullopt;
   return std::int64_t{sec} * kNsPerSecond + nanosec;
 }

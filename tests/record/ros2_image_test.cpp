@@ -166,7 +166,10 @@ TEST(Ros2Image, MalformedMessagesAreRefusedWithTheReason) {
 
   auto negative = message;
   negative[4 + 3] = 0x80;  // sec < 0
-  EXPECT_NE(error_of(negative).find("before 1970"), std::string::npos) << error_of(negative);
+  EXPECT_NE(error_of(negative).find(" is negative"), std::string::npos) << error_of(negative);
+  auto nanosec = message;
+  nanosec[4 + 7] = 0x40;  // nanosec >= 10^9 (0x40000000 and up)
+  EXPECT_NE(error_of(nanosec).find("is not below 1000000000"), std::string::npos) << error_of(nanosec);
 }
 
 TEST(Ros2Image, ARecordingOfRosImagesReadsBack) {
