@@ -137,6 +137,7 @@ void read_http(TomlTable& t, HttpConfig& c) {
   }
   if (auto v = t.integer_in("port", 0, 65535)) c.port = static_cast<int>(*v);
   if (auto v = t.number_in("stream_fps", 0.1, 60.0)) c.stream_fps = *v;
+  if (auto v = t.boolean("stream_overlay")) c.stream_overlay = *v;
   if (auto v = t.integer_in("stream_width", 0, 16384)) {
     if (*v > 0 && *v < 16) t.fail("stream_width", "allowed: 0 (the frames' own width) or 16 to 16384 pixels");
     c.stream_width = static_cast<int>(*v);
@@ -232,6 +233,7 @@ std::vector<std::pair<std::string, std::string>> key_values(const Config& c) {
   add("http.port", c.http.port);
   add("http.stream_fps", c.http.stream_fps);
   add("http.stream_width", c.http.stream_width);
+  add("http.stream_overlay", c.http.stream_overlay);
   add("logging.level", c.logging.level);
   return out;
 }

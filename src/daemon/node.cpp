@@ -84,6 +84,7 @@ struct Node::Impl {
   RailsConfig rails_config;  // live_rails as of rails_seen
   std::uint64_t rails_seen = 0;
   std::uint64_t rail_readings_seen = 0;
+  std::optional<RailReading> shown_reading;  // what measure_rails published with the frame
   int frame_width = 0, frame_height = 0;  // of the frames processed last
   image::PixelFormat out_format = image::PixelFormat::GREY;
   std::unique_ptr<remap::ThreadPool> remap_pool;  // undistort.threads, made once in run()
@@ -215,10 +216,13 @@ struct Node::Impl {
     remap::remap(*current->map, formats.remappable(frame, out_format),
                  {out_format, {slot.pixels, slot.capacity}, slot.stride}, remap_options);
     metrics.undistort.observe(std::chrono::duration<double>(Clock::now() - t0).count());
-    publisher->offer_frame(slot);
+    const divcam_shm_measurement measurement = measure_rails(frame, *current);
+    // The overlay's lines are those of the undistorted frame.
+    publisher->offer_frame(slot, current->geometry,
+                           config.undistort.enabled && shown_reading ? &*shown_reading : nullptr);
     publisher->commit_frame({frame.info.timestamp_ns, frame.info.sequence,
                             config.undistort.enabled ? current->alpha() : 0.0, 0, current->geometry},
-                           measure_rails(frame, *current));
+                           measurement);
     metrics.frames_published++;
     const std::int64_t published_ns = monotonic_ns();
     metrics.last_frame_monotonic_ns = published_ns;
@@ -229,6 +233,7 @@ struct Node::Impl {
   // The measurement published with `frame`: its own when the rails stage measured it
   // (always, for lossless sources), else the newest one, flagged as from an earlier frame.
   divcam_shm_measurement measure_rails(const image::Frame& frame, const LensState& current) {
+    shown_reading.reset();
     divcam_shm_measurement none{};
     if (lenses.board_in_view([&]() -> const cv::Mat& { return formats.grey(frame); })) {
       none.flags |= DIVCAM_SHM_MEAS_BOARD_IN_VIEW;
@@ -256,6 +261,7 @@ struct Node::Impl {
       rail_readings_seen = reading.count;
       status.set_latest(reading.summary);
     }
+    shown_reading = reading;
     divcam_shm_measurement out = reading.shm;
     if (reading.source_sequence != frame.info.sequence) out.flags |= DIVCAM_SHM_MEAS_FROM_EARLIER_FRAME;
     return out;
@@ -330,7 +336,7 @@ NodeSummary Node::run() {
                image::name(s.info.format), s.info.width, s.info.height, s.info.fps);
   s.lenses.start(s.info);
   // The name first: a second node with it fails here, not after calibrating.
-  s.publisher.emplace(s.config.publish, s.out_format, s.config.http.stream_width);
+  s.publisher.emplace(s.config.publish, s.out_format, s.config.http.stream_width, s.config.http.stream_overlay);
   s.publisher->open(s.info.width, s.info.height);
 
   std::unique_ptr<HttpEndpoint> http;

@@ -10,11 +10,49 @@
 #include <opencv2/imgproc.hpp>
 
 #include "divcam/image/convert.hpp"
+#include "divcam/rails/rail_meter.hpp"
 
 namespace divcam::daemon {
+namespace {
 
-Publisher::Publisher(const PublishConfig& config, image::PixelFormat format, int stream_width)
-    : config_(config), format_(format) {
+// The rails as straight lines of the undistorted frame, scaled by `scale` (the stream's
+// width over the frame's), and the distance or why there is none. A line l = (a, b, c) of
+// normalised coordinates xi (Eq. 3) passes the frame's pixels u = principal + xi
+// pixels_per_unit (divcam_shm_geometry), and the scaled pixels u' with u = (u' + 0.5) /
+// scale - 0.5 (pixel centres at whole numbers, as cv::resize places them).
+void draw_rails(cv::Mat& bgr, double scale, const divcam_shm_geometry& geometry, const RailReading& rails) {
+  const bool ok = rails.summary.ok;
+  const cv::Scalar colour = ok ? cv::Scalar(0, 255, 0) : cv::Scalar(0, 0, 255);
+  const int thickness = std::max(1, static_cast<int>(std::lround(bgr.cols / 400.0)));
+  for (std::size_t i = 0; i < rails.shm.rails_valid; ++i) {
+    const model::Vec3& l = rails.lines[i];
+    const double a = l.x(), b = l.y();
+    const double c = l.z() * geometry.pixels_per_unit - a * geometry.principal_x - b * geometry.principal_y;
+    const double c_scaled = scale * c + 0.5 * (a + b) * (1.0 - scale);
+    const double norm2 = a * a + b * b;
+    if (!(norm2 > 0.0)) continue;
+    const cv::Point2d foot(-c_scaled * a / norm2, -c_scaled * b / norm2), along(-b, a);
+    const double reach = 4.0 * (bgr.cols + bgr.rows);
+    cv::Point p = foot + reach * along / std::sqrt(norm2), q = foot - reach * along / std::sqrt(norm2);
+    if (cv::clipLine(bgr.size(), p, q)) cv::line(bgr, p, q, colour, thickness, cv::LINE_AA);
+  }
+  char text[96];
+  if (ok) {
+    std::snprintf(text, sizeof text, "d = %.3f +- %.3f m", rails.summary.distance_m, rails.summary.sigma_m);
+  } else {
+    std::string why;
+    for (const std::string& name : rails::flag_names(rails.summary.flags)) why += (why.empty() ? "" : ", ") + name;
+    std::snprintf(text, sizeof text, "no distance: %s", why.empty() ? "-" : why.c_str());
+  }
+  const double font = std::max(0.4, bgr.cols / 1200.0);
+  cv::putText(bgr, text, {8, static_cast<int>(24 * font / 0.5)}, cv::FONT_HERSHEY_SIMPLEX, font, colour, thickness,
+              cv::LINE_AA);
+}
+
+}  // namespace
+
+Publisher::Publisher(const PublishConfig& config, image::PixelFormat format, int stream_width, bool stream_overlay)
+    : config_(config), format_(format), stream_overlay_(stream_overlay) {
   stream_.width = stream_width;
 }
 
@@ -40,7 +78,8 @@ void Publisher::heartbeat() {
   if (producer_) producer_->heartbeat();
 }
 
-void Publisher::offer_frame(const shm::SlotWriter& slot) {
+void Publisher::offer_frame(const shm::SlotWriter& slot, const divcam_shm_geometry& geometry,
+                            const RailReading* rails) {
   std::lock_guard lock(jpeg_mutex_);
   if (!snapshot_.wanted && !stream_.wanted) return;
   const image::FrameView view{format_, producer_->width(), producer_->height(), slot.stride,
@@ -49,14 +88,16 @@ void Publisher::offer_frame(const shm::SlotWriter& slot) {
   image::to_bgr(view, bgr);
   for (JpegWanted* request : {&snapshot_, &stream_}) {
     if (!request->wanted) continue;
+    cv::Mat shown = bgr;
     if (request->width > 0 && request->width < bgr.cols) {
       const int height = std::max(1, static_cast<int>(std::lround(double(bgr.rows) * request->width / bgr.cols)));
-      cv::Mat smaller;
-      cv::resize(bgr, smaller, {request->width, height}, 0, 0, cv::INTER_AREA);
-      cv::imencode(".jpg", smaller, request->jpeg);
-    } else {
-      cv::imencode(".jpg", bgr, request->jpeg);
+      cv::resize(bgr, shown, {request->width, height}, 0, 0, cv::INTER_AREA);
     }
+    if (request == &stream_ && stream_overlay_ && rails) {
+      if (shown.data == bgr.data) shown = bgr.clone();  // the snapshot shows the frame as it is
+      draw_rails(shown, static_cast<double>(shown.cols) / bgr.cols, geometry, *rails);
+    }
+    cv::imencode(".jpg", shown, request->jpeg);
     request->wanted = false;
   }
   jpeg_ready_.notify_all();

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "divcam/daemon/config.hpp"
+#include "divcam/daemon/rail_stage.hpp"
 #include "divcam/image/pixel_format.hpp"
 #include "divcam/shm/producer.hpp"
 #include "lens_keeper.hpp"
@@ -21,8 +22,9 @@ namespace divcam::daemon {
 class Publisher {
  public:
   // Frames in `format` (the [undistort] format) to the segment of `config`; the stream's
-  // JPEGs `stream_width` wide (0: as wide as the frames).
-  Publisher(const PublishConfig& config, image::PixelFormat format, int stream_width);
+  // JPEGs `stream_width` wide (0: as wide as the frames), with the rails drawn on them
+  // when `stream_overlay` (HttpConfig).
+  Publisher(const PublishConfig& config, image::PixelFormat format, int stream_width, bool stream_overlay);
 
   // Creates the segment for frames of this size, replacing the node's own one.
   void open(int width, int height);
@@ -34,8 +36,10 @@ class Publisher {
   void heartbeat();
   // The next slot to write a frame into (open() first).
   shm::SlotWriter begin_frame() { return producer_->begin_frame(); }
-  // Encodes the frame written into `slot` for the snapshot and the stream, when wanted.
-  void offer_frame(const shm::SlotWriter& slot);
+  // Encodes the frame written into `slot` for the snapshot and the stream, when wanted;
+  // the stream's overlay shows `rails` in the frame's `geometry` (undistorted frames), or
+  // nothing with rails == nullptr.
+  void offer_frame(const shm::SlotWriter& slot, const divcam_shm_geometry& geometry, const RailReading* rails);
   void commit_frame(const shm::FrameMeta& meta, const shm::Measurement& measurement) {
     producer_->commit_frame(meta, measurement);
   }
@@ -55,6 +59,7 @@ class Publisher {
 
   const PublishConfig& config_;
   image::PixelFormat format_;
+  bool stream_overlay_;
   std::optional<shm::Producer> producer_;
 
   std::mutex jpeg_mutex_;

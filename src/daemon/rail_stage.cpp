@@ -105,6 +105,7 @@ void RailStage::measure(const cv::Mat& grey, const Job& job) {
   latest_.count++;
   latest_.source_sequence = job.source_sequence;
   latest_.shm = to_shm(m);
+  for (std::size_t i = 0; i < latest_.shm.rails_valid; ++i) latest_.lines[i] = m.rails[i].line;
   latest_.summary = summary;
 }
 

@@ -201,9 +201,12 @@ TEST(DaemonConfig, TheStreamsRateAndWidthAreBounded) {
     EXPECT_NE(e.find(":2: key 'http.stream_"), std::string::npos) << bad << ": " << e;
   }
   EXPECT_NE(load_error("[http]\nstream_width = 8\n").find("0 (the frames' own width) or 16 to 16384"), std::string::npos);
-  const Config c = load_config(write_config("stream", "[http]\nstream_fps = 2.5\nstream_width = 0\n"));
+  const Config c = load_config(write_config("stream", "[http]\nstream_fps = 2.5\nstream_width = 0\nstream_overlay = true\n"));
   EXPECT_EQ(c.http.stream_fps, 2.5);
   EXPECT_EQ(c.http.stream_width, 0);
+  EXPECT_TRUE(c.http.stream_overlay);
+  EXPECT_FALSE(Config{}.http.stream_overlay) << "the stream shows the frames as they are unless asked";
+  EXPECT_NE(load_error("[http]\nstream_overlay = 1\n").find("http.stream_overlay"), std::string::npos);
 }
 
 TEST(DaemonConfig, ShmNamesAreOnePlainFileName) {

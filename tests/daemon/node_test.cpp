@@ -7,6 +7,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <opencv2/imgcodecs.hpp>
@@ -24,6 +25,7 @@
 #include "divcam/record/recording.hpp"
 #include "divcam/shm/consumer.hpp"
 #include "divcam/shm/producer.hpp"
+#include "divcam/synth/rails_scene.hpp"
 #include "notify_socket.hpp"
 #include "raw_client.hpp"
 
@@ -59,6 +61,65 @@ class NodeTest : public ::testing::Test {
     c.http.enabled = false;
     c.publish.shm_name = shm_name_;
     return c;
+  }
+
+  // What a viewer of divcamd's live view gets from a node of `c` (looping its source, HTTP
+  // on a free port): /healthz, /, and /stream until it has sent three frames.
+  struct LiveView {
+    std::string health, page, stream;
+  };
+  LiveView view_live(Config c) const {
+    c.source.loop = true;
+    c.http.enabled = true;
+    c.http.port = 0;
+    c.http.stream_fps = 20;
+    auto sink = std::make_shared<spdlog::sinks::ringbuffer_sink_mt>(64);
+    const auto previous = spdlog::default_logger();
+    spdlog::set_default_logger(std::make_shared<spdlog::logger>("test", sink));
+    Node node(c);
+    LiveView live;
+    std::thread viewer([&] {
+      const auto deadline = std::chrono::steady_clock::now() + 20s;
+      int port = 0;
+      while (port == 0 && std::chrono::steady_clock::now() < deadline) {
+        for (const auto& line : sink->last_formatted())
+          if (const auto at = line.find("HTTP on 127.0.0.1:"); at != std::string::npos) port = std::stoi(line.substr(at + 18));
+        std::this_thread::sleep_for(5ms);
+      }
+      while (node.metrics().frames_published == 0 && std::chrono::steady_clock::now() < deadline)
+        std::this_thread::sleep_for(5ms);
+      live.health = RawClient::exchange(port, "GET /healthz HTTP/1.1\r\n\r\n", 2s);
+      live.page = RawClient::exchange(port, "GET / HTTP/1.1\r\n\r\n", 2s);
+      RawClient viewer_client(port);
+      viewer_client.send_text("GET /stream HTTP/1.1\r\n\r\n");
+      const auto boundaries = [&] {
+        std::size_t n = 0;
+        for (auto at = live.stream.find("--divcam-frame"); at != std::string::npos;
+             at = live.stream.find("--divcam-frame", at + 1))
+          ++n;
+        return n;
+      };
+      while (boundaries() < 3 && std::chrono::steady_clock::now() < deadline) live.stream += viewer_client.receive(100ms);
+      kill(getpid(), SIGTERM);
+    });
+    node.run();
+    viewer.join();
+    spdlog::set_default_logger(previous);
+    return live;
+  }
+
+  // The first whole part of a /stream response: the JPEG between its head and the next
+  // boundary, decoded with `flags` (empty when there is none).
+  static cv::Mat first_stream_frame(const std::string& stream, int flags) {
+    const std::size_t body = stream.find("\r\n\r\n", stream.find("--divcam-frame"));
+    const std::size_t next = stream.find("\r\n--divcam-frame", body);
+    if (body == std::string::npos || next == std::string::npos) {
+      ADD_FAILURE() << "no two parts of /stream";
+      return {};
+    }
+    const std::vector<std::uint8_t> jpeg(stream.begin() + static_cast<long>(body) + 4,
+                                         stream.begin() + static_cast<long>(next));
+    return cv::imdecode(jpeg, flags);
   }
 
   std::string image(const std::string& name, int width, int height) const {
@@ -238,49 +299,11 @@ TEST_F(NodeTest, TheLiveViewStreamsTheUndistortedFrames) {
   const std::string path = (dir_ / "board.png").string();
   ASSERT_TRUE(cv::imwrite(path, board));
   Config c = replay(path);
-  c.source.loop = true;
-  c.http.enabled = true;
-  c.http.port = 0;
   c.http.stream_width = 160;
-  c.http.stream_fps = 20;
-  auto sink = std::make_shared<spdlog::sinks::ringbuffer_sink_mt>(64);
-  const auto previous = spdlog::default_logger();
-  spdlog::set_default_logger(std::make_shared<spdlog::logger>("test", sink));
-  Node node(c);
-  std::string health, page, stream;
-  std::thread viewer([&] {
-    const auto deadline = std::chrono::steady_clock::now() + 20s;
-    int port = 0;
-    while (port == 0 && std::chrono::steady_clock::now() < deadline) {
-      for (const auto& line : sink->last_formatted())
-        if (const auto at = line.find("HTTP on 127.0.0.1:"); at != std::string::npos) port = std::stoi(line.substr(at + 18));
-      std::this_thread::sleep_for(5ms);
-    }
-    while (node.metrics().frames_published == 0 && std::chrono::steady_clock::now() < deadline)
-      std::this_thread::sleep_for(5ms);
-    health = RawClient::exchange(port, "GET /healthz HTTP/1.1\r\n\r\n", 2s);
-    page = RawClient::exchange(port, "GET / HTTP/1.1\r\n\r\n", 2s);
-    RawClient viewer_client(port);
-    viewer_client.send_text("GET /stream HTTP/1.1\r\n\r\n");
-    const auto boundaries = [&] {
-      std::size_t n = 0;
-      for (auto at = stream.find("--divcam-frame"); at != std::string::npos; at = stream.find("--divcam-frame", at + 1)) ++n;
-      return n;
-    };
-    while (boundaries() < 3 && std::chrono::steady_clock::now() < deadline) stream += viewer_client.receive(100ms);
-    kill(getpid(), SIGTERM);
-  });
-  node.run();
-  viewer.join();
-  spdlog::set_default_logger(previous);
-  EXPECT_EQ(health.rfind("HTTP/1.1 200 OK\r\n", 0), 0u) << health;
-  EXPECT_EQ(page.rfind("HTTP/1.1 200 OK\r\n", 0), 0u) << page.substr(0, 200);
-  // The first whole part: the JPEG between its head and the next boundary.
-  const std::size_t body = stream.find("\r\n\r\n", stream.find("--divcam-frame"));
-  const std::size_t next = stream.find("\r\n--divcam-frame", body);
-  ASSERT_NE(next, std::string::npos) << "two parts of /stream";
-  const std::vector<std::uint8_t> jpeg(stream.begin() + static_cast<long>(body) + 4, stream.begin() + static_cast<long>(next));
-  const cv::Mat shown = cv::imdecode(jpeg, cv::IMREAD_GRAYSCALE);
+  const LiveView live = view_live(c);
+  EXPECT_EQ(live.health.rfind("HTTP/1.1 200 OK\r\n", 0), 0u) << live.health;
+  EXPECT_EQ(live.page.rfind("HTTP/1.1 200 OK\r\n", 0), 0u) << live.page.substr(0, 200);
+  const cv::Mat shown = first_stream_frame(live.stream, cv::IMREAD_GRAYSCALE);
   ASSERT_EQ(shown.cols, 160);
   ASSERT_EQ(shown.rows, 120);
 
@@ -298,6 +321,59 @@ TEST_F(NodeTest, TheLiveViewStreamsTheUndistortedFrames) {
   const double to_raw = cv::norm(shown, raw, cv::NORM_L1) / shown.total();
   EXPECT_LT(to_undistorted, 4.0) << "mean grey-level difference to the undistorted frame";
   EXPECT_GT(to_raw, 3 * to_undistorted) << "the stream is not the raw frame";
+}
+
+// With [http] stream_overlay the stream shows the measured rails: where each true rail
+// crosses a row of the lower half (its scene line through the output's pixels, policy
+// "center": scale 1, xi = (u - (w - 1) / 2) / half the diagonal, Eq. 1) the stream's pixel
+// is the overlay's green; without the overlay none is.
+TEST_F(NodeTest, TheStreamOverlayDrawsTheMeasuredRails) {
+  synth::Camera camera;
+  camera.width = 640;
+  camera.height = 368;
+  camera.lens = synth::DivisionLens{-0.2};
+  synth::RailsSpec spec;
+  spec.track_distance = 4.5;
+  synth::Effects effects;
+  effects.noise_sigma = 2.0;
+  const synth::RailsRendering scene = synth::render_rails(camera, spec, synth::RailsView::cab(), effects);
+  const std::string path = (dir_ / "rails.png").string();
+  ASSERT_TRUE(cv::imwrite(path, scene.image));
+  ASSERT_EQ(scene.truth.rails.size(), 4u);
+  Config c = replay(path);  // alpha -0.2, the scene's
+  c.rails.enabled = true;
+  c.http.stream_width = 0;
+  const double half_diagonal = 0.5 * std::hypot(camera.width, camera.height);
+  const double cu = 0.5 * (camera.width - 1), cv_ = 0.5 * (camera.height - 1);
+  // How many of the crossings sampled have a green pixel within a pixel of them.
+  const auto green_crossings = [&](bool overlay) {
+    c.http.stream_overlay = overlay;
+    const cv::Mat shown = first_stream_frame(view_live(c).stream, cv::IMREAD_COLOR);
+    EXPECT_EQ(shown.cols, camera.width);
+    std::pair<int, int> found{0, 0};  // green, sampled
+    if (shown.cols != camera.width || shown.rows != camera.height) return found;
+    for (const synth::RailTruth& rail : scene.truth.rails) {
+      const model::Vec3& l = rail.centre.scene_line;
+      for (int v = camera.height * 6 / 10; v < camera.height - 4; v += 8) {
+        const double u = cu + half_diagonal * (-(l.y() * (v - cv_) / half_diagonal + l.z()) / l.x());
+        if (!(u >= 2 && u < camera.width - 3)) continue;
+        ++found.second;
+        bool green = false;
+        for (int du = -1; du <= 1; ++du) {
+          const cv::Vec3b p = shown.at<cv::Vec3b>(v, static_cast<int>(std::lround(u)) + du);
+          green = green || (p[1] > 150 && p[1] > p[0] + 80 && p[1] > p[2] + 80);
+        }
+        found.first += green;
+      }
+    }
+    return found;
+  };
+  const auto [with_overlay, sampled] = green_crossings(true);
+  ASSERT_GT(sampled, 20);
+  EXPECT_GE(with_overlay, sampled * 9 / 10) << "of " << sampled << " crossings of the true rails";
+  const auto [without_overlay, sampled_again] = green_crossings(false);
+  EXPECT_EQ(sampled_again, sampled);
+  EXPECT_EQ(without_overlay, 0) << "green where nothing is drawn";
 }
 
 // SIGHUP: the live keys are applied and said so, every other changed key is named in a

@@ -69,6 +69,9 @@ struct HttpConfig {
   int port = 8081;
   double stream_fps = 5.0;  // frames a second of /stream
   int stream_width = 640;   // /stream's frames, scaled to this width (0: the frames' own)
+  // /stream's frames show the rails of the newest measurement (with [undistort] enabled,
+  // where they are straight lines) and its distance or why there is none.
+  bool stream_overlay = false;
 };
 
 struct LoggingConfig {

@@ -9,6 +9,7 @@
 // is published, so a replay gives the same distances however fast the machine is.
 #pragma once
 
+#include <array>
 #include <condition_variable>
 #include <cstdint>
 #include <memory>
@@ -49,6 +50,9 @@ struct RailReading {
   std::uint64_t count = 0;            // measurements finished so far; 0: none yet
   std::uint64_t source_sequence = 0;  // the frame this one was measured on
   divcam_shm_measurement shm{};
+  // The rails' scene-plane lines (Rail::line, normalised undistorted coordinates of Eq. 3),
+  // shm.rails_valid of them: what the stream's overlay draws.
+  std::array<model::Vec3, DIVCAM_SHM_RAIL_COUNT> lines{};
   RailSummary summary;
 };
 
