@@ -50,7 +50,7 @@ void BM_ModelDistortBatch(benchmark::State& state) {
 BENCHMARK(BM_ModelDistortBatch)->Unit(benchmark::kMillisecond);
 
 // `count` noisy (0.3 px at 1280x720) distorted points of the scene line l, a stretch of
-// scene length 0.8 centred on its foot point.
+// scene length 0.8 centered on its foot point.
 std::vector<divcam::model::Vec2> arc_points(const divcam::model::Vec3& line, double alpha, int count,
                                             std::mt19937_64& rng) {
   using divcam::model::Vec2;
@@ -78,15 +78,15 @@ BENCHMARK(BM_ModelArcFit)->Arg(100)->Arg(500)->Arg(2000)->Unit(benchmark::kMicro
 
 void BM_ModelRailDistanceWithSigma(benchmark::State& state) {
   std::mt19937_64 rng(2);
-  std::array<divcam::model::Vec3, 4> centres;
+  std::array<divcam::model::Vec3, 4> centers;
   std::array<divcam::model::Mat3, 4> covariances;
   for (int k = 0; k < 4; ++k) {
     const auto fit = divcam::model::fit_arc(arc_points({1.0, 0.02 * k, -0.1 * k - 0.05}, -0.25, 500, rng), -0.25);
-    centres[k] = fit->centre;
-    covariances[k] = fit->centre_covariance;
+    centers[k] = fit->center;
+    covariances[k] = fit->center_covariance;
   }
   for (auto _ : state) {
-    benchmark::DoNotOptimize(divcam::model::rail_distance(centres, covariances, 1.5));
+    benchmark::DoNotOptimize(divcam::model::rail_distance(centers, covariances, 1.5));
   }
 }
 BENCHMARK(BM_ModelRailDistanceWithSigma);

@@ -167,8 +167,8 @@ void run_case(benchmark::State& state, const std::string& impl, const Format& f,
   cv::setNumThreads(-1);
 }
 
-void lut_build(benchmark::State& state, int width, int height, divcam::model::Vec2 centre) {
-  const divcam::model::Normalization norm(width, height, centre);
+void lut_build(benchmark::State& state, int width, int height, divcam::model::Vec2 center) {
+  const divcam::model::Normalization norm(width, height, center);
   const divcam::model::DivisionModel lens(kAlpha);
   double bytes = 0;
   for (auto _ : state) {
@@ -209,7 +209,7 @@ const bool registered = [] {
     benchmark::RegisterBenchmark(("RemapLut/quadrant/" + size).c_str(),
                                  [=](benchmark::State& s) { lut_build(s, w, h, {0, 0}); })
         ->Unit(benchmark::kMillisecond);
-    benchmark::RegisterBenchmark(("RemapLut/decentred/" + size).c_str(),
+    benchmark::RegisterBenchmark(("RemapLut/decentered/" + size).c_str(),
                                  [=](benchmark::State& s) { lut_build(s, w, h, {3.5, -2.0}); })
         ->Unit(benchmark::kMillisecond);
   }

@@ -54,32 +54,32 @@ extern "C" {
 #define DIVCAM_SHM_RAIL_COUNT 4
 
 /* The rail measurement of one frame (README: distance of two parallel tracks from the four
- * rail circles' homogeneous centres in the distorted image). */
+ * rail circles' homogeneous centers in the distorted image). */
 typedef struct divcam_shm_measurement {
   double distance_m;  /* track distance, metres */
   double sigma_m;     /* its standard deviation, metres */
   uint32_t flags;     /* DIVCAM_SHM_MEAS_* */
-  uint32_t rails_valid; /* how many of rails[] hold a circle centre (0..4), from index 0 */
-  double rails[DIVCAM_SHM_RAIL_COUNT][3]; /* homogeneous circle centres (x, y, w), normalised
+  uint32_t rails_valid; /* how many of rails[] hold a circle center (0..4), from index 0 */
+  double rails[DIVCAM_SHM_RAIL_COUNT][3]; /* homogeneous circle centers (x, y, w), normalised
                                              coordinates (Eq. 1); w = 0 for a straight line */
 } divcam_shm_measurement;
 
 /* Where the frame's pixels are in the lens's coordinates (docs/shm-protocol.md, "Using the
- * frames metrically"). Output pixel (u, v), pixel centres at whole numbers, shows the
+ * frames metrically"). Output pixel (u, v), pixel centers at whole numbers, shows the
  * undistorted point of Eq. 1's normalised coordinates
  *   xi = ((u - principal_x) / pixels_per_unit, (v - principal_y) / pixels_per_unit),
- * whose ray in the camera frame is (xi, focal_c) when focal_c > 0. The rails' circle centres
+ * whose ray in the camera frame is (xi, focal_c) when focal_c > 0. The rails' circle centers
  * (divcam_shm_measurement) are in the same coordinates of the distorted source image of
- * source_width x source_height pixels, its distortion centre source_center_x/y pixels off
- * the image centre. */
+ * source_width x source_height pixels, its distortion center source_center_x/y pixels off
+ * the image center. */
 typedef struct divcam_shm_geometry {
   double scale;            /* the output policy's scale (1: one output pixel is one source pixel
-                              at the distortion centre) */
+                              at the distortion center) */
   double pixels_per_unit;  /* output pixels per normalised unit: half the source diagonal / scale */
-  double principal_x;      /* the output pixel showing the distortion centre (xi = 0) */
+  double principal_x;      /* the output pixel showing the distortion center (xi = 0) */
   double principal_y;
   double focal_c;          /* the adjusted focal length c (Sec. 3.2) in normalised units; 0: unknown */
-  double source_center_x;  /* distortion centre minus source image centre, source pixels */
+  double source_center_x;  /* distortion center minus source image center, source pixels */
   double source_center_y;
   uint32_t source_width;   /* the distorted image the normalisation of Eq. 1 is of */
   uint32_t source_height;

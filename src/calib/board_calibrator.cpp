@@ -37,7 +37,7 @@ model::IteratedDivisionModel lens_model(const LensParams& lens) {
 }
 
 // Board point -> scene plane (a homography into the normalised, undistorted plane of
-// Eq. 1 about the distortion centre) -> distorted pixel through the lens (Eq. 35).
+// Eq. 1 about the distortion center) -> distorted pixel through the lens (Eq. 35).
 class BoardToImage {
  public:
   BoardToImage(const Mat3& board_to_scene, const LensParams& lens, const model::Normalization& norm)
@@ -206,7 +206,7 @@ bool BoardCalibrator::shows_a_new_view(const FrameObservation& frame) const {
     for (const auto& t : frame.tags)
       for (const auto& k : kept.tags)
         if (k.id == t.id) {
-          moves.push_back((t.centre() - k.centre()).norm());
+          moves.push_back((t.center() - k.center()).norm());
           sides.push_back((t.corners[1] - t.corners[0]).norm());
         }
     if (moves.size() < 4) continue;

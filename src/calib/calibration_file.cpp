@@ -79,7 +79,7 @@ Calibration read_calibration(const std::filesystem::path& path) {
   if (center.size() != 2) lens.fail("center_px", "expected two numbers [du, dv]");
   c.center_px = {center[0], center[1]};
   if (!(c.center_px.array().abs() <= Eigen::Array2d(c.width, c.height)).all()) {
-    lens.fail("center_px", "the distortion centre must lie within the image size");
+    lens.fail("center_px", "the distortion center must lie within the image size");
   }
   lens.reject_unknown_keys();
 

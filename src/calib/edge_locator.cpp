@@ -56,7 +56,7 @@ struct Profile {
 // moves continuously with c and w.
 struct Moments {
   double mass = 0.0;
-  double centre = 0.0;
+  double center = 0.0;
   double sigma = 0.0;
 };
 
@@ -91,8 +91,8 @@ Moments moments(const Profile& p, double c, double w) {
     second += weight * p.s(k) * p.s(k);
   }
   if (!(mass > 0.0)) return {};
-  const double centre = first / mass;
-  return {mass, centre, std::sqrt(std::max(0.0, second / mass - centre * centre))};
+  const double center = first / mass;
+  return {mass, center, std::sqrt(std::max(0.0, second / mass - center * center))};
 }
 
 }  // namespace
@@ -157,9 +157,9 @@ std::optional<EdgePoint> locate_edge(const cv::Mat& grey, const EdgeSearch& sear
     if (w < kMinWindow) return std::nullopt;
     m = moments(profile, c, w);
     if (!(m.mass > 0.0)) return std::nullopt;
-    const double moved = std::abs(m.centre - c);
+    const double moved = std::abs(m.center - c);
     const double widened = search.width > 0.0 ? 0.0 : std::abs(m.sigma - sigma);
-    c = m.centre;
+    c = m.center;
     if (!(search.width > 0.0)) sigma = std::max(0.25, untruncated_sigma(m.sigma, w));
     if (moved < 1e-5 && widened < 1e-4) break;
   }

@@ -292,12 +292,12 @@ PinholeCamera fit_raw_camera(const Calibration& c, DistortionModel model) {
   PinholeCamera camera;
   camera.width = c.width;
   camera.height = c.height;
-  // Eq. 2 with Eq. 1: pixel = f x / c + the distortion centre, f = c half diagonals.
+  // Eq. 2 with Eq. 1: pixel = f x / c + the distortion center, f = c half diagonals.
   const model::Normalization normalization(c.width, c.height, c.center_px);
   camera.fx = camera.fy = c.c * normalization.pixels_per_unit();
-  const model::Vec2 centre = normalization.to_pixel(model::Vec2::Zero());
-  camera.cx = centre.x();
-  camera.cy = centre.y();
+  const model::Vec2 center = normalization.to_pixel(model::Vec2::Zero());
+  camera.cx = center.x();
+  camera.cy = center.y();
   camera.model = model;
   camera.coefficients = opencv_order(fit);
   for (const auto& p : samples)

@@ -12,9 +12,9 @@
 namespace divcam::calib {
 namespace {
 
-constexpr int kMaxGlobals = 4;  // alpha, alpha2, centre u, centre v
+constexpr int kMaxGlobals = 4;  // alpha, alpha2, center u, center v
 
-// Eq. 1 with the distortion centre moved by `center_px`.
+// Eq. 1 with the distortion center moved by `center_px`.
 struct Sensor {
   Vec2 size;
   double diagonal;
@@ -398,7 +398,7 @@ double vote_alpha(std::span<const EdgeLine> lines, int width, int height, const 
     }
     const Eigen::SelfAdjointEigenSolver<Eigen::Matrix4d> eigen(scatter);
     const Eigen::Vector4d circle = eigen.eigenvectors().col(0);
-    if (std::abs(circle(3)) < 1e-9) continue;  // a line through the centre: no vote
+    if (std::abs(circle(3)) < 1e-9) continue;  // a line through the center: no vote
     votes.push_back(circle(0) / circle(3));
   }
   if (votes.empty()) return 0.0;

@@ -93,7 +93,7 @@ cv::Mat render_report(const cv::Mat& grey, int frame_index, const BoardCalibrati
         cv::line(left, to_point(tag.corners[static_cast<std::size_t>(k)]),
                  to_point(tag.corners[static_cast<std::size_t>((k + 1) % 4)]), kTagColour, 1, cv::LINE_AA, 4);
       }
-      const Vec2 c = tag.centre();
+      const Vec2 c = tag.center();
       cv::putText(left, std::to_string(tag.id), {cvRound(c.x()) - 8, cvRound(c.y()) + 5}, cv::FONT_HERSHEY_SIMPLEX,
                   0.4, kTagColour, 1, cv::LINE_AA);
     }
@@ -143,7 +143,7 @@ cv::Mat render_report(const cv::Mat& grey, int frame_index, const BoardCalibrati
   const Calibration& c = result.calibration;
   char line1[256];
   char line2[256];
-  std::snprintf(line1, sizeof line1, "alpha = %.5f +- %.5f   c = %.4f   alpha_hat = %.5f   centre = (%.2f, %.2f) px   %s",
+  std::snprintf(line1, sizeof line1, "alpha = %.5f +- %.5f   c = %.4f   alpha_hat = %.5f   center = (%.2f, %.2f) px   %s",
                 c.alpha, c.alpha_sigma, c.c, c.alpha_hat, c.center_px.x(), c.center_px.y(), c.board.c_str());
   std::snprintf(line2, sizeof line2,
                 "straightness before: rms %.3f px, p95 %.3f px   after: rms %.3f px, p95 %.3f px   "

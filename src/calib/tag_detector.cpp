@@ -43,7 +43,7 @@ double bilinear(const cv::Mat& grey, const Vec2& p) {
 
 // Cells whose colour differs from the board's print of the tag: every cell of its pattern
 // and the ring of white paper outside it (without its corners, where Kalibr's squares
-// are), read at the cell centres through the tag's homography, thresholded halfway between
+// are), read at the cell centers through the tag's homography, thresholded halfway between
 // the means of the cells that should be black and white. apriltag checks only the data
 // bits; the border and the ring tell a Kalibr tag (2-cell border) from a standard one
 // (1-cell border in a white ring), whose codes the other family also decodes.
@@ -107,7 +107,7 @@ void TagDetector::detect_pass(const cv::Mat& image, double scale, const Vec2& or
     t.id = d->id;
     t.hamming = d->hamming;
     t.margin = d->decision_margin;
-    // Pixel centres: cv::resize puts pass pixel q at image pixel (q + 1/2) / scale - 1/2.
+    // Pixel centers: cv::resize puts pass pixel q at image pixel (q + 1/2) / scale - 1/2.
     for (std::size_t k = 0; k < 4; ++k)
       t.corners[k] = origin + (Vec2(d->p[k][0], d->p[k][1]) + Vec2::Constant(0.5)) / scale - Vec2::Constant(0.5);
     found.push_back(t);
@@ -154,7 +154,7 @@ std::vector<TagDetection> TagDetector::consistent(const cv::Mat& grey, std::vect
       mismatches[t.id] = wrong;
     }
   }
-  // Each tag's homography (tag-local board coordinates -> pixels) predicts the centres of
+  // Each tag's homography (tag-local board coordinates -> pixels) predicts the centers of
   // its 8 grid neighbours; a tag that disagrees with every neighbour found is dropped.
   const double pitch = 1.0 + spec_.spacing;  // in tag sides
   std::vector<TagDetection> out;
@@ -176,7 +176,7 @@ std::vector<TagDetection> TagDetector::consistent(const cv::Mat& grey, std::vect
         ++neighbours;
         const Vec3 predicted = *h * Vec3(dc * pitch + 0.5, dr * pitch + 0.5, 1.0);
         if (!(predicted.z() > 0.0 || predicted.z() < 0.0)) continue;
-        const double error = (predicted.hnormalized() - n->second.centre()).norm();
+        const double error = (predicted.hnormalized() - n->second.center()).norm();
         agree += error < kNeighbourTolerance * std::max(side_px(t), side_px(n->second));
       }
     // A tag must agree with a neighbour; a lone one is believed only where its bits and

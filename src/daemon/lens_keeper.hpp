@@ -27,7 +27,7 @@ namespace divcam::daemon {
 // The lens the processing thread uses for one frame: immutable once published.
 struct LensState {
   std::uint64_t generation = 0;    // RailLens::generation
-  calib::Calibration calibration;  // the lens (model, alpha, centre) for the map's source size
+  calib::Calibration calibration;  // the lens (model, alpha, center) for the map's source size
   std::string policy;              // [undistort] policy the map was built for
   // The LUT frames of the map's source size are published through: with [undistort]
   // enabled = false the identity (alpha 0), so the frames go out as they came.

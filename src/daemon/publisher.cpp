@@ -19,7 +19,7 @@ namespace {
 // width over the frame's), and the distance or why there is none. A line l = (a, b, c) of
 // normalised coordinates xi (Eq. 3) passes the frame's pixels u = principal + xi
 // pixels_per_unit (divcam_shm_geometry), and the scaled pixels u' with u = (u' + 0.5) /
-// scale - 0.5 (pixel centres at whole numbers, as cv::resize places them).
+// scale - 0.5 (pixel centers at whole numbers, as cv::resize places them).
 void draw_rails(cv::Mat& bgr, double scale, const divcam_shm_geometry& geometry, const RailReading& rails) {
   const bool ok = rails.summary.ok;
   const cv::Scalar colour = ok ? cv::Scalar(0, 255, 0) : cv::Scalar(0, 0, 255);

@@ -21,7 +21,7 @@ divcam_shm_measurement to_shm(const rails::Measurement& m) {
   const std::size_t n = std::min<std::size_t>(m.rails.size(), DIVCAM_SHM_RAIL_COUNT);
   out.rails_valid = static_cast<std::uint32_t>(n);
   for (std::size_t i = 0; i < n; ++i)
-    for (int k = 0; k < 3; ++k) out.rails[i][k] = m.rails[i].centre[k];
+    for (int k = 0; k < 3; ++k) out.rails[i][k] = m.rails[i].center[k];
   return out;
 }
 

@@ -92,9 +92,9 @@ std::optional<ArcFit> fit_arc(std::span<const Vec2> points, double alpha, std::s
                               v.col(1) * v.col(1).transpose() / (s(1) * s(1));
   const Mat3 across = Mat3::Identity() - *line * line->transpose();
   fit.line_covariance = fit.sigma * fit.sigma * gradient_squared * across * pseudo_inverse * across;
-  const Eigen::DiagonalMatrix<double, 3> to_centre(1.0, 1.0, -2.0 * alpha);  // (n, s) from l
-  fit.centre = circle_centre_of_line(*line, alpha);
-  fit.centre_covariance = to_centre * fit.line_covariance * to_centre;
+  const Eigen::DiagonalMatrix<double, 3> to_center(1.0, 1.0, -2.0 * alpha);  // (n, s) from l
+  fit.center = circle_center_of_line(*line, alpha);
+  fit.center_covariance = to_center * fit.line_covariance * to_center;
   return fit;
 }
 

@@ -15,7 +15,7 @@ std::optional<Vec2> oriented_normal(const Vec2& x, const Vec2& normal) {
 
 }  // namespace
 
-Vec3 centre_line_through_point(const Vec2& x, double alpha) {
+Vec3 center_line_through_point(const Vec2& x, double alpha) {
   // Eq. 29 multiplied by 2 alpha s: 2 alpha <x, n> = (1 + alpha x^2) s.
   return {2.0 * alpha * x.x(), 2.0 * alpha * x.y(), -(1.0 + alpha * x.squaredNorm())};
 }
@@ -29,14 +29,14 @@ std::optional<double> arc_curvature(const Vec2& x, const Vec2& normal, double al
   return kappa;
 }
 
-std::optional<Vec3> arc_centre(const Vec2& x, const Vec2& normal, double alpha) {
+std::optional<Vec3> arc_center(const Vec2& x, const Vec2& normal, double alpha) {
   const auto w = oriented_normal(x, normal);
   if (!w) return std::nullopt;
   const double s = 2.0 * alpha * w->dot(x);  // Eq. 32 times 2 alpha <w, x>
-  Vec3 centre;
-  centre.head<2>() = s * x + (1.0 - alpha * x.squaredNorm()) * *w;
-  centre.z() = s;
-  return centre;
+  Vec3 center;
+  center.head<2>() = s * x + (1.0 - alpha * x.squaredNorm()) * *w;
+  center.z() = s;
+  return center;
 }
 
 std::optional<double> alpha_vote(const Vec2& x, const Vec2& normal, double curvature) {

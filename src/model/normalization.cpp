@@ -14,7 +14,7 @@ Normalization::Normalization(int width, int height, Vec2 center_offset_px)
                 std::to_string(height));
   }
   if (!center_offset_px.allFinite()) {
-    throw Error("distortion centre offset must be finite, got (" + std::to_string(center_offset_px.x()) + ", " +
+    throw Error("distortion center offset must be finite, got (" + std::to_string(center_offset_px.x()) + ", " +
                 std::to_string(center_offset_px.y()) + ") px");
   }
   diagonal_ = std::hypot(static_cast<double>(width), static_cast<double>(height));

@@ -54,32 +54,32 @@ const char* to_string(RailDistance::Status status) {
     case RailDistance::Status::ok:
       return "ok";
     case RailDistance::Status::degenerate:
-      return "degenerate rail circles (a centre is zero or not finite, or two coincide)";
+      return "degenerate rail circles (a center is zero or not finite, or two coincide)";
     case RailDistance::Status::non_positive_q:
       return "cross-ratio q <= 0 (rails not in order across the tracks, or too noisy)";
   }
   return "unknown rail distance status";
 }
 
-RailDistance rail_distance(const std::array<Vec3, 4>& centres, double gauge) {
+RailDistance rail_distance(const std::array<Vec3, 4>& centers, double gauge) {
   check_gauge(gauge);
   std::optional<CrossRatio> ratio;
-  return evaluate(centres, gauge, ratio);
+  return evaluate(centers, gauge, ratio);
 }
 
-RailDistance rail_distance(const std::array<Vec3, 4>& centres, const std::array<Mat3, 4>& covariances,
+RailDistance rail_distance(const std::array<Vec3, 4>& centers, const std::array<Mat3, 4>& covariances,
                            double gauge) {
   check_gauge(gauge);
   for (int k = 0; k < 4; ++k) {
     if (!covariances[k].allFinite()) {
-      throw Error("rail distance: the covariance of centre " + std::to_string(k + 1) + " is not finite");
+      throw Error("rail distance: the covariance of center " + std::to_string(k + 1) + " is not finite");
     }
   }
   std::optional<CrossRatio> ratio;
-  RailDistance result = evaluate(centres, gauge, ratio);
+  RailDistance result = evaluate(centers, gauge, ratio);
   if (!result.ok()) return result;
   // The cross-ratio was taken in the order (m1, m4, m3, m2): gradient[j] belongs to
-  // centre order[j].
+  // center order[j].
   constexpr std::array<int, 4> order{0, 3, 2, 1};
   double variance_q = 0.0;
   for (int j = 0; j < 4; ++j) {

@@ -8,13 +8,13 @@ nlohmann::json vector_json(const model::Vec3& v) { return {v.x(), v.y(), v.z()};
 nlohmann::json rail_json(const Rail& rail, std::size_t max_points) {
   nlohmann::json covariance = nlohmann::json::array();
   for (int r = 0; r < 3; ++r)
-    for (int c = 0; c < 3; ++c) covariance.push_back(rail.centre_covariance(r, c));
+    for (int c = 0; c < 3; ++c) covariance.push_back(rail.center_covariance(r, c));
   nlohmann::json points = nlohmann::json::array();
   const std::size_t n = rail.points_px.size();
   const std::size_t step = max_points == 0 || n <= max_points ? 1 : (n + max_points - 1) / max_points;
   for (std::size_t i = 0; i < n; i += step) points.push_back({rail.points_px[i].x(), rail.points_px[i].y()});
-  return {{"centre", vector_json(rail.centre)},
-          {"centre_covariance", covariance},
+  return {{"center", vector_json(rail.center)},
+          {"center_covariance", covariance},
           {"line", vector_json(rail.line)},
           {"rms_px", rail.rms_px},
           {"extent_px", rail.extent_px},

@@ -74,9 +74,9 @@ std::optional<MomentFit> fit_arc_moments(std::span<const model::Vec2> x, double 
   fit.line = line / scale;
   fit.line_covariance = covariance / (scale * scale);
   fit.shift_gradient = shift / scale;
-  const Eigen::DiagonalMatrix<double, 3> to_centre(1.0, 1.0, -2.0 * alpha);  // (n, s) from l
-  fit.centre = model::circle_centre_of_line(fit.line, alpha);
-  fit.centre_covariance = to_centre * fit.line_covariance * to_centre;
+  const Eigen::DiagonalMatrix<double, 3> to_center(1.0, 1.0, -2.0 * alpha);  // (n, s) from l
+  fit.center = model::circle_center_of_line(fit.line, alpha);
+  fit.center_covariance = to_center * fit.line_covariance * to_center;
   return fit;
 }
 

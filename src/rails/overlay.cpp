@@ -11,14 +11,14 @@ namespace divcam::rails {
 namespace {
 
 const cv::Scalar kRailColours[4] = {{0, 200, 255}, {0, 255, 0}, {255, 160, 0}, {255, 0, 255}};
-const cv::Scalar kCentreLineColour{0, 0, 255};
+const cv::Scalar kCenterLineColour{0, 0, 255};
 const cv::Scalar kOtherTrackColour{230, 230, 230};  // tracks found beside the measured pair
 
-// The best-fit line through the homogeneous circle centres, in pixel coordinates:
+// The best-fit line through the homogeneous circle centers, in pixel coordinates:
 // for x = k u + b (Eq. 1), L . (x, 1) = 0 becomes (k L1, k L2, L1 b1 + L2 b2 + L3).
-model::Vec3 centre_line_px(const std::vector<Rail>& rails, const model::Normalization& normalization) {
+model::Vec3 center_line_px(const std::vector<Rail>& rails, const model::Normalization& normalization) {
   Eigen::Matrix<double, Eigen::Dynamic, 3> stack(rails.size(), 3);
-  for (std::size_t k = 0; k < rails.size(); ++k) stack.row(static_cast<Eigen::Index>(k)) = rails[k].centre.normalized();
+  for (std::size_t k = 0; k < rails.size(); ++k) stack.row(static_cast<Eigen::Index>(k)) = rails[k].center.normalized();
   Eigen::JacobiSVD<Eigen::Matrix<double, Eigen::Dynamic, 3>> svd(stack, Eigen::ComputeFullV);
   const model::Vec3 line = svd.matrixV().col(2);
   const model::Vec2 origin = normalization.to_normalized({0.0, 0.0});
@@ -26,8 +26,8 @@ model::Vec3 centre_line_px(const std::vector<Rail>& rails, const model::Normaliz
   return {k * line.x(), k * line.y(), line.head<2>().dot(origin) + line.z()};
 }
 
-void draw_centre_line(cv::Mat& out, const Measurement& m, const model::Normalization& normalization) {
-  const model::Vec3 line = centre_line_px(m.rails, normalization);
+void draw_center_line(cv::Mat& out, const Measurement& m, const model::Normalization& normalization) {
+  const model::Vec3 line = center_line_px(m.rails, normalization);
   const double scale = line.head<2>().norm();
   if (!(scale > 0.0)) return;
   const model::Vec2 normal = line.head<2>() / scale;
@@ -39,18 +39,18 @@ void draw_centre_line(cv::Mat& out, const Measurement& m, const model::Normaliza
   cv::Point a(cvRound(foot.x() - reach * along.x()), cvRound(foot.y() - reach * along.y()));
   cv::Point b(cvRound(foot.x() + reach * along.x()), cvRound(foot.y() + reach * along.y()));
   if (std::abs(offset) < 1e6 && cv::clipLine(out.size(), a, b)) {
-    cv::line(out, a, b, kCentreLineColour, 2, cv::LINE_AA);
+    cv::line(out, a, b, kCenterLineColour, 2, cv::LINE_AA);
     return;
   }
   // Far away: an arrow from the middle towards the line, with its distance.
   const model::Vec2 towards = (foot - middle).normalized();
   const model::Vec2 tip = middle + 0.45 * std::min(out.cols, out.rows) * towards;
   cv::arrowedLine(out, {cvRound(middle.x()), cvRound(middle.y())}, {cvRound(tip.x()), cvRound(tip.y())},
-                  kCentreLineColour, 2, cv::LINE_AA, 0, 0.05);
+                  kCenterLineColour, 2, cv::LINE_AA, 0, 0.05);
   char text[96];
-  std::snprintf(text, sizeof text, "centre line %.0f px away", std::abs(offset));
+  std::snprintf(text, sizeof text, "center line %.0f px away", std::abs(offset));
   cv::putText(out, text, {cvRound(tip.x()) - 60, cvRound(tip.y()) + 20}, cv::FONT_HERSHEY_SIMPLEX, 0.5,
-              kCentreLineColour, 1, cv::LINE_AA);
+              kCenterLineColour, 1, cv::LINE_AA);
 }
 
 }  // namespace
@@ -70,7 +70,7 @@ cv::Mat draw_overlay(const cv::Mat& frame, const Measurement& m, const model::No
     for (const model::Vec2& p : rail.points_px) cv::circle(out, {cvRound(p.x()), cvRound(p.y())}, 1, colour, cv::FILLED);
     cv::polylines(out, arc_polyline(rail, normalization, alpha, 0.25, 96), false, colour, 1, cv::LINE_AA);
   }
-  if (m.rails.size() >= 2) draw_centre_line(out, m, normalization);
+  if (m.rails.size() >= 2) draw_center_line(out, m, normalization);
   char text[160];
   if (m.ok)
     std::snprintf(text, sizeof text, "d = %.4f +- %.4f m  (q = %.4f, alpha = %.4f)", m.distance_m, m.sigma_m, m.q, alpha);

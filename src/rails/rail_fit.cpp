@@ -14,10 +14,10 @@ namespace divcam::rails {
 RailFitter::RailFitter(const model::Normalization& normalization, double alpha, const RailFitOptions& options)
     : normalization_(normalization), alpha_(alpha), options_(options) {
   if (!(options.gate_px > 0.0) || !(options.final_gate_px > 0.0) || !(options.max_angle_deg > 0.0) ||
-      options.min_points < 3 || options.iterations < 1 || !(options.centre_bias_px >= 0.0) ||
+      options.min_points < 3 || options.iterations < 1 || !(options.center_bias_px >= 0.0) ||
       !(options.min_points_per_px >= 0.0))
     throw Error("rail fit options out of range: gates and max_angle_deg > 0, min_points >= 3, iterations >= 1, "
-                "centre_bias_px >= 0, min_points_per_px >= 0");
+                "center_bias_px >= 0, min_points_per_px >= 0");
 }
 
 void RailFitter::normalize(std::span<const RidgePoint> points, std::vector<model::Vec2>& out) const {
@@ -87,12 +87,12 @@ bool RailFitter::refine(const model::Vec3& seed, std::span<const RidgePoint> poi
   const double inflation = integrated_autocorrelation_time(ordered_);
 
   rail.line = line;
-  const double bias = options_.centre_bias_px / pixels;
+  const double bias = options_.center_bias_px / pixels;
   rail.line_covariance =
       inflation * fit->line_covariance + bias * bias * fit->shift_gradient * fit->shift_gradient.transpose();
-  rail.centre = fit->centre;
-  const Eigen::DiagonalMatrix<double, 3> to_centre(1.0, 1.0, -2.0 * alpha_);  // (n, s) from l, Eq. 9
-  rail.centre_covariance = to_centre * rail.line_covariance * to_centre;
+  rail.center = fit->center;
+  const Eigen::DiagonalMatrix<double, 3> to_center(1.0, 1.0, -2.0 * alpha_);  // (n, s) from l, Eq. 9
+  rail.center_covariance = to_center * rail.line_covariance * to_center;
   rail.effective_points = static_cast<double>(n) / inflation;
   rail.rms_px = fit->rms * pixels;
   // The chord between the extreme points along the line's direction.

@@ -112,9 +112,9 @@ void RidgeDetector::filter(const cv::Mat& grey) {
       for (int u = 0; u < cols; ++u) out[u] += k[j] * (l[u - j] + l[u + j]);
   }
   for (int v = smooth_first; v < smooth_end; ++v) {
-    const float* centre = blurred_rows_.ptr<float>(v);
+    const float* center = blurred_rows_.ptr<float>(v);
     float* out = smoothed_.ptr<float>(v);
-    for (int u = 0; u < cols; ++u) out[u] = k[0] * centre[u];
+    for (int u = 0; u < cols; ++u) out[u] = k[0] * center[u];
     for (int j = 1; j <= radius; ++j) {
       const float* above = blurred_rows_.ptr<float>(reflect(v - j, rows));
       const float* below = blurred_rows_.ptr<float>(reflect(v + j, rows));
@@ -125,10 +125,10 @@ void RidgeDetector::filter(const cv::Mat& grey) {
   float* difference = column_difference_.data();
   for (int v = first_row_; v < end_row_; ++v) {
     const float* above = smoothed_.ptr<float>(reflect(v - 1, rows));
-    const float* centre = smoothed_.ptr<float>(v);
+    const float* center = smoothed_.ptr<float>(v);
     const float* below = smoothed_.ptr<float>(reflect(v + 1, rows));
     for (int u = 0; u < cols; ++u) {
-      sum[u] = above[u] + 2.0f * centre[u] + below[u];
+      sum[u] = above[u] + 2.0f * center[u] + below[u];
       difference[u] = below[u] - above[u];
     }
     float* gx = gx_.ptr<float>(v);

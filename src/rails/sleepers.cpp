@@ -127,9 +127,9 @@ std::optional<double> SleeperProbe::period_u() const {
 
 double SleeperProbe::correlation_at(double period_u) const {
   if (correlation_.empty() || !(step_u_ > 0.0)) return 0.0;
-  const int centre = static_cast<int>(std::lround(period_u / step_u_));
+  const int center = static_cast<int>(std::lround(period_u / step_u_));
   double best = 0.0;
-  for (int lag = std::max(1, centre - 1); lag <= std::min(longest_lag() + 1, centre + 1); ++lag)
+  for (int lag = std::max(1, center - 1); lag <= std::min(longest_lag() + 1, center + 1); ++lag)
     best = std::max(best, correlation_[static_cast<std::size_t>(lag)]);
   return best;
 }

@@ -108,17 +108,17 @@ TrackSelection measure(std::span<const Rail> rails, const std::array<int, 4>& ch
   }
   std::array<int, 4> order{0, 1, 2, 3};
   std::sort(order.begin(), order.end(), [&](int a, int b) { return position[a] < position[b]; });
-  std::array<model::Vec3, 4> centres, ordered_lines;
+  std::array<model::Vec3, 4> centers, ordered_lines;
   std::array<model::Mat3, 4> covariances;
   for (int k = 0; k < 4; ++k) {
     const Rail& rail = rails[static_cast<std::size_t>(chosen[order[k]])];
     result.rails[k] = chosen[order[k]];
-    // The scene lines carry the cross-ratio of the centres (Eq. 23) and stay finite at alpha = 0.
-    centres[k] = ordered_lines[k] = rail.line;
+    // The scene lines carry the cross-ratio of the centers (Eq. 23) and stay finite at alpha = 0.
+    centers[k] = ordered_lines[k] = rail.line;
     covariances[k] = rail.line_covariance;
   }
   result.gauge_tilt_deg = gauge_tilt_deg(ordered_lines, centroid);
-  result.distance = model::rail_distance(centres, covariances, gauge_m);
+  result.distance = model::rail_distance(centers, covariances, gauge_m);
   return result;
 }
 

@@ -109,7 +109,7 @@ struct Blocks {
   V x0, y0, fx, fy;
   split_step(b.q, x0, y0, fx, fy);
   // A block's window starts at its smallest x and y, which lie at one of its ends: the
-  // steps of a row part stay on one side of the distortion centre, where the radial map
+  // steps of a row part stay on one side of the distortion center, where the radial map
   // moves x and y monotonically along the row. A block where they do not (a lens folding
   // back near its domain's edge) fails the checks of D and DY below.
   V xmin = end_minimum(x0);
@@ -746,7 +746,7 @@ void remap_blocks_nv12_chroma(const Plane& uv, const StoredRow& top, const Store
   // x: (a + b + 2) / 4, y: (a + b - 2^8 + 2) / 4, rounded half up.
   const V offset = broadcast128(lane_ints(2, 2 - (1 << kBits), 2, 2 - (1 << kBits)));
   // Both luma positions must lie inside the luma plane (kernels.cpp): one just outside,
-  // which a decentred map's mirror can give, would average with the other into an inside
+  // which a decentered map's mirror can give, would average with the other into an inside
   // chroma position.
   const int lx = (2 * uv.width - 1) << kBits, ly = (2 * uv.height - 1) << kBits;
   const V limit = broadcast128(lane_ints(lx, ly, lx, ly));

@@ -348,7 +348,7 @@ DIVCAM_OP V pick_bytes(const V (&q)[4], const std::int8_t* picks) {
 // exact for every valid position, and above every window limit (at least 2^15) for every
 // other coordinate in [-2^23, 2^24), which holds every one a map gives: stored ones are
 // valid, in [0, 2^22), or UndistortMap's kInvalid, -2^23; a mirror M - q only applies
-// where output pixels mirror onto output pixels, that is with the distortion centre
+// where output pixels mirror onto output pixels, that is with the distortion center
 // inside an output of at most 16384 px, so M lies in [-2^22, 2^23) and M - q in
 // [-2^23, 2^24).
 DIVCAM_OP void split_step(const V (&q)[4], V& x, V& y, V& fx, V& fy) {

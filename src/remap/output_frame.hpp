@@ -8,7 +8,7 @@
 
 namespace divcam::remap {
 
-// The output image is centred on the distortion centre, its offset from the image centre
+// The output image is centered on the distortion center, its offset from the image center
 // rounded to half pixels (a shift of at most 1/4 px), so that twice the offset is whole
 // and output pixels mirror onto output pixels about it (undistort_map.hpp).
 class OutputFrame {
@@ -25,14 +25,14 @@ class OutputFrame {
 
   int width() const { return width_; }
   int height() const { return height_; }
-  // Output pixel u mirrors about the distortion centre to mirror_u() - u (v likewise).
+  // Output pixel u mirrors about the distortion center to mirror_u() - u (v likewise).
   int mirror_u() const { return static_cast<int>(2 * offset_.x()) + width_ - 1; }
   int mirror_v() const { return static_cast<int>(2 * offset_.y()) + height_ - 1; }
 
   model::Vec2 to_undistorted(const model::Vec2& pixel) const {
     return factor_ * (pixel - offset_ - 0.5 * model::Vec2(width_ - 1, height_ - 1));
   }
-  // True when xi shows inside the pixel-centre rectangle [0, W-1] x [0, H-1].
+  // True when xi shows inside the pixel-center rectangle [0, W-1] x [0, H-1].
   bool contains(const model::Vec2& xi) const {
     const model::Vec2 p = xi / factor_ + offset_ + 0.5 * model::Vec2(width_ - 1, height_ - 1);
     constexpr double eps = 1e-9;

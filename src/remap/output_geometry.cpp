@@ -11,7 +11,7 @@
 namespace divcam::remap {
 namespace {
 
-// Pixel-centre positions along the border of a width x height image.
+// Pixel-center positions along the border of a width x height image.
 std::vector<model::Vec2> border_pixels(int width, int height) {
   std::vector<model::Vec2> points;
   for (int u = 0; u < width; ++u) {
@@ -95,7 +95,7 @@ double solve_scale(const model::Normalization& source, const RadialMap& lens,
       return geometry.scale;
     case Policy::fit: {
       // Undistort every source border pixel (Eq. 3); the region they enclose must lie
-      // inside the output's pixel-centre rectangle.
+      // inside the output's pixel-center rectangle.
       std::vector<model::Vec2> xi;
       for (const auto& p : border_pixels(source.width(), source.height())) {
         const model::Vec2 x = source.to_normalized(p);

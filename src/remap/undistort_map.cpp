@@ -23,10 +23,10 @@ std::int32_t round_positive(double value) { return static_cast<std::int32_t>(val
 namespace {
 
 // Which part of [0, size) a map stores when output pixel i mirrors to mirror - i: the
-// part from the border the distortion centre has moved away from up to the centre. It is
+// part from the border the distortion center has moved away from up to the center. It is
 // the longer one, so every other pixel's mirror is stored; and a stored position outside
 // the source on that side mirrors to one outside on the other, so invalid stays invalid.
-// `centre_after_middle` tells the side from the source's centre, which the output's
+// `center_after_middle` tells the side from the source's center, which the output's
 // rounded one may put on the middle. `split` is where stored and mirrored pixels meet.
 struct StoredPart {
   int first;
@@ -35,8 +35,8 @@ struct StoredPart {
   bool mirrored_first;
 };
 
-StoredPart stored_part(int mirror, int size, bool centre_after_middle) {
-  if (centre_after_middle) {  // [0, split) is stored
+StoredPart stored_part(int mirror, int size, bool center_after_middle) {
+  if (center_after_middle) {  // [0, split) is stored
     const int split = std::min(size, mirror / 2 + 1);
     return {0, split, split, false};
   }
@@ -44,7 +44,7 @@ StoredPart stored_part(int mirror, int size, bool centre_after_middle) {
   return {first, size - first, first, true};
 }
 
-// The distortion centre offset to half a LUT quantum: the mirror constants are then whole.
+// The distortion center offset to half a LUT quantum: the mirror constants are then whole.
 model::Vec2 to_half_quantum(const model::Vec2& offset) {
   const double q = 2.0 * UndistortMap::kOne;
   return {std::round(offset.x() * q) / q, std::round(offset.y() * q) / q};
@@ -88,7 +88,7 @@ UndistortMap::UndistortMap(const model::Normalization& given_source, const Radia
   // Per column and per row the undistorted coordinate; the inner loop is then one
   // radial factor (Eq. 6 / Eq. 35, from the table) and two multiply-adds.
   const double ppu = source.pixels_per_unit();
-  const model::Vec2 centre = source.to_pixel(model::Vec2::Zero());
+  const model::Vec2 center = source.to_pixel(model::Vec2::Zero());
   std::vector<double> xi_u(static_cast<std::size_t>(lut_width_)), xi_v(static_cast<std::size_t>(lut_height_));
   for (int i = 0; i < lut_width_; ++i) xi_u[i] = out.to_undistorted({first_column_ + i, 0}).x();
   for (int i = 0; i < lut_height_; ++i) xi_v[i] = out.to_undistorted({0, first_row_ + i}).y();
@@ -108,7 +108,7 @@ UndistortMap::UndistortMap(const model::Normalization& given_source, const Radia
       row[u] = kInvalid;
       if (std::isnan(f)) continue;
       // Eq. 1 solved for the pixel, in fixed point.
-      const double x = (centre.x() + xi_u[u] * f * ppu) * kOne, y = (centre.y() + xi_v[v] * f * ppu) * kOne;
+      const double x = (center.x() + xi_u[u] * f * ppu) * kOne, y = (center.y() + xi_v[v] * f * ppu) * kOne;
       if (x > -0.5 && y > -0.5 && x < max_x_fixed + 0.5 && y < max_y_fixed + 0.5)
         row[u] = {round_positive(x), round_positive(y)};
     }
@@ -116,7 +116,7 @@ UndistortMap::UndistortMap(const model::Normalization& given_source, const Radia
 }
 
 StoredRow UndistortMap::stored_row(int v) const {
-  // Eq. 1 is symmetric about the distortion centre: row mirror_v - v mirrors row v, column
+  // Eq. 1 is symmetric about the distortion center: row mirror_v - v mirrors row v, column
   // mirror_u - u column u, and a source position mirrors as x -> mirror_x - x.
   const bool flip_y = rows_mirrored_first_ ? v < split_v_ : v >= split_v_;
   const int stored = (flip_y ? mirror_v_ - v : v) - first_row_;

@@ -25,29 +25,29 @@ Vec2 normal_of(const Vec2& axis) { return {-axis.y(), axis.x()}; }
 
 // The point in the occluder's frame scaled to its unit disc.
 Vec2 in_unit_disc(const Occluder& o, const Vec2& p) {
-  const Vec2 d = p - o.centre;
+  const Vec2 d = p - o.center;
   return {d.dot(o.axis) / o.reach, d.dot(normal_of(o.axis)) / o.half_width};
 }
 
 // Whether the polyline through `points` (closed: a polygon with its inside) meets the
-// occluder's inside: a segment passes within the unit disc, or the polygon holds its centre.
+// occluder's inside: a segment passes within the unit disc, or the polygon holds its center.
 bool meets(const Occluder& o, const std::vector<Vec2>& points, bool closed) {
   std::vector<Vec2> q;
   for (const Vec2& p : points) q.push_back(in_unit_disc(o, p));
   const std::size_t n = q.size(), segments = closed || n < 2 ? n : n - 1;
-  bool holds_centre = false;
+  bool holds_center = false;
   for (std::size_t i = 0; i < segments; ++i) {
     const Vec2& a = q[i];
     const Vec2& b = q[(i + 1) % n];
     const Vec2 ab = b - a;
     const double t = ab.squaredNorm() > 0.0 ? std::clamp(-a.dot(ab) / ab.squaredNorm(), 0.0, 1.0) : 0.0;
     if ((a + t * ab).squaredNorm() < 1.0) return true;
-    if ((a.y() > 0.0) != (b.y() > 0.0) && a.x() - a.y() * ab.x() / ab.y() > 0.0) holds_centre = !holds_centre;
+    if ((a.y() > 0.0) != (b.y() > 0.0) && a.x() - a.y() * ab.x() / ab.y() > 0.0) holds_center = !holds_center;
   }
-  return closed && holds_centre;
+  return closed && holds_center;
 }
 
-// Where the occluder comes in and how far: across, centred on the tags inside the image
+// Where the occluder comes in and how far: across, centered on the tags inside the image
 // and wide enough that a long reach covers all of them; along, as far as it must to
 // cover the wanted count (board_scene.hpp).
 Occluder place_occluder(const Camera& camera, const std::vector<std::vector<Vec2>>& visible,
@@ -71,7 +71,7 @@ Occluder place_occluder(const Camera& camera, const std::vector<std::vector<Vec2
       hi = std::max(hi, (p - border).dot(normal));
       deepest = std::max(deepest, (p - border).dot(o.axis));
     }
-  o.centre = border + 0.5 * (lo + hi) * normal;
+  o.center = border + 0.5 * (lo + hi) * normal;
   o.half_width = 0.6 * (hi - lo) + 1.0;
   // The ellipses of growing reach are nested, so the count of tags met only grows: bisect.
   // At `far` every point of every outline is within half the reach and well inside
@@ -108,7 +108,7 @@ void draw_occluder(cv::Mat& radiance, const Occluder& o) {
       const Vec2 p(u, v);
       const auto cover = static_cast<float>(o.coverage(p));
       if (cover == 0.0f) continue;
-      const double x = (p - o.centre).dot(o.axis), y = (p - o.centre).dot(normal);
+      const double x = (p - o.center).dot(o.axis), y = (p - o.center).dot(normal);
       const double across = std::min(1.0, std::abs(y) / o.half_width);
       const double texture = 1.0 + 0.05 * std::sin(0.031 * x + 0.047 * y) +
                              0.04 * std::sin(-0.052 * x + 0.021 * y + 1.3) +
@@ -150,7 +150,7 @@ void Occlusion::validate() const {
 bool Occluder::covers(const Vec2& pixel) const { return in_unit_disc(*this, pixel).squaredNorm() < 1.0; }
 
 double Occluder::coverage(const Vec2& pixel) const {
-  const Vec2 d = pixel - centre;
+  const Vec2 d = pixel - center;
   const double x = d.dot(axis), y = d.dot(normal_of(axis));
   const double rho2 = x * x / (reach * reach) + y * y / (half_width * half_width);
   if (!(rho2 < 1.0)) return 0.0;
@@ -270,7 +270,7 @@ Pose frame_board(const Camera& camera, const board::Board& board, double coverag
   if (!(coverage > 0.0 && coverage <= 10.0))
     throw Error("board coverage " + std::to_string(coverage) + ": must be in (0, 10] of the image height");
   const board::Vec2 size = board.sheet_max() - board.sheet_min();
-  const board::Vec2 centre = 0.5 * (board.sheet_max() + board.sheet_min());
+  const board::Vec2 center = 0.5 * (board.sheet_max() + board.sheet_min());
   // Pinhole distance at which the sheet's larger side fills the wanted share of the image
   // (height for the rows, width for the columns).
   const double fit = std::max(size.y() / (coverage * camera.height), size.x() / (coverage * camera.width));
@@ -282,7 +282,7 @@ Pose frame_board(const Camera& camera, const board::Board& board, double coverag
                         .toRotationMatrix();
   Pose in_camera;
   in_camera.R = facing * turn;
-  in_camera.t = Vec3(0, 0, distance) - in_camera.R * on_board(centre);
+  in_camera.t = Vec3(0, 0, distance) - in_camera.R * on_board(center);
   return camera.pose.inverse() * in_camera;
 }
 

@@ -31,7 +31,7 @@ void Camera::validate() const {
   if (!(c > 0.0 && c < 1e6))
     throw Error("camera focal length c = " + std::to_string(c) + ": must be positive (half sensor diagonals)");
   if (!center_offset_px.allFinite() || center_offset_px.cwiseAbs().maxCoeff() > 0.5 * std::max(width, height))
-    throw Error("distortion centre offset must be finite and inside the image");
+    throw Error("distortion center offset must be finite and inside the image");
   if (!pose.R.allFinite() || !pose.t.allFinite() ||
       !(pose.R.transpose() * pose.R).isApprox(Mat3::Identity(), 1e-9) || pose.R.determinant() < 0)
     throw Error("camera pose: R must be a rotation and t finite");

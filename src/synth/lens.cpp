@@ -65,7 +65,7 @@ std::optional<Vec2> undistort_brown(const BrownLens& lens, const Vec2& x) {
     while (brown_radius(lens, hi) < target) hi *= 2.0;
   }
   double lo = 0.0;
-  double r = target < hi ? target : 0.5 * hi;  // f(r) ~ r near the centre
+  double r = target < hi ? target : 0.5 * hi;  // f(r) ~ r near the center
   for (int i = 0; i < 100; ++i) {
     const double f = brown_radius(lens, r) - target;
     (f > 0.0 ? hi : lo) = r;

@@ -133,9 +133,9 @@ void RailsSpec::validate() const {
   check("platform_strip", platform_strip, 0.0, 2.0);
   if (decoys.size() > kMaxDecoys)
     throw Error("rails decoys: " + std::to_string(decoys.size()) + " given, at most " + std::to_string(kMaxDecoys));
-  const std::vector<double> centres = track_x();
+  const std::vector<double> centers = track_x();
   double farthest = 0.0;  // from x = 0, of the tracks and decoys
-  for (const double centre : centres) farthest = std::max(farthest, std::abs(centre));
+  for (const double center : centers) farthest = std::max(farthest, std::abs(center));
   for (std::size_t i = 0; i < decoys.size(); ++i) {
     const Decoy& decoy = decoys[i];
     const std::string what = "decoys[" + std::to_string(i) + "] (" + std::string(name(decoy.kind)) + ") x";
@@ -143,12 +143,12 @@ void RailsSpec::validate() const {
     farthest = std::max(farthest, std::abs(decoy.x));
     // Beside the sleepers, and no track under a platform or on the grass.
     const double clearance = 0.5 * sleeper_length + (decoy.kind == DecoyKind::kerb ? 0.5 * kerb_width : 0.0);
-    for (const double centre : centres) {
-      if (std::abs(decoy.x - centre) < clearance)
+    for (const double center : centers) {
+      if (std::abs(decoy.x - center) < clearance)
         throw Error("rails " + what + " = " + std::to_string(decoy.x) + ": must keep " + std::to_string(clearance) +
-                    " m from every track centre (one at " + std::to_string(centre) + ")");
-      if ((centre - decoy.x) * decoy.beyond() > 0.0)
-        throw Error("rails " + what + " = " + std::to_string(decoy.x) + ": the track at " + std::to_string(centre) +
+                    " m from every track center (one at " + std::to_string(center) + ")");
+      if ((center - decoy.x) * decoy.beyond() > 0.0)
+        throw Error("rails " + what + " = " + std::to_string(decoy.x) + ": the track at " + std::to_string(center) +
                     " lies beyond it (it covers the side of x away from 0)");
     }
   }
@@ -166,7 +166,7 @@ double RailsSpec::rail_x(int k) const {
 
 Vec2 RailsSpec::track_coordinates(double x, double y) const {
   if (curve_radius == 0.0 || y <= curve_start) return {x, y};
-  // Polar coordinates about the centre of curvature: the radius gives u, the angle s.
+  // Polar coordinates about the center of curvature: the radius gives u, the angle s.
   const double sign = curve_radius > 0.0 ? 1.0 : -1.0;
   const double dx = curve_radius - x, dy = y - curve_start;
   return {curve_radius - sign * std::hypot(dx, dy), curve_start + std::abs(curve_radius) * std::atan2(dy, sign * dx)};
@@ -207,7 +207,7 @@ std::optional<RailsScene::Hit> RailsScene::band(const Vec3& o, const Vec3& d, do
       (!curved || slab(o.y(), d.y(), -kInfinity, spec_.curve_start, y_in, y_out)))
     piece(std::max(x_in, y_in), std::min(x_out, y_out));
   if (!curved) return hit;
-  // Beyond the curve's start: the annulus between the radii of u0 and u1 about the centre.
+  // Beyond the curve's start: the annulus between the radii of u0 and u1 about the center.
   const double sign = spec_.curve_radius > 0.0 ? 1.0 : -1.0;
   const double r0 = sign * (spec_.curve_radius - u0), r1 = sign * (spec_.curve_radius - u1);
   const double inner = std::max(0.0, std::min(r0, r1)), outer = std::max(r0, r1);
@@ -227,8 +227,8 @@ std::optional<RailsScene::Hit> RailsScene::band(const Vec3& o, const Vec3& d, do
 Radiance RailsScene::ground(double x, double y) const {
   const Vec2 track = spec_.track_coordinates(x, y);
   const double u = track.x(), s = track.y();
-  for (const double centre : tracks_) {
-    if (std::abs(u - centre) > 0.5 * spec_.sleeper_length) continue;
+  for (const double center : tracks_) {
+    if (std::abs(u - center) > 0.5 * spec_.sleeper_length) continue;
     const double phase = s / spec_.sleeper_spacing - std::floor(s / spec_.sleeper_spacing);
     if (phase * spec_.sleeper_spacing < spec_.sleeper_width) return Radiance::all(look_.sleeper);
   }
@@ -290,30 +290,30 @@ RailsTruth rails_truth(const Camera& camera_in, const RailsSpec& spec, const Rai
   const Vec3 along = Vec3::UnitY();
   const auto line = [&](const Vec3& p) { return image_line(truth.camera, p, p + along); };
   const double half = 0.5 * spec.head_width;
-  const std::vector<double> centres = spec.track_x();
-  const int count = static_cast<int>(centres.size());
+  const std::vector<double> centers = spec.track_x();
+  const int count = static_cast<int>(centers.size());
   for (int t = 0; t < count; ++t) {
     TrackTruth& track = truth.tracks.emplace_back();
-    track.x = centres[t];
+    track.x = centers[t];
     for (int side = 0; side < 2; ++side) {
       RailTruth& rail = track.rails[side];
       rail.x = spec.rail_x(2 * t + side);
       rail.point = Vec3(rail.x, 0.0, spec.head_height);
       rail.direction = along;
-      rail.centre = line(rail.point);
+      rail.center = line(rail.point);
       rail.left = line(rail.point + Vec3(-half, 0, 0));
       rail.right = line(rail.point + Vec3(half, 0, 0));
     }
-    if (t > 0) truth.pairs.push_back({t - 1, t, centres[t] - centres[t - 1]});
+    if (t > 0) truth.pairs.push_back({t - 1, t, centers[t] - centers[t - 1]});
   }
   // The ego track is the nearest one when its rails straddle the camera.
-  const Vec3 eye = truth.camera.centre();
+  const Vec3 eye = truth.camera.center();
   const double camera_u = spec.track_coordinates(eye.x(), eye.y()).x();
-  const auto gap = [&](double centre) { return std::abs(centre - camera_u); };
-  const int nearest = static_cast<int>(std::min_element(centres.begin(), centres.end(),
+  const auto gap = [&](double center) { return std::abs(center - camera_u); };
+  const int nearest = static_cast<int>(std::min_element(centers.begin(), centers.end(),
                                                         [&](double a, double b) { return gap(a) < gap(b); }) -
-                                       centres.begin());
-  if (gap(centres[nearest]) < 0.5 * spec.gauge) truth.ego_track = nearest;
+                                       centers.begin());
+  if (gap(centers[nearest]) < 0.5 * spec.gauge) truth.ego_track = nearest;
   if (count > 1) truth.rails_pair = std::min(nearest, count - 2);
   const int first = truth.rails_pair.value_or(0);
   for (int t = first; t < std::min(first + 2, count); ++t)

@@ -34,7 +34,7 @@ void check_range(const char* what, double value, double lo, double hi) {
 }
 
 // The path sampled every 1/8 pixel, each sample split over its four nearest taps
-// (bilinear), normalised to sum 1. Odd-sized with the path's centre on the centre tap,
+// (bilinear), normalised to sum 1. Odd-sized with the path's center on the center tap,
 // so the blur does not shift the image.
 cv::Mat motion_blur_kernel(double length, double angle) {
   const int half = static_cast<int>(std::ceil(0.5 * length)) + 1;
@@ -94,7 +94,7 @@ cv::Mat render_radiance(const Scene& scene, const Camera& camera, const RenderOp
   if (n < 1 || n > 16) throw Error("supersampling " + std::to_string(n) + ": must be in [1, 16]");
   const model::Normalization norm = camera.normalization();
   const Mat3 to_world = camera.pose.R.transpose();
-  const Vec3 origin = camera.centre();
+  const Vec3 origin = camera.center();
   auto sample = [&](const Vec2& pixel) {
     const auto ray = camera.ray(pixel, norm);
     return ray ? scene.shade(origin, to_world * *ray) : Radiance(0, 0, 0);

@@ -15,7 +15,7 @@ json rail_json(const RailTruth& rail) {
   return {{"x", rail.x},
           {"point", vec(rail.point)},
           {"direction", vec(rail.direction)},
-          {"centre", to_json(rail.centre)},
+          {"center", to_json(rail.center)},
           {"left_edge", to_json(rail.left)},
           {"right_edge", to_json(rail.right)}};
 }
@@ -64,7 +64,7 @@ json to_json(const Effects& e) {
 
 json to_json(const ImageLine& line) {
   json j{{"scene_line", vec(line.scene_line)}};
-  j["circle_centre"] = line.circle_centre ? vec(*line.circle_centre) : json(nullptr);
+  j["circle_center"] = line.circle_center ? vec(*line.circle_center) : json(nullptr);
   j["circle_radius_squared"] = line.circle_radius_squared ? json(*line.circle_radius_squared) : json(nullptr);
   return j;
 }
@@ -103,13 +103,13 @@ json to_json(const BoardTruth& truth) {
   occlusion["occluder"] = nullptr;
   if (const auto& o = truth.occluder)
     occlusion["occluder"] = {{"shape", "ellipse"},
-                             {"centre_px", vec(o->centre)},
+                             {"center_px", vec(o->center)},
                              {"axis", vec(o->axis)},
                              {"reach_px", o->reach},
                              {"half_width_px", o->half_width},
                              {"soft_edge_px", o->soft_edge},
                              {"inside",
-                              "|((p - centre_px).axis / reach_px, (p - centre_px).normal / half_width_px)| < 1, "
+                              "|((p - center_px).axis / reach_px, (p - center_px).normal / half_width_px)| < 1, "
                               "normal = (-axis[1], axis[0])"},
                              {"coverage", "0 on the outline, rising linearly to 1 at soft_edge_px inside"}};
   return {{"scene", "board"},
@@ -151,7 +151,7 @@ json to_json(const RailsTruth& truth) {
   const auto optional = [](const std::optional<int>& i) { return i ? json(*i) : json(nullptr); };
   json curve = nullptr;
   if (s.curve_radius != 0.0)
-    curve = {{"radius", s.curve_radius}, {"start", s.curve_start}, {"centre", {s.curve_radius, s.curve_start}}};
+    curve = {{"radius", s.curve_radius}, {"start", s.curve_start}, {"center", {s.curve_radius, s.curve_start}}};
   return {{"scene", "rails"},
           {"camera", to_json(truth.camera)},
           {"track_distance", truth.rails_pair ? json(truth.pairs[*truth.rails_pair].distance) : json(nullptr)},

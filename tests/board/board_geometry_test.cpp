@@ -81,8 +81,8 @@ TEST(Board, IsDarkReproducesEveryCellOfEveryPattern) {
       const Vec2 top_left = tag.corners[3] + Vec2(-1, 1) * (pattern.corner_offset * cell);
       for (int cy = 0; cy < pattern.cells; ++cy)
         for (int cx = 0; cx < pattern.cells; ++cx) {
-          const Vec2 centre = top_left + Vec2((cx + 0.5) * cell, -(cy + 0.5) * cell);
-          EXPECT_EQ(board.is_dark(centre), !pattern.is_white(cx, cy)) << text << " tag " << tag.id;
+          const Vec2 center = top_left + Vec2((cx + 0.5) * cell, -(cy + 0.5) * cell);
+          EXPECT_EQ(board.is_dark(center), !pattern.is_white(cx, cy)) << text << " tag " << tag.id;
         }
     }
   }
@@ -94,14 +94,14 @@ TEST(Board, KalibrCornerSquaresFillEveryGapCrossing) {
   ASSERT_EQ(board.corner_squares().size(), 12u);
   for (int i = 0; i <= 2; ++i)
     for (int j = 0; j <= 3; ++j) {
-      const Vec2 centre(j * p - g / 2, i * p - g / 2);
-      EXPECT_TRUE(board.is_dark(centre));
+      const Vec2 center(j * p - g / 2, i * p - g / 2);
+      EXPECT_TRUE(board.is_dark(center));
       // The squares touch the tags' corners: just outside a square, in a gap, is white.
       if (j < 3) {
-        EXPECT_FALSE(board.is_dark(centre + Vec2(g, 0)));
+        EXPECT_FALSE(board.is_dark(center + Vec2(g, 0)));
       }
       if (i < 2) {
-        EXPECT_FALSE(board.is_dark(centre + Vec2(0, g)));
+        EXPECT_FALSE(board.is_dark(center + Vec2(0, g)));
       }
     }
   // Paper margin around all dark parts.

@@ -198,17 +198,17 @@ TEST(BoardCalibrator, EdgePointsLieOnTheTrueArcs) {
   EXPECT_LT(std::abs(sum / count), 0.03);
 }
 
-TEST(BoardCalibrator, EstimatesTheDistortionCentreWhenAsked) {
+TEST(BoardCalibrator, EstimatesTheDistortionCenterWhenAsked) {
   Shot s;
   s.camera.lens = synth::DivisionLens{-0.35};
   s.camera.center_offset_px = Vec2(9.0, -6.0);
   s.coverage = 0.95;
-  BoardCalibrator with_centre(s.spec, {.estimate_center = true});
+  BoardCalibrator with_center(s.spec, {.estimate_center = true});
   BoardCalibrator without(s.spec);
   const cv::Mat image = render(s).image;
-  with_centre.add_frame(image);
+  with_center.add_frame(image);
   without.add_frame(image);
-  const BoardCalibration a = with_centre.solve();
+  const BoardCalibration a = with_center.solve();
   const BoardCalibration b = without.solve();
   EXPECT_NEAR(a.calibration.center_px.x(), 9.0, 2.0);
   EXPECT_NEAR(a.calibration.center_px.y(), -6.0, 2.0);
@@ -284,7 +284,7 @@ TEST(BoardCalibrator, RefusesTheWrongBoard) {
 }
 
 TEST(BoardCalibrator, RefusesLinesTooStraightAndReportsTheSigma) {
-  // A small board at the centre of an undistorted camera: its lines barely feel alpha.
+  // A small board at the center of an undistorted camera: its lines barely feel alpha.
   Shot s;
   s.spec = board::parse_board_spec("tags:2x2:0.08:0.3");
   s.camera.width = 640;

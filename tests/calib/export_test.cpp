@@ -205,7 +205,7 @@ TEST_P(RawExport, OpenCvProjectsRaysWhereTheLensDoesWithinTheStatedResidual) {
   EXPECT_EQ(read.width, kWidth);
   EXPECT_EQ(read.height, kHeight);
   EXPECT_EQ(read.model, t.expected_model);
-  // f = c half diagonals (Eq. 2), the principal point at the distortion centre (Eq. 1).
+  // f = c half diagonals (Eq. 2), the principal point at the distortion center (Eq. 1).
   const double f = kFocal * 0.5 * std::hypot(kWidth, kHeight);
   EXPECT_NEAR(read.K(0, 0), f, 1e-6);
   EXPECT_NEAR(read.K(1, 1), f, 1e-6);

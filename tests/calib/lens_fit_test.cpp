@@ -116,7 +116,7 @@ TEST(LensFit, RejectsGrossOutliers) {
   }
 }
 
-TEST(LensFit, EstimatesTheDistortionCentre) {
+TEST(LensFit, EstimatesTheDistortionCenter) {
   std::mt19937 rng(8);
   const Truth truth{-0.3, 0.0, {6.0, -4.0}};
   const auto lines = make_lines(truth, 0.05, 0.0, rng);
@@ -124,9 +124,9 @@ TEST(LensFit, EstimatesTheDistortionCentre) {
   EXPECT_NEAR(fit.lens.center_px.x(), truth.center_px.x(), 5.0 * fit.center_sigma_px.x() + 0.05);
   EXPECT_NEAR(fit.lens.center_px.y(), truth.center_px.y(), 5.0 * fit.center_sigma_px.y() + 0.05);
   EXPECT_NEAR(fit.lens.alpha, truth.alpha1, 5.0 * fit.alpha_sigma);
-  // Without the centre the same data leave a systematic residual.
-  const LensFit centred = fit_lens(lines, kWidth, kHeight, {}, {});
-  EXPECT_GT(centred.rms_px, fit.rms_px * 1.2);
+  // Without the center the same data leave a systematic residual.
+  const LensFit centered = fit_lens(lines, kWidth, kHeight, {}, {});
+  EXPECT_GT(centered.rms_px, fit.rms_px * 1.2);
 }
 
 TEST(LensFit, IteratedModelRecoversBothParameters_Eq34) {
@@ -148,8 +148,8 @@ TEST(LensFit, VoteOfCircleFitsIsClose_Sec42) {
   }
 }
 
-TEST(LensFit, StraightLinesThroughTheCentreLeaveAlphaUndetermined) {
-  // Lines through the distortion centre are not bent by any alpha (Sec. 4.2): the fit
+TEST(LensFit, StraightLinesThroughTheCenterLeaveAlphaUndetermined) {
+  // Lines through the distortion center are not bent by any alpha (Sec. 4.2): the fit
   // must report an unbounded (or huge) sigma rather than a confident number.
   std::vector<EdgeLine> lines(2);
   for (int i = -300; i <= 300; i += 3) {

@@ -133,7 +133,7 @@ TEST(RealBoards, TumViFisheyeGivesEveryViewsLinesAndAnHonestMismatch) {
   EXPECT_GT(result.frames_alpha_sigma, 0.02);  // the views' alphas spread over 0.4
   EXPECT_EQ(result.calibration.alpha_sigma, result.frames_alpha_sigma);
   // Next to the dataset's own equidistant calibration on the same edge points: straighter
-  // everywhere, by most near the centre (where the one-parameter model is worst relative).
+  // everywhere, by most near the center (where the one-parameter model is worst relative).
   const FisheyeCamera published = load_fisheye_camchain((kReal / "tumvi_fisheye_aprilgrid" / "published_calibration.yaml").string());
   const ReferenceStraightness reference = fisheye_straightness(published, result);
   EXPECT_LT(reference.overall.rms_px, result.after.rms_px);

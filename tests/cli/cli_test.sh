@@ -248,7 +248,7 @@ PY
     rm -rf "$dir"
     ;;
   point_maps_through_the_model)
-    # Eq. 1 + 3: the pixel at the sensor centre stays; a corner moves outwards for alpha < 0.
+    # Eq. 1 + 3: the pixel at the sensor center stays; a corner moves outwards for alpha < 0.
     "$divcam" point --alpha -0.25 --size 1280x720 --json 639.5 359.5 0 0 >"$out" 2>"$err" || fail "point"
     [ "$(wc -l <"$out")" -eq 2 ] || fail "one JSON line per point expected"
     python3 - "$out" <<'PY' || fail "point results"

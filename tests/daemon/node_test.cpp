@@ -353,7 +353,7 @@ TEST_F(NodeTest, TheStreamOverlayDrawsTheMeasuredRails) {
     std::pair<int, int> found{0, 0};  // green, sampled
     if (shown.cols != camera.width || shown.rows != camera.height) return found;
     for (const synth::RailTruth& rail : scene.truth.rails) {
-      const model::Vec3& l = rail.centre.scene_line;
+      const model::Vec3& l = rail.center.scene_line;
       for (int v = camera.height * 6 / 10; v < camera.height - 4; v += 8) {
         const double u = cu + half_diagonal * (-(l.y() * (v - cv_) / half_diagonal + l.z()) / l.x());
         if (!(u >= 2 && u < camera.width - 3)) continue;

@@ -60,7 +60,7 @@ TEST(RailStage, InLineItMeasuresEveryFrameAsTheRailMeterDoes) {
     EXPECT_DOUBLE_EQ(r.shm.distance_m, expected.distance_m);
     EXPECT_DOUBLE_EQ(r.shm.sigma_m, expected.sigma_m);
     EXPECT_EQ(r.shm.rails_valid, 4u);
-    for (int k = 0; k < 3; ++k) EXPECT_DOUBLE_EQ(r.shm.rails[3][k], expected.rails[3].centre[k]);
+    for (int k = 0; k < 3; ++k) EXPECT_DOUBLE_EQ(r.shm.rails[3][k], expected.rails[3].center[k]);
     EXPECT_NEAR(r.summary.distance_m, 4.5, 0.03);  // the scene's track distance
   }
   EXPECT_EQ(metrics.rail_measurements, 6u);

@@ -9,7 +9,7 @@ reader through libdivcam-shm (ctypes) and through its pure-Python path.
 divcamd runs the synthetic rails camera at 320x240 with a fixed alpha and the output
 policy scale:0.8, so the truth of every published field is known: frame size and format,
 alpha, and the geometry (pixels per unit = half the diagonal / 0.8 = 250, principal
-point at the image centre (159.5, 119.5) for a centred lens). Each consumer must see
+point at the image center (159.5, 119.5) for a centered lens). Each consumer must see
 increasing sequences whose gaps its `missed` counts explain.
 
 usage: consumer_sdk_test.py SOURCE_DIR BUILD_DIR DIVCAMD WORKDIR CC SANITIZE(0|1)

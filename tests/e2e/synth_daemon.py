@@ -27,8 +27,8 @@ enabled = false
 
 
 def expected_geometry(width, height, scale):
-    """The published geometry of a centred lens: half the diagonal / scale pixels per unit,
-    the principal point at the image centre, no focal length."""
+    """The published geometry of a centered lens: half the diagonal / scale pixels per unit,
+    the principal point at the image center, no focal length."""
     return {"scale": scale, "pixels_per_unit": 0.5 * math.hypot(width, height) / scale,
             "principal_x": (width - 1) / 2, "principal_y": (height - 1) / 2, "focal_c": 0.0,
             "source_width": width, "source_height": height}

@@ -47,17 +47,17 @@ std::vector<Vec2> with_noise(RandomGeometry& random, const std::vector<Vec2>& po
   return out;
 }
 
-TEST(ArcFit, Eq29ExactPointsRecoverTheSceneLineAndItsCentre) {
+TEST(ArcFit, Eq29ExactPointsRecoverTheSceneLineAndItsCenter) {
   RandomGeometry random(29);
   for (int trial = 0; trial < 500; ++trial) {
     const double alpha = trial % 10 == 0 ? 0.0 : random.alpha(0.01, 0.9);
-    // Distances down to 1e-7: centres up to ~1e7 away, and exactly through the origin.
+    // Distances down to 1e-7: centers up to ~1e7 away, and exactly through the origin.
     const double distance = trial % 7 == 0 ? 0.0 : std::pow(10.0, random.uniform(-7.0, -0.4));
     const Arc arc = random_arc(random, alpha, distance, random.uniform(0.05, 1.0), 40);
     const auto fit = fit_arc(arc.points, alpha);
     ASSERT_TRUE(fit.has_value());
     EXPECT_LT(projective_angle(fit->line, arc.line), 1e-10);
-    EXPECT_LT(projective_angle(fit->centre, circle_centre_of_line(arc.line, alpha)), 1e-10);
+    EXPECT_LT(projective_angle(fit->center, circle_center_of_line(arc.line, alpha)), 1e-10);
     for (double d : fit->residuals) EXPECT_LT(std::abs(d), 1e-12);
     EXPECT_LT(fit->sigma, 1e-12);
   }
@@ -138,7 +138,7 @@ TEST(ArcFit, BeatsAFreeCircleFitAndMatchesUndistortThenFitLine) {
       const auto x = arc.lens.distort(ends[0] + t * (ends[1] - ends[0]));
       if (!x) continue;
       sum_constrained += std::pow(*signed_distance_to_distorted_line(fit->line, alpha, *x), 2);
-      sum_kasa += std::pow((*x - free.centre).norm() - std::sqrt(free.radius_squared), 2);
+      sum_kasa += std::pow((*x - free.center).norm() - std::sqrt(free.radius_squared), 2);
       sum_undistorted += std::pow(*signed_distance_to_distorted_line(naive, alpha, *x), 2);
       ++count;
     }
@@ -162,7 +162,7 @@ TEST(ArcFit, AlphaZeroIsTheOrthogonalRegressionLineFit) {
     const auto fit = fit_arc(noisy, 0.0);
     ASSERT_TRUE(fit.has_value());
     EXPECT_LT(projective_angle(fit->line, undistorted_line_fit(noisy, identity)), 1e-10);
-    EXPECT_EQ(fit->centre.z(), 0.0);  // every centre at infinity for alpha = 0
+    EXPECT_EQ(fit->center.z(), 0.0);  // every center at infinity for alpha = 0
   }
 }
 

@@ -1,4 +1,4 @@
-// Eq. 7-10 and Sec. 4.2, 4.7: scene lines distort to circles with homogeneous centres
+// Eq. 7-10 and Sec. 4.2, 4.7: scene lines distort to circles with homogeneous centers
 // (n, s) = (a, b, -2 alpha c), the alpha vote of a circle, and the circle C_alpha.
 #include <gtest/gtest.h>
 
@@ -29,19 +29,19 @@ TEST(SceneLineCircle, Eq7to9PointsOfRandomSceneLinesLandOnThePredictedCircle) {
   int checked = 0;
   for (int trial = 0; trial < 400; ++trial) {
     const DivisionModel lens(random.alpha());
-    // Distances down to 1e-6 put the centre up to ~1e6 units away.
+    // Distances down to 1e-6 put the center up to ~1e6 units away.
     const double distance = std::pow(10.0, random.uniform(-6.0, 0.3));
     const Vec3 line = random.scene_line(distance);
-    const Vec3 centre = circle_centre_of_line(line, lens.alpha());
-    const auto circle = circle_of_centre(centre, lens.alpha());
+    const Vec3 center = circle_center_of_line(line, lens.alpha());
+    const auto circle = circle_of_center(center, lens.alpha());
     for (int i = 0; i < 50; ++i) {
       const auto x = lens.distort(point_on_line(line, random.uniform(-2.0, 2.0)));
       if (!x || x->norm() > 1.5) continue;
       // Everywhere: the stable distance of circle.hpp.
       EXPECT_LT(std::abs(*signed_distance_to_distorted_line(line, lens.alpha(), *x)), 1e-10);
       // With the paper's C(m, r^2) where m is not too far to subtract (|m| < 1e5).
-      if (circle && circle->centre.norm() < 1e5) {
-        EXPECT_NEAR((*x - circle->centre).norm(), std::sqrt(circle->radius_squared), 1e-10);
+      if (circle && circle->center.norm() < 1e5) {
+        EXPECT_NEAR((*x - circle->center).norm(), std::sqrt(circle->radius_squared), 1e-10);
       }
       ++checked;
     }
@@ -51,7 +51,7 @@ TEST(SceneLineCircle, Eq7to9PointsOfRandomSceneLinesLandOnThePredictedCircle) {
 
 TEST(SceneLineCircle, Eq9PowerOfTheOriginIsOneOverAlphaForCircumcircles) {
   // Sec. 4.2: any three distorted points of a scene line span a circle whose vote
-  // 1/(m^2 - r^2) is alpha, and whose centre is (n, s).
+  // 1/(m^2 - r^2) is alpha, and whose center is (n, s).
   RandomGeometry random(9);
   int checked = 0;
   for (int trial = 0; trial < 2000; ++trial) {
@@ -62,40 +62,40 @@ TEST(SceneLineCircle, Eq9PowerOfTheOriginIsOneOverAlphaForCircumcircles) {
     const auto r = lens.distort(point_on_line(line, random.uniform(0.3, 1.0)));
     if (!p || !q || !r) continue;
     const Circle circle = circumcircle(*p, *q, *r);
-    const Vec3 centre = circle_centre_of_line(line, lens.alpha());
+    const Vec3 center = circle_center_of_line(line, lens.alpha());
     EXPECT_NEAR(*alpha_vote(circle), lens.alpha(), 1e-8 * std::abs(lens.alpha()));
-    EXPECT_LT((circle.centre - centre.head<2>() / centre.z()).norm(), 1e-8 * (1.0 + circle.centre.norm()));
+    EXPECT_LT((circle.center - center.head<2>() / center.z()).norm(), 1e-8 * (1.0 + circle.center.norm()));
     ++checked;
   }
   EXPECT_GT(checked, 1000);
 }
 
-TEST(SceneLineCircle, Eq10CentreGivesBackItsSceneLine) {
+TEST(SceneLineCircle, Eq10CenterGivesBackItsSceneLine) {
   RandomGeometry random(10);
   for (int trial = 0; trial < 1000; ++trial) {
     const double alpha = random.alpha();
     const Vec3 line = random.scene_line(random.uniform(0.01, 2.0));
-    const Vec3 centre = circle_centre_of_line(line, alpha);
-    const Vec3 back = line_of_circle_centre(centre, alpha);
+    const Vec3 center = circle_center_of_line(line, alpha);
+    const Vec3 back = line_of_circle_center(center, alpha);
     EXPECT_LT((back - line).norm(), 1e-14 * line.norm());
     // Eq. 10: <m, xi> = 1/(2 alpha) along the whole scene line.
-    const Vec2 m = centre.head<2>() / centre.z();
+    const Vec2 m = center.head<2>() / center.z();
     const Vec2 xi = point_on_line(line, random.uniform(-5.0, 5.0));
     EXPECT_NEAR(m.dot(xi) * 2.0 * alpha, 1.0, 1e-9);
   }
-  EXPECT_THROW(line_of_circle_centre({1.0, 0.0, 1.0}, 0.0), Error);
+  EXPECT_THROW(line_of_circle_center({1.0, 0.0, 1.0}, 0.0), Error);
 }
 
-TEST(SceneLineCircle, HomogeneousCentreStaysFiniteForLinesThroughTheOrigin) {
+TEST(SceneLineCircle, HomogeneousCenterStaysFiniteForLinesThroughTheOrigin) {
   RandomGeometry random(11);
   for (int trial = 0; trial < 300; ++trial) {
     const DivisionModel lens(random.alpha());
     const Vec3 line = random.scene_line(0.0);
-    const Vec3 centre = circle_centre_of_line(line, lens.alpha());
-    ASSERT_TRUE(centre.allFinite());
-    EXPECT_EQ(centre.z(), 0.0);  // the centre at infinity, in the direction of the normal
-    EXPECT_FALSE(radius_squared(centre, lens.alpha()).has_value());
-    EXPECT_FALSE(circle_of_centre(centre, lens.alpha()).has_value());
+    const Vec3 center = circle_center_of_line(line, lens.alpha());
+    ASSERT_TRUE(center.allFinite());
+    EXPECT_EQ(center.z(), 0.0);  // the center at infinity, in the direction of the normal
+    EXPECT_FALSE(radius_squared(center, lens.alpha()).has_value());
+    EXPECT_FALSE(circle_of_center(center, lens.alpha()).has_value());
     // The line is undistorted as a whole (radial distortion), so the distance to its
     // image is the distance to the line itself.
     const Vec2 x = random.point_in_disk(1.0);
@@ -112,12 +112,12 @@ TEST(SceneLineCircle, SignedDistanceIsTheEuclideanDistanceToTheCircle) {
   for (int trial = 0; trial < 2000; ++trial) {
     const double alpha = random.alpha();
     const Vec3 line = random.scene_line(random.uniform(0.05, 0.5));
-    const auto circle = circle_of_centre(circle_centre_of_line(line, alpha), alpha);
+    const auto circle = circle_of_center(circle_center_of_line(line, alpha), alpha);
     if (!circle || !(circle->radius_squared > 0.0)) continue;
     const Vec2 x = random.point_in_disk(1.2);
-    // Independent truth: the nearest point of the circle lies on the ray from its centre.
+    // Independent truth: the nearest point of the circle lies on the ray from its center.
     const double r = std::sqrt(circle->radius_squared);
-    const double expected = (x - circle->centre).norm() - r;
+    const double expected = (x - circle->center).norm() - r;
     const double d = *signed_distance_to_distorted_line(line, alpha, x);
     EXPECT_NEAR(std::abs(d), std::abs(expected), 1e-12 * (1.0 + r));
     // The sign follows l . (x, 1 + alpha x^2).
@@ -136,8 +136,8 @@ TEST(SceneLineCircle, DomainViolationImaginaryCircleIsReportedInvalid) {
     const DivisionModel lens(random.uniform(0.05, 0.9));
     const double limit = 0.5 / std::sqrt(lens.alpha());
     const Vec3 line = random.scene_line(limit * random.uniform(1.001, 3.0));
-    const Vec3 centre = circle_centre_of_line(line, lens.alpha());
-    EXPECT_LT(*radius_squared(centre, lens.alpha()), 0.0);
+    const Vec3 center = circle_center_of_line(line, lens.alpha());
+    EXPECT_LT(*radius_squared(center, lens.alpha()), 0.0);
     EXPECT_FALSE(signed_distance_to_distorted_line(line, lens.alpha(), random.point_in_disk(1.0)).has_value());
     EXPECT_FALSE(lens.distort(point_on_line(line, random.uniform(-3.0, 3.0))).has_value());
   }
@@ -158,8 +158,8 @@ TEST(CAlpha, Sec47DistortedLinesCrossCAlphaOrthogonallyForPositiveAlpha) {
   for (int trial = 0; trial < 1000; ++trial) {
     const double alpha = random.uniform(0.05, 2.0);
     const Vec3 line = random.scene_line(random.uniform(0.01, 0.49 / std::sqrt(alpha)));
-    const auto circle = circle_of_centre(circle_centre_of_line(line, alpha), alpha);
-    if (!circle || circle->centre.norm() > 1e4) continue;
+    const auto circle = circle_of_center(circle_center_of_line(line, alpha), alpha);
+    if (!circle || circle->center.norm() > 1e4) continue;
     const auto defect = c_alpha_defect(*circle, alpha);
     ASSERT_TRUE(defect.has_value());
     EXPECT_LT(*defect, 1e-9);
@@ -173,13 +173,13 @@ TEST(CAlpha, Sec47DistortedLinesCrossCAlphaInAntipodalPointsForNegativeAlpha) {
   for (int trial = 0; trial < 1000; ++trial) {
     const double alpha = -random.uniform(0.05, 2.0);
     const Vec3 line = random.scene_line(random.uniform(0.01, 5.0));
-    const auto circle = circle_of_centre(circle_centre_of_line(line, alpha), alpha);
+    const auto circle = circle_of_center(circle_center_of_line(line, alpha), alpha);
     ASSERT_TRUE(circle.has_value());
-    if (circle->centre.norm() > 1e4) continue;
+    if (circle->center.norm() > 1e4) continue;
     const auto points = intersect(*circle, *c_alpha(alpha));
     ASSERT_TRUE(points.has_value());
-    EXPECT_LT(((*points)[0] + (*points)[1]).norm(), 1e-9 * (1.0 + circle->centre.norm()));
-    EXPECT_LT(*c_alpha_defect(*circle, alpha), 1e-9 * (1.0 + circle->centre.norm()));
+    EXPECT_LT(((*points)[0] + (*points)[1]).norm(), 1e-9 * (1.0 + circle->center.norm()));
+    EXPECT_LT(*c_alpha_defect(*circle, alpha), 1e-9 * (1.0 + circle->center.norm()));
   }
 }
 

@@ -1,4 +1,4 @@
-// Eq. 29-33: distorted lines through one point, their centre line, curvature, centre
+// Eq. 29-33: distorted lines through one point, their center line, curvature, center
 // from the edge direction, and the alpha vote of a triplet (x, w, kappa).
 #include <gtest/gtest.h>
 
@@ -24,7 +24,7 @@ struct CurvePoint {
   Vec3 line;
   Vec2 x;
   Vec2 normal;     // unit, perpendicular to the curve, random orientation
-  Vec2 curvature;  // the curvature vector: kappa times the unit normal towards the centre
+  Vec2 curvature;  // the curvature vector: kappa times the unit normal towards the center
 };
 
 std::optional<CurvePoint> random_curve_point(RandomGeometry& random) {
@@ -43,7 +43,7 @@ std::optional<CurvePoint> random_curve_point(RandomGeometry& random) {
   return c;
 }
 
-TEST(CircleThroughPoint, Eq29CentresOfLinesThroughXLieOnTheCentreLine) {
+TEST(CircleThroughPoint, Eq29CentersOfLinesThroughXLieOnTheCenterLine) {
   RandomGeometry random(29);
   for (int i = 0; i < 3000; ++i) {
     const DivisionModel lens(random.alpha(0.02, 0.9));
@@ -52,9 +52,9 @@ TEST(CircleThroughPoint, Eq29CentresOfLinesThroughXLieOnTheCentreLine) {
     if (!xi) continue;
     // A random scene line through xi; its distorted image passes through x.
     const Vec3 line = xi->homogeneous().cross((*xi + random.unit_vector()).homogeneous());
-    const Vec3 centre = circle_centre_of_line(line, lens.alpha());
-    const Vec3 centre_line = centre_line_through_point(x, lens.alpha());
-    EXPECT_LT(std::abs(centre_line.normalized().dot(centre.normalized())), 1e-13);
+    const Vec3 center = circle_center_of_line(line, lens.alpha());
+    const Vec3 center_line = center_line_through_point(x, lens.alpha());
+    EXPECT_LT(std::abs(center_line.normalized().dot(center.normalized())), 1e-13);
   }
 }
 
@@ -74,20 +74,20 @@ TEST(CircleThroughPoint, Eq31CurvatureMatchesTheDistortedCurve) {
   EXPECT_GT(checked, 2000);
 }
 
-TEST(CircleThroughPoint, Eq32CentreFromTheEdgeDirectionIsTheCircleCentre) {
+TEST(CircleThroughPoint, Eq32CenterFromTheEdgeDirectionIsTheCircleCenter) {
   RandomGeometry random(32);
   for (int i = 0; i < 3000; ++i) {
     const DivisionModel lens(random.alpha(0.02, 0.9));
-    // Distances down to 1e-7: centres far away or (0) at infinity.
+    // Distances down to 1e-7: centers far away or (0) at infinity.
     const double distance = i % 10 == 0 ? 0.0 : std::pow(10.0, random.uniform(-7.0, -0.4));
     const Vec3 line = random.scene_line(distance);
     const auto x = lens.distort(point_on_line(line, random.uniform(-0.5, 0.5)));
     if (!x) continue;
     // The normal from the gradient of P = l . (x, 1 + alpha x^2), any orientation.
     const Vec2 normal = (2.0 * lens.alpha() * line.z() * *x + line.head<2>()) * random.uniform(-3.0, 3.0);
-    const auto centre = arc_centre(*x, normal, lens.alpha());
-    ASSERT_TRUE(centre.has_value());
-    EXPECT_LT(projective_angle(*centre, circle_centre_of_line(line, lens.alpha())), 1e-12);
+    const auto center = arc_center(*x, normal, lens.alpha());
+    ASSERT_TRUE(center.has_value());
+    EXPECT_LT(projective_angle(*center, circle_center_of_line(line, lens.alpha())), 1e-12);
   }
 }
 
@@ -116,13 +116,13 @@ TEST(CircleThroughPoint, DomainViolationsAreReportedInvalid) {
   EXPECT_TRUE(arc_curvature({0.5, 0.0}, {1.0, 0.0}, 3.0).has_value());
   // Zero or non-finite normals.
   EXPECT_FALSE(arc_curvature({0.5, 0.0}, {0.0, 0.0}, 0.3).has_value());
-  EXPECT_FALSE(arc_centre({0.5, 0.0}, {NAN, 1.0}, 0.3).has_value());
+  EXPECT_FALSE(arc_center({0.5, 0.0}, {NAN, 1.0}, 0.3).has_value());
   EXPECT_FALSE(alpha_vote({0.5, 0.0}, {0.0, 0.0}, 1.0).has_value());
   // Eq. 33 infinite: kappa x^2 + 2 <w, x> = 0.
   EXPECT_FALSE(alpha_vote({0.5, 0.0}, {1.0, 0.0}, -4.0).has_value());
   EXPECT_FALSE(alpha_vote({0.5, 0.0}, {1.0, 0.0}, NAN).has_value());
-  // A radial arc (<w, x> = 0) is a line through the origin: centre at infinity along w.
-  const auto radial = arc_centre({0.5, 0.0}, {0.0, 2.0}, 0.3);
+  // A radial arc (<w, x> = 0) is a line through the origin: center at infinity along w.
+  const auto radial = arc_center({0.5, 0.0}, {0.0, 2.0}, 0.3);
   ASSERT_TRUE(radial.has_value());
   EXPECT_EQ(radial->z(), 0.0);
   EXPECT_EQ(*arc_curvature({0.5, 0.0}, {0.0, 2.0}, 0.3), 0.0);

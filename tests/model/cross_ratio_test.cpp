@@ -136,15 +136,15 @@ TEST(CrossRatio, Eq22LinesAndTheirPolesHaveTheSameCrossRatio) {
   }
 }
 
-TEST(CrossRatio, Eq23CircleCentresOfDistortedLinesHaveTheLinesCrossRatio) {
-  // The centres are measured from the distorted image alone: circumcircles of three
+TEST(CrossRatio, Eq23CircleCentersOfDistortedLinesHaveTheLinesCrossRatio) {
+  // The centers are measured from the distorted image alone: circumcircles of three
   // distorted points of each line.
   RandomGeometry random(23);
   int checked = 0;
   for (int trial = 0; trial < 2000; ++trial) {
     const DivisionModel lens(random.alpha(0.05, 0.5));
     const Vec3 common = random.point_in_disk(0.5).homogeneous();
-    std::array<Vec3, 4> lines, centres;
+    std::array<Vec3, 4> lines, centers;
     bool visible = true;
     for (int k = 0; k < 4 && visible; ++k) {
       lines[k] = common.cross((common.head<2>() + random.unit_vector()).homogeneous());
@@ -158,13 +158,13 @@ TEST(CrossRatio, Eq23CircleCentresOfDistortedLinesHaveTheLinesCrossRatio) {
       Mat2 a;
       a << 2.0 * (x[1] - x[0]).transpose(), 2.0 * (x[2] - x[0]).transpose();
       const Vec2 m = a.inverse() * Vec2(x[1].squaredNorm() - x[0].squaredNorm(), x[2].squaredNorm() - x[0].squaredNorm());
-      centres[k] = m.homogeneous();
+      centers[k] = m.homogeneous();
     }
     if (!visible) continue;
     const auto of_lines = cross_ratio_of_concurrent_lines(lines[0], lines[1], lines[2], lines[3]);
-    const auto of_centres = cross_ratio(centres[0], centres[1], centres[2], centres[3]);
-    if (!of_lines || !of_centres || std::abs(of_lines->value) > 1e3 || std::abs(of_lines->value) < 1e-3) continue;
-    EXPECT_LT(relative_error(of_centres->value, of_lines->value), 1e-6);
+    const auto of_centers = cross_ratio(centers[0], centers[1], centers[2], centers[3]);
+    if (!of_lines || !of_centers || std::abs(of_lines->value) > 1e3 || std::abs(of_lines->value) < 1e-3) continue;
+    EXPECT_LT(relative_error(of_centers->value, of_lines->value), 1e-6);
     ++checked;
   }
   EXPECT_GT(checked, 1000);

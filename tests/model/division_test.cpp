@@ -15,10 +15,10 @@ namespace {
 
 TEST(Normalization, Eq1CornersLandOnTheUnitCircle) {
   const Normalization norm(1280, 720);
-  // The outer corners of the sensor (pixel edges, not centres) have |x| = 1 (Eq. 1).
+  // The outer corners of the sensor (pixel edges, not centers) have |x| = 1 (Eq. 1).
   EXPECT_NEAR(norm.to_normalized({-0.5, -0.5}).norm(), 1.0, 1e-15);
   EXPECT_NEAR(norm.to_normalized({1279.5, 719.5}).norm(), 1.0, 1e-15);
-  // The sensor centre is the origin.
+  // The sensor center is the origin.
   EXPECT_NEAR(norm.to_normalized({639.5, 359.5}).norm(), 0.0, 1e-15);
   // Eq. 1 for pixel (R, C) = (0, 0): x = (1 - W)/sqrt(W^2 + H^2).
   const double d = std::hypot(1280.0, 720.0);

@@ -1,4 +1,4 @@
-// Eq. 26-28: the distance of two parallel tracks from the four rail circle centres, on
+// Eq. 26-28: the distance of two parallel tracks from the four rail circle centers, on
 // real 3D scenes (rail_scene.hpp), with its first-order uncertainty.
 #include <gtest/gtest.h>
 
@@ -19,10 +19,10 @@ using testing::RailScene;
 using testing::random_rail_scene;
 using testing::RandomGeometry;
 
-std::array<Vec3, 4> rail_centres(const RailScene& scene, double alpha) {
-  std::array<Vec3, 4> centres;
-  for (int k = 0; k < 4; ++k) centres[k] = circle_centre_of_line(scene.rail_line(k), alpha);
-  return centres;
+std::array<Vec3, 4> rail_centers(const RailScene& scene, double alpha) {
+  std::array<Vec3, 4> centers;
+  for (int k = 0; k < 4; ++k) centers[k] = circle_center_of_line(scene.rail_line(k), alpha);
+  return centers;
 }
 
 TEST(RailDistance, Eq28RecoversTheTrackDistanceForRandomCameraPoses) {
@@ -30,7 +30,7 @@ TEST(RailDistance, Eq28RecoversTheTrackDistanceForRandomCameraPoses) {
   for (int trial = 0; trial < 2000; ++trial) {
     const RailScene scene = random_rail_scene(random);
     const double alpha = random.alpha(0.01, 0.5);
-    const RailDistance result = rail_distance(rail_centres(scene, alpha), scene.gauge);
+    const RailDistance result = rail_distance(rail_centers(scene, alpha), scene.gauge);
     ASSERT_TRUE(result.ok()) << to_string(result.status);
     EXPECT_NEAR(result.distance, scene.distance, 1e-9 * scene.distance);
     EXPECT_NEAR(result.q, std::pow(scene.distance / scene.gauge, 2.0), 1e-9 * result.q);  // Eq. 26
@@ -38,9 +38,9 @@ TEST(RailDistance, Eq28RecoversTheTrackDistanceForRandomCameraPoses) {
   }
 }
 
-TEST(RailDistance, Eq28HoldsForRailsWhoseCentresAreFarAway) {
+TEST(RailDistance, Eq28HoldsForRailsWhoseCentersAreFarAway) {
   // A camera right above rail k, looking straight along it: that rail's image passes
-  // (almost) through the image centre and its circle centre runs off to infinity.
+  // (almost) through the image center and its circle center runs off to infinity.
   RandomGeometry random(280);
   double farthest = 0.0;
   for (int trial = 0; trial < 400; ++trial) {
@@ -56,10 +56,10 @@ TEST(RailDistance, Eq28HoldsForRailsWhoseCentresAreFarAway) {
     scene.rotation.col(2) = Vec3(0.0, std::cos(pitch), -std::sin(pitch));
     scene.camera = Vec3(0.0, 0.0, random.uniform(1.5, 6.0));
     const double alpha = random.alpha(0.01, 0.5);
-    const auto centres = rail_centres(scene, alpha);
-    const auto circle = circle_of_centre(centres[k], alpha);
-    farthest = std::max(farthest, circle ? circle->centre.norm() : INFINITY);
-    const RailDistance result = rail_distance(centres, scene.gauge);
+    const auto centers = rail_centers(scene, alpha);
+    const auto circle = circle_of_center(centers[k], alpha);
+    farthest = std::max(farthest, circle ? circle->center.norm() : INFINITY);
+    const RailDistance result = rail_distance(centers, scene.gauge);
     ASSERT_TRUE(result.ok()) << to_string(result.status);
     EXPECT_NEAR(result.distance, scene.distance, 1e-9 * scene.distance);
   }
@@ -75,13 +75,13 @@ TEST(RailDistance, Eq23SceneLinesGiveTheSameDistanceAlsoForAlphaZero) {
     const RailDistance from_lines = rail_distance(lines, scene.gauge);
     ASSERT_TRUE(from_lines.ok());
     EXPECT_NEAR(from_lines.distance, scene.distance, 1e-9 * scene.distance);
-    // alpha = 0: the centres (n, 0) are the lines projected from (0, 0, 1) onto the line
+    // alpha = 0: the centers (n, 0) are the lines projected from (0, 0, 1) onto the line
     // at infinity, a central projection that keeps the cross-ratio.
-    const RailDistance at_infinity = rail_distance(rail_centres(scene, 0.0), scene.gauge);
+    const RailDistance at_infinity = rail_distance(rail_centers(scene, 0.0), scene.gauge);
     ASSERT_TRUE(at_infinity.ok());
     EXPECT_NEAR(at_infinity.distance, scene.distance, 1e-9 * scene.distance);
   }
-  // Looking straight down, the rail images are parallel: their normals, so the centres at
+  // Looking straight down, the rail images are parallel: their normals, so the centers at
   // infinity for alpha = 0, coincide, while the lines still give the distance.
   RailScene down;
   down.rotation.col(1) = -Vec3::UnitY();
@@ -89,7 +89,7 @@ TEST(RailDistance, Eq23SceneLinesGiveTheSameDistanceAlsoForAlphaZero) {
   std::array<Vec3, 4> lines;
   for (int k = 0; k < 4; ++k) lines[k] = down.rail_line(k);
   EXPECT_NEAR(rail_distance(lines, down.gauge).distance, down.distance, 1e-12);
-  EXPECT_EQ(rail_distance(rail_centres(down, 0.0), down.gauge).status, RailDistance::Status::degenerate);
+  EXPECT_EQ(rail_distance(rail_centers(down, 0.0), down.gauge).status, RailDistance::Status::degenerate);
 }
 
 TEST(RailDistance, Eq28FromNoisyArcFitsIsWithinItsSigma) {
@@ -101,7 +101,7 @@ TEST(RailDistance, Eq28FromNoisyArcFitsIsWithinItsSigma) {
   for (int trial = 0; z.size() < 300 && trial < 3000; ++trial) {
     const RailScene scene = random_rail_scene(random);
     const DivisionModel lens(random.uniform(-0.4, 0.1));
-    std::array<Vec3, 4> centres;
+    std::array<Vec3, 4> centers;
     std::array<Mat3, 4> covariances;
     bool visible = true;
     for (int k = 0; k < 4 && visible; ++k) {
@@ -113,11 +113,11 @@ TEST(RailDistance, Eq28FromNoisyArcFitsIsWithinItsSigma) {
       for (auto& p : points) p += Vec2(random.normal(0.5 * pixel), random.normal(0.5 * pixel));
       const auto fit = fit_arc(points, lens.alpha());
       ASSERT_TRUE(fit.has_value());
-      centres[k] = fit->centre;
-      covariances[k] = fit->centre_covariance;
+      centers[k] = fit->center;
+      covariances[k] = fit->center_covariance;
     }
     if (!visible) continue;
-    const RailDistance result = rail_distance(centres, covariances, scene.gauge);
+    const RailDistance result = rail_distance(centers, covariances, scene.gauge);
     ASSERT_TRUE(result.ok()) << to_string(result.status);
     ASSERT_GT(result.sigma, 0.0);
     z.push_back((result.distance - scene.distance) / result.sigma);
@@ -132,19 +132,19 @@ TEST(RailDistance, Eq28FromNoisyArcFitsIsWithinItsSigma) {
   EXPECT_NEAR(std::sqrt(square - mean * mean), 1.0, 0.15);
 }
 
-TEST(RailDistance, SigmaMatchesMonteCarloOfGaussianCentres) {
-  // First-order propagation of a 3x3 covariance per homogeneous centre (Eq. 27-28).
+TEST(RailDistance, SigmaMatchesMonteCarloOfGaussianCenters) {
+  // First-order propagation of a 3x3 covariance per homogeneous center (Eq. 27-28).
   RandomGeometry random(2829);
   for (int scene_index = 0; scene_index < 3; ++scene_index) {
     const RailScene scene = random_rail_scene(random);
     const double alpha = random.alpha(0.05, 0.5);
-    std::array<Vec3, 4> centres = rail_centres(scene, alpha);
+    std::array<Vec3, 4> centers = rail_centers(scene, alpha);
     std::array<Mat3, 4> covariances;
     for (int k = 0; k < 4; ++k) {
-      centres[k].normalize();
+      centers[k].normalize();
       covariances[k] = random.covariance(1e-9, 1e-8);
     }
-    const RailDistance exact = rail_distance(centres, covariances, scene.gauge);
+    const RailDistance exact = rail_distance(centers, covariances, scene.gauge);
     ASSERT_TRUE(exact.ok());
     std::array<Mat3, 4> roots;  // Cholesky factors: root root^T = covariance
     for (int k = 0; k < 4; ++k) roots[k] = Eigen::LLT<Mat3>(covariances[k]).matrixL();
@@ -152,7 +152,7 @@ TEST(RailDistance, SigmaMatchesMonteCarloOfGaussianCentres) {
     for (int i = 0; i < 3000; ++i) {
       std::array<Vec3, 4> noisy;
       for (int k = 0; k < 4; ++k) {
-        noisy[k] = centres[k] + roots[k] * Vec3(random.normal(), random.normal(), random.normal());
+        noisy[k] = centers[k] + roots[k] * Vec3(random.normal(), random.normal(), random.normal());
       }
       const RailDistance r = rail_distance(noisy, scene.gauge);
       ASSERT_TRUE(r.ok());
@@ -167,21 +167,21 @@ TEST(RailDistance, SigmaMatchesMonteCarloOfGaussianCentres) {
   }
 }
 
-TEST(RailDistance, SigmaIgnoresTheScaleOfHomogeneousCentres) {
+TEST(RailDistance, SigmaIgnoresTheScaleOfHomogeneousCenters) {
   RandomGeometry random(2830);
   const RailScene scene = random_rail_scene(random);
-  std::array<Vec3, 4> centres = rail_centres(scene, -0.2);
+  std::array<Vec3, 4> centers = rail_centers(scene, -0.2);
   std::array<Mat3, 4> covariances;
-  for (int k = 0; k < 4; ++k) covariances[k] = random.covariance(1e-8, 1e-7) * centres[k].squaredNorm();
-  const RailDistance reference = rail_distance(centres, covariances, scene.gauge);
+  for (int k = 0; k < 4; ++k) covariances[k] = random.covariance(1e-8, 1e-7) * centers[k].squaredNorm();
+  const RailDistance reference = rail_distance(centers, covariances, scene.gauge);
   for (int k = 0; k < 4; ++k) {
     const double scale = random.uniform(-1e3, 1e3);
-    centres[k] *= scale;
+    centers[k] *= scale;
     covariances[k] *= scale * scale;
-    // Spread along the centre itself is a change of scale: it must not count.
-    covariances[k] += 1e3 * centres[k] * centres[k].transpose();
+    // Spread along the center itself is a change of scale: it must not count.
+    covariances[k] += 1e3 * centers[k] * centers[k].transpose();
   }
-  const RailDistance scaled = rail_distance(centres, covariances, scene.gauge);
+  const RailDistance scaled = rail_distance(centers, covariances, scene.gauge);
   EXPECT_NEAR(scaled.distance, reference.distance, 1e-12 * reference.distance);
   EXPECT_NEAR(scaled.sigma, reference.sigma, 1e-6 * reference.sigma);
 }
@@ -191,9 +191,9 @@ TEST(RailDistance, Eq27NonPositiveQIsFlagged) {
   RandomGeometry random(27);
   for (int trial = 0; trial < 100; ++trial) {
     const RailScene scene = random_rail_scene(random);
-    auto centres = rail_centres(scene, 0.1);
-    std::swap(centres[2], centres[3]);
-    const RailDistance result = rail_distance(centres, scene.gauge);
+    auto centers = rail_centers(scene, 0.1);
+    std::swap(centers[2], centers[3]);
+    const RailDistance result = rail_distance(centers, scene.gauge);
     EXPECT_EQ(result.status, RailDistance::Status::non_positive_q);
     EXPECT_FALSE(result.ok());
     const double d = scene.distance, g = scene.gauge;
@@ -204,7 +204,7 @@ TEST(RailDistance, Eq27NonPositiveQIsFlagged) {
 TEST(RailDistance, DegenerateInputIsFlaggedAndBadGaugeThrows) {
   RandomGeometry random(270);
   const RailScene scene = random_rail_scene(random);
-  const auto good = rail_centres(scene, -0.1);
+  const auto good = rail_centers(scene, -0.1);
   // Any two rails on one circle: q would be 0, 1 or infinite by coincidence.
   for (int i = 0; i < 4; ++i) {
     for (int j = i + 1; j < 4; ++j) {

@@ -99,10 +99,10 @@ TEST(Scaled, Eq17KleinChordsBecomePoincareGeodesicsOrthogonalToTheRim) {
     for (int k = 0; k < 3; ++k) p[k] = klein_to_poincare(a + (0.2 + 0.3 * k) * (b - a));
     Mat2 m;
     m << 2.0 * (p[1] - p[0]).transpose(), 2.0 * (p[2] - p[0]).transpose();
-    if (std::abs(m.determinant()) < 1e-6) continue;  // a chord through the centre
-    const Vec2 centre = m.inverse() * Vec2(p[1].squaredNorm() - p[0].squaredNorm(), p[2].squaredNorm() - p[0].squaredNorm());
-    const Circle geodesic{centre, (p[0] - centre).squaredNorm()};
-    if (centre.norm() > 1e3) continue;
+    if (std::abs(m.determinant()) < 1e-6) continue;  // a chord through the center
+    const Vec2 center = m.inverse() * Vec2(p[1].squaredNorm() - p[0].squaredNorm(), p[2].squaredNorm() - p[0].squaredNorm());
+    const Circle geodesic{center, (p[0] - center).squaredNorm()};
+    if (center.norm() > 1e3) continue;
     EXPECT_LT(*c_alpha_defect(geodesic, 1.0), 1e-8);
   }
 }

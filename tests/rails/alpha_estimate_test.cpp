@@ -17,8 +17,8 @@ struct Case {
   double alpha, distance;
   // |alpha estimate - alpha| allowed. Eq. 28 needs alpha to ~0.07 for 3 cm here (d moves
   // by 0.2-0.4 m per unit of alpha in these views). In the pole view the rails cross the
-  // frame off-centre and bend strongly: a few 1e-4 are reached, 2e-3 allowed. In the cab
-  // view the rails converge at the centre, where lines bend least, and the ridge centres
+  // frame off-center and bend strongly: a few 1e-4 are reached, 2e-3 allowed. In the cab
+  // view the rails converge at the center, where lines bend least, and the ridge centers
   // of the narrowing rail heads bend a little themselves: up to 0.016 seen, 0.03 allowed.
   double tolerance;
 };

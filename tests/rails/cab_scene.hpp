@@ -24,7 +24,7 @@ inline synth::Camera cab_camera(int width, int height, double alpha) {
 // one scene whose tracks beyond the split look like `far`'s.
 inline cv::Mat join(const cv::Mat& near, const cv::Mat& far, const synth::RailsTruth& truth, double split) {
   const synth::Camera& cam = truth.camera;
-  const model::Vec3 eye = cam.centre();
+  const model::Vec3 eye = cam.center();
   const model::Normalization normalization = cam.normalization();
   cv::Mat out = near.clone();
   for (int v = 0; v < out.rows; ++v)

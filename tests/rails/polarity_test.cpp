@@ -31,7 +31,7 @@ double deg(double radians) { return radians * 180.0 / std::numbers::pi; }
 // A straight strip u = u0 + slope v of `width` pixels across and grey `level`.
 struct Strip {
   double u0, slope, width, level;
-  // Signed distance of a pixel position from the centre line, across it.
+  // Signed distance of a pixel position from the center line, across it.
   double offset(const Vec2& p) const { return (p.x() - u0 - slope * p.y()) / std::hypot(1.0, slope); }
 };
 
@@ -68,9 +68,9 @@ std::vector<RidgePoint> detect(const cv::Mat& grey, Polarity polarity) {
   return points;
 }
 
-// Every point of a bright strip says bright and lies on its centre line, every point of a
+// Every point of a bright strip says bright and lies on its center line, every point of a
 // dark one says dark; the two are found along their whole length and nothing else is.
-TEST(Polarity, EitherFindsBrightAndDarkStripsOnTheirCentreLines) {
+TEST(Polarity, EitherFindsBrightAndDarkStripsOnTheirCenterLines) {
   constexpr int kWidth = 320, kHeight = 240;
   const Strip bright{90.0, 0.12, 5.0, 188.0}, dark{210.0, -0.09, 5.0, 68.0};
   const cv::Mat grey = draw({bright, dark}, kWidth, kHeight);
@@ -156,7 +156,7 @@ double horizon_tilt_deg(const synth::RailsTruth& truth) {
 
 // The neighbour track's heads rusty: darker than the ballast by four fifths of what
 // polished ones are brighter, and darker than their shaded sides (as dark as a polished rail's), so
-// that the dark strip is the head alone, centred on the line the gauge refers to: the
+// that the dark strip is the head alone, centered on the line the gauge refers to: the
 // detector's walk from the ballast across the side ends at the side's edge with the head.
 TEST(Polarity, TheMeterMeasuresAgainstARustyNeighbourTrack) {
   const synth::Camera cam = camera(1280, 720);
@@ -200,10 +200,10 @@ TEST(Polarity, TheMeterMeasuresAgainstARustyNeighbourTrack) {
   EXPECT_EQ(m.rails[2].polarity, Polarity::dark) << "the neighbour on the right is rusty";
   EXPECT_EQ(m.rails[3].polarity, Polarity::dark);
   // A rusty head's dark strip takes in the head's side (darker than the ballast too), so its
-  // centre line sits off the head's by part of the side's width (2.9e-3 seen); Eq. 28
+  // center line sits off the head's by part of the side's width (2.9e-3 seen); Eq. 28
   // moves by less than the centimetre checked above.
   for (int k = 0; k < 4; ++k) {
-    const Vec3 truth = polished.truth.rails[static_cast<std::size_t>(k)].centre.scene_line.normalized();
+    const Vec3 truth = polished.truth.rails[static_cast<std::size_t>(k)].center.scene_line.normalized();
     const Vec3 fitted = m.rails[static_cast<std::size_t>(k)].line.normalized();
     EXPECT_LT(std::min((fitted - truth).norm(), (fitted + truth).norm()), k < 2 ? 2e-3 : 4e-3) << "rail " << k;
   }

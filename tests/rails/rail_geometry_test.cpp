@@ -8,7 +8,7 @@
 
 #include "divcam/model/circle.hpp"
 #include "divcam/model/division.hpp"
-#include "divcam/rails/centre_hough.hpp"
+#include "divcam/rails/center_hough.hpp"
 #include "divcam/rails/rail_fit.hpp"
 #include "divcam/rails/track_selection.hpp"
 #include "divcam/synth/rails_scene.hpp"
@@ -77,15 +77,15 @@ Scene random_scene(std::mt19937_64& rng, bool pole) {
   view.pitch += 0.03 * jitter(rng);
   view.height += 0.3 * jitter(rng);
   const synth::RailsTruth truth = synth::rails_truth(camera, spec, view);
-  for (int k = 0; k < 4; ++k) scene.rails[k] = truth.rails[k].centre.scene_line;
+  for (int k = 0; k < 4; ++k) scene.rails[k] = truth.rails[k].center.scene_line;
   if (truth.vanishing_point_px) scene.vanishing_row = truth.vanishing_point_px->y();
   camera.pose = view.pose();
   std::uniform_real_distribution<double> kerb_offset(2.5, 4.0);
   const double kerb_x = jitter(rng) < 0.0 ? spec.rail_x(0) - kerb_offset(rng) : spec.rail_x(3) + kerb_offset(rng);
   scene.kerb = synth::image_line(camera, Vec3(kerb_x, 0.0, 0.0), Vec3(kerb_x, 50.0, 0.0)).scene_line;
   for (double y = 4.0; y < 30.0; y += 2.3) {
-    for (const double centre : {0.0, scene.distance}) {  // a sleeper of each track
-      const Vec3 a(centre - 1.3, y, 0.0), b(centre + 1.3, y, 0.0);
+    for (const double center : {0.0, scene.distance}) {  // a sleeper of each track
+      const Vec3 a(center - 1.3, y, 0.0), b(center + 1.3, y, 0.0);
       const Vec3 l = synth::image_line(camera, a, b).scene_line;
       const Vec2 along = Vec2(-l.y(), l.x()) / l.head<2>().norm();
       const auto xa = camera.scene_plane(camera.pose.apply(a)), xb = camera.scene_plane(camera.pose.apply(b));
@@ -130,8 +130,8 @@ TEST(RailFit, Eq29RefinesASeedToTheExactSceneLineAndSigmaMatchesTheError) {
     EXPECT_EQ(rail->points_px.size(), points.size()) << "a 2 px gate keeps every point of 0.3 px noise";
     EXPECT_LT(gap_to(rail->line, truth), 2e-4);
     EXPECT_NEAR(rail->rms_px, 0.3, 0.06);
-    // The centre is (a, b, -2 alpha c) of the line (circle.hpp, Eq. 9).
-    EXPECT_LT(gap_to(rail->centre, model::circle_centre_of_line(rail->line, alpha)), 1e-12);
+    // The center is (a, b, -2 alpha c) of the line (circle.hpp, Eq. 9).
+    EXPECT_LT(gap_to(rail->center, model::circle_center_of_line(rail->line, alpha)), 1e-12);
     chi2 += line_chi2(*rail, truth);
     n += 2;
   }
@@ -147,7 +147,7 @@ TEST(RailFit, CorrelatedResidualsWidenTheCovarianceByTheirCorrelationTime) {
   std::normal_distribution<double> white(0.0, 1.0);
   std::uniform_real_distribution<double> angle(-0.6, 0.6), offset(-0.5, 0.5);
   RailFitOptions options;
-  options.centre_bias_px = 0.0;  // the noise alone
+  options.center_bias_px = 0.0;  // the noise alone
   double chi2 = 0.0;
   int n = 0;
   double effective = 0.0, points = 0.0;
@@ -190,7 +190,7 @@ TEST(RailFit, RejectsASeedWithTooFewPointsOrTooShortAnArc) {
   EXPECT_FALSE(fitter.refine(truth, points, fitter.normalize(points)));
 }
 
-TEST(CentreHough, Eq32VotesPeakAtEveryRailAmongSleepersAndNoise) {
+TEST(CenterHough, Eq32VotesPeakAtEveryRailAmongSleepersAndNoise) {
   std::mt19937_64 rng(13);
   for (int trial = 0; trial < 6; ++trial) {
     const Scene scene = random_scene(rng, trial % 2 == 1);
@@ -208,7 +208,7 @@ TEST(CentreHough, Eq32VotesPeakAtEveryRailAmongSleepersAndNoise) {
       const double t = a(rng);
       points.push_back({{u(rng), v(rng)}, {std::cos(t), std::sin(t)}, 3.0f, 20.0f});
     }
-    CentreHough hough(kNorm, scene.alpha);
+    CenterHough hough(kNorm, scene.alpha);
     const auto peaks = hough.peaks(points);
     for (int k = 0; k < 4; ++k) {
       double best = 1e9;
@@ -307,8 +307,8 @@ TEST(TrackSelection, ThreeTracksAndDecoys) {
     const double left = distance(rng), right = distance(rng), gauge = 1.5;
     // Ground lines along the tracks at x (the rail heads 0.16 m above the ballast).
     std::vector<std::pair<double, double>> xs;  // (x, height)
-    for (const double centre : {-left, 0.0, right})
-      for (const double side : {-0.5, 0.5}) xs.emplace_back(centre + side * gauge, 0.16);
+    for (const double center : {-left, 0.0, right})
+      for (const double side : {-0.5, 0.5}) xs.emplace_back(center + side * gauge, 0.16);
     const double kerb = right + gauge / 2 + 1.4 + 0.6 * jitter(rng), platform = -left - gauge / 2 - 1.6;
     xs.emplace_back(kerb, 0.12);
     xs.emplace_back(platform, 0.9);
@@ -331,10 +331,10 @@ TEST(TrackSelection, ThreeTracksAndDecoys) {
     ASSERT_TRUE(layout) << "trial " << trial;
     ASSERT_EQ(layout->tracks.size(), 3u) << "trial " << trial;
     EXPECT_EQ(layout->reference, 1) << "trial " << trial;
-    const double centres[3] = {-left, 0.0, right};
+    const double centers[3] = {-left, 0.0, right};
     for (int k = 0; k < 3; ++k)
       for (const int index : layout->tracks[k].rails)
-        EXPECT_NEAR(std::abs(candidate_x[static_cast<std::size_t>(index)] - centres[k]), gauge / 2, 1e-9)
+        EXPECT_NEAR(std::abs(candidate_x[static_cast<std::size_t>(index)] - centers[k]), gauge / 2, 1e-9)
             << "trial " << trial << " track " << k << ": a rail, not a decoy";
     ASSERT_EQ(layout->pairs.size(), 2u);
     EXPECT_NEAR(layout->pairs[0].selection.distance.distance, left, 0.005) << "trial " << trial;

@@ -48,7 +48,7 @@ double line_gap(const model::Vec3& a, const model::Vec3& b) {
 void expect_true_rails(const Measurement& m, const Rendered& r) {
   ASSERT_EQ(m.rails.size(), 4u);
   for (int k = 0; k < 4; ++k)
-    EXPECT_LT(line_gap(m.rails[k].line, r.rendering.truth.rails[k].centre.scene_line), 2e-3) << "rail " << k;
+    EXPECT_LT(line_gap(m.rails[k].line, r.rendering.truth.rails[k].center.scene_line), 2e-3) << "rail " << k;
 }
 
 TEST(RailMeter, CabViewEq28WithinOneCentimetre) {
@@ -100,7 +100,7 @@ TEST(RailMeter, HintsSelectTheHintedRails) {
     // A point 3 px off each true rail at 0.6 of the image height, the crossing of the
     // row with the true arc found by bisection.
     RailHint hint;
-    const model::Vec3& l = truth.rails[k].centre.scene_line;
+    const model::Vec3& l = truth.rails[k].center.scene_line;
     const model::Normalization norm = r.camera.normalization();
     const double alpha = -0.08;
     const double row = 0.6 * 720;

@@ -46,8 +46,8 @@ synth::RailsLook without_sleepers() {
   return plain;
 }
 
-// The scene-plane line of a rail (Eq. 3 applied to its centre line).
-Vec3 line_of(const synth::RailTruth& rail) { return rail.centre.scene_line; }
+// The scene-plane line of a rail (Eq. 3 applied to its center line).
+Vec3 line_of(const synth::RailTruth& rail) { return rail.center.scene_line; }
 
 // A ground row at camera depth Z lies c h / (Z cos p) below the horizon on the scene plane
 // (camera height h, pitch p), and a ground point y ahead has Z = y cos p + h sin p, so

@@ -248,7 +248,7 @@ TEST_F(PythonInterop, ARecordingOfTheToolDecodesAsRawImagesOnTheRealtimeTimeline
 
 // `divcam record --calibration`: the lens decodes with the PyPI packages as a
 // foxglove.CameraCalibration of the frames' size, K the pinhole camera of Eq. 2 (f = c
-// half diagonals, the principal point at the distortion centre, pixel centres at
+// half diagonals, the principal point at the distortion center, pixel centers at
 // integers), D the rational polynomial `divcam export --format ros` fits, held from the
 // first frame on.
 TEST_F(PythonInterop, TheLensOfARecordingDecodesAsAFoxgloveCameraCalibration) {

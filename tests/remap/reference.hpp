@@ -37,7 +37,7 @@ inline std::optional<double> eq35_factor(const std::vector<double>& alphas, doub
 }
 
 // The exact source pixel an output pixel (u, v) shows: Eq. 1 of the source size for the
-// output pixel (scaled, about the distortion centre offset), the distortion factor, and
+// output pixel (scaled, about the distortion center offset), the distortion factor, and
 // Eq. 1 solved for the source pixel.
 struct ExactMapping {
   int source_width;
@@ -45,9 +45,9 @@ struct ExactMapping {
   int width;  // output
   int height;
   double scale = 1.0;
-  Point offset{0, 0};  // of the distortion centre from the source centre, pixels
+  Point offset{0, 0};  // of the distortion center from the source center, pixels
   std::function<std::optional<double>(double)> distort_factor;
-  // Of the output image's centre from the output's middle; the offset if not given.
+  // Of the output image's center from the output's middle; the offset if not given.
   std::optional<Point> output_offset = std::nullopt;
 
   std::optional<Point> operator()(double u, double v) const {
@@ -66,13 +66,13 @@ inline bool inside(const Point& p, int width, int height) {
   return p.x >= 0 && p.y >= 0 && p.x <= width - 1 && p.y <= height - 1;
 }
 
-// Distance of a point to the border of the pixel-centre rectangle (negative outside).
+// Distance of a point to the border of the pixel-center rectangle (negative outside).
 inline double border_distance(const Point& p, int width, int height) {
   return std::min({p.x, p.y, width - 1 - p.x, height - 1 - p.y});
 }
 
 // Exact bilinear interpolation of channel `c` of an 8-bit image at a point inside the
-// pixel-centre rectangle.
+// pixel-center rectangle.
 inline double bilinear(const cv::Mat& image, int c, Point p) {
   const int x0 = std::min(static_cast<int>(std::floor(p.x)), image.cols - 2);
   const int y0 = std::min(static_cast<int>(std::floor(p.y)), image.rows - 2);

@@ -431,7 +431,7 @@ TEST(Remap, AgreesWithCvRemapFloatMapsUpToOpenCvsQuantisation) {
 
 // The kernels chosen for this CPU (kernels_x86.cpp: AVX-512 or AVX2 where the CPU has
 // them; kernels_neon.cpp on aarch64) must give the portable kernels' output bit for bit: random and rendered frames,
-// sizes with ragged row ends, centred and decentred maps, every policy, and strong
+// sizes with ragged row ends, centered and decentered maps, every policy, and strong
 // barrel and pincushion lenses (rows that curve across many source rows, invalid
 // borders).
 TEST(Remap, AcceleratedKernelsAreBitIdenticalToThePortableOnes) {
@@ -446,11 +446,11 @@ TEST(Remap, AcceleratedKernelsAreBitIdenticalToThePortableOnes) {
     geometry.policy = static_cast<Policy>(policy(rng));
     geometry.scale = 0.9;
     const double a = trial == 4 ? 0.0 : alpha(rng);
-    // Every third map decentred, to either side: its mirrored part comes first or last.
-    const model::Vec2 centre = trial % 3 != 2 ? model::Vec2(0, 0)
+    // Every third map decentered, to either side: its mirrored part comes first or last.
+    const model::Vec2 center = trial % 3 != 2 ? model::Vec2(0, 0)
                                : trial % 2   ? model::Vec2(-2.75, 1.25)
                                              : model::Vec2(3.25, -1.5);
-    const UndistortMap map(model::Normalization(width, height, centre), model::DivisionModel(a), geometry);
+    const UndistortMap map(model::Normalization(width, height, center), model::DivisionModel(a), geometry);
     const Scene kind = trial % 2 ? Scene::random : Scene::rendered;
     const cv::Mat grey = scene(kind, width, height, 1, 40 + trial), yuyv = scene(kind, width, height, 2, 80 + trial),
                   nv12 = scene(kind, width, height * 3 / 2, 1, 120 + trial), bgr = scene(kind, width, height, 3, 160 + trial);
@@ -534,7 +534,7 @@ TEST(Remap, EveryKernelFamilyIsBitIdenticalAt1080p) {
 
 // The accelerated kernels start a block's window at the smaller end of its positions, as
 // a radial lens that moves monotonically along a row gives them. A lens that folds back
-// breaks that: x = xi (1 - 27 |xi|^2) turns round at |xi| = 0.11, 16 px from the centre,
+// breaks that: x = xi (1 - 27 |xi|^2) turns round at |xi| = 0.11, 16 px from the center,
 // sharply enough that a block's positions dip a whole pixel below both its ends. Those
 // blocks must fail their checks and take the portable path, not read a wrong window
 // (without the check of D, GREY and BGR24 differ here).

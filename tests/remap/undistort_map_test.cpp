@@ -68,11 +68,11 @@ TEST(UndistortMap, PositionsAreEq6RoundedToTheLutQuantumForRandomLenses) {
   }
 }
 
-// A decentred model mirrors about its distortion centre, taken to 1/512 px, with the
-// output image centred on the whole or half pixel nearest it (undistort_map.hpp): every
+// A decentered model mirrors about its distortion center, taken to 1/512 px, with the
+// output image centered on the whole or half pixel nearest it (undistort_map.hpp): every
 // pixel of the map, stored or mirrored, is then the exact position rounded to the LUT's
 // quantum, and the stored quadrant is the larger one.
-TEST(UndistortMap, DecentredModelMirrorsAboutItsCentreAndFollowsEq6) {
+TEST(UndistortMap, DecenteredModelMirrorsAboutItsCenterAndFollowsEq6) {
   std::mt19937 rng(42);
   std::uniform_real_distribution<double> alpha(-0.5, 0.3), offset(-6, 6);
   const auto to_grid = [](double value, double per_pixel) { return std::round(value * per_pixel) / per_pixel; };
@@ -87,14 +87,14 @@ TEST(UndistortMap, DecentredModelMirrorsAboutItsCentreAndFollowsEq6) {
     test::ExactMapping exact{120, 90, 120, 90, 1.0, {to_grid(c.x(), 512), to_grid(c.y(), 512)},
                              [a](double r2) { return test::eq6_factor(a, r2); }};
     exact.output_offset = test::Point{to_grid(c.x(), 2), to_grid(c.y(), 2)};
-    EXPECT_GT(expect_map_matches(map, exact), 120 * 90 / 4) << "centre offset " << c.transpose();
+    EXPECT_GT(expect_map_matches(map, exact), 120 * 90 / 4) << "center offset " << c.transpose();
   }
 }
 
 // The principal point is the output pixel that shows xi = 0: the output pixels on either
 // side of it (point-mirrored about it) sample source positions whose mean is the
-// distortion centre, and it lies where the formula of output_geometry.hpp puts xi = 0.
-TEST(UndistortMap, PrincipalPointShowsTheDistortionCentre) {
+// distortion center, and it lies where the formula of output_geometry.hpp puts xi = 0.
+TEST(UndistortMap, PrincipalPointShowsTheDistortionCenter) {
   std::mt19937 rng(7);
   std::uniform_real_distribution<double> alpha(-0.5, 0.3), offset(-6, 6), scale(0.6, 1.5);
   for (int trial = 0; trial < 12; ++trial) {
@@ -108,15 +108,15 @@ TEST(UndistortMap, PrincipalPointShowsTheDistortionCentre) {
     const int u1 = static_cast<int>(2 * pp.x()) - u0, v1 = static_cast<int>(2 * pp.y()) - v0;
     std::vector<SourcePosition> scratch0(map.width()), scratch1(map.width());
     const SourcePosition a = map.row(v0, scratch0.data())[u0], b = map.row(v1, scratch1.data())[u1];
-    EXPECT_NEAR((a.x + b.x) * kStep / 2, 59.5 + c.x(), kStep) << "centre offset " << c.transpose();
-    EXPECT_NEAR((a.y + b.y) * kStep / 2, 44.5 + c.y(), kStep) << "centre offset " << c.transpose();
+    EXPECT_NEAR((a.x + b.x) * kStep / 2, 59.5 + c.x(), kStep) << "center offset " << c.transpose();
+    EXPECT_NEAR((a.y + b.y) * kStep / 2, 44.5 + c.y(), kStep) << "center offset " << c.transpose();
   }
 }
 
-// A centre less than 1/4 px off the middle leaves the output centred, while the source's
-// centre is off: a stored position just outside the source must still mirror to one
+// A center less than 1/4 px off the middle leaves the output centered, while the source's
+// center is off: a stored position just outside the source must still mirror to one
 // outside, and one inside to one inside.
-TEST(UndistortMap, ACentreJustOffTheMiddleMirrorsExactly) {
+TEST(UndistortMap, ACenterJustOffTheMiddleMirrorsExactly) {
   for (const model::Vec2& c : {model::Vec2(-0.2, 0.1), model::Vec2(0.2, -0.24), model::Vec2(-0.1, -0.1)})
     for (double a : {-0.3, 0.2}) {
       const UndistortMap map(model::Normalization(64, 48, c), model::DivisionModel(a), {Policy::scale, 1.1});
@@ -124,11 +124,11 @@ TEST(UndistortMap, ACentreJustOffTheMiddleMirrorsExactly) {
       test::ExactMapping exact{64, 48, 64, 48, 1.1, {to_quantum(c.x()), to_quantum(c.y())},
                                [a](double r2) { return test::eq6_factor(a, r2); }};
       exact.output_offset = test::Point{0, 0};
-      EXPECT_GT(expect_map_matches(map, exact), 64 * 48 / 4) << "centre offset " << c.transpose() << " alpha " << a;
+      EXPECT_GT(expect_map_matches(map, exact), 64 * 48 / 4) << "center offset " << c.transpose() << " alpha " << a;
     }
 }
 
-TEST(UndistortMap, DecentredFullHdMapTakesAboutTwoBytesPerPixel) {
+TEST(UndistortMap, DecenteredFullHdMapTakesAboutTwoBytesPerPixel) {
   for (const model::Vec2& c : {model::Vec2(3.5, -2.0), model::Vec2(-17.3, 8.9), model::Vec2(40.2, 25.7)}) {
     const UndistortMap map(model::Normalization(1920, 1080, c), model::DivisionModel(-0.2));
     EXPECT_LT(map.bytes_per_pixel(), 2.0 * (1 + 2 * std::abs(c.x()) / 1920) * (1 + 2 * std::abs(c.y()) / 1080) + 0.01)
@@ -159,7 +159,7 @@ TEST(UndistortMap, PincushionOutsideTheDomainOfEq6IsInvalid) {
 }
 
 TEST(UndistortMap, QuadrantStorageTakesTwoBytesPerPixel) {
-  // Eq. 1 is symmetric about the sensor centre: one quadrant of int32 pairs, 8 bytes per
+  // Eq. 1 is symmetric about the sensor center: one quadrant of int32 pairs, 8 bytes per
   // four pixels.
   for (auto [w, h] : {std::pair{1920, 1080}, {1280, 720}, {640, 480}}) {
     const UndistortMap map(model::Normalization(w, h), model::DivisionModel(-0.2));
@@ -259,8 +259,8 @@ TEST(OutputGeometry, FitFailsWhenTheSourceCrossesTheSingularCircle) {
 }
 
 TEST(OutputGeometry, ExplicitOutputSizeKeepsThePixelScale) {
-  // At scale 1 an output pixel is a source pixel at the centre: with alpha = 0 a larger
-  // output shows the source centred with a border of invalid pixels.
+  // At scale 1 an output pixel is a source pixel at the center: with alpha = 0 a larger
+  // output shows the source centered with a border of invalid pixels.
   const UndistortMap map(model::Normalization(40, 30), model::DivisionModel(0.0), {Policy::center, 1.0, 60, 50});
   EXPECT_EQ(map.width(), 60);
   EXPECT_EQ(map.height(), 50);

@@ -72,7 +72,7 @@ TEST(RenderBoard, CornersMatchTruthOverRandomLensesPosesAndLayouts) {
   }
 }
 
-// Eq. 8-10: the image of each board line is the circle with centre m = p / (2 alpha) and
+// Eq. 8-10: the image of each board line is the circle with center m = p / (2 alpha) and
 // r^2 = m^2 - 1/alpha. Edge points measured along every black/white segment must lie on it.
 TEST(RenderBoard, BoardLinesLieOnTheCirclesOfEq8To10) {
   for (const char* text : {"tags:4x6:0.08:0.3", "kalibr:4x5:0.08:0.3"}) {
@@ -89,8 +89,8 @@ TEST(RenderBoard, BoardLinesLieOnTheCirclesOfEq8To10) {
     for (std::size_t i = 0; i < board.lines().size(); ++i) {
       const board::BoardLine& line = board.lines()[i];
       const ImageLine& image = r.truth.lines[i].image;
-      ASSERT_TRUE(image.circle_centre && image.circle_radius_squared);
-      const Vec2 m = image.circle_centre->head<2>() / image.circle_centre->z();
+      ASSERT_TRUE(image.circle_center && image.circle_radius_squared);
+      const Vec2 m = image.circle_center->head<2>() / image.circle_center->z();
       const double radius = std::sqrt(*image.circle_radius_squared);
       for (const board::EdgeSegment& segment : line.segments) {
         auto pixel = [&](double s) {

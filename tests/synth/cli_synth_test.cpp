@@ -70,19 +70,19 @@ TEST_F(SynthCli, TracksDecoysAndCurveReachTheTruth) {
   EXPECT_EQ(cv::imread((dir_ / "t.png").string(), cv::IMREAD_UNCHANGED).cols, 320);
   std::ifstream truth_file(dir_ / "t.json");
   const auto truth = nlohmann::json::parse(truth_file);
-  const double centres[] = {-4.7, 0.0, 4.5, 9.2};
+  const double centers[] = {-4.7, 0.0, 4.5, 9.2};
   ASSERT_EQ(truth["tracks"].size(), 4u);
   for (int t = 0; t < 4; ++t) {
-    EXPECT_DOUBLE_EQ(truth["tracks"][t]["x"].get<double>(), centres[t]);
-    EXPECT_DOUBLE_EQ(truth["tracks"][t]["rails"][1]["x"].get<double>(), centres[t] + 0.75);
-    EXPECT_EQ(truth["tracks"][t]["rails"][0]["centre"]["scene_line"].size(), 3u);
+    EXPECT_DOUBLE_EQ(truth["tracks"][t]["x"].get<double>(), centers[t]);
+    EXPECT_DOUBLE_EQ(truth["tracks"][t]["rails"][1]["x"].get<double>(), centers[t] + 0.75);
+    EXPECT_EQ(truth["tracks"][t]["rails"][0]["center"]["scene_line"].size(), 3u);
   }
   EXPECT_EQ(truth["ego_track"], 1);
   ASSERT_EQ(truth["pairs"].size(), 3u);
   for (int p = 0; p < 3; ++p) {
     EXPECT_EQ(truth["pairs"][p]["left"], p);
     EXPECT_EQ(truth["pairs"][p]["right"], p + 1);
-    EXPECT_DOUBLE_EQ(truth["pairs"][p]["distance"].get<double>(), centres[p + 1] - centres[p]);
+    EXPECT_DOUBLE_EQ(truth["pairs"][p]["distance"].get<double>(), centers[p + 1] - centers[p]);
   }
   // The four rails of old: the ego track's and its right neighbour's.
   EXPECT_EQ(truth["rails_pair"], 1);
@@ -96,7 +96,7 @@ TEST_F(SynthCli, TracksDecoysAndCurveReachTheTruth) {
   EXPECT_DOUBLE_EQ(truth["decoys"][0]["edge_point"][2].get<double>(),
                    truth["rails_spec"]["platform_height"].get<double>());
   EXPECT_EQ(truth["decoys"][1]["kind"], "kerb");
-  EXPECT_EQ(truth["decoys"][1]["edge"]["circle_centre"].size(), 3u);
+  EXPECT_EQ(truth["decoys"][1]["edge"]["circle_center"].size(), 3u);
   EXPECT_DOUBLE_EQ(truth["curve"]["radius"].get<double>(), -500.0);
   EXPECT_DOUBLE_EQ(truth["curve"]["start"].get<double>(), 30.0);
 

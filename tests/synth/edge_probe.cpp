@@ -34,8 +34,8 @@ std::optional<Vec2> edge_crossing(const cv::Mat& grey, const Vec2& near, bool al
                                   double black, double white) {
   const int u0 = static_cast<int>(std::lround(near.x()));
   const int v0 = static_cast<int>(std::lround(near.y()));
-  const int centre = along_row ? u0 : v0;
-  const int lo = centre - half_window, hi = centre + half_window;
+  const int center = along_row ? u0 : v0;
+  const int lo = center - half_window, hi = center + half_window;
   const int limit = along_row ? grey.cols : grey.rows;
   if (lo < 0 || hi >= limit || (along_row ? v0 < 0 || v0 >= grey.rows : u0 < 0 || u0 >= grey.cols))
     return std::nullopt;

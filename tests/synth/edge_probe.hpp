@@ -1,7 +1,7 @@
 // Test helpers that measure edges and corners in a rendered image independently of the
 // renderer: sub-pixel edge positions from the area under the intensity profile (for a
 // straight edge through a pixel row, the white coverage of a row of box-filtered pixels
-// equals the distance from the edge to the window's end, at the row's centre), then
+// equals the distance from the edge to the window's end, at the row's center), then
 // quadratic fits of the two edges at a corner and their intersection.
 #pragma once
 

@@ -116,12 +116,12 @@ TEST(Camera, Eq2WithoutDistortionIsThePinhole) {
   EXPECT_FALSE(camera.project(Vec3(0, 0, -1)).has_value());  // behind the camera
 }
 
-TEST(Camera, LookAtCentresTheTargetWithUpUpwards) {
+TEST(Camera, LookAtCentersTheTargetWithUpUpwards) {
   Camera camera;
   camera.pose = look_at(Vec3(2, 5, 1), Vec3(-1, 0, 0.5), Vec3::UnitZ());
   EXPECT_LT((*camera.project(Vec3(-1, 0, 0.5)) - Vec2(639.5, 359.5)).norm(), 1e-9);
   EXPECT_LT(camera.project(Vec3(-1, 0, 1.0))->y(), 359.5);  // higher in the world: higher in the image
-  EXPECT_LT((camera.centre() - Vec3(2, 5, 1)).norm(), 1e-12);
+  EXPECT_LT((camera.center() - Vec3(2, 5, 1)).norm(), 1e-12);
   // Positive roll turns the scene counter-clockwise: a point right of the target moves up.
   Camera rolled = camera;
   rolled.pose = look_at(Vec3(2, 5, 1), Vec3(-1, 0, 0.5), Vec3::UnitZ(), 0.3);

@@ -155,7 +155,7 @@ TEST(Effects, NoiseExposureAndVignettingFollowTheirDefinitions) {
   Effects vignette;
   vignette.vignetting = 0.4;
   const cv::Mat v = apply_effects(flat, camera, vignette);
-  // Gain 1 - v |x|^2 (Eq. 1's x): |x| ~ 1 at the corner pixel, 0 at the centre.
+  // Gain 1 - v |x|^2 (Eq. 1's x): |x| ~ 1 at the corner pixel, 0 at the center.
   const double corner_x2 = camera.normalization().to_normalized(Vec2(0, 0)).squaredNorm();
   EXPECT_NEAR(v.at<std::uint8_t>(0, 0), 102.0 * (1 - 0.4 * corner_x2), 0.6);
   EXPECT_NEAR(v.at<std::uint8_t>(150, 200), 102.0, 0.6);

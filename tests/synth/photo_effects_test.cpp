@@ -39,7 +39,7 @@ cv::Mat step_image(int width, int height, int edge, bool vertical_edge) {
 }
 
 // The definition of the blur on a step: the average, over the path, of the image
-// interpolated linearly between pixel centres, here the step from 0 (pixel edge - 1) to
+// interpolated linearly between pixel centers, here the step from 0 (pixel edge - 1) to
 // 1 (pixel edge), with the path's extent across the edge `extent`.
 double blurred_step(double x, int edge, double extent) {
   const int n = 20000;
@@ -275,8 +275,8 @@ TEST(Occlusion, ReachesInFromItsSideOverTheAskedShare) {
       for (const TagTruth& tag : truth.tags) {
         if (!tag.in_image) continue;
         ++in_image;
-        const Vec2 centre = 0.25 * (*tag.corners_px[0] + *tag.corners_px[1] + *tag.corners_px[2] + *tag.corners_px[3]);
-        const double depth = (centre - truth.occluder->centre).dot(truth.occluder->axis);
+        const Vec2 center = 0.25 * (*tag.corners_px[0] + *tag.corners_px[1] + *tag.corners_px[2] + *tag.corners_px[3]);
+        const double depth = (center - truth.occluder->center).dot(truth.occluder->axis);
         (tag.occluded ? near_side : far_side) += depth;
         occluded += tag.occluded;
       }

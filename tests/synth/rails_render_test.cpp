@@ -107,12 +107,12 @@ TEST(RenderRails, RidgesFollowTheForwardProjectedRailHeads) {
   }
 }
 
-// The track distance of the four rails' centre lines by the cross-ratio (Eq. 26) on the
+// The track distance of the four rails' center lines by the cross-ratio (Eq. 26) on the
 // scene-plane row eta = row (any transversal will do, by projective invariance).
 double cross_ratio_distance(const std::array<const RailTruth*, 4>& rails, double row, double gauge) {
   std::array<double, 4> s;
   for (int k = 0; k < 4; ++k) {
-    const Vec3& l = rails[k]->centre.scene_line;
+    const Vec3& l = rails[k]->center.scene_line;
     s[k] = -(l.y() * row + l.z()) / l.x();
   }
   const double q = (s[2] - s[0]) * (s[3] - s[1]) / ((s[1] - s[0]) * (s[3] - s[2]));
@@ -179,7 +179,7 @@ TEST(RailsTruth, TheFourRailsAreTheEgoTrackAndItsNeighbour) {
   for (int k = 0; k < 4; ++k) {
     EXPECT_EQ(RailsSpec{}.rail_x(k), expected[k]);
     EXPECT_EQ(cab.rails[k].x, expected[k]);
-    EXPECT_EQ(cab.rails[k].centre.scene_line, cab.tracks[k / 2].rails[k % 2].centre.scene_line);
+    EXPECT_EQ(cab.rails[k].center.scene_line, cab.tracks[k / 2].rails[k % 2].center.scene_line);
   }
   const RailsTruth pole = rails_truth(camera, RailsSpec{}, RailsView::pole());
   EXPECT_FALSE(pole.ego_track.has_value()) << "the pole stands beside the tracks";
@@ -303,7 +303,7 @@ TEST(RenderRails, TheCurveMovesTheRailsOnlyBeyondItsStart) {
   const RailsRendering b = render_rails(camera, curved, RailsView::cab(), {}, options, look);
   const Camera& cam = b.truth.camera;
   // Pixels whose ray meets the ground well before the curve see only straight rails.
-  const Vec3 eye = cam.centre();
+  const Vec3 eye = cam.center();
   int before = 0, changed_before = 0;
   for (int v = 0; v < cam.height; ++v)
     for (int u = 0; u < cam.width; ++u) {
@@ -331,13 +331,13 @@ TEST(RenderRails, TheCurveMovesTheRailsOnlyBeyondItsStart) {
         return cam.project(Vec3(curved.curve_radius - r * std::cos(angle), curved.curve_start + r * std::sin(angle),
                                 curved.head_height));
       };
-      const auto centre = arc(0.0), left = arc(-0.5 * curved.head_width), right = arc(0.5 * curved.head_width);
+      const auto center = arc(0.0), left = arc(-0.5 * curved.head_width), right = arc(0.5 * curved.head_width);
       const auto line =  // the straight rail's continuation at the same distance
           cam.project(Vec3(curved.rail_x(k), curved.curve_start + radius * std::sin(angle), curved.head_height));
-      ASSERT_TRUE(centre && left && right && line);
-      if (std::abs(right->x() - left->x()) < 2.5 || centre->x() < 0 || centre->x() > cam.width - 1) continue;
-      EXPECT_GT(pixel(b.image, *centre), mid) << "rail " << k << ", " << s << " m into the curve";
-      EXPECT_LT(pixel(a.image, *centre), mid) << "rail " << k << ", " << s << " m into the curve";
+      ASSERT_TRUE(center && left && right && line);
+      if (std::abs(right->x() - left->x()) < 2.5 || center->x() < 0 || center->x() > cam.width - 1) continue;
+      EXPECT_GT(pixel(b.image, *center), mid) << "rail " << k << ", " << s << " m into the curve";
+      EXPECT_LT(pixel(a.image, *center), mid) << "rail " << k << ", " << s << " m into the curve";
       EXPECT_GT(pixel(a.image, *line), mid) << "rail " << k << ", " << s << " m into the curve";
       EXPECT_LT(pixel(b.image, *line), mid) << "rail " << k << ", " << s << " m into the curve";
       ++checked;
@@ -356,7 +356,7 @@ TEST(RailsTruth, CabViewSeesTheVanishingPointAndThePoleViewLooksDown) {
   EXPECT_GT(cab.vanishing_point_px->y(), 0.0);
   EXPECT_LT(cab.vanishing_point_px->y(), camera.height / 2.0);
   const RailsTruth pole = rails_truth(camera, RailsSpec{}, RailsView::pole());
-  EXPECT_GT(pole.camera.centre().z(), 5.0);
+  EXPECT_GT(pole.camera.center().z(), 5.0);
   // Looking down: the optical axis meets the ground.
   EXPECT_LT((pole.camera.pose.R.transpose() * Vec3::UnitZ()).z(), -0.5);
 }

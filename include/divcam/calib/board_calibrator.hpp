@@ -29,7 +29,7 @@
 namespace divcam::calib {
 
 struct CalibratorOptions {
-  bool estimate_center = false;  // the distortion centre (2 more parameters)
+  bool estimate_center = false;  // the distortion center (2 more parameters)
   bool iterated = false;         // also fit the two-parameter model of Eq. 34
   int max_rounds = 8;            // predict / resample rounds after round 0 (they stop when
                                  // the edge points stop growing)

@@ -43,7 +43,7 @@ struct Calibration {
   // alpha c^2 (Eq. 5). c = 0 when it could not be estimated.
   double c = 0.0;
   double alpha_hat = 0.0;
-  // Distortion centre relative to the sensor centre, in pixels (the Normalization's
+  // Distortion center relative to the sensor center, in pixels (the Normalization's
   // center_offset_px); zero unless estimated with --center.
   model::Vec2 center_px = model::Vec2::Zero();
 

@@ -33,9 +33,9 @@ struct EdgePoint {
 // The profile is sampled (bilinear) along the normal every quarter pixel; the edge is the
 // centroid of the positive part of its derivative inside a window of +-(3 width + 1/2) px
 // about the centroid itself, iterated to a fixed point. A blurred step's derivative is
-// symmetric about the edge, so a window centred on the centroid truncates it evenly and
+// symmetric about the edge, so a window centered on the centroid truncates it evenly and
 // the centroid is unbiased whatever the blur (a window fixed about the seed would pull the
-// estimate towards the seed). The window shrinks, staying centred, to end 2.5 edge widths
+// estimate towards the seed). The window shrinks, staying centered, to end 2.5 edge widths
 // before a neighbouring transition, whose derivative of the other sign would cancel the
 // edge's tail on that side. std::nullopt when the window leaves the image, no rising
 // peak lies within the uncertainty, the window would be narrower than a pixel, or the step

@@ -2,10 +2,10 @@
 // distortion models, and the files of ROS (camera_info YAML), OpenCV (FileStorage YAML)
 // and Kalibr (camchain YAML).
 //
-// divcam's lens is radial about the distortion centre, and Eq. 2 puts a camera-frame
+// divcam's lens is radial about the distortion center, and Eq. 2 puts a camera-frame
 // point X on the scene plane at xi = c (X/Z, Y/Z), so the camera is a pinhole with
 // f = c * half the sensor diagonal in pixels (square pixels) and the principal point at
-// the distortion centre. The undistorted output of the remap is that pinhole exactly
+// the distortion center. The undistorted output of the remap is that pinhole exactly
 // (D = 0). The raw frames are not: the tools' polynomials cannot express Eq. 6, so their
 // coefficients are fitted by linear least squares over a grid spanning the image, and the
 // worst distance between the fitted camera's projection and divcam's lens over that grid
@@ -36,7 +36,7 @@ DistortionModel parse_distortion_model(std::string_view text);
 struct PinholeCamera {
   int width = 0;
   int height = 0;
-  double fx = 0.0, fy = 0.0, cx = 0.0, cy = 0.0;  // OpenCV's pixel-centre convention
+  double fx = 0.0, fy = 0.0, cx = 0.0, cy = 0.0;  // OpenCV's pixel-center convention
   DistortionModel model = DistortionModel::plumb_bob;
   std::vector<double> coefficients;  // in the model's order (above); p1 = p2 = 0
   bool undistorted = false;          // the remap's output rather than the raw frames
@@ -52,7 +52,7 @@ struct PinholeCamera {
 PinholeCamera fit_raw_camera(const Calibration& c, DistortionModel model);
 
 // The remap's output for `geometry` (remap/output_geometry.hpp): K from c and the
-// solved scale, the principal point where the output shows the distortion centre,
+// solved scale, the principal point where the output shows the distortion center,
 // `model` with every coefficient zero. Throws divcam::Error for c = 0 or a policy the
 // lens cannot meet.
 PinholeCamera undistorted_camera(const Calibration& c, const remap::OutputGeometry& geometry,

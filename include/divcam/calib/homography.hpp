@@ -23,7 +23,7 @@ std::optional<Mat3> homography_from_points(std::span<const Vec2> from, std::span
 std::optional<Mat3> homography_from_lines(std::span<const Vec3> from, std::span<const Vec3> to);
 
 // The adjusted focal length c from homographies of metric planes into the scene plane
-// (Eq. 2: xi = c X / Z, principal point at the distortion centre, square pixels): each H
+// (Eq. 2: xi = c X / Z, principal point at the distortion center, square pixels): each H
 // ~ diag(c, c, 1) [r1 r2 t] gives Zhang's two constraints, linear in w = 1 / c^2,
 // solved in least squares. std::nullopt when the planes face the camera too squarely for
 // c to show (w not positive, or its relative uncertainty from the spread of the

@@ -13,7 +13,7 @@
 namespace divcam::calib {
 
 struct Lens {
-  model::Normalization normalization;  // Eq. 1 for the frames, about the calibrated centre
+  model::Normalization normalization;  // Eq. 1 for the frames, about the calibrated center
   remap::RadialMap radial;             // Eq. 3 / 6 (division), Eq. 34 / 35 (iterated2)
 };
 
@@ -22,12 +22,12 @@ struct Lens {
 // depends on it).
 Lens lens_of(const Calibration& c, int width, int height, std::string_view what = "the calibration");
 
-// A calibration of the division model with `alpha` about the sensor centre, for frames of
+// A calibration of the division model with `alpha` about the sensor center, for frames of
 // `width` x `height` (a lens given by its alpha alone).
 Calibration division_calibration(double alpha, int width, int height);
 
 // `c` for frames of another size (a camera granted another mode): the alphas are relative
-// to the frame diagonal and stay, the centre's offset scales with the frame.
+// to the frame diagonal and stay, the center's offset scales with the frame.
 Calibration resized(const Calibration& c, int width, int height);
 
 }  // namespace divcam::calib

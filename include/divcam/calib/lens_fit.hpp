@@ -2,7 +2,7 @@
 // 4.12).
 //
 // Each board line L is a straight line <u_L, xi> + e_L = 0 in the undistorted plane,
-// |u_L| = 1 (the homogeneous circle centre of Eq. 29: m = -u / (2 alpha e), which runs
+// |u_L| = 1 (the homogeneous circle center of Eq. 29: m = -u / (2 alpha e), which runs
 // off to infinity smoothly as e -> 0, so nearly straight arcs are no special case). With
 // the lens x -> x1 = x / (1 + alpha1 x^2) -> xi = x1 / (1 + alpha2 x1^2) (Eq. 34; the
 // one-parameter model of Eq. 3 is alpha2 = 0), an edge point x gives
@@ -10,7 +10,7 @@
 // and the residual is the geometric distance of the point to the arc, f / |grad_x f|
 // (exact to first order in the distance, ~1e-5 px for board arcs), in pixels.
 // The fit minimises a Huber loss of these residuals over all lines jointly: one shared
-// lens (alpha, optionally alpha2 and the distortion centre) and (theta_L, e_L) per line,
+// lens (alpha, optionally alpha2 and the distortion center) and (theta_L, e_L) per line,
 // by Levenberg-Marquardt.
 #pragma once
 
@@ -34,7 +34,7 @@ struct EdgeLine {
 struct LensParams {
   double alpha = 0.0;   // Eq. 3 (alpha1 of Eq. 34)
   double alpha2 = 0.0;  // Eq. 34, second step; 0 for the one-parameter model
-  Vec2 center_px = Vec2::Zero();  // distortion centre offset from the sensor centre
+  Vec2 center_px = Vec2::Zero();  // distortion center offset from the sensor center
 };
 
 struct FreeParams {

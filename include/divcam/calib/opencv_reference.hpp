@@ -52,7 +52,7 @@ struct StraightnessBand {
 
 struct ReferenceStraightness {
   StraightnessStats overall;
-  std::vector<StraightnessBand> bands;  // centre, middle, edge of the image
+  std::vector<StraightnessBand> bands;  // center, middle, edge of the image
 };
 
 // The kept fit's inlier edge points undistorted by the reference camera

@@ -23,7 +23,7 @@ struct TagDetection {
   int hamming = 0;         // bits corrected
   double margin = 0.0;     // apriltag's decision margin
 
-  model::Vec2 centre() const { return 0.25 * (corners[0] + corners[1] + corners[2] + corners[3]); }
+  model::Vec2 center() const { return 0.25 * (corners[0] + corners[1] + corners[2] + corners[3]); }
 };
 
 struct TagDetectorOptions {

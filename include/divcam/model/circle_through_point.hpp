@@ -2,9 +2,9 @@
 // edge point x with its edge normal w and the arc's curvature kappa say about the circle,
 // and, if alpha is unknown, about alpha.
 //
-// Centres are homogeneous, (m, 1) ~ (n, s), as in circle.hpp; the normal w is any nonzero
+// Centers are homogeneous, (m, 1) ~ (n, s), as in circle.hpp; the normal w is any nonzero
 // vector perpendicular to the arc at x. It is scaled to unit length and, as the paper
-// requires, turned so that <w, x> >= 0; kappa is signed: positive when the centre lies on
+// requires, turned so that <w, x> >= 0; kappa is signed: positive when the center lies on
 // the side w points to (Eq. 30: m = x + w/kappa).
 #pragma once
 
@@ -14,10 +14,10 @@
 
 namespace divcam::model {
 
-// Eq. 29: the centres of all distorted lines through x lie on <x, m> = (1 + alpha x^2)/(2 alpha),
-// as a line in the homogeneous centre space: 2 alpha <x, n> - (1 + alpha x^2) s = 0, i.e.
+// Eq. 29: the centers of all distorted lines through x lie on <x, m> = (1 + alpha x^2)/(2 alpha),
+// as a line in the homogeneous center space: 2 alpha <x, n> - (1 + alpha x^2) s = 0, i.e.
 // the homogeneous line (2 alpha x, -(1 + alpha x^2)).
-Vec3 centre_line_through_point(const Vec2& x, double alpha);
+Vec3 center_line_through_point(const Vec2& x, double alpha);
 
 // Eq. 31: kappa = 2 alpha <w, x> / (1 - alpha x^2), the signed curvature of the distorted
 // line through x with normal w. std::nullopt where 1 - alpha x^2 = 0 (the fold of Eq. 3
@@ -29,7 +29,7 @@ std::optional<double> arc_curvature(const Vec2& x, const Vec2& normal, double al
 // (2 alpha <w, x> x + (1 - alpha x^2) w, 2 alpha <w, x>). At infinity (s = 0) for
 // radial arcs (<w, x> = 0), which are lines through the origin. std::nullopt for a zero
 // or non-finite w.
-std::optional<Vec3> arc_centre(const Vec2& x, const Vec2& normal, double alpha);
+std::optional<Vec3> arc_center(const Vec2& x, const Vec2& normal, double alpha);
 
 // Eq. 33: the alpha the triplet (x, w, kappa) votes for, from 1/alpha = x^2 + 2 <w, x>/kappa:
 // alpha = kappa / (kappa x^2 + 2 <w, x>) (0 for a straight arc, kappa = 0). std::nullopt

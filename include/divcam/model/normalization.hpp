@@ -1,16 +1,16 @@
 // Pixel <-> normalised sensor coordinates (paper, Eq. 1): the origin at the sensor
-// centre, the sensor diagonal scaled to 2 so that the whole sensor fits the unit disk.
+// center, the sensor diagonal scaled to 2 so that the whole sensor fits the unit disk.
 #pragma once
 
 #include "divcam/model/types.hpp"
 
 namespace divcam::model {
 
-// Pixel positions use the OpenCV convention: (u, v) = (column, row), the centre of the
-// pixel in column C and row R sits at (C, R). Eq. 1 for pixel centres then reads
+// Pixel positions use the OpenCV convention: (u, v) = (column, row), the center of the
+// pixel in column C and row R sits at (C, R). Eq. 1 for pixel centers then reads
 // x = (2u + 1 - W) / sqrt(W^2 + H^2).
 //
-// `center_offset_px` moves the distortion centre away from the sensor centre (real
+// `center_offset_px` moves the distortion center away from the sensor center (real
 // lenses are a few pixels off; the paper assumes zero).
 class Normalization {
  public:

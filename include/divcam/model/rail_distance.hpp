@@ -1,25 +1,25 @@
 // The distance of two parallel railway tracks from one distorted image (paper, Sec. 4.10,
-// Eq. 26-28): d = sqrt(q) g with q = (m1, m4; m3, m2) the cross-ratio of the centres of
+// Eq. 26-28): d = sqrt(q) g with q = (m1, m4; m3, m2) the cross-ratio of the centers of
 // the four rail circles, g the known gauge.
 //
 // Rails 1, 2 are the first track, 3, 4 the second, numbered in order across both tracks
-// and measured at the same feature (e.g. all rail-head centre lines, then g = 1.5 m).
+// and measured at the same feature (e.g. all rail-head center lines, then g = 1.5 m).
 // d is then the distance between corresponding rails (1 to 3, 2 to 4), in the unit of g.
 //
-// The centres are homogeneous, (m, 1) ~ (n, s), as circle_centre_of_line() and
-// fit_arc() return them, so rails through the image centre (s -> 0) are no special case.
-// Because (n, s) = diag(1, 1, -2 alpha) l, the cross-ratio of the centres equals that of
+// The centers are homogeneous, (m, 1) ~ (n, s), as circle_center_of_line() and
+// fit_arc() return them, so rails through the image center (s -> 0) are no special case.
+// Because (n, s) = diag(1, 1, -2 alpha) l, the cross-ratio of the centers equals that of
 // the undistorted scene lines l (Eq. 23), so the lines may be passed instead. For
-// alpha == 0 the centres (n, 0) are the lines projected onto the line at infinity, which
+// alpha == 0 the centers (n, 0) are the lines projected onto the line at infinity, which
 // keeps the cross-ratio unless the rails' images are parallel (a camera looking straight
 // down): the lines always work.
 //
-// Uncertainty: with a 3x3 covariance per homogeneous centre (in the same scale as the
-// centre, e.g. ArcFit::centre_covariance), sigma is the first-order standard deviation of
-// d, assuming the four centres independent:
+// Uncertainty: with a 3x3 covariance per homogeneous center (in the same scale as the
+// center, e.g. ArcFit::center_covariance), sigma is the first-order standard deviation of
+// d, assuming the four centers independent:
 //   sigma_q^2 = sum_k J_k^T Sigma_k J_k, J_k = dq/dm_k (CrossRatio::gradient),
 //   sigma_d   = g sigma_q / (2 sqrt(q)).
-// Covariance along a centre itself (a change of its scale) does not affect q.
+// Covariance along a center itself (a change of its scale) does not affect q.
 #pragma once
 
 #include <array>
@@ -31,14 +31,14 @@ namespace divcam::model {
 struct RailDistance {
   enum class Status {
     ok,
-    degenerate,      // a centre zero or not finite, two centres coincide, or all equal
+    degenerate,      // a center zero or not finite, two centers coincide, or all equal
     non_positive_q,  // q <= 0: rails not in the order 1, 2, 3, 4 across the tracks, or too noisy
   };
   Status status = Status::degenerate;
   double q = 0.0;         // (m1, m4; m3, m2), Eq. 27 (when not degenerate)
   double distance = 0.0;  // d, Eq. 28; meaningful only when ok()
   double sigma = 0.0;     // first-order standard deviation of d; 0 without covariances
-  // How far the centres miss a common line (CrossRatio::collinearity). Centres of images
+  // How far the centers miss a common line (CrossRatio::collinearity). Centers of images
   // of parallel rails are collinear (their lines meet in the vanishing point); a large
   // value means the rails are not parallel or a fit is wrong.
   double collinearity = 0.0;
@@ -49,13 +49,13 @@ struct RailDistance {
 // A short English description of the status, for error messages.
 const char* to_string(RailDistance::Status status);
 
-// Eq. 28 from four homogeneous centres (or scene lines), without uncertainty.
+// Eq. 28 from four homogeneous centers (or scene lines), without uncertainty.
 // Throws divcam::Error unless gauge is finite and > 0.
-RailDistance rail_distance(const std::array<Vec3, 4>& centres, double gauge);
+RailDistance rail_distance(const std::array<Vec3, 4>& centers, double gauge);
 
-// Eq. 28 with first-order propagation of one 3x3 covariance per centre to sigma.
+// Eq. 28 with first-order propagation of one 3x3 covariance per center to sigma.
 // Throws divcam::Error unless gauge is finite and > 0 and every covariance is finite.
-RailDistance rail_distance(const std::array<Vec3, 4>& centres, const std::array<Mat3, 4>& covariances,
+RailDistance rail_distance(const std::array<Vec3, 4>& centers, const std::array<Mat3, 4>& covariances,
                            double gauge);
 
 }  // namespace divcam::model

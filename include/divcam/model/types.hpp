@@ -1,5 +1,5 @@
 // Fixed-size Eigen types of the model. Homogeneous quantities are Vec3: points (x, 1),
-// scene lines (a, b, c) meaning a xi + b eta + c = 0, and circle centres (n, s) ~ (m, 1).
+// scene lines (a, b, c) meaning a xi + b eta + c = 0, and circle centers (n, s) ~ (m, 1).
 #pragma once
 
 #include <Eigen/Core>

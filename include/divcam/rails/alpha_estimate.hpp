@@ -7,10 +7,10 @@
 //
 //   1. Each line k alone: alpha_k minimising its points' squared distances to the best
 //      arc of Eq. 29, C_k(alpha), with the variance 2 s_k^2 / C_k'' (s_k^2 = C_k / (n_k - 3)),
-//      large for lines through the centre or short ones, which carry little bend.
+//      large for lines through the center or short ones, which carry little bend.
 //   2. The lines combined. The points along one line are not independent (their
 //      residuals are correlated, and a line may be wrong as a whole, e.g. a sleeper edge
-//      merged with its neighbour, a ridge centre biased where the rail head narrows), the
+//      merged with its neighbour, a ridge center biased where the rail head narrows), the
 //      lines are: a random-effects mean with weights 1 / (sigma_k^2 + tau^2), tau^2 the
 //      scatter beyond the sigma_k (DerSimonian-Laird), sigma its standard error; a line
 //      more than 3 sqrt(sigma_k^2 + tau^2) off is dropped, one at a time.

@@ -10,7 +10,7 @@
 namespace divcam::rails {
 
 // {frame, t_ns, ok, flags: [names], track_distance_m, sigma_m, filtered_distance_m, q,
-//  concurrency_deg, gauge_tilt_deg, tracked, rails: [{centre: [n_x, n_y, s], centre_covariance: [9],
+//  concurrency_deg, gauge_tilt_deg, tracked, rails: [{center: [n_x, n_y, s], center_covariance: [9],
 //  line: [a, b, c], rms_px, extent_px, width_px, point_count, effective_points,
 //  points: [[u, v], ...]}], pairs: [{left_track, right_track, ok, flags, track_distance_m,
 //  sigma_m, q, gauge_tilt_deg}], measured_pair, reference_track, other_rails: [rails as above]}.

@@ -20,8 +20,8 @@ namespace divcam::rails {
 struct MomentFit {
   model::Vec3 line;  // unit scene line l = (a, b, c) with |(a, b)| = 1
   model::Mat3 line_covariance;
-  model::Vec3 centre;  // (n, s) = (a, b, -2 alpha c), Eq. 9
-  model::Mat3 centre_covariance;
+  model::Vec3 center;  // (n, s) = (a, b, -2 alpha c), Eq. 9
+  model::Mat3 center_covariance;
   // d line / d shift: how the line moves when every point moves by the same distance
   // (input units) along the arc's normal, to first order; for a bias the points share.
   model::Vec3 shift_gradient = model::Vec3::Zero();

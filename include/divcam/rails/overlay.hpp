@@ -1,5 +1,5 @@
 // A picture of a measurement on the distorted frame: the fitted arcs of the rails with
-// the points they used, the line through the four circle centres (by Sec. 4.9 the centres
+// the points they used, the line through the four circle centers (by Sec. 4.9 the centers
 // of concurrent scene lines are collinear; when that line passes outside the picture an
 // arrow at the border shows its direction), and d +- sigma or why there is none; the rails
 // of the other tracks found in light grey, and a line per pair of neighbouring tracks

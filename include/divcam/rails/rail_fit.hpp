@@ -1,6 +1,6 @@
 // One rail from the ridge points: gather the points along a candidate distorted line and
 // refine the line with the constrained arc fit of Eq. 29 (linear in the homogeneous
-// centre, never a free circle fit), rejecting outliers as the fit tightens. A fitter
+// center, never a free circle fit), rejecting outliers as the fit tightens. A fitter
 // keeps its work buffers, so refining into a reused Rail allocates nothing once the
 // buffers have grown to the frame's point counts.
 #pragma once
@@ -18,12 +18,12 @@ namespace divcam::rails {
 
 struct Rail {
   // The undistorted scene-plane line l = (a, b, c), |(a, b)| = 1, and the homogeneous
-  // centre (n, s) = (a, b, -2 alpha c) of its circle (Eq. 9), both with 3x3 covariances
+  // center (n, s) = (a, b, -2 alpha c) of its circle (Eq. 9), both with 3x3 covariances
   // in normalised sensor units (Eq. 1).
   model::Vec3 line;
   model::Mat3 line_covariance;
-  model::Vec3 centre;
-  model::Mat3 centre_covariance;
+  model::Vec3 center;
+  model::Mat3 center_covariance;
   std::vector<model::Vec2> points_px;  // the ridge points the fit used
   double rms_px = 0.0;                 // their distance to the fitted arc
   double extent_px = 0.0;              // length of the arc they cover
@@ -51,11 +51,11 @@ struct RailFitOptions {
   // alignments in noise spread a few dozen points over hundreds of pixels.
   double min_points_per_px = 0.15;
   int iterations = 4;
-  // How far (pixels) a rail's ridge centres may sit off the head's centre line as a
+  // How far (pixels) a rail's ridge centers may sit off the head's center line as a
   // whole: under the blur a nearby edge (the head's shaded side, a groove) pulls the
   // gradient maxima. One offset per rail, not averaged down by its points, added to the
   // line's covariance.
-  double centre_bias_px = 0.05;
+  double center_bias_px = 0.05;
 };
 
 class RailFitter {

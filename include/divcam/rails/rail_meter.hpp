@@ -2,7 +2,7 @@
 // *distorted* image (paper, Sec. 4.9-4.11), without undistorting it and without a focal
 // length.
 //
-//   ridges (rail heads) -> Hough over homogeneous circle centres (Eq. 32) -> constrained
+//   ridges (rail heads) -> Hough over homogeneous circle centers (Eq. 32) -> constrained
 //   arc fits (Eq. 29) -> their vanishing point -> the ground's lines again, and those
 //   through it (vanishing_search.hpp) -> every track in view (find_tracks) -> the camera's
 //   track and its neighbour -> d = sqrt(q) g (Eq. 28)
@@ -24,7 +24,7 @@
 #include <opencv2/core.hpp>
 
 #include "divcam/model/normalization.hpp"
-#include "divcam/rails/centre_hough.hpp"
+#include "divcam/rails/center_hough.hpp"
 #include "divcam/rails/rail_fit.hpp"
 #include "divcam/rails/ridge_detector.hpp"
 #include "divcam/rails/sleepers.hpp"
@@ -60,7 +60,7 @@ struct RailMeterOptions {
   RidgeOptions ridges;
   HoughOptions hough;
   RailFitOptions fit;
-  // The gauge (between the detected features: rail-head centre lines), the plausible
+  // The gauge (between the detected features: rail-head center lines), the plausible
   // distances and the checks that make lines tracks.
   SelectionOptions selection;
   // A neighbour must show the sleepers the camera's own track shows (sleepers.hpp); nothing
@@ -141,7 +141,7 @@ struct Measurement {
 
 class RailMeter {
  public:
-  // `normalization` fixes the frame size and the distortion centre (Eq. 1). Throws
+  // `normalization` fixes the frame size and the distortion center (Eq. 1). Throws
   // divcam::Error for a size below 8x8, an alpha that puts the image corners on C_alpha,
   // or options out of range.
   RailMeter(const model::Normalization& normalization, double alpha, const RailMeterOptions& options = {});
@@ -209,7 +209,7 @@ class RailMeter {
   double alpha_;
   RailMeterOptions options_;
   RidgeDetector ridges_;
-  CentreHough hough_;
+  CenterHough hough_;
   RailFitter fitter_;
   RailFitter tracker_;  // the same fit with the gate widened to the tracking band (follow)
   SleeperProbe sleepers_;

@@ -1,7 +1,7 @@
 // Rail heads as ridges: a rail head is a bright (or, for grooved tram rails seen from
 // some angles, dark) strip a few pixels wide. Its two edges have opposite gradients, so
 // an edgel is kept only when another edgel facing it is found across the strip; their
-// midpoint lies on the head's centre line (the feature the 1.5 m gauge refers to,
+// midpoint lies on the head's center line (the feature the 1.5 m gauge refers to,
 // paper Sec. 4.10) and the two gradients give its normal.
 //
 // The smoothing and the gradients are written out (OpenCV's filters build their engines
@@ -37,7 +37,7 @@ struct RidgeOptions {
 };
 
 struct RidgePoint {
-  model::Vec2 pixel;   // the centre of the strip, sub-pixel, (u, v) = (column, row)
+  model::Vec2 pixel;   // the center of the strip, sub-pixel, (u, v) = (column, row)
   model::Vec2 normal;  // unit normal across the strip (orientation arbitrary)
   float width_px = 0;  // distance between the two edges
   float strength = 0;  // the weaker of the two edge gradients

@@ -2,7 +2,7 @@
 // tracks (paper, Sec. 4.9-4.10).
 //
 // The four rails are parallel lines of the ground plane, so their scene-plane lines are
-// concurrent (they meet in the vanishing point) and their circle centres collinear.
+// concurrent (they meet in the vanishing point) and their circle centers collinear.
 // Ordered across the tracks, rails 1, 2 and 3, 4 are the pairs spaced by the gauge, and
 // d = sqrt((m1, m4; m3, m2)) g (Eq. 28). Sleepers fail the concurrency test or cover
 // short arcs. Kerbs, lane edges and road markings along the tracks are concurrent with
@@ -86,7 +86,7 @@ struct Track {
   // own line (through the vanishing point, across the rows). Such lines cut every row in proportion
   // to their ground positions, so for a camera at height H and pitch p every track's width
   // is g cos(p) / H, in every frame of a fixed camera.
-  double position = 0.0;  // of its centre
+  double position = 0.0;  // of its center
   double width = 0.0;
 };
 

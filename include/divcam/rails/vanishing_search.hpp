@@ -3,7 +3,7 @@
 // from the frames before) a rail is a single angle about it. A one-dimensional histogram
 // of the angles at which the ground's ridge points (Eq. 3 undistorted) see it, each point
 // counted only where its normal agrees with the arc of that line (Eq. 29), finds rails
-// too faint or too short for the two-dimensional Hough over all lines (centre_hough.hpp),
+// too faint or too short for the two-dimensional Hough over all lines (center_hough.hpp),
 // whose peaks the sky's and the buildings' edges compete for.
 #pragma once
 
@@ -18,7 +18,7 @@
 namespace divcam::rails {
 
 // Whether a vanishing point (scene plane, homogeneous) lies within ten sensor radii of the
-// image centre. Beyond, it tells neither up from down nor a row's depth, and the rails'
+// image center. Beyond, it tells neither up from down nor a row's depth, and the rails'
 // angles about it crowd into a few bins.
 inline bool near_image(const model::Vec3& vanishing) {
   return std::abs(vanishing.z()) * 10.0 > vanishing.head<2>().norm();

@@ -3,9 +3,9 @@
 //
 // Output pixel (u, v) shows the undistorted point
 //   xi = scale * (2 (u - du) + 1 - W_out, 2 (v - dv) + 1 - H_out) / sqrt(W^2 + H^2),
-// Eq. 1 of the *source* size W x H with the distortion centre offset (du, dv) rounded to
+// Eq. 1 of the *source* size W x H with the distortion center offset (du, dv) rounded to
 // half pixels (so that the map mirrors onto the pixel grid; undistort_map.hpp): at scale
-// 1 one output pixel is one source pixel at the distortion centre.
+// 1 one output pixel is one source pixel at the distortion center.
 #pragma once
 
 #include <string>
@@ -17,7 +17,7 @@
 namespace divcam::remap {
 
 enum class Policy {
-  center,  // scale 1: the undistorted and distorted images agree at the centre (Sec. 3.2)
+  center,  // scale 1: the undistorted and distorted images agree at the center (Sec. 3.2)
   fit,     // the smallest scale at which every source pixel is visible
   crop,    // the largest scale at which no output pixel is invalid
   scale,   // the explicit OutputGeometry::scale

@@ -4,7 +4,7 @@
 // Conversions (source -> output): GREY -> GREY, BGR24 -> BGR24, YUYV -> YUYV,
 // YUYV -> GREY and YUYV -> BGR24 fused (one pass, no intermediate image), NV12 -> NV12.
 // Chroma siting follows V4L2: YUYV chroma is co-sited with the even pixel of each pair;
-// NV12 chroma is co-sited horizontally and centred between its two rows (MPEG-2). A
+// NV12 chroma is co-sited horizontally and centered between its two rows (MPEG-2). A
 // chroma sample of the output is taken at the source position of its siting point.
 // YUYV -> BGR24 converts with OpenCV's BT.601 limited-range fixed-point formula
 // (the one of cv::COLOR_YUV2BGR_YUYV) after interpolating Y, U and V.

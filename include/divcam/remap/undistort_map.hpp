@@ -8,12 +8,12 @@
 // CV_16SC2 maps have 1/32): the position error of 1/512 px keeps bilinear results within
 // 1.2 levels of the exact value even on noise, where gradients reach 255 levels/px.
 //
-// Eq. 1 is symmetric about the distortion centre: output pixels mirrored about the centre
+// Eq. 1 is symmetric about the distortion center: output pixels mirrored about the center
 // sample source positions mirrored about it, so only one quadrant is stored, 8 bytes per
-// four output pixels = 2 bytes per pixel (a little more for a decentred model, whose
+// four output pixels = 2 bytes per pixel (a little more for a decentered model, whose
 // larger quadrant is the one stored). For the mirror to be exact on both grids the output
-// image's offset from the image centre is the distortion centre's rounded to half pixels
-// (a shift of at most 1/4 px; output_frame.hpp) and the distortion centre is taken to
+// image's offset from the image center is the distortion center's rounded to half pixels
+// (a shift of at most 1/4 px; output_frame.hpp) and the distortion center is taken to
 // half a LUT quantum (1/512 px).
 #pragma once
 
@@ -29,7 +29,7 @@
 
 namespace divcam::remap {
 
-// A source position in pixels times 2^kFractionBits, OpenCV's pixel-centre convention.
+// A source position in pixels times 2^kFractionBits, OpenCV's pixel-center convention.
 // Valid positions lie in [0, (W_src-1) 2^k] x [0, (H_src-1) 2^k]; every other value
 // (out of the source, out of the model's domain) is invalid and its pixel gets the fill.
 struct SourcePosition {
@@ -82,7 +82,7 @@ class UndistortMap {
   int source_width() const { return source_width_; }
   int source_height() const { return source_height_; }
   double scale() const { return scale_; }  // the solved scale of output_geometry.hpp
-  // The output pixel that shows the distortion centre (xi = 0), about which the output
+  // The output pixel that shows the distortion center (xi = 0), about which the output
   // mirrors: the principal point of the undistorted image.
   model::Vec2 principal_point() const { return {mirror_u_ / 2.0, mirror_v_ / 2.0}; }
   bool symmetric() const { return lut_width_ < width_ || lut_height_ < height_; }  // mirrored storage
@@ -116,8 +116,8 @@ class UndistortMap {
   int source_height_;
   double scale_;
   // The stored quadrant: columns [first_column_, + lut_width_), rows [first_row_, +
-  // lut_height_); the others mirror about the centre, u -> mirror_u_ - u and v ->
-  // mirror_v_ - v, their positions about the distortion centre (mirror_x_, mirror_y_).
+  // lut_height_); the others mirror about the center, u -> mirror_u_ - u and v ->
+  // mirror_v_ - v, their positions about the distortion center (mirror_x_, mirror_y_).
   int first_column_, lut_width_, split_u_;
   int first_row_, lut_height_, split_v_;
   bool columns_mirrored_first_, rows_mirrored_first_;  // StoredRow::mirrored_first

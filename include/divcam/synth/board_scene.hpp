@@ -57,11 +57,11 @@ struct Occlusion {
   void validate() const;
 };
 
-// The placed occluder: the ellipse |(p - centre) in (axis, normal) / (reach, half_width)| < 1
+// The placed occluder: the ellipse |(p - center) in (axis, normal) / (reach, half_width)| < 1
 // in pixels (p as in Eq. 1's pixel convention). Its coverage is 0 on the ellipse and grows
 // linearly to 1 at `soft_edge` pixels inside, so exactly the points inside are covered.
 struct Occluder {
-  Vec2 centre = Vec2::Zero();  // on the image border of `side`
+  Vec2 center = Vec2::Zero();  // on the image border of `side`
   Vec2 axis = Vec2::UnitX();   // unit, into the image
   double reach = 0.0;          // semi-axis along `axis`: how far it reaches in
   double half_width = 0.0;     // semi-axis across
@@ -125,8 +125,8 @@ BoardRendering render_board(const Camera& camera, const board::Board& board, con
                             const Effects& effects = {}, const RenderOptions& options = {},
                             const BoardLook& look = {}, const Occlusion& occlusion = {});
 
-// A board pose (board -> world) that puts the board's sheet centred in front of the camera,
-// its height filling `coverage` of the image height, then turned about its own centre by
+// A board pose (board -> world) that puts the board's sheet centered in front of the camera,
+// its height filling `coverage` of the image height, then turned about its own center by
 // yaw (about the board's y axis), pitch (x) and roll (z), radians.
 Pose frame_board(const Camera& camera, const board::Board& board, double coverage = 0.7, double yaw = 0.0,
                  double pitch = 0.0, double roll = 0.0);

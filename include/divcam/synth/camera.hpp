@@ -38,7 +38,7 @@ struct Camera {
   int height = 720;
   double c = 1.2;                      // adjusted focal length (Sec. 3.2)
   Lens lens = DivisionLens{};
-  Vec2 center_offset_px = Vec2::Zero();  // distortion centre minus sensor centre (pixels)
+  Vec2 center_offset_px = Vec2::Zero();  // distortion center minus sensor center (pixels)
   Pose pose;                           // world -> camera
 
   // Throws divcam::Error naming the bad field (size, c, lens parameters).
@@ -47,8 +47,8 @@ struct Camera {
   model::Normalization normalization() const { return {width, height, center_offset_px}; }
   // Focal length in pixels: c times half the sensor diagonal.
   double focal_px() const { return c * normalization().pixels_per_unit(); }
-  // World position of the projection centre.
-  Vec3 centre() const { return pose.inverse().t; }
+  // World position of the projection center.
+  Vec3 center() const { return pose.inverse().t; }
 
   // Forward, as the ground truth: world point -> camera frame -> scene plane (Eq. 2) ->
   // distort (the lens, Eq. 6 for the division model) -> pixel (Eq. 1 inverted).

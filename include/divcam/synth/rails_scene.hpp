@@ -3,11 +3,11 @@
 // Sec. 4.10).
 //
 // World frame: x across the tracks (to the right), y along them (forward), z up; the
-// ballast is the plane z = 0. Track centres are RailsSpec::track_x(), left to right: by
-// default two tracks at x = 0 and x = d, so that rails 1..4 have their head centre lines at
+// ballast is the plane z = 0. Track centers are RailsSpec::track_x(), left to right: by
+// default two tracks at x = 0 and x = d, so that rails 1..4 have their head center lines at
 // x_k = -g/2, g/2, d - g/2, d + g/2 and z = head_height, s_2 - s_1 = s_4 - s_3 = g and
 // s_3 - s_1 = s_4 - s_2 = d (Fig. 7). With a curve, everything parallel to the tracks
-// (rails, sleepers, decoys) follows circles about one centre beyond y = curve_start.
+// (rails, sleepers, decoys) follows circles about one center beyond y = curve_start.
 #pragma once
 
 #include <array>
@@ -24,7 +24,7 @@ namespace divcam::synth {
 
 // Straight lines along the tracks that are not rails.
 enum class DecoyKind : std::uint8_t {
-  kerb,        // a raised concrete kerb centred on x: one bright ridge
+  kerb,        // a raised concrete kerb centered on x: one bright ridge
   platform,    // a platform whose edge is at x: a tall bright block with a bright edge strip
   embankment,  // the ground turns from ballast to dark grass at x
 };
@@ -33,7 +33,7 @@ std::optional<DecoyKind> parse_decoy_kind(std::string_view text);
 
 struct Decoy {
   DecoyKind kind = DecoyKind::kerb;
-  // A kerb's centre line; a platform's or an embankment's edge, the platform or the grass
+  // A kerb's center line; a platform's or an embankment's edge, the platform or the grass
   // lying beyond it, on the side away from x = 0.
   double x = 0.0;
 
@@ -45,11 +45,11 @@ struct Decoy {
 Decoy parse_decoy(std::string_view text);
 
 struct RailsSpec {
-  double gauge = 1.5;             // g: between rail-head centre lines (1.435 m + 0.07 m)
+  double gauge = 1.5;             // g: between rail-head center lines (1.435 m + 0.07 m)
   double head_width = 0.07;       // rail head, metres
   double head_height = 0.16;      // top of the head above the ballast
-  double track_distance = 4.5;    // d: track centre to track centre, when `tracks` is empty
-  // Track centres x, left to right (1..8 tracks); empty: the two tracks 0 and track_distance.
+  double track_distance = 4.5;    // d: track center to track center, when `tracks` is empty
+  // Track centers x, left to right (1..8 tracks); empty: the two tracks 0 and track_distance.
   std::vector<double> tracks;
   double sleeper_spacing = 0.6;   // along the track
   double sleeper_width = 0.26;    // along the track
@@ -67,7 +67,7 @@ struct RailsSpec {
 
   // Throws divcam::Error naming the field and the allowed range.
   void validate() const;
-  // The track centres x, left to right.
+  // The track centers x, left to right.
   std::vector<double> track_x() const;
   // x of rail k = 0 .. 2 * tracks - 1 (left to right; 2 t and 2 t + 1 are track t's).
   double rail_x(int k) const;
@@ -134,27 +134,27 @@ class RailsScene : public Scene {
 };
 
 struct RailTruth {
-  double x = 0.0;     // world x of the head centre line
-  Vec3 point;         // a point of the 3D centre line (world)
+  double x = 0.0;     // world x of the head center line
+  Vec3 point;         // a point of the 3D center line (world)
   Vec3 direction;     // its unit direction (+y)
-  ImageLine centre;   // the head centre line
+  ImageLine center;   // the head center line
   ImageLine left;     // the head's left and right edges (x -+ head_width/2)
   ImageLine right;
 };
 
 struct TrackTruth {
-  double x = 0.0;                  // centre
+  double x = 0.0;                  // center
   std::array<RailTruth, 2> rails;  // left, right
 };
 
 struct TrackPairTruth {
   int left = 0, right = 1;  // adjacent tracks (indices into RailsTruth::tracks)
-  double distance = 0.0;    // centre to centre
+  double distance = 0.0;    // center to center
 };
 
 struct DecoyTruth {
   Decoy decoy;
-  Vec3 point;       // a point of its main edge (world): a kerb's top centre line, a
+  Vec3 point;       // a point of its main edge (world): a kerb's top center line, a
                     // platform's top edge, the embankment's line on the ground
   ImageLine edge;   // that edge's image
 };

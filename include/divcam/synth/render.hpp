@@ -49,7 +49,7 @@ struct Effects {
   double light_ramp_angle = 0.0;  // direction of growing light, radians from +x (right) towards +y (down)
   double vignetting = 0.0;   // relative fall-off at the image corners: gain 1 - v |x|^2 (Eq. 1's x)
   // Linear motion blur: the image averaged along a straight path of this length (pixels,
-  // 0: none) centred on each pixel.
+  // 0: none) centered on each pixel.
   double motion_blur_length = 0.0;
   double motion_blur_angle = 0.0;  // the path's direction, radians from +x towards +y
   double blur_sigma = 0.0;   // Gaussian blur, pixels

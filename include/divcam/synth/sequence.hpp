@@ -18,7 +18,7 @@ enum class SceneKind { board, rails };
 
 struct SynthSettings {
   SceneKind scene = SceneKind::board;
-  Camera camera;  // size, c, lens, distortion-centre offset (the pose comes from the scene)
+  Camera camera;  // size, c, lens, distortion-center offset (the pose comes from the scene)
   // Board scenes: the board, its share of the image height and its turn (radians).
   board::BoardSpec board;
   double coverage = 0.7;

@@ -1,6 +1,6 @@
 // Ground truth as JSON (the file written beside every synthetic output). Angles in
 // radians, lengths in metres, pixel positions in the OpenCV convention of Eq. 1 (the
-// centre of pixel (C, R) at (C, R)); scene lines and circle centres homogeneous. Board
+// center of pixel (C, R) at (C, R)); scene lines and circle centers homogeneous. Board
 // truth says per tag and line whether the occluder covers some of it ("occluded") and how
 // much ("occluded_share"), and describes the occluder under "occlusion". Rails truth lists
 // every track ("tracks", left to right, each with its two rails), the adjacent "pairs" with

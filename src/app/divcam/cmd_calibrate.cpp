@@ -237,10 +237,10 @@ int run_calibrate(const CalibrateOptions& o) {
       std::printf("c           unknown: %s\n", result.focal_note.c_str());
     }
     if (o.center) {
-      std::printf("centre      %.3f %.3f px (+- %.3f %.3f)\n", c.center_px.x(), c.center_px.y(),
+      std::printf("center      %.3f %.3f px (+- %.3f %.3f)\n", c.center_px.x(), c.center_px.y(),
                   result.fit.center_sigma_px.x(), result.fit.center_sigma_px.y());
     } else {
-      std::printf("centre      %.3f %.3f px (held)\n", c.center_px.x(), c.center_px.y());
+      std::printf("center      %.3f %.3f px (held)\n", c.center_px.x(), c.center_px.y());
     }
     std::printf("lines       %d (%d points, %d frames, coverage %.0f%%)\n", c.lines, c.points, c.frames,
                 100.0 * c.coverage);
@@ -262,7 +262,7 @@ const CommandRegistration registration{
                      "the board: tags:ROWSxCOLS:TAGSIZE:SPACING or kalibr:ROWSxCOLS:TAGSIZE:SPACING "
                      "[:FAMILY[:FIRSTID]], or a Kalibr target .yaml, or a .toml with a [board] table")
           ->required();
-      app.add_flag("--center", o->center, "also estimate the distortion centre (2 more parameters)");
+      app.add_flag("--center", o->center, "also estimate the distortion center (2 more parameters)");
       app.add_option("--model", o->model, "division (Eq. 3) or iterated2 (Eq. 34, two parameters)")
           ->check(CLI::IsMember({"division", "iterated2"}));
       app.add_flag("--json", o->json, "print one JSON object on stdout");

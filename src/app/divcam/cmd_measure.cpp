@@ -133,13 +133,13 @@ std::string one_of(const std::array<std::string_view, N>& names) {
   return out;
 }
 
-double alpha_of(const MeasureOptions& o, int width, int height, model::Vec2& centre_px) {
+double alpha_of(const MeasureOptions& o, int width, int height, model::Vec2& center_px) {
   if (o.alpha) return *o.alpha;
   if (o.estimate_alpha) return 0.0;  // estimated once the options are set
   const calib::Calibration c = calib::read_calibration(o.calib);
   // The rail meter takes the division model (Eq. 28): alpha, the best one-parameter fit of
-  // any file, about the lens's centre.
-  centre_px = calib::lens_of(c, width, height, o.calib + " (input " + o.input + ")").normalization.center_offset_px();
+  // any file, about the lens's center.
+  center_px = calib::lens_of(c, width, height, o.calib + " (input " + o.input + ")").normalization.center_offset_px();
   return c.alpha;
 }
 
@@ -212,9 +212,9 @@ int run_measure(const MeasureOptions& o) {
   for (const std::string& region : o.regions) options.regions.push_back(parse_region(region));
   for (const std::string& rail : o.rails) options.rails.push_back(parse_rail_hint(rail));
 
-  model::Vec2 centre_px = model::Vec2::Zero();
-  double alpha = alpha_of(o, grey.cols, grey.rows, centre_px);
-  const model::Normalization normalization(grey.cols, grey.rows, centre_px);
+  model::Vec2 center_px = model::Vec2::Zero();
+  double alpha = alpha_of(o, grey.cols, grey.rows, center_px);
+  const model::Normalization normalization(grey.cols, grey.rows, center_px);
 
   // The lens and the roll, learnt once from frames spread over the input (a file's whole
   // length, a live source's first frames). A file is then measured from its first frame;
@@ -342,7 +342,7 @@ const CommandRegistration registration{
       app.add_flag("--estimate-alpha", o->estimate_alpha,
                    "no calibration: estimate alpha from the straight lines (rails, sleepers) of the first frames");
       app.add_option("--gauge", o->meter.selection.gauge_m, "distance between the detected rail features in metres "
-                                          "(rail-head centre lines: 1.5 for standard gauge)")
+                                          "(rail-head center lines: 1.5 for standard gauge)")
           ->capture_default_str();
       app.add_flag("--json", o->json, "one JSON object per frame on stdout");
       app.add_option("--overlay", o->overlay,

@@ -201,7 +201,7 @@ const CommandRegistration registration{
       app.add_option("--alpha", o->alpha, "division lens: distortion parameter alpha (Eq. 3)");
       app.add_option("--brown", o->brown, "Brown lens K1 K2 (model-mismatch tests)")->expected(2)->delimiter(',');
       app.add_option("--iterated", o->iterated, "iterated division lens A1 A2 (Eq. 34)")->expected(2)->delimiter(',');
-      app.add_option("--center-offset", o->offset, "distortion centre offset DX DY in pixels")->expected(2)->delimiter(',');
+      app.add_option("--center-offset", o->offset, "distortion center offset DX DY in pixels")->expected(2)->delimiter(',');
       app.add_option("--board", o->board, "board spec tags|kalibr:ROWSxCOLS:TAGSIZE:SPACING[:FAMILY[:FIRSTID]]");
       app.add_option("--style", o->style, "board style: standard or kalibr");
       app.add_option("--rows", o->rows, "board rows");
@@ -218,21 +218,21 @@ const CommandRegistration registration{
           app.add_option("--distance", o->distance, "rails: track distance d in metres (two tracks, x = 0 and d)")
               ->capture_default_str();
       app.add_option("--tracks", o->tracks,
-                     "rails: X1,X2,...: 1 to 8 track centres in metres, left to right, the sleepers apart "
+                     "rails: X1,X2,...: 1 to 8 track centers in metres, left to right, the sleepers apart "
                      "(instead of --distance; the camera stands at --lateral, default 0)")
           ->delimiter(',')
           ->excludes(distance);
       app.add_option("--decoy", o->decoys,
                      "rails: KIND:X, repeatable: a line along the tracks that is not a rail at x = X metres: "
-                     "kerb (a low bright kerb centred on X), platform (a 0.9 m block with a bright edge strip, its "
+                     "kerb (a low bright kerb centered on X), platform (a 0.9 m block with a bright edge strip, its "
                      "edge at X), embankment (dark grass from X); platform and grass lie beyond X, away from x = 0");
       app.add_option("--curve-radius", o->curve_radius,
-                     "rails: R metres: beyond --curve-start every track follows a circle about one centre, the "
+                     "rails: R metres: beyond --curve-start every track follows a circle about one center, the "
                      "track at x = 0 one of radius |R| (> 0: bends right; 0: straight)")
           ->capture_default_str();
       app.add_option("--curve-start", o->curve_start, "rails: Y metres: where the curve starts along the tracks")
           ->capture_default_str();
-      app.add_option("--gauge", o->gauge, "rails: gauge g between rail-head centre lines")->capture_default_str();
+      app.add_option("--gauge", o->gauge, "rails: gauge g between rail-head center lines")->capture_default_str();
       app.add_option("--view", o->view, "rails: cab or pole")->capture_default_str();
       app.add_option("--height", o->height, "rails: camera height in metres");
       app.add_option("--lateral", o->lateral, "rails: camera x across the tracks in metres");

@@ -1,15 +1,15 @@
 // The Hough transform of distorted lines, done in the distorted frame.
 //
 // With alpha known, an edgel x with normal w lies on exactly one distorted line: the
-// circle whose centre Eq. 32 gives. In homogeneous form, with <w, x> allowed to vanish
-// (a line through the distortion centre, centre at infinity),
+// circle whose center Eq. 32 gives. In homogeneous form, with <w, x> allowed to vanish
+// (a line through the distortion center, center at infinity),
 //
 //   (n, s) = (2 alpha <w,x> x + (1 - alpha x^2) w,  2 alpha <w,x>),   m = n / s,
 //
 // and the circle is the image of the scene-plane line <n/|n|, xi> = rho with
 // rho = <w, x> / |n| (Eq. 10 with p = 2 alpha m). The accumulator is this chart of the
-// centre space: theta = angle of n, rho. It stays bounded where the centres run off to
-// infinity, and has no singularity at alpha = 0. Each edgel votes along the centres of
+// center space: theta = angle of n, rho. It stays bounded where the centers run off to
+// infinity, and has no singularity at alpha = 0. Each edgel votes along the centers of
 // the arcs through x (Eq. 29) whose direction is within a small window of w.
 #pragma once
 
@@ -24,7 +24,7 @@ namespace divcam::rails {
 
 struct HoughOptions {
   int theta_bins = 360;             // over 180 degrees
-  double rho_bin_px = 2.0;          // bin width in distorted pixels near the centre
+  double rho_bin_px = 2.0;          // bin width in distorted pixels near the center
   double theta_window_deg = 3.0;    // half-width of the direction window of one vote
   int max_peaks = 24;
   double min_votes = 40.0;
@@ -35,9 +35,9 @@ struct HoughPeak {
   double votes = 0.0;
 };
 
-class CentreHough {
+class CenterHough {
  public:
-  CentreHough(const model::Normalization& normalization, double alpha, const HoughOptions& options = {});
+  CenterHough(const model::Normalization& normalization, double alpha, const HoughOptions& options = {});
 
   // The strongest local maxima, best first. `points` are in pixels.
   std::vector<HoughPeak> peaks(std::span<const RidgePoint> points);

@@ -1,4 +1,4 @@
-#include "divcam/rails/centre_hough.hpp"
+#include "divcam/rails/center_hough.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -18,7 +18,7 @@ double largest_undistorted_radius(double alpha, double sensor_radius) {
 
 }  // namespace
 
-CentreHough::CentreHough(const model::Normalization& normalization, double alpha, const HoughOptions& options)
+CenterHough::CenterHough(const model::Normalization& normalization, double alpha, const HoughOptions& options)
     : normalization_(normalization), alpha_(alpha), options_(options) {
   if (options.theta_bins < 8 || !(options.rho_bin_px > 0.0) || !(options.theta_window_deg >= 0.0) ||
       options.max_peaks < 1)
@@ -36,7 +36,7 @@ CentreHough::CentreHough(const model::Normalization& normalization, double alpha
   rho_bins_ = static_cast<int>(std::ceil(2.0 * rho_max_ / rho_bin_)) + 1;
 }
 
-std::vector<HoughPeak> CentreHough::peaks(std::span<const RidgePoint> points) {
+std::vector<HoughPeak> CenterHough::peaks(std::span<const RidgePoint> points) {
   const int thetas = options_.theta_bins;
   const double theta_step = std::numbers::pi / thetas;
   const int window = static_cast<int>(std::lround(options_.theta_window_deg * std::numbers::pi / 180.0 / theta_step));
@@ -50,15 +50,15 @@ std::vector<HoughPeak> CentreHough::peaks(std::span<const RidgePoint> points) {
     if (denominator < 0.05) continue;  // too close to C_alpha to be a scene point
     const model::Vec2 xi = x / denominator;  // Eq. 3
     const double wx = point.normal.dot(x);
-    // Eq. 32 in homogeneous form: the direction of the centre's n.
+    // Eq. 32 in homogeneous form: the direction of the center's n.
     const model::Vec2 n = 2.0 * alpha_ * wx * x + (1.0 - alpha_ * x2) * point.normal;
     const double theta0 = std::atan2(n.y(), n.x());
     for (int k = -window; k <= window; ++k) {
-      // theta and theta + pi are the same centre direction: keep theta in [-pi/2, pi/2).
+      // theta and theta + pi are the same center direction: keep theta in [-pi/2, pi/2).
       double theta = theta0 + k * theta_step;
       while (theta >= 0.5 * std::numbers::pi) theta -= std::numbers::pi;
       while (theta < -0.5 * std::numbers::pi) theta += std::numbers::pi;
-      // Every arc through x with centre direction theta (Eq. 29) has this rho.
+      // Every arc through x with center direction theta (Eq. 29) has this rho.
       const double rho = std::cos(theta) * xi.x() + std::sin(theta) * xi.y();
       const int t = std::min(thetas - 1, static_cast<int>((theta + 0.5 * std::numbers::pi) / theta_step));
       const int r = static_cast<int>(std::lround((rho + rho_max_) / rho_bin_));
