@@ -47,12 +47,6 @@ const FormatInfo& info(PixelFormat format) {
   return kFormats[static_cast<std::size_t>(format)];
 }
 
-std::string fourcc_text(std::uint32_t code) {
-  std::string text(4, ' ');
-  for (int i = 0; i < 4; ++i) text[static_cast<std::size_t>(i)] = static_cast<char>((code >> (8 * i)) & 0xFF);
-  return text;
-}
-
 }  // namespace
 
 std::uint32_t fourcc(PixelFormat format) { return info(format).fourcc; }
@@ -80,6 +74,15 @@ std::string format_names(std::span<const PixelFormat> formats) {
   std::string out;
   for (const PixelFormat f : formats) out += (out.empty() ? "" : ", ") + std::string(name(f));
   return out;
+}
+
+std::string fourcc_text(std::uint32_t code) {
+  std::string text;
+  for (int shift = 0; shift < 32; shift += 8) {
+    const auto byte = static_cast<unsigned char>((code >> shift) & 0xFF);
+    text += (byte >= 0x20 && byte < 0x7F) ? static_cast<char>(byte) : '?';
+  }
+  return text;
 }
 
 std::string fourcc_names() {

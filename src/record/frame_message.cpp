@@ -13,15 +13,6 @@ namespace {
 // Larger than any sensor divcam meets; keeps stride * height far from overflow.
 constexpr std::uint32_t kMaxDimension = 1 << 15;
 
-std::string fourcc_text(std::uint32_t code) {
-  std::string text;
-  for (int i = 0; i < 4; ++i) {
-    const char c = static_cast<char>((code >> (8 * i)) & 0xFF);
-    text += (c >= 0x20 && c < 0x7F) ? c : '?';
-  }
-  return text;
-}
-
 bool needs_even_width(image::PixelFormat f) {
   using image::PixelFormat;
   return f == PixelFormat::YUYV || f == PixelFormat::UYVY || f == PixelFormat::NV12 || f == PixelFormat::YUV420;
@@ -97,7 +88,7 @@ FrameMessage decode_frame_message(std::span<const std::uint8_t> message) {
   out.info.sequence = d.u64();
   const auto format = image::from_fourcc(code);
   if (!format)
-    throw Error("frame message has pixel format '" + fourcc_text(code) +
+    throw Error("frame message has pixel format '" + image::fourcc_text(code) +
                 "'; divcam knows " + image::fourcc_names());
   out.view = checked_frame_view(*format, width, height, stride, d.rest(), "frame message");
   return out;

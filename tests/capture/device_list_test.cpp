@@ -7,6 +7,7 @@
 #include <fstream>
 
 #include "divcam/capture/device_list.hpp"
+#include "divcam/image/pixel_format.hpp"
 #include "emulated_v4l2_device.hpp"
 
 namespace divcam::capture {
@@ -31,7 +32,7 @@ TEST(DeviceList, DescribesEveryFormatSizeAndRateTheDriverEnumerates) {
   EXPECT_EQ(d.formats[0].sizes[1].width, 320);
   EXPECT_EQ(d.formats[0].sizes[1].fps, (std::vector<double>{30, 15}));
   EXPECT_EQ(d.formats[1].sizes[0].fps, (std::vector<double>{60, 30, 5}));
-  EXPECT_EQ(fourcc_text(d.formats[2].fourcc), "BA81");
+  EXPECT_EQ(image::fourcc_text(d.formats[2].fourcc), "BA81");
   EXPECT_FALSE(d.formats[2].format) << "a format divcam does not handle is listed as such";
   EXPECT_EQ(device.open_handles(), 0u);
 }

@@ -38,9 +38,6 @@ struct V4l2FormatDescription {
   std::optional<V4l2SizeRange> size_range;  // stepwise/continuous sizes (rates at max size)
 };
 
-// "YUYV", "MJPG", ... from a V4L2 four-character code.
-std::string fourcc_text(std::uint32_t fourcc);
-
 struct V4l2DeviceDescription {
   std::string path;                 // /dev/videoN
   std::vector<std::string> by_id;   // its stable /dev/v4l/by-id names

@@ -38,6 +38,11 @@ std::span<const PixelFormat> pixel_formats();
 std::string format_names(std::span<const PixelFormat> formats = pixel_formats());
 // The V4L2 four-character codes of every format joined by ", " ("GREY, YUYV, ..., MJPG").
 std::string fourcc_names();
+// Any V4L2 code as four characters, for lists and errors ("YUYV", "BA81", "Y10 " with
+// its padding space, as v4l2-ctl shows it): its bytes lowest first, a byte outside
+// printable ASCII as '?', so that a corrupt or foreign code puts no control character
+// into a terminal or a log.
+std::string fourcc_text(std::uint32_t code);
 
 bool is_compressed(PixelFormat format);
 

@@ -4,6 +4,7 @@
 
 #include "command.hpp"
 #include "divcam/capture/device_list.hpp"
+#include "divcam/image/pixel_format.hpp"
 #include "output.hpp"
 
 namespace divcam::cli {
@@ -26,7 +27,7 @@ nlohmann::json v4l2_json(const capture::V4l2DeviceDescription& d) {
   for (const auto& f : d.formats) {
     nlohmann::json sizes = nlohmann::json::array();
     for (const auto& s : f.sizes) sizes.push_back({{"width", s.width}, {"height", s.height}, {"fps", s.fps}});
-    formats.push_back({{"fourcc", capture::fourcc_text(f.fourcc)}, {"description", f.description},
+    formats.push_back({{"fourcc", image::fourcc_text(f.fourcc)}, {"description", f.description},
                        {"handled", f.format.has_value()}, {"emulated", f.emulated}, {"sizes", sizes},
                        {"stepwise", f.size_range.has_value()}});
   }
@@ -50,7 +51,7 @@ void print_text(const DeviceList& list) {
     std::printf("v4l2:%s  %s (%s, %s)\n", d.path.c_str(), d.card.c_str(), d.driver.c_str(), d.bus_info.c_str());
     for (const auto& link : d.by_id) std::printf("  also v4l2:by-id:%s\n", link.substr(link.rfind('/') + 1).c_str());
     for (const auto& f : d.formats) {
-      std::printf("  %-6s %s%s%s\n", capture::fourcc_text(f.fourcc).c_str(), f.description.c_str(),
+      std::printf("  %-6s %s%s%s\n", image::fourcc_text(f.fourcc).c_str(), f.description.c_str(),
                   f.emulated ? " (converted by libv4l)" : "", f.format ? "" : " (not handled by divcam)");
       if (f.size_range)
         std::printf("    %dx%d to %dx%d in steps of %dx%d\n", f.size_range->min_width, f.size_range->min_height,

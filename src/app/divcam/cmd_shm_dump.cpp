@@ -34,11 +34,10 @@ std::int64_t monotonic_ns() {
   return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
 }
 
-std::string fourcc_text(std::uint32_t code) {
+// A frame's format by divcam's name ("YUV420"), a code divcam does not know as its fourcc.
+std::string format_text(std::uint32_t code) {
   if (const auto format = image::from_fourcc(code)) return std::string(image::name(*format));
-  std::string text(4, ' ');
-  for (int i = 0; i < 4; ++i) text[static_cast<std::size_t>(i)] = static_cast<char>(code >> (8 * i));
-  return text;
+  return image::fourcc_text(code);
 }
 
 nlohmann::json frame_json(const shm::ReceivedFrame& f, std::int64_t read_ns) {
@@ -59,7 +58,7 @@ nlohmann::json frame_json(const shm::ReceivedFrame& f, std::int64_t read_ns) {
           {"read_ns", read_ns},
           {"latency_ms", 1e-6 * static_cast<double>(read_ns - r.publish_ns)},
           {"pipeline_ms", 1e-6 * static_cast<double>(r.publish_ns - r.capture_ns)},
-          {"format", fourcc_text(r.fourcc)},
+          {"format", format_text(r.fourcc)},
           {"width", r.width},
           {"height", r.height},
           {"alpha", r.alpha},

@@ -36,15 +36,6 @@ std::vector<double> enumerate_rates(V4l2Device& device, int fd, std::uint32_t fo
 
 }  // namespace
 
-std::string fourcc_text(std::uint32_t fourcc) {
-  std::string text;
-  for (int shift = 0; shift < 32; shift += 8) {
-    const char c = static_cast<char>((fourcc >> shift) & 0xff);
-    if (c != ' ' && c != '\0') text += (c >= 32 && c < 127) ? c : '?';
-  }
-  return text;
-}
-
 std::vector<V4l2FormatDescription> enumerate_formats(V4l2Device& device, int fd) {
   std::vector<V4l2FormatDescription> formats;
   v4l2_fmtdesc desc{};

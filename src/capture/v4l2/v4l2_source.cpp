@@ -45,7 +45,7 @@ std::int64_t monotonic_now_ns() {
 std::string list_formats(const std::vector<V4l2FormatDescription>& formats) {
   std::string text;
   for (const auto& f : formats)
-    text += (text.empty() ? "" : ", ") + fourcc_text(f.fourcc) + " (" + f.description + ")";
+    text += (text.empty() ? "" : ", ") + image::fourcc_text(f.fourcc) + " (" + f.description + ")";
   return text.empty() ? "no formats" : text;
 }
 
@@ -178,23 +178,23 @@ void V4l2Source::negotiate_format() {
   fmt.fmt.pix.sizeimage = 0;
   const std::uint32_t asked_width = fmt.fmt.pix.width, asked_height = fmt.fmt.pix.height;
   if (xioctl(*device_, fd_, VIDIOC_S_FMT, &fmt) != 0)
-    throw Error(path + ": VIDIOC_S_FMT " + fourcc_text(wanted) + " failed: " + errno_text(errno) +
+    throw Error(path + ": VIDIOC_S_FMT " + image::fourcc_text(wanted) + " failed: " + errno_text(errno) +
                 (errno == EBUSY ? " (the device is streaming for another process)" : ""));
 
   // S_FMT adjusts rather than fails: report what the driver granted.
   const auto& pix = fmt.fmt.pix;
   const auto format = image::from_fourcc(pix.pixelformat);
   if (!format)
-    throw Error(path + ": asked for " + fourcc_text(wanted) + ", the driver switched to " +
-                fourcc_text(pix.pixelformat) + ", which divcam does not handle");
+    throw Error(path + ": asked for " + image::fourcc_text(wanted) + ", the driver switched to " +
+                image::fourcc_text(pix.pixelformat) + ", which divcam does not handle");
   granted_.format = *format;
   granted_.width = static_cast<int>(pix.width);
   granted_.height = static_cast<int>(pix.height);
   granted_.stride = pix.bytesperline != 0 ? pix.bytesperline : image::min_stride(*format, granted_.width);
   granted_.image_size = pix.sizeimage;
   if (pix.pixelformat != wanted || pix.width != asked_width || pix.height != asked_height)
-    spdlog::info("{}: asked {} {}x{}, the driver granted {} {}x{}", path, fourcc_text(wanted), asked_width,
-                 asked_height, fourcc_text(pix.pixelformat), pix.width, pix.height);
+    spdlog::info("{}: asked {} {}x{}, the driver granted {} {}x{}", path, image::fourcc_text(wanted), asked_width,
+                 asked_height, image::fourcc_text(pix.pixelformat), pix.width, pix.height);
   if (granted_.width <= 0 || granted_.height <= 0)
     throw Error(path + ": the driver granted an empty frame size");
   if (!image::is_compressed(*format)) {
