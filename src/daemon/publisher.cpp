@@ -40,8 +40,7 @@ void draw_rails(cv::Mat& bgr, double scale, const divcam_shm_geometry& geometry,
   if (ok) {
     std::snprintf(text, sizeof text, "d = %.3f +- %.3f m", rails.summary.distance_m, rails.summary.sigma_m);
   } else {
-    std::string why;
-    for (const std::string& name : rails::flag_names(rails.summary.flags)) why += (why.empty() ? "" : ", ") + name;
+    const std::string why = rails::flag_text(rails.summary.flags);
     std::snprintf(text, sizeof text, "no distance: %s", why.empty() ? "-" : why.c_str());
   }
   const double font = std::max(0.4, bgr.cols / 1200.0);

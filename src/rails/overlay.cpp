@@ -74,11 +74,8 @@ cv::Mat draw_overlay(const cv::Mat& frame, const Measurement& m, const model::No
   char text[160];
   if (m.ok)
     std::snprintf(text, sizeof text, "d = %.4f +- %.4f m  (q = %.4f, alpha = %.4f)", m.distance_m, m.sigma_m, m.q, alpha);
-  else {
-    std::string flags;
-    for (const std::string& name : flag_names(m.flags)) flags += (flags.empty() ? "" : ", ") + name;
-    std::snprintf(text, sizeof text, "no distance: %s", flags.c_str());
-  }
+  else
+    std::snprintf(text, sizeof text, "no distance: %s", flag_text(m.flags).c_str());
   // Scaled to the frame: the caption and one line per pair of neighbouring tracks.
   const double scale = std::clamp(out.cols / 1600.0, 0.4, 0.8);
   const int step = cvRound(40 * scale);

@@ -110,6 +110,12 @@ std::vector<std::string> flag_names(std::uint32_t flags) {
   return names;
 }
 
+std::string flag_text(std::uint32_t flags) {
+  std::string text;
+  for (const std::string& name : flag_names(flags)) text += (text.empty() ? "" : ", ") + name;
+  return text;
+}
+
 std::optional<OptionProblem> check_options(const RailMeterOptions& options) {
   const SelectionOptions& s = options.selection;
   const auto text = [](double value) {

@@ -147,6 +147,13 @@ TEST(RailMeter, NoiseOnlyFramesGiveFlagsNotNumbers) {
   }
 }
 
+TEST(RailMeter, FlagTextJoinsTheSetFlagsNamesInFlagOrder) {
+  EXPECT_EQ(flag_text(0), "");
+  EXPECT_EQ(flag_text(kNoSleepers), "no_sleepers");
+  EXPECT_EQ(flag_text(kLowContrast | kFewerThanFourRails), "fewer_than_four_rails, low_contrast");
+  EXPECT_EQ(flag_text(kOutOfRange | kSigmaTooLarge | kNotConcurrent), "not_concurrent, sigma_too_large, out_of_range");
+}
+
 TEST(RailMeter, RejectsBadFramesAndOptionsWithAClearError) {
   RailMeter meter(model::Normalization(640, 360), -0.2);
   EXPECT_THROW(meter.measure(cv::Mat(360, 640, CV_8UC3)), Error);

@@ -50,6 +50,8 @@ enum MeasurementFlag : std::uint32_t {
 
 // The names of the set flags, e.g. {"fewer_than_four_rails"}.
 std::vector<std::string> flag_names(std::uint32_t flags);
+// Those names joined by ", " for a caption or a log line, empty when no flag is set.
+std::string flag_text(std::uint32_t flags);
 
 struct RailHint {
   // Pixel positions (u, v) that one rail passes near, in the distorted frame.

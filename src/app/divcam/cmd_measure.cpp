@@ -296,9 +296,8 @@ int run_measure(const MeasureOptions& o) {
         std::printf("frame %llu: track distance %.4f m +- %.4f m (q = %.5f, filtered %.4f m)\n",
                     static_cast<unsigned long long>(frame), m.distance_m, m.sigma_m, m.q, m.filtered_distance_m.value_or(0.0));
       } else {
-        std::string flags;
-        for (const std::string& name : rails::flag_names(m.flags)) flags += (flags.empty() ? "" : ", ") + name;
-        std::printf("frame %llu: no distance: %s\n", static_cast<unsigned long long>(frame), flags.c_str());
+        std::printf("frame %llu: no distance: %s\n", static_cast<unsigned long long>(frame),
+                    rails::flag_text(m.flags).c_str());
       }
       if (overlay_video) {
         // Opened at the second frame, at the rate of the first two frames' times.
