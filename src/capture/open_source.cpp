@@ -10,7 +10,7 @@
 
 #include "divcam/capture/frame_source.hpp"
 #include "divcam/capture/libcamera_source.hpp"
-#include "divcam/capture/replay_source.hpp"
+#include "replay/replay_source.hpp"
 #include "divcam/capture/shm_source.hpp"
 #include "v4l2/v4l2_source.hpp"
 #include "divcam/core/error.hpp"

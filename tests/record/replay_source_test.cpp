@@ -1,7 +1,5 @@
 // Replay sources behind capture::open_source: MCAP recordings, videos, images and image
 // sequences; looping, frame limits, real-time pacing and the dispatch errors.
-#include "divcam/capture/replay_source.hpp"
-
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -10,6 +8,7 @@
 #include <opencv2/videoio.hpp>
 #include <random>
 
+#include "divcam/capture/frame_source.hpp"
 #include "divcam/image/convert.hpp"
 #include "divcam/record/foxglove_image.hpp"
 #include "divcam/record/recording.hpp"
@@ -20,6 +19,8 @@ namespace {
 
 using namespace std::chrono_literals;
 namespace test = record::test;
+
+constexpr double kImageFps = 30.0;  // open_source: images play as a camera at 30 fps
 
 std::vector<image::Frame> write_recording(const std::filesystem::path& path, int count, std::int64_t period_ns,
                                           std::uint64_t first_sequence = 0) {
@@ -149,7 +150,7 @@ TEST(ReplaySource, ImageGlobsAndDirectoriesReplayInNameOrder) {
   test::write_bytes(dir / "frames" / "notes.txt", {'h', 'i'});
   for (const auto& uri : {(dir / "frames" / "*.png").string(), (dir / "frames").string()}) {
     auto source = open_source(uri);
-    EXPECT_EQ(source->info().fps, kImageSequenceFps);
+    EXPECT_EQ(source->info().fps, kImageFps);
     const auto read = read_all(*source);
     ASSERT_EQ(read.size(), 5u) << uri;
     for (std::size_t i = 0; i < read.size(); ++i) {
@@ -221,7 +222,7 @@ TEST(ReplaySource, ASingleImageIsOneFrameOrLoopsForever) {
   ASSERT_EQ(read.size(), 4u);
   EXPECT_EQ(read[3].info.sequence, 3u);
   // Each pass adds one whole-ns frame period: 3 x 33333333 ns.
-  EXPECT_NEAR(static_cast<double>(read[3].info.timestamp_ns), 3 * 1e9 / kImageSequenceFps, 3.0);
+  EXPECT_NEAR(static_cast<double>(read[3].info.timestamp_ns), 3 * 1e9 / kImageFps, 3.0);
 }
 
 // A truncated JPEG is refused, not decoded half grey: in a sequence it is skipped and

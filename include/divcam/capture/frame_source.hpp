@@ -59,7 +59,8 @@ struct SourceOptions {
 
 // Opens a source from a URI: `synth:rails`, `synth:board`, `file:rec.mcap`, `rec.mcap`,
 // `video.mp4`, `image.png`, `frames/*.png`, `v4l2:/dev/video0`, `libcamera:0`, `shm:cam0`
-// (a running divcamd's published frames).
+// (a running divcamd's published frames). Images and image sequences carry no time: they
+// play as a camera at 30 fps.
 // Unknown schemes and unopenable inputs throw divcam::Error naming the URI.
 std::unique_ptr<FrameSource> open_source(const std::string& uri, const SourceOptions& options = {});
 

@@ -6,7 +6,7 @@
 #include <filesystem>
 #include <opencv2/imgcodecs.hpp>
 
-#include "divcam/capture/replay_source.hpp"
+#include "replay/replay_source.hpp"
 #include "divcam/core/error.hpp"
 #include "divcam/image/convert.hpp"
 #include "divcam/image/decode.hpp"

@@ -1,7 +1,7 @@
 // Replay of MCAP recordings: divcam's, and other tools' with Foxglove image frames.
 #include <spdlog/spdlog.h>
 
-#include "divcam/capture/replay_source.hpp"
+#include "replay/replay_source.hpp"
 #include "divcam/record/recording.hpp"
 
 namespace divcam::capture {

@@ -1,4 +1,4 @@
-#include "divcam/capture/replay_source.hpp"
+#include "replay/replay_source.hpp"
 
 #include <algorithm>
 #include <thread>

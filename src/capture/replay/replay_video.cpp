@@ -1,7 +1,7 @@
 // Replay of anything cv::VideoCapture opens (files of the codecs OpenCV's backends read).
 #include <opencv2/videoio.hpp>
 
-#include "divcam/capture/replay_source.hpp"
+#include "replay/replay_source.hpp"
 #include "divcam/core/error.hpp"
 #include "divcam/image/convert.hpp"
 
