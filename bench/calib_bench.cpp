@@ -1,4 +1,4 @@
-// Calibration of one 1080p frame of a Kalibr board (issue 5: at most 1 s per frame):
+// Calibration of one 1080p frame of a Kalibr board (the target: at most 1 s per frame):
 // tag detection (twice: original and undistorted view), edge sampling of all board lines
 // and the joint fit. The frame is rendered once by the synthetic camera.
 #include <benchmark/benchmark.h>

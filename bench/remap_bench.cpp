@@ -1,4 +1,4 @@
-// The undistortion remap (issue 4): divcam's LUT kernels against cv::remap with
+// The undistortion remap: divcam's LUT kernels against cv::remap with
 // fixed-point (CV_16SC2 + CV_16UC1) and float maps of the same lens, and memcpy of the
 // same frame (the floor), on the same random frame in the same run. Names:
 //   Remap/<impl>/<format>/<W>x<H>/threads:<n>   (scripts/bench-ratios reads them)

@@ -86,12 +86,9 @@ TEST(BoardCalibrator, RecoversAlphaAndFocalLengthOnBothStyles) {
   }
 }
 
-// Sampled edge points lie on the true distorted board lines: the distance of each point
-// to the exact circle of its line (Sec. 4.2, from the renderer's forward truth) is
-// small and unbiased.
-// Issue 14's example: a Kalibr board photographed as ordinary cameras do (752x480, blur
-// 0.8 px, noise 3, turned 15 and 10 degrees) gives its 24 lines and alpha within 0.002;
-// so does 1280x720 at a blur of 1.2 px.
+// A Kalibr board photographed as ordinary cameras do (752x480, blur 0.8 px, noise 3,
+// turned 15 and 10 degrees) gives its 24 lines and alpha within 0.002; so does 1280x720
+// at a blur of 1.2 px.
 TEST(BoardCalibrator, BlurredBoardsGiveEveryLine) {
   for (const auto& [width, height, blur] : {std::tuple{752, 480, 0.8}, std::tuple{1280, 720, 1.2}}) {
     Shot s;
@@ -166,6 +163,9 @@ TEST(BoardCalibrator, FramesBlurredBeyondTheLimitAreNotKept) {
   EXPECT_TRUE(sharp.kept);
 }
 
+// Sampled edge points lie on the true distorted board lines: the distance of each point
+// to the exact circle of its line (Sec. 4.2, from the renderer's forward truth) is
+// small and unbiased.
 TEST(BoardCalibrator, EdgePointsLieOnTheTrueArcs) {
   Shot s;
   const double alpha = -0.3;

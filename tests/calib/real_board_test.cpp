@@ -89,7 +89,7 @@ TEST(RealBoards, FindAtLeastTheTagsArucoFinds) {
   EXPECT_GT(ours, 2 * theirs);
 }
 
-// Issue 14's must-show: tags in 25 or more of the 30 views, lines from 20 or more, and the
+// The 30 photographed views: tags in 25 or more of them, lines from 20 or more, and the
 // alphas of the odd- and even-numbered views within 3 combined sigmas.
 TEST(RealBoards, D435iViewsGiveOneAlphaWhoseSigmaIsHonest) {
   const auto views = images("d435i_aprilgrid", ".jpg");

@@ -103,8 +103,8 @@ struct Trial {
   std::optional<Point> sampled(int u, int v) const { return sampled(u, v, u, v); }
 };
 
-// Issue 4: at most 1 level off the ideal 8-bit result on 99.9 % of the valid pixels and
-// never more than 2.
+// The remap's accuracy bound: at most 1 level off the ideal 8-bit result on 99.9 % of the
+// valid pixels and never more than 2.
 void expect_accurate(const ErrorStats& s, const std::string& what) {
   EXPECT_GT(s.compared, 1000) << what;
   EXPECT_LE(s.over_one_fraction(), 0.001) << what << ": " << s.over_one << " of " << s.compared;

@@ -73,7 +73,8 @@ bool small_dev_shm() {
          mount("tmpfs", "/dev/shm", "tmpfs", 0, "size=1m") == 0;
 }
 
-// Without the pages reserved up front, the first write past the free space was a SIGBUS.
+// A full /dev/shm is an error at creation: the pages are reserved up front, since
+// otherwise the first write past the free space would be a SIGBUS in the producer.
 TEST(ShmHostile, AFullShmFileSystemIsAnErrorNamingTheSizes) {
   TestSegment segment("full");
   Child child([&](const Channel&) {

@@ -1,5 +1,7 @@
-// Producer and consumers in separate processes (fork): what the daemon promises its
-// consumers in DESIGN.md and issue 8.
+// Producer and consumers in separate processes (fork), holding the daemon to what it
+// promises its consumers: every frame in order to a fast one, a stopped or killed one
+// holds up nothing and leaves nothing behind, a torn read is always detected, a restart
+// is noticed, and a consumer cannot write the segment.
 #include <dirent.h>
 #include <sys/mman.h>
 

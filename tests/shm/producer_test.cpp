@@ -181,7 +181,7 @@ TEST(ShmProducer, TakesOverTheSegmentOfAKilledProducer) {
 
 // Only a divcam segment of this user's (magic, ABI version, writable by nobody else)
 // whose producer is gone is replaced; anything else in the way stays as it is and is
-// named. Each object here was replaced, or misreported, before.
+// named: each case below is an object that a takeover must not replace or misreport.
 TEST(ShmProducer, TakeoverRefusesWhatIsNotAVerifiablyDeadSegmentOfItsOwn) {
   struct Case {
     const char* what;

@@ -1,5 +1,5 @@
-// Where the undistorted image is placed in the output frame (issue 4, "output geometry
-// policies").
+// Where the undistorted image is placed in the output frame: the output policies (how much
+// of the undistorted view a frame of a given size shows) and the geometry they give.
 //
 // Output pixel (u, v) shows the undistorted point
 //   xi = scale * (2 (u - du) + 1 - W_out, 2 (v - dv) + 1 - H_out) / sqrt(W^2 + H^2),
