@@ -213,6 +213,7 @@ std::vector<Rail> RailMeter::straight_lines(const cv::Mat& grey) {
 
 void RailMeter::measure(const cv::Mat& grey, Measurement& out) {
   check_frame(grey);
+  const bool locked = tracking_;
   if (options_.track && tracking_ && follow(grey, out.rails)) {
     out.tracked = true;
     out.other_rails.clear();
@@ -233,6 +234,9 @@ void RailMeter::measure(const cv::Mat& grey, Measurement& out) {
   const std::optional<TrackSelection> selection = pick(grey, candidates, out);
   out.tracked = false;
   assess(selection, out);
+  if (out.ok) return;
+  // The rails are still where the last distance found them: the next frames look there first.
+  if (locked && ++frames_without_distance_ <= options_.track_gap_frames) tracking_ = true;
   if ((out.flags & kFewerThanFourRails) &&
       ground_grey_range(grey) < kLowContrastGradients * options_.ridges.min_gradient)
     out.flags |= kLowContrast;
@@ -484,7 +488,6 @@ std::optional<TrackSelection> RailMeter::pick(const cv::Mat& grey, std::vector<R
     if (k != chosen->left && k != chosen->right)
       for (const int index : layout->tracks[static_cast<std::size_t>(k)].rails)
         out.other_rails.push_back(candidates[static_cast<std::size_t>(index)]);
-  tracked_reference_ = layout->reference == chosen->left ? 0 : 1;
   return take(chosen->selection);
 }
 
@@ -526,7 +529,10 @@ void RailMeter::assess(const std::optional<TrackSelection>& selection, Measureme
           out.tracked ? previous[static_cast<std::size_t>(at[k])].support : out.rails[k].points_px.size();
       tracked_[k] = {out.rails[k].line, low, high, support, out.rails[k].polarity};
     }
+    const PairMeasurement& pair = out.pairs[static_cast<std::size_t>(out.measured_pair)];
+    tracked_reference_ = out.reference_track == pair.right_track ? 1 : 0;
     tracking_ = true;
+    frames_without_distance_ = 0;
     if (!out.tracked) frames_without_sleepers_ = 0;
   }
   out.filtered_distance_m = filter_.value();

@@ -40,7 +40,7 @@ rows = [json.loads(line) for line in open(sys.argv[1])]
 ok = [r for r in rows if r["ok"]]
 print(len(rows), "frames,", len(ok), "with a distance")
 assert len(rows) == 924, "every frame once"
-assert len(ok) >= 420, "a distance in at least 420 frames"
+assert len(ok) >= 462, "a distance in at least half of the frames"
 # Frames 220-262 pass a wall on the left whose foot lies about a gauge beyond the left
 # track's outer rail, whose inner rail is hard to see: a "track" of that rail and the wall
 # shows no sleepers and must never be measured (it gives 5.0-5.9 m, the left track's two

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <optional>
 #include <random>
 
 #include "divcam/core/error.hpp"
@@ -74,7 +75,9 @@ TEST(RailMeter, PoleViewEq28WithinOneCentimetre) {
 
 TEST(RailMeter, TracksTheRailsOfTheLastFrameAndFiltersTheDistance) {
   const Rendered& r = cab_scene();
-  RailMeter meter(r.camera.normalization(), -0.27);
+  RailMeterOptions options;
+  options.track_gap_frames = 3;
+  RailMeter meter(r.camera.normalization(), -0.27, options);
   const Measurement first = meter.measure(r.rendering.image);
   ASSERT_TRUE(first.ok);
   const Measurement second = meter.measure(r.rendering.image);
@@ -83,13 +86,23 @@ TEST(RailMeter, TracksTheRailsOfTheLastFrameAndFiltersTheDistance) {
   EXPECT_NEAR(second.distance_m, first.distance_m, 1e-3) << "tracking measures the same rails";
   ASSERT_TRUE(second.filtered_distance_m);
   EXPECT_NEAR(*second.filtered_distance_m, 0.5 * (first.distance_m + second.distance_m), 1e-12);
-  // A frame without tracks: the filter keeps its value, tracking is dropped.
+  // Frames without tracks (a shadow, a flash): the filter keeps its value, and the rails are
+  // looked for where they were for up to track_gap_frames frames in a row, then by a full search.
   const cv::Mat empty(r.rendering.image.size(), CV_8UC1, cv::Scalar(90));
-  const Measurement lost = meter.measure(empty);
-  EXPECT_FALSE(lost.ok);
-  EXPECT_TRUE(lost.flags & kFewerThanFourRails);
-  EXPECT_EQ(lost.filtered_distance_m, second.filtered_distance_m);
-  EXPECT_FALSE(meter.measure(r.rendering.image).tracked) << "after a loss the full search runs";
+  std::optional<double> filtered = second.filtered_distance_m;
+  for (const std::size_t gap : {options.track_gap_frames, options.track_gap_frames + 1}) {
+    for (std::size_t k = 0; k < gap; ++k) {
+      const Measurement lost = meter.measure(empty);
+      EXPECT_FALSE(lost.ok);
+      EXPECT_TRUE(lost.flags & kFewerThanFourRails);
+      EXPECT_EQ(lost.filtered_distance_m, filtered);
+    }
+    const Measurement back = meter.measure(r.rendering.image);
+    filtered = back.filtered_distance_m;
+    ASSERT_TRUE(back.ok) << "after " << gap << " frames without tracks";
+    EXPECT_NEAR(back.distance_m, first.distance_m, 1e-3);
+    EXPECT_EQ(back.tracked, gap <= options.track_gap_frames) << "after " << gap << " frames without tracks";
+  }
 }
 
 TEST(RailMeter, HintsSelectTheHintedRails) {

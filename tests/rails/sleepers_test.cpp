@@ -109,7 +109,7 @@ TEST(Sleepers, ANeighbourWithoutSleepersGivesNoDistance) {
 
 // In a stream, a tracked pair that showed its sleepers keeps them over a gap of up to
 // sleeper_gap_frames frames in a row (motion blur, compression); a longer gap flags the
-// frame and ends the tracking, and a full search never forgives a bare neighbour.
+// frame, and a full search never forgives a bare neighbour.
 TEST(Sleepers, ATrackedPairBridgesAShortGapInItsSleepers) {
   const synth::RailsRendering sleepered = render();
   const synth::RailsRendering bare = render(without_sleepers());

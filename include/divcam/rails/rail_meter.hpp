@@ -99,6 +99,11 @@ struct RailMeterOptions {
   // rails: up to this many tracked frames in a row may lack them (kNoSleepers) before the
   // flag holds again.
   std::size_t sleeper_gap_frames = 2;
+  // A frame without a distance (a shadow, a flash, a passing train, a check that failed)
+  // does not end the tracking: the next frames still look for the rails about the arcs of
+  // the last frame with a distance, for up to this many frames in a row (a second at 24
+  // fps). Each such frame passes every check a full search's does.
+  std::size_t track_gap_frames = 24;
 };
 
 // An option out of range: its field's name (divcamd's [rails] key) and why.
@@ -238,6 +243,7 @@ class RailMeter {
   bool tracking_ = false;
   int tracked_reference_ = 0;  // the camera's track in the tracked pair: 0 left, 1 right
   std::size_t frames_without_sleepers_ = 0;  // tracked frames in a row flagged kNoSleepers
+  std::size_t frames_without_distance_ = 0;  // frames in a row since the last with a distance
 };
 
 // What a fixed camera keeps from frame to frame, from frames of one stream (a meter with
