@@ -9,11 +9,8 @@ namespace divcam::image {
 void Frame::reset(PixelFormat format, int width, int height) {
   if (is_compressed(format)) throw Error("Frame::reset needs an uncompressed format");
   if (width <= 0 || height <= 0) throw Error("frame size must be positive");
-  if ((format == PixelFormat::YUYV || format == PixelFormat::UYVY || format == PixelFormat::NV12 ||
-       format == PixelFormat::YUV420) &&
-      (width % 2 != 0)) {
+  if (needs_even_width(format) && width % 2 != 0)
     throw Error(std::string(name(format)) + " needs an even width, got " + std::to_string(width));
-  }
   format_ = format;
   width_ = width;
   height_ = height;

@@ -14,20 +14,29 @@ constexpr std::uint32_t code(char a, char b, char c, char d) {
          (static_cast<std::uint32_t>(c) << 16) | (static_cast<std::uint32_t>(d) << 24);
 }
 
+enum class Chroma : std::uint8_t {
+  full,        // every pixel its own colour (or none: GREY)
+  packed_422,  // within the row: a pixel pair shares one U and one V
+  planar_420,  // after the Y plane, half-height chroma rows: a 2x2 block shares one U and one V
+  compressed,  // no fixed layout (a JPEG per frame)
+};
+
 struct FormatInfo {
   PixelFormat format;
   std::string_view name;
-  std::uint32_t fourcc;  // as linux/videodev2.h: V4L2_PIX_FMT_*
+  std::uint32_t fourcc;       // as linux/videodev2.h: V4L2_PIX_FMT_*
+  std::size_t pixel_bytes;    // per pixel of plane 0 (Y for the planar formats)
+  Chroma chroma;
 };
 
 constexpr std::array<FormatInfo, 7> kFormats{{
-    {PixelFormat::GREY, "GREY", code('G', 'R', 'E', 'Y')},
-    {PixelFormat::YUYV, "YUYV", code('Y', 'U', 'Y', 'V')},
-    {PixelFormat::UYVY, "UYVY", code('U', 'Y', 'V', 'Y')},
-    {PixelFormat::NV12, "NV12", code('N', 'V', '1', '2')},
-    {PixelFormat::YUV420, "YUV420", code('Y', 'U', '1', '2')},
-    {PixelFormat::BGR24, "BGR24", code('B', 'G', 'R', '3')},
-    {PixelFormat::MJPEG, "MJPEG", code('M', 'J', 'P', 'G')},
+    {PixelFormat::GREY, "GREY", code('G', 'R', 'E', 'Y'), 1, Chroma::full},
+    {PixelFormat::YUYV, "YUYV", code('Y', 'U', 'Y', 'V'), 2, Chroma::packed_422},
+    {PixelFormat::UYVY, "UYVY", code('U', 'Y', 'V', 'Y'), 2, Chroma::packed_422},
+    {PixelFormat::NV12, "NV12", code('N', 'V', '1', '2'), 1, Chroma::planar_420},
+    {PixelFormat::YUV420, "YUV420", code('Y', 'U', '1', '2'), 1, Chroma::planar_420},
+    {PixelFormat::BGR24, "BGR24", code('B', 'G', 'R', '3'), 3, Chroma::full},
+    {PixelFormat::MJPEG, "MJPEG", code('M', 'J', 'P', 'G'), 0, Chroma::compressed},
 }};
 
 constexpr bool in_enum_order() {
@@ -91,36 +100,24 @@ std::string fourcc_names() {
   return out;
 }
 
-bool is_compressed(PixelFormat format) { return format == PixelFormat::MJPEG; }
+bool is_compressed(PixelFormat format) { return info(format).chroma == Chroma::compressed; }
+
+bool needs_even_width(PixelFormat format) {
+  const Chroma chroma = info(format).chroma;
+  return chroma == Chroma::packed_422 || chroma == Chroma::planar_420;
+}
 
 std::size_t min_stride(PixelFormat format, int width) {
-  const auto w = static_cast<std::size_t>(width);
-  switch (format) {
-    case PixelFormat::GREY:
-    case PixelFormat::NV12:
-    case PixelFormat::YUV420:
-      return w;
-    case PixelFormat::YUYV:
-    case PixelFormat::UYVY:
-      return 2 * w;
-    case PixelFormat::BGR24:
-      return 3 * w;
-    case PixelFormat::MJPEG:
-      return 0;
-  }
-  return 0;
+  return info(format).pixel_bytes * static_cast<std::size_t>(width);
 }
 
 std::size_t frame_bytes(PixelFormat format, int /*width*/, int height, std::size_t stride) {
-  if (is_compressed(format)) throw Error("frame_bytes is undefined for MJPEG");
+  if (is_compressed(format)) throw Error("frame_bytes is undefined for " + std::string(name(format)));
   const auto h = static_cast<std::size_t>(height);
-  switch (format) {
-    case PixelFormat::NV12:    // Y plane, then h/2 rows of interleaved UV
-    case PixelFormat::YUV420:  // Y plane, then U and V planes of h/2 rows, stride/2 each
-      return stride * h + stride * ((h + 1) / 2);
-    default:
-      return stride * h;
-  }
+  // 4:2:0: the Y plane, then (h + 1) / 2 chroma rows of `stride` bytes (NV12's interleaved
+  // UV; YUV420's U and V planes of stride / 2 each).
+  if (info(format).chroma == Chroma::planar_420) return stride * h + stride * ((h + 1) / 2);
+  return stride * h;
 }
 
 }  // namespace divcam::image

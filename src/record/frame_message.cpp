@@ -13,11 +13,6 @@ namespace {
 // Larger than any sensor divcam meets; keeps stride * height far from overflow.
 constexpr std::uint32_t kMaxDimension = 1 << 15;
 
-bool needs_even_width(image::PixelFormat f) {
-  using image::PixelFormat;
-  return f == PixelFormat::YUYV || f == PixelFormat::UYVY || f == PixelFormat::NV12 || f == PixelFormat::YUV420;
-}
-
 }  // namespace
 
 std::string_view frame_schema_text() {
@@ -54,7 +49,7 @@ image::FrameView checked_frame_view(image::PixelFormat format, std::uint32_t wid
   if (width == 0 || height == 0 || width > kMaxDimension || height > kMaxDimension)
     throw Error(std::string(what) + " has size " + std::to_string(width) + "x" + std::to_string(height) +
                 "; each side must be 1.." + std::to_string(kMaxDimension));
-  if (needs_even_width(format) && width % 2 != 0)
+  if (image::needs_even_width(format) && width % 2 != 0)
     throw Error(name + " " + std::string(what) + " has odd width " + std::to_string(width));
   if (image::is_compressed(format)) {
     if (data.empty()) throw Error("MJPEG " + std::string(what) + " carries no JPEG bytes");

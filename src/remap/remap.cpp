@@ -62,7 +62,7 @@ void check(const UndistortMap& map, const image::FrameView& source, const Output
     throw Error("the source frame is " + size_text(source.width, source.height) +
                 ", the undistortion map was built for " +
                 size_text(map.source_width(), map.source_height()));
-  const bool chroma_pairs = source.format == PixelFormat::YUYV || source.format == PixelFormat::NV12;
+  const bool chroma_pairs = image::needs_even_width(source.format);
   if (chroma_pairs && source.width < 4)
     throw Error(std::string(image::name(source.format)) + " sources must be at least 4 pixels wide");
   if (chroma_pairs && source.width % 2 != 0)
@@ -70,7 +70,7 @@ void check(const UndistortMap& map, const image::FrameView& source, const Output
                 std::to_string(source.width));
   if (source.format == PixelFormat::NV12 && (source.height % 2 != 0 || source.height < 4))
     throw Error("NV12 sources need an even height of at least 4, got " + std::to_string(source.height));
-  const auto out_even = output.format == PixelFormat::YUYV || output.format == PixelFormat::NV12;
+  const bool out_even = image::needs_even_width(output.format);
   if (out_even && map.width() % 2 != 0)
     throw Error(std::string(image::name(output.format)) + " output needs an even width, got " +
                 std::to_string(map.width()));

@@ -1,8 +1,9 @@
 // The pixel formats divcam handles, named and laid out as V4L2 defines them.
 //
-// A format is added here (the enum) and in the table of pixel_format.cpp (its name and
-// V4L2 code); every list of formats in help texts and errors is made from that table
-// (format_names, fourcc_names), so a new format appears in all of them.
+// A format is added here (the enum) and in the table of pixel_format.cpp (its name, V4L2
+// code, bytes per pixel and chroma layout); every list of formats in help texts and errors
+// is made from that table (format_names, fourcc_names), and so are the sizes and the
+// even-width rule below, so a new format appears in all of them.
 #pragma once
 
 #include <cstddef>
@@ -45,6 +46,9 @@ std::string fourcc_names();
 std::string fourcc_text(std::uint32_t code);
 
 bool is_compressed(PixelFormat format);
+// True for the formats whose chroma is shared by horizontal pixel pairs (4:2:2 and 4:2:0):
+// their width must be even.
+bool needs_even_width(PixelFormat format);
 
 // Minimal bytes per row of plane 0 for a width (no padding).
 std::size_t min_stride(PixelFormat format, int width);
