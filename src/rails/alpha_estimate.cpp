@@ -9,7 +9,8 @@
 #include <vector>
 
 #include "divcam/core/error.hpp"
-#include "divcam/rails/moment_fit.hpp"
+#include "moment_fit.hpp"
+#include "track_selection.hpp"
 
 namespace divcam::rails {
 namespace {

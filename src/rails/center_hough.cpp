@@ -1,4 +1,4 @@
-#include "divcam/rails/center_hough.hpp"
+#include "center_hough.hpp"
 
 #include <algorithm>
 #include <cmath>

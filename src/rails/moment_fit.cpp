@@ -1,4 +1,4 @@
-#include "divcam/rails/moment_fit.hpp"
+#include "moment_fit.hpp"
 
 #include <Eigen/Eigenvalues>
 #include <cmath>

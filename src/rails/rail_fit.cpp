@@ -1,4 +1,4 @@
-#include "divcam/rails/rail_fit.hpp"
+#include "rail_fit.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -7,7 +7,7 @@
 #include "divcam/core/autocorrelation.hpp"
 #include "divcam/core/error.hpp"
 #include "divcam/model/circle.hpp"
-#include "divcam/rails/moment_fit.hpp"
+#include "moment_fit.hpp"
 
 namespace divcam::rails {
 

@@ -6,12 +6,20 @@
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <memory>
 #include <opencv2/core.hpp>
 
 #include "divcam/core/error.hpp"
 #include "divcam/model/circle.hpp"
 #include "divcam/model/division.hpp"
 #include "divcam/model/homogeneous.hpp"
+#include "center_hough.hpp"
+#include "rail_fit.hpp"
+#include "ridge_detector.hpp"
+#include "sleepers.hpp"
+#include "temporal_filter.hpp"
+#include "track_selection.hpp"
+#include "vanishing_search.hpp"
 
 namespace divcam::rails {
 namespace {
@@ -154,7 +162,102 @@ std::optional<OptionProblem> check_options(const RailMeterOptions& options) {
   return std::nullopt;
 }
 
+// The meter's stages, their work buffers and what tracking carries from frame to frame.
+struct RailMeter::Impl {
+  Impl(const model::Normalization& normalization, double alpha, const RailMeterOptions& options);
+  void measure(const cv::Mat& grey, Measurement& out);
+  std::vector<Rail> lines(const cv::Mat& grey);
+  std::vector<Rail> straight_lines(const cv::Mat& grey);
+  void reset();
+
+  // A tracked rail: its line and the stretch of it the points covered (arc_range).
+  struct Tracked {
+    model::Vec3 line;
+    double low, high;
+    std::size_t support;  // ridge points of the rail when a full search last found it
+    Polarity polarity;
+  };
+  void check_frame(const cv::Mat& grey) const;
+  std::vector<Rail> search(const cv::Mat& grey);
+  std::vector<Rail> all_lines(const cv::Mat& grey);
+  std::vector<Rail> keep_distinct(std::vector<Rail> found, double widths) const;
+
+  bool follow(const cv::Mat& grey, std::vector<Rail>& rails);
+  // The measurement's flags and distance, those of its measured pair (described when it was
+  // picked), for the rails in `out` ordered by `selection`; the filter and the tracking.
+  void assess(const std::optional<TrackSelection>& selection, Measurement& out);
+  // The rails of the pair to measure, moved from `candidates` into out.rails (the other
+  // tracks' into out.other_rails, the pairs, described, into out.pairs), in the order across.
+  std::optional<TrackSelection> pick(const cv::Mat& grey, std::vector<Rail>& candidates, Measurement& out);
+  // The sleepers of the camera's track, measured once a frame: the repeat every neighbour
+  // must show (no period: nothing is asked of them).
+  struct OwnSleepers {
+    model::Vec3 vanishing = model::Vec3::Zero();  // every strip's rows are taken about it
+    std::optional<double> period;                 // in u (sleepers.hpp)
+  };
+  OwnSleepers own_sleepers(const cv::Mat& grey, const model::Vec3& left, const model::Vec3& right,
+                           const model::Vec3& vanishing);
+  // `reference_side`: which of the selection's two tracks is the camera's, 0 left, 1 right.
+  std::uint32_t flags_of(const cv::Mat& grey, std::span<const Rail> rails, const TrackSelection& selection,
+                         int reference_side, const OwnSleepers& own);
+  // A tracked pair's kNoSleepers, cleared for up to sleeper_gap_frames frames in a row.
+  void forgive_sleeper_gap(PairMeasurement& pair);
+  bool lacks_sleepers(const cv::Mat& grey, std::span<const Rail> rails, const TrackSelection& selection,
+                      int reference_side, const OwnSleepers& own);
+  // A pair's flags and numbers from its four rails (its track indices left alone).
+  void describe(const cv::Mat& grey, std::span<const Rail> rails, const TrackSelection& selection, int reference_side,
+                const OwnSleepers& own, PairMeasurement& pair);
+  std::optional<double> roll_prior() const;
+
+  model::Normalization normalization_;
+  double alpha_;
+  RailMeterOptions options_;
+  RidgeDetector ridges_;
+  CenterHough hough_;
+  RailFitter fitter_;
+  RailFitter tracker_;  // the same fit with the gate widened to the tracking band (follow)
+  SleeperProbe sleepers_;
+  MedianFilter filter_;
+  MedianFilter roll_;  // gauge_tilt_deg of the measured frames
+  cv::Mat region_mask_, band_mask_;
+  // Ridge points of one polarity with their normalised positions: a rail is fitted to
+  // points of one kind (a bright head's dark shadow beside it is another line).
+  struct Points {
+    Polarity polarity;
+    std::vector<RidgePoint> ridges;
+    std::vector<model::Vec2> normalized;
+  };
+  // The detected points by polarity (those ridges_ looks for), all of them and those below
+  // the vanishing point.
+  void split(const RailFitter& fitter);
+  // ground_: those of points_ below the vanishing point (scene plane, homogeneous).
+  void keep_ground(const model::Vec3& vanishing);
+  std::vector<RidgePoint> detected_;
+  std::array<Points, 2> points_{Points{Polarity::bright, {}, {}}, Points{Polarity::dark, {}, {}}};
+  std::array<Points, 2> ground_{Points{Polarity::bright, {}, {}}, Points{Polarity::dark, {}, {}}};
+  std::vector<cv::Point> polyline_;
+  std::array<Tracked, 4> tracked_;  // the four rails of the last good frame, in order
+  bool tracking_ = false;
+  int tracked_reference_ = 0;  // the camera's track in the tracked pair: 0 left, 1 right
+  std::size_t frames_without_sleepers_ = 0;  // tracked frames in a row flagged kNoSleepers
+  std::size_t frames_without_distance_ = 0;  // frames in a row since the last with a distance
+};
+
 RailMeter::RailMeter(const model::Normalization& normalization, double alpha, const RailMeterOptions& options)
+    : impl_(std::make_unique<Impl>(normalization, alpha, options)) {}
+RailMeter::RailMeter(RailMeter&&) noexcept = default;
+RailMeter& RailMeter::operator=(RailMeter&&) noexcept = default;
+RailMeter::~RailMeter() = default;
+
+void RailMeter::measure(const cv::Mat& grey, Measurement& out) { impl_->measure(grey, out); }
+std::vector<Rail> RailMeter::lines(const cv::Mat& grey) { return impl_->lines(grey); }
+std::vector<Rail> RailMeter::straight_lines(const cv::Mat& grey) { return impl_->straight_lines(grey); }
+void RailMeter::reset() { impl_->reset(); }
+const model::Normalization& RailMeter::normalization() const { return impl_->normalization_; }
+double RailMeter::alpha() const { return impl_->alpha_; }
+const RailMeterOptions& RailMeter::options() const { return impl_->options_; }
+
+RailMeter::Impl::Impl(const model::Normalization& normalization, double alpha, const RailMeterOptions& options)
     : normalization_(normalization),
       alpha_(alpha),
       options_(options),
@@ -181,7 +284,7 @@ RailMeter::RailMeter(const model::Normalization& normalization, double alpha, co
   }
 }
 
-void RailMeter::reset() {
+void RailMeter::Impl::reset() {
   tracking_ = false;
   filter_.clear();
   roll_.clear();
@@ -193,7 +296,7 @@ Measurement RailMeter::measure(const cv::Mat& grey) {
   return m;
 }
 
-void RailMeter::check_frame(const cv::Mat& grey) const {
+void RailMeter::Impl::check_frame(const cv::Mat& grey) const {
   if (grey.type() != CV_8UC1)
     throw Error("RailMeter::measure needs an 8-bit grey frame, got OpenCV type " + std::to_string(grey.type()));
   if (grey.cols != normalization_.width() || grey.rows != normalization_.height())
@@ -201,17 +304,17 @@ void RailMeter::check_frame(const cv::Mat& grey) const {
                 std::to_string(normalization_.width()) + "x" + std::to_string(normalization_.height()));
 }
 
-std::vector<Rail> RailMeter::lines(const cv::Mat& grey) {
+std::vector<Rail> RailMeter::Impl::lines(const cv::Mat& grey) {
   check_frame(grey);
   return search(grey);
 }
 
-std::vector<Rail> RailMeter::straight_lines(const cv::Mat& grey) {
+std::vector<Rail> RailMeter::Impl::straight_lines(const cv::Mat& grey) {
   check_frame(grey);
   return all_lines(grey);
 }
 
-void RailMeter::measure(const cv::Mat& grey, Measurement& out) {
+void RailMeter::Impl::measure(const cv::Mat& grey, Measurement& out) {
   check_frame(grey);
   const bool locked = tracking_;
   if (options_.track && tracking_ && follow(grey, out.rails)) {
@@ -242,7 +345,7 @@ void RailMeter::measure(const cv::Mat& grey, Measurement& out) {
     out.flags |= kLowContrast;
 }
 
-void RailMeter::keep_ground(const model::Vec3& vanishing) {
+void RailMeter::Impl::keep_ground(const model::Vec3& vanishing) {
   const bool near = near_image(vanishing);
   const double horizon = near ? vanishing.y() / vanishing.z() : 0.0;
   for (std::size_t k = 0; k < points_.size(); ++k) {
@@ -260,13 +363,13 @@ void RailMeter::keep_ground(const model::Vec3& vanishing) {
   }
 }
 
-void RailMeter::split(const RailFitter& fitter) {
+void RailMeter::Impl::split(const RailFitter& fitter) {
   for (Points& set : points_) set.ridges.clear();
   for (const RidgePoint& point : detected_) points_[point.polarity == Polarity::dark].ridges.push_back(point);
   for (Points& set : points_) fitter.normalize(set.ridges, set.normalized);
 }
 
-std::vector<Rail> RailMeter::all_lines(const cv::Mat& grey) {
+std::vector<Rail> RailMeter::Impl::all_lines(const cv::Mat& grey) {
   ridges_.detect(grey, region_mask_, detected_);
   split(fitter_);
   std::vector<Rail> found;
@@ -279,7 +382,7 @@ std::vector<Rail> RailMeter::all_lines(const cv::Mat& grey) {
   return keep_distinct(std::move(found), 4.0);
 }
 
-std::vector<Rail> RailMeter::search(const cv::Mat& grey) {
+std::vector<Rail> RailMeter::Impl::search(const cv::Mat& grey) {
   std::vector<Rail> distinct = all_lines(grey);
   const auto vanishing = common_vanishing_point(distinct, normalization_, alpha_, options_.selection);
   if (!vanishing) return distinct;
@@ -305,7 +408,7 @@ std::vector<Rail> RailMeter::search(const cv::Mat& grey) {
 // within `widths` head widths of each other. Four take the two bright strips of a grooved
 // tram rail for one line (one line's evidence of alpha); two keep apart the two rails of a
 // far track, which converge to within four widths over much of their length.
-std::vector<Rail> RailMeter::keep_distinct(std::vector<Rail> found, double widths) const {
+std::vector<Rail> RailMeter::Impl::keep_distinct(std::vector<Rail> found, double widths) const {
   std::stable_sort(found.begin(), found.end(), stronger);
   std::vector<Rail> distinct;
   for (Rail& rail : found) {
@@ -325,7 +428,7 @@ std::vector<Rail> RailMeter::keep_distinct(std::vector<Rail> found, double width
 // as wide as the band, lets a companion line a few pixels away (a head's shadow, a guard
 // rail, a platform's edge) into its first iterations, which then settle between the two
 // with part of the rail's points. The wide gate is for a rail that moved farther.
-bool RailMeter::follow(const cv::Mat& grey, std::vector<Rail>& rails) {
+bool RailMeter::Impl::follow(const cv::Mat& grey, std::vector<Rail>& rails) {
   band_mask_.create(grey.size(), CV_8UC1);  // continuous; Mat::setTo would allocate
   std::fill(band_mask_.data, band_mask_.data + band_mask_.total(), 0);
   for (const Tracked& rail : tracked_) {
@@ -351,7 +454,7 @@ bool RailMeter::follow(const cv::Mat& grey, std::vector<Rail>& rails) {
   return true;
 }
 
-std::uint32_t RailMeter::flags_of(const cv::Mat& grey, std::span<const Rail> rails, const TrackSelection& selection,
+std::uint32_t RailMeter::Impl::flags_of(const cv::Mat& grey, std::span<const Rail> rails, const TrackSelection& selection,
                                   int reference_side, const OwnSleepers& own) {
   std::uint32_t flags = 0;
   const model::RailDistance& d = selection.distance;
@@ -378,7 +481,7 @@ std::uint32_t RailMeter::flags_of(const cv::Mat& grey, std::span<const Rail> rai
   return flags;
 }
 
-RailMeter::OwnSleepers RailMeter::own_sleepers(const cv::Mat& grey, const model::Vec3& left, const model::Vec3& right,
+RailMeter::Impl::OwnSleepers RailMeter::Impl::own_sleepers(const cv::Mat& grey, const model::Vec3& left, const model::Vec3& right,
                                                const model::Vec3& vanishing) {
   OwnSleepers own{vanishing, std::nullopt};
   if (!options_.rails.empty()) return own;  // the user's four rails are not checked
@@ -388,7 +491,7 @@ RailMeter::OwnSleepers RailMeter::own_sleepers(const cv::Mat& grey, const model:
   return own;
 }
 
-void RailMeter::forgive_sleeper_gap(PairMeasurement& pair) {
+void RailMeter::Impl::forgive_sleeper_gap(PairMeasurement& pair) {
   if (!(pair.flags & kNoSleepers)) {
     frames_without_sleepers_ = 0;
   } else if (++frames_without_sleepers_ <= options_.sleeper_gap_frames) {
@@ -397,7 +500,7 @@ void RailMeter::forgive_sleeper_gap(PairMeasurement& pair) {
   }
 }
 
-bool RailMeter::lacks_sleepers(const cv::Mat& grey, std::span<const Rail> rails, const TrackSelection& selection,
+bool RailMeter::Impl::lacks_sleepers(const cv::Mat& grey, std::span<const Rail> rails, const TrackSelection& selection,
                                int reference_side, const OwnSleepers& own) {
   if (!own.period) return false;
   auto line = [&](int k) -> const model::Vec3& { return rails[static_cast<std::size_t>(selection.rails[static_cast<std::size_t>(k)])].line; };
@@ -414,7 +517,7 @@ bool RailMeter::lacks_sleepers(const cv::Mat& grey, std::span<const Rail> rails,
            period < kSleeperPeriodRatio * *theirs);
 }
 
-void RailMeter::describe(const cv::Mat& grey, std::span<const Rail> rails, const TrackSelection& selection,
+void RailMeter::Impl::describe(const cv::Mat& grey, std::span<const Rail> rails, const TrackSelection& selection,
                          int reference_side, const OwnSleepers& own, PairMeasurement& pair) {
   pair.flags = flags_of(grey, rails, selection, reference_side, own);
   pair.ok = pair.flags == 0;
@@ -425,13 +528,13 @@ void RailMeter::describe(const cv::Mat& grey, std::span<const Rail> rails, const
   pair.gauge_tilt_deg = selection.gauge_tilt_deg;
 }
 
-std::optional<double> RailMeter::roll_prior() const {
+std::optional<double> RailMeter::Impl::roll_prior() const {
   if (options_.roll_deg) return options_.roll_deg;
   if (options_.track && roll_.size() >= options_.roll_prior_frames) return roll_.value();
   return std::nullopt;
 }
 
-std::optional<TrackSelection> RailMeter::pick(const cv::Mat& grey, std::vector<Rail>& candidates, Measurement& out) {
+std::optional<TrackSelection> RailMeter::Impl::pick(const cv::Mat& grey, std::vector<Rail>& candidates, Measurement& out) {
   out.rails.clear();
   out.other_rails.clear();
   out.pairs.clear();
@@ -491,7 +594,7 @@ std::optional<TrackSelection> RailMeter::pick(const cv::Mat& grey, std::vector<R
   return take(chosen->selection);
 }
 
-void RailMeter::assess(const std::optional<TrackSelection>& selection, Measurement& out) {
+void RailMeter::Impl::assess(const std::optional<TrackSelection>& selection, Measurement& out) {
   out.ok = false;
   out.flags = kFewerThanFourRails;
   out.distance_m = out.sigma_m = out.q = out.concurrency_deg = 0.0;

@@ -1,4 +1,4 @@
-#include "divcam/rails/ridge_detector.hpp"
+#include "ridge_detector.hpp"
 
 #include <algorithm>
 #include <cmath>

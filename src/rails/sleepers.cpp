@@ -1,4 +1,4 @@
-#include "divcam/rails/sleepers.hpp"
+#include "sleepers.hpp"
 
 #include <Eigen/Geometry>
 #include <algorithm>
@@ -8,7 +8,7 @@
 
 #include "divcam/core/error.hpp"
 #include "divcam/model/division.hpp"
-#include "divcam/rails/vanishing_search.hpp"
+#include "vanishing_search.hpp"
 
 namespace divcam::rails {
 namespace {

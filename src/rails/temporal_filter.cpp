@@ -1,4 +1,4 @@
-#include "divcam/rails/temporal_filter.hpp"
+#include "temporal_filter.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -1,4 +1,4 @@
-#include "divcam/rails/track_selection.hpp"
+#include "track_selection.hpp"
 
 #include <Eigen/Geometry>
 #include <algorithm>
@@ -8,7 +8,7 @@
 
 #include "divcam/model/cross_ratio.hpp"
 #include "divcam/model/homogeneous.hpp"
-#include "divcam/rails/vanishing_search.hpp"
+#include "vanishing_search.hpp"
 
 namespace divcam::rails {
 namespace {

@@ -1,4 +1,4 @@
-#include "divcam/rails/vanishing_search.hpp"
+#include "vanishing_search.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -9,8 +9,8 @@
 
 #include "divcam/model/arc_fit.hpp"
 #include "divcam/model/division.hpp"
-#include "divcam/rails/moment_fit.hpp"
-#include "divcam/rails/ridge_detector.hpp"
+#include "moment_fit.hpp"
+#include "ridge_detector.hpp"
 
 namespace divcam::rails {
 namespace {

@@ -14,6 +14,9 @@
 #include "divcam/rails/rail_meter.hpp"
 #include "divcam/synth/rails_scene.hpp"
 #include "cab_scene.hpp"
+#include "rail_fit.hpp"
+#include "ridge_detector.hpp"
+#include "track_selection.hpp"
 
 namespace divcam::rails {
 namespace {

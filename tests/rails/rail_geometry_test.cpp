@@ -8,10 +8,10 @@
 
 #include "divcam/model/circle.hpp"
 #include "divcam/model/division.hpp"
-#include "divcam/rails/center_hough.hpp"
-#include "divcam/rails/rail_fit.hpp"
-#include "divcam/rails/track_selection.hpp"
 #include "divcam/synth/rails_scene.hpp"
+#include "center_hough.hpp"
+#include "rail_fit.hpp"
+#include "track_selection.hpp"
 
 namespace divcam::rails {
 namespace {

@@ -10,6 +10,7 @@
 #include "divcam/rails/measurement_json.hpp"
 #include "divcam/rails/rail_meter.hpp"
 #include "divcam/synth/rails_scene.hpp"
+#include "temporal_filter.hpp"
 
 namespace divcam::rails {
 namespace {

@@ -8,9 +8,9 @@
 #include <cmath>
 
 #include "divcam/rails/rail_meter.hpp"
-#include "divcam/rails/sleepers.hpp"
 #include "divcam/synth/rails_scene.hpp"
 #include "cab_scene.hpp"
+#include "sleepers.hpp"
 
 namespace divcam::rails {
 namespace {

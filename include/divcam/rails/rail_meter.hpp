@@ -13,8 +13,9 @@
 // reused Measurement allocates nothing (a live source's frames come for as long as it runs).
 #pragma once
 
-#include <array>
+#include <cstddef>
 #include <cstdint>
+#include <memory>
 #include <optional>
 #include <span>
 #include <string>
@@ -24,13 +25,8 @@
 #include <opencv2/core.hpp>
 
 #include "divcam/model/normalization.hpp"
-#include "divcam/rails/center_hough.hpp"
-#include "divcam/rails/rail_fit.hpp"
-#include "divcam/rails/ridge_detector.hpp"
-#include "divcam/rails/sleepers.hpp"
-#include "divcam/rails/temporal_filter.hpp"
-#include "divcam/rails/track_selection.hpp"
-#include "divcam/rails/vanishing_search.hpp"
+#include "divcam/model/types.hpp"
+#include "divcam/rails/types.hpp"
 
 namespace divcam::rails {
 
@@ -168,82 +164,17 @@ class RailMeter {
   // Forgets the tracked rails and the filter (e.g. after a cut in the stream).
   void reset();
 
-  const model::Normalization& normalization() const { return normalization_; }
-  double alpha() const { return alpha_; }
-  const RailMeterOptions& options() const { return options_; }
+  const model::Normalization& normalization() const;
+  double alpha() const;
+  const RailMeterOptions& options() const;
+
+  RailMeter(RailMeter&&) noexcept;
+  RailMeter& operator=(RailMeter&&) noexcept;
+  ~RailMeter();
 
  private:
-  // A tracked rail: its line and the stretch of it the points covered (arc_range).
-  struct Tracked {
-    model::Vec3 line;
-    double low, high;
-    std::size_t support;  // ridge points of the rail when a full search last found it
-    Polarity polarity;
-  };
-  void check_frame(const cv::Mat& grey) const;
-  std::vector<Rail> search(const cv::Mat& grey);
-  std::vector<Rail> all_lines(const cv::Mat& grey);
-  std::vector<Rail> keep_distinct(std::vector<Rail> found, double widths) const;
-
-  bool follow(const cv::Mat& grey, std::vector<Rail>& rails);
-  // The measurement's flags and distance, those of its measured pair (described when it was
-  // picked), for the rails in `out` ordered by `selection`; the filter and the tracking.
-  void assess(const std::optional<TrackSelection>& selection, Measurement& out);
-  // The rails of the pair to measure, moved from `candidates` into out.rails (the other
-  // tracks' into out.other_rails, the pairs, described, into out.pairs), in the order across.
-  std::optional<TrackSelection> pick(const cv::Mat& grey, std::vector<Rail>& candidates, Measurement& out);
-  // The sleepers of the camera's track, measured once a frame: the repeat every neighbour
-  // must show (no period: nothing is asked of them).
-  struct OwnSleepers {
-    model::Vec3 vanishing = model::Vec3::Zero();  // every strip's rows are taken about it
-    std::optional<double> period;                 // in u (sleepers.hpp)
-  };
-  OwnSleepers own_sleepers(const cv::Mat& grey, const model::Vec3& left, const model::Vec3& right,
-                           const model::Vec3& vanishing);
-  // `reference_side`: which of the selection's two tracks is the camera's, 0 left, 1 right.
-  std::uint32_t flags_of(const cv::Mat& grey, std::span<const Rail> rails, const TrackSelection& selection,
-                         int reference_side, const OwnSleepers& own);
-  // A tracked pair's kNoSleepers, cleared for up to sleeper_gap_frames frames in a row.
-  void forgive_sleeper_gap(PairMeasurement& pair);
-  bool lacks_sleepers(const cv::Mat& grey, std::span<const Rail> rails, const TrackSelection& selection,
-                      int reference_side, const OwnSleepers& own);
-  // A pair's flags and numbers from its four rails (its track indices left alone).
-  void describe(const cv::Mat& grey, std::span<const Rail> rails, const TrackSelection& selection, int reference_side,
-                const OwnSleepers& own, PairMeasurement& pair);
-  std::optional<double> roll_prior() const;
-
-  model::Normalization normalization_;
-  double alpha_;
-  RailMeterOptions options_;
-  RidgeDetector ridges_;
-  CenterHough hough_;
-  RailFitter fitter_;
-  RailFitter tracker_;  // the same fit with the gate widened to the tracking band (follow)
-  SleeperProbe sleepers_;
-  MedianFilter filter_;
-  MedianFilter roll_;  // gauge_tilt_deg of the measured frames
-  cv::Mat region_mask_, band_mask_;
-  // Ridge points of one polarity with their normalised positions: a rail is fitted to
-  // points of one kind (a bright head's dark shadow beside it is another line).
-  struct Points {
-    Polarity polarity;
-    std::vector<RidgePoint> ridges;
-    std::vector<model::Vec2> normalized;
-  };
-  // The detected points by polarity (those ridges_ looks for), all of them and those below
-  // the vanishing point.
-  void split(const RailFitter& fitter);
-  // ground_: those of points_ below the vanishing point (scene plane, homogeneous).
-  void keep_ground(const model::Vec3& vanishing);
-  std::vector<RidgePoint> detected_;
-  std::array<Points, 2> points_{Points{Polarity::bright, {}, {}}, Points{Polarity::dark, {}, {}}};
-  std::array<Points, 2> ground_{Points{Polarity::bright, {}, {}}, Points{Polarity::dark, {}, {}}};
-  std::vector<cv::Point> polyline_;
-  std::array<Tracked, 4> tracked_;  // the four rails of the last good frame, in order
-  bool tracking_ = false;
-  int tracked_reference_ = 0;  // the camera's track in the tracked pair: 0 left, 1 right
-  std::size_t frames_without_sleepers_ = 0;  // tracked frames in a row flagged kNoSleepers
-  std::size_t frames_without_distance_ = 0;  // frames in a row since the last with a distance
+  struct Impl;  // the stages, their work buffers and what tracking carries between frames
+  std::unique_ptr<Impl> impl_;
 };
 
 // What a fixed camera keeps from frame to frame, from frames of one stream (a meter with

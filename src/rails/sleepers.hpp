@@ -17,19 +17,9 @@
 
 #include "divcam/model/normalization.hpp"
 #include "divcam/model/types.hpp"
+#include "divcam/rails/types.hpp"
 
 namespace divcam::rails {
-
-struct SleeperOptions {
-  // The strip's brightness must correlate with itself one sleeper period on by at least
-  // this much (normalised autocorrelation of the profile, its slow trend removed). Ballast
-  // texture and a smooth wall stay below 0.05 at every lag of the search range on cab
-  // video; sleepers of a neighbour track seen obliquely reach 0.2-0.7.
-  double min_correlation = 0.15;
-  // The strip is sampled where the track is at least this wide: farther out the sleepers
-  // (a tenth of the track's width apart at a focal length of 1) blur into one another.
-  double min_width_px = 20.0;
-};
 
 // The profile of the strip between two rails and its autocorrelation.
 class SleeperProbe {

@@ -13,7 +13,7 @@
 
 #include "divcam/model/normalization.hpp"
 #include "divcam/model/types.hpp"
-#include "divcam/rails/ridge_detector.hpp"
+#include "ridge_detector.hpp"
 
 namespace divcam::rails {
 

@@ -12,51 +12,15 @@
 
 #include "divcam/model/normalization.hpp"
 #include "divcam/model/types.hpp"
-#include "divcam/rails/ridge_detector.hpp"
+#include "divcam/rails/types.hpp"
+#include "ridge_detector.hpp"
 
 namespace divcam::rails {
-
-struct Rail {
-  // The undistorted scene-plane line l = (a, b, c), |(a, b)| = 1, and the homogeneous
-  // center (n, s) = (a, b, -2 alpha c) of its circle (Eq. 9), both with 3x3 covariances
-  // in normalised sensor units (Eq. 1).
-  model::Vec3 line;
-  model::Mat3 line_covariance;
-  model::Vec3 center;
-  model::Mat3 center_covariance;
-  std::vector<model::Vec2> points_px;  // the ridge points the fit used
-  double rms_px = 0.0;                 // their distance to the fitted arc
-  double extent_px = 0.0;              // length of the arc they cover
-  double width_px = 0.0;               // median width of the rail head
-  Polarity polarity = Polarity::bright;  // of the ridge points it was fitted to
-  // Neighbouring ridge points share pixels, the blur and the texture, so their residuals
-  // are correlated along the rail. The covariances above are those of this many
-  // independent points (n / (1 + 2 sum rho_k), see RailFitter::refine), not of all n.
-  double effective_points = 0.0;
-};
 
 // Of two lines on one rail, which stays: a bright one before a dark one (a dark strip beside
 // a polished head is its shadow or its web, not the head the gauge refers to), then the
 // one with more points.
 bool stronger(const Rail& a, const Rail& b);
-
-struct RailFitOptions {
-  double gate_px = 4.0;          // first gathering band around a candidate arc
-  double final_gate_px = 2.0;    // the band the gate shrinks to over the iterations
-  double max_angle_deg = 15.0;   // ridge normal vs arc normal
-  int min_points = 30;
-  double min_extent_px = 60.0;
-  // Rails are continuous: a ridge point on at least every few pixels of the arc (edgels
-  // come about one per pixel of an edge; rain, wear and occlusion thin them). Chance
-  // alignments in noise spread a few dozen points over hundreds of pixels.
-  double min_points_per_px = 0.15;
-  int iterations = 4;
-  // How far (pixels) a rail's ridge centers may sit off the head's center line as a
-  // whole: under the blur a nearby edge (the head's shaded side, a groove) pulls the
-  // gradient maxima. One offset per rail, not averaged down by its points, added to the
-  // line's covariance.
-  double center_bias_px = 0.05;
-};
 
 class RailFitter {
  public:

@@ -18,17 +18,10 @@
 
 #include "divcam/model/normalization.hpp"
 #include "divcam/model/types.hpp"
-#include "divcam/rails/ridge_detector.hpp"
+#include "divcam/rails/types.hpp"
+#include "ridge_detector.hpp"
 
 namespace divcam::rails {
-
-struct HoughOptions {
-  int theta_bins = 360;             // over 180 degrees
-  double rho_bin_px = 2.0;          // bin width in distorted pixels near the center
-  double theta_window_deg = 3.0;    // half-width of the direction window of one vote
-  int max_peaks = 24;
-  double min_votes = 40.0;
-};
 
 struct HoughPeak {
   model::Vec3 line;  // (cos theta, sin theta, -rho): <line, (xi, 1)> = 0

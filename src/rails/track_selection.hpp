@@ -16,41 +16,14 @@
 #include <array>
 #include <optional>
 #include <span>
-#include <string_view>
 #include <vector>
 
 #include "divcam/model/normalization.hpp"
 #include "divcam/model/rail_distance.hpp"
-#include "divcam/rails/rail_fit.hpp"
+#include "divcam/rails/types.hpp"
+#include "rail_fit.hpp"
 
 namespace divcam::rails {
-
-struct SelectionOptions {
-  double gauge_m = 1.5;
-  // Plausible track distances, in the unit of the gauge. Two vehicles of at least 2.2 m
-  // width must pass with some clearance, so no two tracks are closer than about 2.6 m
-  // (tram tracks 2.8 m and more, main lines 3.5 m and more); this also rejects a kerb or
-  // the inner strip of a grooved rail passing for the rail of a narrow "track".
-  double min_distance_m = 2.6;
-  double max_distance_m = 12.0;
-  double max_concurrency_deg = 2.5;  // a rail's angle off the common vanishing point
-  // Rails lie on the ground, below the horizon: their points lie below (larger image rows
-  // than) the vanishing point whenever that point is within a few image sizes. Rejects
-  // overhead wires, which are concurrent with the rails too. Off for a camera mounted
-  // upside down.
-  bool ground_below_vanishing_point = true;
-  // The camera's largest roll: four rails must have equal gauges on a transversal at
-  // most this far from the image horizontal (TrackSelection::gauge_tilt_deg). 90 turns
-  // the check off.
-  double max_roll_deg = 5.0;
-  // Rails converge within a few sensor radii of the image (normalised units, Eq. 1) for a
-  // camera looking along them or down at them; sleepers, kerb stones and the rungs of a
-  // fence are parallel in the image or meet far to the side.
-  double max_vanishing_distance = 4.0;
-  // One camera has one roll: the pairs of a frame must imply rolls this close together
-  // (the two beside the camera's track; an outer pair ends the row of tracks otherwise).
-  double max_roll_spread_deg = 1.5;
-};
 
 struct TrackSelection {
   // Indices into the candidates, in order across the tracks, left to right in the image.
@@ -69,14 +42,6 @@ struct TrackSelection {
   // 45 degrees. A kerb in a rail's place implies a large roll.
   std::optional<double> gauge_tilt_deg;
 };
-
-// Which of the tracks in view a measurement reports (RailMeterOptions::pair).
-enum class PairChoice { nearest, left, right };
-// The choices' names, in the enum's order: what options and config files say.
-inline constexpr std::array<std::string_view, 3> kPairChoiceNames{"nearest", "left", "right"};
-std::string_view name(PairChoice choice);
-// One of kPairChoiceNames; std::nullopt for anything else.
-std::optional<PairChoice> parse_pair_choice(std::string_view text);
 
 // A track: two concurrent candidates one gauge apart (checked against its neighbours).
 struct Track {

@@ -9,32 +9,13 @@
 // costs neither allocation nor work away from the rails.
 #pragma once
 
-#include <array>
 #include <opencv2/core.hpp>
-#include <optional>
-#include <string_view>
 #include <vector>
 
 #include "divcam/model/types.hpp"
+#include "divcam/rails/types.hpp"
 
 namespace divcam::rails {
-
-// Which strips are rail heads: polished heads are brighter than the ballast, rusty heads
-// of a little-used track often darker; `either` finds both kinds (each point says which).
-enum class Polarity { bright, dark, either };
-// The polarities' names, in the enum's order: what options and config files say.
-inline constexpr std::array<std::string_view, 3> kPolarityNames{"bright", "dark", "either"};
-std::string_view name(Polarity polarity);
-// One of kPolarityNames; std::nullopt for anything else.
-std::optional<Polarity> parse_polarity(std::string_view text);
-
-struct RidgeOptions {
-  double blur_sigma_px = 1.0;     // Gaussian pre-smoothing
-  float min_gradient = 6.0f;      // grey levels per pixel after smoothing
-  double max_width_px = 40.0;     // widest rail head the detector pairs edges across
-  double min_opposition = 0.85;   // -cos of the angle between the two edge gradients
-  Polarity polarity = Polarity::either;
-};
 
 struct RidgePoint {
   model::Vec2 pixel;   // the center of the strip, sub-pixel, (u, v) = (column, row)
