@@ -286,6 +286,7 @@ RailMeter::Impl::Impl(const model::Normalization& normalization, double alpha, c
 
 void RailMeter::Impl::reset() {
   tracking_ = false;
+  frames_without_distance_ = frames_without_sleepers_ = 0;
   filter_.clear();
   roll_.clear();
 }
@@ -423,7 +424,7 @@ std::vector<Rail> RailMeter::Impl::keep_distinct(std::vector<Rail> found, double
 
 // Only bands around the tracked arcs are searched; a rail missing from its band, or left
 // with less than kMinTrackedSupport of the ridge points the full search found on it (the
-// rail moved out of its band: a fit to what remains is biased), ends the tracking. Each
+// rail moved out of its band: a fit to what remains is biased), fails the follow. Each
 // rail is first fitted with the full search's gate about its last arc: the tracker's gate,
 // as wide as the band, lets a companion line a few pixels away (a head's shadow, a guard
 // rail, a platform's edge) into its first iterations, which then settle between the two

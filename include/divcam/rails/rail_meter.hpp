@@ -8,7 +8,8 @@
 //   track and its neighbour -> d = sqrt(q) g (Eq. 28)
 //
 // In a stream, the rails found in one frame seed the next: only bands around the previous
-// arcs are searched, and the full search runs again when tracking loses a rail. A median
+// arcs are searched, and a frame whose tracked rails are lost or fail a check runs the full
+// search too (the bands are tried again for up to track_gap_frames such frames). A median
 // over the last frames filters the distance. Once the rails are tracked, measuring into a
 // reused Measurement allocates nothing (a live source's frames come for as long as it runs).
 #pragma once
@@ -97,8 +98,8 @@ struct RailMeterOptions {
   std::size_t sleeper_gap_frames = 2;
   // A frame without a distance (a shadow, a flash, a passing train, a check that failed)
   // does not end the tracking: the next frames still look for the rails about the arcs of
-  // the last frame with a distance, for up to this many frames in a row (a second at 24
-  // fps). Each such frame passes every check a full search's does.
+  // the last frame with a distance, for up to this many measured frames in a row (a second
+  // at 24 fps when every frame is measured), and run the full search as well when that fails.
   std::size_t track_gap_frames = 24;
 };
 
