@@ -4,7 +4,7 @@
 //
 //   ridges (rail heads) -> Hough over homogeneous circle centers (Eq. 32) -> constrained
 //   arc fits (Eq. 29) -> their vanishing point -> the ground's lines again, and those
-//   through it (vanishing_search.hpp) -> every track in view (find_tracks) -> the camera's
+//   through it (src/rails/vanishing_search.hpp) -> every track in view (find_tracks) -> the camera's
 //   track and its neighbour -> d = sqrt(q) g (Eq. 28)
 //
 // In a stream, the rails found in one frame seed the next: only bands around the previous
@@ -62,7 +62,7 @@ struct RailMeterOptions {
   // The gauge (between the detected features: rail-head center lines), the plausible
   // distances and the checks that make lines tracks.
   SelectionOptions selection;
-  // A neighbour must show the sleepers the camera's own track shows (sleepers.hpp); nothing
+  // A neighbour must show the sleepers the camera's own track shows (src/rails/sleepers.hpp); nothing
   // is asked of it when the camera's track shows none (paved tram track, slab track, snow).
   SleeperOptions sleepers;
   double max_sigma_m = 0.1;  // a distance less certain than this is flagged, not reported
