@@ -237,10 +237,13 @@ struct RailMeter::Impl {
   std::array<Points, 2> ground_{Points{Polarity::bright, {}, {}}, Points{Polarity::dark, {}, {}}};
   std::vector<cv::Point> polyline_;
   std::array<Tracked, 4> tracked_;  // the four rails of the last good frame, in order
-  bool tracking_ = false;
+  bool locked_ = false;  // tracked_ holds the rails of a frame with a distance
   int tracked_reference_ = 0;  // the camera's track in the tracked pair: 0 left, 1 right
   std::size_t frames_without_sleepers_ = 0;  // tracked frames in a row flagged kNoSleepers
   std::size_t frames_without_distance_ = 0;  // frames in a row since the last with a distance
+  // The next frame looks for the rails about tracked_ first: for up to track_gap_frames
+  // frames in a row without a distance, the rails are still where the last distance found them.
+  bool tracking() const { return locked_ && frames_without_distance_ <= options_.track_gap_frames; }
 };
 
 RailMeter::RailMeter(const model::Normalization& normalization, double alpha, const RailMeterOptions& options)
@@ -285,7 +288,7 @@ RailMeter::Impl::Impl(const model::Normalization& normalization, double alpha, c
 }
 
 void RailMeter::Impl::reset() {
-  tracking_ = false;
+  locked_ = false;
   frames_without_distance_ = frames_without_sleepers_ = 0;
   filter_.clear();
   roll_.clear();
@@ -317,8 +320,8 @@ std::vector<Rail> RailMeter::Impl::straight_lines(const cv::Mat& grey) {
 
 void RailMeter::Impl::measure(const cv::Mat& grey, Measurement& out) {
   check_frame(grey);
-  const bool locked = tracking_;
-  if (options_.track && tracking_ && follow(grey, out.rails)) {
+  const bool tracking = this->tracking();
+  if (options_.track && tracking && follow(grey, out.rails)) {
     out.tracked = true;
     out.other_rails.clear();
     out.pairs.assign(1, PairMeasurement{});
@@ -339,8 +342,7 @@ void RailMeter::Impl::measure(const cv::Mat& grey, Measurement& out) {
   out.tracked = false;
   assess(selection, out);
   if (out.ok) return;
-  // The rails are still where the last distance found them: the next frames look there first.
-  if (locked && ++frames_without_distance_ <= options_.track_gap_frames) tracking_ = true;
+  if (tracking) ++frames_without_distance_;
   if ((out.flags & kFewerThanFourRails) &&
       ground_grey_range(grey) < kLowContrastGradients * options_.ridges.min_gradient)
     out.flags |= kLowContrast;
@@ -600,7 +602,6 @@ void RailMeter::Impl::assess(const std::optional<TrackSelection>& selection, Mea
   out.flags = kFewerThanFourRails;
   out.distance_m = out.sigma_m = out.q = out.concurrency_deg = 0.0;
   out.gauge_tilt_deg.reset();
-  tracking_ = false;
   std::array<int, 4> at{0, 1, 2, 3};  // at[p]: the input rail now at position p
   if (selection) {
     // Into the order across the tracks, by swaps (a Rail moves without allocating).
@@ -635,7 +636,7 @@ void RailMeter::Impl::assess(const std::optional<TrackSelection>& selection, Mea
     }
     const PairMeasurement& pair = out.pairs[static_cast<std::size_t>(out.measured_pair)];
     tracked_reference_ = out.reference_track == pair.right_track ? 1 : 0;
-    tracking_ = true;
+    locked_ = true;
     frames_without_distance_ = 0;
     if (!out.tracked) frames_without_sleepers_ = 0;
   }
