@@ -32,12 +32,14 @@ nlohmann::json pair_json(const PairMeasurement& p) {
                      {"track_distance_m", nullptr},
                      {"sigma_m", nullptr},
                      {"q", p.q},
-                     {"gauge_tilt_deg", nullptr}};
+                     {"gauge_tilt_deg", nullptr},
+                     {"track_widths", nullptr}};
   if (!(p.flags & kNonPositiveQ)) {  // a real distance, trusted or not (flags)
     out["track_distance_m"] = p.distance_m;
     out["sigma_m"] = p.sigma_m;
   }
   if (p.gauge_tilt_deg) out["gauge_tilt_deg"] = *p.gauge_tilt_deg;
+  if (p.track_widths) out["track_widths"] = *p.track_widths;
   return out;
 }
 

@@ -199,7 +199,7 @@ struct RailMeter::Impl {
                            const model::Vec3& vanishing);
   // `reference_side`: which of the selection's two tracks is the camera's, 0 left, 1 right.
   std::uint32_t flags_of(const cv::Mat& grey, std::span<const Rail> rails, const TrackSelection& selection,
-                         int reference_side, const OwnSleepers& own);
+                         int reference_side, const OwnSleepers& own, const std::optional<std::array<double, 2>>& widths);
   // A tracked pair's kNoSleepers, cleared for up to sleeper_gap_frames frames in a row.
   void forgive_sleeper_gap(PairMeasurement& pair);
   bool lacks_sleepers(const cv::Mat& grey, std::span<const Rail> rails, const TrackSelection& selection,
@@ -458,7 +458,8 @@ bool RailMeter::Impl::follow(const cv::Mat& grey, std::vector<Rail>& rails) {
 }
 
 std::uint32_t RailMeter::Impl::flags_of(const cv::Mat& grey, std::span<const Rail> rails, const TrackSelection& selection,
-                                  int reference_side, const OwnSleepers& own) {
+                                  int reference_side, const OwnSleepers& own,
+                                  const std::optional<std::array<double, 2>>& widths) {
   std::uint32_t flags = 0;
   const model::RailDistance& d = selection.distance;
   if (!d.ok()) {
@@ -474,7 +475,6 @@ std::uint32_t RailMeter::Impl::flags_of(const cv::Mat& grey, std::span<const Rai
   if (!roll) return flags;
   if (options_.track_width) {
     // Both tracks have the camera's track's width: the test find_tracks makes.
-    const auto widths = track_widths(rails, selection, normalization_, alpha_, *roll);
     const double width = *options_.track_width, tolerance = options_.track_width_tolerance * width;
     if (!widths || !(std::abs((*widths)[0] - width) <= tolerance && std::abs((*widths)[1] - width) <= tolerance))
       flags |= kUnequalGauges;
@@ -522,7 +522,9 @@ bool RailMeter::Impl::lacks_sleepers(const cv::Mat& grey, std::span<const Rail> 
 
 void RailMeter::Impl::describe(const cv::Mat& grey, std::span<const Rail> rails, const TrackSelection& selection,
                          int reference_side, const OwnSleepers& own, PairMeasurement& pair) {
-  pair.flags = flags_of(grey, rails, selection, reference_side, own);
+  const std::optional<double> roll = roll_prior();
+  pair.track_widths = roll ? track_widths(rails, selection, normalization_, alpha_, *roll) : std::nullopt;
+  pair.flags = flags_of(grey, rails, selection, reference_side, own, pair.track_widths);
   pair.ok = pair.flags == 0;
   pair.distance_m = selection.distance.distance;
   pair.sigma_m = selection.distance.sigma;

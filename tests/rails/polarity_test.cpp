@@ -427,6 +427,15 @@ TEST(Polarity, TheMeterRejectsANeighbourOfAnotherWidth) {
     const Measurement m = meter.measure(standard.image);
     ASSERT_TRUE(m.ok) << "equal gauges: flags " << m.flags;
     EXPECT_NEAR(m.distance_m, 4.5, 0.02);
+    // The widths the test compares, reported with the pair.
+    const auto& widths = m.pairs[static_cast<std::size_t>(m.measured_pair)].track_widths;
+    ASSERT_TRUE(widths);
+    for (const double width : *widths) EXPECT_NEAR(width, *options.track_width, 0.005 * *options.track_width);
+    // Without a roll there are no lateral units to give them in.
+    RailMeter no_roll(cam.normalization(), kAlpha);
+    const Measurement first = no_roll.measure(standard.image);
+    ASSERT_FALSE(first.pairs.empty());
+    EXPECT_FALSE(first.pairs.front().track_widths);
   }
   for (const double scale : {1.1, 1.25}) {
     const synth::RailsRendering wide = render(cam, two_tracks(1.5 * scale));
@@ -435,6 +444,9 @@ TEST(Polarity, TheMeterRejectsANeighbourOfAnotherWidth) {
     const Measurement m = meter.measure(image);
     if (scale < 1.15) {
       EXPECT_TRUE(m.ok) << "scale " << scale << ": flags " << m.flags;
+      const auto& widths = m.pairs[static_cast<std::size_t>(m.measured_pair)].track_widths;
+      ASSERT_TRUE(widths);
+      EXPECT_NEAR(std::max((*widths)[0], (*widths)[1]) / std::min((*widths)[0], (*widths)[1]), scale, 0.01);
       // Without the width the test is the implied roll, which the unequal gauges turn by
       // more than its tolerance: it is the width that lets them pass.
       RailMeterOptions roll_only = options;

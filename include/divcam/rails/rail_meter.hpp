@@ -14,6 +14,7 @@
 // reused Measurement allocates nothing (a live source's frames come for as long as it runs).
 #pragma once
 
+#include <array>
 #include <cstddef>
 #include <cstdint>
 #include <memory>
@@ -120,6 +121,9 @@ struct PairMeasurement {
   std::uint32_t flags = kFewerThanFourRails;
   double distance_m = 0.0, sigma_m = 0.0, q = 0.0, concurrency_deg = 0.0;
   std::optional<double> gauge_tilt_deg;
+  // The two tracks' widths (lateral units) at the roll prior, left then right; std::nullopt
+  // before a roll is known or when the four lines do not meet.
+  std::optional<std::array<double, 2>> track_widths;
 };
 
 struct Measurement {
