@@ -26,14 +26,6 @@ int reflect(int i, int n) {
 
 }  // namespace
 
-std::string_view name(Polarity polarity) { return kPolarityNames[static_cast<std::size_t>(polarity)]; }
-
-std::optional<Polarity> parse_polarity(std::string_view text) {
-  for (std::size_t i = 0; i < kPolarityNames.size(); ++i)
-    if (text == kPolarityNames[i]) return static_cast<Polarity>(i);
-  return std::nullopt;
-}
-
 RidgeDetector::RidgeDetector(const RidgeOptions& options) : options_(options) {
   if (!(options.blur_sigma_px >= 0.0) || !(options.blur_sigma_px <= 20.0) || !(options.max_width_px >= 1.0) ||
       !(options.max_width_px <= 1000.0) || !(options.min_gradient > 0.0f) ||

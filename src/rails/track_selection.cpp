@@ -256,14 +256,6 @@ std::optional<model::Vec3> common_vanishing_point(std::span<const Rail> candidat
   return vanishing_point(candidates, centroids, options);
 }
 
-std::string_view name(PairChoice choice) { return kPairChoiceNames[static_cast<std::size_t>(choice)]; }
-
-std::optional<PairChoice> parse_pair_choice(std::string_view text) {
-  for (std::size_t i = 0; i < kPairChoiceNames.size(); ++i)
-    if (text == kPairChoiceNames[i]) return static_cast<PairChoice>(i);
-  return std::nullopt;
-}
-
 const TrackPair* TrackLayout::reference_pair(PairChoice choice, const std::vector<bool>& usable) const {
   const TrackPair *left = nullptr, *right = nullptr;
   for (const TrackPair& pair : pairs) {
