@@ -121,7 +121,8 @@ void from_mat(const cv::Mat& image, PixelFormat format, Frame& out, int jpeg_qua
     }
     case PixelFormat::YUV420:
     case PixelFormat::NV12: {
-      if (image.rows % 2 != 0) throw Error("4:2:0 formats need an even height");
+      if (image.rows % 2 != 0)
+        throw Error(std::string(name(format)) + " needs an even height, got " + std::to_string(image.rows));
       out.reset(format, image.cols, image.rows);
       cv::Mat i420;
       cv::cvtColor(need_bgr(), i420, cv::COLOR_BGR2YUV_I420);

@@ -107,6 +107,8 @@ bool needs_even_width(PixelFormat format) {
   return chroma == Chroma::packed_422 || chroma == Chroma::planar_420;
 }
 
+bool needs_even_height(PixelFormat format) { return info(format).chroma == Chroma::planar_420; }
+
 std::size_t min_stride(PixelFormat format, int width) {
   return info(format).pixel_bytes * static_cast<std::size_t>(width);
 }

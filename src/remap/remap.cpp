@@ -68,14 +68,16 @@ void check(const UndistortMap& map, const image::FrameView& source, const Output
   if (chroma_pairs && source.width % 2 != 0)
     throw Error(std::string(image::name(source.format)) + " needs an even width, got " +
                 std::to_string(source.width));
-  if (source.format == PixelFormat::NV12 && (source.height % 2 != 0 || source.height < 4))
-    throw Error("NV12 sources need an even height of at least 4, got " + std::to_string(source.height));
+  if (image::needs_even_height(source.format) && (source.height % 2 != 0 || source.height < 4))
+    throw Error(std::string(image::name(source.format)) + " sources need an even height of at least 4, got " +
+                std::to_string(source.height));
   const bool out_even = image::needs_even_width(output.format);
   if (out_even && map.width() % 2 != 0)
     throw Error(std::string(image::name(output.format)) + " output needs an even width, got " +
                 std::to_string(map.width()));
-  if (output.format == PixelFormat::NV12 && map.height() % 2 != 0)
-    throw Error("NV12 output needs an even height, got " + std::to_string(map.height()));
+  if (image::needs_even_height(output.format) && map.height() % 2 != 0)
+    throw Error(std::string(image::name(output.format)) + " output needs an even height, got " +
+                std::to_string(map.height()));
   if (source.stride < image::min_stride(source.format, source.width) ||
       source.data.size() < image::frame_bytes(source.format, source.width, source.height, source.stride))
     throw Error("the source frame holds " + std::to_string(source.data.size()) + " bytes with stride " +

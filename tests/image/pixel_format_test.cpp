@@ -65,9 +65,10 @@ TEST(PixelFormat, SizesFollowTheLayoutOfEachFormat) {
 
 TEST(PixelFormat, ChromaSharedByPixelPairsNeedsAnEvenWidth) {
   for (const PixelFormat f : pixel_formats()) {
-    const bool pairs = f == PixelFormat::YUYV || f == PixelFormat::UYVY || f == PixelFormat::NV12 ||
-                       f == PixelFormat::YUV420;
+    const bool rows = f == PixelFormat::NV12 || f == PixelFormat::YUV420;
+    const bool pairs = f == PixelFormat::YUYV || f == PixelFormat::UYVY || rows;
     EXPECT_EQ(needs_even_width(f), pairs) << name(f);
+    EXPECT_EQ(needs_even_height(f), rows) << name(f);
     EXPECT_EQ(is_compressed(f), f == PixelFormat::MJPEG) << name(f);
   }
 }

@@ -598,6 +598,17 @@ TEST(Remap, RejectsMismatchedOrUnsupportedInput) {
   const UndistortMap odd(model::Normalization(63, 48), model::DivisionModel(-0.2));
   const cv::Mat yuyv = test::random_image(63, 48, 2, 13);
   EXPECT_THROW(remap(odd, view_of(yuyv, PixelFormat::YUYV), PixelFormat::YUYV, out), Error);
+  // 4:2:0 shares a chroma row between two rows: an odd height is refused, naming the format.
+  const UndistortMap odd_rows(model::Normalization(64, 47), model::DivisionModel(-0.2));
+  const cv::Mat nv12 = test::random_image(64, 72, 1, 14);  // 47 rows of Y and 24 of UV, and a spare one
+  image::FrameView odd_nv12 = view_of(nv12, PixelFormat::NV12);
+  odd_nv12.height = 47;
+  try {
+    remap(odd_rows, odd_nv12, PixelFormat::NV12, out);
+    ADD_FAILURE() << "an NV12 source of odd height was accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("NV12 sources need an even height"), std::string::npos) << e.what();
+  }
   try {
     remap(map, view_of(small, PixelFormat::GREY), PixelFormat::GREY, out);
   } catch (const Error& e) {

@@ -49,6 +49,9 @@ bool is_compressed(PixelFormat format);
 // True for the formats whose chroma is shared by horizontal pixel pairs (4:2:2 and 4:2:0):
 // their width must be even.
 bool needs_even_width(PixelFormat format);
+// True for the 4:2:0 formats, whose chroma rows are shared by pairs of rows: what converts
+// them whole (remap, the encoders) needs an even height.
+bool needs_even_height(PixelFormat format);
 
 // Minimal bytes per row of plane 0 for a width (no padding).
 std::size_t min_stride(PixelFormat format, int width);
