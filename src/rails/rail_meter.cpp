@@ -472,7 +472,12 @@ std::uint32_t RailMeter::Impl::flags_of(const cv::Mat& grey, std::span<const Rai
   if (!options_.rails.empty()) return flags;  // the user's four rails
   if (lacks_sleepers(grey, rails, selection, reference_side, own)) flags |= kNoSleepers;
   const std::optional<double> roll = roll_prior();
-  if (!roll) return flags;
+  if (!roll) {
+    // The test find_tracks makes without priors, which a tracked pair has not been through.
+    const double most = options_.selection.max_roll_deg;
+    if (most < 90.0 && !(selection.gauge_tilt_deg && std::abs(*selection.gauge_tilt_deg) <= most)) flags |= kUnequalGauges;
+    return flags;
+  }
   if (options_.track_width) {
     // Both tracks have the camera's track's width: the test find_tracks makes.
     const double width = *options_.track_width, tolerance = options_.track_width_tolerance * width;

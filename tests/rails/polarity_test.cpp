@@ -461,6 +461,41 @@ TEST(Polarity, TheMeterRejectsANeighbourOfAnotherWidth) {
   }
 }
 
+// Before a roll is known (a stream's first frames), a tracked frame is held to what the
+// full search asks of four rails without priors: equal gauges on a transversal at most
+// max_roll_deg off the rows. The neighbour rendered 10 % wider implies a roll beyond a
+// max_roll_deg set between its implied roll and the standard scene's.
+TEST(Polarity, BeforeARollIsKnownATrackedFrameNeedsEqualGaugesWithinTheLargestRoll) {
+  const synth::Camera cam = camera(640, 360);
+  const synth::RailsRendering standard = render(cam, two_tracks());
+  const synth::RailsRendering wide = render(cam, two_tracks(1.5 * 1.1));
+  const cv::Mat image = join(standard.image, wide.image, standard.truth, 2.25);
+  RailMeterOptions probe;
+  probe.selection.max_roll_deg = 90.0;
+  probe.track = false;
+  RailMeter probe_meter(cam.normalization(), kAlpha, probe);
+  const Measurement equal = probe_meter.measure(standard.image), unequal = probe_meter.measure(image);
+  ASSERT_TRUE(equal.ok && equal.gauge_tilt_deg) << "flags " << equal.flags;
+  ASSERT_TRUE(unequal.ok && unequal.gauge_tilt_deg) << "flags " << unequal.flags;
+  const double level = std::abs(*equal.gauge_tilt_deg), tilted = std::abs(*unequal.gauge_tilt_deg);
+  ASSERT_GT(tilted, level + 0.5) << "the wider neighbour turns the equal-gauge transversal";
+
+  RailMeterOptions options;
+  options.selection.max_roll_deg = 0.5 * (level + tilted);
+  options.roll_prior_frames = 1000;  // no roll is learnt over these frames
+  RailMeter full_search(cam.normalization(), kAlpha, [&] {
+    RailMeterOptions untracked = options;
+    untracked.track = false;
+    return untracked;
+  }());
+  EXPECT_FALSE(full_search.measure(image).ok) << "the full search refuses the wider neighbour";
+  RailMeter meter(cam.normalization(), kAlpha, options);
+  ASSERT_TRUE(meter.measure(standard.image).ok);
+  const Measurement m = meter.measure(image);
+  EXPECT_FALSE(m.ok) << "tracked " << m.tracked << ", gauge tilt " << m.gauge_tilt_deg.value_or(-1.0) << " deg, d "
+                     << m.distance_m;
+}
+
 // A camera rolled by 1.5 degrees in a cab: learn_layout's roll is the horizon's tilt and
 // its track width the camera's track's, both in agreement with find_tracks on each frame.
 TEST(Polarity, LearnLayoutFindsTheCabsRollAndTrackWidth) {
