@@ -63,6 +63,7 @@ pair = "left"
 polarity = "bright"
 track_width = 0.51
 roll_deg = 0.9
+track_gap_frames = 12
 [publish]
 shm_name = "divcam-cam0"
 slots = 8
@@ -91,6 +92,7 @@ level = "debug"
   EXPECT_EQ(c.rails.meter.ridges.polarity, rails::Polarity::bright);
   EXPECT_EQ(c.rails.meter.roll_deg, 0.9);
   EXPECT_EQ(c.rails.meter.track_width, 0.51);
+  EXPECT_EQ(c.rails.meter.track_gap_frames, 12u);
   EXPECT_EQ(c.publish.slots, 8);
   EXPECT_EQ(c.publish.group, "video");
   EXPECT_EQ(c.publish.mode, 0600u);
