@@ -99,11 +99,11 @@ bool RailFitter::refine(const model::Vec3& seed, std::span<const RidgePoint> poi
   const model::Vec2 along(-line.y(), line.x());
   int first = inliers_.front(), last = inliers_.front();
   rail.points_px.clear();
-  widths_.clear();
+  rail.widths_px.clear();
   for (const int i : inliers_) {
     const auto& p = points[static_cast<std::size_t>(i)];
     rail.points_px.push_back(p.pixel);
-    widths_.push_back(p.width_px);
+    rail.widths_px.push_back(p.width_px);
     const double t = along.dot(normalized[static_cast<std::size_t>(i)]);
     if (t < along.dot(normalized[static_cast<std::size_t>(first)])) first = i;
     if (t > along.dot(normalized[static_cast<std::size_t>(last)])) last = i;
@@ -112,6 +112,7 @@ bool RailFitter::refine(const model::Vec3& seed, std::span<const RidgePoint> poi
   if (rail.extent_px < options_.min_extent_px ||
       static_cast<double>(rail.points_px.size()) < options_.min_points_per_px * rail.extent_px)
     return false;
+  widths_.assign(rail.widths_px.begin(), rail.widths_px.end());
   std::nth_element(widths_.begin(), widths_.begin() + widths_.size() / 2, widths_.end());
   rail.width_px = widths_[widths_.size() / 2];
   return true;

@@ -16,6 +16,7 @@
 #include "center_hough.hpp"
 #include "rail_fit.hpp"
 #include "ridge_detector.hpp"
+#include "head_widths.hpp"
 #include "sleepers.hpp"
 #include "temporal_filter.hpp"
 #include "track_selection.hpp"
@@ -115,6 +116,7 @@ std::vector<std::string> flag_names(std::uint32_t flags) {
   if (flags & kUnequalGauges) names.emplace_back("unequal_gauges");
   if (flags & kNoSleepers) names.emplace_back("no_sleepers");
   if (flags & kLowContrast) names.emplace_back("low_contrast");
+  if (flags & kWideRidge) names.emplace_back("wide_ridge");
   return names;
 }
 
@@ -143,6 +145,8 @@ std::optional<OptionProblem> check_options(const RailMeterOptions& options) {
                    s.max_distance_m);
   if (!(s.max_roll_deg >= 0.0 && s.max_roll_deg <= 90.0))
     return problem("max_roll_deg", "must be in [0, 90] degrees (90: no equal-gauge check)", s.max_roll_deg);
+  if (!(options.max_neighbour_width_ratio >= 1.0))
+    return problem("max_neighbour_width_ratio", "must be at least 1", options.max_neighbour_width_ratio);
   if (!(options.max_sigma_m >= 0.0))
     return problem("max_sigma_m", "must be a length >= 0", options.max_sigma_m);
   if (options.roll_deg && !(std::abs(*options.roll_deg) <= 45.0))
@@ -204,6 +208,8 @@ struct RailMeter::Impl {
   void forgive_sleeper_gap(PairMeasurement& pair);
   bool lacks_sleepers(const cv::Mat& grey, std::span<const Rail> rails, const TrackSelection& selection,
                       int reference_side, const OwnSleepers& own);
+  // A rail of the neighbour over max_neighbour_width_ratio times as wide as the camera's.
+  bool has_wide_ridge(std::span<const Rail> rails, const TrackSelection& selection, int reference_side);
   // A pair's flags and numbers from its four rails (its track indices left alone).
   void describe(const cv::Mat& grey, std::span<const Rail> rails, const TrackSelection& selection, int reference_side,
                 const OwnSleepers& own, PairMeasurement& pair);
@@ -217,6 +223,7 @@ struct RailMeter::Impl {
   RailFitter fitter_;
   RailFitter tracker_;  // the same fit with the gate widened to the tracking band (follow)
   SleeperProbe sleepers_;
+  HeadWidths head_widths_;
   MedianFilter filter_;
   MedianFilter roll_;  // gauge_tilt_deg of the measured frames
   cv::Mat region_mask_, band_mask_;
@@ -471,6 +478,7 @@ std::uint32_t RailMeter::Impl::flags_of(const cv::Mat& grey, std::span<const Rai
   if (selection.concurrency_deg > options_.selection.max_concurrency_deg) flags |= kNotConcurrent;
   if (!options_.rails.empty()) return flags;  // the user's four rails
   if (lacks_sleepers(grey, rails, selection, reference_side, own)) flags |= kNoSleepers;
+  if (has_wide_ridge(rails, selection, reference_side)) flags |= kWideRidge;
   const std::optional<double> roll = roll_prior();
   if (!roll) {
     // The test find_tracks makes without priors, which a tracked pair has not been through.
@@ -523,6 +531,15 @@ bool RailMeter::Impl::lacks_sleepers(const cv::Mat& grey, std::span<const Rail> 
   const std::optional<double> theirs = sleepers_.period_u();
   return !(theirs && sleepers_.correlation_at(*theirs) >= least && *theirs < kSleeperPeriodRatio * period &&
            period < kSleeperPeriodRatio * *theirs);
+}
+
+bool RailMeter::Impl::has_wide_ridge(std::span<const Rail> rails, const TrackSelection& selection, int reference_side) {
+  auto rail = [&](int k) -> const Rail& { return rails[static_cast<std::size_t>(selection.rails[static_cast<std::size_t>(k)])]; };
+  const int own = 2 * reference_side, other = 2 - own;
+  head_widths_.set_reference(rail(own), rail(own + 1));
+  for (const int k : {other, other + 1})
+    if (const auto ratio = head_widths_.ratio(rail(k)); ratio && *ratio > options_.max_neighbour_width_ratio) return true;
+  return false;
 }
 
 void RailMeter::Impl::describe(const cv::Mat& grey, std::span<const Rail> rails, const TrackSelection& selection,

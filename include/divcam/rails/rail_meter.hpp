@@ -44,6 +44,9 @@ enum MeasurementFlag : std::uint32_t {
   // With no four rails found: the lower half of the frame spans too few grey levels for a
   // rail head to stand out against the ballast (night, underexposure, fog, a covered lens).
   kLowContrast = 1u << 7,
+  // A neighbour's rail images much wider than the camera's rails at the same rows: the edge
+  // of a platform, a wall or a kerb rather than a rail head (max_neighbour_width_ratio).
+  kWideRidge = 1u << 8,
 };
 
 // The names of the set flags, e.g. {"fewer_than_four_rails"}.
@@ -66,6 +69,12 @@ struct RailMeterOptions {
   // A neighbour must show the sleepers the camera's own track shows (src/rails/sleepers.hpp); nothing
   // is asked of it when the camera's track shows none (paved tram track, slab track, snow).
   SleeperOptions sleepers;
+  // A neighbour's rails must image at most this many times as wide as the camera's rails at
+  // the same rows (src/rails/head_widths.hpp): the same heads at the same depth, the side
+  // of a head that catches the light making one up to about twice as wide. The blur widens
+  // thin heads alike (to about 3 px at 640x360), so only a strip several pixels wider than
+  // a head shows: a platform's or wall's edge, not a slightly wider rail.
+  double max_neighbour_width_ratio = 3.0;
   double max_sigma_m = 0.1;  // a distance less certain than this is flagged, not reported
   // Which neighbour of the camera's track is measured when several are in view.
   PairChoice pair = PairChoice::nearest;

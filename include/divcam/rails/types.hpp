@@ -31,6 +31,7 @@ struct Rail {
   model::Vec3 center;
   model::Mat3 center_covariance;
   std::vector<model::Vec2> points_px;  // the ridge points the fit used
+  std::vector<float> widths_px;        // the head's width at each of points_px
   double rms_px = 0.0;                 // their distance to the fitted arc
   double extent_px = 0.0;              // length of the arc they cover
   double width_px = 0.0;               // median width of the rail head
