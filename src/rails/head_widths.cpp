@@ -1,6 +1,7 @@
 #include "head_widths.hpp"
 
 #include <algorithm>
+#include <cstddef>
 
 namespace divcam::rails {
 namespace {

@@ -14,9 +14,9 @@
 #include "divcam/model/division.hpp"
 #include "divcam/model/homogeneous.hpp"
 #include "center_hough.hpp"
+#include "head_widths.hpp"
 #include "rail_fit.hpp"
 #include "ridge_detector.hpp"
-#include "head_widths.hpp"
 #include "sleepers.hpp"
 #include "temporal_filter.hpp"
 #include "track_selection.hpp"
@@ -327,8 +327,8 @@ std::vector<Rail> RailMeter::Impl::straight_lines(const cv::Mat& grey) {
 
 void RailMeter::Impl::measure(const cv::Mat& grey, Measurement& out) {
   check_frame(grey);
-  const bool tracking = this->tracking();
-  if (options_.track && tracking && follow(grey, out.rails)) {
+  const bool follow_first = tracking();
+  if (options_.track && follow_first && follow(grey, out.rails)) {
     out.tracked = true;
     out.other_rails.clear();
     out.pairs.assign(1, PairMeasurement{});
@@ -349,7 +349,7 @@ void RailMeter::Impl::measure(const cv::Mat& grey, Measurement& out) {
   out.tracked = false;
   assess(selection, out);
   if (out.ok) return;
-  if (tracking) ++frames_without_distance_;
+  if (follow_first) ++frames_without_distance_;
   if ((out.flags & kFewerThanFourRails) &&
       ground_grey_range(grey) < kLowContrastGradients * options_.ridges.min_gradient)
     out.flags |= kLowContrast;
