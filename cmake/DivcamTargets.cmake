@@ -30,11 +30,16 @@ endfunction()
 # they are skipped when they are not there.
 set(DIVCAM_REAL_DATA_DIR "${PROJECT_SOURCE_DIR}/../shared/data/real" CACHE PATH "folder of the real test frames")
 
-# divcam_tests(NAME [DEPS target...])
+# divcam_tests(NAME [DEPS target...] [UNCHECKED_RENDERER])
 # Builds tests/NAME/*.cpp into test_NAME and registers every GoogleTest case with ctest.
-# The tests of a subsystem also see its private headers (src/NAME/).
+# The tests of a subsystem also see its private headers (src/NAME/). UNCHECKED_RENDERER:
+# under the sanitizers the tests draw their scenes with divcam_test_renderer, divcam_synth
+# built without AddressSanitizer (src/synth/CMakeLists.txt says why).
 function(divcam_tests name)
-  cmake_parse_arguments(ARG "" "" "DEPS" ${ARGN})
+  cmake_parse_arguments(ARG "UNCHECKED_RENDERER" "" "DEPS" ${ARGN})
+  if(ARG_UNCHECKED_RENDERER AND DIVCAM_SANITIZE)
+    list(TRANSFORM ARG_DEPS REPLACE "^divcam_synth$" divcam_test_renderer)
+  endif()
   file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
   if(NOT sources)
     message(WARNING "tests/${name} has no test sources yet")

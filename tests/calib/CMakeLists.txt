@@ -1,1 +1,1 @@
-divcam_tests(calib DEPS divcam_synth opencv_imgcodecs opencv_aruco)
+divcam_tests(calib DEPS divcam_synth opencv_imgcodecs opencv_aruco UNCHECKED_RENDERER)
