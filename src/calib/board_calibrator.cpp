@@ -13,6 +13,7 @@
 #include "divcam/calib/edge_locator.hpp"
 #include "divcam/calib/homography.hpp"
 #include "divcam/core/error.hpp"
+#include "divcam/core/median.hpp"
 #include "divcam/core/version.hpp"
 #include "divcam/model/iterated.hpp"
 #include "divcam/model/normalization.hpp"
@@ -210,11 +211,7 @@ bool BoardCalibrator::shows_a_new_view(const FrameObservation& frame) const {
           sides.push_back((t.corners[1] - t.corners[0]).norm());
         }
     if (moves.size() < 4) continue;
-    const auto median = [](std::vector<double>& v) {
-      std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
-      return v[v.size() / 2];
-    };
-    if (median(moves) < kSameViewShare * median(sides)) return false;
+    if (upper_median(moves) < kSameViewShare * upper_median(sides)) return false;
   }
   return true;
 }
@@ -261,8 +258,7 @@ const FrameObservation& BoardCalibrator::add_frame(const cv::Mat& grey) {
   SamplingPlan plan;
   const auto settle_width = [&] {
     if (widths.empty()) return;
-    std::nth_element(widths.begin(), widths.begin() + static_cast<std::ptrdiff_t>(widths.size() / 2), widths.end());
-    plan.edge_width_px = widths[widths.size() / 2];
+    plan.edge_width_px = upper_median(widths);
     frame.edge_width_px = plan.edge_width_px;
     widths.clear();
   };

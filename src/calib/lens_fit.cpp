@@ -7,6 +7,7 @@
 
 #include "divcam/core/autocorrelation.hpp"
 #include "divcam/core/error.hpp"
+#include "divcam/core/median.hpp"
 #include "divcam/model/arc_fit.hpp"
 
 namespace divcam::calib {
@@ -68,9 +69,7 @@ double huber_weight(double r, double delta) {
 double median_abs(std::vector<double> values) {
   if (values.empty()) return 0.0;
   for (double& v : values) v = std::abs(v);
-  const auto mid = values.begin() + static_cast<std::ptrdiff_t>(values.size() / 2);
-  std::nth_element(values.begin(), mid, values.end());
-  return *mid;
+  return upper_median(values);
 }
 
 // The start for one line with the lens held: the constrained arc fit (Eq. 29) of the
@@ -402,9 +401,7 @@ double vote_alpha(std::span<const EdgeLine> lines, int width, int height, const 
     votes.push_back(circle(0) / circle(3));
   }
   if (votes.empty()) return 0.0;
-  const auto mid = votes.begin() + static_cast<std::ptrdiff_t>(votes.size() / 2);
-  std::nth_element(votes.begin(), mid, votes.end());
-  return std::clamp(*mid, -1.0, 1.0);
+  return std::clamp(upper_median(votes), -1.0, 1.0);
 }
 
 LensFit fit_lens(std::span<const EdgeLine> lines, int width, int height, const LensParams& start,

@@ -10,6 +10,7 @@
 #include "divcam/board/family.hpp"
 #include "divcam/calib/homography.hpp"
 #include "divcam/core/error.hpp"
+#include "divcam/core/median.hpp"
 
 namespace divcam::calib {
 namespace {
@@ -221,8 +222,7 @@ std::vector<TagDetection> TagDetector::detect(const cv::Mat& grey) const {
     sides.push_back(side_px(t));
     for (const Vec2& c : t.corners) span |= cv::Rect2d(c.x(), c.y(), 1.0, 1.0);
   }
-  std::nth_element(sides.begin(), sides.begin() + static_cast<std::ptrdiff_t>(sides.size() / 2), sides.end());
-  const double median_side = sides.empty() ? 0.0 : sides[sides.size() / 2];
+  const double median_side = sides.empty() ? 0.0 : upper_median(sides);
   if (!sides.empty() && median_side >= options_.upsample_below_px) return consistent(grey, std::move(found));
   cv::Rect roi(0, 0, grey.cols, grey.rows);
   if (!sides.empty()) {

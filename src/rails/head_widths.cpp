@@ -3,17 +3,9 @@
 #include <algorithm>
 #include <cstddef>
 
+#include "divcam/core/median.hpp"
+
 namespace divcam::rails {
-namespace {
-
-template <typename T>
-T median(std::vector<T>& values) {
-  const auto middle = values.begin() + static_cast<std::ptrdiff_t>(values.size() / 2);
-  std::nth_element(values.begin(), middle, values.end());
-  return *middle;
-}
-
-}  // namespace
 
 void HeadWidths::set_reference(const Rail& left, const Rail& right) {
   reference_.clear();
@@ -31,11 +23,11 @@ std::optional<double> HeadWidths::ratio(const Rail& rail) {
     near_.clear();
     for (; at != reference_.end() && at->first <= row + kRowWindowPx; ++at) near_.push_back(at->second);
     if (near_.size() < 3) continue;
-    const float own = median(near_);
+    const float own = upper_median(near_);
     if (own > 0.0f) ratios_.push_back(rail.widths_px[i] / own);
   }
   if (ratios_.size() < kMinPoints) return std::nullopt;
-  return median(ratios_);
+  return upper_median(ratios_);
 }
 
 }  // namespace divcam::rails

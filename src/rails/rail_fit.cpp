@@ -6,6 +6,7 @@
 
 #include "divcam/core/autocorrelation.hpp"
 #include "divcam/core/error.hpp"
+#include "divcam/core/median.hpp"
 #include "divcam/model/circle.hpp"
 #include "moment_fit.hpp"
 
@@ -113,8 +114,7 @@ bool RailFitter::refine(const model::Vec3& seed, std::span<const RidgePoint> poi
       static_cast<double>(rail.points_px.size()) < options_.min_points_per_px * rail.extent_px)
     return false;
   widths_.assign(rail.widths_px.begin(), rail.widths_px.end());
-  std::nth_element(widths_.begin(), widths_.begin() + widths_.size() / 2, widths_.end());
-  rail.width_px = widths_[widths_.size() / 2];
+  rail.width_px = upper_median(widths_);
   return true;
 }
 

@@ -6,6 +6,7 @@
 #include <numbers>
 #include <vector>
 
+#include "divcam/core/median.hpp"
 #include "divcam/model/cross_ratio.hpp"
 #include "divcam/model/homogeneous.hpp"
 #include "vanishing_search.hpp"
@@ -172,10 +173,7 @@ void drop_companions(std::span<const Rail> candidates, const std::vector<double>
       spacings.push_back(at(order[i + 1]) - at(order[i]));
       if (at(order[i]) <= 0.0 && 0.0 <= at(order[i + 1])) gauge = spacings.back();
     }
-    if (!(gauge > 0.0)) {
-      std::nth_element(spacings.begin(), spacings.begin() + spacings.size() / 2, spacings.end());
-      gauge = spacings[spacings.size() / 2];
-    }
+    if (!(gauge > 0.0)) gauge = upper_median(spacings);
   }
   if (!(gauge > 0.0)) return;
   std::vector<int> kept;
