@@ -10,6 +10,7 @@
 #include <opencv2/core.hpp>
 
 #include "divcam/core/error.hpp"
+#include "divcam/core/median.hpp"
 #include "divcam/model/circle.hpp"
 #include "divcam/model/division.hpp"
 #include "divcam/model/homogeneous.hpp"
@@ -40,8 +41,7 @@ double median_gap_px(const Rail& rail, const Rail& other, const model::Normaliza
     gaps.push_back(distance ? std::abs(*distance) * normalization.pixels_per_unit()
                             : std::numeric_limits<double>::infinity());
   }
-  std::nth_element(gaps.begin(), gaps.begin() + gaps.size() / 2, gaps.end());
-  return gaps[gaps.size() / 2];
+  return upper_median(gaps);
 }
 
 // The largest distance (pixels) of the hint's points to the rail's arc.
@@ -208,7 +208,8 @@ struct RailMeter::Impl {
   void forgive_sleeper_gap(PairMeasurement& pair);
   bool lacks_sleepers(const cv::Mat& grey, std::span<const Rail> rails, const TrackSelection& selection,
                       int reference_side, const OwnSleepers& own);
-  // A rail of the neighbour over max_neighbour_width_ratio times as wide as the camera's.
+  // A rail of the neighbour over max_neighbour_width_ratio times as wide as the camera's
+  // (given to head_widths_ once a frame, with its sleepers).
   bool has_wide_ridge(std::span<const Rail> rails, const TrackSelection& selection, int reference_side);
   // A pair's flags and numbers from its four rails (its track indices left alone).
   void describe(const cv::Mat& grey, std::span<const Rail> rails, const TrackSelection& selection, int reference_side,
@@ -339,6 +340,7 @@ void RailMeter::Impl::measure(const cv::Mat& grey, Measurement& out) {
     const int own = 2 * tracked_reference_;
     const OwnSleepers sleepers =
         own_sleepers(grey, out.rails[own].line, out.rails[own + 1].line, out.rails[0].line.cross(out.rails[3].line));
+    head_widths_.set_reference(out.rails[own], out.rails[own + 1]);
     describe(grey, out.rails, selection, tracked_reference_, sleepers, out.pairs[0]);
     forgive_sleeper_gap(out.pairs[0]);
     assess(selection, out);
@@ -535,8 +537,7 @@ bool RailMeter::Impl::lacks_sleepers(const cv::Mat& grey, std::span<const Rail> 
 
 bool RailMeter::Impl::has_wide_ridge(std::span<const Rail> rails, const TrackSelection& selection, int reference_side) {
   auto rail = [&](int k) -> const Rail& { return rails[static_cast<std::size_t>(selection.rails[static_cast<std::size_t>(k)])]; };
-  const int own = 2 * reference_side, other = 2 - own;
-  head_widths_.set_reference(rail(own), rail(own + 1));
+  const int other = 2 - 2 * reference_side;
   for (const int k : {other, other + 1})
     if (const auto ratio = head_widths_.ratio(rail(k)); ratio && *ratio > options_.max_neighbour_width_ratio) return true;
   return false;
@@ -603,6 +604,7 @@ std::optional<TrackSelection> RailMeter::Impl::pick(const cv::Mat& grey, std::ve
   const std::array<int, 2> own = layout->tracks[static_cast<std::size_t>(layout->reference)].rails;
   const OwnSleepers sleepers = own_sleepers(grey, candidates[static_cast<std::size_t>(own[0])].line,
                                             candidates[static_cast<std::size_t>(own[1])].line, layout->vanishing_point);
+  head_widths_.set_reference(candidates[static_cast<std::size_t>(own[0])], candidates[static_cast<std::size_t>(own[1])]);
   for (const TrackPair& pair : layout->pairs) {
     PairMeasurement& p = out.pairs.emplace_back();
     p.left_track = pair.left;
