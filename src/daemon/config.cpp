@@ -87,6 +87,7 @@ void read_rails(TomlTable& t, RailsConfig& c) {
   if (auto v = t.number("roll_deg")) meter.roll_deg = *v;
   if (auto v = t.number("track_width")) meter.track_width = *v;
   if (auto v = t.integer_in("track_gap_frames", 0, 1000)) meter.track_gap_frames = static_cast<std::size_t>(*v);
+  if (auto v = t.integer_in("sleeper_gap_frames", 0, 1000)) meter.sleeper_gap_frames = static_cast<std::size_t>(*v);
   if (const auto problem = rails::check_options(meter)) t.fail(problem->option, problem->message);
 }
 

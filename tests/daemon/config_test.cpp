@@ -64,6 +64,7 @@ polarity = "bright"
 track_width = 0.51
 roll_deg = 0.9
 track_gap_frames = 12
+sleeper_gap_frames = 5
 [publish]
 shm_name = "divcam-cam0"
 slots = 8
@@ -93,6 +94,7 @@ level = "debug"
   EXPECT_EQ(c.rails.meter.roll_deg, 0.9);
   EXPECT_EQ(c.rails.meter.track_width, 0.51);
   EXPECT_EQ(c.rails.meter.track_gap_frames, 12u);
+  EXPECT_EQ(c.rails.meter.sleeper_gap_frames, 5u);
   EXPECT_EQ(c.publish.slots, 8);
   EXPECT_EQ(c.publish.group, "video");
   EXPECT_EQ(c.publish.mode, 0600u);
