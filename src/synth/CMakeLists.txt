@@ -7,7 +7,7 @@ divcam_subsystem(synth DEPS divcam_core divcam_model divcam_image divcam_board E
 # AddressSanitizer (UndefinedBehaviorSanitizer stays), for the tests that only draw their
 # scenes with it (divcam_tests' UNCHECKED_RENDERER): they check the meter and the
 # calibrator, and ASan's check on each of the renderer's loads, millions of rays a scene,
-# made them three times slower. The renderer's own tests, the tool and the daemon link
+# made them over twice as slow. The renderer's own tests, the tool and the daemon link
 # divcam_synth with every check.
 if(DIVCAM_SANITIZE)
   get_target_property(synth_sources divcam_synth SOURCES)
