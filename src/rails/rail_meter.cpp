@@ -201,16 +201,19 @@ struct RailMeter::Impl {
   };
   OwnSleepers own_sleepers(const cv::Mat& grey, const model::Vec3& left, const model::Vec3& right,
                            const model::Vec3& vanishing);
-  // `reference_side`: which of the selection's two tracks is the camera's, 0 left, 1 right.
+  // `reference_side`: which of the selection's two tracks is the camera's, 0 left, 1 right,
+  // or kNeitherSide for a pair beside it; each other track is checked against the camera's.
+  static constexpr int kNeitherSide = -1;
   std::uint32_t flags_of(const cv::Mat& grey, std::span<const Rail> rails, const TrackSelection& selection,
                          int reference_side, const OwnSleepers& own, const std::optional<std::array<double, 2>>& widths);
   // A tracked pair's kNoSleepers, cleared for up to sleeper_gap_frames frames in a row.
   void forgive_sleeper_gap(PairMeasurement& pair);
-  bool lacks_sleepers(const cv::Mat& grey, std::span<const Rail> rails, const TrackSelection& selection,
-                      int reference_side, const OwnSleepers& own);
-  // A rail of the neighbour over max_neighbour_width_ratio times as wide as the camera's
+  // Of the selection's track on `side` (0 left, 1 right): no sleepers where the camera's
+  // track shows them, a rail over max_neighbour_width_ratio times as wide as the camera's
   // (given to head_widths_ once a frame, with its sleepers).
-  bool has_wide_ridge(std::span<const Rail> rails, const TrackSelection& selection, int reference_side);
+  bool lacks_sleepers(const cv::Mat& grey, std::span<const Rail> rails, const TrackSelection& selection, int side,
+                      const OwnSleepers& own);
+  bool has_wide_ridge(std::span<const Rail> rails, const TrackSelection& selection, int side);
   // A pair's flags and numbers from its four rails (its track indices left alone).
   void describe(const cv::Mat& grey, std::span<const Rail> rails, const TrackSelection& selection, int reference_side,
                 const OwnSleepers& own, PairMeasurement& pair);
@@ -479,8 +482,11 @@ std::uint32_t RailMeter::Impl::flags_of(const cv::Mat& grey, std::span<const Rai
   }
   if (selection.concurrency_deg > options_.selection.max_concurrency_deg) flags |= kNotConcurrent;
   if (!options_.rails.empty()) return flags;  // the user's four rails
-  if (lacks_sleepers(grey, rails, selection, reference_side, own)) flags |= kNoSleepers;
-  if (has_wide_ridge(rails, selection, reference_side)) flags |= kWideRidge;
+  for (int side = 0; side < 2; ++side) {
+    if (side == reference_side) continue;
+    if (lacks_sleepers(grey, rails, selection, side, own)) flags |= kNoSleepers;
+    if (has_wide_ridge(rails, selection, side)) flags |= kWideRidge;
+  }
   const std::optional<double> roll = roll_prior();
   if (!roll) {
     // The test find_tracks makes without priors, which a tracked pair has not been through.
@@ -519,12 +525,12 @@ void RailMeter::Impl::forgive_sleeper_gap(PairMeasurement& pair) {
 }
 
 bool RailMeter::Impl::lacks_sleepers(const cv::Mat& grey, std::span<const Rail> rails, const TrackSelection& selection,
-                               int reference_side, const OwnSleepers& own) {
+                               int side, const OwnSleepers& own) {
   if (!own.period) return false;
   auto line = [&](int k) -> const model::Vec3& { return rails[static_cast<std::size_t>(selection.rails[static_cast<std::size_t>(k)])].line; };
-  const int other = 2 - 2 * reference_side;
+  const int first = 2 * side;
   const double least = options_.sleepers.min_correlation;
-  if (!sleepers_.measure(grey, line(other), line(other + 1), own.vanishing, roll_prior().value_or(0.0))) return false;
+  if (!sleepers_.measure(grey, line(first), line(first + 1), own.vanishing, roll_prior().value_or(0.0))) return false;
   // The same spacing: a repeat at the camera's track's period, or the neighbour's strongest
   // within a factor of kSleeperPeriodRatio of it (a peak's lag drifts with uneven spacing and
   // with the trend removal).
@@ -535,10 +541,10 @@ bool RailMeter::Impl::lacks_sleepers(const cv::Mat& grey, std::span<const Rail> 
            period < kSleeperPeriodRatio * *theirs);
 }
 
-bool RailMeter::Impl::has_wide_ridge(std::span<const Rail> rails, const TrackSelection& selection, int reference_side) {
+bool RailMeter::Impl::has_wide_ridge(std::span<const Rail> rails, const TrackSelection& selection, int side) {
   auto rail = [&](int k) -> const Rail& { return rails[static_cast<std::size_t>(selection.rails[static_cast<std::size_t>(k)])]; };
-  const int other = 2 - 2 * reference_side;
-  for (const int k : {other, other + 1})
+  const int first = 2 * side;
+  for (const int k : {first, first + 1})
     if (const auto ratio = head_widths_.ratio(rail(k)); ratio && *ratio > options_.max_neighbour_width_ratio) return true;
   return false;
 }
@@ -609,7 +615,8 @@ std::optional<TrackSelection> RailMeter::Impl::pick(const cv::Mat& grey, std::ve
     PairMeasurement& p = out.pairs.emplace_back();
     p.left_track = pair.left;
     p.right_track = pair.right;
-    describe(grey, candidates, pair.selection, layout->reference == pair.left ? 0 : 1, sleepers, p);
+    const int side = layout->reference == pair.left ? 0 : layout->reference == pair.right ? 1 : kNeitherSide;
+    describe(grey, candidates, pair.selection, side, sleepers, p);
   }
   std::vector<bool> usable;
   for (const PairMeasurement& pair : out.pairs) usable.push_back(pair.ok);

@@ -87,5 +87,34 @@ TEST(HeadWidths, TheMeterRefusesANeighbourOfRidgesTooWideForRails) {
   }
 }
 
+// Every pair in view is described, also one that does not hold the camera's track: a rail
+// of either of its tracks must image about as wide as the camera's.
+TEST(HeadWidths, APairBesideTheCamerasTrackIsCheckedOnBothItsTracks) {
+  const synth::Camera cam = cab_camera(1280, 720, kAlpha);
+  synth::RailsSpec spec;
+  spec.tracks = {0.0, 4.0, 8.0};
+  synth::Effects effects;
+  effects.noise_sigma = 2.0;
+  effects.seed = 5;
+  const synth::RailsRendering standard = synth::render_rails(cam, spec, synth::RailsView::cab(), effects);
+  spec.head_width *= 10.0;
+  const synth::RailsRendering wide = synth::render_rails(cam, spec, synth::RailsView::cab(), effects);
+  const Measurement all = RailMeter(cam.normalization(), kAlpha).measure(standard.image);
+  ASSERT_EQ(all.pairs.size(), 2u) << "flags " << flag_text(all.flags);
+  for (const PairMeasurement& pair : all.pairs) EXPECT_TRUE(pair.ok) << "flags " << flag_text(pair.flags);
+  EXPECT_NEAR(all.pairs[0].distance_m, 4.0, 0.02);
+  EXPECT_NEAR(all.pairs[1].distance_m, 4.0, 0.05) << "the far track's rails image short and thin";
+  // The farthest track's heads (at 7.25 and 8.75 m) ten times as wide: the pair beside the
+  // camera's gives no distance, the camera's own pair still does.
+  const cv::Mat image = join(standard.image, wide.image, standard.truth, 6.0);
+  const Measurement m = RailMeter(cam.normalization(), kAlpha).measure(image);
+  ASSERT_EQ(m.pairs.size(), 2u) << "flags " << flag_text(m.flags);
+  ASSERT_EQ(m.reference_track, 0);
+  EXPECT_TRUE(m.ok && m.measured_pair == 0) << "flags " << flag_text(m.flags);
+  EXPECT_NEAR(m.distance_m, 4.0, 0.02);
+  EXPECT_FALSE(m.pairs[1].ok) << "d = " << m.pairs[1].distance_m;
+  EXPECT_TRUE(m.pairs[1].flags & kWideRidge) << "flags " << flag_text(m.pairs[1].flags);
+}
+
 }  // namespace
 }  // namespace divcam::rails
