@@ -157,6 +157,8 @@ std::optional<OptionProblem> check_options(const RailMeterOptions& options) {
     return OptionProblem{"track_width", "holds only with the roll it was learnt at: set roll_deg too"};
   if (!(options.track_width_tolerance > 0.0))
     return problem("track_width_tolerance", "must be > 0", options.track_width_tolerance);
+  if (!(options.track_width_ratio_tolerance > 0.0))
+    return problem("track_width_ratio_tolerance", "must be > 0", options.track_width_ratio_tolerance);
   if (!(options.roll_tolerance_deg > 0.0))
     return problem("roll_tolerance_deg", "must be > 0", options.roll_tolerance_deg);
   if (!options.rails.empty() && options.rails.size() != 4)
@@ -495,9 +497,10 @@ std::uint32_t RailMeter::Impl::flags_of(const cv::Mat& grey, std::span<const Rai
     return flags;
   }
   if (options_.track_width) {
-    // Both tracks have the camera's track's width: the test find_tracks makes.
+    // Both tracks have about the camera's track's width, and the same: the tests find_tracks makes.
     const double width = *options_.track_width, tolerance = options_.track_width_tolerance * width;
-    if (!widths || !(std::abs((*widths)[0] - width) <= tolerance && std::abs((*widths)[1] - width) <= tolerance))
+    if (!widths || !(std::abs((*widths)[0] - width) <= tolerance && std::abs((*widths)[1] - width) <= tolerance) ||
+        !same_widths((*widths)[0], (*widths)[1], options_.track_width_ratio_tolerance))
       flags |= kUnequalGauges;
   } else if (!(selection.gauge_tilt_deg && std::abs(*selection.gauge_tilt_deg - *roll) <= options_.roll_tolerance_deg)) {
     flags |= kUnequalGauges;
@@ -601,7 +604,8 @@ std::optional<TrackSelection> RailMeter::Impl::pick(const cv::Mat& grey, std::ve
     return take(selection);
   }
 
-  LayoutPrior prior{roll_prior(), options_.roll_tolerance_deg, std::nullopt, options_.track_width_tolerance};
+  LayoutPrior prior{roll_prior(), options_.roll_tolerance_deg, std::nullopt, options_.track_width_tolerance,
+                    options_.track_width_ratio_tolerance};
   if (prior.roll_deg) prior.track_width = options_.track_width;
   const std::optional<TrackLayout> layout = find_tracks(candidates, normalization_, alpha_, options_.selection, prior);
   if (!layout) return std::nullopt;

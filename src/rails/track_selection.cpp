@@ -224,6 +224,11 @@ TrackSelection measure_tracks(std::span<const Rail> rails, const std::array<int,
   return measure(rails, chosen, centroids, gauge_m);
 }
 
+bool same_widths(double a, double b, double tolerance) {
+  const double narrower = std::min(a, b);
+  return narrower > 0.0 && std::max(a, b) - narrower <= tolerance * narrower;
+}
+
 std::optional<std::array<double, 2>> track_widths(std::span<const Rail> rails, const TrackSelection& selection,
                                                   const model::Normalization& normalization, double alpha,
                                                   double roll_deg) {
@@ -337,7 +342,10 @@ std::optional<TrackLayout> find_tracks(std::span<const Rail> candidates, const m
         continue;
       if (selection.rails != chosen) continue;  // the rails interleave on the vanishing point's transversal
       if (widths_known) {
-        // Both tracks have the camera's track's width (above): their gauges are equal.
+        // Both tracks have about the camera's track's width (above), and the same width
+        // about the four lines' own vanishing point, as the meter's flags measure it.
+        const auto widths = track_widths(candidates, selection, normalization, alpha, *prior.roll_deg);
+        if (!widths || !same_widths((*widths)[0], (*widths)[1], prior.width_ratio_tolerance)) continue;
       } else if (prior.roll_deg) {
         if (!selection.gauge_tilt_deg || std::abs(*selection.gauge_tilt_deg - *prior.roll_deg) > prior.roll_tolerance_deg)
           continue;

@@ -97,6 +97,9 @@ struct LayoutPrior {
   double roll_tolerance_deg = 0.75;
   std::optional<double> track_width;  // Track::width of the camera (with roll_deg)
   double width_tolerance = 0.1;       // relative
+  // With track_width: how far the two tracks of a pair may differ in width, relative to the
+  // narrower (RailMeterOptions::track_width_ratio_tolerance).
+  double width_ratio_tolerance = 0.06;
 };
 
 // The point of the scene plane (homogeneous) through which the candidates with the most
@@ -123,6 +126,12 @@ std::optional<std::array<double, 2>> track_widths(std::span<const Rail> rails, c
                                                   const model::Normalization& normalization, double alpha,
                                                   double roll_deg);
 
+// Whether two tracks' widths (Track::width, track_widths) differ by at most `tolerance` of
+// the narrower: one gauge at one depth and roll. The tracks of one frame are measured on one
+// row, so what separates true neighbours is the roll's error and a neighbour lying lower or
+// higher than the camera's track (width ~ 1/H); a kerb or a wall's foot in a rail's place,
+// or a tracked rail slipped onto a line beside it, changes one width by a larger step.
+bool same_widths(double a, double b, double tolerance);
 // The four rails `chosen` sorted across the tracks (by where they cross a transversal
 // through their centroid, perpendicular to the direction of the vanishing point) and
 // measured: Eq. 28 with sigma, and their concurrency error.

@@ -384,38 +384,52 @@ TEST(Polarity, TrackWidthsAreThoseOfFindTracksAndTheTruth) {
 }
 
 // Two tracks whose rails are exact lines, the neighbour's gauge `scale` times the
-// camera's: with the roll and the camera's track width as the prior, find_tracks pairs
-// them only while the neighbour's width is within the tolerance of the camera's.
+// camera's. With the roll and a track width as the prior, find_tracks pairs them only
+// while each track's width is within the width tolerance of the prior's, and the two
+// widths within the ratio tolerance of each other.
 TEST(Polarity, WithTheRollAndTrackWidthKnownEqualGaugesAreEqualWidths) {
   std::mt19937_64 rng(23);
   const synth::RailsSpec spec = two_tracks();
   const synth::RailsTruth truth = synth::rails_truth(camera(1280, 720), spec, synth::RailsView::cab());
   const double width = true_track_width(truth);
-  const LayoutPrior prior{horizon_tilt_deg(truth), 0.75, width, 0.15};
-  for (const double scale : {1.0, 1.1, 0.9, 1.25, 0.75}) {
+  auto lines_for = [&](double scale) {
     const double half = 0.5 * spec.gauge * scale;
-    const std::vector<Rail> lines = candidates(
-        truth, {{-0.75, 0.16}, {0.75, 0.16}, {4.5 - half, 0.16}, {4.5 + half, 0.16}}, rng);
-    ASSERT_EQ(lines.size(), 4u);
+    return candidates(truth, {{-0.75, 0.16}, {0.75, 0.16}, {4.5 - half, 0.16}, {4.5 + half, 0.16}}, rng);
+  };
+  auto pairs = [&](const std::vector<Rail>& lines, const LayoutPrior& prior) {
     const auto layout = find_tracks(lines, kNorm, kAlpha, {}, prior);
-    const bool equal = std::abs(scale - 1.0) <= 0.15;
-    if (equal) {
-      ASSERT_TRUE(layout) << "scale " << scale;
-      ASSERT_EQ(layout->pairs.size(), 1u) << "scale " << scale;
-      EXPECT_NEAR(layout->tracks[1].width, scale * width, 0.002 * width) << "scale " << scale;
-    } else {
-      EXPECT_TRUE(!layout || layout->pairs.empty()) << "scale " << scale << ": widths "
-                                                    << (layout ? layout->tracks[0].width : 0.0) << ", "
-                                                    << (layout ? layout->tracks[1].width : 0.0);
+    return layout ? layout->pairs.size() : 0u;
+  };
+  // Both tracks of the standard gauge, the prior's width off by `off`: the width tolerance.
+  const std::vector<Rail> equal = lines_for(1.0);
+  ASSERT_EQ(equal.size(), 4u);
+  for (const double off : {1.0, 1.1, 0.9, 1.25, 0.75}) {
+    const LayoutPrior prior{horizon_tilt_deg(truth), 0.75, off * width, 0.15, 0.06};
+    EXPECT_EQ(pairs(equal, prior), std::abs(1.0 - 1.0 / off) <= 0.15 ? 1u : 0u) << "prior width x " << off;
+  }
+  // The prior's width right, the neighbour's gauge `scale` times the camera's: every one
+  // within the width tolerance, only those within 6 % of one width pass.
+  const LayoutPrior prior{horizon_tilt_deg(truth), 0.75, width, 0.15, 0.06};
+  for (const double scale : {1.04, 0.96, 1.08, 0.92, 1.12}) {
+    const std::vector<Rail> lines = lines_for(scale);
+    ASSERT_EQ(lines.size(), 4u);
+    const bool same = std::max(scale, 1.0) / std::min(scale, 1.0) - 1.0 <= 0.06;
+    EXPECT_EQ(pairs(lines, prior), same ? 1u : 0u) << "scale " << scale;
+    if (!same) {
+      // The same four lines pass with a ratio tolerance beyond their ratio.
+      LayoutPrior loose = prior;
+      loose.width_ratio_tolerance = 0.15;
+      EXPECT_EQ(pairs(lines, loose), 1u) << "scale " << scale;
     }
   }
 }
 
 // The same on rendered scenes through the meter: the neighbour's rails rendered with a
-// gauge 25 % wider (joined beyond the middle of the two tracks to the camera's track of
-// the standard gauge) make no distance with the roll and track width given; 10 % wider,
-// within the tolerance of 15 %, pass the test (and measure the distance that Eq. 28 gives
-// for equal gauges, not the truth).
+// gauge 4 %, 10 % or 25 % wider (joined beyond the middle of the two tracks to the camera's
+// track of the standard gauge), with the roll and the camera's track width given. 4 %
+// passes (and measures the distance that Eq. 28 gives for equal gauges, not the truth);
+// 10 % is within the width tolerance of 15 % but not within the ratio tolerance of 6 %,
+// 25 % within neither: no distance.
 TEST(Polarity, TheMeterRejectsANeighbourOfAnotherWidth) {
   const synth::Camera cam = camera(640, 360);
   const synth::RailsRendering standard = render(cam, two_tracks());
@@ -437,26 +451,27 @@ TEST(Polarity, TheMeterRejectsANeighbourOfAnotherWidth) {
     ASSERT_FALSE(first.pairs.empty());
     EXPECT_FALSE(first.pairs.front().track_widths);
   }
-  for (const double scale : {1.1, 1.25}) {
+  for (const double scale : {1.04, 1.1, 1.25}) {
     const synth::RailsRendering wide = render(cam, two_tracks(1.5 * scale));
     const cv::Mat image = join(standard.image, wide.image, standard.truth, 2.25);
     RailMeter meter(cam.normalization(), kAlpha, options);
     const Measurement m = meter.measure(image);
-    if (scale < 1.15) {
+    if (scale < 1.06) {
       EXPECT_TRUE(m.ok) << "scale " << scale << ": flags " << m.flags;
       const auto& widths = m.pairs[static_cast<std::size_t>(m.measured_pair)].track_widths;
       ASSERT_TRUE(widths);
       EXPECT_NEAR(std::max((*widths)[0], (*widths)[1]) / std::min((*widths)[0], (*widths)[1]), scale, 0.01);
-      // Without the width the test is the implied roll, which the unequal gauges turn by
-      // more than its tolerance: it is the width that lets them pass.
-      RailMeterOptions roll_only = options;
-      roll_only.track_width.reset();
-      RailMeter by_roll(cam.normalization(), kAlpha, roll_only);
-      EXPECT_FALSE(by_roll.measure(image).ok) << "scale " << scale;
     } else {
       EXPECT_FALSE(m.ok) << "scale " << scale << ": d = " << m.distance_m;
       for (const PairMeasurement& pair : m.pairs) EXPECT_FALSE(pair.ok) << "scale " << scale;
       EXPECT_TRUE(m.pairs.empty() || (m.flags & kUnequalGauges)) << "scale " << scale << ": flags " << m.flags;
+    }
+    if (scale < 1.15) {
+      // With a ratio tolerance of 15 %, within the width tolerance: a distance.
+      RailMeterOptions loose = options;
+      loose.track_width_ratio_tolerance = 0.15;
+      RailMeter by_width(cam.normalization(), kAlpha, loose);
+      EXPECT_TRUE(by_width.measure(image).ok) << "scale " << scale;
     }
   }
 }

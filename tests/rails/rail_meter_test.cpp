@@ -187,6 +187,11 @@ TEST(RailMeter, RejectsBadFramesAndOptionsWithAClearError) {
   EXPECT_THROW(RailMeter(model::Normalization(640, 360), -0.2, width_without_roll), Error);
   width_without_roll.roll_deg = 0.0;
   EXPECT_FALSE(check_options(width_without_roll));
+  RailMeterOptions no_ratio;
+  no_ratio.track_width_ratio_tolerance = 0.0;
+  const auto ratio_problem = check_options(no_ratio);
+  ASSERT_TRUE(ratio_problem);
+  EXPECT_EQ(ratio_problem->option, "track_width_ratio_tolerance");
   try {
     meter.measure(cv::Mat(100, 100, CV_8UC1));
   } catch (const Error& e) {

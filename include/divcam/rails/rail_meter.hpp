@@ -86,9 +86,14 @@ struct RailMeterOptions {
   std::size_t roll_prior_frames = 25;
   double roll_tolerance_deg = 0.75;
   // With roll_deg, the width of the camera's track (Track::width), when known
-  // (learn_layout): every track must have it within the relative tolerance.
+  // (learn_layout): every track must have it within the relative tolerance, and the two
+  // tracks of a pair must have one width within the ratio tolerance (same_widths in
+  // src/rails/track_selection.hpp). A neighbour 18 cm lower than the camera's track under a
+  // cab camera 3 m up images 6 % narrower; on the Norway cab video most pairs whose
+  // tracked rail slipped onto a line beside it differ by 7-16 %.
   std::optional<double> track_width;
   double track_width_tolerance = 0.15;
+  double track_width_ratio_tolerance = 0.06;
   // Hints: search only inside these regions (pixels), and/or take the four rails that
   // pass nearest these positions (exactly four hints, in any order).
   std::vector<cv::Rect> regions;
