@@ -554,5 +554,63 @@ TEST(Polarity, LearnLayoutFindsTheCabsRollAndTrackWidth) {
   EXPECT_NEAR(m.distance_m, 4.5, 0.03);
 }
 
+// What a real cab adds to the equal-width check: the body sways on its springs (the
+// frame's roll off the learnt one) and the camera blurs, adds noise and compresses. The
+// roll and track width learnt from four frames of three tracks rendered at a 1.5 degree
+// roll; frames swayed by up to 1 degree, with 1.5 px blur, noise 4 and JPEG 75, keep equal
+// widths within the 6 % ratio tolerance and measure the truth.
+TEST(Polarity, EqualWidthsHoldThroughCabSwayAndCameraEffects) {
+  const synth::Camera cam = camera(640, 360);
+  synth::RailsSpec spec;
+  spec.tracks = {-4.7, 0.0, 4.5};
+  auto frame = [&](double roll_deg, double along, const synth::Effects& effects) {
+    synth::RailsView view = synth::RailsView::cab();
+    view.roll = roll_deg * std::numbers::pi / 180.0;
+    view.along = along;
+    return synth::render_rails(cam, spec, view, effects, {}, {});
+  };
+  synth::Effects clean;
+  clean.noise_sigma = 2.0;
+  std::vector<cv::Mat> learning;
+  for (int k = 0; k < 4; ++k) {
+    clean.seed = 41 + static_cast<std::uint64_t>(k);
+    learning.push_back(frame(1.5, 0.37 * k, clean).image);
+  }
+  const LearntLayout learnt = learn_layout(learning, cam.normalization(), kAlpha, {});
+  ASSERT_TRUE(learnt.roll_deg && learnt.track_width);
+  RailMeterOptions options;
+  options.roll_deg = learnt.roll_deg;
+  options.track_width = learnt.track_width;
+  options.track = false;  // each frame searched afresh: the check of find_tracks and of the flags
+  RailMeter meter(cam.normalization(), kAlpha, options);
+  synth::Effects camera_effects;
+  camera_effects.blur_sigma = 1.5;
+  camera_effects.noise_sigma = 4.0;
+  camera_effects.jpeg_quality = 75;
+  for (const double sway : {-0.5, -0.25, 0.25, 0.5, 1.0}) {
+    camera_effects.seed = 7 + static_cast<std::uint64_t>(4.0 * (sway + 1.0));
+    const synth::RailsRendering r = frame(1.5 + sway, 0.21, camera_effects);
+    const Measurement m = meter.measure(r.image);
+    ASSERT_TRUE(m.ok) << "sway " << sway << " deg: flags " << flag_text(m.flags);
+    const PairMeasurement& measured = m.pairs[static_cast<std::size_t>(m.measured_pair)];
+    ASSERT_TRUE(measured.track_widths);
+    const auto [left, right] = *measured.track_widths;
+    EXPECT_TRUE(same_widths(left, right, 0.06)) << "sway " << sway << ": " << left << ", " << right;
+    const bool left_neighbour = measured.right_track == m.reference_track;
+    EXPECT_NEAR(m.distance_m, left_neighbour ? 4.7 : 4.5, 0.05) << "sway " << sway;
+    // Both neighbours within half a degree.
+    if (std::abs(sway) <= 0.5) {
+      EXPECT_EQ(m.pairs.size(), 2u) << "sway " << sway;
+    }
+    for (const PairMeasurement& pair : m.pairs)
+      EXPECT_FALSE(pair.flags & kUnequalGauges) << "sway " << sway << ": tracks " << pair.left_track << ", "
+                                                << pair.right_track;
+  }
+  // The tolerance's reach: the widths of tracks 4.5 m apart part by about 5 % per degree of
+  // sway, so a frame swayed by 1.5 degrees gives no distance.
+  camera_effects.seed = 19;
+  EXPECT_FALSE(meter.measure(frame(1.5 + 1.5, 0.21, camera_effects).image).ok);
+}
+
 }  // namespace
 }  // namespace divcam::rails
