@@ -225,8 +225,7 @@ TrackSelection measure_tracks(std::span<const Rail> rails, const std::array<int,
 }
 
 bool same_widths(double a, double b, double tolerance) {
-  const double narrower = std::min(a, b);
-  return narrower > 0.0 && std::max(a, b) - narrower <= tolerance * narrower;
+  return a > 0.0 && b > 0.0 && std::abs(a - b) <= tolerance * std::min(a, b);  // false on NaN
 }
 
 std::optional<std::array<double, 2>> track_widths(std::span<const Rail> rails, const TrackSelection& selection,
@@ -311,8 +310,9 @@ std::optional<TrackLayout> find_tracks(std::span<const Rail> candidates, const m
   drop_companions(candidates, position, prior.track_width, layout.concurrent);
 
   // Candidate tracks (p, q): positions in `concurrent`, at most one line between them.
-  // With the camera's roll and its track's width known, every track must have that width:
-  // the equal-gauge test of each pair and of the row of tracks.
+  // With the camera's roll and its track's width known, every track must have about that
+  // width, and the two tracks of a pair one width (same_widths, below): the equal-gauge test
+  // of each pair and of the row of tracks.
   const bool widths_known = prior.roll_deg && prior.track_width;
   const auto& order = layout.concurrent;
   const int m = static_cast<int>(order.size());

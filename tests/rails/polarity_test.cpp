@@ -476,6 +476,36 @@ TEST(Polarity, TheMeterRejectsANeighbourOfAnotherWidth) {
   }
 }
 
+// The same test on a tracked pair: the frame after one of equal gauges has the
+// neighbour's rails 10 % wider apart, close enough for its rails to be followed in their
+// bands. With the roll and track width given, that tracked pair gives no distance (and
+// the full search that follows refuses it too); with a ratio tolerance of 15 % it is
+// followed and measured.
+TEST(Polarity, ATrackedPairOfUnequalWidthsGivesNoDistance) {
+  const synth::Camera cam = camera(640, 360);
+  const synth::RailsRendering standard = render(cam, two_tracks());
+  const synth::RailsRendering wide = render(cam, two_tracks(1.5 * 1.1));
+  const cv::Mat unequal = join(standard.image, wide.image, standard.truth, 2.25);
+  RailMeterOptions options;
+  options.roll_deg = horizon_tilt_deg(standard.truth);
+  options.track_width = true_track_width(standard.truth);
+  auto second_frame = [&](const RailMeterOptions& o) {
+    RailMeter meter(cam.normalization(), kAlpha, o);
+    EXPECT_TRUE(meter.measure(standard.image).ok);
+    return meter.measure(unequal);
+  };
+  const Measurement refused = second_frame(options);
+  EXPECT_FALSE(refused.ok) << "tracked " << refused.tracked << ", d " << refused.distance_m;
+  RailMeterOptions loose = options;
+  loose.track_width_ratio_tolerance = 0.15;
+  const Measurement followed = second_frame(loose);
+  ASSERT_TRUE(followed.ok) << "flags " << flag_text(followed.flags);
+  EXPECT_TRUE(followed.tracked);
+  const auto& widths = followed.pairs[static_cast<std::size_t>(followed.measured_pair)].track_widths;
+  ASSERT_TRUE(widths);
+  EXPECT_NEAR((*widths)[1] / (*widths)[0], 1.1, 0.01);
+}
+
 // Before a roll is known (a stream's first frames), a tracked frame is held to what the
 // full search asks of four rails without priors: equal gauges on a transversal at most
 // max_roll_deg off the rows. The neighbour rendered 10 % wider implies a roll beyond a
@@ -557,8 +587,9 @@ TEST(Polarity, LearnLayoutFindsTheCabsRollAndTrackWidth) {
 // What a real cab adds to the equal-width check: the body sways on its springs (the
 // frame's roll off the learnt one) and the camera blurs, adds noise and compresses. The
 // roll and track width learnt from four frames of three tracks rendered at a 1.5 degree
-// roll; frames swayed by up to 1 degree, with 1.5 px blur, noise 4 and JPEG 75, keep equal
-// widths within the 6 % ratio tolerance and measure the truth.
+// roll; frames swayed by -0.5 to +1 degree, with 1.5 px blur, noise 4 and JPEG 75, keep
+// equal widths within the 6 % ratio tolerance (the 4.5 m pair's widths part to 1.034 at
+// -0.5 degree and 0.952 at +1) and measure the truth.
 TEST(Polarity, EqualWidthsHoldThroughCabSwayAndCameraEffects) {
   const synth::Camera cam = camera(640, 360);
   synth::RailsSpec spec;
@@ -593,9 +624,6 @@ TEST(Polarity, EqualWidthsHoldThroughCabSwayAndCameraEffects) {
     const Measurement m = meter.measure(r.image);
     ASSERT_TRUE(m.ok) << "sway " << sway << " deg: flags " << flag_text(m.flags);
     const PairMeasurement& measured = m.pairs[static_cast<std::size_t>(m.measured_pair)];
-    ASSERT_TRUE(measured.track_widths);
-    const auto [left, right] = *measured.track_widths;
-    EXPECT_TRUE(same_widths(left, right, 0.06)) << "sway " << sway << ": " << left << ", " << right;
     const bool left_neighbour = measured.right_track == m.reference_track;
     EXPECT_NEAR(m.distance_m, left_neighbour ? 4.7 : 4.5, 0.05) << "sway " << sway;
     // Both neighbours within half a degree.
@@ -606,10 +634,16 @@ TEST(Polarity, EqualWidthsHoldThroughCabSwayAndCameraEffects) {
       EXPECT_FALSE(pair.flags & kUnequalGauges) << "sway " << sway << ": tracks " << pair.left_track << ", "
                                                 << pair.right_track;
   }
-  // The tolerance's reach: the widths of tracks 4.5 m apart part by about 5 % per degree of
-  // sway, so a frame swayed by 1.5 degrees gives no distance.
+  // The tolerance's reach: a frame swayed by 1.5 degrees parts the widths beyond it and
+  // gives no distance; it is their ratio that refuses it (a tolerance of 15 % measures it).
   camera_effects.seed = 19;
-  EXPECT_FALSE(meter.measure(frame(1.5 + 1.5, 0.21, camera_effects).image).ok);
+  const cv::Mat swayed = frame(1.5 + 1.5, 0.21, camera_effects).image;
+  const Measurement beyond = meter.measure(swayed);
+  EXPECT_FALSE(beyond.ok);
+  EXPECT_TRUE(beyond.pairs.empty() || (beyond.flags & kUnequalGauges)) << "flags " << flag_text(beyond.flags);
+  RailMeterOptions loose = options;
+  loose.track_width_ratio_tolerance = 0.15;
+  EXPECT_TRUE(RailMeter(cam.normalization(), kAlpha, loose).measure(swayed).ok);
 }
 
 }  // namespace

@@ -88,9 +88,12 @@ struct RailMeterOptions {
   // With roll_deg, the width of the camera's track (Track::width), when known
   // (learn_layout): every track must have it within the relative tolerance, and the two
   // tracks of a pair must have one width within the ratio tolerance (same_widths in
-  // src/rails/track_selection.hpp). A neighbour 18 cm lower than the camera's track under a
-  // cab camera 3 m up images 6 % narrower; on the Norway cab video most pairs whose
-  // tracked rail slipped onto a line beside it differ by 7-16 %.
+  // src/rails/track_selection.hpp): 6 % is a neighbour about 17 cm lower or higher than the
+  // camera's track under a camera 3 m above the rails, or a sway of the cab of about one
+  // degree off the roll for tracks 4.5 m apart. The learnt width is held for a whole
+  // stream, and one track's width spreads from frame to frame (the camera's own track on
+  // the Norway cab video: 0.485-0.541, 5th to 95th percentile of the measured frames, about
+  // the learnt 0.506), hence the wider tolerance on each.
   std::optional<double> track_width;
   double track_width_tolerance = 0.15;
   double track_width_ratio_tolerance = 0.06;
