@@ -136,6 +136,12 @@ synth::RailsSpec two_tracks(double gauge = 1.5) {
   return spec;
 }
 
+// The scene `standard` (two_tracks()) with the neighbour's rails rendered `scale` times
+// the gauge apart, joined to the camera's track beyond the middle of the two tracks.
+cv::Mat with_wider_neighbour(const synth::Camera& cam, const synth::RailsRendering& standard, double scale) {
+  return join(standard.image, render(cam, two_tracks(1.5 * scale)).image, standard.truth, 2.25);
+}
+
 // Track::width of every track for a camera at height h above the heads, pitch p and yaw
 // psi, on level ground: a row of the (roll-turned) scene plane at depth D below the
 // vanishing point is the ground line at camera depth Z = c h / (D cos p) (the horizon lies
@@ -452,8 +458,7 @@ TEST(Polarity, TheMeterRejectsANeighbourOfAnotherWidth) {
     EXPECT_FALSE(first.pairs.front().track_widths);
   }
   for (const double scale : {1.04, 1.1, 1.25}) {
-    const synth::RailsRendering wide = render(cam, two_tracks(1.5 * scale));
-    const cv::Mat image = join(standard.image, wide.image, standard.truth, 2.25);
+    const cv::Mat image = with_wider_neighbour(cam, standard, scale);
     RailMeter meter(cam.normalization(), kAlpha, options);
     const Measurement m = meter.measure(image);
     if (scale < 1.06) {
@@ -484,8 +489,7 @@ TEST(Polarity, TheMeterRejectsANeighbourOfAnotherWidth) {
 TEST(Polarity, ATrackedPairOfUnequalWidthsGivesNoDistance) {
   const synth::Camera cam = camera(640, 360);
   const synth::RailsRendering standard = render(cam, two_tracks());
-  const synth::RailsRendering wide = render(cam, two_tracks(1.5 * 1.1));
-  const cv::Mat unequal = join(standard.image, wide.image, standard.truth, 2.25);
+  const cv::Mat unequal = with_wider_neighbour(cam, standard, 1.1);
   RailMeterOptions options;
   options.roll_deg = horizon_tilt_deg(standard.truth);
   options.track_width = true_track_width(standard.truth);
@@ -513,8 +517,7 @@ TEST(Polarity, ATrackedPairOfUnequalWidthsGivesNoDistance) {
 TEST(Polarity, BeforeARollIsKnownATrackedFrameNeedsEqualGaugesWithinTheLargestRoll) {
   const synth::Camera cam = camera(640, 360);
   const synth::RailsRendering standard = render(cam, two_tracks());
-  const synth::RailsRendering wide = render(cam, two_tracks(1.5 * 1.1));
-  const cv::Mat image = join(standard.image, wide.image, standard.truth, 2.25);
+  const cv::Mat image = with_wider_neighbour(cam, standard, 1.1);
   RailMeterOptions probe;
   probe.selection.max_roll_deg = 90.0;
   probe.track = false;
