@@ -132,6 +132,7 @@ std::optional<std::array<double, 2>> track_widths(std::span<const Rail> rails, c
 // higher than the camera's track (width ~ 1/H); a kerb or a wall's foot in a rail's place,
 // or a tracked rail slipped onto a line beside it, changes one width by a larger step.
 bool same_widths(double a, double b, double tolerance);
+
 // The four rails `chosen` sorted across the tracks (by where they cross a transversal
 // through their centroid, perpendicular to the direction of the vanishing point) and
 // measured: Eq. 28 with sigma, and their concurrency error.
