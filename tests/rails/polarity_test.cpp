@@ -402,9 +402,16 @@ TEST(Polarity, WithTheRollAndTrackWidthKnownEqualGaugesAreEqualWidths) {
     const double half = 0.5 * spec.gauge * scale;
     return candidates(truth, {{-0.75, 0.16}, {0.75, 0.16}, {4.5 - half, 0.16}, {4.5 + half, 0.16}}, rng);
   };
-  auto pairs = [&](const std::vector<Rail>& lines, const LayoutPrior& prior) {
+  // The number of pairs found; where there is one, the neighbour's width in the camera's
+  // lateral units is `scale` times the camera's track's.
+  auto pairs = [&](const std::vector<Rail>& lines, const LayoutPrior& prior, double scale = 1.0) {
     const auto layout = find_tracks(lines, kNorm, kAlpha, {}, prior);
-    return layout ? layout->pairs.size() : 0u;
+    if (!layout) return 0u;
+    EXPECT_EQ(layout->tracks.size(), 2u);
+    if (layout->tracks.size() == 2u) {
+      EXPECT_NEAR(layout->tracks[1].width, scale * width, 0.002 * scale * width);
+    }
+    return static_cast<unsigned>(layout->pairs.size());
   };
   // Both tracks of the standard gauge, the prior's width off by `off`: the width tolerance.
   const std::vector<Rail> equal = lines_for(1.0);
@@ -420,12 +427,12 @@ TEST(Polarity, WithTheRollAndTrackWidthKnownEqualGaugesAreEqualWidths) {
     const std::vector<Rail> lines = lines_for(scale);
     ASSERT_EQ(lines.size(), 4u);
     const bool same = std::max(scale, 1.0) / std::min(scale, 1.0) - 1.0 <= 0.06;
-    EXPECT_EQ(pairs(lines, prior), same ? 1u : 0u) << "scale " << scale;
+    EXPECT_EQ(pairs(lines, prior, scale), same ? 1u : 0u) << "scale " << scale;
     if (!same) {
       // The same four lines pass with a ratio tolerance beyond their ratio.
       LayoutPrior loose = prior;
       loose.width_ratio_tolerance = 0.15;
-      EXPECT_EQ(pairs(lines, loose), 1u) << "scale " << scale;
+      EXPECT_EQ(pairs(lines, loose, scale), 1u) << "scale " << scale;
     }
   }
 }
