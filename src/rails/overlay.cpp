@@ -13,6 +13,7 @@ namespace {
 const cv::Scalar kRailColours[4] = {{0, 200, 255}, {0, 255, 0}, {255, 160, 0}, {255, 0, 255}};
 const cv::Scalar kCenterLineColour{0, 0, 255};
 const cv::Scalar kOtherTrackColour{230, 230, 230};  // tracks found beside the measured pair
+const cv::Scalar kBendColour{0, 0, 255};             // a rail that bends away (kCurved)
 
 // The best-fit line through the homogeneous circle centers, in pixel coordinates:
 // for x = k u + b (Eq. 1), L . (x, 1) = 0 becomes (k L1, k L2, L1 b1 + L2 b2 + L3).
@@ -71,6 +72,10 @@ cv::Mat draw_overlay(const cv::Mat& frame, const Measurement& m, const model::No
     cv::polylines(out, arc_polyline(rail, normalization, alpha, 0.25, 96), false, colour, 1, cv::LINE_AA);
   }
   if (m.rails.size() >= 2) draw_center_line(out, m, normalization);
+  for (const Bend& bend : m.bends) {
+    cv::polylines(out, arc_polyline(bend.rail, normalization, alpha, 0.0, 96), false, kBendColour, 1, cv::LINE_AA);
+    cv::line(out, bend.from_px, bend.to_px, kBendColour, 3, cv::LINE_AA);
+  }
   char text[160];
   if (m.ok)
     std::snprintf(text, sizeof text, "d = %.4f +- %.4f m  (q = %.4f, alpha = %.4f)", m.distance_m, m.sigma_m, m.q, alpha);

@@ -14,6 +14,7 @@
 #include "divcam/model/circle.hpp"
 #include "divcam/model/division.hpp"
 #include "divcam/model/homogeneous.hpp"
+#include "bends.hpp"
 #include "center_hough.hpp"
 #include "head_widths.hpp"
 #include "rail_fit.hpp"
@@ -117,6 +118,7 @@ std::vector<std::string> flag_names(std::uint32_t flags) {
   if (flags & kNoSleepers) names.emplace_back("no_sleepers");
   if (flags & kLowContrast) names.emplace_back("low_contrast");
   if (flags & kWideRidge) names.emplace_back("wide_ridge");
+  if (flags & kCurved) names.emplace_back("curved");
   return names;
 }
 
@@ -189,6 +191,9 @@ struct RailMeter::Impl {
   std::vector<Rail> keep_distinct(std::vector<Rail> found, double widths) const;
 
   bool follow(const cv::Mat& grey, std::vector<Rail>& rails);
+  // Whether the candidates show a curve or points ahead (kCurved), and then the bends that
+  // show it, added to `found`.
+  bool bends(std::span<const Rail> candidates, std::vector<Bend>& found) const;
   // The measurement's flags and distance, those of its measured pair (described when it was
   // picked), for the rails in `out` ordered by `selection`; the filter and the tracking.
   void assess(const std::optional<TrackSelection>& selection, Measurement& out);
@@ -243,7 +248,8 @@ struct RailMeter::Impl {
   // The detected points by polarity (those ridges_ looks for), all of them and those below
   // the vanishing point.
   void split(const RailFitter& fitter);
-  // ground_: those of points_ below the vanishing point (scene plane, homogeneous).
+  // ground_: those of points_ below the vanishing point (scene plane, homogeneous); all of
+  // them after a full search that found no vanishing point.
   void keep_ground(const model::Vec3& vanishing);
   std::vector<RidgePoint> detected_;
   std::array<Points, 2> points_{Points{Polarity::bright, {}, {}}, Points{Polarity::dark, {}, {}}};
@@ -333,6 +339,7 @@ std::vector<Rail> RailMeter::Impl::straight_lines(const cv::Mat& grey) {
 
 void RailMeter::Impl::measure(const cv::Mat& grey, Measurement& out) {
   check_frame(grey);
+  out.bends.clear();
   const bool follow_first = tracking();
   if (options_.track && follow_first && follow(grey, out.rails)) {
     out.tracked = true;
@@ -357,9 +364,34 @@ void RailMeter::Impl::measure(const cv::Mat& grey, Measurement& out) {
   assess(selection, out);
   if (out.ok) return;
   if (follow_first) ++frames_without_distance_;
-  if ((out.flags & kFewerThanFourRails) &&
-      ground_grey_range(grey) < kLowContrastGradients * options_.ridges.min_gradient)
+  if (!(out.flags & kFewerThanFourRails)) return;
+  if (ground_grey_range(grey) < kLowContrastGradients * options_.ridges.min_gradient)
     out.flags |= kLowContrast;
+  else if (bends(candidates, out.bends))
+    out.flags |= kCurved;
+}
+
+// Tracks curve as a whole: both rails of a track, and the tracks beside it, bend the same
+// way; a platform's edge or the top of a wall meeting a building turns once. So two bends to
+// one side make a curve, or one of the camera's own rails bending (on a single track the
+// other rail's far part may be lost in the ballast).
+bool RailMeter::Impl::bends(std::span<const Rail> candidates, std::vector<Bend>& found) const {
+  const double gate = options_.fit.gate_px;
+  const model::DivisionModel lens(alpha_);
+  int right = 0, left = 0;
+  bool curve = false;
+  for (const Rail& rail : candidates) {
+    if (!on_lower_half(rail, normalization_)) continue;
+    const Points& set = ground_[rail.polarity == Polarity::dark];
+    const Continuation c = continuation(rail, set.ridges, set.normalized, normalization_, alpha_, gate);
+    const auto from = lens.distort(c.start), to = lens.distort(c.end);  // Eq. 6
+    if (!bends_away(c, 2.0 * gate) || !from || !to) continue;
+    const model::Vec2 a = normalization_.to_pixel(*from), b = normalization_.to_pixel(*to);
+    found.push_back({rail, {a.x(), a.y()}, {b.x(), b.y()}});
+    if (enters_bottom_middle(rail, normalization_) || ++(c.offset_px > 0.0 ? right : left) >= 2) curve = true;
+  }
+  if (!curve) found.clear();
+  return curve;
 }
 
 void RailMeter::Impl::keep_ground(const model::Vec3& vanishing) {
@@ -402,7 +434,10 @@ std::vector<Rail> RailMeter::Impl::all_lines(const cv::Mat& grey) {
 std::vector<Rail> RailMeter::Impl::search(const cv::Mat& grey) {
   std::vector<Rail> distinct = all_lines(grey);
   const auto vanishing = common_vanishing_point(distinct, normalization_, alpha_, options_.selection);
-  if (!vanishing) return distinct;
+  if (!vanishing) {
+    ground_ = points_;  // no horizon to keep the points below (bends looks there)
+    return distinct;
+  }
   // Rails lie on the ground: once their vanishing point is known, every line is gathered
   // again from the points below it alone (a line through it would otherwise take edges of
   // the sky on its far side), from the same seeds and from the fainter lines that meet there.

@@ -80,6 +80,13 @@ assert q[8] - q[0] <= 0.15, "steady along the straight section"
 for r in ok:
     pair = r["pairs"][r["measured_pair"]]
     assert pair["ok"] and abs(pair["track_distance_m"] - r["track_distance_m"]) < 1e-12, "the measured pair is reported"
+# Frames 852-923: one track, curving ahead; frames 770-820: one track, straight. Neither has
+# a neighbour to measure; the first say why.
+def curved(first, last):
+    return sum("curved" in r["flags"] for r in rows if first <= r["frame"] <= last)
+print(curved(852, 923), "of frames 852-923 and", curved(770, 820), "of frames 770-820 say curved")
+assert curved(852, 923) >= 60, "a curve ahead says curved"
+assert curved(770, 820) == 0, "a straight track does not"
 PY
     rm -rf "$dir"
     ;;

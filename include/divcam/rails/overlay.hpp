@@ -3,7 +3,8 @@
 // of concurrent scene lines are collinear; when that line passes outside the picture an
 // arrow at the border shows its direction), and d +- sigma or why there is none; the rails
 // of the other tracks found in light grey, and a line per pair of neighbouring tracks
-// (numbered left to right) with its distance or its first flag, the measured pair starred.
+// (numbered left to right) with its distance or its first flag, the measured pair starred;
+// in red the rails that bend away in a frame flagged kCurved, and where each bends to.
 #pragma once
 
 #include <opencv2/core.hpp>

@@ -47,6 +47,11 @@ enum MeasurementFlag : std::uint32_t {
   // A neighbour's rail images much wider than the camera's rails at the same rows: the edge
   // of a platform, a wall or a kerb rather than a rail head (max_neighbour_width_ratio).
   kWideRidge = 1u << 8,
+  // With no four rails found: a rail's head goes on beyond the far end of its straight near
+  // part, bending away from it (a curve or points ahead, src/rails/bends.hpp); Eq. 28 needs
+  // straight parallel rails, and the straight parts left miss one vanishing point or are
+  // too short.
+  kCurved = 1u << 9,
 };
 
 // The names of the set flags, e.g. {"fewer_than_four_rails"}.
@@ -143,6 +148,13 @@ struct PairMeasurement {
   std::optional<std::array<double, 2>> track_widths;
 };
 
+// A rail that bends away beyond its straight part (kCurved): its head followed on from the
+// far end of the fitted arc, pixels.
+struct Bend {
+  Rail rail;
+  cv::Point2d from_px, to_px;
+};
+
 struct Measurement {
   bool ok = false;
   std::uint32_t flags = kFewerThanFourRails;
@@ -162,6 +174,7 @@ struct Measurement {
   int measured_pair = -1;
   int reference_track = -1;
   std::vector<Rail> other_rails;
+  std::vector<Bend> bends;  // with kCurved, the bends that show it
 };
 
 class RailMeter {

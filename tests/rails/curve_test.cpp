@@ -1,0 +1,108 @@
+// Curves: a frame without four rails says `curved` (kCurved) when its rails bend away
+// beyond their straight near part, on rendered single tracks through what a real camera
+// adds (blur, noise, JPEG), and only then: a straight track, a platform's edge or a kerb
+// beside it, and a curve whose straight part still measures, do not.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <string>
+#include <utility>
+
+#include "divcam/rails/rail_meter.hpp"
+#include "divcam/synth/rails_scene.hpp"
+
+namespace divcam::rails {
+namespace {
+
+constexpr double kAlpha = -0.2;
+
+synth::Camera camera(int width, int height) {
+  synth::Camera cam;
+  cam.width = width;
+  cam.height = height;
+  cam.lens = synth::DivisionLens{kAlpha};
+  return cam;
+}
+
+// What a poor real camera adds.
+synth::Effects real_camera() {
+  synth::Effects effects;
+  effects.blur_sigma = 1.5;
+  effects.noise_sigma = 4.0;
+  effects.jpeg_quality = 75;
+  effects.seed = 5;
+  return effects;
+}
+
+Measurement measure(const synth::RailsSpec& spec, const synth::Camera& cam) {
+  const synth::RailsRendering rendering = synth::render_rails(cam, spec, synth::RailsView::cab(), real_camera());
+  RailMeter meter(cam.normalization(), kAlpha);
+  return meter.measure(rendering.image);
+}
+
+synth::RailsSpec single_track(double curve_radius = 0.0, double curve_start = 40.0) {
+  synth::RailsSpec spec;
+  spec.tracks = {0.0};
+  spec.curve_radius = curve_radius;
+  spec.curve_start = curve_start;
+  return spec;
+}
+
+// The side a bend turns to in the image, seen along the rail away from the camera: +1 right.
+int turn(const Bend& bend) {
+  const model::Vec2* nearest = &bend.rail.points_px.front();
+  for (const model::Vec2& p : bend.rail.points_px)
+    if (p.y() > nearest->y()) nearest = &p;
+  const cv::Point2d away = bend.from_px - cv::Point2d(nearest->x(), nearest->y());
+  const cv::Point2d right(-away.y, away.x);  // rows grow downwards
+  return (bend.to_px - bend.from_px).dot(right) > 0.0 ? 1 : -1;
+}
+
+TEST(Curves, ASingleTrackThatCurvesAheadSaysCurved) {
+  const synth::Camera cam = camera(1280, 720);
+  // Radii from a sharp curve to a gentle one, either way, starting 12 or 20 m ahead.
+  for (const auto& [radius, start] : {std::pair{250.0, 12.0}, std::pair{-250.0, 20.0}, std::pair{-400.0, 12.0},
+                                      std::pair{1000.0, 20.0}}) {
+    const std::string what = "R " + std::to_string(radius) + " m from " + std::to_string(start) + " m";
+    const Measurement m = measure(single_track(radius, start), cam);
+    EXPECT_FALSE(m.ok) << what;
+    EXPECT_TRUE(m.flags & kFewerThanFourRails) << what << ": flags " << flag_text(m.flags);
+    EXPECT_TRUE(m.flags & kCurved) << what << ": flags " << flag_text(m.flags);
+    ASSERT_FALSE(m.bends.empty()) << what;
+    for (const Bend& bend : m.bends) {
+      // The renderer's curve bends right for a positive radius.
+      EXPECT_EQ(turn(bend), radius > 0.0 ? 1 : -1) << what;
+      // Beyond the straight part: farther up the frame, towards the horizon.
+      EXPECT_LT(bend.to_px.y, bend.from_px.y) << what;
+    }
+  }
+}
+
+TEST(Curves, AStraightTrackAndLinesBesideItAreNotCurved) {
+  for (const auto& cam : {camera(1280, 720), camera(640, 368)}) {
+    for (const char* decoy : {"", "platform:2.2", "kerb:-2.4", "embankment:2.0"}) {
+      synth::RailsSpec spec = single_track();
+      if (*decoy) spec.decoys = {synth::parse_decoy(decoy)};
+      const Measurement m = measure(spec, cam);
+      EXPECT_FALSE(m.ok) << decoy;
+      EXPECT_TRUE(m.flags & kFewerThanFourRails) << decoy << ": flags " << flag_text(m.flags);
+      EXPECT_FALSE(m.flags & kCurved) << cam.width << " px, " << decoy;
+      EXPECT_TRUE(m.bends.empty()) << decoy;
+    }
+  }
+}
+
+// Two tracks whose straight parts still measure: a distance, and no flag.
+TEST(Curves, AMeasuredCurveCarriesNoBends) {
+  for (const double radius : {200.0, -300.0}) {
+    synth::RailsSpec spec = single_track(radius, 15.0);
+    spec.tracks = {0.0, 4.5};
+    const Measurement m = measure(spec, camera(1280, 720));
+    ASSERT_TRUE(m.ok) << "R " << radius << ": flags " << flag_text(m.flags);
+    EXPECT_NEAR(m.distance_m, 4.5, 0.03);
+    EXPECT_TRUE(m.bends.empty());
+  }
+}
+
+}  // namespace
+}  // namespace divcam::rails
