@@ -228,15 +228,13 @@ bool same_widths(double a, double b, double tolerance) {
   return a > 0.0 && b > 0.0 && std::abs(a - b) <= tolerance * std::min(a, b);  // false on NaN
 }
 
-std::optional<std::array<double, 2>> track_widths(std::span<const Rail> rails, const TrackSelection& selection,
-                                                  const model::Normalization& normalization, double alpha,
-                                                  double roll_deg) {
-  std::array<model::Vec3, 4> lines, centroids;
-  for (int k = 0; k < 4; ++k) {
-    const Rail& rail = rails[static_cast<std::size_t>(selection.rails[k])];
-    lines[k] = rail.line;
-    centroids[k] = scene_centroid(rail, normalization, alpha);
-  }
+namespace {
+
+// track_widths with the four rails' scene centroids, in the selection's order.
+std::optional<std::array<double, 2>> widths(std::span<const Rail> rails, const TrackSelection& selection,
+                                            const std::array<model::Vec3, 4>& centroids, double roll_deg) {
+  std::array<model::Vec3, 4> lines;
+  for (int k = 0; k < 4; ++k) lines[k] = rails[static_cast<std::size_t>(selection.rails[k])].line;
   const auto common = model::cross_ratio_of_concurrent_lines(lines[0], lines[1], lines[2], lines[3]);
   if (!common || !(std::abs(common->line.z()) > 0.0)) return std::nullopt;
   const model::Vec2 apex = common->line.head<2>() / common->line.z();
@@ -248,6 +246,17 @@ std::optional<std::array<double, 2>> track_widths(std::span<const Rail> rails, c
     at[k] = *position;
   }
   return std::array<double, 2>{at[1] - at[0], at[3] - at[2]};
+}
+
+}  // namespace
+
+std::optional<std::array<double, 2>> track_widths(std::span<const Rail> rails, const TrackSelection& selection,
+                                                  const model::Normalization& normalization, double alpha,
+                                                  double roll_deg) {
+  std::array<model::Vec3, 4> centroids;
+  for (int k = 0; k < 4; ++k)
+    centroids[k] = scene_centroid(rails[static_cast<std::size_t>(selection.rails[k])], normalization, alpha);
+  return widths(rails, selection, centroids, roll_deg);
 }
 
 std::optional<model::Vec3> common_vanishing_point(std::span<const Rail> candidates,
@@ -333,10 +342,9 @@ std::optional<TrackLayout> find_tracks(std::span<const Rail> candidates, const m
       if (tracks[i].rails[1] >= tracks[j].rails[0]) continue;  // i wholly left of j
       const std::array<int, 4> chosen{order[tracks[i].rails[0]], order[tracks[i].rails[1]], order[tracks[j].rails[0]],
                                       order[tracks[j].rails[1]]};
-      TrackSelection selection =
-          measure(candidates, chosen,
-                  {centroids[chosen[0]], centroids[chosen[1]], centroids[chosen[2]], centroids[chosen[3]]},
-                  options.gauge_m);
+      const std::array<model::Vec3, 4> at{centroids[chosen[0]], centroids[chosen[1]], centroids[chosen[2]],
+                                          centroids[chosen[3]]};
+      TrackSelection selection = measure(candidates, chosen, at, options.gauge_m);
       if (!selection.distance.ok() || selection.concurrency_deg > options.max_concurrency_deg) continue;
       if (selection.distance.distance < options.min_distance_m || selection.distance.distance > options.max_distance_m)
         continue;
@@ -344,8 +352,8 @@ std::optional<TrackLayout> find_tracks(std::span<const Rail> candidates, const m
       if (widths_known) {
         // Both tracks have about the camera's track's width (above), and the same width
         // about the four lines' own vanishing point, as the meter's flags measure it.
-        const auto widths = track_widths(candidates, selection, normalization, alpha, *prior.roll_deg);
-        if (!widths || !same_widths((*widths)[0], (*widths)[1], prior.width_ratio_tolerance)) continue;
+        const auto pair = widths(candidates, selection, at, *prior.roll_deg);
+        if (!pair || !same_widths((*pair)[0], (*pair)[1], prior.width_ratio_tolerance)) continue;
       } else if (prior.roll_deg) {
         if (!selection.gauge_tilt_deg || std::abs(*selection.gauge_tilt_deg - *prior.roll_deg) > prior.roll_tolerance_deg)
           continue;
@@ -384,8 +392,10 @@ std::optional<TrackLayout> find_tracks(std::span<const Rail> candidates, const m
         // The widths' ratio moves off 1 about linearly with the roll, as fast as the two
         // tracks lie apart.
         const double step = 0.5;
-        const auto widths = track_widths(candidates, *pair, normalization, alpha, *pair->gauge_tilt_deg + step);
-        const double change = widths && (*widths)[1] > 0.0 ? std::abs((*widths)[0] / (*widths)[1] - 1.0) / step : 0.0;
+        const std::array<model::Vec3, 4> at{centroids[pair->rails[0]], centroids[pair->rails[1]],
+                                            centroids[pair->rails[2]], centroids[pair->rails[3]]};
+        const auto turned = widths(candidates, *pair, at, *pair->gauge_tilt_deg + step);
+        const double change = turned && (*turned)[1] > 0.0 ? std::abs((*turned)[0] / (*turned)[1] - 1.0) / step : 0.0;
         const double half_width = change > 0.0 ? std::min(prior.width_tolerance / change, options.max_roll_deg)
                                                : options.max_roll_deg;
         layout.reference_rolls.push_back({*pair->gauge_tilt_deg, half_width});
