@@ -10,32 +10,23 @@
 
 #include "divcam/rails/rail_meter.hpp"
 #include "divcam/synth/rails_scene.hpp"
+#include "cab_scene.hpp"
 
 namespace divcam::rails {
 namespace {
 
 constexpr double kAlpha = -0.2;
 
-synth::Camera camera(int width, int height) {
-  synth::Camera cam;
-  cam.width = width;
-  cam.height = height;
-  cam.lens = synth::DivisionLens{kAlpha};
-  return cam;
-}
+synth::Camera camera(int width, int height) { return cab_camera(width, height, kAlpha); }
 
-// What a poor real camera adds.
-synth::Effects real_camera() {
+// Rendered with what a poor real camera adds: 1.5 px blur, noise 4, JPEG 75.
+Measurement measure(const synth::RailsSpec& spec, const synth::Camera& cam) {
   synth::Effects effects;
   effects.blur_sigma = 1.5;
   effects.noise_sigma = 4.0;
   effects.jpeg_quality = 75;
   effects.seed = 5;
-  return effects;
-}
-
-Measurement measure(const synth::RailsSpec& spec, const synth::Camera& cam) {
-  const synth::RailsRendering rendering = synth::render_rails(cam, spec, synth::RailsView::cab(), real_camera());
+  const synth::RailsRendering rendering = synth::render_rails(cam, spec, synth::RailsView::cab(), effects);
   RailMeter meter(cam.normalization(), kAlpha);
   return meter.measure(rendering.image);
 }

@@ -47,10 +47,9 @@ enum MeasurementFlag : std::uint32_t {
   // A neighbour's rail images much wider than the camera's rails at the same rows: the edge
   // of a platform, a wall or a kerb rather than a rail head (max_neighbour_width_ratio).
   kWideRidge = 1u << 8,
-  // With no four rails found: a rail's head goes on beyond the far end of its straight near
-  // part, bending away from it (a curve or points ahead, src/rails/bends.hpp); Eq. 28 needs
-  // straight parallel rails, and the straight parts left miss one vanishing point or are
-  // too short.
+  // With no four rails found: rails' heads go on beyond the far ends of their straight near
+  // parts, bending away from them (a curve or points ahead, src/rails/bends.hpp). Eq. 28
+  // needs straight parallel rails; those near the camera were not four of two tracks.
   kCurved = 1u << 9,
 };
 
