@@ -12,8 +12,10 @@ namespace divcam::rails {
 namespace {
 
 // The head's continuation runs within 30 degrees of the rail's direction (|ridge normal .
-// rail direction| <= sin 30 deg): sleepers and the rungs of a fence, across it, are not it.
-constexpr double kMaxTurnCos = 0.5;
+// rail direction| <= sin 30 deg; the normal is the image's, the direction the scene
+// plane's, near enough alike for the test): sleepers and the rungs of a fence, across it,
+// are not it.
+constexpr double kMaxTurnSin = 0.5;
 // sin 15 deg: the rails of a track beside the camera's, seen from a cab, rise more steeply.
 constexpr double kMinRise = 0.26;
 // The course is the line through the last points followed within this distance.
@@ -51,7 +53,7 @@ Continuation continuation(const Rail& rail, std::span<const RidgePoint> ridges, 
 
   std::vector<std::pair<double, double>> beyond;  // (s, e): along past the far end, off the line
   for (std::size_t i = 0; i < ridges.size(); ++i) {
-    if (std::abs(ridges[i].normal.dot(along)) > kMaxTurnCos) continue;
+    if (std::abs(ridges[i].normal.dot(along)) > kMaxTurnSin) continue;
     const model::Vec3 xi = model::undistort_homogeneous(normalized[i], alpha);
     if (!(xi.z() > 0.0)) continue;
     const model::Vec2 p = xi.head<2>() / xi.z();
@@ -65,7 +67,7 @@ Continuation continuation(const Rail& rail, std::span<const RidgePoint> ridges, 
   std::vector<std::pair<double, double>> followed{{0.0, 0.0}};
   double slope = 0.0;
   for (const auto& [s, e] : beyond) {
-    const auto& [last_s, last_e] = followed.back();
+    const auto [last_s, last_e] = followed.back();
     if (s - last_s > kMaxGapPx) break;
     if (std::abs(e - (last_e + slope * (s - last_s))) > step_tolerance_px) continue;
     followed.emplace_back(s, e);

@@ -26,8 +26,9 @@ struct Continuation {
   model::Vec2 start = model::Vec2::Zero(), end = model::Vec2::Zero();
 };
 
-// Follows `rail` beyond its far end through `ridges` (the frame's points of the rail's
-// polarity, `normalized` their Eq. 1 positions), from point to point within
+// Follows `rail` beyond its far end through `ridges` (the frame's ground points of the
+// rail's polarity: below the vanishing point when one was found; `normalized` their Eq. 1
+// positions), from point to point within
 // `step_tolerance_px` of the course so far, as far as the rail's own length; a gap of more
 // than kMaxGapPx ends it.
 Continuation continuation(const Rail& rail, std::span<const RidgePoint> ridges, std::span<const model::Vec2> normalized,

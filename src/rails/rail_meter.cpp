@@ -191,8 +191,8 @@ struct RailMeter::Impl {
   std::vector<Rail> keep_distinct(std::vector<Rail> found, double widths) const;
 
   bool follow(const cv::Mat& grey, std::vector<Rail>& rails);
-  // Whether the candidates show a curve or points ahead (kCurved), and then the bends that
-  // show it, added to `found`.
+  // Whether the candidates show a curve or points ahead (kCurved); `found` gets the bends
+  // found when they do, and is emptied when they do not.
   bool bends(std::span<const Rail> candidates, std::vector<Bend>& found) const;
   // The measurement's flags and distance, those of its measured pair (described when it was
   // picked), for the rails in `out` ordered by `selection`; the filter and the tracking.
@@ -384,8 +384,9 @@ bool RailMeter::Impl::bends(std::span<const Rail> candidates, std::vector<Bend>&
     if (!on_lower_half(rail, normalization_)) continue;
     const Points& set = ground_[rail.polarity == Polarity::dark];
     const Continuation c = continuation(rail, set.ridges, set.normalized, normalization_, alpha_, gate);
+    if (!bends_away(c, 2.0 * gate)) continue;
     const auto from = lens.distort(c.start), to = lens.distort(c.end);  // Eq. 6
-    if (!bends_away(c, 2.0 * gate) || !from || !to) continue;
+    if (!from || !to) continue;
     const model::Vec2 a = normalization_.to_pixel(*from), b = normalization_.to_pixel(*to);
     found.push_back({rail, {a.x(), a.y()}, {b.x(), b.y()}});
     if (enters_bottom_middle(rail, normalization_) || ++(c.offset_px > 0.0 ? right : left) >= 2) curve = true;

@@ -289,6 +289,9 @@ std::optional<TrackLayout> find_tracks(std::span<const Rail> candidates, const m
   if (n < 4) return std::nullopt;
   std::vector<model::Vec3> centroids;
   for (const Rail& rail : candidates) centroids.push_back(scene_centroid(rail, normalization, alpha));
+  auto centroids_of = [&](const std::array<int, 4>& rails) {
+    return std::array<model::Vec3, 4>{centroids[rails[0]], centroids[rails[1]], centroids[rails[2]], centroids[rails[3]]};
+  };
 
   const std::optional<model::Vec3> common = vanishing_point(candidates, centroids, options);
   if (!common) return std::nullopt;
@@ -342,8 +345,7 @@ std::optional<TrackLayout> find_tracks(std::span<const Rail> candidates, const m
       if (tracks[i].rails[1] >= tracks[j].rails[0]) continue;  // i wholly left of j
       const std::array<int, 4> chosen{order[tracks[i].rails[0]], order[tracks[i].rails[1]], order[tracks[j].rails[0]],
                                       order[tracks[j].rails[1]]};
-      const std::array<model::Vec3, 4> at{centroids[chosen[0]], centroids[chosen[1]], centroids[chosen[2]],
-                                          centroids[chosen[3]]};
+      const std::array<model::Vec3, 4> at = centroids_of(chosen);
       TrackSelection selection = measure(candidates, chosen, at, options.gauge_m);
       if (!selection.distance.ok() || selection.concurrency_deg > options.max_concurrency_deg) continue;
       if (selection.distance.distance < options.min_distance_m || selection.distance.distance > options.max_distance_m)
@@ -392,9 +394,7 @@ std::optional<TrackLayout> find_tracks(std::span<const Rail> candidates, const m
         // The widths' ratio moves off 1 about linearly with the roll, as fast as the two
         // tracks lie apart.
         const double step = 0.5;
-        const std::array<model::Vec3, 4> at{centroids[pair->rails[0]], centroids[pair->rails[1]],
-                                            centroids[pair->rails[2]], centroids[pair->rails[3]]};
-        const auto turned = widths(candidates, *pair, at, *pair->gauge_tilt_deg + step);
+        const auto turned = widths(candidates, *pair, centroids_of(pair->rails), *pair->gauge_tilt_deg + step);
         const double change = turned && (*turned)[1] > 0.0 ? std::abs((*turned)[0] / (*turned)[1] - 1.0) / step : 0.0;
         const double half_width = change > 0.0 ? std::min(prior.width_tolerance / change, options.max_roll_deg)
                                                : options.max_roll_deg;

@@ -4,12 +4,12 @@
 // beside it, and a curve whose straight part still measures, do not.
 #include <gtest/gtest.h>
 
-#include <cmath>
 #include <string>
 #include <utility>
 
 #include "divcam/rails/rail_meter.hpp"
 #include "divcam/synth/rails_scene.hpp"
+#include "bends.hpp"
 #include "cab_scene.hpp"
 
 namespace divcam::rails {
@@ -19,16 +19,22 @@ constexpr double kAlpha = -0.2;
 
 synth::Camera camera(int width, int height) { return cab_camera(width, height, kAlpha); }
 
-// Rendered with what a poor real camera adds: 1.5 px blur, noise 4, JPEG 75.
-Measurement measure(const synth::RailsSpec& spec, const synth::Camera& cam) {
+// Rendered with what a poor real camera adds: 1.5 px blur, noise 4, JPEG 75; the camera
+// `lateral` metres off the track's center.
+cv::Mat render(const synth::RailsSpec& spec, const synth::Camera& cam, double lateral = 0.0) {
   synth::Effects effects;
   effects.blur_sigma = 1.5;
   effects.noise_sigma = 4.0;
   effects.jpeg_quality = 75;
   effects.seed = 5;
-  const synth::RailsRendering rendering = synth::render_rails(cam, spec, synth::RailsView::cab(), effects);
+  synth::RailsView view = synth::RailsView::cab();
+  view.lateral = lateral;
+  return synth::render_rails(cam, spec, view, effects).image;
+}
+
+Measurement measure(const synth::RailsSpec& spec, const synth::Camera& cam, double lateral = 0.0) {
   RailMeter meter(cam.normalization(), kAlpha);
-  return meter.measure(rendering.image);
+  return meter.measure(render(spec, cam, lateral));
 }
 
 synth::RailsSpec single_track(double curve_radius = 0.0, double curve_start = 40.0) {
@@ -69,26 +75,52 @@ TEST(Curves, ASingleTrackThatCurvesAheadSaysCurved) {
   }
 }
 
+// Seen from 3 m beside the track, its rails enter the frame off the bottom middle: both
+// rails bending the same way make the curve (here the track curves away from the camera's
+// side; curving towards it, one rail's head is followed only 37 px to 5 px off its line,
+// and the frame gives no reason).
+TEST(Curves, BothRailsOfATrackBesideTheCameraBendTheSameWay) {
+  const synth::Camera cam = camera(1280, 720);
+  for (const auto& [radius, lateral] : {std::pair{250.0, -3.0}, std::pair{-250.0, 3.0}}) {
+    const Measurement m = measure(single_track(radius, 12.0), cam, lateral);
+    EXPECT_TRUE(m.flags & kCurved) << "R " << radius << " lateral " << lateral << ": flags " << flag_text(m.flags);
+    int same_side = 0;
+    for (const Bend& bend : m.bends) {
+      EXPECT_FALSE(enters_bottom_middle(bend.rail, cam.normalization())) << "R " << radius;
+      if (turn(bend) == (radius > 0.0 ? 1 : -1)) ++same_side;
+    }
+    EXPECT_GE(same_side, 2) << "R " << radius;
+  }
+}
+
 TEST(Curves, AStraightTrackAndLinesBesideItAreNotCurved) {
   for (const auto& cam : {camera(1280, 720), camera(640, 368)}) {
     for (const char* decoy : {"", "platform:2.2", "kerb:-2.4", "embankment:2.0"}) {
+      const std::string what = std::to_string(cam.width) + " px, decoy '" + decoy + "'";
       synth::RailsSpec spec = single_track();
       if (*decoy) spec.decoys = {synth::parse_decoy(decoy)};
       const Measurement m = measure(spec, cam);
-      EXPECT_FALSE(m.ok) << decoy;
-      EXPECT_TRUE(m.flags & kFewerThanFourRails) << decoy << ": flags " << flag_text(m.flags);
-      EXPECT_FALSE(m.flags & kCurved) << cam.width << " px, " << decoy;
-      EXPECT_TRUE(m.bends.empty()) << decoy;
+      EXPECT_FALSE(m.ok) << what;
+      EXPECT_TRUE(m.flags & kFewerThanFourRails) << what << ": flags " << flag_text(m.flags);
+      EXPECT_FALSE(m.flags & kCurved) << what;
+      EXPECT_TRUE(m.bends.empty()) << what;
     }
   }
 }
 
-// Two tracks whose straight parts still measure: a distance, and no flag.
+// Two tracks whose straight parts still measure: a distance, and no flag. Measured into
+// the Measurement of a curved frame, whose bends go.
 TEST(Curves, AMeasuredCurveCarriesNoBends) {
+  const synth::Camera cam = camera(1280, 720);
   for (const double radius : {200.0, -300.0}) {
+    RailMeter meter(cam.normalization(), kAlpha);
+    Measurement m;
+    meter.measure(render(single_track(radius, 12.0), cam), m);
+    ASSERT_TRUE(m.flags & kCurved) << "R " << radius << ": flags " << flag_text(m.flags);
+    ASSERT_FALSE(m.bends.empty());
     synth::RailsSpec spec = single_track(radius, 15.0);
     spec.tracks = {0.0, 4.5};
-    const Measurement m = measure(spec, camera(1280, 720));
+    meter.measure(render(spec, cam), m);
     ASSERT_TRUE(m.ok) << "R " << radius << ": flags " << flag_text(m.flags);
     EXPECT_NEAR(m.distance_m, 4.5, 0.03);
     EXPECT_TRUE(m.bends.empty());

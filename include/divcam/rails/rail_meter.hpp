@@ -173,7 +173,7 @@ struct Measurement {
   int measured_pair = -1;
   int reference_track = -1;
   std::vector<Rail> other_rails;
-  std::vector<Bend> bends;  // with kCurved, the bends that show it
+  std::vector<Bend> bends;  // with kCurved, the bends found; empty otherwise
 };
 
 class RailMeter {
