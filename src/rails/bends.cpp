@@ -5,7 +5,6 @@
 #include <utility>
 #include <vector>
 
-#include "divcam/model/homogeneous.hpp"
 #include "divcam/rails/rail_meter.hpp"
 
 namespace divcam::rails {
@@ -34,7 +33,7 @@ double lowest_row(const Rail& rail, double& column) {
 
 }  // namespace
 
-Continuation continuation(const Rail& rail, std::span<const RidgePoint> ridges, std::span<const model::Vec2> normalized,
+Continuation continuation(const Rail& rail, std::span<const RidgePoint> ridges, std::span<const model::Vec3> scene,
                           const model::Normalization& normalization, double alpha, double step_tolerance_px) {
   Continuation result;
   const double scale = rail.line.head<2>().norm();
@@ -54,7 +53,7 @@ Continuation continuation(const Rail& rail, std::span<const RidgePoint> ridges, 
   std::vector<std::pair<double, double>> beyond;  // (s, e): along past the far end, off the line
   for (std::size_t i = 0; i < ridges.size(); ++i) {
     if (std::abs(ridges[i].normal.dot(along)) > kMaxTurnSin) continue;
-    const model::Vec3 xi = model::undistort_homogeneous(normalized[i], alpha);
+    const model::Vec3& xi = scene[i];
     if (!(xi.z() > 0.0)) continue;
     const model::Vec2 p = xi.head<2>() / xi.z();
     const double s = direction * (along.dot(p) - far_end) * px;

@@ -27,11 +27,11 @@ struct Continuation {
 };
 
 // Follows `rail` beyond its far end through `ridges` (the frame's ground points of the
-// rail's polarity: below the vanishing point when one was found; `normalized` their Eq. 1
-// positions), from point to point within
-// `step_tolerance_px` of the course so far, as far as the rail's own length; a gap of more
-// than kMaxGapPx ends it.
-Continuation continuation(const Rail& rail, std::span<const RidgePoint> ridges, std::span<const model::Vec2> normalized,
+// rail's polarity: below the vanishing point when one was found; `scene` their undistorted
+// positions, homogeneous, Eq. 3, the same for every rail of the frame), from point to point
+// within `step_tolerance_px` of the course so far, as far as the rail's own length; a gap of
+// more than kMaxGapPx ends it.
+Continuation continuation(const Rail& rail, std::span<const RidgePoint> ridges, std::span<const model::Vec3> scene,
                           const model::Normalization& normalization, double alpha, double step_tolerance_px);
 
 // Whether the continuation is a bend: followed at least kMinBendLengthPx, and ending more

@@ -378,12 +378,16 @@ void RailMeter::Impl::measure(const cv::Mat& grey, Measurement& out) {
 bool RailMeter::Impl::bends(std::span<const Rail> candidates, std::vector<Bend>& found) const {
   const double gate = options_.fit.gate_px;
   const model::DivisionModel lens(alpha_);
+  // The points' scene positions, once for all the rails followed through them.
+  std::array<std::vector<model::Vec3>, 2> scene;
+  for (std::size_t k = 0; k < ground_.size(); ++k)
+    for (const model::Vec2& x : ground_[k].normalized) scene[k].push_back(model::undistort_homogeneous(x, alpha_));
   int right = 0, left = 0;
   bool curve = false;
   for (const Rail& rail : candidates) {
     if (!on_lower_half(rail, normalization_)) continue;
-    const Points& set = ground_[rail.polarity == Polarity::dark];
-    const Continuation c = continuation(rail, set.ridges, set.normalized, normalization_, alpha_, gate);
+    const std::size_t k = rail.polarity == Polarity::dark;
+    const Continuation c = continuation(rail, ground_[k].ridges, scene[k], normalization_, alpha_, gate);
     if (!bends_away(c, 2.0 * gate)) continue;
     const auto from = lens.distort(c.start), to = lens.distort(c.end);  // Eq. 6
     if (!from || !to) continue;
