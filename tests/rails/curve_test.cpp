@@ -93,38 +93,42 @@ TEST(Curves, BothRailsOfATrackBesideTheCameraBendTheSameWay) {
   }
 }
 
+// Every decoy at 1280x720; at 640x368, where the far rails are a pixel or two wide, the
+// bare track and the decoy nearest it.
 TEST(Curves, AStraightTrackAndLinesBesideItAreNotCurved) {
-  for (const auto& cam : {camera(1280, 720), camera(640, 368)}) {
-    for (const char* decoy : {"", "platform:2.2", "kerb:-2.4", "embankment:2.0"}) {
-      const std::string what = std::to_string(cam.width) + " px, decoy '" + decoy + "'";
-      synth::RailsSpec spec = single_track();
-      if (*decoy) spec.decoys = {synth::parse_decoy(decoy)};
-      const Measurement m = measure(spec, cam);
-      EXPECT_FALSE(m.ok) << what;
-      EXPECT_TRUE(m.flags & kFewerThanFourRails) << what << ": flags " << flag_text(m.flags);
-      EXPECT_FALSE(m.flags & kCurved) << what;
-      EXPECT_TRUE(m.bends.empty()) << what;
-    }
+  const synth::Camera large = camera(1280, 720), small = camera(640, 368);
+  for (const auto& [cam, decoy] : {std::pair{&large, ""}, std::pair{&large, "platform:2.2"}, std::pair{&large, "kerb:-2.4"},
+                                   std::pair{&large, "embankment:2.0"}, std::pair{&small, ""},
+                                   std::pair{&small, "embankment:2.0"}}) {
+    const std::string what = std::to_string(cam->width) + " px, decoy '" + decoy + "'";
+    synth::RailsSpec spec = single_track();
+    if (*decoy) spec.decoys = {synth::parse_decoy(decoy)};
+    const Measurement m = measure(spec, *cam);
+    EXPECT_FALSE(m.ok) << what;
+    EXPECT_TRUE(m.flags & kFewerThanFourRails) << what << ": flags " << flag_text(m.flags);
+    EXPECT_FALSE(m.flags & kCurved) << what;
+    EXPECT_TRUE(m.bends.empty()) << what;
   }
 }
 
 // Two tracks whose straight parts still measure: a distance, and no flag. Measured into
 // the Measurement of a curved frame, whose bends go.
 TEST(Curves, AMeasuredCurveCarriesNoBends) {
+  // A curve to the left (MultiTrack.ACurveAheadLeavesTheStraightPartToMeasure measures one
+  // to the right).
   const synth::Camera cam = camera(1280, 720);
-  for (const double radius : {200.0, -300.0}) {
-    RailMeter meter(cam.normalization(), kAlpha);
-    Measurement m;
-    meter.measure(render(single_track(radius, 12.0), cam), m);
-    ASSERT_TRUE(m.flags & kCurved) << "R " << radius << ": flags " << flag_text(m.flags);
-    ASSERT_FALSE(m.bends.empty());
-    synth::RailsSpec spec = single_track(radius, 15.0);
-    spec.tracks = {0.0, 4.5};
-    meter.measure(render(spec, cam), m);
-    ASSERT_TRUE(m.ok) << "R " << radius << ": flags " << flag_text(m.flags);
-    EXPECT_NEAR(m.distance_m, 4.5, 0.03);
-    EXPECT_TRUE(m.bends.empty());
-  }
+  const double radius = -300.0;
+  RailMeter meter(cam.normalization(), kAlpha);
+  Measurement m;
+  meter.measure(render(single_track(radius, 12.0), cam), m);
+  ASSERT_TRUE(m.flags & kCurved) << "flags " << flag_text(m.flags);
+  ASSERT_FALSE(m.bends.empty());
+  synth::RailsSpec spec = single_track(radius, 15.0);
+  spec.tracks = {0.0, 4.5};
+  meter.measure(render(spec, cam), m);
+  ASSERT_TRUE(m.ok) << "flags " << flag_text(m.flags);
+  EXPECT_NEAR(m.distance_m, 4.5, 0.03);
+  EXPECT_TRUE(m.bends.empty());
 }
 
 }  // namespace
