@@ -193,6 +193,11 @@ std::optional<RailsScene::Hit> RailsScene::band(const Vec3& o, const Vec3& d, do
                                                 double z1, double nearest) const {
   double z_in, z_out;
   if (!slab(o.z(), d.z(), z0, z1, z_in, z_out)) return std::nullopt;
+  // Every hit lies in the ray's stretch [low, high) inside the band's heights, in front of
+  // the camera and before `nearest`: the tests below need not run for an empty one (most
+  // rays meet the ground before they come near a rail's or a kerb's height).
+  const double low = std::max(z_in, 0.0), high = std::min(z_out, nearest);
+  if (!(low < high)) return std::nullopt;
   std::optional<Hit> hit;
   // One convex piece of the band, [enter, exit] of the ray across the tracks and along them.
   const auto piece = [&](double enter, double exit) {
@@ -213,6 +218,7 @@ std::optional<RailsScene::Hit> RailsScene::band(const Vec3& o, const Vec3& d, do
   const double inner = std::max(0.0, std::min(r0, r1)), outer = std::max(r0, r1);
   double out_in, out_out, in_in, in_out;
   if (!(outer > 0.0) || !slab(o.y(), d.y(), spec_.curve_start, kInfinity, y_in, y_out) ||
+      !(std::max(y_in, low) < std::min(y_out, high)) ||  // that stretch ends before the curve
       !cylinder(o, d, spec_.curve_radius, spec_.curve_start, outer, out_in, out_out))
     return hit;
   if (inner > 0.0 && cylinder(o, d, spec_.curve_radius, spec_.curve_start, inner, in_in, in_out)) {
