@@ -103,6 +103,18 @@ int ground_grey_range(const cv::Mat& grey) {
 constexpr float kLowContrastGradients = 4.0f;
 
 constexpr double kMinTrackedSupport = 0.7;
+
+// Inside the bands about tracked rails a head's edges need half the full search's
+// gradient: the band already says where the rail runs, and the threshold that keeps the
+// whole frame's texture out drops a head whose weaker edge fades (a head barely brighter
+// than the ballast on its far side, beside its own dark shadow: the left track of the
+// Norway cab video, which the full search then sees only as that shadow).
+constexpr float kBandGradientRatio = 0.5f;
+RidgeOptions band_ridge_options(RidgeOptions options) {
+  options.min_gradient *= kBandGradientRatio;
+  return options;
+}
+
 constexpr double kSleeperPeriodRatio = 1.5;
 
 }  // namespace
@@ -230,6 +242,7 @@ struct RailMeter::Impl {
   double alpha_;
   RailMeterOptions options_;
   RidgeDetector ridges_;
+  RidgeDetector band_ridges_;  // in the bands about tracked rails (follow): band_ridge_options
   CenterHough hough_;
   RailFitter fitter_;
   RailFitter tracker_;  // the same fit with the gate widened to the tracking band (follow)
@@ -284,6 +297,7 @@ RailMeter::Impl::Impl(const model::Normalization& normalization, double alpha, c
       alpha_(alpha),
       options_(options),
       ridges_(options.ridges),
+      band_ridges_(band_ridge_options(options.ridges)),
       hough_(normalization_, alpha, options.hough),
       fitter_(normalization_, alpha, options.fit),
       tracker_(normalization_, alpha, widened(options.fit, options.track_band_px)),
@@ -494,7 +508,7 @@ bool RailMeter::Impl::follow(const cv::Mat& grey, std::vector<Rail>& rails) {
   }
   if (!region_mask_.empty())
     for (std::size_t i = 0; i < band_mask_.total(); ++i) band_mask_.data[i] &= region_mask_.data[i];
-  ridges_.detect(grey, band_mask_, detected_);
+  band_ridges_.detect(grey, band_mask_, detected_);
   split(tracker_);
   // The bands reach past the ends of the rails' points; beyond the vanishing point they
   // would take the sky's and the hills' edges along the arcs' continuation.

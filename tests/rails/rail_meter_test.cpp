@@ -10,6 +10,7 @@
 #include "divcam/rails/measurement_json.hpp"
 #include "divcam/rails/rail_meter.hpp"
 #include "divcam/synth/rails_scene.hpp"
+#include "cab_scene.hpp"
 #include "temporal_filter.hpp"
 
 namespace divcam::rails {
@@ -103,6 +104,41 @@ TEST(RailMeter, TracksTheRailsOfTheLastFrameAndFiltersTheDistance) {
     ASSERT_TRUE(back.ok) << "after " << gap << " frames without tracks";
     EXPECT_NEAR(back.distance_m, first.distance_m, 1e-3);
     EXPECT_EQ(back.tracked, gap <= options.track_gap_frames) << "after " << gap << " frames without tracks";
+  }
+}
+
+// Heads that fade to a contrast the full search misses (a polished top barely brighter
+// than the ballast, no dark side to lift it) are still found in the bands about the rails
+// of the last frame, which ask half the full search's gradient of their edges.
+TEST(RailMeter, TrackedRailsHoldThroughHeadsTooFaintForTheFullSearch) {
+  const synth::Camera cam = cab_camera(640, 368, -0.2);
+  synth::RailsSpec spec;
+  spec.tracks = {0.0, 4.5};
+  synth::Effects effects;
+  effects.blur_sigma = 1.5;
+  effects.noise_sigma = 3.0;
+  effects.jpeg_quality = 80;
+  effects.seed = 11;
+  synth::RailsLook faint;
+  faint.rail_top = 0.6f;
+  faint.rail_side = faint.ballast;
+  const cv::Mat clear = synth::render_rails(cam, spec, synth::RailsView::cab(), effects).image;
+  const cv::Mat faded = synth::render_rails(cam, spec, synth::RailsView::cab(), effects, {}, faint).image;
+
+  const Measurement alone = RailMeter(cam.normalization(), -0.2).measure(faded);
+  ASSERT_FALSE(alone.ok) << "the full search alone measures the faded frame: the test shows nothing";
+  EXPECT_TRUE(alone.flags & kFewerThanFourRails) << flag_text(alone.flags);
+
+  RailMeter meter(cam.normalization(), -0.2);
+  const Measurement first = meter.measure(clear);
+  ASSERT_TRUE(first.ok) << flag_text(first.flags);
+  EXPECT_NEAR(first.distance_m, 4.5, 0.03);
+  for (int frame = 1; frame <= 3; ++frame) {
+    const Measurement m = meter.measure(faded);
+    ASSERT_TRUE(m.ok) << "faded frame " << frame << ": " << flag_text(m.flags);
+    EXPECT_TRUE(m.tracked);
+    EXPECT_NEAR(m.distance_m, 4.5, 0.03) << "faded frame " << frame;
+    EXPECT_LT(std::abs(m.distance_m - 4.5), 3.0 * m.sigma_m + 0.005) << "sigma describes the error";
   }
 }
 
