@@ -110,10 +110,6 @@ constexpr double kMinTrackedSupport = 0.7;
 // than the ballast on its far side, beside its own dark shadow: the left track of the
 // Norway cab video, which the full search then sees only as that shadow).
 constexpr float kBandGradientRatio = 0.5f;
-RidgeOptions band_ridge_options(RidgeOptions options) {
-  options.min_gradient *= kBandGradientRatio;
-  return options;
-}
 
 constexpr double kSleeperPeriodRatio = 1.5;
 
@@ -242,7 +238,6 @@ struct RailMeter::Impl {
   double alpha_;
   RailMeterOptions options_;
   RidgeDetector ridges_;
-  RidgeDetector band_ridges_;  // in the bands about tracked rails (follow): band_ridge_options
   CenterHough hough_;
   RailFitter fitter_;
   RailFitter tracker_;  // the same fit with the gate widened to the tracking band (follow)
@@ -297,7 +292,6 @@ RailMeter::Impl::Impl(const model::Normalization& normalization, double alpha, c
       alpha_(alpha),
       options_(options),
       ridges_(options.ridges),
-      band_ridges_(band_ridge_options(options.ridges)),
       hough_(normalization_, alpha, options.hough),
       fitter_(normalization_, alpha, options.fit),
       tracker_(normalization_, alpha, widened(options.fit, options.track_band_px)),
@@ -494,7 +488,9 @@ std::vector<Rail> RailMeter::Impl::keep_distinct(std::vector<Rail> found, double
 
 // Only bands around the tracked arcs are searched; a rail missing from its band, or left
 // with less than kMinTrackedSupport of the ridge points the full search found on it (the
-// rail moved out of its band: a fit to what remains is biased), fails the follow. Each
+// rail moved out of its band: a fit to what remains is biased), fails the follow; the
+// bands' points are found at kBandGradientRatio of the full search's threshold, so a
+// faint rail keeps its support there more easily than a full search finds it. Each
 // rail is first fitted with the full search's gate about its last arc: the tracker's gate,
 // as wide as the band, lets a companion line a few pixels away (a head's shadow, a guard
 // rail, a platform's edge) into its first iterations, which then settle between the two
@@ -508,7 +504,7 @@ bool RailMeter::Impl::follow(const cv::Mat& grey, std::vector<Rail>& rails) {
   }
   if (!region_mask_.empty())
     for (std::size_t i = 0; i < band_mask_.total(); ++i) band_mask_.data[i] &= region_mask_.data[i];
-  band_ridges_.detect(grey, band_mask_, detected_);
+  ridges_.detect(grey, band_mask_, detected_, kBandGradientRatio);
   split(tracker_);
   // The bands reach past the ends of the rails' points; beyond the vanishing point they
   // would take the sky's and the hills' edges along the arcs' continuation.

@@ -43,7 +43,9 @@ RidgeDetector::RidgeDetector(const RidgeOptions& options) : options_(options) {
   for (const double tap : taps) kernel_.push_back(static_cast<float>(tap / sum));
 }
 
-void RidgeDetector::detect(const cv::Mat& grey, const cv::Mat& mask, std::vector<RidgePoint>& out) {
+void RidgeDetector::detect(const cv::Mat& grey, const cv::Mat& mask, std::vector<RidgePoint>& out,
+                           float gradient_ratio) {
+  if (!(gradient_ratio > 0.0f)) throw Error("rail detection needs a gradient ratio above 0");
   if (grey.type() != CV_8UC1)
     throw Error("rail detection needs an 8-bit single-channel image, got OpenCV type " +
                 std::to_string(grey.type()));
@@ -70,7 +72,7 @@ void RidgeDetector::detect(const cv::Mat& grey, const cv::Mat& mask, std::vector
     end_row_ = last < 0 ? 0 : std::min(grey.rows, last + 1 + reach);
   }
   filter(grey);
-  find_edgels(mask);
+  find_edgels(mask, gradient_ratio * options_.min_gradient);
   out.clear();
   if (options_.polarity != Polarity::dark) pair_edgels(Polarity::bright, out);
   if (options_.polarity != Polarity::bright) pair_edgels(Polarity::dark, out);
@@ -139,7 +141,7 @@ void RidgeDetector::filter(const cv::Mat& grey) {
 
 // Canny-style non-maximum suppression along the gradient, with the sub-pixel position
 // of the maximum from a parabola through three samples of the gradient magnitude.
-void RidgeDetector::find_edgels(const cv::Mat& mask) {
+void RidgeDetector::find_edgels(const cv::Mat& mask, float min_gradient) {
   edgels_.clear();
   edgel_index_.create(magnitude_.size(), CV_32S);
   for (int v = first_row_; v < end_row_; ++v) std::fill_n(edgel_index_.ptr<int>(v), edgel_index_.cols, -1);
@@ -151,7 +153,7 @@ void RidgeDetector::find_edgels(const cv::Mat& mask) {
     const unsigned char* keep = mask.empty() ? nullptr : mask.ptr<unsigned char>(v);
     int* index = edgel_index_.ptr<int>(v);
     for (int u = border; u < magnitude_.cols - border; ++u) {
-      if (m[u] < options_.min_gradient || (keep && !keep[u])) continue;
+      if (m[u] < min_gradient || (keep && !keep[u])) continue;
       const double du = gx[u] / m[u], dv = gy[u] / m[u];
       const float ahead = bilinear(magnitude_, u + du, v + dv);
       const float behind = bilinear(magnitude_, u - du, v - dv);

@@ -30,8 +30,10 @@ class RidgeDetector {
   explicit RidgeDetector(const RidgeOptions& options = {});
 
   // Ridge points of an 8-bit grey image; with a non-empty `mask` (CV_8UC1, same size)
-  // only edges where mask != 0 are used. Throws divcam::Error for other image types.
-  void detect(const cv::Mat& grey, const cv::Mat& mask, std::vector<RidgePoint>& out);
+  // only edges where mask != 0 are used. Each edge's gradient must reach
+  // gradient_ratio x options().min_gradient (a search that already knows where the rails
+  // run asks less). Throws divcam::Error for other image types and a ratio not above 0.
+  void detect(const cv::Mat& grey, const cv::Mat& mask, std::vector<RidgePoint>& out, float gradient_ratio = 1.0f);
 
   const RidgeOptions& options() const { return options_; }
   // The last image smoothed and its gradients (CV_32F, grey levels and grey levels per
@@ -49,7 +51,7 @@ class RidgeDetector {
     float magnitude;
   };
   void filter(const cv::Mat& grey);
-  void find_edgels(const cv::Mat& mask);
+  void find_edgels(const cv::Mat& mask, float min_gradient);
   void pair_edgels(Polarity polarity, std::vector<RidgePoint>& out);
 
   RidgeOptions options_;

@@ -218,7 +218,7 @@ std::optional<RailsScene::Hit> RailsScene::band(const Vec3& o, const Vec3& d, do
   const double inner = std::max(0.0, std::min(r0, r1)), outer = std::max(r0, r1);
   double out_in, out_out, in_in, in_out;
   if (!(outer > 0.0) || !slab(o.y(), d.y(), spec_.curve_start, kInfinity, y_in, y_out) ||
-      !(std::max(y_in, low) < std::min(y_out, high)) ||  // that stretch ends before the curve
+      !(std::max(y_in, low) < std::min(y_out, high)) ||  // that stretch misses the curve's part
       !cylinder(o, d, spec_.curve_radius, spec_.curve_start, outer, out_in, out_out))
     return hit;
   if (inner > 0.0 && cylinder(o, d, spec_.curve_radius, spec_.curve_start, inner, in_in, in_out)) {

@@ -114,8 +114,8 @@ TEST(Curves, AStraightTrackAndLinesBesideItAreNotCurved) {
 // Two tracks whose straight parts still measure: a distance, and no flag. Measured into
 // the Measurement of a curved frame, whose bends go.
 TEST(Curves, AMeasuredCurveCarriesNoBends) {
-  // A curve to the left (MultiTrack.ACurveAheadLeavesTheStraightPartToMeasure measures one
-  // to the right).
+  // A curve to the left; MultiTrack.ACurveAheadLeavesTheStraightPartToMeasure measures one
+  // to the right (R 400 m from 30 m, noise only, on a fresh meter).
   const synth::Camera cam = camera(1280, 720);
   const double radius = -300.0;
   RailMeter meter(cam.normalization(), kAlpha);
