@@ -194,8 +194,8 @@ std::optional<RailsScene::Hit> RailsScene::band(const Vec3& o, const Vec3& d, do
   double z_in, z_out;
   if (!slab(o.z(), d.z(), z0, z1, z_in, z_out)) return std::nullopt;
   // Every hit lies in the ray's stretch [low, high) inside the band's heights, in front of
-  // the camera and before `nearest`: the tests below need not run for an empty one (most
-  // rays meet the ground before they come near a rail's or a kerb's height).
+  // the camera and before `nearest`: the tests below need not run for an empty one (a ray
+  // into the sky, or one that a nearer band already stopped).
   const double low = std::max(z_in, 0.0), high = std::min(z_out, nearest);
   if (!(low < high)) return std::nullopt;
   std::optional<Hit> hit;
