@@ -457,8 +457,13 @@ TEST_F(PythonInterop, DivcamMeasuresRailFramesAnotherToolWrote) {
     ASSERT_EQ(measured.size(), 4u) << output;  // three bgr8 frames and the JPEG; the depth image is skipped
     for (std::size_t k = 0; k < measured.size(); ++k) {
       ASSERT_TRUE(measured[k]["ok"]) << k;
-      if (k < 3)  // the same pixels as the PNG: the same distance
-        EXPECT_DOUBLE_EQ(measured[k]["track_distance_m"].get<double>(), png["track_distance_m"].get<double>()) << k;
+      // The same pixels as the PNG: the first frame, searched in full as the PNG was, gives
+      // its distance; the next two are tracked (their bands ask half the gradient, so the
+      // fit takes a few more points) and give it within a millimetre.
+      if (k == 0)
+        EXPECT_DOUBLE_EQ(measured[k]["track_distance_m"].get<double>(), png["track_distance_m"].get<double>());
+      else if (k < 3)
+        EXPECT_NEAR(measured[k]["track_distance_m"].get<double>(), png["track_distance_m"].get<double>(), 1e-3) << k;
       else
         EXPECT_NEAR(measured[k]["track_distance_m"].get<double>(), 4.5, 0.05);
     }
