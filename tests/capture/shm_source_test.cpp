@@ -39,9 +39,16 @@ void expect_pattern(const image::Frame& out, std::uint64_t s) {
 TEST(ShmSourceTest, ParsesTheNameAndTheProducerUid) {
   EXPECT_EQ(parse_shm_uri("shm:cam0").name, "cam0");
   EXPECT_FALSE(parse_shm_uri("shm:cam0").producer_uid);
+  EXPECT_EQ(parse_shm_uri("shm:cam0").wait, 10s);
   EXPECT_EQ(parse_shm_uri("shm:cam0?producer_uid=998").producer_uid, std::optional<uid_t>(998));
-  for (const std::string bad : {"shm:", "shm:?producer_uid=1", "shm:cam0?uid=1", "shm:cam0?producer_uid=",
-                                "shm:cam0?producer_uid=-1", "shm:cam0?producer_uid=12x"}) {
+  EXPECT_EQ(parse_shm_uri("shm:cam0?wait_s=3").wait, 3s);
+  const ShmUri both = parse_shm_uri("shm:cam0?wait_s=60&producer_uid=7");
+  EXPECT_EQ(both.producer_uid, std::optional<uid_t>(7));
+  EXPECT_EQ(both.wait, 60s);
+  for (const std::string bad :
+       {"shm:", "shm:?producer_uid=1", "shm:cam0?uid=1", "shm:cam0?producer_uid=", "shm:cam0?producer_uid=-1",
+        "shm:cam0?producer_uid=12x", "shm:cam0?wait_s=0", "shm:cam0?wait_s=3601", "shm:cam0?wait_s=1.5",
+        "shm:cam0?wait_s", "shm:cam0?wait_s=2&wait_s=3", "shm:cam0?producer_uid=1&", "shm:cam0?wait_s=2&uid=1"}) {
     try {
       (void)parse_shm_uri(bad);
       ADD_FAILURE() << bad << " was accepted";
@@ -112,19 +119,19 @@ TEST(ShmSourceTest, AVanishedProducerEndsTheReadWithItsReason) {
   TestSegment segment("gone");
   std::optional<Producer> producer = Producer::create(segment.name(), grey_config(4, 64, 8));
   publish_pattern(*producer);
-  const auto source = open_source("shm:" + segment.name());
+  const auto source = open_source("shm:" + segment.name() + "?wait_s=1");
   image::Frame frame;
   expect_frame(*source, frame);
   producer.reset();  // CLOSED, as divcamd leaves its segment when it stops
   std::string message;
-  for (int i = 0; i < 30 && message.empty(); ++i) {  // 10 s of 500 ms reads, with margin
+  for (int i = 0; i < 10 && message.empty(); ++i) {  // wait_s of 500 ms reads, with margin
     try {
       EXPECT_EQ(source->read(frame, 500ms), ReadStatus::timeout);
     } catch (const Error& e) {
       message = e.what();
     }
   }
-  EXPECT_NE(message.find("shm:" + segment.name() + ": no frame for 10 s; is divcamd running? (its producer, pid " +
+  EXPECT_NE(message.find("shm:" + segment.name() + "?wait_s=1: no frame for 1 s; is divcamd running? (its producer, pid " +
                          std::to_string(getpid()) + ", has exited)"),
             std::string::npos)
       << message;
@@ -132,18 +139,19 @@ TEST(ShmSourceTest, AVanishedProducerEndsTheReadWithItsReason) {
 
 TEST(ShmSourceTest, RefusesASegmentWithoutProducerOrFrames) {
   TestSegment segment("stale");
+  const std::string uri = "shm:" + segment.name() + "?wait_s=1";
   try {
-    (void)open_source("shm:" + segment.name());
+    (void)open_source(uri);
     ADD_FAILURE() << "a missing segment was opened";
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("does not exist"), std::string::npos) << e.what();
   }
   std::optional<Producer> producer = Producer::create(segment.name(), grey_config(4, 64, 8));
   try {
-    (void)open_source("shm:" + segment.name());  // alive, but it publishes nothing
+    (void)open_source(uri);  // alive, but it publishes nothing
     ADD_FAILURE() << "a segment without frames was opened";
   } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("no frame for 10 s; is divcamd running? (its producer, pid " +
+    EXPECT_NE(std::string(e.what()).find(uri + ": no frame for 1 s; is divcamd running? (its producer, pid " +
                                          std::to_string(getpid()) + ", is running but publishes nothing)"),
               std::string::npos)
         << e.what();
@@ -151,7 +159,7 @@ TEST(ShmSourceTest, RefusesASegmentWithoutProducerOrFrames) {
   publish_pattern(*producer);
   producer.reset();  // its last frame stays in the segment, which no producer holds
   try {
-    (void)open_source("shm:" + segment.name());
+    (void)open_source(uri);
     ADD_FAILURE() << "the segment of a stopped producer was opened";
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("has exited"), std::string::npos) << e.what();

@@ -178,13 +178,13 @@ def test_producer_stops(divcam, divcamd, workdir, python, interop):
     output = os.path.join(workdir, "stopped.mcap")
     daemon = start_daemon(divcamd, workdir, shm_name, 90)
     try:
-        done = subprocess.run([divcam, "record", f"shm:{shm_name}", "--frames", "100000", "-o", output],
+        done = subprocess.run([divcam, "record", f"shm:{shm_name}?wait_s=2", "--frames", "100000", "-o", output],
                               capture_output=True, text=True, timeout=120)
     finally:
         summary, err = stop_daemon(daemon, shm_name)
     assert daemon.returncode == 0, f"divcamd exited {daemon.returncode}:\n{err}"
     assert done.returncode == 1, f"divcam record exited {done.returncode}:\n{done.stderr}"
-    assert f"shm:{shm_name}: no frame for 10 s; is divcamd running? (its producer, pid {daemon.pid}, has exited)" \
+    assert f"shm:{shm_name}?wait_s=2: no frame for 2 s; is divcamd running? (its producer, pid {daemon.pid}, has exited)" \
         in done.stderr, done.stderr
     published = int(summary.split(" captured, ")[1].split(" published")[0])
     recorded = int(done.stderr.split("record: ")[1].split(" frames")[0])

@@ -4,6 +4,7 @@
 #include <spdlog/spdlog.h>
 
 #include <charconv>
+#include <cstdint>
 #include <thread>
 
 #include "divcam/core/error.hpp"
@@ -15,21 +16,21 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-// How long a segment may stay without a frame and without a producer before the source
-// gives up: longer than a restart of divcamd takes (systemd waits RestartSec = 2 s, then
-// the camera opens and the first frame comes).
-constexpr auto kNoFrameLimit = std::chrono::seconds(10);
-
-Error no_frame(const std::string& uri, const shm::Consumer& consumer) {
-  return Error(uri + ": no frame for " + std::to_string(kNoFrameLimit.count()) +
-               " s; is divcamd running? (its producer, pid " + std::to_string(consumer.header().producer_pid) +
+Error no_frame(const std::string& uri, std::chrono::seconds waited, const shm::Consumer& consumer) {
+  return Error(uri + ": no frame for " + std::to_string(waited.count()) + " s; is divcamd running? (its producer, pid " +
+               std::to_string(consumer.header().producer_pid) +
                (consumer.producer_alive() ? ", is running but publishes nothing)" : ", has exited)"));
 }
 
 class ShmSource final : public FrameSource {
  public:
-  ShmSource(std::string uri, shm::Consumer consumer, shm::ReceivedFrame first, std::uint64_t max_frames)
-      : uri_(std::move(uri)), consumer_(std::move(consumer)), frame_(std::move(first)), max_frames_(max_frames) {
+  ShmSource(std::string uri, std::chrono::seconds wait, shm::Consumer consumer, shm::ReceivedFrame first,
+            std::uint64_t max_frames)
+      : uri_(std::move(uri)),
+        wait_(wait),
+        consumer_(std::move(consumer)),
+        frame_(std::move(first)),
+        max_frames_(max_frames) {
     const image::FrameView view = frame_.view();
     const divcam_shm_frame& f = frame_.frame;
     const divcam_shm_geometry& g = f.geometry;
@@ -62,8 +63,7 @@ class ShmSource final : public FrameSource {
     if (max_frames_ != 0 && stats_.frames >= max_frames_) return ReadStatus::end_of_stream;
     if (!pending_ && !consumer_.next(frame_, timeout)) {
       ++stats_.timeouts;
-      if (Clock::now() - last_frame_time_ >= kNoFrameLimit && !consumer_.producer_alive())
-        throw no_frame(uri_, consumer_);
+      if (Clock::now() - last_frame_time_ >= wait_ && !consumer_.producer_alive()) throw no_frame(uri_, wait_, consumer_);
       return ReadStatus::timeout;
     }
     pending_ = false;
@@ -86,6 +86,7 @@ class ShmSource final : public FrameSource {
 
  private:
   std::string uri_;
+  std::chrono::seconds wait_;
   shm::Consumer consumer_;
   shm::ReceivedFrame frame_;
   bool pending_ = true;  // frame_ holds the first frame, read at opening
@@ -103,26 +104,47 @@ ShmUri parse_shm_uri(const std::string& uri) {
   const SourceUri split = split_source_uri(uri);
   if (split.scheme != "shm:") throw Error("'" + uri + "' does not start with shm:");
   const auto query = split.rest.find('?');
-  ShmUri parts{.name = std::string(split.rest.substr(0, query)), .producer_uid = std::nullopt};
+  ShmUri parts;
+  parts.name = std::string(split.rest.substr(0, query));
   if (parts.name.empty())
     throw Error("'" + uri + "': no segment name; expected shm:NAME (the daemon's publish.shm_name)");
   if (query == std::string_view::npos) return parts;
-  const std::string_view option = split.rest.substr(query + 1);
-  constexpr std::string_view key = "producer_uid=";
-  uid_t uid = 0;
-  const char* const end = option.data() + option.size();
-  const auto [last, ec] = option.starts_with(key) ? std::from_chars(option.data() + key.size(), end, uid)
-                                                   : std::from_chars_result{option.data(), std::errc::invalid_argument};
-  if (ec != std::errc() || last != end)
-    throw Error("'" + uri + "': the only option is producer_uid=UID (the user divcamd runs as), got '" +
-                std::string(option) + "'");
-  parts.producer_uid = uid;
-  return parts;
+  std::string_view options = split.rest.substr(query + 1);
+  bool has_uid = false, has_wait = false;
+  while (true) {
+    const auto amp = options.find('&');
+    const std::string_view option = options.substr(0, amp);
+    const auto equals = option.find('=');
+    const std::string_view key = option.substr(0, equals);
+    const std::string_view value = equals == std::string_view::npos ? std::string_view{} : option.substr(equals + 1);
+    // Whether the whole value is a number, read into `out`.
+    const auto number = [&]<typename T>(T& out) {
+      const auto [last, ec] = std::from_chars(value.data(), value.data() + value.size(), out);
+      return !value.empty() && ec == std::errc() && last == value.data() + value.size();
+    };
+    std::int64_t seconds = 0;
+    if (key == "producer_uid" && !has_uid) {
+      uid_t uid = 0;
+      if (!number(uid)) throw Error("'" + uri + "': producer_uid is a user id, got '" + std::string(value) + "'");
+      parts.producer_uid = uid;
+      has_uid = true;
+    } else if (key == "wait_s" && !has_wait) {
+      if (!number(seconds) || seconds < 1 || seconds > 3600)
+        throw Error("'" + uri + "': wait_s is whole seconds from 1 to 3600, got '" + std::string(value) + "'");
+      parts.wait = std::chrono::seconds(seconds);
+      has_wait = true;
+    } else {
+      throw Error("'" + uri + "': the options are producer_uid=UID (the user divcamd runs as) and wait_s=SECONDS, "
+                  "each once, joined by '&'; got '" + std::string(option) + "'");
+    }
+    if (amp == std::string_view::npos) return parts;
+    options.remove_prefix(amp + 1);
+  }
 }
 
 std::unique_ptr<FrameSource> open_shm_source(const std::string& uri, const SourceOptions& options) {
   const ShmUri parts = parse_shm_uri(uri);
-  const auto deadline = Clock::now() + kNoFrameLimit;
+  const auto deadline = Clock::now() + parts.wait;
   const auto remaining = [&] { return std::max(Clock::duration::zero(), deadline - Clock::now()); };
   const auto attach = [&] {
     try {
@@ -135,13 +157,13 @@ std::unique_ptr<FrameSource> open_shm_source(const std::string& uri, const Sourc
   // successor rather than deliver those.
   shm::Consumer consumer = attach();
   while (!consumer.producer_alive()) {
-    if (Clock::now() >= deadline) throw no_frame(uri, consumer);
+    if (Clock::now() >= deadline) throw no_frame(uri, parts.wait, consumer);
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
     consumer = attach();
   }
   shm::ReceivedFrame first;
-  if (!consumer.next(first, remaining())) throw no_frame(uri, consumer);
-  return std::make_unique<ShmSource>(uri, std::move(consumer), std::move(first), options.max_frames);
+  if (!consumer.next(first, remaining())) throw no_frame(uri, parts.wait, consumer);
+  return std::make_unique<ShmSource>(uri, parts.wait, std::move(consumer), std::move(first), options.max_frames);
 }
 
 }  // namespace divcam::capture
