@@ -63,6 +63,7 @@ nlohmann::json to_json(const Measurement& m, std::uint64_t frame, std::int64_t t
                      {"concurrency_deg", m.concurrency_deg},
                      {"gauge_tilt_deg", nullptr},
                      {"tracked", m.tracked},
+                     {"curve_ahead", m.curve_ahead},
                      {"rails", rails},
                      {"pairs", pairs},
                      {"measured_pair", m.measured_pair >= 0 ? nlohmann::json(m.measured_pair) : nlohmann::json(nullptr)},

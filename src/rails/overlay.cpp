@@ -78,7 +78,8 @@ cv::Mat draw_overlay(const cv::Mat& frame, const Measurement& m, const model::No
   }
   char text[160];
   if (m.ok)
-    std::snprintf(text, sizeof text, "d = %.4f +- %.4f m  (q = %.4f, alpha = %.4f)", m.distance_m, m.sigma_m, m.q, alpha);
+    std::snprintf(text, sizeof text, "d = %.4f +- %.4f m  (q = %.4f, alpha = %.4f)%s", m.distance_m, m.sigma_m, m.q,
+                  alpha, m.curve_ahead ? ", curve ahead: straight parts" : "");
   else
     std::snprintf(text, sizeof text, "no distance: %s", flag_text(m.flags).c_str());
   // Scaled to the frame: the caption and one line per pair of neighbouring tracks.

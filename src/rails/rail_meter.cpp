@@ -103,6 +103,13 @@ int ground_grey_range(const cv::Mat& grey) {
 constexpr float kLowContrastGradients = 4.0f;
 
 constexpr double kMinTrackedSupport = 0.7;
+// take_straight_parts: a rail's near part reaches kStraightPartDepths times the depth of
+// its nearest point; the camera's two rails curve ahead when the ground points beyond it
+// (as far again, within track_band_px of its arc, at least kMinFarPoints) lie more than
+// kCurveAheadPx off that arc in the median, both rails' to one side.
+constexpr double kStraightPartDepths = 3.0;
+constexpr double kCurveAheadPx = 0.75;
+constexpr std::size_t kMinFarPoints = 10;
 
 // Inside the bands about tracked rails a head's edges need half the full search's
 // gradient: the band already says where the rail runs, and the threshold that keeps the
@@ -199,6 +206,14 @@ struct RailMeter::Impl {
   std::vector<Rail> keep_distinct(std::vector<Rail> found, double widths) const;
 
   bool follow(const cv::Mat& grey, std::vector<Rail>& rails);
+  // Whether the camera's track (on `reference_side` of the four `rails`, in order across)
+  // curves ahead: then each rail becomes the fit to its near part, and the whole arcs go
+  // to followed_, for the next frame's bands.
+  bool take_straight_parts(std::vector<Rail>& rails, int reference_side);
+  // The four rails measured as one pair into `pair` (its track indices left alone), the
+  // camera's track on `reference_side`, with its sleepers and head widths.
+  TrackSelection measure_pair(const cv::Mat& grey, std::span<const Rail> rails, int reference_side,
+                              PairMeasurement& pair);
   // Whether the candidates show a curve or points ahead (kCurved); `found` gets the bends
   // found when they do, and is emptied when they do not.
   bool bends(std::span<const Rail> candidates, std::vector<Bend>& found) const;
@@ -252,18 +267,26 @@ struct RailMeter::Impl {
     Polarity polarity;
     std::vector<RidgePoint> ridges;
     std::vector<model::Vec2> normalized;
+    std::vector<model::Vec3> scene;  // undistorted (Eq. 3), homogeneous: ground_'s only
   };
   // The detected points by polarity (those ridges_ looks for), all of them and those below
   // the vanishing point.
   void split(const RailFitter& fitter);
-  // ground_: those of points_ below the vanishing point (scene plane, homogeneous); all of
-  // them after a full search that found no vanishing point.
-  void keep_ground(const model::Vec3& vanishing);
+  // ground_: those of points_ below the vanishing point (scene plane, homogeneous), with
+  // their scene positions; all of them without one (a full search that found none).
+  void keep_ground(const std::optional<model::Vec3>& vanishing);
   std::vector<RidgePoint> detected_;
-  std::array<Points, 2> points_{Points{Polarity::bright, {}, {}}, Points{Polarity::dark, {}, {}}};
-  std::array<Points, 2> ground_{Points{Polarity::bright, {}, {}}, Points{Polarity::dark, {}, {}}};
+  std::array<Points, 2> points_{Points{Polarity::bright, {}, {}, {}}, Points{Polarity::dark, {}, {}, {}}};
+  std::array<Points, 2> ground_{Points{Polarity::bright, {}, {}, {}}, Points{Polarity::dark, {}, {}, {}}};
   std::vector<cv::Point> polyline_;
   std::array<Tracked, 4> tracked_;  // the four rails of the last good frame, in order
+  // take_straight_parts: the whole arcs of a frame measured on near parts, the near parts
+  // fitted, and the points of one rail's near part (its ridges and their normalised
+  // positions) and the offsets of its far points.
+  std::array<Rail, 4> followed_, near_parts_;
+  std::vector<RidgePoint> near_ridges_;
+  std::vector<model::Vec2> near_normalized_;
+  std::vector<double> far_offsets_;
   bool locked_ = false;  // tracked_ holds the rails of a frame with a distance
   int tracked_reference_ = 0;  // the camera's track in the tracked pair: 0 left, 1 right
   std::size_t frames_without_sleepers_ = 0;  // tracked frames in a row flagged kNoSleepers
@@ -351,24 +374,30 @@ void RailMeter::Impl::measure(const cv::Mat& grey, Measurement& out) {
   const bool follow_first = tracking();
   if (options_.track && follow_first && follow(grey, out.rails)) {
     out.tracked = true;
+    out.curve_ahead = take_straight_parts(out.rails, tracked_reference_);
     out.other_rails.clear();
     out.pairs.assign(1, PairMeasurement{});
     out.pairs[0].right_track = 1;
     out.measured_pair = 0;
     out.reference_track = tracked_reference_;
-    const TrackSelection selection = measure_tracks(out.rails, {0, 1, 2, 3}, normalization_, alpha_, options_.selection.gauge_m);
-    const int own = 2 * tracked_reference_;
-    const OwnSleepers sleepers =
-        own_sleepers(grey, out.rails[own].line, out.rails[own + 1].line, out.rails[0].line.cross(out.rails[3].line));
-    head_widths_.set_reference(out.rails[own], out.rails[own + 1]);
-    describe(grey, out.rails, selection, tracked_reference_, sleepers, out.pairs[0]);
+    const TrackSelection selection = measure_pair(grey, out.rails, tracked_reference_, out.pairs[0]);
     forgive_sleeper_gap(out.pairs[0]);
     assess(selection, out);
     if (out.ok) return;
   }
   std::vector<Rail> candidates = search(grey);
-  const std::optional<TrackSelection> selection = pick(grey, candidates, out);
-  out.tracked = false;
+  std::optional<TrackSelection> selection = pick(grey, candidates, out);
+  out.tracked = out.curve_ahead = false;
+  if (selection) {
+    PairMeasurement& pair = out.pairs[static_cast<std::size_t>(out.measured_pair)];
+    const int side = out.reference_track == pair.left_track    ? 0
+                     : out.reference_track == pair.right_track ? 1
+                                                               : kNeitherSide;
+    if (side != kNeitherSide && take_straight_parts(out.rails, side)) {
+      out.curve_ahead = true;
+      selection = measure_pair(grey, out.rails, side, pair);
+    }
+  }
   assess(selection, out);
   if (out.ok) return;
   if (follow_first) ++frames_without_distance_;
@@ -386,16 +415,12 @@ void RailMeter::Impl::measure(const cv::Mat& grey, Measurement& out) {
 bool RailMeter::Impl::bends(std::span<const Rail> candidates, std::vector<Bend>& found) const {
   const double gate = options_.fit.gate_px;
   const model::DivisionModel lens(alpha_);
-  // The points' scene positions, once for all the rails followed through them.
-  std::array<std::vector<model::Vec3>, 2> scene;
-  for (std::size_t k = 0; k < ground_.size(); ++k)
-    for (const model::Vec2& x : ground_[k].normalized) scene[k].push_back(model::undistort_homogeneous(x, alpha_));
   int right = 0, left = 0;
   bool curve = false;
   for (const Rail& rail : candidates) {
     if (!on_lower_half(rail, normalization_)) continue;
     const std::size_t k = rail.polarity == Polarity::dark;
-    const Continuation c = continuation(rail, ground_[k].ridges, scene[k], normalization_, alpha_, gate);
+    const Continuation c = continuation(rail, ground_[k].ridges, ground_[k].scene, normalization_, alpha_, gate);
     if (!bends_away(c, 2.0 * gate)) continue;
     const auto from = lens.distort(c.start), to = lens.distort(c.end);  // Eq. 6
     if (!from || !to) continue;
@@ -407,19 +432,21 @@ bool RailMeter::Impl::bends(std::span<const Rail> candidates, std::vector<Bend>&
   return curve;
 }
 
-void RailMeter::Impl::keep_ground(const model::Vec3& vanishing) {
-  const bool near = near_image(vanishing);
-  const double horizon = near ? vanishing.y() / vanishing.z() : 0.0;
+void RailMeter::Impl::keep_ground(const std::optional<model::Vec3>& vanishing) {
+  const bool near = vanishing && near_image(*vanishing);
+  const double horizon = near ? vanishing->y() / vanishing->z() : 0.0;
   for (std::size_t k = 0; k < points_.size(); ++k) {
     const Points& all = points_[k];
     Points& ground = ground_[k];
     ground.ridges.clear();
     ground.normalized.clear();
+    ground.scene.clear();
     for (std::size_t i = 0; i < all.ridges.size(); ++i) {
       const model::Vec3 xi = model::undistort_homogeneous(all.normalized[i], alpha_);
       if (!near || xi.y() / xi.z() > horizon) {
         ground.ridges.push_back(all.ridges[i]);
         ground.normalized.push_back(all.normalized[i]);
+        ground.scene.push_back(xi);
       }
     }
   }
@@ -448,7 +475,7 @@ std::vector<Rail> RailMeter::Impl::search(const cv::Mat& grey) {
   std::vector<Rail> distinct = all_lines(grey);
   const auto vanishing = common_vanishing_point(distinct, normalization_, alpha_, options_.selection);
   if (!vanishing) {
-    ground_ = points_;  // no horizon to keep the points below (bends looks there)
+    keep_ground(std::nullopt);  // no horizon to keep the points below (bends looks there)
     return distinct;
   }
   // Rails lie on the ground: once their vanishing point is known, every line is gathered
@@ -519,6 +546,93 @@ bool RailMeter::Impl::follow(const cv::Mat& grey, std::vector<Rail>& rails) {
     rails[k].polarity = set.polarity;
   }
   return true;
+}
+
+// A curve ahead bends the far part of every rail to one side, while the near part stays
+// straight on the ground and so a circle in the image (Eq. 8-10); a fit to the whole arc
+// settles between the two, off both, with residuals that run together (a large sigma). So
+// each of the camera's own rails is fitted on its near part alone: where the far points
+// of both lie to one side of it by more than kCurveAheadPx, the track curves, and all four
+// rails are measured on their near parts. A head thinning with depth, or a far part lost
+// in clutter, moves the far points of one rail, not the camera's two rails the same way.
+bool RailMeter::Impl::take_straight_parts(std::vector<Rail>& rails, int reference_side) {
+  const model::Vec3 vanishing = rails[0].line.cross(rails[3].line);
+  if (!(std::abs(vanishing.z()) > 0.0)) return false;
+  const model::Vec2 v = vanishing.head<2>() / vanishing.z();
+  // A ground point's distance from the vanishing point on the scene plane: the inverse of
+  // its depth, in proportion along one rail.
+  const auto reach = [&](const model::Vec3& xi) { return (xi.head<2>() / xi.z() - v).norm(); };
+  const auto reach_of_pixel = [&](const model::Vec2& pixel) {
+    return reach(model::undistort_homogeneous(normalization_.to_normalized(pixel), alpha_));
+  };
+  // Rail k's near part (up to kStraightPartDepths times its nearest point's depth) fitted
+  // into near_parts_[k]; the least reach of that part, or std::nullopt if it does not fit.
+  const auto fit_near_part = [&](std::size_t k) -> std::optional<double> {
+    double nearest = 0.0;
+    for (const model::Vec2& p : rails[k].points_px) nearest = std::max(nearest, reach_of_pixel(p));
+    const double least = nearest / kStraightPartDepths;
+    const Points& set = ground_[rails[k].polarity == Polarity::dark];
+    near_ridges_.clear();
+    near_normalized_.clear();
+    for (std::size_t i = 0; i < set.ridges.size(); ++i)
+      if (reach(set.scene[i]) >= least) {
+        near_ridges_.push_back(set.ridges[i]);
+        near_normalized_.push_back(set.normalized[i]);
+      }
+    if (!fitter_.refine(rails[k].line, near_ridges_, near_normalized_, near_parts_[k])) return std::nullopt;
+    near_parts_[k].polarity = rails[k].polarity;
+    return least;
+  };
+  // The median offset (pixels, to the image's right) from the near part's arc of the ground
+  // points beyond it, up to kStraightPartDepths times farther again (nearer the vanishing
+  // point the other rails come within the band) and within track_band_px; std::nullopt
+  // for fewer than kMinFarPoints.
+  const auto far_offset = [&](std::size_t k, double least) -> std::optional<double> {
+    const model::Vec3& line = near_parts_[k].line;
+    const double rightwards = (line.x() > 0.0 ? 1.0 : -1.0) * normalization_.pixels_per_unit();
+    const Points& set = ground_[rails[k].polarity == Polarity::dark];
+    far_offsets_.clear();
+    for (std::size_t i = 0; i < set.ridges.size(); ++i) {
+      const double r = reach(set.scene[i]);
+      if (r >= least || r < least / kStraightPartDepths) continue;
+      const auto offset = model::signed_distance_to_distorted_line(line, alpha_, set.normalized[i]);
+      if (offset && std::abs(*offset) * normalization_.pixels_per_unit() <= options_.track_band_px)
+        far_offsets_.push_back(rightwards * *offset);
+    }
+    if (far_offsets_.size() < kMinFarPoints) return std::nullopt;
+    const auto middle = far_offsets_.begin() + static_cast<std::ptrdiff_t>(far_offsets_.size() / 2);
+    std::nth_element(far_offsets_.begin(), middle, far_offsets_.end());
+    return *middle;
+  };
+  const std::size_t own = 2 * static_cast<std::size_t>(reference_side);
+  std::array<double, 2> offsets{};
+  for (std::size_t side = 0; side < 2; ++side) {
+    const auto least = fit_near_part(own + side);
+    const auto offset = least ? far_offset(own + side, *least) : std::nullopt;
+    if (!offset) return false;
+    offsets[side] = *offset;
+  }
+  const bool bends = (offsets[0] > kCurveAheadPx && offsets[1] > kCurveAheadPx) ||
+                     (offsets[0] < -kCurveAheadPx && offsets[1] < -kCurveAheadPx);
+  if (!bends) return false;
+  const std::size_t other = 2 - own;  // the neighbour's rails
+  if (!fit_near_part(other) || !fit_near_part(other + 1)) return false;
+  for (std::size_t k = 0; k < 4; ++k) {
+    std::swap(followed_[k], rails[k]);
+    std::swap(rails[k], near_parts_[k]);
+  }
+  return true;
+}
+
+TrackSelection RailMeter::Impl::measure_pair(const cv::Mat& grey, std::span<const Rail> rails, int reference_side,
+                                            PairMeasurement& pair) {
+  const TrackSelection selection = measure_tracks(rails, {0, 1, 2, 3}, normalization_, alpha_, options_.selection.gauge_m);
+  const std::size_t own = 2 * static_cast<std::size_t>(reference_side);
+  const OwnSleepers sleepers =
+      own_sleepers(grey, rails[own].line, rails[own + 1].line, rails[0].line.cross(rails[3].line));
+  head_widths_.set_reference(rails[own], rails[own + 1]);
+  describe(grey, rails, selection, reference_side, sleepers, pair);
+  return selection;
 }
 
 std::uint32_t RailMeter::Impl::flags_of(const cv::Mat& grey, std::span<const Rail> rails, const TrackSelection& selection,
@@ -715,11 +829,13 @@ void RailMeter::Impl::assess(const std::optional<TrackSelection>& selection, Mea
     if (out.gauge_tilt_deg) roll_.add(*out.gauge_tilt_deg);
     // A tracked rail keeps the support of its last full search (input rail at[k]).
     const std::array<Tracked, 4> previous = tracked_;
+    // Through a curve the bands follow the whole arcs, which reach as far as the rails.
     for (std::size_t k = 0; k < 4; ++k) {
-      const auto [low, high] = arc_range(out.rails[k], normalization_, alpha_);
+      const Rail& rail = out.curve_ahead ? followed_[static_cast<std::size_t>(at[k])] : out.rails[k];
+      const auto [low, high] = arc_range(rail, normalization_, alpha_);
       const std::size_t support =
-          out.tracked ? previous[static_cast<std::size_t>(at[k])].support : out.rails[k].points_px.size();
-      tracked_[k] = {out.rails[k].line, low, high, support, out.rails[k].polarity};
+          out.tracked ? previous[static_cast<std::size_t>(at[k])].support : rail.points_px.size();
+      tracked_[k] = {rail.line, low, high, support, rail.polarity};
     }
     const PairMeasurement& pair = out.pairs[static_cast<std::size_t>(out.measured_pair)];
     tracked_reference_ = out.reference_track == pair.right_track ? 1 : 0;

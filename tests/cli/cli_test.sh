@@ -41,8 +41,8 @@ ok = [r for r in rows if r["ok"]]
 print(len(rows), "frames,", len(ok), "with a distance")
 assert len(rows) == 924, "every frame once"
 # The target is half of the frames (462, docs/accuracy.md); this guards the level the meter
-# reaches (455) while it refuses every pair whose two tracks differ in width by more than 6 %.
-assert len(ok) >= 445, "a distance in at least 445 frames"
+# reaches (506) while it refuses every pair whose two tracks differ in width by more than 6 %.
+assert len(ok) >= 490, "a distance in at least 490 frames"
 # Frames 220-262 pass a wall on the left whose foot lies about a gauge beyond the left
 # track's outer rail, whose inner rail is hard to see: a "track" of that rail and the wall
 # shows no sleepers and must never be measured (it gives 5.0-5.9 m, the left track's two
@@ -71,12 +71,17 @@ for r in ok:
         unequal += 1
 print(unequal, "measured frames whose gauges differ by more than 15 % on one row")
 assert unequal <= 0.03 * len(ok), "the four rails are two tracks of one gauge"
-# Frames 500-599: the ego track and its right neighbour run straight and parallel.
-straight = [r["track_distance_m"] for r in ok if 500 <= r["frame"] < 600]
-assert len(straight) >= 90, f"{len(straight)} of the 100 straight frames measure"
-q = statistics.quantiles(straight, n=10)
+# Frames 500-599: the ego track and its right neighbour run parallel through a long gentle
+# curve to the left, measured on their straight near parts; frames 270-359 run straight.
+parallel = [r["track_distance_m"] for r in ok if 500 <= r["frame"] < 600]
+assert len(parallel) >= 90, f"{len(parallel)} of the 100 parallel frames measure"
+q = statistics.quantiles(parallel, n=10)
 print("frames 500-599: p10 %.3f p90 %.3f" % (q[0], q[8]))
-assert q[8] - q[0] <= 0.15, "steady along the straight section"
+assert q[8] - q[0] <= 0.15, "steady along the parallel section"
+ahead = sum(r["curve_ahead"] for r in ok if 500 <= r["frame"] < 600)
+straight = sum(r["curve_ahead"] for r in ok if 270 <= r["frame"] < 360)
+print(ahead, "of frames 500-599 and", straight, "of frames 270-359 measure a curve ahead")
+assert ahead >= 90 and straight == 0, "the curve ahead is told from the straight track"
 for r in ok:
     pair = r["pairs"][r["measured_pair"]]
     assert pair["ok"] and abs(pair["track_distance_m"] - r["track_distance_m"]) < 1e-12, "the measured pair is reported"

@@ -4,6 +4,7 @@
 // beside it, and a curve whose straight part still measures, do not.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <string>
 #include <utility>
 
@@ -129,6 +130,33 @@ TEST(Curves, AMeasuredCurveCarriesNoBends) {
   ASSERT_TRUE(m.ok) << "flags " << flag_text(m.flags);
   EXPECT_NEAR(m.distance_m, 4.5, 0.03);
   EXPECT_TRUE(m.bends.empty());
+}
+
+// A stream into a curve, through what a poor camera adds: once the camera's own rails bend
+// ahead, the four rails are measured on their straight near parts, to within a centimetre
+// with a sigma that stays small; a whole arc would settle between the straight part and
+// the bend, its residuals running together (a sigma of 1.5-2.5 cm).
+TEST(Curves, TrackedIntoACurveTheRailsMeasureTheirStraightParts) {
+  const synth::Camera cam = camera(1280, 720);
+  synth::RailsSpec spec = single_track(-300.0);
+  spec.tracks = {0.0, 4.5};
+  RailMeter meter(cam.normalization(), kAlpha);
+  Measurement m;
+  for (const double start : {200.0, 40.0, 25.0, 15.0, 12.0}) {
+    spec.curve_start = start;
+    meter.measure(render(spec, cam), m);
+    const std::string what = "curve from " + std::to_string(start) + " m";
+    ASSERT_TRUE(m.ok) << what << ": flags " << flag_text(m.flags);
+    EXPECT_EQ(m.tracked, start < 200.0) << what;
+    EXPECT_NEAR(m.distance_m, 4.5, 0.01) << what;
+    EXPECT_LT(std::abs(m.distance_m - 4.5), 3.0 * m.sigma_m + 0.002) << what;
+    if (start >= 25.0) {
+      EXPECT_FALSE(m.curve_ahead) << what;
+    }
+    if (start > 15.0) continue;  // where the bend first shows depends on the noise
+    EXPECT_TRUE(m.curve_ahead) << what;
+    EXPECT_LT(m.sigma_m, 0.01) << what;
+  }
 }
 
 }  // namespace

@@ -165,6 +165,9 @@ struct Measurement {
   std::optional<double> filtered_distance_m;  // median of recent ok distances
   std::vector<Rail> rails;                    // up to four, in order across the tracks
   bool tracked = false;                       // found by tracking rather than a full search
+  // The camera's track curves ahead: `rails` are the fits to their straight near parts,
+  // and the distance theirs.
+  bool curve_ahead = false;
   // Every pair of neighbouring tracks found (the full search finds all in view, tracking
   // follows the measured pair), the one `rails` and the fields above report, and the
   // camera's own track; the rails of the tracks outside that pair, two per track, left
