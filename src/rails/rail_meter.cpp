@@ -103,10 +103,11 @@ int ground_grey_range(const cv::Mat& grey) {
 constexpr float kLowContrastGradients = 4.0f;
 
 constexpr double kMinTrackedSupport = 0.7;
-// take_straight_parts: a rail's near part reaches kStraightPartDepths times the depth of
-// its nearest point; the camera's two rails curve ahead when the ground points beyond it
-// (as far again, within track_band_px of its arc, at least kMinFarPoints) lie more than
-// kCurveAheadPx off that arc in the median, both rails' to one side.
+// take_straight_parts: the rails' near parts reach kStraightPartDepths times the depth of
+// the camera's rails' nearest point; those two rails curve ahead when the ground points
+// beyond (up to kStraightPartDepths times farther again, within track_band_px of the near
+// part's arc, at least kMinFarPoints) lie more than kCurveAheadPx off that arc in the
+// median, both rails' to one side.
 constexpr double kStraightPartDepths = 3.0;
 constexpr double kCurveAheadPx = 0.75;
 constexpr std::size_t kMinFarPoints = 10;
@@ -208,8 +209,14 @@ struct RailMeter::Impl {
   bool follow(const cv::Mat& grey, std::vector<Rail>& rails);
   // Whether the camera's track (on `reference_side` of the four `rails`, in order across)
   // curves ahead: then each rail becomes the fit to its near part, and the whole arcs go
-  // to followed_, for the next frame's bands.
+  // to followed_, for the next frame's bands (restore_whole_arcs undoes it).
   bool take_straight_parts(std::vector<Rail>& rails, int reference_side);
+  void restore_whole_arcs(std::vector<Rail>& rails);
+  // With a curve ahead, the pair measured on the rails' straight parts into `pair` and
+  // `selection` when it passes every check; otherwise the whole arcs back in `rails` and
+  // their measurement left alone. Whether the straight parts were taken.
+  bool measure_straight_parts(const cv::Mat& grey, std::vector<Rail>& rails, int reference_side,
+                              PairMeasurement& pair, TrackSelection& selection);
   // The four rails measured as one pair into `pair` (its track indices left alone), the
   // camera's track on `reference_side`, with its sleepers and head widths.
   TrackSelection measure_pair(const cv::Mat& grey, std::span<const Rail> rails, int reference_side,
@@ -273,7 +280,8 @@ struct RailMeter::Impl {
   // the vanishing point.
   void split(const RailFitter& fitter);
   // ground_: those of points_ below the vanishing point (scene plane, homogeneous), with
-  // their scene positions; all of them without one (a full search that found none).
+  // their scene positions; all of them without one (a full search that found none) or
+  // with one far from the image.
   void keep_ground(const std::optional<model::Vec3>& vanishing);
   std::vector<RidgePoint> detected_;
   std::array<Points, 2> points_{Points{Polarity::bright, {}, {}, {}}, Points{Polarity::dark, {}, {}, {}}};
@@ -374,13 +382,13 @@ void RailMeter::Impl::measure(const cv::Mat& grey, Measurement& out) {
   const bool follow_first = tracking();
   if (options_.track && follow_first && follow(grey, out.rails)) {
     out.tracked = true;
-    out.curve_ahead = take_straight_parts(out.rails, tracked_reference_);
     out.other_rails.clear();
     out.pairs.assign(1, PairMeasurement{});
     out.pairs[0].right_track = 1;
     out.measured_pair = 0;
     out.reference_track = tracked_reference_;
-    const TrackSelection selection = measure_pair(grey, out.rails, tracked_reference_, out.pairs[0]);
+    TrackSelection selection = measure_pair(grey, out.rails, tracked_reference_, out.pairs[0]);
+    out.curve_ahead = measure_straight_parts(grey, out.rails, tracked_reference_, out.pairs[0], selection);
     forgive_sleeper_gap(out.pairs[0]);
     assess(selection, out);
     if (out.ok) return;
@@ -393,10 +401,7 @@ void RailMeter::Impl::measure(const cv::Mat& grey, Measurement& out) {
     const int side = out.reference_track == pair.left_track    ? 0
                      : out.reference_track == pair.right_track ? 1
                                                                : kNeitherSide;
-    if (side != kNeitherSide && take_straight_parts(out.rails, side)) {
-      out.curve_ahead = true;
-      selection = measure_pair(grey, out.rails, side, pair);
-    }
+    if (side != kNeitherSide) out.curve_ahead = measure_straight_parts(grey, out.rails, side, pair, *selection);
   }
   assess(selection, out);
   if (out.ok) return;
@@ -553,47 +558,51 @@ bool RailMeter::Impl::follow(const cv::Mat& grey, std::vector<Rail>& rails) {
 // settles between the two, off both, with residuals that run together (a large sigma). So
 // each of the camera's own rails is fitted on its near part alone: where the far points
 // of both lie to one side of it by more than kCurveAheadPx, the track curves, and all four
-// rails are measured on their near parts. A head thinning with depth, or a far part lost
-// in clutter, moves the far points of one rail, not the camera's two rails the same way.
+// rails are measured on their near parts, one stretch of ground. A head thinning with
+// depth, or a far part lost in clutter, moves the far points of one rail, not the camera's
+// two rails the same way; a rail's neighbours (its track's other rail, a guard rail) lie
+// on opposite sides for the two.
 bool RailMeter::Impl::take_straight_parts(std::vector<Rail>& rails, int reference_side) {
+  if (!options_.rails.empty()) return false;  // the user's four rails are measured as given
   const model::Vec3 vanishing = rails[0].line.cross(rails[3].line);
   if (!(std::abs(vanishing.z()) > 0.0)) return false;
-  const model::Vec2 v = vanishing.head<2>() / vanishing.z();
-  // A ground point's distance from the vanishing point on the scene plane: the inverse of
-  // its depth, in proportion along one rail.
-  const auto reach = [&](const model::Vec3& xi) { return (xi.head<2>() / xi.z() - v).norm(); };
-  const auto reach_of_pixel = [&](const model::Vec2& pixel) {
-    return reach(model::undistort_homogeneous(normalization_.to_normalized(pixel), alpha_));
-  };
-  // Rail k's near part (up to kStraightPartDepths times its nearest point's depth) fitted
-  // into near_parts_[k]; the least reach of that part, or std::nullopt if it does not fit.
-  const auto fit_near_part = [&](std::size_t k) -> std::optional<double> {
-    double nearest = 0.0;
-    for (const model::Vec2& p : rails[k].points_px) nearest = std::max(nearest, reach_of_pixel(p));
-    const double least = nearest / kStraightPartDepths;
+  const double horizon = vanishing.y() / vanishing.z();
+  // How far below the horizon a ground point lies on the scene plane: the inverse of its
+  // depth on level ground, for every rail alike (a roll of a degree tilts it by a few per
+  // cent across the tracks); 0 for a point beyond the lens's circle C_alpha.
+  const auto rise = [&](const model::Vec3& xi) { return xi.z() > 0.0 ? xi.y() / xi.z() - horizon : 0.0; };
+  const std::size_t own = 2 * static_cast<std::size_t>(reference_side);
+  double nearest = 0.0;  // of the camera's rails' points
+  for (std::size_t k = own; k < own + 2; ++k)
+    for (const model::Vec2& p : rails[k].points_px)
+      nearest = std::max(nearest, rise(model::undistort_homogeneous(normalization_.to_normalized(p), alpha_)));
+  const double least = nearest / kStraightPartDepths;  // the near parts' far end
+  if (!(least > 0.0)) return false;
+  // Rail k's near part fitted into near_parts_[k].
+  const auto fit_near_part = [&](std::size_t k) {
     const Points& set = ground_[rails[k].polarity == Polarity::dark];
     near_ridges_.clear();
     near_normalized_.clear();
     for (std::size_t i = 0; i < set.ridges.size(); ++i)
-      if (reach(set.scene[i]) >= least) {
+      if (rise(set.scene[i]) >= least) {
         near_ridges_.push_back(set.ridges[i]);
         near_normalized_.push_back(set.normalized[i]);
       }
-    if (!fitter_.refine(rails[k].line, near_ridges_, near_normalized_, near_parts_[k])) return std::nullopt;
+    if (!fitter_.refine(rails[k].line, near_ridges_, near_normalized_, near_parts_[k])) return false;
     near_parts_[k].polarity = rails[k].polarity;
-    return least;
+    return true;
   };
-  // The median offset (pixels, to the image's right) from the near part's arc of the ground
-  // points beyond it, up to kStraightPartDepths times farther again (nearer the vanishing
-  // point the other rails come within the band) and within track_band_px; std::nullopt
-  // for fewer than kMinFarPoints.
-  const auto far_offset = [&](std::size_t k, double least) -> std::optional<double> {
+  // The median offset (pixels, to the image's right) from rail k's near part's arc of the
+  // ground points beyond it, up to kStraightPartDepths times farther again (nearer the
+  // vanishing point the other rails come within the band) and within track_band_px;
+  // std::nullopt for fewer than kMinFarPoints.
+  const auto far_offset = [&](std::size_t k) -> std::optional<double> {
     const model::Vec3& line = near_parts_[k].line;
     const double rightwards = (line.x() > 0.0 ? 1.0 : -1.0) * normalization_.pixels_per_unit();
     const Points& set = ground_[rails[k].polarity == Polarity::dark];
     far_offsets_.clear();
     for (std::size_t i = 0; i < set.ridges.size(); ++i) {
-      const double r = reach(set.scene[i]);
+      const double r = rise(set.scene[i]);
       if (r >= least || r < least / kStraightPartDepths) continue;
       const auto offset = model::signed_distance_to_distorted_line(line, alpha_, set.normalized[i]);
       if (offset && std::abs(*offset) * normalization_.pixels_per_unit() <= options_.track_band_px)
@@ -604,23 +613,41 @@ bool RailMeter::Impl::take_straight_parts(std::vector<Rail>& rails, int referenc
     std::nth_element(far_offsets_.begin(), middle, far_offsets_.end());
     return *middle;
   };
-  const std::size_t own = 2 * static_cast<std::size_t>(reference_side);
   std::array<double, 2> offsets{};
   for (std::size_t side = 0; side < 2; ++side) {
-    const auto least = fit_near_part(own + side);
-    const auto offset = least ? far_offset(own + side, *least) : std::nullopt;
+    const auto offset = fit_near_part(own + side) ? far_offset(own + side) : std::nullopt;
     if (!offset) return false;
     offsets[side] = *offset;
   }
   const bool bends = (offsets[0] > kCurveAheadPx && offsets[1] > kCurveAheadPx) ||
                      (offsets[0] < -kCurveAheadPx && offsets[1] < -kCurveAheadPx);
-  if (!bends) return false;
   const std::size_t other = 2 - own;  // the neighbour's rails
-  if (!fit_near_part(other) || !fit_near_part(other + 1)) return false;
+  if (!bends || !fit_near_part(other) || !fit_near_part(other + 1)) return false;
   for (std::size_t k = 0; k < 4; ++k) {
     std::swap(followed_[k], rails[k]);
     std::swap(rails[k], near_parts_[k]);
   }
+  return true;
+}
+
+void RailMeter::Impl::restore_whole_arcs(std::vector<Rail>& rails) {
+  for (std::size_t k = 0; k < 4; ++k) {
+    std::swap(rails[k], near_parts_[k]);
+    std::swap(followed_[k], rails[k]);
+  }
+}
+
+bool RailMeter::Impl::measure_straight_parts(const cv::Mat& grey, std::vector<Rail>& rails, int reference_side,
+                                             PairMeasurement& pair, TrackSelection& selection) {
+  if (!take_straight_parts(rails, reference_side)) return false;
+  PairMeasurement straight = pair;
+  const TrackSelection measured = measure_pair(grey, rails, reference_side, straight);
+  if (!straight.ok) {
+    restore_whole_arcs(rails);
+    return false;
+  }
+  pair = straight;
+  selection = measured;
   return true;
 }
 

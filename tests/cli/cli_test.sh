@@ -79,9 +79,9 @@ q = statistics.quantiles(parallel, n=10)
 print("frames 500-599: p10 %.3f p90 %.3f" % (q[0], q[8]))
 assert q[8] - q[0] <= 0.15, "steady along the parallel section"
 ahead = sum(r["curve_ahead"] for r in ok if 500 <= r["frame"] < 600)
-straight = sum(r["curve_ahead"] for r in ok if 270 <= r["frame"] < 360)
-print(ahead, "of frames 500-599 and", straight, "of frames 270-359 measure a curve ahead")
-assert ahead >= 90 and straight == 0, "the curve ahead is told from the straight track"
+straight = [r["curve_ahead"] for r in ok if 270 <= r["frame"] < 360]
+print(ahead, "of frames 500-599 and", sum(straight), "of the", len(straight), "measured frames 270-359 measure a curve ahead")
+assert ahead >= 90 and len(straight) >= 80 and not any(straight), "the curve ahead is told from the straight track"
 for r in ok:
     pair = r["pairs"][r["measured_pair"]]
     assert pair["ok"] and abs(pair["track_distance_m"] - r["track_distance_m"]) < 1e-12, "the measured pair is reported"

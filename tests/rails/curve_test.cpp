@@ -135,16 +135,19 @@ TEST(Curves, AMeasuredCurveCarriesNoBends) {
 // A stream into a curve, through what a poor camera adds: once the camera's own rails bend
 // ahead, the four rails are measured on their straight near parts, to within a centimetre
 // with a sigma that stays small; a whole arc would settle between the straight part and
-// the bend, its residuals running together (a sigma of 1.5-2.5 cm).
+// the bend, its residuals running together (a sigma of 1.5-2.5 cm). The full search does
+// the same.
 TEST(Curves, TrackedIntoACurveTheRailsMeasureTheirStraightParts) {
   const synth::Camera cam = camera(1280, 720);
   synth::RailsSpec spec = single_track(-300.0);
   spec.tracks = {0.0, 4.5};
   RailMeter meter(cam.normalization(), kAlpha);
   Measurement m;
+  cv::Mat frame;
   for (const double start : {200.0, 40.0, 25.0, 15.0, 12.0}) {
     spec.curve_start = start;
-    meter.measure(render(spec, cam), m);
+    frame = render(spec, cam);
+    meter.measure(frame, m);
     const std::string what = "curve from " + std::to_string(start) + " m";
     ASSERT_TRUE(m.ok) << what << ": flags " << flag_text(m.flags);
     EXPECT_EQ(m.tracked, start < 200.0) << what;
@@ -157,6 +160,13 @@ TEST(Curves, TrackedIntoACurveTheRailsMeasureTheirStraightParts) {
     EXPECT_TRUE(m.curve_ahead) << what;
     EXPECT_LT(m.sigma_m, 0.01) << what;
   }
+  // The full search of a fresh meter takes the last frame's straight parts too.
+  RailMeter fresh(cam.normalization(), kAlpha);
+  const Measurement searched = fresh.measure(frame);
+  ASSERT_TRUE(searched.ok) << "flags " << flag_text(searched.flags);
+  EXPECT_FALSE(searched.tracked);
+  EXPECT_TRUE(searched.curve_ahead);
+  EXPECT_NEAR(searched.distance_m, 4.5, 0.01);
 }
 
 }  // namespace
