@@ -132,14 +132,15 @@ TEST(Curves, AMeasuredCurveCarriesNoBends) {
   EXPECT_TRUE(m.bends.empty());
 }
 
-// A stream into a curve, through what a poor camera adds: once the camera's own rails bend
-// ahead, the four rails are measured on their straight near parts, to within a centimetre
-// with a sigma that stays small; a whole arc would settle between the straight part and
-// the bend, its residuals running together (a sigma of 1.5-2.5 cm). The full search does
-// the same.
-TEST(Curves, TrackedIntoACurveTheRailsMeasureTheirStraightParts) {
+// A stream into a curve of radius `radius` (< 0: to the left), through what a poor camera
+// adds: once the camera's own rails bend ahead, the four rails are measured on their
+// straight near parts, to within a centimetre with a sigma below 1.25 cm (near 1 cm when
+// the bend starts 12 m ahead and leaves a short straight part); a whole arc would settle
+// between the straight part and the bend, its residuals running together (a sigma of
+// 1.5-2.5 cm). The full search does the same.
+void expect_straight_parts_measured_into_a_curve(double radius) {
   const synth::Camera cam = camera(1280, 720);
-  synth::RailsSpec spec = single_track(-300.0);
+  synth::RailsSpec spec = single_track(radius);
   spec.tracks = {0.0, 4.5};
   RailMeter meter(cam.normalization(), kAlpha);
   Measurement m;
@@ -148,7 +149,7 @@ TEST(Curves, TrackedIntoACurveTheRailsMeasureTheirStraightParts) {
     spec.curve_start = start;
     frame = render(spec, cam);
     meter.measure(frame, m);
-    const std::string what = "curve from " + std::to_string(start) + " m";
+    const std::string what = "R " + std::to_string(radius) + ", curve from " + std::to_string(start) + " m";
     ASSERT_TRUE(m.ok) << what << ": flags " << flag_text(m.flags);
     EXPECT_EQ(m.tracked, start < 200.0) << what;
     EXPECT_NEAR(m.distance_m, 4.5, 0.01) << what;
@@ -158,15 +159,24 @@ TEST(Curves, TrackedIntoACurveTheRailsMeasureTheirStraightParts) {
     }
     if (start > 15.0) continue;  // where the bend first shows depends on the noise
     EXPECT_TRUE(m.curve_ahead) << what;
-    EXPECT_LT(m.sigma_m, 0.01) << what;
+    EXPECT_LT(m.sigma_m, 0.0125) << what;
   }
-  // The full search of a fresh meter takes the last frame's straight parts too.
   RailMeter fresh(cam.normalization(), kAlpha);
   const Measurement searched = fresh.measure(frame);
-  ASSERT_TRUE(searched.ok) << "flags " << flag_text(searched.flags);
+  ASSERT_TRUE(searched.ok) << "R " << radius << ": flags " << flag_text(searched.flags);
   EXPECT_FALSE(searched.tracked);
   EXPECT_TRUE(searched.curve_ahead);
   EXPECT_NEAR(searched.distance_m, 4.5, 0.01);
+}
+
+// The neighbour on the outside of the curve.
+TEST(Curves, TrackedIntoALeftCurveTheRailsMeasureTheirStraightParts) {
+  expect_straight_parts_measured_into_a_curve(-300.0);
+}
+
+// The neighbour on the inside of the curve.
+TEST(Curves, TrackedIntoARightCurveTheRailsMeasureTheirStraightParts) {
+  expect_straight_parts_measured_into_a_curve(300.0);
 }
 
 }  // namespace
