@@ -103,13 +103,18 @@ int ground_grey_range(const cv::Mat& grey) {
 constexpr float kLowContrastGradients = 4.0f;
 
 constexpr double kMinTrackedSupport = 0.7;
-// take_straight_parts: the rails' near parts reach kStraightPartDepths times the depth of
+// take_near_parts: the rails' straight parts reach kStraightPartDepths times the depth of
 // the camera's rails' nearest point; those two rails curve ahead when the ground points
 // beyond (up to kStraightPartDepths times farther again, within track_band_px of the near
 // part's arc, at least kMinFarPoints) lie more than kCurveAheadPx off that arc in the
-// median, both rails' to one side.
+// median, both rails' to one side. Ridge centers count where the head, kHeadWidthM of
+// the gauge (rail heads are 65-75 mm wide), images at least kMinHeadPx wide: on renders
+// with 0-1 px of blur the centers of narrower heads sit 0.15-0.7 px off the head's
+// center line, pulled by its shaded side, and turn the far rails' lines.
 constexpr double kStraightPartDepths = 3.0;
 constexpr double kCurveAheadPx = 0.75;
+constexpr double kHeadWidthM = 0.07;
+constexpr double kMinHeadPx = 2.0;
 constexpr std::size_t kMinFarPoints = 10;
 
 // Inside the bands about tracked rails a head's edges need half the full search's
@@ -207,16 +212,23 @@ struct RailMeter::Impl {
   std::vector<Rail> keep_distinct(std::vector<Rail> found, double widths) const;
 
   bool follow(const cv::Mat& grey, std::vector<Rail>& rails);
-  // Whether the camera's track (on `reference_side` of the four `rails`, in order across)
-  // curves ahead: then each rail becomes the fit to its near part, and the whole arcs go
-  // to followed_, for the next frame's bands (restore_whole_arcs undoes it).
-  bool take_straight_parts(std::vector<Rail>& rails, int reference_side);
-  void restore_whole_arcs(std::vector<Rail>& rails);
-  // With a curve ahead, the pair measured on the rails' straight parts into `pair` and
-  // `selection` when it passes every check; otherwise the whole arcs back in `rails` and
-  // their measurement left alone. Whether the straight parts were taken.
-  bool measure_straight_parts(const cv::Mat& grey, std::vector<Rail>& rails, int reference_side,
-                              PairMeasurement& pair, TrackSelection& selection);
+  // The near parts of the four `rails` (in order across, the camera's track on
+  // `reference_side`) into `near_parts` when the rails reach beyond a curve ahead
+  // (`curve_ahead`) or, with `drop_thin_heads`, beyond where their heads thin.
+  bool fit_near_parts(std::span<const Rail> rails, int reference_side, bool drop_thin_heads,
+                      std::array<Rail, 4>& near_parts, bool& curve_ahead);
+  // The pair measured on the near parts of `rails` into `pair` and `selection` when they
+  // pass every check: without the thin heads, else through a curve with them (a stretch
+  // too short holds too few points); std::nullopt, with `pair` and `selection` left alone,
+  // otherwise. Whether the camera's track curves ahead.
+  std::optional<bool> measure_near_parts(const cv::Mat& grey, std::span<const Rail> rails, int reference_side,
+                                         std::array<Rail, 4>& near_parts, PairMeasurement& pair,
+                                         TrackSelection& selection);
+  // measure_near_parts for the frame's measured pair: on success `rails` become the near
+  // parts and the whole arcs go to followed_, for the next frame's bands. Whether the
+  // camera's track curves ahead.
+  bool take_near_parts(const cv::Mat& grey, std::vector<Rail>& rails, int reference_side, PairMeasurement& pair,
+                       TrackSelection& selection);
   // The four rails measured as one pair into `pair` (its track indices left alone), the
   // camera's track on `reference_side`, with its sleepers and head widths.
   TrackSelection measure_pair(const cv::Mat& grey, std::span<const Rail> rails, int reference_side,
@@ -288,10 +300,13 @@ struct RailMeter::Impl {
   std::array<Points, 2> ground_{Points{Polarity::bright, {}, {}, {}}, Points{Polarity::dark, {}, {}, {}}};
   std::vector<cv::Point> polyline_;
   std::array<Tracked, 4> tracked_;  // the four rails of the last good frame, in order
-  // take_straight_parts: the whole arcs of a frame measured on near parts, the near parts
+  // take_near_parts: the whole arcs of a frame measured on near parts, the near parts
   // fitted, and the points of one rail's near part (its ridges and their normalised
-  // positions) and the offsets of its far points.
+  // positions) and the offsets of its far points; whether this frame's rails are near parts.
   std::array<Rail, 4> followed_, near_parts_;
+  bool near_parts_taken_ = false;
+  std::vector<Rail> pair_rails_;  // pick: one pair's four rails, and their near parts
+  std::array<Rail, 4> pair_near_parts_;
   std::vector<RidgePoint> near_ridges_;
   std::vector<model::Vec2> near_normalized_;
   std::vector<double> far_offsets_;
@@ -379,6 +394,7 @@ std::vector<Rail> RailMeter::Impl::straight_lines(const cv::Mat& grey) {
 void RailMeter::Impl::measure(const cv::Mat& grey, Measurement& out) {
   check_frame(grey);
   out.bends.clear();
+  near_parts_taken_ = false;
   const bool follow_first = tracking();
   if (options_.track && follow_first && follow(grey, out.rails)) {
     out.tracked = true;
@@ -388,11 +404,12 @@ void RailMeter::Impl::measure(const cv::Mat& grey, Measurement& out) {
     out.measured_pair = 0;
     out.reference_track = tracked_reference_;
     TrackSelection selection = measure_pair(grey, out.rails, tracked_reference_, out.pairs[0]);
-    out.curve_ahead = measure_straight_parts(grey, out.rails, tracked_reference_, out.pairs[0], selection);
+    out.curve_ahead = take_near_parts(grey, out.rails, tracked_reference_, out.pairs[0], selection);
     forgive_sleeper_gap(out.pairs[0]);
     assess(selection, out);
     if (out.ok) return;
   }
+  near_parts_taken_ = false;
   std::vector<Rail> candidates = search(grey);
   std::optional<TrackSelection> selection = pick(grey, candidates, out);
   out.tracked = out.curve_ahead = false;
@@ -401,7 +418,7 @@ void RailMeter::Impl::measure(const cv::Mat& grey, Measurement& out) {
     const int side = out.reference_track == pair.left_track    ? 0
                      : out.reference_track == pair.right_track ? 1
                                                                : kNeitherSide;
-    if (side != kNeitherSide) out.curve_ahead = measure_straight_parts(grey, out.rails, side, pair, *selection);
+    if (side != kNeitherSide) out.curve_ahead = take_near_parts(grey, out.rails, side, pair, *selection);
   }
   assess(selection, out);
   if (out.ok) return;
@@ -553,16 +570,20 @@ bool RailMeter::Impl::follow(const cv::Mat& grey, std::vector<Rail>& rails) {
   return true;
 }
 
-// A curve ahead bends the far part of every rail to one side, while the near part stays
-// straight on the ground and so a circle in the image (Eq. 8-10); a fit to the whole arc
-// settles between the two, off both, with residuals that run together (a large sigma). So
-// each of the camera's own rails is fitted on its near part alone: where the far points
-// of both lie to one side of it by more than kCurveAheadPx, the track curves, and all four
-// rails are measured on their near parts, one stretch of ground. A head thinning with
-// depth, or a far part lost in clutter, moves the far points of one rail, not the camera's
-// two rails the same way; a rail's neighbours (its track's other rail, a guard rail) lie
-// on opposite sides for the two.
-bool RailMeter::Impl::take_straight_parts(std::vector<Rail>& rails, int reference_side) {
+// Two things end the part of a rail worth fitting. A curve ahead bends the far part of
+// every rail to one side, while the near part stays straight on the ground and so a circle
+// in the image (Eq. 8-10); a fit to the whole arc settles between the two, off both, with
+// residuals that run together (a large sigma). So each of the camera's own rails is
+// fitted on its near part alone: where the far points of both lie to one side of it by
+// more than kCurveAheadPx, the track curves. A head thinning with depth, or a far part
+// lost in clutter, moves the far points of one rail, not the camera's two rails the same
+// way; a rail's neighbours (its track's other rail, a guard rail) lie on opposite sides
+// for the two. And far away the heads image narrower than kMinHeadPx, where their ridge
+// centers leave the center line. The four rails are then measured on one stretch of
+// ground that ends at the nearer of the two ends.
+bool RailMeter::Impl::fit_near_parts(std::span<const Rail> rails, int reference_side, bool drop_thin_heads,
+                                     std::array<Rail, 4>& near_parts, bool& curve_ahead) {
+  curve_ahead = false;
   if (!options_.rails.empty()) return false;  // the user's four rails are measured as given
   const model::Vec3 vanishing = rails[0].line.cross(rails[3].line);
   if (!(std::abs(vanishing.z()) > 0.0)) return false;
@@ -578,8 +599,16 @@ bool RailMeter::Impl::take_straight_parts(std::vector<Rail>& rails, int referenc
       nearest = std::max(nearest, rise(model::undistort_homogeneous(normalization_.to_normalized(p), alpha_)));
   const double least = nearest / kStraightPartDepths;  // the near parts' far end
   if (!(least > 0.0)) return false;
-  // Rail k's near part fitted into near_parts_[k].
-  const auto fit_near_part = [&](std::size_t k) {
+  // The rise below which the heads image narrower than kMinHeadPx: the camera's track's
+  // gauge on a row of the scene plane grows with the rise (its rails meet on the horizon),
+  // and a head is kHeadWidthM of it.
+  const auto column = [&](const model::Vec3& line, double row) { return -(line.y() * row + line.z()) / line.x(); };
+  const double gauge = std::abs(column(rails[own + 1].line, horizon + nearest) - column(rails[own].line, horizon + nearest));
+  const double head_px_per_rise =
+      gauge / nearest * kHeadWidthM / options_.selection.gauge_m * normalization_.pixels_per_unit();
+  const double thin = drop_thin_heads && head_px_per_rise > 0.0 ? kMinHeadPx / head_px_per_rise : 0.0;
+  // Rail k's near part fitted into near_parts[k].
+  const auto fit_near_part = [&](std::size_t k, double least) {
     const Points& set = ground_[rails[k].polarity == Polarity::dark];
     near_ridges_.clear();
     near_normalized_.clear();
@@ -588,8 +617,8 @@ bool RailMeter::Impl::take_straight_parts(std::vector<Rail>& rails, int referenc
         near_ridges_.push_back(set.ridges[i]);
         near_normalized_.push_back(set.normalized[i]);
       }
-    if (!fitter_.refine(rails[k].line, near_ridges_, near_normalized_, near_parts_[k])) return false;
-    near_parts_[k].polarity = rails[k].polarity;
+    if (!fitter_.refine(rails[k].line, near_ridges_, near_normalized_, near_parts[k])) return false;
+    near_parts[k].polarity = rails[k].polarity;
     return true;
   };
   // The median offset (pixels, to the image's right) from rail k's near part's arc of the
@@ -597,7 +626,7 @@ bool RailMeter::Impl::take_straight_parts(std::vector<Rail>& rails, int referenc
   // vanishing point the other rails come within the band) and within track_band_px;
   // std::nullopt for fewer than kMinFarPoints.
   const auto far_offset = [&](std::size_t k) -> std::optional<double> {
-    const model::Vec3& line = near_parts_[k].line;
+    const model::Vec3& line = near_parts[k].line;
     const double rightwards = (line.x() > 0.0 ? 1.0 : -1.0) * normalization_.pixels_per_unit();
     const Points& set = ground_[rails[k].polarity == Polarity::dark];
     far_offsets_.clear();
@@ -615,40 +644,51 @@ bool RailMeter::Impl::take_straight_parts(std::vector<Rail>& rails, int referenc
   };
   std::array<double, 2> offsets{};
   for (std::size_t side = 0; side < 2; ++side) {
-    const auto offset = fit_near_part(own + side) ? far_offset(own + side) : std::nullopt;
+    const auto offset = fit_near_part(own + side, least) ? far_offset(own + side) : std::nullopt;
     if (!offset) return false;
     offsets[side] = *offset;
   }
   const bool bends = (offsets[0] > kCurveAheadPx && offsets[1] > kCurveAheadPx) ||
                      (offsets[0] < -kCurveAheadPx && offsets[1] < -kCurveAheadPx);
-  const std::size_t other = 2 - own;  // the neighbour's rails
-  if (!bends || !fit_near_part(other) || !fit_near_part(other + 1)) return false;
+  // Without a curve the rails are fitted again only when one reaches where the heads thin.
+  double farthest = nearest;
+  for (std::size_t k = 0; k < 4; ++k)
+    for (const model::Vec2& p : rails[k].points_px)
+      farthest = std::min(farthest, rise(model::undistort_homogeneous(normalization_.to_normalized(p), alpha_)));
+  if (!bends && !(farthest < thin)) return false;
+  const double end = bends ? std::max(least, thin) : thin;
+  for (std::size_t k = 0; k < 4; ++k)
+    if (!fit_near_part(k, end)) return false;
+  curve_ahead = bends;
+  return true;
+}
+
+std::optional<bool> RailMeter::Impl::measure_near_parts(const cv::Mat& grey, std::span<const Rail> rails,
+                                                        int reference_side, std::array<Rail, 4>& near_parts,
+                                                        PairMeasurement& pair, TrackSelection& selection) {
+  for (const bool drop_thin_heads : {true, false}) {
+    bool curve_ahead = false;
+    if (!fit_near_parts(rails, reference_side, drop_thin_heads, near_parts, curve_ahead)) continue;
+    PairMeasurement near = pair;
+    const TrackSelection measured = measure_pair(grey, near_parts, reference_side, near);
+    if (!near.ok) continue;
+    pair = near;
+    selection = measured;
+    return curve_ahead;
+  }
+  return std::nullopt;
+}
+
+bool RailMeter::Impl::take_near_parts(const cv::Mat& grey, std::vector<Rail>& rails, int reference_side,
+                                      PairMeasurement& pair, TrackSelection& selection) {
+  const std::optional<bool> curve_ahead = measure_near_parts(grey, rails, reference_side, near_parts_, pair, selection);
+  if (!curve_ahead) return false;
   for (std::size_t k = 0; k < 4; ++k) {
     std::swap(followed_[k], rails[k]);
     std::swap(rails[k], near_parts_[k]);
   }
-  return true;
-}
-
-void RailMeter::Impl::restore_whole_arcs(std::vector<Rail>& rails) {
-  for (std::size_t k = 0; k < 4; ++k) {
-    std::swap(rails[k], near_parts_[k]);
-    std::swap(followed_[k], rails[k]);
-  }
-}
-
-bool RailMeter::Impl::measure_straight_parts(const cv::Mat& grey, std::vector<Rail>& rails, int reference_side,
-                                             PairMeasurement& pair, TrackSelection& selection) {
-  if (!take_straight_parts(rails, reference_side)) return false;
-  PairMeasurement straight = pair;
-  const TrackSelection measured = measure_pair(grey, rails, reference_side, straight);
-  if (!straight.ok) {
-    restore_whole_arcs(rails);
-    return false;
-  }
-  pair = straight;
-  selection = measured;
-  return true;
+  near_parts_taken_ = true;
+  return *curve_ahead;
 }
 
 TrackSelection RailMeter::Impl::measure_pair(const cv::Mat& grey, std::span<const Rail> rails, int reference_side,
@@ -812,6 +852,14 @@ std::optional<TrackSelection> RailMeter::Impl::pick(const cv::Mat& grey, std::ve
     p.right_track = pair.right;
     const int side = layout->reference == pair.left ? 0 : layout->reference == pair.right ? 1 : kNeitherSide;
     describe(grey, candidates, pair.selection, side, sleepers, p);
+    // A pair with the camera's track is measured on its rails' near parts, as measure()
+    // measures the reported one (take_near_parts).
+    if (side == kNeitherSide) continue;
+    pair_rails_.clear();
+    for (const int index : pair.selection.rails) pair_rails_.push_back(candidates[static_cast<std::size_t>(index)]);
+    TrackSelection selection;
+    measure_near_parts(grey, pair_rails_, side, pair_near_parts_, p, selection);
+    head_widths_.set_reference(candidates[static_cast<std::size_t>(own[0])], candidates[static_cast<std::size_t>(own[1])]);
   }
   std::vector<bool> usable;
   for (const PairMeasurement& pair : out.pairs) usable.push_back(pair.ok);
@@ -856,9 +904,9 @@ void RailMeter::Impl::assess(const std::optional<TrackSelection>& selection, Mea
     if (out.gauge_tilt_deg) roll_.add(*out.gauge_tilt_deg);
     // A tracked rail keeps the support of its last full search (input rail at[k]).
     const std::array<Tracked, 4> previous = tracked_;
-    // Through a curve the bands follow the whole arcs, which reach as far as the rails.
+    // The bands follow the whole arcs, which reach as far as the rails.
     for (std::size_t k = 0; k < 4; ++k) {
-      const Rail& rail = out.curve_ahead ? followed_[static_cast<std::size_t>(at[k])] : out.rails[k];
+      const Rail& rail = near_parts_taken_ ? followed_[static_cast<std::size_t>(at[k])] : out.rails[k];
       const auto [low, high] = arc_range(rail, normalization_, alpha_);
       const std::size_t support =
           out.tracked ? previous[static_cast<std::size_t>(at[k])].support : rail.points_px.size();

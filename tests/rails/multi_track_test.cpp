@@ -124,21 +124,25 @@ TEST(MultiTrack, ACurveAheadLeavesTheStraightPartToMeasure) {
   EXPECT_NEAR(m.distance_m, 4.5, 0.01);
 }
 
-// What a real camera adds (a quarter of the pixels, blur, noise, JPEG): the three tracks
-// still measure, within a few centimetres.
+// What a real camera adds (a quarter of the pixels, blur, noise, JPEG): both pairs of the
+// three tracks measure within a centimetre, and within three sigma. Far away the heads
+// image a pixel or two wide and their ridge centers leave the center lines; measured on
+// the whole arcs the pairs come out 1.5-2 cm short.
 TEST(MultiTrack, ThreeTracksThroughAPoorCamera) {
   synth::Effects effects;
   effects.blur_sigma = 1.0;
+  effects.noise_sigma = 2.0;
   effects.jpeg_quality = 80;
   const Scene scene = render(tracks({-4.5, 0.0, 4.5}), 640, 368, effects);
   RailMeter meter(scene.camera.normalization(), kAlpha);
   const Measurement m = meter.measure(scene.rendering.image);
   ASSERT_TRUE(m.ok) << "flags " << m.flags;
-  EXPECT_NEAR(m.distance_m, 4.5, 0.03);
+  EXPECT_NEAR(m.distance_m, 4.5, 0.01);
+  ASSERT_EQ(m.pairs.size(), 2u);
   for (const PairMeasurement& pair : m.pairs) {
-    if (pair.ok) {
-      EXPECT_NEAR(pair.distance_m, 4.5, 0.03);
-    }
+    ASSERT_TRUE(pair.ok) << "flags " << pair.flags;
+    EXPECT_NEAR(pair.distance_m, 4.5, 0.01);
+    EXPECT_LT(std::abs(pair.distance_m - 4.5), 3.0 * pair.sigma_m);
   }
 }
 
