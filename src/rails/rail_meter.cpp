@@ -110,7 +110,7 @@ constexpr double kMinTrackedSupport = 0.7;
 // median, both rails' to one side. Ridge centers count where the head, kHeadWidthM of
 // the gauge (rail heads are 65-75 mm wide), images at least kMinHeadPx wide: on renders
 // with 0-1 px of blur the centers of narrower heads sit 0.15-0.7 px off the head's
-// center line, pulled by its shaded side, and turn the far rails' lines.
+// center line, pushed away from its shaded side, and turn the far rails' lines.
 constexpr double kStraightPartDepths = 3.0;
 constexpr double kCurveAheadPx = 0.75;
 constexpr double kHeadWidthM = 0.07;
