@@ -103,7 +103,7 @@ int ground_grey_range(const cv::Mat& grey) {
 constexpr float kLowContrastGradients = 4.0f;
 
 constexpr double kMinTrackedSupport = 0.7;
-// take_near_parts: the rails' straight parts reach kStraightPartDepths times the depth of
+// measure_near_parts: the rails' straight parts reach kStraightPartDepths times the depth of
 // the camera's rails' nearest point; those two rails curve ahead when the ground points
 // beyond (up to kStraightPartDepths times farther again, within track_band_px of the near
 // part's arc, at least kMinFarPoints) lie more than kCurveAheadPx off that arc in the
@@ -212,15 +212,12 @@ struct RailMeter::Impl {
   std::vector<Rail> keep_distinct(std::vector<Rail> found, double widths) const;
 
   bool follow(const cv::Mat& grey, std::vector<Rail>& rails);
-  // The near parts of the four `rails` (in order across, the camera's track on
-  // `reference_side`) into `near_parts` when the rails reach beyond a curve ahead
-  // (`curve_ahead`) or, with `drop_thin_heads`, beyond where their heads thin.
-  bool fit_near_parts(std::span<const Rail> rails, int reference_side, bool drop_thin_heads,
-                      std::array<Rail, 4>& near_parts, bool& curve_ahead);
-  // The pair measured on the near parts of `rails` into `pair` and `selection` when they
-  // pass every check: without the thin heads, else through a curve with them (a stretch
-  // too short holds too few points); std::nullopt, with `pair` and `selection` left alone,
-  // otherwise. Whether the camera's track curves ahead.
+  // When the four `rails` (in order across, the camera's track on `reference_side`) reach
+  // beyond a curve ahead or where their heads thin, the pair measured on their near parts
+  // (fitted into `near_parts`) into `pair` and `selection`, if it passes every check:
+  // without the thin heads, else through a curve with them (a stretch too short holds too
+  // few points). Whether the camera's track curves ahead; std::nullopt, with `pair` and
+  // `selection` left alone, otherwise.
   std::optional<bool> measure_near_parts(const cv::Mat& grey, std::span<const Rail> rails, int reference_side,
                                          std::array<Rail, 4>& near_parts, PairMeasurement& pair,
                                          TrackSelection& selection);
@@ -300,9 +297,10 @@ struct RailMeter::Impl {
   std::array<Points, 2> ground_{Points{Polarity::bright, {}, {}, {}}, Points{Polarity::dark, {}, {}, {}}};
   std::vector<cv::Point> polyline_;
   std::array<Tracked, 4> tracked_;  // the four rails of the last good frame, in order
-  // take_near_parts: the whole arcs of a frame measured on near parts, the near parts
-  // fitted, and the points of one rail's near part (its ridges and their normalised
-  // positions) and the offsets of its far points; whether this frame's rails are near parts.
+  // take_near_parts and measure_near_parts: the whole arcs of a frame measured on near
+  // parts, the near parts fitted, and the points of one rail's near part (its ridges and
+  // their normalised positions) and the offsets of its far points; whether this frame's
+  // rails are near parts.
   std::array<Rail, 4> followed_, near_parts_;
   bool near_parts_taken_ = false;
   std::vector<Rail> pair_rails_;  // pick: one pair's four rails, and their near parts
@@ -581,12 +579,12 @@ bool RailMeter::Impl::follow(const cv::Mat& grey, std::vector<Rail>& rails) {
 // for the two. And far away the heads image narrower than kMinHeadPx, where their ridge
 // centers leave the center line. The four rails are then measured on one stretch of
 // ground that ends at the nearer of the two ends.
-bool RailMeter::Impl::fit_near_parts(std::span<const Rail> rails, int reference_side, bool drop_thin_heads,
-                                     std::array<Rail, 4>& near_parts, bool& curve_ahead) {
-  curve_ahead = false;
-  if (!options_.rails.empty()) return false;  // the user's four rails are measured as given
+std::optional<bool> RailMeter::Impl::measure_near_parts(const cv::Mat& grey, std::span<const Rail> rails,
+                                                        int reference_side, std::array<Rail, 4>& near_parts,
+                                                        PairMeasurement& pair, TrackSelection& selection) {
+  if (!options_.rails.empty()) return std::nullopt;  // the user's four rails are measured as given
   const model::Vec3 vanishing = rails[0].line.cross(rails[3].line);
-  if (!(std::abs(vanishing.z()) > 0.0)) return false;
+  if (!(std::abs(vanishing.z()) > 0.0)) return std::nullopt;
   const double horizon = vanishing.y() / vanishing.z();
   // How far below the horizon a ground point lies on the scene plane: the inverse of its
   // depth on level ground, for every rail alike (a roll of a degree tilts it by a few per
@@ -598,7 +596,7 @@ bool RailMeter::Impl::fit_near_parts(std::span<const Rail> rails, int reference_
     for (const model::Vec2& p : rails[k].points_px)
       nearest = std::max(nearest, rise(model::undistort_homogeneous(normalization_.to_normalized(p), alpha_)));
   const double least = nearest / kStraightPartDepths;  // the near parts' far end
-  if (!(least > 0.0)) return false;
+  if (!(least > 0.0)) return std::nullopt;
   // The rise below which the heads image narrower than kMinHeadPx: the camera's track's
   // gauge on a row of the scene plane grows with the rise (its rails meet on the horizon),
   // and a head is kHeadWidthM of it.
@@ -606,7 +604,7 @@ bool RailMeter::Impl::fit_near_parts(std::span<const Rail> rails, int reference_
   const double gauge = std::abs(column(rails[own + 1].line, horizon + nearest) - column(rails[own].line, horizon + nearest));
   const double head_px_per_rise =
       gauge / nearest * kHeadWidthM / options_.selection.gauge_m * normalization_.pixels_per_unit();
-  const double thin = drop_thin_heads && head_px_per_rise > 0.0 ? kMinHeadPx / head_px_per_rise : 0.0;
+  const double thin = head_px_per_rise > 0.0 ? kMinHeadPx / head_px_per_rise : 0.0;
   // Rail k's near part fitted into near_parts[k].
   const auto fit_near_part = [&](std::size_t k, double least) {
     const Points& set = ground_[rails[k].polarity == Polarity::dark];
@@ -645,7 +643,7 @@ bool RailMeter::Impl::fit_near_parts(std::span<const Rail> rails, int reference_
   std::array<double, 2> offsets{};
   for (std::size_t side = 0; side < 2; ++side) {
     const auto offset = fit_near_part(own + side, least) ? far_offset(own + side) : std::nullopt;
-    if (!offset) return false;
+    if (!offset) return std::nullopt;
     offsets[side] = *offset;
   }
   const bool bends = (offsets[0] > kCurveAheadPx && offsets[1] > kCurveAheadPx) ||
@@ -655,26 +653,25 @@ bool RailMeter::Impl::fit_near_parts(std::span<const Rail> rails, int reference_
   for (std::size_t k = 0; k < 4; ++k)
     for (const model::Vec2& p : rails[k].points_px)
       farthest = std::min(farthest, rise(model::undistort_homogeneous(normalization_.to_normalized(p), alpha_)));
-  if (!bends && !(farthest < thin)) return false;
-  const double end = bends ? std::max(least, thin) : thin;
-  for (std::size_t k = 0; k < 4; ++k)
-    if (!fit_near_part(k, end)) return false;
-  curve_ahead = bends;
-  return true;
-}
-
-std::optional<bool> RailMeter::Impl::measure_near_parts(const cv::Mat& grey, std::span<const Rail> rails,
-                                                        int reference_side, std::array<Rail, 4>& near_parts,
-                                                        PairMeasurement& pair, TrackSelection& selection) {
-  for (const bool drop_thin_heads : {true, false}) {
-    bool curve_ahead = false;
-    if (!fit_near_parts(rails, reference_side, drop_thin_heads, near_parts, curve_ahead)) continue;
+  // The far ends to try, nearer first.
+  std::array<double, 2> ends{};
+  std::size_t tries = 0;
+  if (bends) {
+    ends[tries++] = std::max(least, thin);
+    if (thin > least) ends[tries++] = least;
+  } else if (farthest < thin) {
+    ends[tries++] = thin;
+  }
+  for (std::size_t t = 0; t < tries; ++t) {
+    bool fitted = true;
+    for (std::size_t k = 0; k < 4 && fitted; ++k) fitted = fit_near_part(k, ends[t]);
+    if (!fitted) continue;
     PairMeasurement near = pair;
     const TrackSelection measured = measure_pair(grey, near_parts, reference_side, near);
     if (!near.ok) continue;
     pair = near;
     selection = measured;
-    return curve_ahead;
+    return bends;
   }
   return std::nullopt;
 }
