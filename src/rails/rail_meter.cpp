@@ -21,6 +21,7 @@
 #include "ridge_detector.hpp"
 #include "sleepers.hpp"
 #include "temporal_filter.hpp"
+#include "thin_heads.hpp"
 #include "track_selection.hpp"
 #include "vanishing_search.hpp"
 
@@ -107,14 +108,10 @@ constexpr double kMinTrackedSupport = 0.7;
 // the camera's rails' nearest point; those two rails curve ahead when the ground points
 // beyond (up to kStraightPartDepths times farther again, within track_band_px of the near
 // part's arc, at least kMinFarPoints) lie more than kCurveAheadPx off that arc in the
-// median, both rails' to one side. Ridge centers count where the head, kHeadWidthM of
-// the gauge (rail heads are 65-75 mm wide), images at least kMinHeadPx wide: on renders
-// with 0-1 px of blur the centers of narrower heads sit 0.15-0.7 px off the head's
-// center line, pushed away from its shaded side, and turn the far rails' lines.
+// median, both rails' to one side. Ridge centers count where the heads image at least
+// kMinHeadPx wide (thin_heads.hpp).
 constexpr double kStraightPartDepths = 3.0;
 constexpr double kCurveAheadPx = 0.75;
-constexpr double kHeadWidthM = 0.07;
-constexpr double kMinHeadPx = 2.0;
 constexpr std::size_t kMinFarPoints = 10;
 
 // Inside the bands about tracked rails a head's edges need half the full search's
@@ -250,7 +247,7 @@ struct RailMeter::Impl {
   // `reference_side`: which of the selection's two tracks is the camera's, 0 left, 1 right,
   // or kNeitherSide for a pair beside it; each other track is checked against the camera's.
   static constexpr int kNeitherSide = -1;
-  std::uint32_t flags_of(const cv::Mat& grey, std::span<const Rail> rails, const TrackSelection& selection,
+  std::uint32_t flags_of(const cv::Mat& grey, std::span<const Rail> rails, const TrackSelection& selection, double sigma_m,
                          int reference_side, const OwnSleepers& own, const std::optional<std::array<double, 2>>& widths);
   // A tracked pair's kNoSleepers, cleared for up to sleeper_gap_frames frames in a row.
   void forgive_sleeper_gap(PairMeasurement& pair);
@@ -274,6 +271,7 @@ struct RailMeter::Impl {
   RailFitter tracker_;  // the same fit with the gate widened to the tracking band (follow)
   SleeperProbe sleepers_;
   HeadWidths head_widths_;
+  ThinHeads thin_heads_;
   MedianFilter filter_;
   MedianFilter roll_;  // gauge_tilt_deg of the measured frames
   cv::Mat region_mask_, band_mask_;
@@ -700,14 +698,14 @@ TrackSelection RailMeter::Impl::measure_pair(const cv::Mat& grey, std::span<cons
 }
 
 std::uint32_t RailMeter::Impl::flags_of(const cv::Mat& grey, std::span<const Rail> rails, const TrackSelection& selection,
-                                  int reference_side, const OwnSleepers& own,
+                                  double sigma_m, int reference_side, const OwnSleepers& own,
                                   const std::optional<std::array<double, 2>>& widths) {
   std::uint32_t flags = 0;
   const model::RailDistance& d = selection.distance;
   if (!d.ok()) {
     flags |= kNonPositiveQ;
   } else {
-    if (d.sigma > options_.max_sigma_m) flags |= kSigmaTooLarge;
+    if (sigma_m > options_.max_sigma_m) flags |= kSigmaTooLarge;
     if (d.distance < options_.selection.min_distance_m || d.distance > options_.selection.max_distance_m) flags |= kOutOfRange;
   }
   if (selection.concurrency_deg > options_.selection.max_concurrency_deg) flags |= kNotConcurrent;
@@ -784,10 +782,12 @@ void RailMeter::Impl::describe(const cv::Mat& grey, std::span<const Rail> rails,
                          int reference_side, const OwnSleepers& own, PairMeasurement& pair) {
   const std::optional<double> roll = roll_prior();
   pair.track_widths = roll ? track_widths(rails, selection, normalization_, alpha_, *roll) : std::nullopt;
-  pair.flags = flags_of(grey, rails, selection, reference_side, own, pair.track_widths);
-  pair.ok = pair.flags == 0;
   pair.distance_m = selection.distance.distance;
   pair.sigma_m = selection.distance.sigma;
+  if (const auto thin = thin_heads_.sigma_m(rails, selection.rails, normalization_, alpha_, options_.selection.gauge_m))
+    pair.sigma_m = std::hypot(pair.sigma_m, *thin);
+  pair.flags = flags_of(grey, rails, selection, pair.sigma_m, reference_side, own, pair.track_widths);
+  pair.ok = pair.flags == 0;
   pair.q = selection.distance.q;
   pair.concurrency_deg = selection.concurrency_deg;
   pair.gauge_tilt_deg = selection.gauge_tilt_deg;

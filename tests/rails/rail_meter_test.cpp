@@ -5,6 +5,7 @@
 #include <cmath>
 #include <optional>
 #include <random>
+#include <string>
 
 #include "divcam/core/error.hpp"
 #include "divcam/rails/measurement_json.hpp"
@@ -73,6 +74,34 @@ TEST(RailMeter, PoleViewEq28WithinOneCentimetre) {
   ASSERT_TRUE(m.ok) << "flags " << m.flags;
   EXPECT_NEAR(m.distance_m, 5.4, 0.01);
   expect_true_rails(m, r);
+}
+
+// At 1280x720 the rails' many points make the fit's own covariance small (under 1 mm in
+// d), while the far heads' ridge centers still lean 0.1-0.2 px away from the camera and
+// move d by a few millimetres (thin_heads.hpp). sigma must cover that, and not by
+// declaring everything uncertain: the same scenes at 640x368, with heads half as wide,
+// are less certain.
+TEST(RailMeter, SigmaCoversTheOffsetOfThinHeads) {
+  for (const double distance : {3.5, 4.5}) {
+    std::array<double, 2> sigmas{};
+    for (const int scale : {1, 2}) {
+      synth::Camera camera = cab_camera(1280 / scale, scale == 1 ? 720 : 368, -0.2);
+      synth::RailsSpec spec;
+      spec.track_distance = distance;
+      synth::Effects effects;
+      effects.noise_sigma = 2.0;
+      effects.seed = 1;
+      const cv::Mat image = synth::render_rails(camera, spec, synth::RailsView::cab(), effects).image;
+      const Measurement m = RailMeter(camera.normalization(), -0.2).measure(image);
+      const std::string what = std::to_string(camera.width) + " px wide, d " + std::to_string(distance);
+      ASSERT_TRUE(m.ok) << what << ": " << flag_text(m.flags);
+      EXPECT_NEAR(m.distance_m, distance, 0.01) << what;
+      EXPECT_LT(std::abs(m.distance_m - distance), 2.0 * m.sigma_m) << what;
+      sigmas[static_cast<std::size_t>(scale - 1)] = m.sigma_m;
+    }
+    EXPECT_LT(sigmas[0], 0.008) << "d " << distance;
+    EXPECT_GT(sigmas[1], 1.5 * sigmas[0]) << "d " << distance;
+  }
 }
 
 TEST(RailMeter, TracksTheRailsOfTheLastFrameAndFiltersTheDistance) {
