@@ -86,6 +86,7 @@ void read_rails(TomlTable& t, RailsConfig& c) {
   if (auto v = t.choice("polarity", strings(rails::kPolarityNames))) meter.ridges.polarity = *rails::parse_polarity(*v);
   if (auto v = t.number("roll_deg")) meter.roll_deg = *v;
   if (auto v = t.number("track_width")) meter.track_width = *v;
+  if (auto v = t.number("sleeper_period_u")) meter.sleeper_period_u = *v;
   if (auto v = t.integer_in("track_gap_frames", 0, 1000)) meter.track_gap_frames = static_cast<std::size_t>(*v);
   if (auto v = t.integer_in("sleeper_gap_frames", 0, 1000)) meter.sleeper_gap_frames = static_cast<std::size_t>(*v);
   if (const auto problem = rails::check_options(meter)) t.fail(problem->option, problem->message);
@@ -224,6 +225,7 @@ std::vector<std::pair<std::string, std::string>> key_values(const Config& c) {
   add("rails.polarity", meter.ridges.polarity);
   add("rails.roll_deg", meter.roll_deg);
   add("rails.track_width", meter.track_width);
+  add("rails.sleeper_period_u", meter.sleeper_period_u);
   add("rails.max_rate_hz", c.rails.max_rate_hz);
   add("publish.shm_name", c.publish.shm_name);
   add("publish.slots", c.publish.slots);

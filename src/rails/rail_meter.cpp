@@ -122,6 +122,8 @@ constexpr std::size_t kMinFarPoints = 10;
 constexpr float kBandGradientRatio = 0.5f;
 
 constexpr double kSleeperPeriodRatio = 1.5;
+// The camera track's recent sleeper period stands in once this many frames measured it.
+constexpr std::size_t kMinSleeperPeriods = 3;
 
 }  // namespace
 
@@ -175,6 +177,8 @@ std::optional<OptionProblem> check_options(const RailMeterOptions& options) {
     return problem("track_width", "must be a positive number", *options.track_width);
   if (options.track_width && !options.roll_deg)  // a width is measured along the transversal of one roll
     return OptionProblem{"track_width", "holds only with the roll it was learnt at: set roll_deg too"};
+  if (options.sleeper_period_u && !(*options.sleeper_period_u > 0.0 && std::isfinite(*options.sleeper_period_u)))
+    return problem("sleeper_period_u", "must be a positive number", *options.sleeper_period_u);
   if (!(options.track_width_tolerance > 0.0))
     return problem("track_width_tolerance", "must be > 0", options.track_width_tolerance);
   if (!(options.track_width_ratio_tolerance > 0.0))
@@ -237,10 +241,13 @@ struct RailMeter::Impl {
   // tracks' into out.other_rails, the pairs, described, into out.pairs), in the order across.
   std::optional<TrackSelection> pick(const cv::Mat& grey, std::vector<Rail>& candidates, Measurement& out);
   // The sleepers of the camera's track, measured once a frame: the repeat every neighbour
-  // must show (no period: nothing is asked of them).
+  // must show. Without a period in the frame `recent` stands in (sleeper_period_u, else the
+  // median of the measured frames'): a neighbour must then not repeat at another spacing
+  // (lacks_sleepers).
   struct OwnSleepers {
     model::Vec3 vanishing = model::Vec3::Zero();  // every strip's rows are taken about it
     std::optional<double> period;                 // in u (sleepers.hpp)
+    std::optional<double> recent;
   };
   OwnSleepers own_sleepers(const cv::Mat& grey, const model::Vec3& left, const model::Vec3& right,
                            const model::Vec3& vanishing);
@@ -274,6 +281,11 @@ struct RailMeter::Impl {
   ThinHeads thin_heads_;
   MedianFilter filter_;
   MedianFilter roll_;  // gauge_tilt_deg of the measured frames
+  // The sleeper periods of the camera's track in the measured frames (a fixed camera over
+  // one kind of track keeps it: u is depth over the camera's height and focal length), and
+  // the period of the frame being measured.
+  MedianFilter sleeper_periods_;
+  std::optional<double> frame_sleeper_period_;
   cv::Mat region_mask_, band_mask_;
   // Ridge points of one polarity with their normalised positions: a rail is fitted to
   // points of one kind (a bright head's dark shadow beside it is another line).
@@ -339,7 +351,8 @@ RailMeter::Impl::Impl(const model::Normalization& normalization, double alpha, c
       tracker_(normalization_, alpha, widened(options.fit, options.track_band_px)),
       sleepers_(normalization_, alpha, options.sleepers),
       filter_(options.filter_window),
-      roll_(std::max<std::size_t>(options.roll_prior_frames, 1)) {
+      roll_(std::max<std::size_t>(options.roll_prior_frames, 1)),
+      sleeper_periods_(std::max<std::size_t>(options.roll_prior_frames, 1)) {
   const int width = normalization.width(), height = normalization.height();
   if (width < 8 || height < 8)
     throw Error("rail measurement needs frames of at least 8x8 pixels, got " + std::to_string(width) + "x" +
@@ -361,6 +374,7 @@ void RailMeter::Impl::reset() {
   frames_without_distance_ = frames_without_sleepers_ = 0;
   filter_.clear();
   roll_.clear();
+  sleeper_periods_.clear();
 }
 
 Measurement RailMeter::measure(const cv::Mat& grey) {
@@ -391,6 +405,7 @@ void RailMeter::Impl::measure(const cv::Mat& grey, Measurement& out) {
   check_frame(grey);
   out.bends.clear();
   near_parts_taken_ = false;
+  frame_sleeper_period_.reset();
   const bool follow_first = tracking();
   if (options_.track && follow_first && follow(grey, out.rails)) {
     out.tracked = true;
@@ -736,11 +751,18 @@ std::uint32_t RailMeter::Impl::flags_of(const cv::Mat& grey, std::span<const Rai
 
 RailMeter::Impl::OwnSleepers RailMeter::Impl::own_sleepers(const cv::Mat& grey, const model::Vec3& left, const model::Vec3& right,
                                                const model::Vec3& vanishing) {
-  OwnSleepers own{vanishing, std::nullopt};
+  OwnSleepers own{vanishing, std::nullopt, std::nullopt};
   if (!options_.rails.empty()) return own;  // the user's four rails are not checked
+  if (options_.sleeper_period_u)
+    own.recent = options_.sleeper_period_u;
+  else if (sleeper_periods_.size() >= kMinSleeperPeriods)
+    own.recent = sleeper_periods_.value();
   if (!sleepers_.measure(grey, left, right, vanishing, roll_prior().value_or(0.0))) return own;
   const std::optional<double> period = sleepers_.period_u();
-  if (period && sleepers_.correlation_at(*period) >= options_.sleepers.min_correlation) own.period = period;
+  if (period && sleepers_.correlation_at(*period) >= options_.sleepers.min_correlation) {
+    own.period = period;
+    frame_sleeper_period_ = period;
+  }
   return own;
 }
 
@@ -755,19 +777,25 @@ void RailMeter::Impl::forgive_sleeper_gap(PairMeasurement& pair) {
 
 bool RailMeter::Impl::lacks_sleepers(const cv::Mat& grey, std::span<const Rail> rails, const TrackSelection& selection,
                                int side, const OwnSleepers& own) {
-  if (!own.period) return false;
+  if (!own.period && !own.recent) return false;
   auto line = [&](int k) -> const model::Vec3& { return rails[static_cast<std::size_t>(selection.rails[static_cast<std::size_t>(k)])].line; };
   const int first = 2 * side;
   const double least = options_.sleepers.min_correlation;
   if (!sleepers_.measure(grey, line(first), line(first + 1), own.vanishing, roll_prior().value_or(0.0))) return false;
-  // The same spacing: a repeat at the camera's track's period, or the neighbour's strongest
-  // within a factor of kSleeperPeriodRatio of it (a peak's lag drifts with uneven spacing and
-  // with the trend removal).
-  const double period = *own.period;
-  if (sleepers_.correlation_at(period) >= least) return false;
+  // The same spacing: a repeat at the period, or the neighbour's strongest within a factor
+  // of kSleeperPeriodRatio of it (a peak's lag drifts with uneven spacing and with the trend
+  // removal).
   const std::optional<double> theirs = sleepers_.period_u();
-  return !(theirs && sleepers_.correlation_at(*theirs) >= least && *theirs < kSleeperPeriodRatio * period &&
-           period < kSleeperPeriodRatio * *theirs);
+  const bool repeats = theirs && sleepers_.correlation_at(*theirs) >= least;
+  const auto sleepers_at = [&](double period) {
+    return sleepers_.correlation_at(period) >= least ||
+           (repeats && *theirs < kSleeperPeriodRatio * period && period < kSleeperPeriodRatio * *theirs);
+  };
+  if (own.period) return !sleepers_at(*own.period);
+  // The camera's track shows none in this frame (ballast over them, motion blur): a
+  // neighbour that repeats at nothing passes, one that repeats at another spacing than its
+  // recent one or twice that (a platform wall's panels, a fence) is no track.
+  return repeats && !sleepers_at(*own.recent) && !sleepers_at(2.0 * *own.recent);
 }
 
 bool RailMeter::Impl::has_wide_ridge(std::span<const Rail> rails, const TrackSelection& selection, int side) {
@@ -899,6 +927,7 @@ void RailMeter::Impl::assess(const std::optional<TrackSelection>& selection, Mea
   if (out.ok) {
     filter_.add(out.distance_m);
     if (out.gauge_tilt_deg) roll_.add(*out.gauge_tilt_deg);
+    if (frame_sleeper_period_) sleeper_periods_.add(*frame_sleeper_period_);
     // A tracked rail keeps the support of its last full search (input rail at[k]).
     const std::array<Tracked, 4> previous = tracked_;
     // The bands follow the whole arcs, which reach as far as the rails.
@@ -993,6 +1022,23 @@ LearntLayout learn_layout(std::span<const cv::Mat> frames, const model::Normaliz
   prior.roll_tolerance_deg = options.roll_tolerance_deg;
   learnt.track_width = mode(gather(prior, &TrackLayout::reference_widths),
                             [&](double width) { return 2.0 * options.track_width_tolerance * width; });
+  SleeperProbe probe(normalization, alpha, options.sleepers);
+  std::vector<double> periods;
+  for (std::size_t i = 0; i < frames.size(); ++i) {
+    const auto layout = find_tracks(lines[i], normalization, alpha, selection, prior);
+    if (!layout) continue;
+    const std::array<int, 2> own = layout->tracks[static_cast<std::size_t>(layout->reference)].rails;
+    if (!probe.measure(frames[i], lines[i][static_cast<std::size_t>(own[0])].line,
+                       lines[i][static_cast<std::size_t>(own[1])].line, layout->vanishing_point, *learnt.roll_deg))
+      continue;
+    const std::optional<double> period = probe.period_u();
+    if (period && probe.correlation_at(*period) >= options.sleepers.min_correlation) periods.push_back(*period);
+  }
+  if (periods.size() >= kMinSleeperPeriods) {
+    const auto middle = periods.begin() + static_cast<std::ptrdiff_t>(periods.size() / 2);
+    std::nth_element(periods.begin(), middle, periods.end());
+    learnt.sleeper_period_u = *middle;
+  }
   return learnt;
 }
 

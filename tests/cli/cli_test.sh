@@ -52,6 +52,12 @@ def side(r):
     return "left" if pair["right_track"] == r["reference_track"] else "right"
 walled = [r["frame"] for r in ok if 220 <= r["frame"] <= 262 and side(r) == "left" and r["track_distance_m"] > 4.8]
 assert not walled, f"frames {walled} measure the wall's foot as a rail"
+# Frames 0-149 pass a platform on the right: the dark foot of its wall and a dark line in
+# the ballast before it lie about a gauge apart, concurrent with the rails, and repeat at
+# the wall's panels, not at the camera track's sleepers; the only track beside the camera's
+# there is on the left, from frame 110.
+platform = [r["frame"] for r in ok if r["frame"] < 150 and side(r) == "right"]
+assert not platform, f"frames {platform} measure the platform wall's foot as a track"
 # Truth-free: both tracks of a measured pair are one gauge wide, so on an image row that
 # crosses all four rails their spacings agree (the camera's roll is a tenth of a degree).
 def x_at(points, row):

@@ -100,6 +100,11 @@ struct RailMeterOptions {
   // the learnt 0.506), hence the wider tolerance on each.
   std::optional<double> track_width;
   double track_width_tolerance = 0.15;
+  // The sleeper period of the camera's track in u (src/rails/sleepers.hpp), when known
+  // (learn_layout); otherwise the median over the frames measured that showed it. It stands
+  // in for a frame whose own track shows no sleepers: a neighbour must then not repeat at
+  // another spacing (a platform wall's panels, a fence).
+  std::optional<double> sleeper_period_u;
   double track_width_ratio_tolerance = 0.06;
   // Hints: search only inside these regions (pixels), and/or take the four rails that
   // pass nearest these positions (exactly four hints, in any order).
@@ -222,9 +227,12 @@ class RailMeter {
 // that roll, the width of the camera's track the same way (TrackLayout::reference_widths,
 // windows of twice track_width_tolerance). Each std::nullopt when fewer than three frames
 // show two tracks.
+// The camera track's sleeper period is the median of those of its frames' own tracks that
+// show sleepers (at least three).
 struct LearntLayout {
   std::optional<double> roll_deg;
   std::optional<double> track_width;
+  std::optional<double> sleeper_period_u;
 };
 LearntLayout learn_layout(std::span<const cv::Mat> grey_distorted_frames, const model::Normalization& normalization,
                           double alpha, RailMeterOptions options);

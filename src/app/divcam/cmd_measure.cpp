@@ -171,7 +171,7 @@ std::string with_flag_names(const rails::OptionProblem& problem) {
   static constexpr std::pair<std::string_view, std::string_view> kFlags[] = {
       {"gauge_m", "--gauge"},           {"min_distance_m", "--min-distance"}, {"max_distance_m", "--max-distance"},
       {"max_roll_deg", "--max-roll"},   {"max_sigma_m", "--max-sigma"},       {"roll_deg", "--roll"},
-      {"track_width", "--track-width"}, {"rails", "--rail"}};
+      {"track_width", "--track-width"}, {"sleeper_period_u", "--sleeper-period"}, {"rails", "--rail"}};
   const auto is_name = [](char c) { return std::isalnum(static_cast<unsigned char>(c)) || c == '_'; };
   std::string option = problem.option, message = problem.message;
   for (const auto& [key, flag] : kFlags) {
@@ -239,6 +239,7 @@ int run_measure(const MeasureOptions& o) {
       const rails::LearntLayout learnt = rails::learn_layout(learning, normalization, alpha, options);
       options.roll_deg = learnt.roll_deg;
       options.track_width = learnt.track_width;
+      if (!options.sleeper_period_u) options.sleeper_period_u = learnt.sleeper_period_u;
       if (!o.json) {
         if (options.roll_deg)
           std::printf("camera roll learnt: %.2f deg, its track's width %.4f, from %zu frames\n", *options.roll_deg,
@@ -291,6 +292,8 @@ int run_measure(const MeasureOptions& o) {
         line["sigma_from_alpha_m"] = alpha_part ? nlohmann::json(*alpha_part) : nlohmann::json(nullptr);
         line["roll_deg"] = options.roll_deg ? nlohmann::json(*options.roll_deg) : nlohmann::json(nullptr);
         line["track_width"] = options.track_width ? nlohmann::json(*options.track_width) : nlohmann::json(nullptr);
+        line["sleeper_period_u"] =
+            options.sleeper_period_u ? nlohmann::json(*options.sleeper_period_u) : nlohmann::json(nullptr);
         print_json_line(line);
       } else if (m.ok) {
         std::printf("frame %llu: track distance %.4f m +- %.4f m (q = %.5f, filtered %.4f m)\n",
@@ -369,6 +372,9 @@ const CommandRegistration registration{
       app.add_option("--track-width", o->meter.track_width,
                      "with --roll: the width of the camera's track in lateral units (track_width in --json), "
                      "when known; otherwise learnt with the roll");
+      app.add_option("--sleeper-period", o->meter.sleeper_period_u,
+                     "the sleeper period of the camera's track (sleeper_period_u in --json), when known; "
+                     "otherwise learnt with the roll");
       app.add_option("--pair", o->pair,
                      "which neighbour of the camera's track to measure: nearest, left or right")->capture_default_str();
       app.add_option("--learn-frames", o->learn_frames,
