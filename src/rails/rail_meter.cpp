@@ -876,7 +876,11 @@ std::optional<TrackSelection> RailMeter::Impl::pick(const cv::Mat& grey, std::ve
     p.left_track = pair.left;
     p.right_track = pair.right;
     const int side = layout->reference == pair.left ? 0 : layout->reference == pair.right ? 1 : kNeitherSide;
-    describe(grey, candidates, pair.selection, side, sleepers, p);
+    // find_tracks tested the lines as measured; the distance lets a poorly known rail give
+    // way to the others (model::Collinear::most_likely), as on tracked frames.
+    const TrackSelection measured =
+        measure_tracks(candidates, pair.selection.rails, normalization_, alpha_, options_.selection.gauge_m);
+    describe(grey, candidates, measured, side, sleepers, p);
     // A pair with the camera's track is measured on its rails' near parts, as measure()
     // measures the reported one (take_near_parts).
     if (side == kNeitherSide) continue;

@@ -76,7 +76,7 @@ std::optional<double> gauge_tilt_deg(const std::array<model::Vec3, 4>& lines, co
 
 // The four rails `chosen` of `rails`, with their scene centroids in the same order.
 TrackSelection measure(std::span<const Rail> rails, const std::array<int, 4>& chosen,
-                       const std::array<model::Vec3, 4>& centroids, double gauge_m) {
+                       const std::array<model::Vec3, 4>& centroids, double gauge_m, model::Collinear collinear) {
   std::array<model::Vec3, 4> lines;
   for (int k = 0; k < 4; ++k) lines[k] = rails[static_cast<std::size_t>(chosen[k])].line;
   TrackSelection result{chosen, {}, 180.0, std::nullopt};
@@ -119,7 +119,7 @@ TrackSelection measure(std::span<const Rail> rails, const std::array<int, 4>& ch
     covariances[k] = rail.line_covariance;
   }
   result.gauge_tilt_deg = gauge_tilt_deg(ordered_lines, centroid);
-  result.distance = model::rail_distance(centers, covariances, gauge_m);
+  result.distance = model::rail_distance(centers, covariances, gauge_m, collinear);
   return result;
 }
 
@@ -221,7 +221,7 @@ TrackSelection measure_tracks(std::span<const Rail> rails, const std::array<int,
   std::array<model::Vec3, 4> centroids;
   for (int k = 0; k < 4; ++k)
     centroids[k] = scene_centroid(rails[static_cast<std::size_t>(chosen[k])], normalization, alpha);
-  return measure(rails, chosen, centroids, gauge_m);
+  return measure(rails, chosen, centroids, gauge_m, model::Collinear::most_likely);
 }
 
 bool same_widths(double a, double b, double tolerance) {
@@ -346,7 +346,8 @@ std::optional<TrackLayout> find_tracks(std::span<const Rail> candidates, const m
       const std::array<int, 4> chosen{order[tracks[i].rails[0]], order[tracks[i].rails[1]], order[tracks[j].rails[0]],
                                       order[tracks[j].rails[1]]};
       const std::array<model::Vec3, 4> at = centroids_of(chosen);
-      TrackSelection selection = measure(candidates, chosen, at, options.gauge_m);
+      // Lines that are no rails must not be made to agree: tested as measured.
+      TrackSelection selection = measure(candidates, chosen, at, options.gauge_m, model::Collinear::orthogonal);
       if (!selection.distance.ok() || selection.concurrency_deg > options.max_concurrency_deg) continue;
       if (selection.distance.distance < options.min_distance_m || selection.distance.distance > options.max_distance_m)
         continue;

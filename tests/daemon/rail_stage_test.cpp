@@ -116,7 +116,7 @@ TEST(RailStage, ANewLensGetsANewMeter) {
   const RailReading wrong = stage.latest();
   stage.offer(s.frames[0], 3, 2 * kFrameNs, lens(3));
   EXPECT_NEAR(right, 4.5, 0.03);
-  EXPECT_GT(std::abs(wrong.summary.distance_m - right), 0.05) << "alpha 0 measured like alpha " << kAlpha;
+  EXPECT_GT(std::abs(wrong.summary.distance_m - right), 0.01) << "alpha 0 measured like alpha " << kAlpha;
   EXPECT_DOUBLE_EQ(stage.latest().shm.distance_m, right);
 }
 

@@ -133,7 +133,8 @@ TEST(RailDistance, Eq28FromNoisyArcFitsIsWithinItsSigma) {
 }
 
 TEST(RailDistance, SigmaMatchesMonteCarloOfGaussianCenters) {
-  // First-order propagation of a 3x3 covariance per homogeneous center (Eq. 27-28).
+  // First-order propagation of a 3x3 covariance per homogeneous center (Eq. 27-28)
+  // through the weighted projection onto a common line, sampled with the same estimator.
   RandomGeometry random(2829);
   for (int scene_index = 0; scene_index < 3; ++scene_index) {
     const RailScene scene = random_rail_scene(random);
@@ -154,7 +155,7 @@ TEST(RailDistance, SigmaMatchesMonteCarloOfGaussianCenters) {
       for (int k = 0; k < 4; ++k) {
         noisy[k] = centers[k] + roots[k] * Vec3(random.normal(), random.normal(), random.normal());
       }
-      const RailDistance r = rail_distance(noisy, scene.gauge);
+      const RailDistance r = rail_distance(noisy, covariances, scene.gauge);
       ASSERT_TRUE(r.ok());
       samples.push_back(r.distance);
     }
@@ -165,6 +166,49 @@ TEST(RailDistance, SigmaMatchesMonteCarloOfGaussianCenters) {
     }
     EXPECT_NEAR(std::sqrt(square - mean * mean), exact.sigma, 0.08 * exact.sigma);
   }
+}
+
+// Measured centers are never collinear. A rail seen only over a short piece (at the
+// image's edge, behind a fence) has a well-known point, its piece's middle, and a poorly
+// known direction. Moved onto the common line along its covariance it turns about that
+// point to meet the others; moved orthogonally (the unweighted cross-ratio), it also
+// shifts, and turns the line the others are moved to. The weighted estimate is the more
+// accurate, and its sigma still describes its error.
+TEST(RailDistance, APoorlyKnownRailGivesWayToTheOthers) {
+  RandomGeometry random(2831);
+  const double pixel = 1.0 / 734.4;  // normalised units per pixel at 1280x720 (Eq. 1)
+  double weighted = 0.0, unweighted = 0.0;
+  std::vector<double> z;
+  for (int trial = 0; z.size() < 300 && trial < 3000; ++trial) {
+    const RailScene scene = random_rail_scene(random);
+    const DivisionModel lens(random.uniform(-0.4, 0.1));
+    const int poor = trial % 4;
+    std::array<Vec3, 4> centers;
+    std::array<Mat3, 4> covariances;
+    bool visible = true;
+    for (int k = 0; k < 4 && visible; ++k) {
+      auto points = scene.rail_points(k, lens, 150);
+      if (k == poor) points.resize(points.size() / 5);  // a fifth of the rail
+      visible = points.size() >= 20;
+      if (!visible) break;
+      for (auto& p : points) p += Vec2(random.normal(pixel), random.normal(pixel));
+      const auto fit = fit_arc(points, lens.alpha());
+      ASSERT_TRUE(fit.has_value());
+      centers[k] = fit->center;
+      covariances[k] = fit->center_covariance;
+    }
+    if (!visible) continue;
+    const RailDistance w = rail_distance(centers, covariances, scene.gauge), u = rail_distance(centers, scene.gauge);
+    if (!w.ok() || !u.ok()) continue;
+    weighted += std::pow(w.distance - scene.distance, 2);
+    unweighted += std::pow(u.distance - scene.distance, 2);
+    z.push_back((w.distance - scene.distance) / w.sigma);
+  }
+  ASSERT_GE(z.size(), 300u);
+  EXPECT_LT(std::sqrt(weighted), 0.6 * std::sqrt(unweighted));
+  double square = 0.0;
+  for (double v : z) square += v * v / z.size();
+  EXPECT_NEAR(std::sqrt(square), 1.0, 0.15);
 }
 
 TEST(RailDistance, SigmaIgnoresTheScaleOfHomogeneousCenters) {

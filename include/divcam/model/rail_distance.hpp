@@ -14,12 +14,16 @@
 // keeps the cross-ratio unless the rails' images are parallel (a camera looking straight
 // down): the lines always work.
 //
-// Uncertainty: with a 3x3 covariance per homogeneous center (in the same scale as the
-// center, e.g. ArcFit::center_covariance), sigma is the first-order standard deviation of
-// d, assuming the four centers independent:
-//   sigma_q^2 = sum_k J_k^T Sigma_k J_k, J_k = dq/dm_k (CrossRatio::gradient),
-//   sigma_d   = g sigma_q / (2 sqrt(q)).
-// Covariance along a center itself (a change of its scale) does not affect q.
+// Measured centers are never exactly collinear (their rails never exactly concurrent).
+// Without covariances the cross-ratio projects them orthogonally onto the line that fits
+// their unit vectors best (cross_ratio.hpp). With a 3x3 covariance per homogeneous center
+// (in the same scale as the center, e.g. ArcFit::center_covariance; its part along the
+// center, a change of scale, is dropped) the common line is the one the centers most
+// likely lie on, to first order (the least sum of (m_k . o)^2 / (o^T Sigma_k o)), and each
+// center moves onto it along its covariance: a rail seen only over a short piece turns
+// about that piece to meet the well-known rails, instead of moving them. sigma is then the
+// first-order standard deviation of that d, the four centers independent, by central
+// differences along each covariance's principal axes (sigma_d = g sigma_q / (2 sqrt(q))).
 #pragma once
 
 #include <array>
@@ -53,9 +57,19 @@ const char* to_string(RailDistance::Status status);
 // Throws divcam::Error unless gauge is finite and > 0.
 RailDistance rail_distance(const std::array<Vec3, 4>& centers, double gauge);
 
-// Eq. 28 with first-order propagation of one 3x3 covariance per center to sigma.
-// Throws divcam::Error unless gauge is finite and > 0 and every covariance is finite.
-RailDistance rail_distance(const std::array<Vec3, 4>& centers, const std::array<Mat3, 4>& covariances,
-                           double gauge);
+// How the measured centers are made collinear (above).
+enum class Collinear {
+  orthogonal,   // moved orthogonally onto the line that fits their unit vectors best
+  most_likely,  // moved along their covariances onto the line they most likely lie on
+};
+
+// Eq. 28 with first-order sigma, the centers made collinear as `collinear` says. The most
+// likely line lets a poorly known rail give way to the others; it also makes four lines
+// that are no rails agree, so what decides which lines are rails tests them orthogonally.
+// Where a covariance leaves the most likely line undetermined (zero across the line), the
+// orthogonal projection is used. Throws divcam::Error unless gauge is finite and > 0 and
+// every covariance is finite.
+RailDistance rail_distance(const std::array<Vec3, 4>& centers, const std::array<Mat3, 4>& covariances, double gauge,
+                           Collinear collinear = Collinear::most_likely);
 
 }  // namespace divcam::model
