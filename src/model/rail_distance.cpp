@@ -48,7 +48,7 @@ RailDistance evaluate(const std::array<Vec3, 4>& m, double gauge, std::optional<
   return result;
 }
 
-// The weighted projection's iterations stop below this change of the unit line, or after
+// The most likely line's iterations stop below this change of the unit line, or after
 // kMaxIterations; the central differences of sigma step kStep of a standard deviation.
 constexpr double kConverged = 1e-12;
 constexpr int kMaxIterations = 50;
@@ -160,9 +160,10 @@ RailDistance rail_distance(const std::array<Vec3, 4>& centers, const std::array<
   }
   const std::optional<OnLine> line = collinear_centers(centers, across, ratio->line);
   if (line) {
-    const std::optional<CrossRatio> weighted = cross_ratio(line->centers[0], line->centers[3], line->centers[2], line->centers[1]);
-    if (weighted && weighted->value > 0.0) {
-      // d through the weighted projection, to first order: central differences along each
+    const std::optional<CrossRatio> likely =
+        cross_ratio(line->centers[0], line->centers[3], line->centers[2], line->centers[1]);
+    if (likely && likely->value > 0.0) {
+      // sigma through the projection, to first order: central differences along each
       // center's principal axes (sqrt(lambda) v), whose squares sum to the variance.
       double variance_q = 0.0;
       for (int k = 0; k < 4; ++k) {
@@ -182,7 +183,7 @@ RailDistance rail_distance(const std::array<Vec3, 4>& centers, const std::array<
           variance_q += std::pow((q[1] - q[0]) / (2.0 * kStep), 2);
         }
       }
-      result.q = weighted->value;
+      result.q = likely->value;
       result.distance = std::sqrt(result.q) * gauge;  // Eq. 28
       result.sigma = gauge * std::sqrt(variance_q) / (2.0 * std::sqrt(result.q));
       return result;

@@ -134,7 +134,7 @@ TEST(RailDistance, Eq28FromNoisyArcFitsIsWithinItsSigma) {
 
 TEST(RailDistance, SigmaMatchesMonteCarloOfGaussianCenters) {
   // First-order propagation of a 3x3 covariance per homogeneous center (Eq. 27-28)
-  // through the weighted projection onto a common line, sampled with the same estimator.
+  // through the most likely projection onto a common line, sampled with the same estimator.
   RandomGeometry random(2829);
   for (int scene_index = 0; scene_index < 3; ++scene_index) {
     const RailScene scene = random_rail_scene(random);
@@ -171,13 +171,13 @@ TEST(RailDistance, SigmaMatchesMonteCarloOfGaussianCenters) {
 // Measured centers are never collinear. A rail seen only over a short piece (at the
 // image's edge, behind a fence) has a well-known point, its piece's middle, and a poorly
 // known direction. Moved onto the common line along its covariance it turns about that
-// point to meet the others; moved orthogonally (the unweighted cross-ratio), it also
-// shifts, and turns the line the others are moved to. The weighted estimate is the more
-// accurate, and its sigma still describes its error.
+// point to meet the others; moved orthogonally (Collinear::orthogonal), it also shifts, and
+// turns the line the others are moved to. The most likely projection is the more accurate,
+// and its sigma still describes its error.
 TEST(RailDistance, APoorlyKnownRailGivesWayToTheOthers) {
   RandomGeometry random(2831);
   const double pixel = 1.0 / 734.4;  // normalised units per pixel at 1280x720 (Eq. 1)
-  double weighted = 0.0, unweighted = 0.0;
+  double likely = 0.0, orthogonal = 0.0;
   std::vector<double> z;
   for (int trial = 0; z.size() < 300 && trial < 3000; ++trial) {
     const RailScene scene = random_rail_scene(random);
@@ -200,12 +200,12 @@ TEST(RailDistance, APoorlyKnownRailGivesWayToTheOthers) {
     if (!visible) continue;
     const RailDistance w = rail_distance(centers, covariances, scene.gauge), u = rail_distance(centers, scene.gauge);
     if (!w.ok() || !u.ok()) continue;
-    weighted += std::pow(w.distance - scene.distance, 2);
-    unweighted += std::pow(u.distance - scene.distance, 2);
+    likely += std::pow(w.distance - scene.distance, 2);
+    orthogonal += std::pow(u.distance - scene.distance, 2);
     z.push_back((w.distance - scene.distance) / w.sigma);
   }
   ASSERT_GE(z.size(), 300u);
-  EXPECT_LT(std::sqrt(weighted), 0.6 * std::sqrt(unweighted));
+  EXPECT_LT(std::sqrt(likely), 0.6 * std::sqrt(orthogonal));
   double square = 0.0;
   for (double v : z) square += v * v / z.size();
   EXPECT_NEAR(std::sqrt(square), 1.0, 0.15);
