@@ -421,6 +421,7 @@ void RailMeter::Impl::measure(const cv::Mat& grey, Measurement& out) {
     if (out.ok) return;
   }
   near_parts_taken_ = false;
+  frame_sleeper_period_.reset();
   std::vector<Rail> candidates = search(grey);
   std::optional<TrackSelection> selection = pick(grey, candidates, out);
   out.tracked = out.curve_ahead = false;
@@ -720,7 +721,7 @@ std::uint32_t RailMeter::Impl::flags_of(const cv::Mat& grey, std::span<const Rai
   if (!d.ok()) {
     flags |= kNonPositiveQ;
   } else {
-    if (sigma_m > options_.max_sigma_m) flags |= kSigmaTooLarge;
+    if (!(sigma_m <= options_.max_sigma_m)) flags |= kSigmaTooLarge;  // NaN too
     if (d.distance < options_.selection.min_distance_m || d.distance > options_.selection.max_distance_m) flags |= kOutOfRange;
   }
   if (selection.concurrency_deg > options_.selection.max_concurrency_deg) flags |= kNotConcurrent;
@@ -755,14 +756,11 @@ RailMeter::Impl::OwnSleepers RailMeter::Impl::own_sleepers(const cv::Mat& grey, 
   if (!options_.rails.empty()) return own;  // the user's four rails are not checked
   if (options_.sleeper_period_u)
     own.recent = options_.sleeper_period_u;
-  else if (sleeper_periods_.size() >= kMinSleeperPeriods)
+  else if (options_.track && sleeper_periods_.size() >= kMinSleeperPeriods)
     own.recent = sleeper_periods_.value();
   if (!sleepers_.measure(grey, left, right, vanishing, roll_prior().value_or(0.0))) return own;
-  const std::optional<double> period = sleepers_.period_u();
-  if (period && sleepers_.correlation_at(*period) >= options_.sleepers.min_correlation) {
-    own.period = period;
-    frame_sleeper_period_ = period;
-  }
+  own.period = sleepers_.repeat_u();
+  if (own.period) frame_sleeper_period_ = own.period;
   return own;
 }
 
@@ -785,17 +783,16 @@ bool RailMeter::Impl::lacks_sleepers(const cv::Mat& grey, std::span<const Rail> 
   // The same spacing: a repeat at the period, or the neighbour's strongest within a factor
   // of kSleeperPeriodRatio of it (a peak's lag drifts with uneven spacing and with the trend
   // removal).
-  const std::optional<double> theirs = sleepers_.period_u();
-  const bool repeats = theirs && sleepers_.correlation_at(*theirs) >= least;
+  const std::optional<double> theirs = sleepers_.repeat_u();
   const auto sleepers_at = [&](double period) {
     return sleepers_.correlation_at(period) >= least ||
-           (repeats && *theirs < kSleeperPeriodRatio * period && period < kSleeperPeriodRatio * *theirs);
+           (theirs && *theirs < kSleeperPeriodRatio * period && period < kSleeperPeriodRatio * *theirs);
   };
   if (own.period) return !sleepers_at(*own.period);
   // The camera's track shows none in this frame (ballast over them, motion blur): a
   // neighbour that repeats at nothing passes, one that repeats at another spacing than its
   // recent one or twice that (a platform wall's panels, a fence) is no track.
-  return repeats && !sleepers_at(*own.recent) && !sleepers_at(2.0 * *own.recent);
+  return theirs && !sleepers_at(*own.recent) && !sleepers_at(2.0 * *own.recent);
 }
 
 bool RailMeter::Impl::has_wide_ridge(std::span<const Rail> rails, const TrackSelection& selection, int side) {
@@ -1035,8 +1032,7 @@ LearntLayout learn_layout(std::span<const cv::Mat> frames, const model::Normaliz
     if (!probe.measure(frames[i], lines[i][static_cast<std::size_t>(own[0])].line,
                        lines[i][static_cast<std::size_t>(own[1])].line, layout->vanishing_point, *learnt.roll_deg))
       continue;
-    const std::optional<double> period = probe.period_u();
-    if (period && probe.correlation_at(*period) >= options.sleepers.min_correlation) periods.push_back(*period);
+    if (const std::optional<double> period = probe.repeat_u()) periods.push_back(*period);
   }
   if (periods.size() >= kMinSleeperPeriods) {
     const auto middle = periods.begin() + static_cast<std::ptrdiff_t>(periods.size() / 2);

@@ -125,6 +125,12 @@ std::optional<double> SleeperProbe::period_u() const {
   return best * step_u_;
 }
 
+std::optional<double> SleeperProbe::repeat_u() const {
+  const std::optional<double> period = period_u();
+  if (period && correlation_at(*period) >= options_.min_correlation) return period;
+  return std::nullopt;
+}
+
 double SleeperProbe::correlation_at(double period_u) const {
   if (correlation_.empty() || !(step_u_ > 0.0)) return 0.0;
   const int center = static_cast<int>(std::lround(period_u / step_u_));

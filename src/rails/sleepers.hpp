@@ -39,6 +39,9 @@ class SleeperProbe {
   // of 0.4-0.5 gauge at a focal length of 0.4-3 in the units of Eq. 1); std::nullopt
   // without a peak.
   std::optional<double> period_u() const;
+  // period_u() where its autocorrelation reaches SleeperOptions::min_correlation: a repeat
+  // that counts as sleepers (or, on a strip that is no track, as another repeating thing).
+  std::optional<double> repeat_u() const;
   // Its autocorrelation at a period (in u), the best within a step of it; 0 outside the range.
   double correlation_at(double period_u) const;
 

@@ -133,38 +133,41 @@ TEST(RailDistance, Eq28FromNoisyArcFitsIsWithinItsSigma) {
 }
 
 TEST(RailDistance, SigmaMatchesMonteCarloOfGaussianCenters) {
-  // First-order propagation of a 3x3 covariance per homogeneous center (Eq. 27-28)
-  // through the most likely projection onto a common line, sampled with the same estimator.
-  RandomGeometry random(2829);
-  for (int scene_index = 0; scene_index < 3; ++scene_index) {
-    const RailScene scene = random_rail_scene(random);
-    const double alpha = random.alpha(0.05, 0.5);
-    std::array<Vec3, 4> centers = rail_centers(scene, alpha);
-    std::array<Mat3, 4> covariances;
-    for (int k = 0; k < 4; ++k) {
-      centers[k].normalize();
-      covariances[k] = random.covariance(1e-9, 1e-8);
-    }
-    const RailDistance exact = rail_distance(centers, covariances, scene.gauge);
-    ASSERT_TRUE(exact.ok());
-    std::array<Mat3, 4> roots;  // Cholesky factors: root root^T = covariance
-    for (int k = 0; k < 4; ++k) roots[k] = Eigen::LLT<Mat3>(covariances[k]).matrixL();
-    std::vector<double> samples;
-    for (int i = 0; i < 3000; ++i) {
-      std::array<Vec3, 4> noisy;
+  // First-order propagation of a 3x3 covariance per homogeneous center (Eq. 27-28), for
+  // either way of making the centers collinear, sampled with the same estimator.
+  for (const Collinear collinear : {Collinear::orthogonal, Collinear::most_likely}) {
+    RandomGeometry random(2829);
+    for (int scene_index = 0; scene_index < 3; ++scene_index) {
+      const RailScene scene = random_rail_scene(random);
+      const double alpha = random.alpha(0.05, 0.5);
+      std::array<Vec3, 4> centers = rail_centers(scene, alpha);
+      std::array<Mat3, 4> covariances;
       for (int k = 0; k < 4; ++k) {
-        noisy[k] = centers[k] + roots[k] * Vec3(random.normal(), random.normal(), random.normal());
+        centers[k].normalize();
+        covariances[k] = random.covariance(1e-9, 1e-8);
       }
-      const RailDistance r = rail_distance(noisy, covariances, scene.gauge);
-      ASSERT_TRUE(r.ok());
-      samples.push_back(r.distance);
+      const RailDistance exact = rail_distance(centers, covariances, scene.gauge, collinear);
+      ASSERT_TRUE(exact.ok());
+      std::array<Mat3, 4> roots;  // Cholesky factors: root root^T = covariance
+      for (int k = 0; k < 4; ++k) roots[k] = Eigen::LLT<Mat3>(covariances[k]).matrixL();
+      std::vector<double> samples;
+      for (int i = 0; i < 3000; ++i) {
+        std::array<Vec3, 4> noisy;
+        for (int k = 0; k < 4; ++k) {
+          noisy[k] = centers[k] + roots[k] * Vec3(random.normal(), random.normal(), random.normal());
+        }
+        const RailDistance r = rail_distance(noisy, covariances, scene.gauge, collinear);
+        ASSERT_TRUE(r.ok());
+        samples.push_back(r.distance);
+      }
+      double mean = 0.0, square = 0.0;
+      for (double v : samples) {
+        mean += v / samples.size();
+        square += v * v / samples.size();
+      }
+      EXPECT_NEAR(std::sqrt(square - mean * mean), exact.sigma, 0.08 * exact.sigma)
+          << (collinear == Collinear::orthogonal ? "orthogonal" : "most likely") << ", scene " << scene_index;
     }
-    double mean = 0.0, square = 0.0;
-    for (double v : samples) {
-      mean += v / samples.size();
-      square += v * v / samples.size();
-    }
-    EXPECT_NEAR(std::sqrt(square - mean * mean), exact.sigma, 0.08 * exact.sigma);
   }
 }
 

@@ -40,7 +40,7 @@ enum MeasurementFlag : std::uint32_t {
   kSigmaTooLarge = 1u << 3,       // sigma above RailMeterOptions::max_sigma_m
   kOutOfRange = 1u << 4,          // distance outside [min_distance_m, max_distance_m]
   kUnequalGauges = 1u << 5,       // the gauges are equal only on a transversal off the camera's roll
-  kNoSleepers = 1u << 6,          // the camera's track shows sleepers, the neighbour none at their period
+  kNoSleepers = 1u << 6,          // the neighbour shows no sleepers at the camera track's period
   // With no four rails found: the lower half of the frame spans too few grey levels for a
   // rail head to stand out against the ballast (night, underexposure, fog, a covered lens).
   kLowContrast = 1u << 7,
@@ -70,8 +70,10 @@ struct RailMeterOptions {
   // The gauge (between the detected features: rail-head center lines), the plausible
   // distances and the checks that make lines tracks.
   SelectionOptions selection;
-  // A neighbour must show the sleepers the camera's own track shows (src/rails/sleepers.hpp); nothing
-  // is asked of it when the camera's track shows none (paved tram track, slab track, snow).
+  // A neighbour must show the sleepers the camera's own track shows (src/rails/sleepers.hpp);
+  // in a frame where the camera's track shows none, it must not repeat at another spacing
+  // than sleeper_period_u (below) or twice it, and nothing is asked of it without a period
+  // (paved tram track, slab track, snow).
   SleeperOptions sleepers;
   // A neighbour's rails must image at most this many times as wide as the camera's rails at
   // the same rows (src/rails/head_widths.hpp): the same heads at the same depth, the side
@@ -100,12 +102,13 @@ struct RailMeterOptions {
   // the learnt 0.506), hence the wider tolerance on each.
   std::optional<double> track_width;
   double track_width_tolerance = 0.15;
-  // The sleeper period of the camera's track in u (src/rails/sleepers.hpp), when known
-  // (learn_layout); otherwise the median over the frames measured that showed it. It stands
-  // in for a frame whose own track shows no sleepers: a neighbour must then not repeat at
-  // another spacing (a platform wall's panels, a fence).
-  std::optional<double> sleeper_period_u;
   double track_width_ratio_tolerance = 0.06;
+  // The sleeper period of the camera's track in u (src/rails/sleepers.hpp), when known
+  // (learn_layout). Without it, in a stream, the median of the last roll_prior_frames
+  // measured frames' periods is taken once three frames showed one. It stands in for a
+  // frame whose own track shows no sleepers: a neighbour must then not repeat at another
+  // spacing (a platform wall's panels, a fence).
+  std::optional<double> sleeper_period_u;
   // Hints: search only inside these regions (pixels), and/or take the four rails that
   // pass nearest these positions (exactly four hints, in any order).
   std::vector<cv::Rect> regions;

@@ -242,8 +242,9 @@ int run_measure(const MeasureOptions& o) {
       if (!options.sleeper_period_u) options.sleeper_period_u = learnt.sleeper_period_u;
       if (!o.json) {
         if (options.roll_deg)
-          std::printf("camera roll learnt: %.2f deg, its track's width %.4f, from %zu frames\n", *options.roll_deg,
-                      options.track_width.value_or(0.0), learning.size());
+          std::printf("camera roll learnt: %.2f deg, its track's width %.4f, its sleeper period %.4f, from %zu frames\n",
+                      *options.roll_deg, options.track_width.value_or(0.0), options.sleeper_period_u.value_or(0.0),
+                      learning.size());
         else
           std::printf("camera roll: fewer than 3 of %zu frames show two tracks; learnt from the stream\n",
                       learning.size());
