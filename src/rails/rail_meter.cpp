@@ -1003,42 +1003,39 @@ LearntLayout learn_layout(std::span<const cv::Mat> frames, const model::Normaliz
   std::vector<std::vector<Rail>> lines;
   for (const cv::Mat& frame : frames) lines.push_back(meter.lines(frame));
   LearntLayout learnt;
-  // Each pass: the values every frame's layout offers, once at least three frames show two tracks.
-  auto gather = [&]<typename T>(const LayoutPrior& prior, const std::vector<T> TrackLayout::*offered) {
+  // Each pass: the values every frame's layout offers, once at least three frames show two
+  // tracks; `seen` is shown each frame's layout too.
+  auto gather = [&]<typename T>(const LayoutPrior& prior, const std::vector<T> TrackLayout::*offered, auto&& seen) {
     std::vector<T> values;
     std::size_t frames_with_tracks = 0;
-    for (const std::vector<Rail>& candidates : lines)
-      if (const auto layout = find_tracks(candidates, normalization, alpha, selection, prior)) {
+    for (std::size_t i = 0; i < frames.size(); ++i)
+      if (const auto layout = find_tracks(lines[i], normalization, alpha, selection, prior)) {
         values.insert(values.end(), ((*layout).*offered).begin(), ((*layout).*offered).end());
         ++frames_with_tracks;
+        seen(i, *layout);
       }
     if (frames_with_tracks < 3) values.clear();
     return values;
   };
   LayoutPrior prior;
   prior.width_tolerance = options.track_width_tolerance;
-  learnt.roll_deg = densest_roll(gather(prior, &TrackLayout::reference_rolls));
+  learnt.roll_deg = densest_roll(gather(prior, &TrackLayout::reference_rolls, [](std::size_t, const TrackLayout&) {}));
   if (!learnt.roll_deg) return learnt;
   prior.roll_deg = learnt.roll_deg;
   prior.roll_tolerance_deg = options.roll_tolerance_deg;
-  learnt.track_width = mode(gather(prior, &TrackLayout::reference_widths),
-                            [&](double width) { return 2.0 * options.track_width_tolerance * width; });
+  // With the roll, the camera track's width and, from the same layouts, its sleeper period.
   SleeperProbe probe(normalization, alpha, options.sleepers);
   std::vector<double> periods;
-  for (std::size_t i = 0; i < frames.size(); ++i) {
-    const auto layout = find_tracks(lines[i], normalization, alpha, selection, prior);
-    if (!layout) continue;
-    const std::array<int, 2> own = layout->tracks[static_cast<std::size_t>(layout->reference)].rails;
+  const auto sleepers = [&](std::size_t i, const TrackLayout& layout) {
+    const std::array<int, 2> own = layout.tracks[static_cast<std::size_t>(layout.reference)].rails;
     if (!probe.measure(frames[i], lines[i][static_cast<std::size_t>(own[0])].line,
-                       lines[i][static_cast<std::size_t>(own[1])].line, layout->vanishing_point, *learnt.roll_deg))
-      continue;
+                       lines[i][static_cast<std::size_t>(own[1])].line, layout.vanishing_point, *learnt.roll_deg))
+      return;
     if (const std::optional<double> period = probe.repeat_u()) periods.push_back(*period);
-  }
-  if (periods.size() >= kMinSleeperPeriods) {
-    const auto middle = periods.begin() + static_cast<std::ptrdiff_t>(periods.size() / 2);
-    std::nth_element(periods.begin(), middle, periods.end());
-    learnt.sleeper_period_u = *middle;
-  }
+  };
+  learnt.track_width = mode(gather(prior, &TrackLayout::reference_widths, sleepers),
+                            [&](double width) { return 2.0 * options.track_width_tolerance * width; });
+  if (periods.size() >= kMinSleeperPeriods) learnt.sleeper_period_u = upper_median(periods);
   return learnt;
 }
 
