@@ -98,10 +98,16 @@ int ground_grey_range(const cv::Mat& grey) {
   return percentile(count * 98 / 100) - percentile(count * 2 / 100);
 }
 
-// Rail heads are found where their two edges each exceed the ridge detector's gradient;
-// a head a few pixels wide under the blur needs a contrast of about twice that, and the
-// ground's brightness must span twice that again to hold both the head and its ballast.
-constexpr float kLowContrastGradients = 4.0f;
+// The ridge detector's min_gradient is set for a ground that spans kReferenceGroundRange
+// grey levels or more (daylight: 88-167 on the Norway cab video, 111 on the Pilsen frame,
+// 60 on the renders). In an underexposed frame every edge is weaker by the same factor,
+// so the threshold scales down with the ground's span, to kMinGradientScale of it. Noise
+// widens the span, so a noisy dark frame keeps more of its threshold. Below
+// kLowContrastRange (where the scale stops) rail heads stand out by a few quantisation
+// steps at most: night, fog.
+constexpr double kReferenceGroundRange = 60.0;
+constexpr float kMinGradientScale = 0.15f;
+constexpr double kLowContrastRange = kReferenceGroundRange * kMinGradientScale;
 
 constexpr double kMinTrackedSupport = 0.7;
 // measure_near_parts: the rails' straight parts reach kStraightPartDepths times the depth of
@@ -207,7 +213,8 @@ struct RailMeter::Impl {
     std::size_t support;  // ridge points of the rail when a full search last found it
     Polarity polarity;
   };
-  void check_frame(const cv::Mat& grey) const;
+  // Checks the frame and scales the ridge detector's threshold to its contrast.
+  void begin_frame(const cv::Mat& grey);
   std::vector<Rail> search(const cv::Mat& grey);
   std::vector<Rail> all_lines(const cv::Mat& grey);
   std::vector<Rail> keep_distinct(std::vector<Rail> found, double widths) const;
@@ -287,6 +294,8 @@ struct RailMeter::Impl {
   MedianFilter sleeper_periods_;
   std::optional<double> frame_sleeper_period_;
   cv::Mat region_mask_, band_mask_;
+  int ground_range_ = 0;         // of the frame being measured, grey levels (ground_grey_range)
+  float gradient_scale_ = 1.0f;  // its share of the ridge detector's threshold
   // Ridge points of one polarity with their normalised positions: a rail is fitted to
   // points of one kind (a bright head's dark shadow beside it is another line).
   struct Points {
@@ -383,26 +392,28 @@ Measurement RailMeter::measure(const cv::Mat& grey) {
   return m;
 }
 
-void RailMeter::Impl::check_frame(const cv::Mat& grey) const {
+void RailMeter::Impl::begin_frame(const cv::Mat& grey) {
   if (grey.type() != CV_8UC1)
     throw Error("RailMeter::measure needs an 8-bit grey frame, got OpenCV type " + std::to_string(grey.type()));
   if (grey.cols != normalization_.width() || grey.rows != normalization_.height())
     throw Error("frame is " + std::to_string(grey.cols) + "x" + std::to_string(grey.rows) + ", the meter was set up for " +
                 std::to_string(normalization_.width()) + "x" + std::to_string(normalization_.height()));
+  ground_range_ = ground_grey_range(grey);
+  gradient_scale_ = static_cast<float>(std::clamp(ground_range_ / kReferenceGroundRange, double{kMinGradientScale}, 1.0));
 }
 
 std::vector<Rail> RailMeter::Impl::lines(const cv::Mat& grey) {
-  check_frame(grey);
+  begin_frame(grey);
   return search(grey);
 }
 
 std::vector<Rail> RailMeter::Impl::straight_lines(const cv::Mat& grey) {
-  check_frame(grey);
+  begin_frame(grey);
   return all_lines(grey);
 }
 
 void RailMeter::Impl::measure(const cv::Mat& grey, Measurement& out) {
-  check_frame(grey);
+  begin_frame(grey);
   out.bends.clear();
   near_parts_taken_ = false;
   frame_sleeper_period_.reset();
@@ -436,7 +447,7 @@ void RailMeter::Impl::measure(const cv::Mat& grey, Measurement& out) {
   if (out.ok) return;
   if (follow_first) ++frames_without_distance_;
   if (!(out.flags & kFewerThanFourRails)) return;
-  if (ground_grey_range(grey) < kLowContrastGradients * options_.ridges.min_gradient)
+  if (ground_range_ < kLowContrastRange)
     out.flags |= kLowContrast;
   else if (bends(candidates, out.bends))
     out.flags |= kCurved;
@@ -493,7 +504,7 @@ void RailMeter::Impl::split(const RailFitter& fitter) {
 }
 
 std::vector<Rail> RailMeter::Impl::all_lines(const cv::Mat& grey) {
-  ridges_.detect(grey, region_mask_, detected_);
+  ridges_.detect(grey, region_mask_, detected_, gradient_scale_);
   split(fitter_);
   std::vector<Rail> found;
   for (const Points& set : points_)
@@ -565,7 +576,7 @@ bool RailMeter::Impl::follow(const cv::Mat& grey, std::vector<Rail>& rails) {
   }
   if (!region_mask_.empty())
     for (std::size_t i = 0; i < band_mask_.total(); ++i) band_mask_.data[i] &= region_mask_.data[i];
-  ridges_.detect(grey, band_mask_, detected_, kBandGradientRatio);
+  ridges_.detect(grey, band_mask_, detected_, kBandGradientRatio * gradient_scale_);
   split(tracker_);
   // The bands reach past the ends of the rails' points; beyond the vanishing point they
   // would take the sky's and the hills' edges along the arcs' continuation.

@@ -149,7 +149,7 @@ TEST(RailMeter, TrackedRailsHoldThroughHeadsTooFaintForTheFullSearch) {
   effects.jpeg_quality = 80;
   effects.seed = 11;
   synth::RailsLook faint;
-  faint.rail_top = 0.6f;
+  faint.rail_top = 0.57f;
   faint.rail_side = faint.ballast;
   const cv::Mat clear = synth::render_rails(cam, spec, synth::RailsView::cab(), effects).image;
   const cv::Mat faded = synth::render_rails(cam, spec, synth::RailsView::cab(), effects, {}, faint).image;
