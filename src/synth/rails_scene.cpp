@@ -172,6 +172,10 @@ Vec2 RailsSpec::track_coordinates(double x, double y) const {
   return {curve_radius - sign * std::hypot(dx, dy), curve_start + std::abs(curve_radius) * std::atan2(dy, sign * dx)};
 }
 
+// The drive during the shutter is sampled every kShutterSampleM: a ground point 5 m ahead
+// (the nearest a cab camera sees) moves about 1 px per sample at 640x368.
+constexpr double kShutterSampleM = 0.025;
+
 RailsView RailsView::cab() { return {0.0, 0.0, 3.0, 0.04, 0.08, 0.0}; }
 
 RailsView RailsView::pole() { return {-1.5, 0.0, 9.0, 0.25, 0.9, 0.0}; }
@@ -342,9 +346,25 @@ RailsTruth rails_truth(const Camera& camera_in, const RailsSpec& spec, const Rai
 
 RailsRendering render_rails(const Camera& camera, const RailsSpec& spec, const RailsView& view, const Effects& effects,
                             const RenderOptions& options, const RailsLook& look) {
+  check("view shutter_travel (metres)", view.shutter_travel, 0.0, 10.0);
   RailsTruth truth = rails_truth(camera, spec, view);
   const RailsScene scene(spec, look);
-  return {render(scene, truth.camera, effects, options), std::move(truth)};
+  if (view.shutter_travel == 0.0) return {render(scene, truth.camera, effects, options), std::move(truth)};
+  effects.validate();
+  const int samples = std::max(2, static_cast<int>(std::ceil(view.shutter_travel / kShutterSampleM)));
+  cv::Mat mean;
+  for (int k = 0; k < samples; ++k) {
+    RailsView at = view;
+    at.along += view.shutter_travel * ((k + 0.5) / samples - 0.5);
+    Camera moved = truth.camera;
+    moved.pose = at.pose();
+    const cv::Mat radiance = render_radiance(scene, moved, options);
+    if (mean.empty())
+      mean = radiance / samples;
+    else
+      mean += radiance / samples;
+  }
+  return {apply_effects(mean, truth.camera, effects), std::move(truth)};
 }
 
 }  // namespace divcam::synth

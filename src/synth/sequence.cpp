@@ -64,6 +64,7 @@ void SynthSettings::validate() const {
     throw Error("supersampling " + std::to_string(render.supersampling) + ": must be in [1, 16]");
   if (!(fps > 0.0 && fps <= 1000.0)) throw Error("fps " + std::to_string(fps) + ": must be in (0, 1000]");
   if (!(std::abs(speed) <= 100.0)) throw Error("speed " + std::to_string(speed) + ": must be within +-100 m/s");
+  if (!(shutter >= 0.0 && shutter <= 0.1)) throw Error("shutter " + std::to_string(shutter) + ": must be in [0, 0.1] seconds");
   if (!(motion_period >= 0.0 && motion_period <= 3600.0))
     throw Error("motion period " + std::to_string(motion_period) + ": must be in [0, 3600] seconds");
   occlusion.validate();
@@ -108,6 +109,7 @@ SynthFrame render_frame(const SynthSettings& s, int index) {
     view.yaw += 0.01 * swing * wave(t, period(3.0, 2));
     view.roll += 0.005 * swing * wave(t, period(2.3, 3));
     view.height += 0.02 * swing * wave(t, period(1.7, 5));
+    view.shutter_travel = std::abs(s.speed) * s.shutter;
     RailsRendering r = render_rails(s.camera, s.rails, view, s.effects, s.render);
     frame.image = std::move(r.image);
     frame.truth = to_json(r.truth);
@@ -197,11 +199,13 @@ void apply_setting(SynthSettings& s, std::string_view key, std::string_view valu
     s.fps = number(key, value);
   } else if (key == "speed") {
     s.speed = number(key, value);
+  } else if (key == "shutter") {
+    s.shutter = number(key, value);
   } else {
     throw Error("unknown synth setting '" + std::string(key) +
                 "' (allowed: size, c, alpha, brown, iterated, offset, board, style, coverage, yaw, pitch, roll, "
                 "distance, gauge, view, height, lateral, noise, blur, motion_blur, light_ramp, vignetting, jpeg, "
-                "exposure, seed, supersampling, colour, motion, fps, speed)");
+                "exposure, seed, supersampling, colour, motion, fps, speed, shutter)");
   }
 }
 

@@ -171,6 +171,33 @@ TEST(RailMeter, TrackedRailsHoldThroughHeadsTooFaintForTheFullSearch) {
   }
 }
 
+// A cab camera at 90 km/h with its shutter open 1/50 s: the ground streams 0.5 m away from
+// the vanishing point during each frame, so the sleepers wash out (their spacing is 0.6 m)
+// while the rails, which run along the drive, stay sharp across.
+TEST(RailMeter, MeasuresThroughTheBlurOfTheDrive) {
+  const synth::Camera cam = cab_camera(640, 368, -0.2);
+  synth::RailsSpec spec;
+  spec.tracks = {0.0, 4.5};
+  synth::Effects effects;
+  effects.blur_sigma = 1.0;
+  effects.noise_sigma = 2.0;
+  effects.jpeg_quality = 80;
+  synth::RailsView view = synth::RailsView::cab();
+  view.shutter_travel = 25.0 / 50.0;
+  synth::RenderOptions options;
+  options.supersampling = 2;  // the 20 positions of the drive sample each pixel too
+  RailMeter meter(cam.normalization(), -0.2);
+  for (int frame = 0; frame < 2; ++frame) {
+    effects.seed = 30 + frame;
+    const Measurement m = meter.measure(synth::render_rails(cam, spec, view, effects, options).image);
+    ASSERT_TRUE(m.ok) << "frame " << frame << ": " << flag_text(m.flags);
+    EXPECT_EQ(m.tracked, frame > 0) << "frame " << frame;
+    EXPECT_NEAR(m.distance_m, 4.5, 0.01) << "frame " << frame;
+    EXPECT_LT(std::abs(m.distance_m - 4.5), 3.0 * m.sigma_m) << "frame " << frame;
+    view.along += 25.0 / 30.0;  // at 30 frames per second
+  }
+}
+
 TEST(RailMeter, HintsSelectTheHintedRails) {
   const Rendered& r = pole_scene();
   RailMeterOptions options;

@@ -107,6 +107,19 @@ TEST_F(SynthCli, TracksDecoysAndCurveReachTheTruth) {
   EXPECT_TRUE(straight["curve"].is_null());
   EXPECT_TRUE(straight["decoys"].empty());
   EXPECT_EQ(straight["tracks"].size(), 2u);
+  EXPECT_DOUBLE_EQ(straight["view"]["shutter_travel"].get<double>(), 0.0);
+
+  // The drive during the shutter: speed x shutter metres, in the truth; a still frame too.
+  const auto driven = run("synth rails --size 320x184 --supersampling 1 --speed 20 --shutter 0.02 -o " +
+                          (dir_ / "d.png").string());
+  ASSERT_EQ(driven.status, 0) << driven.output;
+  std::ifstream driven_file(dir_ / "d.json");
+  const auto moving = nlohmann::json::parse(driven_file);
+  EXPECT_DOUBLE_EQ(moving["view"]["shutter_travel"].get<double>(), 0.4);
+  EXPECT_DOUBLE_EQ(moving["view"]["along"].get<double>(), 0.0);
+  EXPECT_GT(cv::norm(cv::imread((dir_ / "d.png").string(), cv::IMREAD_GRAYSCALE),
+                     cv::imread((dir_ / "s.png").string(), cv::IMREAD_GRAYSCALE), cv::NORM_L1),
+            0.0);
 }
 
 TEST_F(SynthCli, PhotoEffectsReachTheImageAndTheTruth) {
@@ -171,6 +184,8 @@ TEST_F(SynthCli, BadOptionsNameTheProblem) {
       {"synth board --noise -2" + out, "noise_sigma"},
       {"synth board --motion-blur 500" + out, "motion_blur_length"},
       {"synth board --light-ramp 0.5,90" + out, "light_ramp"},
+      {"synth rails --shutter -0.01" + out, "shutter -0.010000: must be in [0, 0.1] seconds"},
+      {"synth rails --shutter 0.5" + out, "must be in [0, 0.1] seconds"},
       {"synth board --occlude 1.5" + out, "occlusion fraction"},
       {"synth board --occlude 0.3,up" + out, "--occlude side 'up'"},
       {"synth board --occlude half" + out, "expected FRACTION[,SIDE]"},

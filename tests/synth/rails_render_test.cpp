@@ -289,6 +289,55 @@ TEST(RenderRails, DecoysAppearWhereTheTruthSays) {
     }
 }
 
+// The drive during the shutter moves every ground point seen by a pixel along the track by
+// the travel: what is uniform along the track (rails, flat ballast) stays as it is, and a
+// shutter open for one sleeper spacing averages every pixel between the rails over one
+// period of the sleepers, their duty cycle.
+TEST(RenderRails, AShutterOpenForOneSleeperSpacingWashesTheSleepersOutAndLeavesTheRails) {
+  Camera camera;
+  camera.width = 640;
+  camera.height = 368;
+  camera.lens = DivisionLens{-0.2};
+  const RailsSpec spec;
+  RenderOptions options;
+  options.supersampling = 4;
+  RailsView driving = RailsView::cab();
+  driving.shutter_travel = spec.sleeper_spacing;
+
+  // Without sleepers or texture the scene is the same at every point of the drive.
+  const RailsLook plain = plain_look();
+  const cv::Mat still_plain = render_rails(camera, spec, RailsView::cab(), {}, options, plain).image;
+  const cv::Mat driven_plain = render_rails(camera, spec, driving, {}, options, plain).image;
+  double most = 0.0;
+  cv::minMaxLoc(cv::abs(still_plain - driven_plain), nullptr, &most);
+  EXPECT_LE(most, 1.0) << "a scene uniform along the track changed with the drive";
+
+  RailsLook sleepers = plain;
+  sleepers.sleeper = 0.30f;
+  const RailsRendering still = render_rails(camera, spec, RailsView::cab(), {}, options, sleepers);
+  const RailsRendering driven = render_rails(camera, spec, driving, {}, options, sleepers);
+  const double duty = spec.sleeper_width / spec.sleeper_spacing;
+  const double expected = 255.0 * (sleepers.ballast + duty * (sleepers.sleeper - sleepers.ballast));
+  double still_low = 255, still_high = 0, driven_low = 255, driven_high = 0;
+  int rows = 0;
+  for (int v = 250; v < camera.height; v += 2) {
+    // The middle of the camera's track (x = 0) on the ground plane.
+    const auto u = column_at_row(still.truth.camera, Vec3(0.0, 0.0, 0.0), v);
+    if (!u) continue;
+    const int column = static_cast<int>(std::lround(*u));
+    const double a = still.image.at<std::uint8_t>(v, column), b = driven.image.at<std::uint8_t>(v, column);
+    still_low = std::min(still_low, a);
+    still_high = std::max(still_high, a);
+    driven_low = std::min(driven_low, b);
+    driven_high = std::max(driven_high, b);
+    EXPECT_NEAR(b, expected, 2.0) << "row " << v;
+    ++rows;
+  }
+  EXPECT_GT(rows, 40);
+  EXPECT_GT(still_high - still_low, 25.0) << "the still frame shows the sleepers";
+  EXPECT_LE(driven_high - driven_low, 3.0) << "the driven frame still shows them";
+}
+
 TEST(RenderRails, TheCurveMovesTheRailsOnlyBeyondItsStart) {
   const RailsLook look = plain_look();
   Camera camera;

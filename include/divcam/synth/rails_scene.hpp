@@ -103,6 +103,10 @@ struct RailsView {
   double yaw = 0.0;
   double pitch = 0.08;
   double roll = 0.0;
+  // Metres the camera drives along the track while the shutter is open: the ground
+  // streams away from the vanishing point (motion blur along the track; the rails, which
+  // run along it, stay sharp across). The pose is the middle of the drive.
+  double shutter_travel = 0.0;
 
   // The driver's view from a cab on the left track: the vanishing point is in the image.
   static RailsView cab();
@@ -183,7 +187,8 @@ struct RailsRendering {
   RailsTruth truth;
 };
 
-// Renders with camera.pose replaced by view.pose().
+// Renders with camera.pose replaced by view.pose(); with view.shutter_travel, the mean of
+// the radiance over the drive (one sample per 2.5 cm), then the effects.
 RailsRendering render_rails(const Camera& camera, const RailsSpec& spec, const RailsView& view,
                             const Effects& effects = {}, const RenderOptions& options = {},
                             const RailsLook& look = {});

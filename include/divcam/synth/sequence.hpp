@@ -35,6 +35,7 @@ struct SynthSettings {
   bool motion = false;  // frame i shows time i / fps of the motion
   double fps = 30.0;
   double speed = 8.0;   // rails: metres per second along the track
+  double shutter = 0.0; // rails: seconds the shutter is open; the frame blurs over speed x shutter of the drive
   // > 0: make the motion periodic with this period in seconds (board waves of the period
   // and its harmonics; the rails camera advances a whole number of sleepers per period),
   // so that a loop of period * fps frames repeats without a seam.
@@ -57,7 +58,7 @@ SynthFrame render_frame(const SynthSettings& settings, int index = 0);
 // spec), style, coverage, yaw, pitch, roll (degrees; the board's or the rails camera's),
 // distance, gauge, view (cab|pole), height, lateral, noise, blur, motion_blur (L or
 // L,DEGREES), light_ramp (R or R,DEGREES), vignetting, jpeg, exposure, seed,
-// supersampling, colour (0|1), motion (0|1), fps, speed.
+// supersampling, colour (0|1), motion (0|1), fps, speed, shutter.
 // Throws divcam::Error naming the key and the allowed values.
 void apply_setting(SynthSettings& settings, std::string_view key, std::string_view value);
 

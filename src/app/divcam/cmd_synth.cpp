@@ -50,7 +50,7 @@ struct SynthOptions {
   int supersampling = 4;
   bool colour = false, motion = false, json = false;
   int frames = 1;
-  double fps = 30.0, speed = 8.0;
+  double fps = 30.0, speed = 8.0, shutter = 0.0;
   std::string format;
 };
 
@@ -161,6 +161,7 @@ synth::SynthSettings settings_from(const SynthOptions& o) {
   s.motion = o.motion || o.frames > 1;
   s.fps = o.fps;
   s.speed = o.speed;
+  s.shutter = o.shutter;
   s.validate();
   return s;
 }
@@ -263,6 +264,9 @@ const CommandRegistration registration{
       app.add_option("--frames", o->frames, "number of frames (a motion sequence when > 1)")->capture_default_str();
       app.add_option("--fps", o->fps, "frames per second of the sequence")->capture_default_str();
       app.add_option("--speed", o->speed, "rails: driving speed in m/s")->capture_default_str();
+      app.add_option("--shutter", o->shutter,
+                     "rails: SECONDS the shutter is open: each frame blurs along the track over --speed x SECONDS "
+                     "of the drive (also for one frame)");
       app.add_flag("--motion", o->motion, "apply the sequence's motion even for one frame (not --motion-blur)");
       app.add_flag("--json", o->json, "print a JSON summary line");
       return [o] { return run_synth(*o); };
