@@ -128,12 +128,6 @@ constexpr std::size_t kMinFarPoints = 10;
 constexpr float kBandGradientRatio = 0.5f;
 
 constexpr double kSleeperPeriodRatio = 1.5;
-// The camera's sleepers are evidence against a neighbour only where they repeat clearly, at
-// kClearSleepers times SleeperOptions::min_correlation. A neighbour's strip enters the
-// frame at its side, farther away, so more of it lies where the sleepers image a few
-// pixels apart: where the camera's own barely pass (the drive's blur in a dark frame), the
-// neighbour's may miss by noise alone. A repeat that weak teaches no period either.
-constexpr double kClearSleepers = 2.0;
 // The camera track's recent sleeper period stands in once this many frames measured it.
 constexpr std::size_t kMinSleeperPeriods = 3;
 
@@ -777,8 +771,6 @@ RailMeter::Impl::OwnSleepers RailMeter::Impl::own_sleepers(const cv::Mat& grey, 
     own.recent = sleeper_periods_.value();
   if (!sleepers_.measure(grey, left, right, vanishing, roll_prior().value_or(0.0))) return own;
   own.period = sleepers_.repeat_u();
-  if (own.period && sleepers_.correlation_at(*own.period) < kClearSleepers * options_.sleepers.min_correlation)
-    own.period.reset();
   if (own.period) frame_sleeper_period_ = own.period;
   return own;
 }
