@@ -102,12 +102,12 @@ int ground_grey_range(const cv::Mat& grey) {
 // grey levels or more (daylight: 88-167 on the Norway cab video, 111 on the Pilsen frame,
 // 60 on the renders). In an underexposed frame every edge is weaker by the same factor,
 // so the threshold scales down with the ground's span, to kMinGradientScale of it. Noise
-// widens the span, so a noisy dark frame keeps more of its threshold. Below
-// kLowContrastRange (where the scale stops) rail heads stand out by a few quantisation
-// steps at most: night, fog.
+// widens the span, so a noisy dark frame keeps more of its threshold. The scale stops at
+// a span of kLowContrastRange: a frame below it without four rails is flagged
+// low_contrast (night, fog), its heads a few quantisation steps above the ballast.
 constexpr double kReferenceGroundRange = 60.0;
-constexpr float kMinGradientScale = 0.15f;
-constexpr double kLowContrastRange = kReferenceGroundRange * kMinGradientScale;
+constexpr double kLowContrastRange = 9.0;
+constexpr double kMinGradientScale = kLowContrastRange / kReferenceGroundRange;
 
 constexpr double kMinTrackedSupport = 0.7;
 // measure_near_parts: the rails' straight parts reach kStraightPartDepths times the depth of
@@ -399,7 +399,7 @@ void RailMeter::Impl::begin_frame(const cv::Mat& grey) {
     throw Error("frame is " + std::to_string(grey.cols) + "x" + std::to_string(grey.rows) + ", the meter was set up for " +
                 std::to_string(normalization_.width()) + "x" + std::to_string(normalization_.height()));
   ground_range_ = ground_grey_range(grey);
-  gradient_scale_ = static_cast<float>(std::clamp(ground_range_ / kReferenceGroundRange, double{kMinGradientScale}, 1.0));
+  gradient_scale_ = static_cast<float>(std::clamp(ground_range_ / kReferenceGroundRange, kMinGradientScale, 1.0));
 }
 
 std::vector<Rail> RailMeter::Impl::lines(const cv::Mat& grey) {

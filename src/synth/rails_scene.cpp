@@ -172,9 +172,11 @@ Vec2 RailsSpec::track_coordinates(double x, double y) const {
   return {curve_radius - sign * std::hypot(dx, dy), curve_start + std::abs(curve_radius) * std::atan2(dy, sign * dx)};
 }
 
-// The drive during the shutter is sampled every kShutterSampleM: a ground point 5 m ahead
-// (the nearest a cab camera sees) moves about 1 px per sample at 640x368.
+// The drive during the shutter is sampled every kShutterSampleM at kShutterSampleWidth
+// pixels across, finer in proportion on wider images: a ground point 5 m ahead (the nearest
+// a cab camera sees) moves about 1 px per sample.
 constexpr double kShutterSampleM = 0.025;
+constexpr double kShutterSampleWidth = 640.0;
 
 RailsView RailsView::cab() { return {0.0, 0.0, 3.0, 0.04, 0.08, 0.0}; }
 
@@ -182,6 +184,7 @@ RailsView RailsView::pole() { return {-1.5, 0.0, 9.0, 0.25, 0.9, 0.0}; }
 
 Pose RailsView::pose() const {
   check("view pitch", pitch, -1.5, 1.5);
+  check("view shutter_travel", shutter_travel, 0.0, 10.0, " metres");
   const Vec3 eye(lateral, along, height);
   const Vec3 forward(std::sin(yaw) * std::cos(pitch), std::cos(yaw) * std::cos(pitch), -std::sin(pitch));
   return look_at(eye, eye + forward, Vec3::UnitZ(), roll);
@@ -346,12 +349,12 @@ RailsTruth rails_truth(const Camera& camera_in, const RailsSpec& spec, const Rai
 
 RailsRendering render_rails(const Camera& camera, const RailsSpec& spec, const RailsView& view, const Effects& effects,
                             const RenderOptions& options, const RailsLook& look) {
-  check("view shutter_travel (metres)", view.shutter_travel, 0.0, 10.0);
   RailsTruth truth = rails_truth(camera, spec, view);
   const RailsScene scene(spec, look);
   if (view.shutter_travel == 0.0) return {render(scene, truth.camera, effects, options), std::move(truth)};
   effects.validate();
-  const int samples = std::max(2, static_cast<int>(std::ceil(view.shutter_travel / kShutterSampleM)));
+  const double step = kShutterSampleM * std::min(1.0, kShutterSampleWidth / camera.width);
+  const int samples = std::max(2, static_cast<int>(std::ceil(view.shutter_travel / step)));
   cv::Mat mean;
   for (int k = 0; k < samples; ++k) {
     RailsView at = view;

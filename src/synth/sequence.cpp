@@ -100,16 +100,14 @@ SynthFrame render_frame(const SynthSettings& s, int index) {
   } else {
     // Driving along the track, with the cab's sway and bounce.
     RailsView view = s.view;
-    double advance = s.speed * t;
-    if (periodic) {
-      const double sleepers = std::round(s.speed * s.motion_period / s.rails.sleeper_spacing);
-      advance = sleepers * s.rails.sleeper_spacing * t / s.motion_period;
-    }
-    view.along += swing * advance;
+    double velocity = s.speed;
+    if (periodic)
+      velocity = std::round(s.speed * s.motion_period / s.rails.sleeper_spacing) * s.rails.sleeper_spacing / s.motion_period;
+    view.along += swing * velocity * t;
     view.yaw += 0.01 * swing * wave(t, period(3.0, 2));
     view.roll += 0.005 * swing * wave(t, period(2.3, 3));
     view.height += 0.02 * swing * wave(t, period(1.7, 5));
-    view.shutter_travel = std::abs(s.speed) * s.shutter;
+    view.shutter_travel = std::abs(velocity) * s.shutter;
     RailsRendering r = render_rails(s.camera, s.rails, view, s.effects, s.render);
     frame.image = std::move(r.image);
     frame.truth = to_json(r.truth);

@@ -3,11 +3,22 @@
 // sleepers).
 #pragma once
 
+#include <cstdint>
 #include <opencv2/core.hpp>
 
 #include "divcam/synth/rails_scene.hpp"
 
 namespace divcam::rails {
+
+// What a real camera adds to a render: Gaussian blur, noise and a JPEG round trip.
+inline synth::Effects camera_effects(double blur_sigma, double noise_sigma, int jpeg_quality, std::uint64_t seed = 1) {
+  synth::Effects e;
+  e.blur_sigma = blur_sigma;
+  e.noise_sigma = noise_sigma;
+  e.jpeg_quality = jpeg_quality;
+  e.seed = seed;
+  return e;
+}
 
 // A camera of `width` x `height` pixels with the division lens `alpha` (Eq. 3).
 inline synth::Camera cab_camera(int width, int height, double alpha) {

@@ -143,11 +143,7 @@ TEST(RailMeter, TrackedRailsHoldThroughHeadsTooFaintForTheFullSearch) {
   const synth::Camera cam = cab_camera(640, 368, -0.2);
   synth::RailsSpec spec;
   spec.tracks = {0.0, 4.5};
-  synth::Effects effects;
-  effects.blur_sigma = 1.5;
-  effects.noise_sigma = 3.0;
-  effects.jpeg_quality = 80;
-  effects.seed = 11;
+  const synth::Effects effects = camera_effects(1.5, 3.0, 80, 11);
   synth::RailsLook faint;
   faint.rail_top = 0.57f;
   faint.rail_side = faint.ballast;
@@ -178,10 +174,7 @@ TEST(RailMeter, MeasuresThroughTheBlurOfTheDrive) {
   const synth::Camera cam = cab_camera(640, 368, -0.2);
   synth::RailsSpec spec;
   spec.tracks = {0.0, 4.5};
-  synth::Effects effects;
-  effects.blur_sigma = 1.0;
-  effects.noise_sigma = 2.0;
-  effects.jpeg_quality = 80;
+  synth::Effects effects = camera_effects(1.0, 2.0, 80);
   synth::RailsView view = synth::RailsView::cab();
   view.shutter_travel = 25.0 / 50.0;
   synth::RenderOptions options;

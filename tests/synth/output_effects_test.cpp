@@ -197,6 +197,8 @@ TEST(Settings, ApplySettingParsesAndNamesErrors) {
   EXPECT_EQ(s.board.style, board::BoardStyle::kalibr);
   apply_setting(s, "yaw", "90");
   EXPECT_NEAR(s.board_yaw, 1.5707963267948966, 1e-15);
+  apply_setting(s, "shutter", "0.02");
+  EXPECT_DOUBLE_EQ(s.shutter, 0.02);
   auto message = [&](const char* key, const char* value) {
     try {
       apply_setting(s, key, value);
@@ -213,6 +215,10 @@ TEST(Settings, ApplySettingParsesAndNamesErrors) {
   s = SynthSettings{};
   s.scene = SceneKind::rails;
   s.rails.track_distance = 1.0;
+  EXPECT_THROW(render_frame(s), Error);
+  s = SynthSettings{};
+  s.scene = SceneKind::rails;
+  s.shutter = -0.01;
   EXPECT_THROW(render_frame(s), Error);
 }
 

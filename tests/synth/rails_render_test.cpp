@@ -410,6 +410,20 @@ TEST(RailsTruth, CabViewSeesTheVanishingPointAndThePoleViewLooksDown) {
   EXPECT_LT((pole.camera.pose.R.transpose() * Vec3::UnitZ()).z(), -0.5);
 }
 
+TEST(RailsView, RejectsAShutterTravelOutOfRange) {
+  for (const double travel : {-0.1, 10.5, std::nan("")}) {
+    RailsView view = RailsView::cab();
+    view.shutter_travel = travel;
+    try {
+      view.pose();
+      ADD_FAILURE() << "shutter_travel " << travel << " accepted";
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find("view shutter_travel"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("must be in [0.000000, 10.000000] metres"), std::string::npos) << e.what();
+    }
+  }
+}
+
 TEST(RailsSpec, RejectsImpossibleTracks) {
   RailsSpec spec;
   spec.track_distance = 2.0;  // sleepers of 2.6 m would overlap

@@ -47,7 +47,9 @@ struct Rail {
 // the sleeper check.
 struct RidgeOptions {
   double blur_sigma_px = 1.0;     // Gaussian pre-smoothing
-  float min_gradient = 6.0f;      // grey levels per pixel after smoothing
+  // Grey levels per pixel after smoothing, for a well-lit ground; the rail meter scales it
+  // down in a frame whose ground spans fewer grey levels (docs/architecture.md, lines).
+  float min_gradient = 6.0f;
   double max_width_px = 40.0;     // widest rail head the detector pairs edges across
   double min_opposition = 0.85;   // -cos of the angle between the two edge gradients
   Polarity polarity = Polarity::either;

@@ -112,7 +112,8 @@ struct RailsView {
   static RailsView cab();
   // A camera on a high pole beside the tracks, looking down at them.
   static RailsView pole();
-  // World -> camera pose.
+  // World -> camera pose. Throws divcam::Error for a pitch outside [-1.5, 1.5] or a
+  // shutter_travel outside [0, 10].
   Pose pose() const;
 };
 
@@ -188,7 +189,8 @@ struct RailsRendering {
 };
 
 // Renders with camera.pose replaced by view.pose(); with view.shutter_travel, the mean of
-// the radiance over the drive (one sample per 2.5 cm), then the effects.
+// the radiance over the drive (one sample per 2.5 cm at 640 px across, finer on wider
+// images), then the effects.
 RailsRendering render_rails(const Camera& camera, const RailsSpec& spec, const RailsView& view,
                             const Effects& effects = {}, const RenderOptions& options = {},
                             const RailsLook& look = {});

@@ -35,7 +35,9 @@ struct SynthSettings {
   bool motion = false;  // frame i shows time i / fps of the motion
   double fps = 30.0;
   double speed = 8.0;   // rails: metres per second along the track
-  double shutter = 0.0; // rails: seconds the shutter is open; the frame blurs over speed x shutter of the drive
+  // rails: seconds the shutter is open; each frame blurs over the drive's velocity x shutter
+  // (render_frame sets view.shutter_travel from it, also without motion).
+  double shutter = 0.0;
   // > 0: make the motion periodic with this period in seconds (board waves of the period
   // and its harmonics; the rails camera advances a whole number of sleepers per period),
   // so that a loop of period * fps frames repeats without a seam.

@@ -265,8 +265,9 @@ const CommandRegistration registration{
       app.add_option("--fps", o->fps, "frames per second of the sequence")->capture_default_str();
       app.add_option("--speed", o->speed, "rails: driving speed in m/s")->capture_default_str();
       app.add_option("--shutter", o->shutter,
-                     "rails: SECONDS the shutter is open: each frame blurs along the track over --speed x SECONDS "
-                     "of the drive (also for one frame)");
+                     "rails: SECONDS in [0, 0.1] the shutter is open: each frame blurs along the track over --speed "
+                     "x SECONDS of the drive (also for one frame)")
+          ->capture_default_str();
       app.add_flag("--motion", o->motion, "apply the sequence's motion even for one frame (not --motion-blur)");
       app.add_flag("--json", o->json, "print a JSON summary line");
       return [o] { return run_synth(*o); };
