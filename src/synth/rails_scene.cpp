@@ -351,10 +351,10 @@ RailsRendering render_rails(const Camera& camera, const RailsSpec& spec, const R
                             const RenderOptions& options, const RailsLook& look) {
   RailsTruth truth = rails_truth(camera, spec, view);
   const RailsScene scene(spec, look);
-  if (view.shutter_travel == 0.0) return {render(scene, truth.camera, effects, options), std::move(truth)};
   effects.validate();
+  // One position without a drive (its middle), else at least two.
   const double step = kShutterSampleM * std::min(1.0, kShutterSampleWidth / camera.width);
-  const int samples = std::max(2, static_cast<int>(std::ceil(view.shutter_travel / step)));
+  const int samples = view.shutter_travel == 0.0 ? 1 : std::max(2, static_cast<int>(std::ceil(view.shutter_travel / step)));
   cv::Mat mean;
   for (int k = 0; k < samples; ++k) {
     RailsView at = view;
