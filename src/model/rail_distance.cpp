@@ -9,6 +9,7 @@
 
 #include "divcam/core/error.hpp"
 #include "divcam/model/cross_ratio.hpp"
+#include "divcam/model/propagation.hpp"
 
 namespace divcam::model {
 namespace {
@@ -163,29 +164,17 @@ RailDistance rail_distance(const std::array<Vec3, 4>& centers, const std::array<
     const std::optional<CrossRatio> likely =
         cross_ratio(line->centers[0], line->centers[3], line->centers[2], line->centers[1]);
     if (likely && likely->value > 0.0) {
-      // sigma through the projection, to first order: central differences along each
-      // center's principal axes (sqrt(lambda) v), whose squares sum to the variance.
-      double variance_q = 0.0;
-      for (int k = 0; k < 4; ++k) {
-        const Eigen::SelfAdjointEigenSolver<Mat3> axes(across[k]);
-        for (int j = 0; j < 3; ++j) {
-          const double lambda = axes.eigenvalues()(j);
-          if (!(lambda > 0.0)) continue;
-          const Vec3 step = kStep * std::sqrt(lambda) * axes.eigenvectors().col(j);
-          std::array<double, 2> q{};
-          for (int side = 0; side < 2; ++side) {
-            std::array<Vec3, 4> moved = centers;
-            moved[k] += side == 0 ? Vec3(-step) : step;
+      // sigma through the projection, to first order.
+      const std::optional<double> variance_q =
+          first_order_variance(centers, across, kStep, [&](const std::array<Vec3, 4>& moved) -> std::optional<double> {
             const std::optional<OnLine> at = collinear_centers(moved, across, line->line);
-            if (!at) return orthogonal_sigma(result, *ratio, covariances, gauge);
-            q[side] = q_on_line(*at);
-          }
-          variance_q += std::pow((q[1] - q[0]) / (2.0 * kStep), 2);
-        }
-      }
+            if (!at) return std::nullopt;
+            return q_on_line(*at);
+          });
+      if (!variance_q) return orthogonal_sigma(result, *ratio, covariances, gauge);
       result.q = likely->value;
       result.distance = std::sqrt(result.q) * gauge;  // Eq. 28
-      result.sigma = gauge * std::sqrt(variance_q) / (2.0 * std::sqrt(result.q));
+      result.sigma = gauge * std::sqrt(*variance_q) / (2.0 * std::sqrt(result.q));
       return result;
     }
   }
