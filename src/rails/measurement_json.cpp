@@ -33,12 +33,16 @@ nlohmann::json pair_json(const PairMeasurement& p) {
                      {"sigma_m", nullptr},
                      {"q", p.q},
                      {"gauge_tilt_deg", nullptr},
+                     {"spacing_change_m", nullptr},
+                     {"spacing_change_sigma_m", nullptr},
                      {"track_widths", nullptr}};
   if (!(p.flags & kNonPositiveQ)) {  // a real distance, trusted or not (flags)
     out["track_distance_m"] = p.distance_m;
     out["sigma_m"] = p.sigma_m;
   }
   if (p.gauge_tilt_deg) out["gauge_tilt_deg"] = *p.gauge_tilt_deg;
+  if (p.spacing_change_m) out["spacing_change_m"] = *p.spacing_change_m;
+  if (p.spacing_change_sigma_m) out["spacing_change_sigma_m"] = *p.spacing_change_sigma_m;
   if (p.track_widths) out["track_widths"] = *p.track_widths;
   return out;
 }
@@ -62,6 +66,8 @@ nlohmann::json to_json(const Measurement& m, std::uint64_t frame, std::int64_t t
                      {"q", m.q},
                      {"concurrency_deg", m.concurrency_deg},
                      {"gauge_tilt_deg", nullptr},
+                     {"spacing_change_m", nullptr},
+                     {"spacing_change_sigma_m", nullptr},
                      {"tracked", m.tracked},
                      {"curve_ahead", m.curve_ahead},
                      {"rails", rails},
@@ -75,6 +81,8 @@ nlohmann::json to_json(const Measurement& m, std::uint64_t frame, std::int64_t t
     out["sigma_m"] = m.sigma_m;
   }
   if (m.gauge_tilt_deg) out["gauge_tilt_deg"] = *m.gauge_tilt_deg;
+  if (m.spacing_change_m) out["spacing_change_m"] = *m.spacing_change_m;
+  if (m.spacing_change_sigma_m) out["spacing_change_sigma_m"] = *m.spacing_change_sigma_m;
   if (m.filtered_distance_m) out["filtered_distance_m"] = *m.filtered_distance_m;
   return out;
 }

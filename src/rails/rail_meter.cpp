@@ -20,6 +20,7 @@
 #include "rail_fit.hpp"
 #include "ridge_detector.hpp"
 #include "sleepers.hpp"
+#include "spacing_change.hpp"
 #include "temporal_filter.hpp"
 #include "thin_heads.hpp"
 #include "track_selection.hpp"
@@ -145,6 +146,7 @@ std::vector<std::string> flag_names(std::uint32_t flags) {
   if (flags & kLowContrast) names.emplace_back("low_contrast");
   if (flags & kWideRidge) names.emplace_back("wide_ridge");
   if (flags & kCurved) names.emplace_back("curved");
+  if (flags & kNotParallel) names.emplace_back("not_parallel");
   return names;
 }
 
@@ -261,8 +263,10 @@ struct RailMeter::Impl {
   // `reference_side`: which of the selection's two tracks is the camera's, 0 left, 1 right,
   // or kNeitherSide for a pair beside it; each other track is checked against the camera's.
   static constexpr int kNeitherSide = -1;
+  // sigma_m includes spread_m, the part from the spacing's change across the view.
   std::uint32_t flags_of(const cv::Mat& grey, std::span<const Rail> rails, const TrackSelection& selection, double sigma_m,
-                         int reference_side, const OwnSleepers& own, const std::optional<std::array<double, 2>>& widths);
+                         double spread_m, int reference_side, const OwnSleepers& own,
+                         const std::optional<std::array<double, 2>>& widths);
   // A tracked pair's kNoSleepers, cleared for up to sleeper_gap_frames frames in a row.
   void forgive_sleeper_gap(PairMeasurement& pair);
   // Of the selection's track on `side` (0 left, 1 right): no sleepers where the camera's
@@ -725,14 +729,16 @@ TrackSelection RailMeter::Impl::measure_pair(const cv::Mat& grey, std::span<cons
 }
 
 std::uint32_t RailMeter::Impl::flags_of(const cv::Mat& grey, std::span<const Rail> rails, const TrackSelection& selection,
-                                  double sigma_m, int reference_side, const OwnSleepers& own,
+                                  double sigma_m, double spread_m, int reference_side, const OwnSleepers& own,
                                   const std::optional<std::array<double, 2>>& widths) {
   std::uint32_t flags = 0;
   const model::RailDistance& d = selection.distance;
   if (!d.ok()) {
     flags |= kNonPositiveQ;
   } else {
-    if (!(sigma_m <= options_.max_sigma_m)) flags |= kSigmaTooLarge;  // NaN too
+    // Named after the larger part of sigma: the lines' noise, or the spacing's change.
+    if (!(sigma_m <= options_.max_sigma_m))  // NaN too
+      flags |= spread_m * spread_m > sigma_m * sigma_m - spread_m * spread_m ? kNotParallel : kSigmaTooLarge;
     if (d.distance < options_.selection.min_distance_m || d.distance > options_.selection.max_distance_m) flags |= kOutOfRange;
   }
   if (selection.concurrency_deg > options_.selection.max_concurrency_deg) flags |= kNotConcurrent;
@@ -822,7 +828,13 @@ void RailMeter::Impl::describe(const cv::Mat& grey, std::span<const Rail> rails,
   pair.sigma_m = selection.distance.sigma;
   if (const auto thin = thin_heads_.sigma_m(rails, selection.rails, normalization_, alpha_, options_.selection.gauge_m))
     pair.sigma_m = std::hypot(pair.sigma_m, *thin);
-  pair.flags = flags_of(grey, rails, selection, pair.sigma_m, reference_side, own, pair.track_widths);
+  const std::optional<SpacingChange> change =
+      spacing_change(rails, selection.rails, normalization_, alpha_, options_.selection.gauge_m, roll.value_or(0.0));
+  pair.spacing_change_m = change ? std::optional<double>(change->change_m) : std::nullopt;
+  pair.spacing_change_sigma_m = change ? std::optional<double>(change->sigma_m) : std::nullopt;
+  const double spread_m = change ? change->spread_m() : 0.0;
+  pair.sigma_m = std::hypot(pair.sigma_m, spread_m);
+  pair.flags = flags_of(grey, rails, selection, pair.sigma_m, spread_m, reference_side, own, pair.track_widths);
   pair.ok = pair.flags == 0;
   pair.q = selection.distance.q;
   pair.concurrency_deg = selection.concurrency_deg;
@@ -915,6 +927,8 @@ void RailMeter::Impl::assess(const std::optional<TrackSelection>& selection, Mea
   out.flags = kFewerThanFourRails;
   out.distance_m = out.sigma_m = out.q = out.concurrency_deg = 0.0;
   out.gauge_tilt_deg.reset();
+  out.spacing_change_m.reset();
+  out.spacing_change_sigma_m.reset();
   std::array<int, 4> at{0, 1, 2, 3};  // at[p]: the input rail now at position p
   if (selection) {
     // Into the order across the tracks, by swaps (a Rail moves without allocating).
@@ -931,6 +945,8 @@ void RailMeter::Impl::assess(const std::optional<TrackSelection>& selection, Mea
     out.q = measured.q;
     out.concurrency_deg = measured.concurrency_deg;
     out.gauge_tilt_deg = measured.gauge_tilt_deg;
+    out.spacing_change_m = measured.spacing_change_m;
+    out.spacing_change_sigma_m = measured.spacing_change_sigma_m;
     if (selection->distance.ok()) {
       out.distance_m = measured.distance_m;
       out.sigma_m = measured.sigma_m;

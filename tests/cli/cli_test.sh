@@ -41,8 +41,9 @@ ok = [r for r in rows if r["ok"]]
 print(len(rows), "frames,", len(ok), "with a distance")
 assert len(rows) == 924, "every frame once"
 # The target is half of the frames (462, docs/accuracy.md); this guards the level the meter
-# reaches (525) while it refuses every pair whose two tracks differ in width by more than 6 %.
-assert len(ok) >= 505, "a distance in at least 505 frames"
+# reaches (500) while it refuses every pair whose two tracks differ in width by more than
+# 6 %, and every pair whose spacing changes across the view by much more than its noise.
+assert len(ok) >= 485, "a distance in at least 485 frames"
 # Frames 220-262 pass a wall on the left whose foot lies about a gauge beyond the left
 # track's outer rail, whose inner rail is hard to see: a "track" of that rail and the wall
 # shows no sleepers and must never be measured (it gives 5.0-5.9 m, the left track's two

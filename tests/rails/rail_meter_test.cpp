@@ -65,6 +65,10 @@ TEST(RailMeter, CabViewEq28WithinOneCentimetre) {
   EXPECT_LT(std::abs(m.distance_m - 3.9), 5.0 * m.sigma_m + 0.005) << "sigma describes the error";
   expect_true_rails(m, r);
   EXPECT_FALSE(m.tracked);
+  // Parallel tracks keep their spacing from the near to the far end of the view.
+  ASSERT_TRUE(m.spacing_change_m);
+  EXPECT_LT(std::abs(*m.spacing_change_m), 0.02) << *m.spacing_change_m;
+  EXPECT_EQ(to_json(m, 0, 0)["spacing_change_m"].get<double>(), *m.spacing_change_m);
 }
 
 TEST(RailMeter, PoleViewEq28WithinOneCentimetre) {
@@ -251,6 +255,7 @@ TEST(RailMeter, FlagTextJoinsTheSetFlagsNamesInFlagOrder) {
   EXPECT_EQ(flag_text(kNoSleepers), "no_sleepers");
   EXPECT_EQ(flag_text(kLowContrast | kFewerThanFourRails), "fewer_than_four_rails, low_contrast");
   EXPECT_EQ(flag_text(kOutOfRange | kSigmaTooLarge | kNotConcurrent), "not_concurrent, sigma_too_large, out_of_range");
+  EXPECT_EQ(flag_text(kNotParallel | kCurved), "curved, not_parallel");
 }
 
 TEST(RailMeter, RejectsBadFramesAndOptionsWithAClearError) {

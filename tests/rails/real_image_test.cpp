@@ -15,6 +15,7 @@
 #include "divcam/model/circle.hpp"
 #include "divcam/rails/alpha_estimate.hpp"
 #include "divcam/rails/rail_meter.hpp"
+#include "spacing_change.hpp"
 
 namespace divcam::rails {
 namespace {
@@ -63,7 +64,13 @@ TEST(RailMeterReal, PilsenFindsTheFourRailsWithoutHints) {
   // this pair is wider apart or not quite parallel (docs/accuracy.md, Rails).
   EXPECT_GT(m.distance_m, 3.0);
   EXPECT_LT(m.distance_m, 5.0);
-  EXPECT_LT(m.sigma_m, 0.05);
+  // The spacing changes across the view by more than its own noise (the left track bends
+  // in the lower left, or the guessed alpha bends its arc less than the lens does), and
+  // sigma covers the spread of the spacings in view.
+  ASSERT_TRUE(m.spacing_change_m && m.spacing_change_sigma_m);
+  const double spread = SpacingChange{*m.spacing_change_m, *m.spacing_change_sigma_m}.spread_m();
+  EXPECT_GT(spread, 0.02);
+  EXPECT_GE(m.sigma_m, spread);
   ASSERT_TRUE(m.gauge_tilt_deg);
   EXPECT_LT(std::abs(*m.gauge_tilt_deg), 10.0);
 
@@ -91,12 +98,18 @@ TEST(RailMeterReal, PilsenWithAlphaFromTheFrame) {
   EXPECT_LT(estimate.sigma, 0.02);
   RailMeter meter(norm, estimate.alpha);
   const Measurement m = meter.measure(grey);
-  ASSERT_TRUE(m.ok) << "flags " << m.flags;
+  ASSERT_EQ(m.rails.size(), 4u);
   for (int k = 0; k < 4; ++k)
     for (const cv::Point2d& p : kRails[k])
       EXPECT_LT(gap_px(m.rails[k], p, norm, estimate.alpha), 16.0) << "rail " << k << " at (" << p.x << ", " << p.y << ")";
-  EXPECT_GT(m.distance_m, 3.0);
-  EXPECT_LT(m.distance_m, 5.0);
+  // With these arcs the four lines are far from meeting in one point: on the farthest
+  // transversal all four rails reach, near the vanishing point, their spacing is metres off
+  // the near one's. No distance, and the flag says why.
+  EXPECT_FALSE(m.ok);
+  EXPECT_EQ(m.flags, kNotParallel) << flag_text(m.flags);
+  ASSERT_TRUE(m.spacing_change_m && m.spacing_change_sigma_m);
+  EXPECT_GT(std::abs(*m.spacing_change_m), 1.0);
+  EXPECT_GT(std::abs(*m.spacing_change_m), 3.0 * *m.spacing_change_sigma_m);
 }
 
 // The Norway cab video (../shared/data/real/cab_video_norway): frames 452-479 run along a

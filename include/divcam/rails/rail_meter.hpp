@@ -51,6 +51,10 @@ enum MeasurementFlag : std::uint32_t {
   // parts, bending away from them (a curve or points ahead, src/rails/bends.hpp). Eq. 28
   // needs straight parallel rails; those near the camera were not four of two tracks.
   kCurved = 1u << 9,
+  // sigma above max_sigma_m, most of it from the tracks' spacing changing across the view
+  // (converging or diverging tracks: points, a crossover; src/rails/spacing_change.hpp).
+  // Eq. 28 needs parallel tracks.
+  kNotParallel = 1u << 10,
 };
 
 // The names of the set flags, e.g. {"fewer_than_four_rails"}.
@@ -150,6 +154,11 @@ struct PairMeasurement {
   std::uint32_t flags = kFewerThanFourRails;
   double distance_m = 0.0, sigma_m = 0.0, q = 0.0, concurrency_deg = 0.0;
   std::optional<double> gauge_tilt_deg;
+  // How much the spacing changes from the near to the far end of the stretch where all
+  // four rails are seen (metres, + where the tracks diverge ahead); sigma_m includes its
+  // spread. Both std::nullopt where it is not defined (spacing_change.hpp); the sigma is the
+  // change's own, from the lines' covariances.
+  std::optional<double> spacing_change_m, spacing_change_sigma_m;
   // The two tracks' widths (lateral units) at the roll prior, left then right; std::nullopt
   // before a roll is known or when the four lines do not meet.
   std::optional<std::array<double, 2>> track_widths;
@@ -170,6 +179,7 @@ struct Measurement {
   double q = 0.0;
   double concurrency_deg = 0.0;
   std::optional<double> gauge_tilt_deg;       // TrackSelection::gauge_tilt_deg
+  std::optional<double> spacing_change_m, spacing_change_sigma_m;  // PairMeasurement's
   std::optional<double> filtered_distance_m;  // median of recent ok distances
   std::vector<Rail> rails;                    // up to four, in order across the tracks
   bool tracked = false;                       // found by tracking rather than a full search
