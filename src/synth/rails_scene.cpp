@@ -15,6 +15,11 @@ namespace {
 constexpr double kInfinity = std::numeric_limits<double>::infinity();
 constexpr std::size_t kMaxTracks = 8, kMaxDecoys = 8;
 constexpr double kTrackMargin = 0.05;  // between neighbouring tracks' sleepers
+// A track's slope (dx/dy) is at most kMaxSlope (a 1:10 turnout diverges at 0.1), and
+// sloped tracks keep their sleepers apart up to kSlopedReachM ahead of y = 0, where a cab
+// camera's rails image a few pixels apart.
+constexpr double kMaxSlope = 0.1;
+constexpr int kSlopedReachM = 50;
 
 void check(const std::string& what, double value, double lo, double hi, const std::string& note = "") {
   if (!(value >= lo && value <= hi))
@@ -152,6 +157,21 @@ void RailsSpec::validate() const {
                     " lies beyond it (it covers the side of x away from 0)");
     }
   }
+  if (!track_slopes.empty()) {
+    if (track_slopes.size() != centers.size())
+      throw Error("rails track_slopes: " + std::to_string(track_slopes.size()) + " given for " +
+                  std::to_string(centers.size()) + " tracks (one per track)");
+    if (curve_radius != 0.0 || !decoys.empty())
+      throw Error("rails track_slopes: for straight tracks without decoys (curve_radius 0, no decoys)");
+    for (std::size_t i = 0; i < track_slopes.size(); ++i) {
+      check("track_slopes[" + std::to_string(i) + "]", track_slopes[i], -kMaxSlope, kMaxSlope);
+      // The sleepers apart as far ahead as a camera sees.
+      const auto at = [&](std::size_t k) { return centers[k] + track_slopes[k] * kSlopedReachM; };
+      if (i > 0 && !(at(i) >= at(i - 1) + sleeper_length + kTrackMargin))
+        throw Error("rails track_slopes: tracks " + std::to_string(i - 1) + " and " + std::to_string(i) +
+                    " come closer than their sleepers within " + std::to_string(kSlopedReachM) + " m of y = 0");
+    }
+  }
   if (curve_radius != 0.0)
     check("|curve_radius|", std::abs(curve_radius), farthest + 50.0, 1e5,
           " (or 0: straight), 50 m beyond the farthest track or decoy");
@@ -162,6 +182,10 @@ std::vector<double> RailsSpec::track_x() const { return tracks.empty() ? std::ve
 
 double RailsSpec::rail_x(int k) const {
   return track_x().at(static_cast<std::size_t>(k / 2)) + (k % 2 == 0 ? -0.5 : 0.5) * gauge;
+}
+
+double RailsSpec::track_slope(int t) const {
+  return track_slopes.empty() ? 0.0 : track_slopes.at(static_cast<std::size_t>(t));
 }
 
 Vec2 RailsSpec::track_coordinates(double x, double y) const {
@@ -194,10 +218,11 @@ RailsScene::RailsScene(const RailsSpec& spec, const RailsLook& look) : spec_(spe
   spec_.validate();
   tracks_ = spec_.track_x();
   for (int k = 0; k < 2 * static_cast<int>(tracks_.size()); ++k) rails_.push_back(spec_.rail_x(k));
+  for (int t = 0; t < static_cast<int>(tracks_.size()); ++t) slopes_.push_back(spec_.track_slope(t));
 }
 
 std::optional<RailsScene::Hit> RailsScene::band(const Vec3& o, const Vec3& d, double u0, double u1, double z0,
-                                                double z1, double nearest) const {
+                                                double z1, double nearest, double slope) const {
   double z_in, z_out;
   if (!slab(o.z(), d.z(), z0, z1, z_in, z_out)) return std::nullopt;
   // Every hit lies in the ray's stretch [low, high) inside the band's heights, in front of
@@ -215,7 +240,7 @@ std::optional<RailsScene::Hit> RailsScene::band(const Vec3& o, const Vec3& d, do
   };
   const bool curved = spec_.curve_radius != 0.0;
   double x_in, x_out, y_in = -kInfinity, y_out = kInfinity;
-  if (slab(o.x(), d.x(), u0, u1, x_in, x_out) &&
+  if (slab(o.x() - slope * o.y(), d.x() - slope * d.y(), u0, u1, x_in, x_out) &&
       (!curved || slab(o.y(), d.y(), -kInfinity, spec_.curve_start, y_in, y_out)))
     piece(std::max(x_in, y_in), std::min(x_out, y_out));
   if (!curved) return hit;
@@ -240,8 +265,8 @@ std::optional<RailsScene::Hit> RailsScene::band(const Vec3& o, const Vec3& d, do
 Radiance RailsScene::ground(double x, double y) const {
   const Vec2 track = spec_.track_coordinates(x, y);
   const double u = track.x(), s = track.y();
-  for (const double center : tracks_) {
-    if (std::abs(u - center) > 0.5 * spec_.sleeper_length) continue;
+  for (std::size_t t = 0; t < tracks_.size(); ++t) {
+    if (std::abs(u - tracks_[t] - slopes_[t] * s) > 0.5 * spec_.sleeper_length) continue;
     const double phase = s / spec_.sleeper_spacing - std::floor(s / spec_.sleeper_spacing);
     if (phase * spec_.sleeper_spacing < spec_.sleeper_width) return Radiance::all(look_.sleeper);
   }
@@ -272,8 +297,12 @@ Radiance RailsScene::shade(const Vec3& o, const Vec3& d) const {
     colour = Radiance::all(hit->top ? top : side);
   };
   const double half = 0.5 * spec_.head_width;
-  for (const double x : rails_)
-    take(band(o, d, x - half, x + half, 0.0, spec_.head_height, nearest), look_.rail_top, look_.rail_side);
+  for (std::size_t k = 0; k < rails_.size(); ++k) {
+    // Its head is head_width wide square to its slope.
+    const double slope = slopes_[k / 2], across = half * std::hypot(1.0, slope);
+    take(band(o, d, rails_[k] - across, rails_[k] + across, 0.0, spec_.head_height, nearest, slope), look_.rail_top,
+         look_.rail_side);
+  }
   for (const Decoy& decoy : spec_.decoys) {
     if (decoy.kind == DecoyKind::kerb) {
       const double w = 0.5 * spec_.kerb_width;
@@ -301,32 +330,35 @@ RailsTruth rails_truth(const Camera& camera_in, const RailsSpec& spec, const Rai
   truth.spec = spec;
   truth.view = view;
   const Vec3 along = Vec3::UnitY();
-  const auto line = [&](const Vec3& p) { return image_line(truth.camera, p, p + along); };
-  const double half = 0.5 * spec.head_width;
+  const auto line_along = [&](const Vec3& p, const Vec3& direction) {
+    return image_line(truth.camera, p, p + direction);
+  };
+  const auto line = [&](const Vec3& p) { return line_along(p, along); };
   const std::vector<double> centers = spec.track_x();
   const int count = static_cast<int>(centers.size());
   for (int t = 0; t < count; ++t) {
     TrackTruth& track = truth.tracks.emplace_back();
     track.x = centers[t];
+    const double slope = spec.track_slope(t), half = 0.5 * spec.head_width * std::hypot(1.0, slope);
     for (int side = 0; side < 2; ++side) {
       RailTruth& rail = track.rails[side];
       rail.x = spec.rail_x(2 * t + side);
       rail.point = Vec3(rail.x, 0.0, spec.head_height);
-      rail.direction = along;
-      rail.center = line(rail.point);
-      rail.left = line(rail.point + Vec3(-half, 0, 0));
-      rail.right = line(rail.point + Vec3(half, 0, 0));
+      rail.direction = Vec3(slope, 1.0, 0.0).normalized();
+      rail.center = line_along(rail.point, rail.direction);
+      rail.left = line_along(rail.point + Vec3(-half, 0, 0), rail.direction);
+      rail.right = line_along(rail.point + Vec3(half, 0, 0), rail.direction);
     }
-    if (t > 0) truth.pairs.push_back({t - 1, t, centers[t] - centers[t - 1]});
+    if (t > 0) truth.pairs.push_back({t - 1, t, centers[t] - centers[t - 1], slope - spec.track_slope(t - 1)});
   }
   // The ego track is the nearest one when its rails straddle the camera.
   const Vec3 eye = truth.camera.center();
   const double camera_u = spec.track_coordinates(eye.x(), eye.y()).x();
-  const auto gap = [&](double center) { return std::abs(center - camera_u); };
-  const int nearest = static_cast<int>(std::min_element(centers.begin(), centers.end(),
-                                                        [&](double a, double b) { return gap(a) < gap(b); }) -
-                                       centers.begin());
-  if (gap(centers[nearest]) < 0.5 * spec.gauge) truth.ego_track = nearest;
+  const auto gap = [&](int t) { return std::abs(centers[t] + spec.track_slope(t) * eye.y() - camera_u); };
+  int nearest = 0;
+  for (int t = 1; t < count; ++t)
+    if (gap(t) < gap(nearest)) nearest = t;
+  if (gap(nearest) < 0.5 * spec.gauge) truth.ego_track = nearest;
   if (count > 1) truth.rails_pair = std::min(nearest, count - 2);
   const int first = truth.rails_pair.value_or(0);
   for (int t = first; t < std::min(first + 2, count); ++t)

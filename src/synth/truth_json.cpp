@@ -137,9 +137,11 @@ json to_json(const RailsTruth& truth) {
   json rails = json::array(), tracks = json::array(), pairs = json::array(), decoys = json::array();
   for (const RailTruth& rail : truth.rails) rails.push_back(rail_json(rail));
   for (const TrackTruth& track : truth.tracks)
-    tracks.push_back({{"x", track.x}, {"rails", {rail_json(track.rails[0]), rail_json(track.rails[1])}}});
+    tracks.push_back({{"x", track.x},
+                      {"slope", track.rails[0].direction.x() / track.rails[0].direction.y()},
+                      {"rails", {rail_json(track.rails[0]), rail_json(track.rails[1])}}});
   for (const TrackPairTruth& pair : truth.pairs)
-    pairs.push_back({{"left", pair.left}, {"right", pair.right}, {"distance", pair.distance}});
+    pairs.push_back({{"left", pair.left}, {"right", pair.right}, {"distance", pair.distance}, {"rate", pair.rate}});
   for (const DecoyTruth& d : truth.decoys)
     decoys.push_back({{"kind", name(d.decoy.kind)},
                       {"x", d.decoy.x},

@@ -108,6 +108,19 @@ TEST_F(SynthCli, TracksDecoysAndCurveReachTheTruth) {
   EXPECT_TRUE(straight["decoys"].empty());
   EXPECT_EQ(straight["tracks"].size(), 2u);
   EXPECT_DOUBLE_EQ(straight["view"]["shutter_travel"].get<double>(), 0.0);
+  EXPECT_DOUBLE_EQ(straight["tracks"][1]["slope"].get<double>(), 0.0);
+  EXPECT_DOUBLE_EQ(straight["pairs"][0]["rate"].get<double>(), 0.0);
+
+  // Converging tracks: each track's slope, each pair's change of distance per metre.
+  const auto points = run("synth rails --size 320x184 --supersampling 1 --track-slopes 0.01,-0.02 -o " +
+                          (dir_ / "p.png").string());
+  ASSERT_EQ(points.status, 0) << points.output;
+  std::ifstream points_file(dir_ / "p.json");
+  const auto converging = nlohmann::json::parse(points_file);
+  EXPECT_NEAR(converging["tracks"][0]["slope"].get<double>(), 0.01, 1e-12);
+  EXPECT_NEAR(converging["tracks"][1]["slope"].get<double>(), -0.02, 1e-12);
+  EXPECT_NEAR(converging["pairs"][0]["rate"].get<double>(), -0.03, 1e-12);
+  EXPECT_DOUBLE_EQ(converging["pairs"][0]["distance"].get<double>(), 4.5);
 
   // The drive during the shutter: speed x shutter metres, in the truth; a still frame too.
   const auto driven = run("synth rails --size 320x184 --supersampling 1 --speed 20 --shutter 0.02 -o " +
@@ -178,6 +191,8 @@ TEST_F(SynthCli, BadOptionsNameTheProblem) {
       {"synth rails --decoy wall:2" + out, "decoy 'wall:2': expected KIND:X"},
       {"synth rails --decoy platform:3" + out, "track at 4.500000 lies beyond it"},
       {"synth rails --curve-radius 20" + out, "|curve_radius| = 20.000000"},
+      {"synth rails --track-slopes 0.01" + out, "track_slopes: 1 given for 2 tracks"},
+      {"synth rails --track-slopes 0,-0.05" + out, "tracks 0 and 1 come closer than their sleepers"},
       {"synth board --size 0x0" + out, "size must be WxH"},
       {"synth board -o " + (dir_ / "x.what").string(), "unknown kind"},
       {"synth board --frames 3" + out, "needs a pattern"},

@@ -16,21 +16,22 @@
 namespace divcam::synth {
 namespace {
 
-// The column where the world line p + y e_y crosses image row v (by bisection along y over
-// the visible part, where the row is monotonic in y); nullopt if it does not.
-std::optional<double> column_at_row(const Camera& camera, const Vec3& p, double v) {
+// The column where the world line p + t along crosses image row v (by bisection along t over
+// the visible part, where the row is monotonic in t); nullopt if it does not.
+std::optional<double> column_at_row(const Camera& camera, const Vec3& p, double v,
+                                    const Vec3& along = Vec3::UnitY()) {
   double near = 0.2, far = 2000.0;
-  while (near < far && !camera.project(p + near * Vec3::UnitY())) near *= 1.1;  // outside the lens's domain
-  const auto a = camera.project(p + near * Vec3::UnitY()), b = camera.project(p + far * Vec3::UnitY());
+  while (near < far && !camera.project(p + near * along)) near *= 1.1;  // outside the lens's domain
+  const auto a = camera.project(p + near * along), b = camera.project(p + far * along);
   if (!a || !b || (a->y() - v) * (b->y() - v) > 0) return std::nullopt;
   const bool rising = b->y() > a->y();
   for (int i = 0; i < 100; ++i) {
     const double mid = 0.5 * (near + far);
-    const auto m = camera.project(p + mid * Vec3::UnitY());
+    const auto m = camera.project(p + mid * along);
     if (!m) return std::nullopt;
     ((m->y() < v) == rising ? near : far) = mid;
   }
-  return camera.project(p + near * Vec3::UnitY())->x();
+  return camera.project(p + near * along)->x();
 }
 
 struct RidgeStats {
@@ -46,11 +47,12 @@ RidgeStats measure_ridges(const RailsRendering& r, const RailsLook& look) {
   RidgeStats stats;
   double sum_squares = 0.0;
   for (const RailTruth& rail : r.truth.rails) {
-    const double half = 0.5 * r.truth.spec.head_width;
-    const Vec3 p = rail.point - rail.point.y() * Vec3::UnitY();
+    // The head's edges, half its width square to the rail's direction, across x.
+    const double half = 0.5 * r.truth.spec.head_width / rail.direction.y();
+    const Vec3& p = rail.point;
     for (int v = 0; v < camera.height; v += 3) {
-      const auto left = column_at_row(camera, p - Vec3(half, 0, 0), v);
-      const auto right = column_at_row(camera, p + Vec3(half, 0, 0), v);
+      const auto left = column_at_row(camera, p - Vec3(half, 0, 0), v, rail.direction);
+      const auto right = column_at_row(camera, p + Vec3(half, 0, 0), v, rail.direction);
       if (!left || !right || std::abs(*right - *left) < 2.0) continue;
       const int lo = static_cast<int>(std::floor(std::min(*left, *right))) - 4;
       const int hi = static_cast<int>(std::ceil(std::max(*left, *right))) + 4;
@@ -87,13 +89,15 @@ TEST(RenderRails, RidgesFollowTheForwardProjectedRailHeads) {
   const RailsLook plain = plain_look();
   std::mt19937_64 rng(21);
   std::uniform_real_distribution<double> alpha(-0.3, 0.1), distance(3.5, 6.0), jitter(-0.05, 0.05);
-  for (int i = 0; i < 4; ++i) {
+  for (int i = 0; i < 6; ++i) {
     Camera camera;
     camera.width = 960;
     camera.height = 540;
     camera.lens = DivisionLens{alpha(rng)};
     RailsSpec spec;
     spec.track_distance = distance(rng);
+    // Then tracks that converge and diverge.
+    if (i >= 4) spec.track_slopes = {0.01, i == 4 ? -0.03 : 0.05};
     RailsView view = i % 2 ? RailsView::pole() : RailsView::cab();
     view.yaw += jitter(rng);
     view.roll += jitter(rng);
@@ -462,6 +466,20 @@ TEST(RailsSpec, RejectsOverlappingTracksMisplacedDecoysAndTightCurves) {
       {[](RailsSpec& s) { s.decoys.push_back({DecoyKind::kerb, 200.0}); }, "decoys[3] (kerb) x = 200"},
       {[](RailsSpec& s) { s.curve_radius = 60.0; }, "|curve_radius| = 60.000000: must be in [61.000000"},
       {[](RailsSpec& s) { s.curve_start = -1.0; }, "curve_start"},
+      {[](RailsSpec& s) { s.track_slopes = {0.0, 0.0, 0.0}; }, "track_slopes: 3 given for 4 tracks"},
+      {[](RailsSpec& s) { s.track_slopes = {0.0, 0.0, 0.0, 0.0}; }, "track_slopes: for straight tracks without decoys"},
+      {[](RailsSpec& s) {
+         s.decoys.clear();
+         s.curve_radius = 0.0;
+         s.track_slopes = {0.0, 0.0, 0.2, 0.2};
+       },
+       "track_slopes[2] = 0.200000: must be in [-0.100000, 0.100000]"},
+      {[](RailsSpec& s) {
+         s.decoys.clear();
+         s.curve_radius = 0.0;
+         s.track_slopes = {0.0, 0.0, -0.04, 0.0};
+       },
+       "tracks 1 and 2 come closer than their sleepers within 50 m of y = 0"},
   };
   for (const auto& [change, message] : cases) {
     RailsSpec bad = spec;

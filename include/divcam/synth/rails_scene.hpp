@@ -64,13 +64,19 @@ struct RailsSpec {
   // concentric circle of radius |curve_radius - u| about (curve_radius, curve_start).
   double curve_radius = 0.0;
   double curve_start = 40.0;
+  // Tracks that converge or diverge (points, a crossover, a station throat): per track, in
+  // the order of track_x(), dx/dy of its center line, which crosses y = 0 at its x. Empty:
+  // all along +y. Straight tracks without decoys only; the sleepers stay square to y.
+  std::vector<double> track_slopes;
 
   // Throws divcam::Error naming the field and the allowed range.
   void validate() const;
   // The track centers x, left to right.
   std::vector<double> track_x() const;
-  // x of rail k = 0 .. 2 * tracks - 1 (left to right; 2 t and 2 t + 1 are track t's).
+  // x of rail k = 0 .. 2 * tracks - 1 (left to right; 2 t and 2 t + 1 are track t's), at y = 0.
   double rail_x(int k) const;
+  // dx/dy of track t (track_slopes, else 0).
+  double track_slope(int t) const;
   // The ground point (x, y) in track coordinates (u, s): u the x of the line parallel to
   // the tracks through it, s the distance along the track at x = 0. (x, y) itself on the
   // straight part.
@@ -128,20 +134,22 @@ class RailsScene : public Scene {
     bool top = false;  // entered through the top face, else a side
   };
   // The ray's entry into the band u0 <= u <= u1, z0 <= z <= z1 along the tracks (u0 or u1
-  // may be infinite), at t > 0 and before t = nearest.
+  // may be infinite), at t > 0 and before t = nearest. A band of a sloped track lies
+  // between x = u0 + slope y and x = u1 + slope y.
   std::optional<Hit> band(const Vec3& o, const Vec3& d, double u0, double u1, double z0, double z1,
-                          double nearest) const;
+                          double nearest, double slope = 0.0) const;
   Radiance ground(double x, double y) const;
   RailsSpec spec_;
   RailsLook look_;
   std::vector<double> tracks_;  // spec_.track_x()
   std::vector<double> rails_;   // spec_.rail_x(k)
+  std::vector<double> slopes_;  // spec_.track_slope(t)
 };
 
 struct RailTruth {
   double x = 0.0;     // world x of the head center line
   Vec3 point;         // a point of the 3D center line (world)
-  Vec3 direction;     // its unit direction (+y)
+  Vec3 direction;     // its unit direction: +y, turned by its track's slope
   ImageLine center;   // the head center line
   ImageLine left;     // the head's left and right edges (x -+ head_width/2)
   ImageLine right;
@@ -154,7 +162,8 @@ struct TrackTruth {
 
 struct TrackPairTruth {
   int left = 0, right = 1;  // adjacent tracks (indices into RailsTruth::tracks)
-  double distance = 0.0;    // center to center
+  double distance = 0.0;    // center to center across y = 0
+  double rate = 0.0;        // the change of that distance per metre of y (the slopes' difference)
 };
 
 struct DecoyTruth {

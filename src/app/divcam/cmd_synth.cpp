@@ -41,7 +41,7 @@ struct SynthOptions {
   double distance = 4.5, gauge = 1.5;
   std::string view = "cab";
   std::optional<double> height, lateral;
-  std::vector<double> tracks;
+  std::vector<double> tracks, track_slopes;
   std::vector<std::string> decoys;  // KIND:X
   double curve_radius = 0.0, curve_start = 40.0;
   // effects and output
@@ -136,6 +136,7 @@ synth::SynthSettings settings_from(const SynthOptions& o) {
   s.rails.track_distance = o.distance;
   s.rails.gauge = o.gauge;
   s.rails.tracks = o.tracks;
+  s.rails.track_slopes = o.track_slopes;
   for (const std::string& decoy : o.decoys) s.rails.decoys.push_back(synth::parse_decoy(decoy));
   s.rails.curve_radius = o.curve_radius;
   s.rails.curve_start = o.curve_start;
@@ -223,6 +224,11 @@ const CommandRegistration registration{
                      "(instead of --distance; the camera stands at --lateral, default 0)")
           ->delimiter(',')
           ->excludes(distance);
+      app.add_option("--track-slopes", o->track_slopes,
+                     "rails: S1,S2,...: per track (two without --tracks), dx/dy of its center line, which crosses "
+                     "y = 0 at its x: tracks that converge or diverge (points, a crossover); |S| <= 0.1, straight "
+                     "tracks without decoys")
+          ->delimiter(',');
       app.add_option("--decoy", o->decoys,
                      "rails: KIND:X, repeatable: a line along the tracks that is not a rail at x = X metres: "
                      "kerb (a low bright kerb centered on X), platform (a 0.9 m block with a bright edge strip, its "
