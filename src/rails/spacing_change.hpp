@@ -3,8 +3,9 @@
 // of the four points where any transversal crosses them is theirs (Eq. 21-23). Tracks that
 // converge or diverge (points, a crossover, a station throat) meet in no common point. The
 // cross-ratio on a transversal then gives the spacing on the ground line beneath it, and d
-// from all four lines is some blend of the spacings in view, which its sigma (the lines'
-// noise) does not cover. The meter measures the spacing on the transversals through the
+// from all four lines made concurrent is an extrapolation (on renders, to the spacing
+// beneath the camera, off by up to a third of the change in view) whose error the lines'
+// noise does not cover. The meter measures the spacing on the transversals through the
 // near and the far end of the stretch where all four rails are seen, and counts the change
 // between them into sigma: a spacing that changes evenly by D across the view spreads by
 // D / sqrt(12) about its mean.
