@@ -1066,17 +1066,21 @@ LearntLayout learn_layout(std::span<const cv::Mat> frames, const model::Normaliz
   return learnt;
 }
 
-std::pair<double, double> arc_range(const Rail& rail, const model::Normalization& normalization, double alpha) {
-  const model::Vec3& l = rail.line;
-  const model::Vec2 along = model::Vec2(-l.y(), l.x()) / l.head<2>().norm();
+std::pair<double, double> scene_range(const Rail& rail, const model::Vec2& direction,
+                                      const model::Normalization& normalization, double alpha) {
   double low = std::numeric_limits<double>::infinity(), high = -low;
   for (const model::Vec2& p : rail.points_px) {
     const model::Vec3 xi = model::undistort_homogeneous(normalization.to_normalized(p), alpha);
-    const double t = along.dot(xi.head<2>() / xi.z());
+    const double t = direction.dot(xi.head<2>() / xi.z());
     low = std::min(low, t);
     high = std::max(high, t);
   }
   return {low, high};
+}
+
+std::pair<double, double> arc_range(const Rail& rail, const model::Normalization& normalization, double alpha) {
+  const model::Vec3& l = rail.line;
+  return scene_range(rail, model::Vec2(-l.y(), l.x()) / l.head<2>().norm(), normalization, alpha);
 }
 
 void arc_polyline(const model::Vec3& l, double low, double high, const model::Normalization& normalization,

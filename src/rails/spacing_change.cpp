@@ -7,8 +7,8 @@
 #include <numbers>
 
 #include "divcam/model/cross_ratio.hpp"
-#include "divcam/model/homogeneous.hpp"
 #include "divcam/model/propagation.hpp"
+#include "divcam/rails/rail_meter.hpp"
 
 namespace divcam::rails {
 namespace {
@@ -47,13 +47,7 @@ std::optional<SpacingChange> spacing_change(std::span<const Rail> rails, const s
     const Rail& rail = rails[static_cast<std::size_t>(order[k])];
     lines[k] = rail.line;
     covariances[k] = rail.line_covariance;
-    double low = std::numeric_limits<double>::infinity(), high = -low;
-    for (const model::Vec2& p : rail.points_px) {
-      const model::Vec3 xi = model::undistort_homogeneous(normalization.to_normalized(p), alpha);
-      const double depth = down.dot(xi.head<2>() / xi.z());
-      low = std::min(low, depth);
-      high = std::max(high, depth);
-    }
+    const auto [low, high] = scene_range(rail, down, normalization, alpha);
     nearest = std::min(nearest, high);
     farthest = std::max(farthest, low);
   }

@@ -250,9 +250,12 @@ struct LearntLayout {
 LearntLayout learn_layout(std::span<const cv::Mat> grey_distorted_frames, const model::Normalization& normalization,
                           double alpha, RailMeterOptions options);
 
+// The range [low, high] of direction . xi over a rail's points xi on the scene plane (Eq. 3).
+std::pair<double, double> scene_range(const Rail& rail, const model::Vec2& direction,
+                                      const model::Normalization& normalization, double alpha);
 // The stretch [low, high] of a rail's scene-plane line that its points cover, as the
 // parameter t of foot + t along (foot the line's point nearest the origin, along its
-// direction (-b, a)).
+// direction (-b, a)): scene_range along that direction.
 std::pair<double, double> arc_range(const Rail& rail, const model::Normalization& normalization, double alpha);
 
 // Samples the distorted image of the scene line `line` over [low, high] (arc_range),
