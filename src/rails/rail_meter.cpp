@@ -263,9 +263,10 @@ struct RailMeter::Impl {
   // `reference_side`: which of the selection's two tracks is the camera's, 0 left, 1 right,
   // or kNeitherSide for a pair beside it; each other track is checked against the camera's.
   static constexpr int kNeitherSide = -1;
-  // sigma_m includes spread_m, the part from the spacing's change across the view.
-  std::uint32_t flags_of(const cv::Mat& grey, std::span<const Rail> rails, const TrackSelection& selection, double sigma_m,
-                         double spread_m, int reference_side, const OwnSleepers& own,
+  // sigma is hypot(lines_sigma_m, spread_m): the lines' noise and the spacing's change
+  // across the view.
+  std::uint32_t flags_of(const cv::Mat& grey, std::span<const Rail> rails, const TrackSelection& selection,
+                         double lines_sigma_m, double spread_m, int reference_side, const OwnSleepers& own,
                          const std::optional<std::array<double, 2>>& widths);
   // A tracked pair's kNoSleepers, cleared for up to sleeper_gap_frames frames in a row.
   void forgive_sleeper_gap(PairMeasurement& pair);
@@ -729,7 +730,7 @@ TrackSelection RailMeter::Impl::measure_pair(const cv::Mat& grey, std::span<cons
 }
 
 std::uint32_t RailMeter::Impl::flags_of(const cv::Mat& grey, std::span<const Rail> rails, const TrackSelection& selection,
-                                  double sigma_m, double spread_m, int reference_side, const OwnSleepers& own,
+                                  double lines_sigma_m, double spread_m, int reference_side, const OwnSleepers& own,
                                   const std::optional<std::array<double, 2>>& widths) {
   std::uint32_t flags = 0;
   const model::RailDistance& d = selection.distance;
@@ -737,8 +738,8 @@ std::uint32_t RailMeter::Impl::flags_of(const cv::Mat& grey, std::span<const Rai
     flags |= kNonPositiveQ;
   } else {
     // Named after the larger part of sigma: the lines' noise, or the spacing's change.
-    if (!(sigma_m <= options_.max_sigma_m))  // NaN too
-      flags |= spread_m * spread_m > sigma_m * sigma_m - spread_m * spread_m ? kNotParallel : kSigmaTooLarge;
+    if (!(std::hypot(lines_sigma_m, spread_m) <= options_.max_sigma_m))  // NaN too
+      flags |= spread_m > lines_sigma_m ? kNotParallel : kSigmaTooLarge;
     if (d.distance < options_.selection.min_distance_m || d.distance > options_.selection.max_distance_m) flags |= kOutOfRange;
   }
   if (selection.concurrency_deg > options_.selection.max_concurrency_deg) flags |= kNotConcurrent;
@@ -828,13 +829,15 @@ void RailMeter::Impl::describe(const cv::Mat& grey, std::span<const Rail> rails,
   pair.sigma_m = selection.distance.sigma;
   if (const auto thin = thin_heads_.sigma_m(rails, selection.rails, normalization_, alpha_, options_.selection.gauge_m))
     pair.sigma_m = std::hypot(pair.sigma_m, *thin);
+  // The horizon's tilt: the camera's roll, else the one these four lines imply.
+  const double tilt_deg = roll.value_or(selection.gauge_tilt_deg.value_or(0.0));
   const std::optional<SpacingChange> change =
-      spacing_change(rails, selection.rails, normalization_, alpha_, options_.selection.gauge_m, roll.value_or(0.0));
+      spacing_change(rails, selection.rails, normalization_, alpha_, options_.selection.gauge_m, tilt_deg);
   pair.spacing_change_m = change ? std::optional<double>(change->change_m) : std::nullopt;
   pair.spacing_change_sigma_m = change ? std::optional<double>(change->sigma_m) : std::nullopt;
-  const double spread_m = change ? change->spread_m() : 0.0;
-  pair.sigma_m = std::hypot(pair.sigma_m, spread_m);
-  pair.flags = flags_of(grey, rails, selection, pair.sigma_m, spread_m, reference_side, own, pair.track_widths);
+  const double lines_sigma_m = pair.sigma_m, spread_m = change ? change->spread_m() : 0.0;
+  pair.sigma_m = std::hypot(lines_sigma_m, spread_m);
+  pair.flags = flags_of(grey, rails, selection, lines_sigma_m, spread_m, reference_side, own, pair.track_widths);
   pair.ok = pair.flags == 0;
   pair.q = selection.distance.q;
   pair.concurrency_deg = selection.concurrency_deg;

@@ -9,12 +9,15 @@
 #include "divcam/model/cross_ratio.hpp"
 #include "divcam/model/propagation.hpp"
 #include "divcam/rails/rail_meter.hpp"
+#include "thin_heads.hpp"
 
 namespace divcam::rails {
 namespace {
 
 // The steps of the central differences, in standard deviations of a line.
 constexpr double kStep = 0.05;
+// The narrowest image of a rail head (pixels) the far transversal reaches.
+constexpr double kResolvedHeadPx = 1.0;
 
 // Eq. 28 on the four points where `transversal` crosses `lines` (Eq. 21, 27).
 std::optional<double> spacing_on(const model::Vec3& transversal, const std::array<model::Vec3, 4>& lines,
@@ -29,7 +32,9 @@ std::optional<double> spacing_on(const model::Vec3& transversal, const std::arra
 }  // namespace
 
 double SpacingChange::spread_m() const {
-  return std::sqrt(std::max(change_m * change_m - sigma_m * sigma_m, 0.0) / 12.0);
+  if (!std::isfinite(change_m)) return std::numeric_limits<double>::infinity();
+  const double noise = std::isfinite(sigma_m) ? sigma_m : 0.0;
+  return std::sqrt(std::max(change_m * change_m - noise * noise, 0.0) / 12.0);
 }
 
 std::optional<SpacingChange> spacing_change(std::span<const Rail> rails, const std::array<int, 4>& order,
@@ -51,18 +56,34 @@ std::optional<SpacingChange> spacing_change(std::span<const Rail> rails, const s
     nearest = std::min(nearest, high);
     farthest = std::max(farthest, low);
   }
-  if (!(farthest < nearest)) return std::nullopt;  // NaN and no points too
-  const model::Vec3 near_line(down.x(), down.y(), -nearest), far_line(down.x(), down.y(), -farthest);
+  if (!(farthest < nearest)) return std::nullopt;  // also a rail without points
+  const auto transversal = [&](double depth) { return model::Vec3(down.x(), down.y(), -depth); };
+  // Not beyond where a track's heads image narrower than kResolvedHeadPx: farther out a
+  // head is not resolved, and a small error of the lens or of a line's direction moves the
+  // spacing there by metres. A track's width along the transversals changes linearly with
+  // depth.
+  const double least = kResolvedHeadPx * gauge_m / kHeadWidthM / normalization.pixels_per_unit();
+  for (std::size_t first = 0; first < 4; first += 2) {
+    const auto width = [&](double depth) {
+      const model::Vec3 t = transversal(depth), a = t.cross(lines[first]), b = t.cross(lines[first + 1]);
+      return (a.head<2>() / a.z() - b.head<2>() / b.z()).norm();
+    };
+    const double at_near = width(nearest), at_far = width(farthest);
+    if (!(at_near > least)) return std::nullopt;  // the whole stretch too far
+    if (at_far < least) farthest = nearest + (farthest - nearest) * (at_near - least) / (at_near - at_far);
+  }
+  const model::Vec3 near_line = transversal(nearest), far_line = transversal(farthest);
   const auto change = [&](const std::array<model::Vec3, 4>& l) -> std::optional<double> {
     const std::optional<double> at_near = spacing_on(near_line, l, gauge_m), at_far = spacing_on(far_line, l, gauge_m);
     if (!at_near || !at_far) return std::nullopt;
     return *at_far - *at_near;
   };
+  // Eq. 28 fails on a transversal where the four lines cross or change order between the
+  // two: no spacing there, the tracks anything but parallel.
   const std::optional<double> change_m = change(lines);
-  if (!change_m) return std::nullopt;
+  if (!change_m) return SpacingChange{std::numeric_limits<double>::quiet_NaN(), 0.0};
   const std::optional<double> variance = model::first_order_variance(lines, covariances, kStep, change);
-  if (!variance) return std::nullopt;
-  return SpacingChange{*change_m, std::sqrt(*variance)};
+  return SpacingChange{*change_m, variance ? std::sqrt(*variance) : std::numeric_limits<double>::quiet_NaN()};
 }
 
 }  // namespace divcam::rails

@@ -136,10 +136,12 @@ json to_json(const BoardTruth& truth) {
 json to_json(const RailsTruth& truth) {
   json rails = json::array(), tracks = json::array(), pairs = json::array(), decoys = json::array();
   for (const RailTruth& rail : truth.rails) rails.push_back(rail_json(rail));
-  for (const TrackTruth& track : truth.tracks)
+  for (std::size_t t = 0; t < truth.tracks.size(); ++t) {
+    const TrackTruth& track = truth.tracks[t];
     tracks.push_back({{"x", track.x},
-                      {"slope", track.rails[0].direction.x() / track.rails[0].direction.y()},
+                      {"slope", truth.spec.track_slope(static_cast<int>(t))},
                       {"rails", {rail_json(track.rails[0]), rail_json(track.rails[1])}}});
+  }
   for (const TrackPairTruth& pair : truth.pairs)
     pairs.push_back({{"left", pair.left}, {"right", pair.right}, {"distance", pair.distance}, {"rate", pair.rate}});
   for (const DecoyTruth& d : truth.decoys)

@@ -70,7 +70,8 @@ TEST(RailMeterReal, PilsenFindsTheFourRailsWithoutHints) {
   ASSERT_TRUE(m.spacing_change_m && m.spacing_change_sigma_m);
   const double spread = SpacingChange{*m.spacing_change_m, *m.spacing_change_sigma_m}.spread_m();
   EXPECT_GT(spread, 0.02);
-  EXPECT_GE(m.sigma_m, spread);
+  // The rest of sigma, the lines' noise, is small: the four rails are well fitted.
+  EXPECT_LT(m.sigma_m, spread + 0.02);
   ASSERT_TRUE(m.gauge_tilt_deg);
   EXPECT_LT(std::abs(*m.gauge_tilt_deg), 10.0);
 

@@ -114,6 +114,33 @@ TEST(SpacingChange, MeasuresTracksThatConvergeOrDiverge) {
   }
 }
 
+// The depth (world y) at which a track centered on x = center at y images its gauge
+// `pixels` wide on the scene plane: bisection, the gauge shrinking with depth.
+double depth_of_gauge(const synth::Camera& camera, double center, double rate, double pixels) {
+  double low = 1.0, high = 1000.0;
+  for (int i = 0; i < 60; ++i) {
+    const double y = 0.5 * (low + high), x = center + rate * y;
+    const auto a = camera.scene_plane(camera.pose.apply(Vec3(x - kGauge / 2, y, 0.0)));
+    const auto b = camera.scene_plane(camera.pose.apply(Vec3(x + kGauge / 2, y, 0.0)));
+    ((*a - *b).norm() * kNorm.pixels_per_unit() > pixels ? low : high) = y;
+  }
+  return low;
+}
+
+TEST(SpacingChange, StopsWhereTheHeadsImageNarrowerThanAPixel) {
+  const synth::Camera camera = cab_camera(0.0);
+  const double rate = 0.01;
+  const Tracks tracks = two_tracks(camera, 4.5, rate, 6.0, 200.0);
+  // Heads of 1 px: a gauge of kGauge / 0.07 px.
+  const double limit = std::min(depth_of_gauge(camera, 0.0, 0.0, kGauge / 0.07),
+                                depth_of_gauge(camera, 4.5, rate, kGauge / 0.07));
+  ASSERT_LT(limit, tracks.y_far - 20.0) << "the rails reach beyond the limit";
+  const auto change = spacing_change(tracks.rails, kOrder, kNorm, -0.2, kGauge, 0.0);
+  ASSERT_TRUE(change);
+  EXPECT_NEAR(change->change_m, rate * (limit - tracks.y_near), 0.02 * rate * (limit - tracks.y_near))
+      << "limit " << limit << " m, rails seen to " << tracks.y_far << " m";
+}
+
 TEST(SpacingChange, FollowsTheRollOfTheCamera) {
   const synth::Camera camera = cab_camera(0.0, 0.05);
   const double roll_deg = horizon_tilt_deg(camera);

@@ -96,8 +96,11 @@ TEST(RenderRails, RidgesFollowTheForwardProjectedRailHeads) {
     camera.lens = DivisionLens{alpha(rng)};
     RailsSpec spec;
     spec.track_distance = distance(rng);
-    // Then tracks that converge and diverge.
-    if (i >= 4) spec.track_slopes = {0.01, i == 4 ? -0.03 : 0.05};
+    // Then tracks that converge and diverge (far enough apart to keep their sleepers apart).
+    if (i >= 4) {
+      spec.track_distance = 5.0;
+      spec.track_slopes = {0.01, i == 4 ? -0.03 : 0.05};
+    }
     RailsView view = i % 2 ? RailsView::pole() : RailsView::cab();
     view.yaw += jitter(rng);
     view.roll += jitter(rng);

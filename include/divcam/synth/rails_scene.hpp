@@ -66,7 +66,11 @@ struct RailsSpec {
   double curve_start = 40.0;
   // Tracks that converge or diverge (points, a crossover, a station throat): per track, in
   // the order of track_x(), dx/dy of its center line, which crosses y = 0 at its x. Empty:
-  // all along +y. Straight tracks without decoys only; the sleepers stay square to y.
+  // all along +y. Straight tracks without decoys only. A sloped track's rails lie gauge
+  // apart along x (gauge / hypot(1, slope) square to them), its heads head_width wide
+  // square to them, its sleepers square to y. Checked to keep the tracks' sleepers apart
+  // for 50 m ahead of y = 0; beyond, converging tracks may cross. The camera's drive
+  // (RailsView::shutter_travel) stays along +y.
   std::vector<double> track_slopes;
 
   // Throws divcam::Error naming the field and the allowed range.
@@ -187,7 +191,7 @@ struct RailsTruth {
   std::optional<int> rails_pair;      // index into pairs
   std::vector<RailTruth> rails;       // the rails_pair's four rails, left to right (the lone track's two)
   std::vector<DecoyTruth> decoys;
-  std::optional<Vec2> vanishing_point_px;  // of the rails (+y), forward through the lens
+  std::optional<Vec2> vanishing_point_px;  // of +y (the rails without track_slopes), forward through the lens
 };
 
 RailsTruth rails_truth(const Camera& camera, const RailsSpec& spec, const RailsView& view);
