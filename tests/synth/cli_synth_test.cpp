@@ -41,6 +41,18 @@ class SynthCli : public ::testing::Test {
     dir_ = fs::path(DIVCAM_BINARY_DIR) / "test-scratch" / "synth-cli";
     fs::create_directories(dir_);
   }
+  // The truth JSON of `synth rails` at 320x184 with `options`, written as NAME.png; null
+  // (and a failure) when the command fails.
+  nlohmann::json small_rails_truth(const std::string& options, const std::string& name) {
+    const auto r = run("synth rails --size 320x184 --supersampling 1 " + options + " -o " +
+                       (dir_ / (name + ".png")).string());
+    if (r.status != 0) {
+      ADD_FAILURE() << r.output;
+      return nullptr;
+    }
+    std::ifstream file(dir_ / (name + ".json"));
+    return nlohmann::json::parse(file);
+  }
   fs::path dir_;
 };
 
@@ -100,10 +112,8 @@ TEST_F(SynthCli, TracksDecoysAndCurveReachTheTruth) {
   EXPECT_DOUBLE_EQ(truth["curve"]["radius"].get<double>(), -500.0);
   EXPECT_DOUBLE_EQ(truth["curve"]["start"].get<double>(), 30.0);
 
-  const auto plain = run("synth rails --size 320x184 --supersampling 1 -o " + (dir_ / "s.png").string());
-  ASSERT_EQ(plain.status, 0) << plain.output;
-  std::ifstream plain_file(dir_ / "s.json");
-  const auto straight = nlohmann::json::parse(plain_file);
+  const auto straight = small_rails_truth("", "s");
+  ASSERT_FALSE(straight.is_null());
   EXPECT_TRUE(straight["curve"].is_null());
   EXPECT_TRUE(straight["decoys"].empty());
   EXPECT_EQ(straight["tracks"].size(), 2u);
@@ -112,22 +122,16 @@ TEST_F(SynthCli, TracksDecoysAndCurveReachTheTruth) {
   EXPECT_DOUBLE_EQ(straight["pairs"][0]["rate"].get<double>(), 0.0);
 
   // Converging tracks: each track's slope, each pair's change of distance per metre.
-  const auto points = run("synth rails --size 320x184 --supersampling 1 --track-slopes 0.01,-0.02 -o " +
-                          (dir_ / "p.png").string());
-  ASSERT_EQ(points.status, 0) << points.output;
-  std::ifstream points_file(dir_ / "p.json");
-  const auto converging = nlohmann::json::parse(points_file);
+  const auto converging = small_rails_truth("--track-slopes 0.01,-0.02", "p");
+  ASSERT_FALSE(converging.is_null());
   EXPECT_NEAR(converging["tracks"][0]["slope"].get<double>(), 0.01, 1e-12);
   EXPECT_NEAR(converging["tracks"][1]["slope"].get<double>(), -0.02, 1e-12);
   EXPECT_NEAR(converging["pairs"][0]["rate"].get<double>(), -0.03, 1e-12);
   EXPECT_DOUBLE_EQ(converging["pairs"][0]["distance"].get<double>(), 4.5);
 
   // The drive during the shutter: speed x shutter metres, in the truth; a still frame too.
-  const auto driven = run("synth rails --size 320x184 --supersampling 1 --speed 20 --shutter 0.02 -o " +
-                          (dir_ / "d.png").string());
-  ASSERT_EQ(driven.status, 0) << driven.output;
-  std::ifstream driven_file(dir_ / "d.json");
-  const auto moving = nlohmann::json::parse(driven_file);
+  const auto moving = small_rails_truth("--speed 20 --shutter 0.02", "d");
+  ASSERT_FALSE(moving.is_null());
   EXPECT_DOUBLE_EQ(moving["view"]["shutter_travel"].get<double>(), 0.4);
   EXPECT_DOUBLE_EQ(moving["view"]["along"].get<double>(), 0.0);
   EXPECT_GT(cv::norm(cv::imread((dir_ / "d.png").string(), cv::IMREAD_GRAYSCALE),
