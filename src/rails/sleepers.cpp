@@ -8,6 +8,7 @@
 
 #include "divcam/core/error.hpp"
 #include "divcam/model/division.hpp"
+#include "horizon.hpp"
 #include "vanishing_search.hpp"
 
 namespace divcam::rails {
@@ -48,8 +49,7 @@ bool SleeperProbe::measure(const cv::Mat& grey, const model::Vec3& left, const m
   correlation_.clear();
   if (!near_image(vanishing)) return false;
   const model::Vec2 apex = vanishing.head<2>() / vanishing.z();
-  const double turn = roll_deg * M_PI / 180.0;
-  const model::Vec2 level(std::cos(turn), std::sin(turn)), down(-level.y(), level.x());
+  const auto [level, down] = horizon(roll_deg);
   // The row s below the horizon: the line {p : (p - apex) . down = s}; where a rail crosses it.
   auto on_row = [&](const model::Vec3& rail, double s) -> std::optional<model::Vec2> {
     const model::Vec3 row(down.x(), down.y(), -(apex.dot(down) + s));

@@ -4,11 +4,11 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <numbers>
 
 #include "divcam/model/cross_ratio.hpp"
 #include "divcam/model/propagation.hpp"
 #include "divcam/rails/rail_meter.hpp"
+#include "horizon.hpp"
 #include "thin_heads.hpp"
 
 namespace divcam::rails {
@@ -41,8 +41,7 @@ std::optional<SpacingChange> spacing_change(std::span<const Rail> rails, const s
                                             const model::Normalization& normalization, double alpha, double gauge_m,
                                             double roll_deg) {
   // Depth below the horizon: the scene-plane rows turned by the roll, counted down the image.
-  const double roll = roll_deg * std::numbers::pi / 180.0;
-  const model::Vec2 down(-std::sin(roll), std::cos(roll));
+  const model::Vec2 down = horizon(roll_deg).down;
   // Each rail's stretch of depths; the transversals go through the ends of the stretch
   // all four share.
   double nearest = std::numeric_limits<double>::infinity(), farthest = -nearest;

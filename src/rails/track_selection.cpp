@@ -9,6 +9,7 @@
 #include "divcam/core/median.hpp"
 #include "divcam/model/cross_ratio.hpp"
 #include "divcam/model/homogeneous.hpp"
+#include "horizon.hpp"
 #include "vanishing_search.hpp"
 
 namespace divcam::rails {
@@ -136,8 +137,7 @@ bool passes(std::span<const Rail> candidates, const std::vector<model::Vec3>& ce
 // the row `depth` below it (where the lines have their points: they meet the vanishing
 // point only within the concurrency tolerance); std::nullopt for a line along the rows.
 std::optional<double> lateral(const model::Vec3& line, const model::Vec2& apex, double roll_deg, double depth) {
-  const double turn = roll_deg * std::numbers::pi / 180.0;
-  const model::Vec2 level(std::cos(turn), std::sin(turn)), down(-level.y(), level.x());
+  const auto [level, down] = horizon(roll_deg);
   const double slope = line.head<2>().dot(level);
   if (std::abs(slope) < 1e-9) return std::nullopt;
   return -(line.head<2>().dot(apex + depth * down) + line.z()) / slope / depth;
@@ -148,10 +148,8 @@ std::optional<double> lateral(const model::Vec3& line, const model::Vec2& apex, 
 double depth_below(const model::Vec2& apex, std::span<const model::Vec3> points, double roll_deg) {
   model::Vec2 middle = model::Vec2::Zero();
   for (const model::Vec3& p : points) middle += p.head<2>() / p.z();
-  const double turn = roll_deg * std::numbers::pi / 180.0;
   // Above it for a camera mounted upside down.
-  return std::max(std::abs((middle / static_cast<double>(points.size()) - apex).dot(model::Vec2(-std::sin(turn), std::cos(turn)))),
-                  1e-9);
+  return std::max(std::abs((middle / static_cast<double>(points.size()) - apex).dot(horizon(roll_deg).down)), 1e-9);
 }
 
 // Rails are a gauge apart within a track and at least about 0.7 gauges (2.6 m - 1.5 m)
