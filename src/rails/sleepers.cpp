@@ -49,7 +49,8 @@ bool SleeperProbe::measure(const cv::Mat& grey, const model::Vec3& left, const m
   correlation_.clear();
   if (!near_image(vanishing)) return false;
   const model::Vec2 apex = vanishing.head<2>() / vanishing.z();
-  const auto [level, down] = horizon(roll_deg);
+  const Horizon turned = horizon(roll_deg);
+  const model::Vec2 &level = turned.level, &down = turned.down;
   // The row s below the horizon: the line {p : (p - apex) . down = s}; where a rail crosses it.
   auto on_row = [&](const model::Vec3& rail, double s) -> std::optional<model::Vec2> {
     const model::Vec3 row(down.x(), down.y(), -(apex.dot(down) + s));

@@ -137,7 +137,8 @@ bool passes(std::span<const Rail> candidates, const std::vector<model::Vec3>& ce
 // the row `depth` below it (where the lines have their points: they meet the vanishing
 // point only within the concurrency tolerance); std::nullopt for a line along the rows.
 std::optional<double> lateral(const model::Vec3& line, const model::Vec2& apex, double roll_deg, double depth) {
-  const auto [level, down] = horizon(roll_deg);
+  const Horizon turned = horizon(roll_deg);
+  const model::Vec2 &level = turned.level, &down = turned.down;
   const double slope = line.head<2>().dot(level);
   if (std::abs(slope) < 1e-9) return std::nullopt;
   return -(line.head<2>().dot(apex + depth * down) + line.z()) / slope / depth;
