@@ -5,8 +5,8 @@
 #include <cmath>
 #include <limits>
 
-#include "divcam/model/cross_ratio.hpp"
 #include "divcam/model/propagation.hpp"
+#include "divcam/model/rail_distance.hpp"
 #include "divcam/rails/rail_meter.hpp"
 #include "horizon.hpp"
 #include "thin_heads.hpp"
@@ -19,14 +19,15 @@ constexpr double kStep = 0.05;
 // The narrowest image of a rail head (pixels) the far transversal reaches.
 constexpr double kResolvedHeadPx = 1.0;
 
-// Eq. 28 on the four points where `transversal` crosses `lines` (Eq. 21, 27).
+// Eq. 28 on the four points where `transversal` crosses `lines` (Eq. 21, 27): points of one
+// line, whose cross-ratio rail_distance takes as it takes the circle centers.
 std::optional<double> spacing_on(const model::Vec3& transversal, const std::array<model::Vec3, 4>& lines,
                                  double gauge_m) {
   std::array<model::Vec3, 4> at;
   for (std::size_t k = 0; k < 4; ++k) at[k] = transversal.cross(lines[k]);
-  const std::optional<model::CrossRatio> q = model::cross_ratio(at[0], at[3], at[2], at[1]);
-  if (!q || !(q->value > 0.0)) return std::nullopt;
-  return std::sqrt(q->value) * gauge_m;
+  const model::RailDistance d = model::rail_distance(at, gauge_m);
+  if (!d.ok()) return std::nullopt;
+  return d.distance;
 }
 
 }  // namespace
